@@ -1,0 +1,1 @@
+//! Examples of cosim; see the folders beside this file.

@@ -1,0 +1,2 @@
+//! placeholder
+pub use rapier3d_f64;
