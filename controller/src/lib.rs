@@ -1,1 +1,2 @@
-//! placeholder
+//! cosim-controller: PID and fuzzy-PID controllers and their objectives.
+pub mod pid;

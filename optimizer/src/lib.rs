@@ -1,1 +1,3 @@
-//! placeholder
+//! cosim-optimizer: swarms, problems, metrics and the coordinator.
+pub mod cli;
+pub mod problem;

@@ -1,1 +1,15 @@
-fn main() {}
+//! The `cosim` binary: see `cosim --help`.
+
+use clap::Parser;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = cosim_optimizer::cli::Cli::parse();
+    match cosim_optimizer::cli::run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,2 +1,2 @@
-//! placeholder
-pub use rapier3d_f64;
+//! cosim-plant: robot models, kinematics, dynamics and rapier3d plants.
+pub mod model;
