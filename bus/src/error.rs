@@ -1,0 +1,81 @@
+//! Errors of the exchange, one enum for every operation of a worker's lock-step.
+
+use std::time::Duration;
+
+/// Why an exchange operation failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ExchangeError {
+    /// A peer sent nothing before the deadline but is still alive.
+    #[error("{peer} sent no {what} for {waited:?} (it is alive but silent)")]
+    Timeout {
+        /// Who was silent ("plant of worker 0").
+        peer: String,
+        /// What was awaited ("state 17").
+        what: String,
+        /// How long we waited.
+        waited: Duration,
+    },
+    /// A peer's process is gone (its iceoryx2 node is dead or absent).
+    #[error("{peer} is gone (its process died or never started)")]
+    PeerDead {
+        /// Who died.
+        peer: String,
+    },
+    /// A sample belongs to another episode or step than expected.
+    #[error("{what}: expected episode {expected_episode} step {expected_step}, got episode {episode} step {step}")]
+    OutOfStep {
+        /// Which sample.
+        what: String,
+        /// Expected episode id.
+        expected_episode: u64,
+        /// Expected step.
+        expected_step: u64,
+        /// Received episode id.
+        episode: u64,
+        /// Received step.
+        step: u64,
+    },
+    /// A sample's counts do not match the episode.
+    #[error("{what}: expected {expected}, got {got}")]
+    BadLen {
+        /// Which count ("lanes of torque sample").
+        what: String,
+        /// Expected value.
+        expected: usize,
+        /// Received value.
+        got: usize,
+    },
+    /// A peer speaks another protocol version: iceoryx2 refused the types.
+    #[error("service {service} exists with other wire types: the processes of this run were built from different cosim versions (protocol v{}); rebuild them together", crate::PROTOCOL_VERSION)]
+    ProtocolMismatch {
+        /// The service that could not be opened.
+        service: String,
+    },
+    /// An iceoryx2 operation failed.
+    #[error("iceoryx2: {what}: {detail}")]
+    Iceoryx {
+        /// What was being done.
+        what: String,
+        /// iceoryx2's error.
+        detail: String,
+    },
+    /// A request was invalid before anything was sent.
+    #[error("invalid request: {0}")]
+    Invalid(String),
+    /// A termination signal (SIGINT/SIGTERM) or an interrupt flag ended the wait.
+    #[error("interrupted")]
+    Interrupted,
+}
+
+impl ExchangeError {
+    /// Wraps an iceoryx2 error, recognising a type mismatch as a protocol mismatch.
+    pub(crate) fn iox(what: impl Into<String>, err: impl std::fmt::Debug) -> Self {
+        let what = what.into();
+        let detail = format!("{err:?}");
+        if detail.contains("IncompatibleTypes") || detail.contains("IncompatibleMessagingPattern") {
+            Self::ProtocolMismatch { service: what }
+        } else {
+            Self::Iceoryx { what, detail }
+        }
+    }
+}

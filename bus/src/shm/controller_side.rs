@@ -1,0 +1,205 @@
+//! A worker's controller process: serve a [`ControllerNode`] over iceoryx2.
+
+use super::plant_side::recv;
+use super::ports::{self, send_in_place, Pub};
+use super::wait::{termination_requested, wait_for};
+use super::{peer_state, PeerState, ServeOptions};
+use crate::error::ExchangeError;
+use crate::exchange::{ControllerNode, Reference};
+use crate::names::Channel;
+use crate::wire::{
+    Command, EpisodeResult, EpisodeSpec, Hello, ParamsHeader, PlantStatus, ReferenceHeader, Role, StateBatch,
+    TorqueBatch, WorkerStatus, MAX_LANES,
+};
+use std::time::{Duration, Instant};
+
+/// Serves `controller` as the controller of `opts.worker` until a shutdown command, a
+/// termination signal, or (with `exit_with_parent`) the parent's death.
+///
+/// Protocol per episode: receive the [`ParamsHeader`] + values and the [`EpisodeSpec`];
+/// then for k = 0..=steps receive state k, and for k < steps publish torque k; finally
+/// publish the [`EpisodeResult`]. Every failure (silent or dead plant, malformed state,
+/// bad parameters) becomes a result with a [`WorkerStatus`], so the coordinator always
+/// learns what happened.
+pub fn serve_controller<C: ControllerNode>(controller: &mut C, opts: &ServeOptions) -> Result<(), ExchangeError> {
+    let (ns, w) = (&opts.namespace, opts.worker);
+    let node = ports::node(ns, "controller", w, true)?;
+    let episodes = ports::subscriber::<EpisodeSpec>(&node, ns, w, Channel::Episode)?;
+    let params_name = ns.service(w, Channel::Params);
+    let params = ports::slice_service::<ParamsHeader>(&node, &params_name, 0)?
+        .subscriber_builder()
+        .create()
+        .map_err(|e| ExchangeError::iox(format!("subscriber {params_name}"), e))?;
+    let reference_name = ns.service(w, Channel::Reference);
+    let references = ports::slice_service::<ReferenceHeader>(&node, &reference_name, 0)?
+        .subscriber_builder()
+        .create()
+        .map_err(|e| ExchangeError::iox(format!("subscriber {reference_name}"), e))?;
+    let states = ports::subscriber::<StateBatch>(&node, ns, w, Channel::State)?;
+    let torques = ports::publisher::<TorqueBatch>(&node, ns, w, Channel::Torque)?;
+    let results = ports::publisher::<EpisodeResult>(&node, ns, w, Channel::Result)?;
+    let hello = ports::publisher::<Hello>(&node, ns, w, Channel::Hello)?;
+    let wake_me = ports::listener(&node, ns, w, Channel::WakeController)?;
+    let wake_plant = ports::notifier(&node, ns, w, Channel::WakePlant)?;
+    let wake_coordinator = ports::notifier(&node, ns, w, Channel::WakeCoordinator)?;
+
+    send_in_place(&hello, "hello", |h| *h = Hello::new(Role::Controller, w.0, 0, "controller"))?;
+    ports::notify(&wake_coordinator, "hello")?;
+
+    let parent = std::os::unix::process::parent_id();
+    let interrupted = || termination_requested(&node);
+    let mut reference: Option<Reference> = None;
+    let mut values: Vec<f64> = Vec::new();
+    let mut header = ParamsHeader::default();
+    loop {
+        let far = Instant::now() + Duration::from_secs(3600);
+        let got = wait_for(&wake_me, opts.wait, far, || recv(&episodes, "episode spec"), || {
+            if interrupted() || (opts.exit_with_parent && std::os::unix::process::parent_id() != parent) {
+                return Err(ExchangeError::Interrupted);
+            }
+            Ok(())
+        });
+        let spec = match got {
+            Ok(Some(spec)) => spec,
+            Ok(None) => continue,
+            Err(ExchangeError::Interrupted) => return Ok(()),
+            Err(e) => return Err(e),
+        };
+        let spec: &EpisodeSpec = spec.payload();
+        if spec.command == Command::Shutdown as u32 {
+            return Ok(());
+        }
+        // The coordinator sends the reference (once) and the parameters before the spec.
+        while let Some(sample) = references.receive().map_err(|e| ExchangeError::iox("receive reference", e))? {
+            let h = *sample.user_header();
+            reference = Some(Reference {
+                tag: h.tag,
+                dt: h.dt,
+                steps: h.steps as usize,
+                dof: h.dof as usize,
+                data: sample.payload().to_vec(),
+            });
+        }
+        let mut have_params = false;
+        while let Some(sample) = params.receive().map_err(|e| ExchangeError::iox("receive params", e))? {
+            header = *sample.user_header();
+            values.clear();
+            values.extend_from_slice(sample.payload());
+            have_params = header.episode == spec.episode;
+        }
+        let outcome = if !have_params {
+            Err((WorkerStatus::BadParams, 0, 0))
+        } else {
+            match reference.as_ref().filter(|r| r.tag == spec.reference && r.validate().is_ok()) {
+                None => Err((WorkerStatus::NoReference, 0, 0)),
+                Some(r) => run_episode(controller, spec, &header, &values, r, opts, &states, &torques, &wake_me, &wake_plant, &interrupted),
+            }
+        };
+        let outcome = match outcome {
+            Err((WorkerStatus::Ok, _, _)) => return Ok(()), // interrupted mid-episode
+            other => other,
+        };
+        send_in_place(&results, "result", |r| match &outcome {
+            Ok(()) => {
+                r.episode = spec.episode;
+                r.lanes = spec.lanes;
+                r.status = WorkerStatus::Ok as u32;
+                r.fail_step = 0;
+                r.detail = 0;
+                r.reserved = 0;
+                controller.write_result(r);
+            }
+            Err((status, step, detail)) => {
+                r.episode = spec.episode;
+                r.lanes = spec.lanes;
+                r.n_objectives = 0;
+                r.status = *status as u32;
+                r.fail_step = *step;
+                r.detail = *detail;
+                r.reserved = 0;
+            }
+        })?;
+        ports::notify(&wake_coordinator, "result")?;
+    }
+}
+
+/// Runs the lock-step of one episode; `Err((status, step, detail))` on failure,
+/// `Err((WorkerStatus::Ok, ..))` when interrupted.
+#[allow(clippy::too_many_arguments)]
+fn run_episode<C: ControllerNode>(
+    controller: &mut C,
+    spec: &EpisodeSpec,
+    header: &ParamsHeader,
+    values: &[f64],
+    reference: &Reference,
+    opts: &ServeOptions,
+    states: &ports::Sub<StateBatch>,
+    torques: &Pub<TorqueBatch>,
+    wake_me: &iceoryx2::port::listener::Listener<iceoryx2::prelude::ipc::Service>,
+    wake_plant: &iceoryx2::port::notifier::Notifier<iceoryx2::prelude::ipc::Service>,
+    interrupted: &dyn Fn() -> bool,
+) -> Result<(), (WorkerStatus, u32, u32)> {
+    let lanes = spec.lanes as usize;
+    let dof = spec.dof as usize;
+    if lanes == 0 || lanes > MAX_LANES || header.lanes != spec.lanes || values.len() != lanes * header.n_params as usize {
+        return Err((WorkerStatus::BadParams, 0, 0));
+    }
+    controller.begin(spec, header, values, reference).map_err(|s| (s, 0, 0))?;
+    let n = lanes * dof;
+    let (ns, w) = (&opts.namespace, opts.worker);
+    for k in 0..=spec.steps as u64 {
+        let deadline = Instant::now() + opts.step_timeout;
+        let poll = || loop {
+            match recv(states, "state")? {
+                // A state of an earlier, abandoned episode: drop it.
+                Some(s) if s.payload().episode < spec.episode => continue,
+                other => return Ok(other),
+            }
+        };
+        let got = wait_for(wake_me, opts.wait, deadline, poll, || {
+            if interrupted() {
+                return Err(ExchangeError::Interrupted);
+            }
+            Ok(())
+        });
+        let state = match got {
+            Ok(Some(s)) => s,
+            Ok(None) => {
+                let plant = ns.node_name("plant", w);
+                let status = match peer_state(ns, &plant) {
+                    PeerState::Alive => WorkerStatus::PlantTimeout,
+                    PeerState::Dead | PeerState::Absent => WorkerStatus::PlantDead,
+                };
+                return Err((status, k as u32, opts.step_timeout.as_millis() as u32));
+            }
+            Err(ExchangeError::Interrupted) => return Err((WorkerStatus::Ok, 0, 0)),
+            Err(_) => return Err((WorkerStatus::BadState, k as u32, 0)),
+        };
+        let s: &StateBatch = state.payload();
+        if s.status != PlantStatus::Ok as u32 {
+            if s.status == PlantStatus::DofMismatch as u32 {
+                return Err((WorkerStatus::DofMismatch, k as u32, s.dof));
+            }
+            return Err((WorkerStatus::PlantRefused, k as u32, s.status));
+        }
+        if s.episode != spec.episode || s.step != k || s.lanes != spec.lanes || s.dof != spec.dof {
+            return Err((WorkerStatus::BadState, k as u32, 0));
+        }
+        if k < spec.steps as u64 {
+            let sent = send_in_place(torques, "torque", |t| {
+                t.episode = spec.episode;
+                t.step = k;
+                t.lanes = spec.lanes;
+                t.dof = spec.dof;
+                controller.step(k as usize, &s.q[..n], &s.qd[..n], &mut t.tau[..n]);
+            });
+            drop(state);
+            if sent.is_err() || ports::notify(wake_plant, "torque").is_err() {
+                return Err((WorkerStatus::BadState, k as u32, 0));
+            }
+        } else {
+            controller.finish(&s.q[..n], &s.qd[..n]);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,253 @@
+//! The coordinator's handle on one worker.
+
+use super::plant_side::recv;
+use super::ports::{self, send_in_place, Pub, SlicePub, Sub};
+use super::wait::{wait_for, WaitPolicy};
+use super::{peer_state, PeerState};
+use crate::error::ExchangeError;
+use crate::exchange::{validate_request, zeroed_box, Exchange, Params, Reference};
+use crate::names::{Channel, RunNamespace, WorkerId};
+use crate::wire::{Command, EpisodeResult, EpisodeSpec, Hello, ParamsHeader, ReferenceHeader, Role, PROTOCOL_VERSION};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::prelude::*;
+use std::time::{Duration, Instant};
+
+/// Something the coordinator checks while it waits (child processes, Ctrl-C).
+pub type Watchdog = Box<dyn FnMut() -> Result<(), ExchangeError>>;
+
+/// One worker seen from the coordinator, over iceoryx2.
+///
+/// [`ShmWorker::create`] creates every service of the worker (so the coordinator's
+/// settings win) and keeps them alive; the worker processes are started afterwards and
+/// announce themselves with a [`Hello`], awaited by [`ShmWorker::await_hellos`].
+pub struct ShmWorker {
+    ns: RunNamespace,
+    worker: WorkerId,
+    episodes: Pub<EpisodeSpec>,
+    params: SlicePub<ParamsHeader>,
+    reference: Option<SlicePub<ReferenceHeader>>,
+    reference_service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, [f64], ReferenceHeader>,
+    results: Sub<EpisodeResult>,
+    hellos: Sub<Hello>,
+    wake_me: Listener<ipc::Service>,
+    wake_plant: Notifier<ipc::Service>,
+    wake_controller: Notifier<ipc::Service>,
+    policy: WaitPolicy,
+    result_timeout: Duration,
+    watchdog: Option<Watchdog>,
+    _keep: Vec<Box<dyn std::any::Any>>,
+    node: Node<ipc::Service>,
+}
+
+/// What a worker's processes said when they came up.
+#[derive(Clone, Debug)]
+pub struct WorkerInfo {
+    /// The plant's hello.
+    pub plant: Hello,
+    /// The controller's hello.
+    pub controller: Hello,
+}
+
+impl ShmWorker {
+    /// Creates the services of `worker` in `ns`. `max_param_values` bounds one episode's
+    /// `lanes * n_params`.
+    pub fn create(ns: &RunNamespace, worker: WorkerId, max_param_values: usize) -> Result<Self, ExchangeError> {
+        let node = ports::node(ns, "coordinator", worker, false)?;
+        let w = worker;
+        // Services the coordinator does not use itself are created here so that they exist
+        // with our settings before any worker opens them; their factories are kept alive.
+        let mut keep: Vec<Box<dyn std::any::Any>> = Vec::new();
+        keep.push(Box::new(ports::pubsub::<crate::wire::StateBatch>(&node, ns, w, Channel::State)?));
+        keep.push(Box::new(ports::pubsub::<crate::wire::TorqueBatch>(&node, ns, w, Channel::Torque)?));
+        keep.push(Box::new(ports::event(&node, ns, w, Channel::WakePlant)?));
+        keep.push(Box::new(ports::event(&node, ns, w, Channel::WakeController)?));
+        let episodes = ports::publisher::<EpisodeSpec>(&node, ns, w, Channel::Episode)?;
+        let params_name = ns.service(w, Channel::Params);
+        let params = ports::slice_service::<ParamsHeader>(&node, &params_name, 0)?
+            .publisher_builder()
+            .initial_max_slice_len(max_param_values.max(1))
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| ExchangeError::iox(format!("publisher {params_name}"), e))?;
+        let reference_service = ports::slice_service::<ReferenceHeader>(&node, &ns.service(w, Channel::Reference), 0)?;
+        let results = ports::subscriber::<EpisodeResult>(&node, ns, w, Channel::Result)?;
+        let hellos = ports::subscriber::<Hello>(&node, ns, w, Channel::Hello)?;
+        let wake_me = ports::listener(&node, ns, w, Channel::WakeCoordinator)?;
+        let wake_plant = ports::notifier(&node, ns, w, Channel::WakePlant)?;
+        let wake_controller = ports::notifier(&node, ns, w, Channel::WakeController)?;
+        Ok(Self {
+            ns: ns.clone(),
+            worker,
+            episodes,
+            params,
+            reference: None,
+            reference_service,
+            results,
+            hellos,
+            wake_me,
+            wake_plant,
+            wake_controller,
+            policy: WaitPolicy { spin: Duration::from_micros(20), slice: Duration::from_millis(50) },
+            result_timeout: Duration::from_secs(600),
+            watchdog: None,
+            _keep: keep,
+            node,
+        })
+    }
+
+    /// Checks `watchdog` between blocking slices of every wait (child processes, Ctrl-C).
+    pub fn set_watchdog(&mut self, watchdog: Watchdog) {
+        self.watchdog = Some(watchdog);
+    }
+
+    /// Longest wait for one episode's result (default 600 s).
+    pub fn set_result_timeout(&mut self, timeout: Duration) {
+        self.result_timeout = timeout;
+    }
+
+    /// Waits until the worker's plant and controller have both announced themselves.
+    pub fn await_hellos(&mut self, timeout: Duration) -> Result<WorkerInfo, ExchangeError> {
+        let deadline = Instant::now() + timeout;
+        let mut plant = None;
+        let mut controller = None;
+        while plant.is_none() || controller.is_none() {
+            let hellos = &self.hellos;
+            let watchdog = &mut self.watchdog;
+            let got = wait_for(&self.wake_me, self.policy, deadline, || recv(hellos, "hello"), || match watchdog {
+                Some(w) => w(),
+                None => Ok(()),
+            })?;
+            let Some(sample) = got else {
+                let missing = match (&plant, &controller) {
+                    (None, None) => "neither the plant nor the controller",
+                    (None, Some(_)) => "the plant",
+                    _ => "the controller",
+                };
+                return Err(ExchangeError::Timeout {
+                    peer: format!("{} ({missing} announced itself)", self.worker),
+                    what: "hello".into(),
+                    waited: timeout,
+                });
+            };
+            let h = *sample.payload();
+            if h.protocol != PROTOCOL_VERSION {
+                return Err(ExchangeError::ProtocolMismatch { service: self.ns.service(self.worker, Channel::Hello) });
+            }
+            match Role::from_wire(h.role) {
+                Some(Role::Plant) => plant = Some(h),
+                Some(Role::Controller) => controller = Some(h),
+                None => return Err(ExchangeError::Invalid(format!("{}: hello with unknown role {}", self.worker, h.role))),
+            }
+        }
+        match (plant, controller) {
+            (Some(plant), Some(controller)) => Ok(WorkerInfo { plant, controller }),
+            _ => Err(ExchangeError::Invalid("hello loop ended early".into())),
+        }
+    }
+
+    /// Asks both processes to exit cleanly.
+    pub fn shutdown(&mut self) -> Result<(), ExchangeError> {
+        let mut spec = zeroed_box::<EpisodeSpec>();
+        spec.command = Command::Shutdown as u32;
+        send_in_place(&self.episodes, "shutdown", |s| *s = *spec)?;
+        ports::notify(&self.wake_plant, "shutdown")?;
+        ports::notify(&self.wake_controller, "shutdown")
+    }
+
+    fn peer(&self, role: &str) -> String {
+        format!("{role} of {}", self.worker)
+    }
+}
+
+impl Exchange for ShmWorker {
+    fn set_reference(&mut self, reference: &Reference) -> Result<(), ExchangeError> {
+        reference.validate()?;
+        let name = self.ns.service(self.worker, Channel::Reference);
+        if self.reference.is_none() {
+            let publisher = self
+                .reference_service
+                .publisher_builder()
+                .initial_max_slice_len(reference.data.len())
+                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                .create()
+                .map_err(|e| ExchangeError::iox(format!("publisher {name}"), e))?;
+            self.reference = Some(publisher);
+        }
+        let Some(publisher) = self.reference.as_ref() else {
+            return Err(ExchangeError::Invalid("reference publisher missing".into()));
+        };
+        let mut sample = publisher
+            .loan_slice_uninit(reference.data.len())
+            .map_err(|e| ExchangeError::iox(format!("loan {name}"), e))?;
+        *sample.user_header_mut() = ReferenceHeader {
+            tag: reference.tag,
+            dt: reference.dt,
+            steps: reference.steps as u32,
+            dof: reference.dof as u32,
+        };
+        let sample = sample.write_from_slice(&reference.data);
+        sample.send().map_err(|e| ExchangeError::iox(format!("send {name}"), e))?;
+        Ok(())
+    }
+
+    fn run_episode(&mut self, spec: &EpisodeSpec, params: &Params) -> Result<Box<EpisodeResult>, ExchangeError> {
+        validate_request(spec, params)?;
+        // Parameters first: the controller reads them when the spec arrives.
+        let name = self.ns.service(self.worker, Channel::Params);
+        let mut sample = self
+            .params
+            .loan_slice_uninit(params.values.len())
+            .map_err(|e| ExchangeError::iox(format!("loan {name}"), e))?;
+        *sample.user_header_mut() = params.header;
+        let sample = sample.write_from_slice(&params.values);
+        sample.send().map_err(|e| ExchangeError::iox(format!("send {name}"), e))?;
+        send_in_place(&self.episodes, "episode spec", |s| *s = *spec)?;
+        ports::notify(&self.wake_controller, "episode")?;
+        ports::notify(&self.wake_plant, "episode")?;
+
+        let deadline = Instant::now() + self.result_timeout;
+        let started = Instant::now();
+        let controller = self.ns.node_name("controller", self.worker);
+        let ns = self.ns.clone();
+        let peer = self.peer("controller");
+        let results = &self.results;
+        let watchdog = &mut self.watchdog;
+        let got = wait_for(
+            &self.wake_me,
+            self.policy,
+            deadline,
+            || loop {
+                match recv(results, "result")? {
+                    Some(r) if r.payload().episode != spec.episode => continue,
+                    other => return Ok(other),
+                }
+            },
+            || {
+                if let Some(w) = watchdog {
+                    w()?;
+                }
+                if started.elapsed() > Duration::from_secs(1) && peer_state(&ns, &controller) != PeerState::Alive {
+                    return Err(ExchangeError::PeerDead { peer: peer.clone() });
+                }
+                Ok(())
+            },
+        )?;
+        let Some(sample) = got else {
+            return Err(ExchangeError::Timeout {
+                peer: self.peer("controller"),
+                what: format!("result of episode {}", spec.episode),
+                waited: self.result_timeout,
+            });
+        };
+        let mut out = zeroed_box::<EpisodeResult>();
+        *out = *sample.payload();
+        Ok(out)
+    }
+}
+
+impl Drop for ShmWorker {
+    fn drop(&mut self) {
+        tracing::trace!(worker = self.worker.0, node = %self.node.name(), "closing worker ports");
+    }
+}

@@ -1,0 +1,141 @@
+//! A worker's plant process: serve a [`PlantNode`] over iceoryx2.
+
+use super::ports::{self, send_in_place, Pub};
+use super::wait::{termination_requested, wait_for};
+use super::ServeOptions;
+use crate::error::ExchangeError;
+use crate::exchange::PlantNode;
+use crate::names::Channel;
+use crate::wire::{Command, EpisodeSpec, Hello, PlantStatus, Role, StateBatch, TorqueBatch, MAX_LANES};
+use std::time::{Duration, Instant};
+
+/// Serves `plant` as the plant of `opts.worker` until a shutdown command, a termination
+/// signal, or (with `exit_with_parent`) the parent's death.
+///
+/// Protocol per episode: receive [`EpisodeSpec`], reset, publish state 0; then for each
+/// step receive the [`TorqueBatch`] of that step and publish the next [`StateBatch`]. A
+/// refused episode (wrong DOF, bad lane count, malformed torque) is reported in the
+/// state's `status` field and abandoned; the process goes on serving.
+pub fn serve_plant<P: PlantNode>(plant: &mut P, opts: &ServeOptions) -> Result<(), ExchangeError> {
+    let (ns, w) = (&opts.namespace, opts.worker);
+    let node = ports::node(ns, "plant", w, true)?;
+    let episodes = ports::subscriber::<EpisodeSpec>(&node, ns, w, Channel::Episode)?;
+    let torques = ports::subscriber::<TorqueBatch>(&node, ns, w, Channel::Torque)?;
+    let states = ports::publisher::<StateBatch>(&node, ns, w, Channel::State)?;
+    let hello = ports::publisher::<Hello>(&node, ns, w, Channel::Hello)?;
+    let wake_me = ports::listener(&node, ns, w, Channel::WakePlant)?;
+    let wake_controller = ports::notifier(&node, ns, w, Channel::WakeController)?;
+    let wake_coordinator = ports::notifier(&node, ns, w, Channel::WakeCoordinator)?;
+
+    let dof = plant.dof();
+    send_in_place(&hello, "hello", |h| *h = Hello::new(Role::Plant, w.0, dof as u32, &plant.name()))?;
+    ports::notify(&wake_coordinator, "hello")?;
+    tracing::debug!(worker = w.0, dof, "plant serving");
+
+    let parent = std::os::unix::process::parent_id();
+    let idle_check = || {
+        if termination_requested(&node) || (opts.exit_with_parent && std::os::unix::process::parent_id() != parent) {
+            return Err(ExchangeError::Interrupted);
+        }
+        Ok(())
+    };
+    loop {
+        let far = Instant::now() + Duration::from_secs(3600);
+        let spec = match wait_for(&wake_me, opts.wait, far, || recv(&episodes, "episode spec"), idle_check) {
+            Ok(Some(spec)) => spec,
+            Ok(None) => continue,
+            Err(ExchangeError::Interrupted) => return Ok(()),
+            Err(e) => return Err(e),
+        };
+        let spec: &EpisodeSpec = spec.payload();
+        if spec.command == Command::Shutdown as u32 {
+            return Ok(());
+        }
+        let lanes = spec.lanes as usize;
+        let refuse = |status: PlantStatus| publish_state(&states, spec, 0, dof, status, |_, _| {});
+        if spec.dof as usize != dof {
+            refuse(PlantStatus::DofMismatch)?;
+            ports::notify(&wake_controller, "state")?;
+            continue;
+        }
+        if lanes == 0 || lanes > MAX_LANES {
+            refuse(PlantStatus::BadLanes)?;
+            ports::notify(&wake_controller, "state")?;
+            continue;
+        }
+        if let Err(status) = plant.begin(spec) {
+            refuse(status)?;
+            ports::notify(&wake_controller, "state")?;
+            continue;
+        }
+        let n = lanes * dof;
+        publish_state(&states, spec, 0, dof, PlantStatus::Ok, |q, qd| plant.write_state(q, qd))?;
+        ports::notify(&wake_controller, "state")?;
+        for k in 0..spec.steps as u64 {
+            let deadline = Instant::now() + opts.step_timeout;
+            let got = wait_for(&wake_me, opts.wait, deadline, || recv(&torques, "torque"), || {
+                if termination_requested(&node) {
+                    return Err(ExchangeError::Interrupted);
+                }
+                Ok(())
+            });
+            let torque = match got {
+                Ok(Some(t)) => t,
+                Ok(None) => {
+                    let peer = ns.node_name("controller", w);
+                    tracing::warn!(worker = w.0, step = k, state = ?super::peer_state(ns, &peer), "no torque in time; episode abandoned");
+                    break;
+                }
+                Err(ExchangeError::Interrupted) => return Ok(()),
+                Err(e) => return Err(e),
+            };
+            let t: &TorqueBatch = torque.payload();
+            if t.episode != spec.episode || t.step != k || t.lanes as usize != lanes || t.dof as usize != dof {
+                tracing::warn!(worker = w.0, step = k, "malformed torque sample; episode abandoned");
+                publish_state(&states, spec, k + 1, dof, PlantStatus::BadTorque, |_, _| {})?;
+                ports::notify(&wake_controller, "state")?;
+                break;
+            }
+            let advanced = plant.advance(&t.tau[..n]);
+            drop(torque);
+            if let Err(status) = advanced {
+                publish_state(&states, spec, k + 1, dof, status, |_, _| {})?;
+                ports::notify(&wake_controller, "state")?;
+                break;
+            }
+            publish_state(&states, spec, k + 1, dof, PlantStatus::Ok, |q, qd| plant.write_state(q, qd))?;
+            ports::notify(&wake_controller, "state")?;
+        }
+    }
+}
+
+type Sample<T> = iceoryx2::sample::Sample<iceoryx2::prelude::ipc::Service, T, ()>;
+
+pub(crate) fn recv<T: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend>(
+    sub: &ports::Sub<T>,
+    what: &str,
+) -> Result<Option<Sample<T>>, ExchangeError> {
+    sub.receive().map_err(|e| ExchangeError::iox(format!("receive {what}"), e))
+}
+
+/// Publishes a state, letting `write` fill the lanes' `q` and `qd` in place.
+fn publish_state(
+    states: &Pub<StateBatch>,
+    spec: &EpisodeSpec,
+    step: u64,
+    dof: usize,
+    status: PlantStatus,
+    write: impl FnOnce(&mut [f64], &mut [f64]),
+) -> Result<(), ExchangeError> {
+    let n = if status == PlantStatus::Ok { spec.lanes as usize * dof } else { 0 };
+    send_in_place(states, "state", |s| {
+        s.episode = spec.episode;
+        s.step = step;
+        s.t = step as f64 * spec.dt;
+        s.lanes = spec.lanes;
+        s.dof = dof as u32;
+        s.status = status as u32;
+        s.reserved = 0;
+        write(&mut s.q[..n], &mut s.qd[..n]);
+    })
+}

@@ -1,0 +1,69 @@
+//! Poll, then block on an event with a deadline.
+
+use crate::error::ExchangeError;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::ipc;
+use std::time::{Duration, Instant};
+
+/// How a receiver waits for its next sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WaitPolicy {
+    /// Poll (with `yield_now`) this long before blocking. Default 100 us.
+    pub spin: Duration,
+    /// Block in slices of this length, checking the interrupt and peer between slices.
+    /// Default 50 ms.
+    pub slice: Duration,
+}
+
+impl Default for WaitPolicy {
+    fn default() -> Self {
+        Self { spin: Duration::from_micros(100), slice: Duration::from_millis(50) }
+    }
+}
+
+/// Waits until `poll` yields a value or `deadline` passes (`Ok(None)`).
+///
+/// `between` runs between blocking slices (not while spinning); it checks interrupts and
+/// peers and may end the wait with an error.
+pub(crate) fn wait_for<T>(
+    listener: &Listener<ipc::Service>,
+    policy: WaitPolicy,
+    deadline: Instant,
+    mut poll: impl FnMut() -> Result<Option<T>, ExchangeError>,
+    mut between: impl FnMut() -> Result<(), ExchangeError>,
+) -> Result<Option<T>, ExchangeError> {
+    if let Some(v) = poll()? {
+        drain(listener);
+        return Ok(Some(v));
+    }
+    let start = Instant::now();
+    while start.elapsed() < policy.spin {
+        std::thread::yield_now();
+        if let Some(v) = poll()? {
+            drain(listener);
+            return Ok(Some(v));
+        }
+    }
+    loop {
+        let now = Instant::now();
+        if now >= deadline {
+            return Ok(None);
+        }
+        let slice = policy.slice.min(deadline - now);
+        // A failed wait (e.g. interrupted by a signal) is treated like a timeout slice.
+        let _ = listener.timed_wait(|_| {}, slice);
+        if let Some(v) = poll()? {
+            return Ok(Some(v));
+        }
+        between()?;
+    }
+}
+
+fn drain(listener: &Listener<ipc::Service>) {
+    let _ = listener.try_wait(|_| {});
+}
+
+/// Whether this process was asked to terminate (SIGINT/SIGTERM via iceoryx2's handler).
+pub(crate) fn termination_requested<S: iceoryx2::service::Service>(node: &iceoryx2::node::Node<S>) -> bool {
+    node.wait(Duration::ZERO).is_err()
+}

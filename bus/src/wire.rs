@@ -1,0 +1,368 @@
+//! Wire types: the `#[repr(C)]` plain-data payloads that travel through shared memory.
+//!
+//! Every type carries an explicit iceoryx2 type name with the protocol version in it
+//! (`cosim.v1.StateBatch`), so a process built against another protocol version cannot
+//! open the service: iceoryx2 refuses with `IncompatibleTypes`, which cosim turns into a
+//! clear error.
+//!
+//! Layout rules (so that C, C++ and Python `ctypes` can mirror them): fixed-size arrays
+//! only, no pointers, 8-byte fields first, 4-byte fields in pairs, no implicit padding.
+//! Every bit pattern of every field is a valid value (integers and `f64` only), which is
+//! what lets a writer fill only the used part of an array in place.
+//!
+//! Lane-major packing: lane `l`, joint `j` of a `lanes x dof` batch sits at `l * dof + j`.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Version of the wire protocol; part of every type name.
+pub const PROTOCOL_VERSION: u32 = 1;
+/// Largest number of lanes one worker's sample carries.
+pub const MAX_LANES: usize = 256;
+/// Largest number of joints a plant may have.
+pub const MAX_DOF: usize = 16;
+/// Capacity of a lanes x dof array.
+pub const MAX_LANE_DOF: usize = MAX_LANES * MAX_DOF;
+/// Largest number of objectives an episode result carries per lane.
+pub const MAX_OBJECTIVES: usize = 4;
+/// Bytes of a process name in [`Hello`].
+pub const NAME_LEN: usize = 64;
+
+/// Who sent a [`Hello`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Role {
+    /// A plant process.
+    Plant = 1,
+    /// A controller process.
+    Controller = 2,
+}
+
+impl Role {
+    /// Decodes a wire value.
+    pub fn from_wire(v: u32) -> Option<Self> {
+        match v {
+            1 => Some(Self::Plant),
+            2 => Some(Self::Controller),
+            _ => None,
+        }
+    }
+}
+
+/// Announcement a worker process sends to the coordinator once all its ports exist.
+#[derive(Clone, Copy, Debug, ZeroCopySend)]
+#[repr(C)]
+#[type_name("cosim.v1.Hello")]
+pub struct Hello {
+    /// [`PROTOCOL_VERSION`] of the sender.
+    pub protocol: u32,
+    /// [`Role`] as `u32`.
+    pub role: u32,
+    /// Worker id the process serves.
+    pub worker: u32,
+    /// Number of joints (plants); 0 for controllers.
+    pub dof: u32,
+    /// Operating-system process id.
+    pub pid: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
+    /// Human-readable name (model or plant kind), UTF-8, NUL-padded.
+    pub name: [u8; NAME_LEN],
+}
+
+impl Hello {
+    /// A hello for `role` with a name cut to [`NAME_LEN`] bytes.
+    pub fn new(role: Role, worker: u32, dof: u32, name: &str) -> Self {
+        let mut buf = [0u8; NAME_LEN];
+        let bytes = name.as_bytes();
+        let n = bytes.len().min(NAME_LEN);
+        buf[..n].copy_from_slice(&bytes[..n]);
+        Self {
+            protocol: PROTOCOL_VERSION,
+            role: role as u32,
+            worker,
+            dof,
+            pid: std::process::id(),
+            reserved: 0,
+            name: buf,
+        }
+    }
+
+    /// The name up to the first NUL, lossily decoded.
+    pub fn name(&self) -> String {
+        let end = self.name.iter().position(|&b| b == 0).unwrap_or(NAME_LEN);
+        String::from_utf8_lossy(&self.name[..end]).into_owned()
+    }
+}
+
+/// What an [`EpisodeSpec`] asks for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Command {
+    /// Run the episode described.
+    Run = 1,
+    /// Stop serving and exit cleanly.
+    Shutdown = 2,
+}
+
+/// Coordinator -> plant and controller: one episode of `lanes` lanes.
+#[derive(Clone, Copy, Debug, ZeroCopySend)]
+#[repr(C)]
+#[type_name("cosim.v1.EpisodeSpec")]
+pub struct EpisodeSpec {
+    /// Episode id, unique within a run, > 0.
+    pub episode: u64,
+    /// Tag of the reference trajectory the controller must track (see [`ReferenceHeader`]).
+    pub reference: u64,
+    /// Control period (s).
+    pub dt: f64,
+    /// [`Command`] as `u32`.
+    pub command: u32,
+    /// Number of lanes, 1..=[`MAX_LANES`].
+    pub lanes: u32,
+    /// Number of joints the episode expects the plant to have.
+    pub dof: u32,
+    /// Number of control steps; the plant publishes `steps + 1` states.
+    pub steps: u32,
+    /// Torque limit per joint (N·m); the first `dof` are used.
+    pub torque_limit: [f64; MAX_DOF],
+    /// Initial joint positions, lane-major (rad).
+    pub q0: [f64; MAX_LANE_DOF],
+    /// Initial joint velocities, lane-major (rad/s).
+    pub qd0: [f64; MAX_LANE_DOF],
+}
+
+/// Plant -> controller: the state of every lane after `step` control steps.
+#[derive(Clone, Copy, Debug, ZeroCopySend)]
+#[repr(C)]
+#[type_name("cosim.v1.StateBatch")]
+pub struct StateBatch {
+    /// Episode this state belongs to.
+    pub episode: u64,
+    /// Number of control steps applied so far (0 = the initial state).
+    pub step: u64,
+    /// Simulated time `step * dt` (s).
+    pub t: f64,
+    /// Number of lanes.
+    pub lanes: u32,
+    /// Number of joints.
+    pub dof: u32,
+    /// [`PlantStatus`] as `u32`; not `Ok` ends the episode.
+    pub status: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
+    /// Joint positions, lane-major (rad).
+    pub q: [f64; MAX_LANE_DOF],
+    /// Joint velocities, lane-major (rad/s).
+    pub qd: [f64; MAX_LANE_DOF],
+}
+
+/// Controller -> plant: the torques to hold over `[t_step, t_step+1)`.
+#[derive(Clone, Copy, Debug, ZeroCopySend)]
+#[repr(C)]
+#[type_name("cosim.v1.TorqueBatch")]
+pub struct TorqueBatch {
+    /// Episode this command belongs to.
+    pub episode: u64,
+    /// Control step `k` this torque is applied over.
+    pub step: u64,
+    /// Number of lanes.
+    pub lanes: u32,
+    /// Number of joints.
+    pub dof: u32,
+    /// Joint torques, lane-major (N·m).
+    pub tau: [f64; MAX_LANE_DOF],
+}
+
+/// Header of the coordinator -> controller parameter sample; the payload is a `[f64]` of
+/// `lanes * n_params` values, lane-major.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("cosim.v1.ParamsHeader")]
+pub struct ParamsHeader {
+    /// Episode the parameters are for.
+    pub episode: u64,
+    /// Number of lanes.
+    pub lanes: u32,
+    /// Parameters per lane.
+    pub n_params: u32,
+    /// Controller kind the controller process must build (a controller-defined code).
+    pub controller: u32,
+    /// Controller-defined layout flags (e.g. which parameter groups are present).
+    pub layout: u32,
+}
+
+/// Header of the reference trajectory sample; the payload is a `[f64]` of
+/// `(steps + 1) * dof * 2` values: for each sample k, `q_ref[k][0..dof]` then
+/// `qd_ref[k][0..dof]`.
+#[derive(Clone, Copy, Debug, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("cosim.v1.ReferenceHeader")]
+pub struct ReferenceHeader {
+    /// Tag that episodes name in [`EpisodeSpec::reference`].
+    pub tag: u64,
+    /// Sample period (s), equal to the control period.
+    pub dt: f64,
+    /// Number of steps; there are `steps + 1` samples.
+    pub steps: u32,
+    /// Number of joints.
+    pub dof: u32,
+}
+
+/// Controller -> coordinator: the outcome of one episode.
+#[derive(Clone, Copy, Debug, ZeroCopySend)]
+#[repr(C)]
+#[type_name("cosim.v1.EpisodeResult")]
+pub struct EpisodeResult {
+    /// Episode this result belongs to.
+    pub episode: u64,
+    /// Number of lanes.
+    pub lanes: u32,
+    /// Objectives per lane.
+    pub n_objectives: u32,
+    /// [`WorkerStatus`] as `u32`: `Ok`, or why the whole episode failed.
+    pub status: u32,
+    /// For a failed episode: the control step at which it failed.
+    pub fail_step: u32,
+    /// For a failed episode: a status-specific detail (see [`WorkerStatus`]).
+    pub detail: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
+    /// [`LaneStatus`] of each lane as `u32`.
+    pub lane_status: [u32; MAX_LANES],
+    /// Objectives, lane-major (`lane * n_objectives + i`).
+    pub objectives: [f64; MAX_LANES * MAX_OBJECTIVES],
+}
+
+/// How one lane ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum LaneStatus {
+    /// Ran to the end.
+    Ok = 0,
+    /// The plant state turned non-finite; objectives hold the penalty.
+    Diverged = 1,
+}
+
+impl LaneStatus {
+    /// Decodes a wire value.
+    pub fn from_wire(v: u32) -> Option<Self> {
+        match v {
+            0 => Some(Self::Ok),
+            1 => Some(Self::Diverged),
+            _ => None,
+        }
+    }
+}
+
+/// Status a plant puts in its [`StateBatch`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum PlantStatus {
+    /// Normal state.
+    Ok = 0,
+    /// The episode asks for a different number of joints than the plant has.
+    DofMismatch = 1,
+    /// The episode asks for more lanes than the plant can hold, or zero.
+    BadLanes = 2,
+    /// A torque sample had the wrong episode, step, lanes or dof.
+    BadTorque = 3,
+    /// The plant failed internally.
+    Internal = 4,
+}
+
+impl PlantStatus {
+    /// Decodes a wire value.
+    pub fn from_wire(v: u32) -> Option<Self> {
+        match v {
+            0 => Some(Self::Ok),
+            1 => Some(Self::DofMismatch),
+            2 => Some(Self::BadLanes),
+            3 => Some(Self::BadTorque),
+            4 => Some(Self::Internal),
+            _ => None,
+        }
+    }
+}
+
+/// Status of a whole episode in an [`EpisodeResult`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum WorkerStatus {
+    /// Every lane ran (some may have diverged).
+    Ok = 0,
+    /// The plant sent no state in time but is alive.
+    PlantTimeout = 1,
+    /// The plant process is gone.
+    PlantDead = 2,
+    /// The plant sent a malformed state (episode, step, lanes or dof wrong).
+    BadState = 3,
+    /// The plant reported a [`PlantStatus`] other than `Ok`; [`EpisodeResult::detail`]
+    /// holds it.
+    PlantRefused = 4,
+    /// The parameters were malformed or did not decode into a controller.
+    BadParams = 5,
+    /// The controller has no reference trajectory with the episode's tag.
+    NoReference = 6,
+    /// The plant's number of joints differs from the episode's; [`EpisodeResult::detail`]
+    /// holds the plant's.
+    DofMismatch = 7,
+}
+
+impl WorkerStatus {
+    /// Decodes a wire value.
+    pub fn from_wire(v: u32) -> Option<Self> {
+        match v {
+            0 => Some(Self::Ok),
+            1 => Some(Self::PlantTimeout),
+            2 => Some(Self::PlantDead),
+            3 => Some(Self::BadState),
+            4 => Some(Self::PlantRefused),
+            5 => Some(Self::BadParams),
+            6 => Some(Self::NoReference),
+            7 => Some(Self::DofMismatch),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layouts_have_no_implicit_padding() {
+        assert_eq!(std::mem::size_of::<Hello>(), 24 + NAME_LEN);
+        assert_eq!(std::mem::size_of::<EpisodeSpec>(), 8 * 3 + 4 * 4 + 8 * MAX_DOF + 2 * 8 * MAX_LANE_DOF);
+        assert_eq!(std::mem::size_of::<StateBatch>(), 8 * 3 + 4 * 4 + 2 * 8 * MAX_LANE_DOF);
+        assert_eq!(std::mem::size_of::<TorqueBatch>(), 8 * 2 + 4 * 2 + 8 * MAX_LANE_DOF);
+        assert_eq!(std::mem::size_of::<EpisodeResult>(), 8 + 4 * 6 + 4 * MAX_LANES + 8 * MAX_LANES * MAX_OBJECTIVES);
+    }
+
+    #[test]
+    fn type_names_carry_the_protocol_version() {
+        let name = unsafe { <StateBatch as ZeroCopySend>::type_name() };
+        assert!(name.contains(&format!("v{PROTOCOL_VERSION}")), "{name}");
+    }
+
+    #[test]
+    fn hello_name_round_trips_and_truncates() {
+        assert_eq!(Hello::new(Role::Plant, 0, 1, "arm").name(), "arm");
+        let long = "x".repeat(100);
+        assert_eq!(Hello::new(Role::Plant, 0, 1, &long).name().len(), NAME_LEN);
+    }
+}
+
+/// Plain old data: `#[repr(C)]`, integers and floats only, so every bit pattern (and in
+/// particular all-zero bytes) is a valid value.
+///
+/// # Safety
+/// Implement only for types that satisfy the above.
+pub unsafe trait Pod: Copy + 'static {}
+// SAFETY: all listed types hold only u32/u64/f64/u8 fields and arrays of them.
+unsafe impl Pod for Hello {}
+unsafe impl Pod for EpisodeSpec {}
+unsafe impl Pod for StateBatch {}
+unsafe impl Pod for TorqueBatch {}
+unsafe impl Pod for ParamsHeader {}
+unsafe impl Pod for ReferenceHeader {}
+unsafe impl Pod for EpisodeResult {}

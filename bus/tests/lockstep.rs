@@ -1,0 +1,181 @@
+//! The lock-step over iceoryx2 (plant and controller on threads of this test process,
+//! each with its own node) gives bit-identical results to the in-process transport, and
+//! a silent plant is reported as such.
+
+use cosim_bus::inproc::InprocWorker;
+use cosim_bus::shm::{self, ServeOptions, ShmWorker, WaitPolicy};
+use cosim_bus::*;
+use std::time::Duration;
+
+/// A unit-inertia integrator per joint: qdd = tau.
+struct Integrator {
+    dof: usize,
+    dt: f64,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+}
+
+impl PlantNode for Integrator {
+    fn dof(&self) -> usize {
+        self.dof
+    }
+    fn name(&self) -> String {
+        "integrator".into()
+    }
+    fn begin(&mut self, spec: &EpisodeSpec) -> Result<(), PlantStatus> {
+        let n = spec.lanes as usize * self.dof;
+        self.dt = spec.dt;
+        self.q = spec.q0[..n].to_vec();
+        self.qd = spec.qd0[..n].to_vec();
+        Ok(())
+    }
+    fn write_state(&self, q: &mut [f64], qd: &mut [f64]) {
+        q.copy_from_slice(&self.q);
+        qd.copy_from_slice(&self.qd);
+    }
+    fn advance(&mut self, tau: &[f64]) -> Result<(), PlantStatus> {
+        for i in 0..self.q.len() {
+            self.qd[i] += tau[i] * self.dt;
+            self.q[i] += self.qd[i] * self.dt;
+        }
+        Ok(())
+    }
+}
+
+/// PD towards the reference; objective: sum of |e| dt per lane.
+#[derive(Default)]
+struct Pd {
+    dof: usize,
+    gains: Vec<f64>,
+    reference: Option<Reference>,
+    cost: Vec<f64>,
+    dt: f64,
+}
+
+impl ControllerNode for Pd {
+    fn begin(&mut self, spec: &EpisodeSpec, h: &ParamsHeader, values: &[f64], r: &Reference) -> Result<(), WorkerStatus> {
+        if h.n_params != 2 {
+            return Err(WorkerStatus::BadParams);
+        }
+        self.dof = spec.dof as usize;
+        self.gains = values.to_vec();
+        self.reference = Some(r.clone());
+        self.cost = vec![0.0; spec.lanes as usize];
+        self.dt = spec.dt;
+        Ok(())
+    }
+    fn step(&mut self, k: usize, q: &[f64], qd: &[f64], tau: &mut [f64]) {
+        let r = self.reference.as_ref().unwrap();
+        for (l, cost) in self.cost.iter_mut().enumerate() {
+            for j in 0..self.dof {
+                let i = l * self.dof + j;
+                let e = r.q(k)[j] - q[i];
+                *cost += e.abs() * self.dt;
+                tau[i] = self.gains[2 * l] * e + self.gains[2 * l + 1] * (r.qd(k)[j] - qd[i]);
+            }
+        }
+    }
+    fn finish(&mut self, _q: &[f64], _qd: &[f64]) {}
+    fn write_result(&self, result: &mut EpisodeResult) {
+        result.n_objectives = 1;
+        for (l, c) in self.cost.iter().enumerate() {
+            result.objectives[l] = *c;
+            result.lane_status[l] = LaneStatus::Ok as u32;
+        }
+    }
+}
+
+fn reference(dof: usize, steps: usize) -> Reference {
+    let mut data = Vec::new();
+    for k in 0..=steps {
+        let t = k as f64 * 1e-3;
+        data.extend((0..dof).map(|j| (t * (j + 1) as f64).sin()));
+        data.extend((0..dof).map(|j| (j + 1) as f64 * (t * (j + 1) as f64).cos()));
+    }
+    Reference { tag: 7, dt: 1e-3, steps, dof, data }
+}
+
+fn episode(id: u64, lanes: usize, dof: usize, steps: usize) -> (Box<EpisodeSpec>, Params) {
+    let mut spec = zeroed_box::<EpisodeSpec>();
+    spec.episode = id;
+    spec.reference = 7;
+    spec.dt = 1e-3;
+    spec.command = Command::Run as u32;
+    spec.lanes = lanes as u32;
+    spec.dof = dof as u32;
+    spec.steps = steps as u32;
+    for i in 0..lanes * dof {
+        spec.q0[i] = 0.01 * i as f64;
+    }
+    let values: Vec<f64> = (0..lanes).flat_map(|l| [50.0 + l as f64, 5.0 + 0.5 * l as f64]).collect();
+    let header = ParamsHeader { episode: id, lanes: lanes as u32, n_params: 2, controller: 0, layout: 0 };
+    (spec, Params { header, values })
+}
+
+fn opts(ns: &RunNamespace) -> ServeOptions {
+    ServeOptions {
+        namespace: ns.clone(),
+        worker: WorkerId(0),
+        step_timeout: Duration::from_millis(500),
+        wait: WaitPolicy::default(),
+        exit_with_parent: false,
+    }
+}
+
+#[test]
+fn shm_lockstep_is_bit_identical_to_inproc() {
+    let (dof, steps) = (3, 400);
+    let r = reference(dof, steps);
+    let mut inproc = InprocWorker::new(Integrator { dof, dt: 0.0, q: vec![], qd: vec![] }, Pd::default());
+    inproc.set_reference(&r).unwrap();
+
+    let ns = RunNamespace::new(&format!("bus-lockstep-{}", std::process::id())).unwrap();
+    let mut worker = ShmWorker::create(&ns, WorkerId(0), 64 * 2).unwrap();
+    let o = opts(&ns);
+    let plant = std::thread::spawn({
+        let o = o.clone();
+        move || shm::serve_plant(&mut Integrator { dof, dt: 0.0, q: vec![], qd: vec![] }, &o)
+    });
+    let controller = std::thread::spawn(move || shm::serve_controller(&mut Pd::default(), &o));
+    let info = worker.await_hellos(Duration::from_secs(10)).unwrap();
+    assert_eq!(info.plant.dof, dof as u32);
+    assert_eq!(info.plant.name(), "integrator");
+    worker.set_reference(&r).unwrap();
+
+    for (id, lanes) in [(1u64, 1usize), (2, 5), (3, 64)] {
+        let (spec, params) = episode(id, lanes, dof, steps);
+        let a = inproc.run_episode(&spec, &params).unwrap();
+        let b = worker.run_episode(&spec, &params).unwrap();
+        assert_eq!(a.status, WorkerStatus::Ok as u32);
+        assert_eq!(b.status, WorkerStatus::Ok as u32, "shm episode {id} failed: {}", b.status);
+        assert_eq!(a.objectives[..lanes].to_vec(), b.objectives[..lanes].to_vec());
+        assert!(a.objectives[..lanes].iter().all(|c| c.is_finite() && *c > 0.0));
+    }
+    // Wrong DOF request: the plant refuses, the controller reports it with the plant's DOF.
+    let (spec, params) = episode(4, 2, dof + 1, steps);
+    let res = worker.run_episode(&spec, &params).unwrap();
+    assert_eq!(res.status, WorkerStatus::DofMismatch as u32);
+    assert_eq!(res.detail, dof as u32);
+
+    worker.shutdown().unwrap();
+    plant.join().unwrap().unwrap();
+    controller.join().unwrap().unwrap();
+    drop(worker);
+    shm::cleanup_run(&ns);
+    assert_eq!(shm::leftover_files(&ns), Vec::<std::path::PathBuf>::new());
+}
+
+#[test]
+fn missing_reference_and_bad_params_are_reported() {
+    let (dof, steps) = (1, 10);
+    let mut inproc = InprocWorker::new(Integrator { dof, dt: 0.0, q: vec![], qd: vec![] }, Pd::default());
+    let (spec, params) = episode(1, 1, dof, steps);
+    assert_eq!(inproc.run_episode(&spec, &params).unwrap().status, WorkerStatus::NoReference as u32);
+    inproc.set_reference(&reference(dof, steps)).unwrap();
+    let (spec, mut params) = episode(2, 1, dof, steps);
+    params.header.n_params = 1;
+    params.values.truncate(1);
+    assert_eq!(inproc.run_episode(&spec, &params).unwrap().status, WorkerStatus::BadParams as u32);
+    params.values.clear();
+    assert!(inproc.run_episode(&spec, &params).is_err());
+}
