@@ -1,2 +1,20 @@
 //! cosim-controller: PID and fuzzy-PID controllers and their objectives.
+//!
+//! A brief overview:
+//! - [`pid`]: the PID law of Eq. 13 with anti-windup and saturation.
+//! - [`objectives`]: ITAE, effort and the two norms, accumulated per lane.
+//! - [`TrackingController`]: the controller half of a worker (a law per joint per lane).
+//! - [`serve`]: runs it as a worker's controller process.
+pub mod cli;
+mod controller_node;
+pub mod kind;
+pub mod objectives;
+mod serve;
+
+pub use controller_node::TrackingController;
+pub use kind::ControllerKind;
+pub use serve::serve;
 pub mod pid;
+pub mod fuzzy;
+pub mod fuzzy_pid;
+pub mod params;

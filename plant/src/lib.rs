@@ -1,2 +1,21 @@
 //! cosim-plant: robot models, kinematics, dynamics and rapier3d plants.
+//!
+//! A brief overview:
+//! - [`model::ArmModel`]: a serial arm (modified D-H rows, limits, inertias).
+//! - [`Plant`]: what a lane-batched physics model must do; [`RapierArm`] is the rapier3d
+//!   implementation for any [`model::ArmModel`].
+//! - [`serve`]: runs any [`Plant`] as a worker's plant process.
+pub mod cli;
+pub mod kinematics;
+pub mod dynamics;
+pub mod model_file;
+pub mod urdf;
+pub mod trajectory;
 pub mod model;
+mod plant;
+mod rapier_arm;
+mod serve;
+
+pub use plant::{Plant, PlantAdapter};
+pub use rapier_arm::{RapierArm, RapierOptions};
+pub use serve::serve;

@@ -70,4 +70,28 @@ impl ServeOptions {
             exit_with_parent: true,
         })
     }
+
+    /// Options from explicit flags where given, else from the environment. With both
+    /// `run` and `worker` given the process is taken to be started by hand: it does not
+    /// exit with its parent.
+    pub fn from_env_or(run: Option<&str>, worker: Option<u32>) -> Result<Self, crate::ExchangeError> {
+        let invalid = |e: crate::RunIdError| crate::ExchangeError::Invalid(e.to_string());
+        if let (Some(run), Some(worker)) = (run, worker) {
+            return Ok(Self {
+                namespace: crate::RunNamespace::new(run).map_err(invalid)?,
+                worker: crate::WorkerId(worker),
+                step_timeout: Duration::from_secs(5),
+                wait: WaitPolicy::default(),
+                exit_with_parent: false,
+            });
+        }
+        let mut opts = Self::from_env()?;
+        if let Some(run) = run {
+            opts.namespace = crate::RunNamespace::new(run).map_err(invalid)?;
+        }
+        if let Some(worker) = worker {
+            opts.worker = crate::WorkerId(worker);
+        }
+        Ok(opts)
+    }
 }

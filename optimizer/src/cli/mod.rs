@@ -6,6 +6,17 @@
 use clap::{Parser, Subcommand};
 
 // -- subcommand modules (one line each; keep this list sorted) --
+pub mod bench_fuzzy;
+pub mod bench_ik;
+pub mod bench_swarm;
+pub mod config;
+pub mod eval;
+pub mod fuzzy;
+pub mod kinematics;
+pub mod optimize;
+pub mod run;
+pub mod study_args;
+pub mod worker;
 
 /// cosim: tune fuzzy-PID controllers of robot arms with particle swarms, every fitness
 /// evaluation a closed-loop physics simulation over shared memory.
@@ -21,11 +32,47 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     // -- subcommand variants (one each; keep this list sorted) --
+    /// Print the effective config (defaults, a --config file and flags) as TOML.
+    Config(config::ConfigArgs),
+    /// A worker's controller process (started by `cosim run`).
+    Controller(cosim_controller::cli::ControllerArgs),
+    /// Evaluate given controller parameters once and print the objectives.
+    Eval(eval::EvalArgs),
+    /// A worker's plant process (started by `cosim run`).
+    Plant(cosim_plant::cli::PlantArgs),
+    /// Run a study: tune the controller with the swarm, every evaluation a closed loop.
+    Run(run::RunArgs),
+    /// Fuzzy inference benchmark: ns per inference and per 6-DOF fuzzy-PID step
+    /// (temporary name; to be folded under `bench fuzzy`).
+    #[command(name = "bench-fuzzy")]
+    BenchFuzzy(bench_fuzzy::BenchFuzzyArgs),
+    /// IK benchmark: random reachable poses solved from the mid-range pose.
+    #[command(name = "bench-ik")]
+    BenchIk(bench_ik::BenchIkArgs),
+    /// Swarm benchmark: PSO, DZIA-PSO, DP-DZIA-PSO on ZDT1-3 and four single-objective
+    /// problems, medians over seeds (temporary name; to be folded under `bench swarm`).
+    #[command(name = "bench-swarm")]
+    BenchSwarm(bench_swarm::BenchSwarmArgs),
+    /// Fuzzy inference: evaluate a FIS, draw its control surfaces, export an optimised one.
+    #[command(subcommand)]
+    Fuzzy(fuzzy::FuzzyCommand),
+    /// Run one swarm on one test problem; write its front and history.
+    Optimize(optimize::OptimizeArgs),
 }
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         // -- subcommand dispatch (one arm each; keep this list sorted) --
+        Command::Config(args) => config::run(args),
+        Command::Controller(args) => worker::run_controller(args),
+        Command::Eval(args) => eval::run(args),
+        Command::Plant(args) => worker::run_plant(args),
+        Command::Run(args) => run::run(args),
+        Command::BenchFuzzy(args) => bench_fuzzy::run(args),
+        Command::BenchIk(args) => bench_ik::run(args),
+        Command::BenchSwarm(args) => bench_swarm::run(args),
+        Command::Fuzzy(cmd) => fuzzy::run(cmd),
+        Command::Optimize(args) => optimize::run(args),
     }
 }

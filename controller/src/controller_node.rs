@@ -1,0 +1,123 @@
+//! The controller half of a worker: one control law per joint per lane, tracking the
+//! reference, accumulating the objectives.
+
+use crate::kind::ControllerKind;
+use crate::objectives::{Accumulator, N_OBJECTIVES};
+use crate::pid::{pid_step, PidGains, PidState};
+use cosim_bus::{ControllerNode, EpisodeResult, EpisodeSpec, LaneStatus, ParamsHeader, Reference, WorkerStatus};
+
+/// Tracks the reference with a PID (or fuzzy PID) per joint per lane; see the crate docs.
+#[derive(Debug, Default)]
+pub struct TrackingController {
+    dof: usize,
+    lanes: usize,
+    dt: f64,
+    torque_limit: Vec<f64>,
+    gains: Vec<PidGains>,
+    states: Vec<PidState>,
+    acc: Vec<Accumulator>,
+    reference: Option<Reference>,
+}
+
+impl TrackingController {
+    /// A controller waiting for its first episode.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn decode_pid(&mut self, values: &[f64], n_params: usize) -> Result<(), WorkerStatus> {
+        if n_params != 3 * self.dof {
+            return Err(WorkerStatus::BadParams);
+        }
+        self.gains.clear();
+        for v in values.chunks_exact(3) {
+            let g = PidGains { kp: v[0], ki: v[1], kd: v[2] };
+            if !(g.kp.is_finite() && g.ki.is_finite() && g.kd.is_finite()) || g.kp < 0.0 || g.ki < 0.0 || g.kd < 0.0 {
+                return Err(WorkerStatus::BadParams);
+            }
+            self.gains.push(g);
+        }
+        Ok(())
+    }
+}
+
+impl ControllerNode for TrackingController {
+    fn begin(
+        &mut self,
+        spec: &EpisodeSpec,
+        params: &ParamsHeader,
+        values: &[f64],
+        reference: &Reference,
+    ) -> Result<(), WorkerStatus> {
+        self.dof = spec.dof as usize;
+        self.lanes = spec.lanes as usize;
+        self.dt = spec.dt;
+        if reference.dof != self.dof || reference.steps < spec.steps as usize || reference.dt != spec.dt {
+            return Err(WorkerStatus::NoReference);
+        }
+        if self.reference.as_ref().map(|r| r.tag) != Some(reference.tag) {
+            self.reference = Some(reference.clone());
+        }
+        self.torque_limit = spec.torque_limit[..self.dof].to_vec();
+        if self.torque_limit.iter().any(|u| !(*u > 0.0)) {
+            return Err(WorkerStatus::BadParams);
+        }
+        match ControllerKind::from_wire(params.controller) {
+            Some(ControllerKind::Pid) => self.decode_pid(values, params.n_params as usize)?,
+            Some(ControllerKind::FuzzyPid) | None => return Err(WorkerStatus::BadParams),
+        }
+        let n = self.lanes * self.dof;
+        self.states.clear();
+        self.states.resize(n, PidState::default());
+        self.acc.clear();
+        self.acc.resize(self.lanes, Accumulator::default());
+        Ok(())
+    }
+
+    fn step(&mut self, k: usize, q: &[f64], qd: &[f64], tau: &mut [f64]) {
+        let Some(r) = self.reference.as_ref() else {
+            tau.fill(0.0);
+            return;
+        };
+        let (q_ref, qd_ref) = (r.q(k), r.qd(k));
+        let t = k as f64 * self.dt;
+        let dof = self.dof;
+        for l in 0..self.lanes {
+            let acc = &mut self.acc[l];
+            let lane = l * dof..(l + 1) * dof;
+            if !acc.diverged && !(q[lane.clone()].iter().chain(&qd[lane.clone()]).all(|v| v.is_finite())) {
+                acc.diverged = true;
+            }
+            if acc.diverged {
+                tau[lane].fill(0.0);
+                continue;
+            }
+            for j in 0..dof {
+                let i = l * dof + j;
+                let e = q_ref[j] - q[i];
+                let ec = qd_ref[j] - qd[i];
+                let u = pid_step(&self.gains[i], &mut self.states[i], e, ec, self.dt, self.torque_limit[j]);
+                tau[i] = u;
+                acc.add(t, self.dt, e, u);
+            }
+        }
+    }
+
+    fn finish(&mut self, q: &[f64], qd: &[f64]) {
+        let dof = self.dof;
+        for (l, acc) in self.acc.iter_mut().enumerate() {
+            let lane = l * dof..(l + 1) * dof;
+            if !(q[lane.clone()].iter().chain(&qd[lane]).all(|v| v.is_finite())) {
+                acc.diverged = true;
+            }
+        }
+    }
+
+    fn write_result(&self, result: &mut EpisodeResult) {
+        result.n_objectives = N_OBJECTIVES as u32;
+        for (l, acc) in self.acc.iter().enumerate() {
+            result.lane_status[l] = if acc.diverged { LaneStatus::Diverged } else { LaneStatus::Ok } as u32;
+            result.objectives[l * N_OBJECTIVES..(l + 1) * N_OBJECTIVES].copy_from_slice(&acc.values());
+        }
+    }
+}

@@ -1,0 +1,107 @@
+//! `cosim bench-fuzzy`: the cost of one fuzzy inference and of one 6-DOF fuzzy-PID step.
+
+use anyhow::Result;
+use clap::Args;
+use cosim_controller::fuzzy::default_fis;
+use cosim_controller::params::FuzzyPidDesign;
+use cosim_controller::pid::PidGains;
+use std::hint::black_box;
+use std::time::Instant;
+
+/// Arguments of `cosim bench-fuzzy`.
+#[derive(Debug, Args)]
+pub struct BenchFuzzyArgs {
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Timed rounds; the median is reported.
+    #[arg(long, default_value_t = 7)]
+    pub rounds: usize,
+    /// Seconds per round (approximately).
+    #[arg(long, default_value_t = 0.2)]
+    pub seconds: f64,
+}
+
+/// A small deterministic generator (xorshift) for the benchmark inputs.
+fn inputs(n: usize) -> Vec<(f64, f64)> {
+    let mut s: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut next = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    // Mostly inside the universe [-3, 3], some beyond it.
+    (0..n).map(|_| (8.0 * next() - 4.0, 8.0 * next() - 4.0)).collect()
+}
+
+/// Median nanoseconds per call of `f` (called with an index into the inputs).
+fn time_ns(rounds: usize, seconds: f64, mut f: impl FnMut(usize)) -> f64 {
+    // Calibrate the batch so a round lasts about `seconds`.
+    let mut batch = 1024usize;
+    loop {
+        let t = Instant::now();
+        for i in 0..batch {
+            f(i);
+        }
+        if t.elapsed().as_secs_f64() > 0.02 || batch > 1 << 28 {
+            let per = t.elapsed().as_secs_f64() / batch as f64;
+            batch = ((seconds / per) as usize).max(1024);
+            break;
+        }
+        batch *= 4;
+    }
+    let mut samples: Vec<f64> = (0..rounds.max(1))
+        .map(|_| {
+            let t = Instant::now();
+            for i in 0..batch {
+                f(i);
+            }
+            t.elapsed().as_secs_f64() * 1e9 / batch as f64
+        })
+        .collect();
+    samples.sort_by(f64::total_cmp);
+    samples[samples.len() / 2]
+}
+
+/// Runs the benchmark.
+pub fn run(args: BenchFuzzyArgs) -> Result<()> {
+    const N: usize = 4096;
+    let xs = inputs(N);
+    let engine = default_fis().compile();
+    let ns_inf = time_ns(args.rounds, args.seconds, |i| {
+        let (e, ec) = xs[i % N];
+        black_box(engine.infer_array::<2, 3>([black_box(e), black_box(ec)]));
+    });
+    let design = FuzzyPidDesign::with_base_gains(vec![PidGains { kp: 100.0, ki: 10.0, kd: 10.0 }; 6]);
+    let pid = design.build()?;
+    let mut state = pid.new_state();
+    let u_max = [100.0; 6];
+    let mut torque = [0.0; 6];
+    let (mut e, mut ec) = ([0.0; 6], [0.0; 6]);
+    let ns_step = time_ns(args.rounds, args.seconds, |i| {
+        for j in 0..6 {
+            let (a, b) = xs[(i * 6 + j) % N];
+            e[j] = 0.3 * a;
+            ec[j] = b;
+        }
+        pid.step_all(black_box(&e), black_box(&ec), 1e-3, &u_max, &mut state, &mut torque);
+        black_box(&torque);
+    });
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "ns_per_inference": ns_inf,
+                "ns_per_controller_step": ns_step,
+                "dof": 6,
+                "fis": "default (paper §2.3.2, Table 2)",
+                "rounds": args.rounds,
+            })
+        );
+    } else {
+        println!("fuzzy inference (e, ec -> dKp, dKi, dKd), default FIS: {ns_inf:.1} ns");
+        println!("6-DOF fuzzy-PID controller step:                      {ns_step:.1} ns");
+    }
+    Ok(())
+}

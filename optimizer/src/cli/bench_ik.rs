@@ -1,0 +1,154 @@
+//! `cosim bench-ik`: the IK benchmark. FK of seeded random joint vectors within the limits
+//! gives reachable poses; each is solved from the mid-range pose; success rate and solve
+//! times are reported.
+
+use anyhow::Context;
+use cosim_plant::kinematics::{Chain, IkMode, IkOptions, IkSolver};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Arguments of `cosim bench-ik`.
+#[derive(Debug, clap::Args)]
+pub struct BenchIkArgs {
+    /// Robot model file (TOML, or URDF if it ends in .urdf); default: the built-in paper-6dof.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Number of random poses.
+    #[arg(long, default_value_t = 10_000)]
+    pub poses: usize,
+    /// Seed of the pose generator (and of the solver's restarts).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Position tolerance (m).
+    #[arg(long, default_value_t = 1e-6)]
+    pub pos_tol: f64,
+    /// Rotation tolerance (rad).
+    #[arg(long, default_value_t = 1e-6)]
+    pub rot_tol: f64,
+    /// Time budget per solve (ms).
+    #[arg(long, default_value_t = 5.0)]
+    pub timeout_ms: f64,
+    /// How the two searches share the budget.
+    #[arg(long, value_enum, default_value_t = ModeArg::Interleaved)]
+    pub mode: ModeArg,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `--mode` values.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum ModeArg {
+    /// Both searches in turn in one thread.
+    Interleaved,
+    /// Both searches on two threads, first success wins.
+    Concurrent,
+    /// Newton-Raphson only.
+    Newton,
+    /// Bounded Levenberg-Marquardt only.
+    Optimizer,
+}
+
+impl From<ModeArg> for IkMode {
+    fn from(m: ModeArg) -> Self {
+        match m {
+            ModeArg::Interleaved => IkMode::Interleaved,
+            ModeArg::Concurrent => IkMode::Concurrent,
+            ModeArg::Newton => IkMode::Newton,
+            ModeArg::Optimizer => IkMode::Optimizer,
+        }
+    }
+}
+
+/// Runs the benchmark.
+pub fn run(args: BenchIkArgs) -> anyhow::Result<()> {
+    if args.poses == 0 {
+        anyhow::bail!("--poses must be at least 1");
+    }
+    if !(args.timeout_ms > 0.0 && args.timeout_ms.is_finite()) || !(args.pos_tol > 0.0) || !(args.rot_tol > 0.0) {
+        anyhow::bail!("--timeout-ms, --pos-tol and --rot-tol must be positive numbers");
+    }
+    let model = super::kinematics::load_model(args.model.as_deref())?;
+    let chain = Chain::new(&model).with_context(|| format!("model {}", model.name))?;
+    let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
+    let targets: Vec<_> = (0..args.poses)
+        .map(|_| {
+            let q: Vec<f64> = chain.lower().iter().zip(chain.upper()).map(|(l, u)| rng.random_range(*l..=*u)).collect();
+            chain.fk(&q)
+        })
+        .collect();
+    let options = IkOptions {
+        pos_tol: args.pos_tol,
+        rot_tol: args.rot_tol,
+        timeout: Duration::from_secs_f64(args.timeout_ms * 1e-3),
+        seed: args.seed,
+        mode: args.mode.into(),
+        ..IkOptions::default()
+    };
+    let ik = IkSolver::new(chain.clone(), options);
+    let seed = chain.mid_range();
+    // Warm up caches and the clock.
+    for t in targets.iter().take(100) {
+        let _ = ik.solve(t, &seed);
+    }
+    let mut times = Vec::with_capacity(targets.len());
+    let mut ok = 0usize;
+    let mut iterations = 0usize;
+    let mut restarts = 0u64;
+    let mut by_newton = 0usize;
+    let wall = Instant::now();
+    for t in &targets {
+        let start = Instant::now();
+        let r = ik.solve(t, &seed);
+        times.push(start.elapsed().as_secs_f64() * 1e3);
+        match r {
+            Ok(s) => {
+                ok += 1;
+                iterations += s.iterations;
+                restarts += u64::from(s.restarts);
+                by_newton += usize::from(s.found_by == cosim_plant::kinematics::IkSearch::Newton);
+            }
+            Err(cosim_plant::kinematics::IkError::Timeout { iterations: it, .. }) => iterations += it,
+            Err(_) => {}
+        }
+    }
+    let wall_s = wall.elapsed().as_secs_f64();
+    times.sort_by(f64::total_cmp);
+    let n = times.len();
+    let mean = times.iter().sum::<f64>() / n as f64;
+    let median = if n % 2 == 1 { times[n / 2] } else { 0.5 * (times[n / 2 - 1] + times[n / 2]) };
+    let p99 = times[((n as f64 * 0.99) as usize).min(n - 1)];
+    let max = times[n - 1];
+    let success_rate = ok as f64 / n as f64;
+    let report = serde_json::json!({
+        "model": model.name,
+        "poses": n,
+        "mode": format!("{:?}", args.mode).to_lowercase(),
+        "pos_tol_m": args.pos_tol,
+        "rot_tol_rad": args.rot_tol,
+        "timeout_ms": args.timeout_ms,
+        "success_rate": success_rate,
+        "failures": n - ok,
+        "mean_ms": mean,
+        "median_ms": median,
+        "p99_ms": p99,
+        "max_ms": max,
+        "mean_iterations": iterations as f64 / n as f64,
+        "mean_restarts": restarts as f64 / ok.max(1) as f64,
+        "found_by_newton": by_newton as f64 / ok.max(1) as f64,
+        "wall_s": wall_s,
+    });
+    if args.json {
+        println!("{report}");
+    } else {
+        println!("IK benchmark: {} ({} poses, seed {}, mode {:?}, tolerance {:e} m / {:e} rad, budget {} ms)",
+            model.name, n, args.seed, args.mode, args.pos_tol, args.rot_tol, args.timeout_ms);
+        println!("  success   {:.3} % ({} failures)", 100.0 * success_rate, n - ok);
+        println!("  time      mean {:.4} ms, median {:.4} ms, p99 {:.4} ms, max {:.4} ms", mean, median, p99, max);
+        println!("  steps     mean {:.1} per solve, {:.2} restarts per success, {:.1} % found by Newton",
+            iterations as f64 / n as f64, restarts as f64 / ok.max(1) as f64, 100.0 * by_newton as f64 / ok.max(1) as f64);
+    }
+    Ok(())
+}

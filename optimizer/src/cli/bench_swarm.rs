@@ -1,0 +1,293 @@
+//! `cosim bench swarm`: the three swarms side by side on the standard test problems,
+//! medians over seeds.
+//!
+//! ZDT1-3 (30 variables, 25 000 evaluations): normalised hypervolume (reference
+//! (1.1, 1.1)) and IGD; targets are the hypervolume of a good NSGA-II at that budget
+//! (0.870 / 0.536 / 0.725). Sphere, Rastrigin, Rosenbrock, Ackley (30-D, 100 000
+//! evaluations): best value; Rastrigin's target is a DP-DZIA-PSO median below 15. Runs
+//! use `SwarmConfig::default()` (Table 5) with the budget as the only limit. Seeds run in
+//! parallel on std threads; the results do not depend on the thread count.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use anyhow::Context;
+use serde::Serialize;
+
+use super::optimize::run_problem;
+use crate::problems::NAMES;
+use crate::swarm::{Algorithm, SwarmConfig};
+
+/// Arguments of `cosim bench swarm`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchSwarmArgs {
+    /// Seeds per (problem, algorithm): 0..N.
+    #[arg(long, default_value_t = 5)]
+    pub seeds: u64,
+    /// Problems to run, comma-separated (default: all seven).
+    #[arg(long, value_delimiter = ',')]
+    pub problems: Option<Vec<String>>,
+    /// Algorithms to run, comma-separated (default: all three).
+    #[arg(long, value_delimiter = ',')]
+    pub algorithms: Option<Vec<Algorithm>>,
+    /// Override the evaluation budget of every problem.
+    #[arg(long)]
+    pub evals: Option<usize>,
+    /// Override the initial population (default 200).
+    #[arg(long)]
+    pub population: Option<usize>,
+    /// Worker threads.
+    #[arg(long, default_value_t = 2)]
+    pub threads: usize,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Budget and target of one benchmark problem.
+fn spec(name: &str) -> (usize, Option<f64>) {
+    match name {
+        "zdt1" => (25_000, Some(0.870)),
+        "zdt2" => (25_000, Some(0.536)),
+        "zdt3" => (25_000, Some(0.725)),
+        "rastrigin" => (100_000, Some(15.0)),
+        _ => (100_000, None),
+    }
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// One cell of the table.
+#[derive(Clone, Debug, Serialize)]
+pub struct Cell {
+    /// Algorithm.
+    pub algorithm: String,
+    /// Median of the main metric (hypervolume, or best value).
+    pub median: f64,
+    /// Median IGD (two objectives).
+    pub igd: Option<f64>,
+    /// Per-seed values of the main metric, by seed.
+    pub values: Vec<f64>,
+    /// Median final population.
+    pub population: f64,
+}
+
+/// One row of the table.
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    /// Problem.
+    pub problem: String,
+    /// `hypervolume` (higher is better) or `best` (lower is better).
+    pub metric: String,
+    /// Evaluations per run.
+    pub evals: usize,
+    /// Target for DP-DZIA-PSO, if any.
+    pub target: Option<f64>,
+    /// Whether DP-DZIA-PSO met the target.
+    pub target_met: Option<bool>,
+    /// Whether DP-DZIA-PSO >= DZIA-PSO > PSO (the paper's ordering) held.
+    pub ordering_holds: Option<bool>,
+    /// One cell per algorithm.
+    pub cells: Vec<Cell>,
+}
+
+/// Runs the benchmark.
+pub fn run(args: BenchSwarmArgs) -> anyhow::Result<()> {
+    let problems: Vec<String> = match &args.problems {
+        Some(p) => p.iter().map(|s| s.to_ascii_lowercase()).collect(),
+        None => NAMES.iter().map(|s| s.to_string()).collect(),
+    };
+    for p in &problems {
+        if !NAMES.contains(&p.as_str()) {
+            anyhow::bail!(
+                "unknown problem `{p}` in --problems; expected some of {}",
+                NAMES.join(",")
+            );
+        }
+    }
+    let algorithms = args
+        .algorithms
+        .clone()
+        .unwrap_or_else(|| Algorithm::ALL.to_vec());
+    if args.seeds == 0 {
+        anyhow::bail!("--seeds must be >= 1");
+    }
+    let mut jobs = Vec::new();
+    for (pi, p) in problems.iter().enumerate() {
+        for (ai, a) in algorithms.iter().enumerate() {
+            for s in 0..args.seeds {
+                jobs.push((pi, p.clone(), ai, *a, s));
+            }
+        }
+    }
+    let results: Mutex<Vec<Option<anyhow::Result<(f64, Option<f64>, usize)>>>> =
+        Mutex::new((0..jobs.len()).map(|_| None).collect());
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    std::thread::scope(|sc| {
+        for _ in 0..args.threads.max(1) {
+            sc.spawn(|| loop {
+                let j = next.fetch_add(1, Ordering::Relaxed);
+                let Some((_, p, _, a, s)) = jobs.get(j) else {
+                    break;
+                };
+                let (evals, _) = spec(p);
+                let mut cfg = SwarmConfig::for_algorithm(*a);
+                cfg.iterations = None;
+                cfg.max_evals = Some(args.evals.unwrap_or(evals));
+                if let Some(n) = args.population {
+                    cfg.population = n;
+                }
+                let r = run_problem(p, Some(30), cfg, *s).map(|run| {
+                    let v = run.hypervolume.or(run.best).unwrap_or(f64::NAN);
+                    let pop = run.outcome.history.last().map_or(0, |h| h.population);
+                    (v, run.igd, pop)
+                });
+                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                if !args.json {
+                    eprint!("\r{d}/{} runs", jobs.len());
+                }
+                if let Ok(mut g) = results.lock() {
+                    g[j] = Some(r);
+                }
+            });
+        }
+    });
+    if !args.json {
+        eprintln!();
+    }
+    let results = results
+        .into_inner()
+        .map_err(|_| anyhow::anyhow!("a benchmark thread panicked"))?;
+    let mut rows = Vec::new();
+    for (pi, p) in problems.iter().enumerate() {
+        let (evals, target) = spec(p);
+        let two = p.starts_with("zdt");
+        let mut cells = Vec::new();
+        for (ai, a) in algorithms.iter().enumerate() {
+            let mut vals = Vec::new();
+            let mut igds = Vec::new();
+            let mut pops = Vec::new();
+            for (j, job) in jobs.iter().enumerate() {
+                if job.0 == pi && job.2 == ai {
+                    let r = results[j]
+                        .as_ref()
+                        .context("a benchmark run did not finish")?;
+                    let (v, igd, pop) = r.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))?;
+                    vals.push(*v);
+                    igds.extend(igd);
+                    pops.push(*pop as f64);
+                }
+            }
+            cells.push(Cell {
+                algorithm: a.name().into(),
+                median: median(&mut vals.clone()),
+                igd: (!igds.is_empty()).then(|| median(&mut igds)),
+                values: vals,
+                population: median(&mut pops),
+            });
+        }
+        let get = |alg: Algorithm| {
+            cells
+                .iter()
+                .find(|c| c.algorithm == alg.name())
+                .map(|c| c.median)
+        };
+        let better = |a: f64, b: f64, strict: bool| {
+            if two {
+                if strict {
+                    a > b
+                } else {
+                    a >= b
+                }
+            } else if strict {
+                a < b
+            } else {
+                a <= b
+            }
+        };
+        let ordering_holds = match (
+            get(Algorithm::Pso),
+            get(Algorithm::DziaPso),
+            get(Algorithm::DpDziaPso),
+        ) {
+            (Some(p0), Some(d), Some(dp)) => Some(better(dp, d, false) && better(d, p0, true)),
+            _ => None,
+        };
+        let target_met = match (target, get(Algorithm::DpDziaPso)) {
+            (Some(t), Some(v)) => Some(if two { v >= t } else { v < t }),
+            _ => None,
+        };
+        rows.push(Row {
+            problem: p.clone(),
+            metric: if two {
+                "hypervolume".into()
+            } else {
+                "best".into()
+            },
+            evals: args.evals.unwrap_or(evals),
+            target,
+            target_met,
+            ordering_holds,
+            cells,
+        });
+    }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "seeds": args.seeds,
+                "population": args.population.unwrap_or(SwarmConfig::default().population),
+                "rows": rows,
+            }))?
+        );
+        return Ok(());
+    }
+    print_table(&rows, &algorithms, args.seeds);
+    Ok(())
+}
+
+fn print_table(rows: &[Row], algorithms: &[Algorithm], seeds: u64) {
+    println!("swarm benchmark: medians over {seeds} seeds (30 variables; Table 5 defaults)");
+    print!("{:<11} {:<12} {:>7}", "problem", "metric", "evals");
+    for a in algorithms {
+        print!(" {:>13}", a.name());
+    }
+    println!(" {:>8} {:>7} {:>9}", "target", "met", "ordering");
+    for r in rows {
+        print!("{:<11} {:<12} {:>7}", r.problem, r.metric, r.evals);
+        for c in &r.cells {
+            if r.metric == "hypervolume" {
+                print!(" {:>13.4}", c.median);
+            } else {
+                print!(" {:>13.4e}", c.median);
+            }
+        }
+        let t = r.target.map_or("-".into(), |t| format!("{t}"));
+        let yn = |b: Option<bool>| b.map_or("-", |b| if b { "yes" } else { "NO" });
+        println!(
+            " {:>8} {:>7} {:>9}",
+            t,
+            yn(r.target_met),
+            yn(r.ordering_holds)
+        );
+        if r.metric == "hypervolume" {
+            print!("{:<11} {:<12} {:>7}", "", "igd", "");
+            for c in &r.cells {
+                print!(" {:>13.5}", c.igd.unwrap_or(f64::NAN));
+            }
+            println!();
+        }
+    }
+    println!("ordering = DP-DZIA-PSO >= DZIA-PSO > PSO (the paper's claim); NO means it did not hold here.");
+}

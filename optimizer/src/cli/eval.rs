@@ -1,0 +1,72 @@
+//! `cosim eval`: evaluate given controller parameters once and print the objectives.
+
+use super::study_args::StudyArgs;
+use crate::coordinator::{ensemble_setup, interrupt, study_arm, study_bounds, ArmStudy, Ensemble};
+use anyhow::Context;
+use clap::Args;
+use std::path::PathBuf;
+
+/// `cosim eval` arguments.
+#[derive(Debug, Clone, Args)]
+pub struct EvalArgs {
+    #[command(flatten)]
+    study: StudyArgs,
+    /// Parameters, comma-separated (PID: kp,ki,kd per joint).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, conflicts_with = "params_file")]
+    params: Option<Vec<f64>>,
+    /// JSON file with `{"params": [...]}`, or a result.json (its `best` is evaluated).
+    #[arg(long, value_name = "FILE")]
+    params_file: Option<PathBuf>,
+}
+
+fn params_from_file(path: &PathBuf) -> anyhow::Result<Vec<f64>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let v: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))?;
+    let params = v.get("params").or_else(|| v.get("best").and_then(|b| b.get("params")));
+    let Some(serde_json::Value::Array(items)) = params else {
+        anyhow::bail!("{}: expected {{\"params\": [numbers]}} or a result.json with best.params", path.display());
+    };
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, x)| x.as_f64().with_context(|| format!("{}: params[{i}] is not a number", path.display())))
+        .collect()
+}
+
+/// Evaluates the parameters and prints one JSON object.
+pub fn run(args: EvalArgs) -> anyhow::Result<()> {
+    let mut config = args.study.to_config()?;
+    config.ensemble.workers = 1;
+    let params = match (&args.params, &args.params_file) {
+        (Some(p), _) => p.clone(),
+        (None, Some(path)) => params_from_file(path)?,
+        (None, None) => anyhow::bail!("give --params kp,ki,kd (per joint) or --params-file FILE"),
+    };
+    let arm = study_arm(&config)?;
+    let bounds = study_bounds(&config, arm.dof());
+    anyhow::ensure!(
+        params.len() == bounds.len(),
+        "expected {} parameters for arm `{}` ({} joints x kp,ki,kd), got {}",
+        bounds.len(),
+        arm.name,
+        arm.dof(),
+        params.len()
+    );
+    for (i, (p, b)) in params.iter().zip(&bounds).enumerate() {
+        anyhow::ensure!(p.is_finite() && *p >= 0.0, "parameter {i} is {p}: gains must be finite and >= 0");
+        if *p < b.lo || *p > b.hi {
+            eprintln!("note: parameter {i} = {p} lies outside the search bounds [{}, {}]", b.lo, b.hi);
+        }
+    }
+    interrupt::install_handler();
+    let (setup, _) = ensemble_setup(&config, &arm);
+    let mut ensemble = Ensemble::start(&setup)?;
+    let mut study = ArmStudy::new(&config, arm, &mut ensemble);
+    let results = study.evaluate_points(&[params.clone()])?;
+    drop(study);
+    ensemble.close();
+    let (objectives, status) = results.first().copied().context("no result")?;
+    let out = serde_json::json!({ "params": params, "objectives": objectives, "status": status });
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(())
+}

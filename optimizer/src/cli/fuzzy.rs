@@ -1,0 +1,340 @@
+//! `cosim fuzzy`: evaluate a FIS, draw its control surfaces, export an optimised one.
+
+use anyhow::{bail, Context, Result};
+use clap::Subcommand;
+use cosim_controller::fuzzy::{default_fis, load_fis, save_fis, Fis, SevenTermFis, TERM_NAMES};
+use cosim_controller::params::{FuzzyPidDesign, ParamsFile};
+use plotters::prelude::*;
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+
+/// The `cosim fuzzy` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum FuzzyCommand {
+    /// Evaluate a FIS on JSON lines read from stdin: `{"e": x, "ec": y}` in,
+    /// `{"e": x, "ec": y, "dkp": a, "dki": b, "dkd": c}` out (keys are the FIS's variable
+    /// names, outputs in lower case).
+    Eval {
+        /// FIS file (TOML); default: the built-in FIS of the paper (Table 2).
+        #[arg(long)]
+        fis: Option<PathBuf>,
+    },
+    /// Draw the control surfaces (one heat map PNG per output over the two inputs) and
+    /// write the grid as `surface.csv`.
+    Surface {
+        /// FIS file (TOML) with two inputs; default: the built-in FIS.
+        #[arg(long)]
+        fis: Option<PathBuf>,
+        /// Output directory (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// Grid points per input.
+        #[arg(long, default_value_t = 121)]
+        points: usize,
+    },
+    /// Turn an optimised parameter vector (`{"params": [...], "layout": {...}}`) into a
+    /// FIS file and print its placement (Table 6) and rule table (Tables 7-9 layout).
+    Export {
+        /// The parameter file (JSON).
+        #[arg(long)]
+        params: PathBuf,
+        /// Where to write the FIS (TOML); default: beside the params file, `.fis.toml`.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+/// Runs a `cosim fuzzy` subcommand.
+pub fn run(cmd: FuzzyCommand) -> Result<()> {
+    match cmd {
+        FuzzyCommand::Eval { fis } => {
+            let fis = fis_from(fis.as_deref())?;
+            let stdin = std::io::stdin();
+            let stdout = std::io::stdout();
+            eval_lines(&fis, stdin.lock(), &mut stdout.lock())
+        }
+        FuzzyCommand::Surface { fis, out, points } => {
+            let fis = fis_from(fis.as_deref())?;
+            surface(&fis, &out, points)
+        }
+        FuzzyCommand::Export { params, out } => export(&params, out.as_deref()),
+    }
+}
+
+fn fis_from(path: Option<&Path>) -> Result<Fis> {
+    match path {
+        Some(p) => Ok(load_fis(p)?),
+        None => Ok(default_fis()),
+    }
+}
+
+/// Evaluates JSON lines; blank lines are skipped.
+pub fn eval_lines(fis: &Fis, input: impl BufRead, out: &mut impl Write) -> Result<()> {
+    let engine = fis.compile();
+    let n_in = fis.inputs().len();
+    let mut x = vec![0.0; n_in];
+    let mut y = vec![0.0; fis.outputs().len()];
+    let names: Vec<&str> = fis.inputs().iter().map(|v| v.name.as_str()).collect();
+    let out_names: Vec<String> = fis.outputs().iter().map(|v| v.name.to_lowercase()).collect();
+    for (k, line) in input.lines().enumerate() {
+        let n = k + 1;
+        let line = line.with_context(|| format!("stdin line {n}: could not read"))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let obj: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&line)
+            .with_context(|| format!("stdin line {n}: expected a JSON object like {{\"e\": 0.1, \"ec\": -0.2}}"))?;
+        for (i, name) in names.iter().enumerate() {
+            x[i] = match obj.get(*name) {
+                Some(v) => v.as_f64().with_context(|| format!("stdin line {n}: `{name}` must be a number, got {v}"))?,
+                None => bail!("stdin line {n}: missing `{name}` (the FIS inputs are {names:?})"),
+            };
+        }
+        engine.infer(&x, &mut y);
+        let mut s = String::from("{");
+        for (i, name) in names.iter().enumerate() {
+            s += &format!("{}: {}, ", serde_json::Value::from(*name), serde_json::Value::from(x[i]));
+        }
+        for (o, name) in out_names.iter().enumerate() {
+            let sep = if o + 1 == out_names.len() { "}" } else { ", " };
+            s += &format!("{}: {}{sep}", serde_json::Value::from(name.as_str()), serde_json::Value::from(y[o]));
+        }
+        writeln!(out, "{s}")?;
+    }
+    Ok(())
+}
+
+/// A viridis-like colour map on `[0, 1]`.
+fn colour(t: f64) -> RGBColor {
+    const STOPS: [(u8, u8, u8); 6] =
+        [(68, 1, 84), (65, 68, 135), (42, 120, 142), (34, 168, 132), (122, 209, 81), (253, 231, 37)];
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 } * (STOPS.len() - 1) as f64;
+    let i = (t.floor() as usize).min(STOPS.len() - 2);
+    let f = t - i as f64;
+    let lerp = |a: u8, b: u8| (a as f64 + f * (b as f64 - a as f64)).round() as u8;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
+}
+
+fn surface(fis: &Fis, dir: &Path, points: usize) -> Result<()> {
+    if fis.inputs().len() != 2 {
+        bail!("a control surface needs a FIS with 2 inputs, this one has {}", fis.inputs().len());
+    }
+    if points < 2 {
+        bail!("--points must be >= 2");
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("could not create {}", dir.display()))?;
+    let engine = fis.compile();
+    let (u, v) = (&fis.inputs()[0], &fis.inputs()[1]);
+    let axis = |lo: f64, hi: f64| -> Vec<f64> {
+        (0..points).map(|k| lo + (hi - lo) * k as f64 / (points - 1) as f64).collect()
+    };
+    let (xs, ys) = (axis(u.min, u.max), axis(v.min, v.max));
+    let n_out = fis.outputs().len();
+    let mut grid = vec![vec![0.0; points * points]; n_out];
+    let mut y = vec![0.0; n_out];
+    let csv_path = dir.join("surface.csv");
+    let mut w = csv::Writer::from_path(&csv_path).with_context(|| format!("could not write {}", csv_path.display()))?;
+    let mut header = vec![u.name.clone(), v.name.clone()];
+    header.extend(fis.outputs().iter().map(|o| o.name.to_lowercase()));
+    w.write_record(&header)?;
+    for (j, &ey) in ys.iter().enumerate() {
+        for (i, &ex) in xs.iter().enumerate() {
+            engine.infer(&[ex, ey], &mut y);
+            let mut rec = vec![ex.to_string(), ey.to_string()];
+            for o in 0..n_out {
+                grid[o][j * points + i] = y[o];
+                rec.push(y[o].to_string());
+            }
+            w.write_record(&rec)?;
+        }
+    }
+    w.flush()?;
+    for (o, var) in fis.outputs().iter().enumerate() {
+        let path = dir.join(format!("{}.png", var.name));
+        draw_heat_map(&path, &var.name, &u.name, &v.name, &xs, &ys, &grid[o], (var.min, var.max))
+            .with_context(|| format!("could not draw {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    println!("wrote {}", csv_path.display());
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn draw_heat_map(
+    path: &Path,
+    title: &str,
+    xname: &str,
+    yname: &str,
+    xs: &[f64],
+    ys: &[f64],
+    z: &[f64],
+    range: (f64, f64),
+) -> Result<()> {
+    let err = |e: &dyn std::fmt::Display| anyhow::anyhow!("{e}");
+    let root = BitMapBackend::new(path, (760, 620)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let (main, bar) = root.split_horizontally(640);
+    let (x0, x1) = (xs[0], xs[xs.len() - 1]);
+    let (y0, y1) = (ys[0], ys[ys.len() - 1]);
+    let mut chart = ChartBuilder::on(&main)
+        .caption(format!("{title}({xname}, {yname})"), ("sans-serif", 26))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(55)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(xname)
+        .y_desc(yname)
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(|e| err(&e))?;
+    let (lo, hi) = range;
+    let norm = |v: f64| (v - lo) / (hi - lo);
+    let n = xs.len();
+    let dx = (x1 - x0) / (n - 1) as f64;
+    let dy = (y1 - y0) / (ys.len() - 1) as f64;
+    chart
+        .draw_series(ys.iter().enumerate().flat_map(|(j, &y)| {
+            xs.iter().enumerate().map(move |(i, &x)| {
+                let c = colour(norm(z[j * n + i]));
+                Rectangle::new(
+                    [((x - dx / 2.0).max(x0), (y - dy / 2.0).max(y0)), ((x + dx / 2.0).min(x1), (y + dy / 2.0).min(y1))],
+                    c.filled(),
+                )
+            })
+        }))
+        .map_err(|e| err(&e))?;
+    let mut cb = ChartBuilder::on(&bar)
+        .margin_top(50)
+        .margin_bottom(57)
+        .margin_right(10)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..1.0, lo..hi)
+        .map_err(|e| err(&e))?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(title)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| err(&e))?;
+    let steps = 200;
+    cb.draw_series((0..steps).map(|k| {
+        let a = lo + (hi - lo) * k as f64 / steps as f64;
+        let b = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
+        Rectangle::new([(0.0, a), (1.0, b)], colour(norm(0.5 * (a + b))).filled())
+    }))
+    .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+fn export(params: &Path, out: Option<&Path>) -> Result<()> {
+    let text = std::fs::read_to_string(params).with_context(|| format!("could not read {}", params.display()))?;
+    let file: ParamsFile = serde_json::from_str(&text)
+        .with_context(|| format!("{}: expected {{\"params\": [...], \"layout\": {{...}}}}", params.display()))?;
+    let layout = file.layout().with_context(|| params.display().to_string())?;
+    let design = layout.decode_design(&file.params).with_context(|| params.display().to_string())?;
+    let fis = design.fis.build().context("the decoded FIS is invalid")?;
+    let out = match out {
+        Some(p) => p.to_path_buf(),
+        None => params.with_extension("fis.toml"),
+    };
+    save_fis(&fis, &out)?;
+    print!("{}", report(&design));
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+/// The design as text: scale factors, base gains, Table 6 placement, Tables 7-9 rules.
+pub fn report(d: &FuzzyPidDesign) -> String {
+    let mut s = String::new();
+    s += "Scale factors (joint: ke kec kup kui kud)\n";
+    for (j, sc) in d.scales.iter().enumerate() {
+        s += &format!("  {j}: {:.4} {:.4} {:.4} {:.4} {:.4}\n", sc.ke, sc.kec, sc.kup, sc.kui, sc.kud);
+    }
+    s += "Base gains (joint: Kp0 Ki0 Kd0)\n";
+    for (j, g) in d.base.iter().enumerate() {
+        s += &format!("  {j}: {:.4} {:.4} {:.4}\n", g.kp, g.ki, g.kd);
+    }
+    s += &placement_table(&d.fis);
+    s += &rule_table(&d.fis);
+    s
+}
+
+fn placement_table(f: &SevenTermFis) -> String {
+    let mut s = String::from("Membership functions (Table 6 layout)\n  variable  domain      X1      X2      X3\n");
+    let names = ["e", "ec", "dKp", "dKi", "dKd"];
+    for (name, p) in names.iter().zip(f.inputs.iter().chain(&f.outputs)) {
+        s += &format!("  {name:<8} {:>7.3} {:>7.3} {:>7.3} {:>7.3}\n", p.domain, p.x[0], p.x[1], p.x[2]);
+    }
+    s
+}
+
+/// Tables 7-9 layout: rows ec, columns e, cells dKp/dKi/dKd (and the weights the same way).
+fn rule_table(f: &SevenTermFis) -> String {
+    let mut s = String::from("Rules dKp/dKi/dKd (Tables 7-9 layout: rows ec, columns e)\n  ec\\e  ");
+    for t in TERM_NAMES {
+        s += &format!("{t:<10}");
+    }
+    s += "\n";
+    for (j, ec) in TERM_NAMES.iter().enumerate() {
+        s += &format!("  {ec:<6}");
+        for i in 0..7 {
+            let c = f.table[i][j];
+            let cell = format!("{}/{}/{}", TERM_NAMES[c[0] as usize], TERM_NAMES[c[1] as usize], TERM_NAMES[c[2] as usize]);
+            s += &format!("{cell:<10}");
+        }
+        s += "\n";
+    }
+    s += "Rule weights (rows ec, columns e)\n  ec\\e  ";
+    for t in TERM_NAMES {
+        s += &format!("{t:<10}");
+    }
+    s += "\n";
+    for (j, ec) in TERM_NAMES.iter().enumerate() {
+        s += &format!("  {ec:<6}");
+        for i in 0..7 {
+            s += &format!("{:<10.4}", f.weights[i][j]);
+        }
+        s += "\n";
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eval_writes_one_line_per_input_and_names_bad_lines() {
+        let fis = default_fis();
+        let mut out = Vec::new();
+        eval_lines(&fis, "{\"e\": 0.5, \"ec\": -1}\n\n{\"e\": 9, \"ec\": 0}\n".as_bytes(), &mut out).expect("evaluates");
+        let text = String::from_utf8(out).expect("utf8");
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 2);
+        let v: serde_json::Value = serde_json::from_str(lines[0]).expect("json");
+        let [dkp, dki, dkd] = fis.compile().infer_array::<2, 3>([0.5, -1.0]);
+        assert_eq!(v["dkp"].as_f64(), Some(dkp));
+        assert_eq!(v["dki"].as_f64(), Some(dki));
+        assert_eq!(v["dkd"].as_f64(), Some(dkd));
+        assert!(lines[0].starts_with("{\"e\": 0.5, \"ec\": -1.0, \"dkp\""));
+        let err = eval_lines(&fis, "{\"e\": 1, \"ec\": 0}\n{\"e\": 1}\n".as_bytes(), &mut Vec::new()).unwrap_err();
+        assert!(format!("{err:#}").contains("line 2: missing `ec`"), "{err:#}");
+        let err = eval_lines(&fis, "not json\n".as_bytes(), &mut Vec::new()).unwrap_err();
+        assert!(format!("{err:#}").contains("line 1"), "{err:#}");
+    }
+
+    #[test]
+    fn rule_table_is_transposed_like_tables_7_to_9() {
+        let t = rule_table(&SevenTermFis::default());
+        // Table 2 row e = NB, column ec = PB is Z/Z/PB: in Tables 7-9 layout it is row ec = PB, column e = NB.
+        let row = t.lines().find(|l| l.trim_start().starts_with("PB ")).expect("row PB");
+        assert!(row.split_whitespace().nth(1) == Some("Z/Z/PB"), "{row}");
+    }
+}

@@ -1,0 +1,153 @@
+//! Flags shared by `cosim run`, `cosim eval` and `cosim bench`: a config file, then
+//! overrides of single fields, then validation.
+
+use crate::coordinator::{ObjectiveChoice, RunConfig, Transport};
+use crate::swarm::Algorithm;
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+
+/// `--transport`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum TransportArg {
+    /// Worker processes over iceoryx2 shared memory.
+    Shm,
+    /// Plant and controller on one thread per worker.
+    Inproc,
+}
+
+/// `--algorithm`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum AlgorithmArg {
+    /// Plain PSO.
+    Pso,
+    /// PSO with the dead-zone strategy.
+    DziaPso,
+    /// DZIA-PSO with a dynamic population and adaptive parameters.
+    DpDziaPso,
+}
+
+/// `--objectives`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ObjectivesArg {
+    /// ITAE only.
+    Itae,
+    /// ITAE and effort (Pareto front).
+    ItaeEffort,
+}
+
+/// How a study is configured from the command line.
+#[derive(Debug, Clone, Args)]
+pub struct StudyArgs {
+    /// TOML config file (print the defaults with `cosim config`).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Number of workers (plant + controller pairs).
+    #[arg(long, short = 'w', value_name = "W")]
+    pub workers: Option<usize>,
+    /// Lanes per worker episode (particles simulated together, 1-256).
+    #[arg(long, short = 'b', value_name = "B")]
+    pub lanes: Option<usize>,
+    /// How episodes reach the plants.
+    #[arg(long, value_enum)]
+    pub transport: Option<TransportArg>,
+    /// Seed of the swarm.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Start this command as each worker's plant instead of the built-in one (shm only).
+    /// It runs under `sh -c`, with COSIM_RUN and COSIM_WORKER set.
+    #[arg(long, value_name = "CMD")]
+    pub plant_cmd: Option<String>,
+    /// Longest silence of a plant or controller within an episode, in milliseconds.
+    #[arg(long, value_name = "MS")]
+    pub step_timeout: Option<u64>,
+    /// Longest wait for worker processes to start, in milliseconds.
+    #[arg(long, value_name = "MS")]
+    pub startup_timeout: Option<u64>,
+    /// Swarm algorithm.
+    #[arg(long, value_enum)]
+    pub algorithm: Option<AlgorithmArg>,
+    /// Initial swarm population.
+    #[arg(long)]
+    pub population: Option<usize>,
+    /// Swarm iterations after the initial population.
+    #[arg(long)]
+    pub iterations: Option<usize>,
+    /// Objectives to minimise.
+    #[arg(long, value_enum)]
+    pub objectives: Option<ObjectivesArg>,
+    /// Built-in arm.
+    #[arg(long)]
+    pub arm: Option<String>,
+    /// Episode length in seconds.
+    #[arg(long)]
+    pub duration: Option<f64>,
+}
+
+impl StudyArgs {
+    /// The effective, validated config.
+    pub fn to_config(&self) -> anyhow::Result<RunConfig> {
+        let mut c = match &self.config {
+            Some(path) => {
+                let text = std::fs::read_to_string(path).with_context(|| format!("reading config {}", path.display()))?;
+                RunConfig::from_toml(&text).with_context(|| format!("in config {}", path.display()))?
+            }
+            None => RunConfig::default(),
+        };
+        let e = &mut c.ensemble;
+        if let Some(w) = self.workers {
+            e.workers = w;
+        }
+        if let Some(b) = self.lanes {
+            e.lanes = b;
+        }
+        if let Some(t) = self.transport {
+            e.transport = match t {
+                TransportArg::Shm => Transport::Shm,
+                TransportArg::Inproc => Transport::Inproc,
+            };
+        }
+        if let Some(cmd) = &self.plant_cmd {
+            e.plant_cmd = Some(cmd.clone());
+        }
+        if let Some(ms) = self.step_timeout {
+            e.step_timeout_ms = ms;
+        }
+        if let Some(ms) = self.startup_timeout {
+            e.startup_timeout_ms = ms;
+        }
+        if e.plant_cmd.is_some() && e.transport == Transport::Inproc {
+            anyhow::bail!("--plant-cmd needs --transport shm: an in-process run has no plant processes");
+        }
+        if let Some(s) = self.seed {
+            c.seed = s;
+        }
+        if let Some(a) = self.algorithm {
+            c.swarm.algorithm = match a {
+                AlgorithmArg::Pso => Algorithm::Pso,
+                AlgorithmArg::DziaPso => Algorithm::DziaPso,
+                AlgorithmArg::DpDziaPso => Algorithm::DpDziaPso,
+            };
+        }
+        if let Some(p) = self.population {
+            c.swarm.population = p;
+        }
+        if let Some(i) = self.iterations {
+            c.swarm.iterations = Some(i);
+        }
+        if let Some(o) = self.objectives {
+            c.study.objectives = match o {
+                ObjectivesArg::Itae => ObjectiveChoice::Itae,
+                ObjectivesArg::ItaeEffort => ObjectiveChoice::ItaeEffort,
+            };
+        }
+        if let Some(arm) = &self.arm {
+            c.study.arm = arm.clone();
+        }
+        if let Some(d) = self.duration {
+            c.study.duration = d;
+        }
+        c.validate()?;
+        Ok(c)
+    }
+}

@@ -1,0 +1,270 @@
+//! The run configuration: every default in one TOML-(de)serialisable tree, validated at
+//! the edge (`cosim run --config FILE`; `cosim config` prints the defaults).
+
+use crate::swarm::SwarmConfig;
+use serde::{Deserialize, Serialize};
+
+/// Everything a study needs. Same config and seed: the same result file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RunConfig {
+    /// Seed of the swarm's generator. Default 1.
+    pub seed: u64,
+    /// What is simulated and optimised.
+    pub study: StudyConfig,
+    /// The swarm.
+    pub swarm: SwarmConfig,
+    /// How evaluations are farmed out.
+    pub ensemble: EnsembleConfig,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        let swarm = SwarmConfig {
+            algorithm: crate::swarm::Algorithm::Pso,
+            population: 24,
+            iterations: Some(12),
+            ..SwarmConfig::default()
+        };
+        Self { seed: 1, study: StudyConfig::default(), swarm, ensemble: EnsembleConfig::default() }
+    }
+}
+
+/// Which controller the swarm tunes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerChoice {
+    /// PID per joint; the decision vector is `[kp, ki, kd]` per joint.
+    Pid,
+}
+
+/// What the swarm minimises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ObjectiveChoice {
+    /// ITAE of the joint error, summed over joints (one objective).
+    Itae,
+    /// ITAE and the integral of |torque| (two objectives, a Pareto front).
+    ItaeEffort,
+}
+
+impl ObjectiveChoice {
+    /// Number of objectives the swarm sees.
+    pub fn count(self) -> usize {
+        match self {
+            Self::Itae => 1,
+            Self::ItaeEffort => 2,
+        }
+    }
+}
+
+/// Bounds of the PID gains, the same for every joint.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GainBounds {
+    /// `kp` range (N·m/rad). Default [0, 200].
+    pub kp: [f64; 2],
+    /// `ki` range (N·m/(rad·s)). Default [0, 100].
+    pub ki: [f64; 2],
+    /// `kd` range (N·m·s/rad). Default [0, 20].
+    pub kd: [f64; 2],
+}
+
+impl Default for GainBounds {
+    fn default() -> Self {
+        Self { kp: [0.0, 200.0], ki: [0.0, 100.0], kd: [0.0, 20.0] }
+    }
+}
+
+/// The reference each joint tracks: a minimum-jerk (quintic) move from rest at 0 by
+/// `amplitude` over `move_time`, then holding.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReferenceConfig {
+    /// Move per joint (rad); one value applies to every joint. Default [1.0].
+    pub amplitude: Vec<f64>,
+    /// Duration of the move (s). Default 1.0.
+    pub move_time: f64,
+}
+
+impl Default for ReferenceConfig {
+    fn default() -> Self {
+        Self { amplitude: vec![1.0], move_time: 1.0 }
+    }
+}
+
+/// The simulated closed loop.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StudyConfig {
+    /// Built-in arm. Default "single-joint".
+    pub arm: String,
+    /// Controller tuned. Default pid.
+    pub controller: ControllerChoice,
+    /// Objectives minimised. Default itae.
+    pub objectives: ObjectiveChoice,
+    /// Control period (s). Default 0.001.
+    pub dt: f64,
+    /// Episode length (s). Default 2.0.
+    pub duration: f64,
+    /// Physics steps per control period. Default 1.
+    pub substeps: u32,
+    /// The reference trajectory.
+    pub reference: ReferenceConfig,
+    /// PID gain bounds.
+    pub gains: GainBounds,
+}
+
+impl Default for StudyConfig {
+    fn default() -> Self {
+        Self {
+            arm: "single-joint".into(),
+            controller: ControllerChoice::Pid,
+            objectives: ObjectiveChoice::Itae,
+            dt: 0.001,
+            duration: 2.0,
+            substeps: 1,
+            reference: ReferenceConfig::default(),
+            gains: GainBounds::default(),
+        }
+    }
+}
+
+impl StudyConfig {
+    /// Number of control steps of one episode.
+    pub fn steps(&self) -> usize {
+        (self.duration / self.dt).round() as usize
+    }
+}
+
+/// How episodes reach plants.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Transport {
+    /// Plant and controller processes per worker, over iceoryx2 shared memory.
+    Shm,
+    /// Plant and controller called in turn on one thread per worker.
+    Inproc,
+}
+
+/// The workers.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EnsembleConfig {
+    /// Transport. Default shm.
+    pub transport: Transport,
+    /// Number of workers. Default 1.
+    pub workers: usize,
+    /// Lanes per worker episode (particles simulated together). Default 16.
+    pub lanes: usize,
+    /// Command started as each worker's plant instead of the built-in one (shm only).
+    pub plant_cmd: Option<String>,
+    /// Longest silence of a peer within an episode (ms). Default 5000.
+    pub step_timeout_ms: u64,
+    /// Longest wait for worker processes to announce themselves (ms). Default 10000.
+    pub startup_timeout_ms: u64,
+    /// Pin worker w's two processes to core w mod cores. Default true.
+    pub pin_cores: bool,
+}
+
+impl Default for EnsembleConfig {
+    fn default() -> Self {
+        Self {
+            transport: Transport::Shm,
+            workers: 1,
+            lanes: 16,
+            plant_cmd: None,
+            step_timeout_ms: 5000,
+            startup_timeout_ms: 10000,
+            pin_cores: true,
+        }
+    }
+}
+
+/// A config value out of range.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("config: {field}: {reason}")]
+pub struct RunConfigError {
+    /// Dotted field name (`ensemble.lanes`).
+    pub field: String,
+    /// What is wrong and what is allowed.
+    pub reason: String,
+}
+
+fn bad(field: &str, reason: impl Into<String>) -> RunConfigError {
+    RunConfigError { field: field.into(), reason: reason.into() }
+}
+
+impl RunConfig {
+    /// Parses a TOML config; unknown keys are errors.
+    pub fn from_toml(text: &str) -> Result<Self, RunConfigError> {
+        let config: Self = toml::from_str(text).map_err(|e| bad("(file)", e.to_string()))?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// The config as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), RunConfigError> {
+        self.swarm.validate().map_err(|e| bad(&format!("swarm.{}", e.field), e.reason))?;
+        let s = &self.study;
+        if !(s.dt > 0.0 && s.dt <= 0.1) {
+            return Err(bad("study.dt", format!("must be in (0, 0.1] s, got {}", s.dt)));
+        }
+        if !(s.duration > 0.0) || s.steps() == 0 || s.steps() > 10_000_000 {
+            return Err(bad("study.duration", format!("must give 1 to 10^7 steps of dt, got {}", s.duration)));
+        }
+        if s.substeps == 0 || s.substeps > 100 {
+            return Err(bad("study.substeps", "must be 1 to 100"));
+        }
+        if s.reference.amplitude.is_empty() || !s.reference.amplitude.iter().all(|a| a.is_finite()) {
+            return Err(bad("study.reference.amplitude", "needs one or more finite values (rad)"));
+        }
+        if !(s.reference.move_time > 0.0) {
+            return Err(bad("study.reference.move_time", "must be > 0 s"));
+        }
+        for (name, b) in [("kp", s.gains.kp), ("ki", s.gains.ki), ("kd", s.gains.kd)] {
+            if !(b[0] >= 0.0 && b[1] > b[0] && b[1].is_finite()) {
+                return Err(bad(&format!("study.gains.{name}"), format!("must be [lo, hi] with 0 <= lo < hi, got {b:?}")));
+            }
+        }
+        let e = &self.ensemble;
+        if e.workers == 0 || e.workers > 64 {
+            return Err(bad("ensemble.workers", format!("must be 1 to 64, got {}", e.workers)));
+        }
+        if e.lanes == 0 || e.lanes > cosim_bus::MAX_LANES {
+            return Err(bad("ensemble.lanes", format!("must be 1 to {}, got {}", cosim_bus::MAX_LANES, e.lanes)));
+        }
+        if e.step_timeout_ms == 0 || e.startup_timeout_ms == 0 {
+            return Err(bad("ensemble", "timeouts must be > 0 ms"));
+        }
+        if matches!(&e.plant_cmd, Some(c) if c.trim().is_empty()) {
+            return Err(bad("ensemble.plant_cmd", "is empty"));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_round_trip_through_toml() {
+        let c = RunConfig::default();
+        c.validate().unwrap();
+        assert_eq!(RunConfig::from_toml(&c.to_toml()).unwrap(), c);
+    }
+
+    #[test]
+    fn bad_values_name_their_field() {
+        let err = RunConfig::from_toml("[ensemble]\nlanes = 0\n").unwrap_err();
+        assert_eq!(err.field, "ensemble.lanes");
+        let err = RunConfig::from_toml("[study]\nbogus = 1\n").unwrap_err();
+        assert!(err.reason.contains("bogus"), "{err}");
+    }
+}

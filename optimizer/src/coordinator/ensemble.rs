@@ -1,0 +1,319 @@
+//! The ensemble: W workers, each on its own coordinator thread, each either a pair of
+//! processes over iceoryx2 or an in-process plant + controller. Episodes go to whichever
+//! worker is free; results come back tagged with their job index, so the mapping from
+//! particles to results never depends on scheduling.
+
+use super::config::{EnsembleConfig, Transport};
+use super::error::CoordinatorError;
+use super::interrupt::interrupted;
+use super::process::{available_cores, Launch, Proc};
+use cosim_bus::inproc::InprocWorker;
+use cosim_bus::shm::{self, ShmWorker};
+use cosim_bus::{EpisodeResult, EpisodeSpec, Exchange, ExchangeError, Params, Reference, RunNamespace, WorkerId};
+use cosim_controller::TrackingController;
+use cosim_plant::model::ArmModel;
+use cosim_plant::{PlantAdapter, RapierArm, RapierOptions};
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+/// One episode to run.
+#[derive(Debug)]
+pub struct Job {
+    /// The episode.
+    pub spec: Box<EpisodeSpec>,
+    /// Its lanes' parameters.
+    pub params: Params,
+}
+
+/// What the ensemble needs to start its workers.
+#[derive(Clone, Debug)]
+pub struct EnsembleSetup {
+    /// Workers and transport.
+    pub config: EnsembleConfig,
+    /// The arm every plant must simulate.
+    pub arm: ArmModel,
+    /// Name of the built-in arm (passed to `cosim plant --arm`).
+    pub arm_name: String,
+    /// Physics steps per control period.
+    pub substeps: u32,
+    /// The reference trajectory.
+    pub reference: Reference,
+    /// Largest `lanes * n_params` of one episode.
+    pub max_param_values: usize,
+}
+
+type JobResult = (usize, u32, Result<Box<EpisodeResult>, ExchangeError>);
+
+/// Running workers; see the module docs. Dropping it stops every process it started and
+/// removes the run's shared memory.
+pub struct Ensemble {
+    jobs: Option<Sender<(usize, Job)>>,
+    results: Receiver<JobResult>,
+    threads: Vec<JoinHandle<()>>,
+    namespace: Option<RunNamespace>,
+    workers: usize,
+}
+
+impl Ensemble {
+    /// Starts the workers and waits until each is ready (processes announced, reference
+    /// delivered). On any failure everything started so far is stopped and removed.
+    pub fn start(setup: &EnsembleSetup) -> Result<Self, CoordinatorError> {
+        let (job_tx, job_rx) = channel::<(usize, Job)>();
+        let job_rx = Arc::new(Mutex::new(job_rx));
+        let (res_tx, res_rx) = channel::<JobResult>();
+        let (ready_tx, ready_rx) = channel::<(u32, Result<(), String>)>();
+        let namespace = match setup.config.transport {
+            Transport::Shm => Some(RunNamespace::generate()),
+            Transport::Inproc => None,
+        };
+        let mut ensemble = Self {
+            jobs: Some(job_tx),
+            results: res_rx,
+            threads: Vec::new(),
+            namespace: namespace.clone(),
+            workers: setup.config.workers,
+        };
+        for w in 0..setup.config.workers as u32 {
+            let (setup, job_rx, res_tx, ready_tx, ns) =
+                (setup.clone(), Arc::clone(&job_rx), res_tx.clone(), ready_tx.clone(), namespace.clone());
+            let handle = std::thread::Builder::new()
+                .name(format!("worker-{w}"))
+                .spawn(move || match ns {
+                    Some(ns) => shm_worker(w, &setup, &ns, ready_tx, job_rx, res_tx),
+                    None => inproc_worker(w, &setup, ready_tx, job_rx, res_tx),
+                })
+                .map_err(|e| CoordinatorError::Other(format!("cannot start a worker thread: {e}")))?;
+            ensemble.threads.push(handle);
+        }
+        drop(ready_tx);
+        let mut first_error = None;
+        for _ in 0..setup.config.workers {
+            match ready_rx.recv() {
+                Ok((_, Ok(()))) => {}
+                Ok((w, Err(message))) => {
+                    if first_error.is_none() {
+                        first_error = Some(if interrupted() {
+                            CoordinatorError::Interrupted
+                        } else {
+                            CoordinatorError::Startup { worker: w, message }
+                        });
+                    }
+                }
+                Err(_) => break,
+            }
+        }
+        if let Some(e) = first_error {
+            ensemble.close();
+            return Err(e);
+        }
+        Ok(ensemble)
+    }
+
+    /// Number of workers.
+    pub fn workers(&self) -> usize {
+        self.workers
+    }
+
+    /// Runs every job; returns their results in job order.
+    pub fn run(&mut self, jobs: Vec<Job>) -> Result<Vec<Box<EpisodeResult>>, CoordinatorError> {
+        let n = jobs.len();
+        let Some(tx) = &self.jobs else {
+            return Err(CoordinatorError::Other("the ensemble is closed".into()));
+        };
+        for (i, job) in jobs.into_iter().enumerate() {
+            if tx.send((i, job)).is_err() {
+                return Err(CoordinatorError::Other("every worker has stopped".into()));
+            }
+        }
+        let mut out: Vec<Option<Box<EpisodeResult>>> = (0..n).map(|_| None).collect();
+        for _ in 0..n {
+            let Ok((i, w, result)) = self.results.recv() else {
+                return Err(CoordinatorError::Other("every worker has stopped".into()));
+            };
+            match result {
+                Ok(r) => out[i] = Some(r),
+                Err(ExchangeError::Interrupted) => return Err(CoordinatorError::Interrupted),
+                Err(_) if interrupted() => return Err(CoordinatorError::Interrupted),
+                Err(e) => return Err(CoordinatorError::Worker { worker: w, message: exchange_advice(&e) }),
+            }
+        }
+        Ok(out.into_iter().flatten().collect())
+    }
+
+    /// Stops every worker and process and removes the run's iceoryx2 files.
+    pub fn close(&mut self) {
+        self.jobs = None;
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+        if let Some(ns) = self.namespace.take() {
+            shm::cleanup_run(&ns);
+        }
+    }
+}
+
+impl Drop for Ensemble {
+    fn drop(&mut self) {
+        self.close();
+    }
+}
+
+/// An exchange error as a message that says what to do.
+fn exchange_advice(e: &ExchangeError) -> String {
+    match e {
+        ExchangeError::PeerDead { peer } => format!("{peer}; see its message above, or run it by hand to see why"),
+        ExchangeError::Timeout { .. } => format!("{e}; is the process stuck? raise --step-timeout if episodes are long"),
+        other => other.to_string(),
+    }
+}
+
+fn next_job(jobs: &Mutex<Receiver<(usize, Job)>>) -> Option<(usize, Job)> {
+    jobs.lock().ok()?.recv().ok()
+}
+
+fn inproc_worker(
+    w: u32,
+    setup: &EnsembleSetup,
+    ready: Sender<(u32, Result<(), String>)>,
+    jobs: Arc<Mutex<Receiver<(usize, Job)>>>,
+    results: Sender<JobResult>,
+) {
+    let options = RapierOptions { substeps: setup.substeps, ..Default::default() };
+    let plant = match RapierArm::new(setup.arm.clone(), options) {
+        Ok(p) => p,
+        Err(e) => {
+            let _ = ready.send((w, Err(e.to_string())));
+            return;
+        }
+    };
+    let mut worker = InprocWorker::new(PlantAdapter::new(plant), TrackingController::new());
+    if let Err(e) = worker.set_reference(&setup.reference) {
+        let _ = ready.send((w, Err(e.to_string())));
+        return;
+    }
+    let _ = ready.send((w, Ok(())));
+    while let Some((i, job)) = next_job(&jobs) {
+        let result = if interrupted() { Err(ExchangeError::Interrupted) } else { worker.run_episode(&job.spec, &job.params) };
+        if results.send((i, w, result)).is_err() {
+            break;
+        }
+    }
+}
+
+fn shm_worker(
+    w: u32,
+    setup: &EnsembleSetup,
+    ns: &RunNamespace,
+    ready: Sender<(u32, Result<(), String>)>,
+    jobs: Arc<Mutex<Receiver<(usize, Job)>>>,
+    results: Sender<JobResult>,
+) {
+    let cfg = &setup.config;
+    let id = WorkerId(w);
+    let mut worker = match ShmWorker::create(ns, id, setup.max_param_values) {
+        Ok(x) => x,
+        Err(e) => {
+            let _ = ready.send((w, Err(format!("cannot create its shared-memory services: {e}"))));
+            return;
+        }
+    };
+    let core = cfg.pin_cores.then(|| w as usize % available_cores());
+    let step_timeout = Duration::from_millis(cfg.step_timeout_ms);
+    let plant_launch = match &cfg.plant_cmd {
+        Some(line) => Launch::Shell(line.clone()),
+        None => Launch::SelfExe(vec![
+            "plant".into(),
+            "--arm".into(),
+            setup.arm_name.clone(),
+            "--substeps".into(),
+            setup.substeps.to_string(),
+        ]),
+    };
+    let controller_launch = Launch::SelfExe(vec!["controller".into()]);
+    let procs: Arc<Mutex<Vec<Proc>>> = Arc::new(Mutex::new(Vec::new()));
+    for (launch, role) in [(&plant_launch, "plant"), (&controller_launch, "controller")] {
+        match Proc::start(launch, role, ns, id, step_timeout, core) {
+            Ok(p) => {
+                if let Ok(mut v) = procs.lock() {
+                    v.push(p);
+                }
+            }
+            Err(e) => {
+                let _ = ready.send((w, Err(e)));
+                stop_all(&procs, Duration::ZERO);
+                return;
+            }
+        }
+    }
+    let watched = Arc::clone(&procs);
+    worker.set_watchdog(Box::new(move || {
+        if interrupted() {
+            return Err(ExchangeError::Interrupted);
+        }
+        if let Ok(mut v) = watched.lock() {
+            for p in v.iter_mut() {
+                if let Some(msg) = p.exited() {
+                    return Err(ExchangeError::PeerDead { peer: msg });
+                }
+            }
+        }
+        Ok(())
+    }));
+    let started = (|| -> Result<(), String> {
+        let timeout = Duration::from_millis(cfg.startup_timeout_ms);
+        let info = worker.await_hellos(timeout).map_err(|e| match e {
+            ExchangeError::Timeout { .. } => format!(
+                "{e} within {timeout:?}; is the plant command right (`{}`)? it must serve the run named by $COSIM_RUN and worker $COSIM_WORKER",
+                plant_launch.describe()
+            ),
+            ExchangeError::ProtocolMismatch { .. } => e.to_string(),
+            other => other.to_string(),
+        })?;
+        let dof = setup.arm.dof() as u32;
+        if info.plant.dof != dof {
+            return Err(format!(
+                "its plant `{}` ({}) has {} joints but the study's arm `{}` has {dof}; start a plant for this arm, or choose the arm the plant simulates",
+                plant_launch.describe(),
+                info.plant.name(),
+                info.plant.dof,
+                setup.arm.name
+            ));
+        }
+        worker.set_reference(&setup.reference).map_err(|e| e.to_string())
+    })();
+    if let Err(msg) = started {
+        // A process that already exited explains itself best.
+        let msg = procs
+            .lock()
+            .ok()
+            .and_then(|mut v| v.iter_mut().find_map(|p| p.exited()))
+            .map(|exit| format!("{msg}\n{exit}"))
+            .unwrap_or(msg);
+        let _ = ready.send((w, Err(msg)));
+        let _ = worker.shutdown();
+        stop_all(&procs, Duration::from_millis(500));
+        return;
+    }
+    let _ = ready.send((w, Ok(())));
+    while let Some((i, job)) = next_job(&jobs) {
+        let result = worker.run_episode(&job.spec, &job.params);
+        let failed = result.is_err();
+        if results.send((i, w, result)).is_err() || failed {
+            break;
+        }
+    }
+    let _ = worker.shutdown();
+    stop_all(&procs, Duration::from_secs(2));
+    drop(worker);
+}
+
+fn stop_all(procs: &Mutex<Vec<Proc>>, grace: Duration) {
+    if let Ok(mut v) = procs.lock() {
+        for p in v.iter_mut() {
+            p.stop(grace);
+        }
+        v.clear();
+    }
+}

@@ -1,0 +1,25 @@
+//! The coordinator: runs a study's evaluations on an ensemble of workers.
+//!
+//! - [`RunConfig`]: every default, TOML, validated.
+//! - [`Ensemble`]: W workers (process pairs over iceoryx2, or in-process), fed episodes.
+//! - [`ArmStudy`]: the closed loop as a [`crate::problem::Problem`].
+//! - [`run_study`]: config in, [`RunResult`] (`result.json`) out.
+
+mod config;
+mod ensemble;
+mod error;
+pub mod interrupt;
+mod process;
+mod reference;
+mod run;
+mod study;
+
+pub use config::{
+    ControllerChoice, EnsembleConfig, GainBounds, ObjectiveChoice, ReferenceConfig, RunConfig, RunConfigError,
+    StudyConfig, Transport,
+};
+pub use ensemble::{Ensemble, EnsembleSetup, Job};
+pub use error::CoordinatorError;
+pub use reference::build_reference;
+pub use run::{run_study, write_result, Best, RunInfo, RunResult};
+pub use study::{ensemble_setup, study_arm, study_bounds, ArmStudy, EvaluationRecord, Objectives};

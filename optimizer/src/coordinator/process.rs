@@ -1,0 +1,177 @@
+//! Worker processes: start a plant and a controller for a worker, watch them, stop them.
+
+use cosim_bus::{RunNamespace, WorkerId, ENV_RUN, ENV_WORKER};
+use std::io::Read;
+use std::os::unix::process::CommandExt;
+use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// How to start one kind of worker process.
+#[derive(Clone, Debug)]
+pub enum Launch {
+    /// This executable with these arguments (`cosim plant ...`, `cosim controller`).
+    SelfExe(Vec<String>),
+    /// A user command line, run by `sh -c "exec ..."` (so the process is the command).
+    Shell(String),
+}
+
+impl Launch {
+    fn command(&self) -> std::io::Result<Command> {
+        match self {
+            Launch::SelfExe(args) => {
+                let mut c = Command::new(std::env::current_exe()?);
+                c.args(args);
+                Ok(c)
+            }
+            Launch::Shell(line) => {
+                let mut c = Command::new("sh");
+                c.arg("-c").arg(format!("exec {line}"));
+                Ok(c)
+            }
+        }
+    }
+
+    /// How the command is shown in messages.
+    pub fn describe(&self) -> String {
+        match self {
+            Launch::SelfExe(args) => format!("cosim {}", args.join(" ")),
+            Launch::Shell(line) => line.clone(),
+        }
+    }
+}
+
+/// A started process with the tail of its stderr.
+pub struct Proc {
+    /// "plant" or "controller".
+    pub role: &'static str,
+    /// What was started.
+    pub what: String,
+    child: Child,
+    stderr: Arc<Mutex<String>>,
+    reader: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Proc {
+    /// Starts `launch` as `role` of `worker`, optionally pinned to `core`.
+    pub fn start(
+        launch: &Launch,
+        role: &'static str,
+        ns: &RunNamespace,
+        worker: WorkerId,
+        step_timeout: Duration,
+        core: Option<usize>,
+    ) -> Result<Self, String> {
+        let mut cmd = launch.command().map_err(|e| format!("cannot find the cosim executable: {e}"))?;
+        cmd.env(ENV_RUN, ns.run_id())
+            .env(ENV_WORKER, worker.0.to_string())
+            .env("COSIM_STEP_TIMEOUT_MS", step_timeout.as_millis().to_string())
+            .env("IOX2_LOG_LEVEL", std::env::var("IOX2_LOG_LEVEL").unwrap_or_else(|_| "Error".into()))
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped());
+        if let Some(core) = core {
+            // SAFETY: only async-signal-safe calls (sched_setaffinity) between fork and exec.
+            unsafe {
+                cmd.pre_exec(move || {
+                    let mut set: libc::cpu_set_t = std::mem::zeroed();
+                    libc::CPU_SET(core, &mut set);
+                    libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
+                    Ok(())
+                });
+            }
+        }
+        let mut child = cmd.spawn().map_err(|e| format!("cannot start {role} `{}`: {e}", launch.describe()))?;
+        let stderr = Arc::new(Mutex::new(String::new()));
+        let reader = child.stderr.take().map(|mut pipe| {
+            let sink = Arc::clone(&stderr);
+            std::thread::spawn(move || {
+                let mut buf = [0u8; 4096];
+                while let Ok(n) = pipe.read(&mut buf) {
+                    if n == 0 {
+                        break;
+                    }
+                    if let Ok(mut s) = sink.lock() {
+                        s.push_str(&String::from_utf8_lossy(&buf[..n]));
+                        if s.len() > 16_384 {
+                            let cut = s.len() - 8_192;
+                            let cut = (cut..s.len()).find(|&i| s.is_char_boundary(i)).unwrap_or(cut);
+                            s.drain(..cut);
+                        }
+                    }
+                }
+            })
+        });
+        Ok(Self { role, what: launch.describe(), child, stderr, reader })
+    }
+
+    /// The process's stderr so far (its last 8-16 KiB), trimmed.
+    pub fn stderr_tail(&self) -> String {
+        self.stderr.lock().map(|s| s.trim().to_owned()).unwrap_or_default()
+    }
+
+    /// `Some(description)` if the process has exited.
+    pub fn exited(&mut self) -> Option<String> {
+        match self.child.try_wait() {
+            Ok(Some(status)) => {
+                // Let the reader drain what the process wrote before it exited.
+                if let Some(r) = self.reader.take() {
+                    let _ = r.join();
+                }
+                let tail = self.stderr_tail();
+                let mut msg = format!("{} `{}` exited ({status})", self.role, self.what);
+                if !tail.is_empty() {
+                    msg.push_str(&format!("; it said:\n{tail}"));
+                }
+                Some(msg)
+            }
+            Ok(None) => None,
+            Err(e) => Some(format!("{} `{}`: cannot query its status: {e}", self.role, self.what)),
+        }
+    }
+
+    /// Waits up to `grace` for the process to exit, then sends SIGTERM, waits again, then
+    /// SIGKILL; reaps it.
+    pub fn stop(&mut self, grace: Duration) {
+        if wait_exit(&mut self.child, grace) {
+            return;
+        }
+        // SAFETY: plain kill(2) on our own child's pid.
+        unsafe {
+            libc::kill(self.child.id() as libc::pid_t, libc::SIGTERM);
+        }
+        if wait_exit(&mut self.child, Duration::from_secs(2)) {
+            return;
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if matches!(self.child.try_wait(), Ok(None)) {
+            let _ = self.child.kill();
+        }
+        let _ = self.child.wait();
+        if let Some(r) = self.reader.take() {
+            let _ = r.join();
+        }
+    }
+}
+
+fn wait_exit(child: &mut Child, grace: Duration) -> bool {
+    let deadline = Instant::now() + grace;
+    loop {
+        match child.try_wait() {
+            Ok(Some(_)) | Err(_) => return true,
+            Ok(None) if Instant::now() >= deadline => return false,
+            Ok(None) => std::thread::sleep(Duration::from_millis(5)),
+        }
+    }
+}
+
+/// Number of cores this process may run on.
+pub fn available_cores() -> usize {
+    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+}

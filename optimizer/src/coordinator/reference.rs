@@ -1,0 +1,50 @@
+//! The reference trajectory of a study, sampled at the control period.
+
+use super::config::StudyConfig;
+use cosim_bus::Reference;
+
+/// Minimum-jerk position and velocity of a move by `a` over `tm`, at time `t`.
+fn quintic(a: f64, tm: f64, t: f64) -> (f64, f64) {
+    if t >= tm {
+        return (a, 0.0);
+    }
+    let s = t / tm;
+    let pos = a * (10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5));
+    let vel = a / tm * (30.0 * s.powi(2) - 60.0 * s.powi(3) + 30.0 * s.powi(4));
+    (pos, vel)
+}
+
+/// The study's reference for `dof` joints, tagged `tag`.
+pub fn build_reference(study: &StudyConfig, dof: usize, tag: u64) -> Reference {
+    let steps = study.steps();
+    let amp = |j: usize| study.reference.amplitude.get(j).or(study.reference.amplitude.last()).copied().unwrap_or(0.0);
+    let mut data = Vec::with_capacity((steps + 1) * dof * 2);
+    for k in 0..=steps {
+        let t = k as f64 * study.dt;
+        let samples: Vec<(f64, f64)> = (0..dof).map(|j| quintic(amp(j), study.reference.move_time, t)).collect();
+        data.extend(samples.iter().map(|s| s.0));
+        data.extend(samples.iter().map(|s| s.1));
+    }
+    Reference { tag, dt: study.dt, steps, dof, data }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quintic_starts_and_ends_at_rest() {
+        assert_eq!(quintic(2.0, 1.0, 0.0), (0.0, 0.0));
+        assert_eq!(quintic(2.0, 1.0, 1.5), (2.0, 0.0));
+        let (p, v) = quintic(2.0, 1.0, 0.5);
+        assert!((p - 1.0).abs() < 1e-12 && (v - 3.75).abs() < 1e-12);
+    }
+
+    #[test]
+    fn reference_has_every_sample() {
+        let r = build_reference(&StudyConfig::default(), 1, 9);
+        r.validate().unwrap();
+        assert_eq!(r.steps, 2000);
+        assert!((r.q(2000)[0] - 1.0).abs() < 1e-12);
+    }
+}

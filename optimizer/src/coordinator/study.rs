@@ -1,0 +1,203 @@
+//! A study as a [`Problem`]: each point is a controller's parameters, each evaluation a
+//! full closed-loop episode lane on the ensemble.
+
+use super::config::{ControllerChoice, ObjectiveChoice, RunConfig};
+use super::ensemble::{Ensemble, EnsembleSetup, Job};
+use super::error::CoordinatorError;
+use super::reference::build_reference;
+use crate::problem::{Batch, Bound, EvalStatus, Evaluation, Problem, ProblemError};
+use cosim_bus::{zeroed_box, Command, EpisodeResult, LaneStatus, Params, ParamsHeader, Reference, WorkerStatus};
+use cosim_controller::objectives::N_OBJECTIVES;
+use cosim_controller::ControllerKind;
+use cosim_plant::model::ArmModel;
+use serde::{Deserialize, Serialize};
+
+/// Tag of the study's reference trajectory.
+const REFERENCE_TAG: u64 = 1;
+
+/// The four values every evaluation reports (see `cosim_controller::objectives`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Objectives {
+    /// ITAE of the joint error summed over joints (rad·s²).
+    pub itae: f64,
+    /// Integral of |torque| summed over joints (N·m·s).
+    pub effort: f64,
+    /// Joint-angle deviation norm (rad).
+    pub error_norm: f64,
+    /// Controller output norm (N·m).
+    pub torque_norm: f64,
+}
+
+/// One evaluation, as written to `result.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvaluationRecord {
+    /// Iteration (0 = the initial population).
+    pub iteration: usize,
+    /// Index of the particle in its iteration's batch.
+    pub particle: usize,
+    /// The controller parameters.
+    pub params: Vec<f64>,
+    /// What the episode measured.
+    pub objectives: Objectives,
+    /// How it ended.
+    pub status: EvalStatus,
+}
+
+/// The closed-loop problem of a run; owns nothing but its description and the records.
+pub struct ArmStudy<'e> {
+    config: RunConfig,
+    arm: ArmModel,
+    bounds: Vec<Bound>,
+    ensemble: &'e mut Ensemble,
+    next_episode: u64,
+    /// Every evaluation so far, in order.
+    pub records: Vec<EvaluationRecord>,
+}
+
+/// The arm a study simulates.
+pub fn study_arm(config: &RunConfig) -> Result<ArmModel, CoordinatorError> {
+    cosim_plant::cli::builtin_arm(&config.study.arm).map_err(|e| CoordinatorError::Other(format!("study.arm: {e}")))
+}
+
+/// The decision space of a study: PID gains per joint.
+pub fn study_bounds(config: &RunConfig, dof: usize) -> Vec<Bound> {
+    let g = &config.study.gains;
+    match config.study.controller {
+        ControllerChoice::Pid => (0..dof)
+            .flat_map(|_| [Bound::new(g.kp[0], g.kp[1]), Bound::new(g.ki[0], g.ki[1]), Bound::new(g.kd[0], g.kd[1])])
+            .collect(),
+    }
+}
+
+/// What starting the ensemble of a study needs.
+pub fn ensemble_setup(config: &RunConfig, arm: &ArmModel) -> (EnsembleSetup, Reference) {
+    let reference = build_reference(&config.study, arm.dof(), REFERENCE_TAG);
+    let n_params = study_bounds(config, arm.dof()).len();
+    let setup = EnsembleSetup {
+        config: config.ensemble.clone(),
+        arm: arm.clone(),
+        arm_name: config.study.arm.clone(),
+        substeps: config.study.substeps,
+        reference: reference.clone(),
+        max_param_values: config.ensemble.lanes * n_params,
+    };
+    (setup, reference)
+}
+
+impl<'e> ArmStudy<'e> {
+    /// A study of `config` evaluated on `ensemble`.
+    pub fn new(config: &RunConfig, arm: ArmModel, ensemble: &'e mut Ensemble) -> Self {
+        let bounds = study_bounds(config, arm.dof());
+        Self { config: config.clone(), arm, bounds, ensemble, next_episode: 1, records: Vec::new() }
+    }
+
+    /// Evaluates `points` (all four values each), `lanes` per episode.
+    pub fn evaluate_points(&mut self, points: &[Vec<f64>]) -> Result<Vec<(Objectives, EvalStatus)>, CoordinatorError> {
+        let lanes = self.config.ensemble.lanes;
+        let dof = self.arm.dof();
+        let steps = self.config.study.steps();
+        let n_params = self.bounds.len();
+        let mut jobs = Vec::new();
+        for chunk in points.chunks(lanes) {
+            let mut spec = zeroed_box::<cosim_bus::EpisodeSpec>();
+            spec.episode = self.next_episode;
+            self.next_episode += 1;
+            spec.reference = REFERENCE_TAG;
+            spec.dt = self.config.study.dt;
+            spec.command = Command::Run as u32;
+            spec.lanes = chunk.len() as u32;
+            spec.dof = dof as u32;
+            spec.steps = steps as u32;
+            for (j, joint) in self.arm.joints.iter().enumerate() {
+                spec.torque_limit[j] = joint.torque_limit;
+            }
+            // Every lane starts at rest at q = 0 (spec is zero-filled).
+            let header = ParamsHeader {
+                episode: spec.episode,
+                lanes: chunk.len() as u32,
+                n_params: n_params as u32,
+                controller: ControllerKind::Pid as u32,
+                layout: 0,
+            };
+            let values = chunk.iter().flat_map(|p| p.iter().copied()).collect();
+            jobs.push(Job { spec, params: Params { header, values } });
+        }
+        let results = self.ensemble.run(jobs)?;
+        let mut out = Vec::with_capacity(points.len());
+        for r in &results {
+            check_episode(r, &self.arm)?;
+            for l in 0..r.lanes as usize {
+                let v = &r.objectives[l * N_OBJECTIVES..(l + 1) * N_OBJECTIVES];
+                let objectives = Objectives { itae: v[0], effort: v[1], error_norm: v[2], torque_norm: v[3] };
+                let status = match LaneStatus::from_wire(r.lane_status[l]) {
+                    Some(LaneStatus::Ok) => EvalStatus::Ok,
+                    _ => EvalStatus::Diverged,
+                };
+                out.push((objectives, status));
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Turns a failed episode into an error that says what happened and what to do.
+fn check_episode(r: &EpisodeResult, arm: &ArmModel) -> Result<(), CoordinatorError> {
+    let status = WorkerStatus::from_wire(r.status);
+    if status == Some(WorkerStatus::Ok) && r.n_objectives as usize == N_OBJECTIVES {
+        return Ok(());
+    }
+    let message = match status {
+        Some(WorkerStatus::PlantTimeout) => format!(
+            "the plant sent no state for {} ms at step {} of episode {} (it is alive but silent); is it a cosim plant? raise --step-timeout if its steps are that slow",
+            r.detail, r.fail_step, r.episode
+        ),
+        Some(WorkerStatus::PlantDead) => format!("the plant process died at step {} of episode {}", r.fail_step, r.episode),
+        Some(WorkerStatus::DofMismatch) => format!(
+            "the plant has {} joints but the arm `{}` has {}; start a plant for this arm",
+            r.detail,
+            arm.name,
+            arm.dof()
+        ),
+        Some(WorkerStatus::BadState) => format!("the plant sent a malformed state at step {} (wrong episode, step or sizes)", r.fail_step),
+        Some(WorkerStatus::PlantRefused) => format!("the plant refused the episode at step {} (plant status {})", r.fail_step, r.detail),
+        Some(WorkerStatus::BadParams) => "the controller could not build a controller from the parameters".into(),
+        Some(WorkerStatus::NoReference) => "the controller has no matching reference trajectory".into(),
+        Some(WorkerStatus::Ok) => format!("the result carries {} objectives, expected {N_OBJECTIVES}", r.n_objectives),
+        None => format!("unknown episode status {}", r.status),
+    };
+    Err(CoordinatorError::Other(message))
+}
+
+impl Problem for ArmStudy<'_> {
+    fn bounds(&self) -> &[Bound] {
+        &self.bounds
+    }
+
+    fn n_objectives(&self) -> usize {
+        self.config.study.objectives.count()
+    }
+
+    fn evaluate(&mut self, batch: &Batch<'_>) -> Result<Vec<Evaluation>, ProblemError> {
+        let results = match self.evaluate_points(batch.points) {
+            Ok(r) => r,
+            Err(CoordinatorError::Interrupted) => return Err(ProblemError::Interrupted),
+            Err(e) => return Err(ProblemError::Failed(Box::new(e))),
+        };
+        let mut out = Vec::with_capacity(results.len());
+        for (particle, ((objectives, status), params)) in results.into_iter().zip(batch.points).enumerate() {
+            self.records.push(EvaluationRecord {
+                iteration: batch.iteration,
+                particle,
+                params: params.clone(),
+                objectives,
+                status,
+            });
+            let values = match self.config.study.objectives {
+                ObjectiveChoice::Itae => vec![objectives.itae],
+                ObjectiveChoice::ItaeEffort => vec![objectives.itae, objectives.effort],
+            };
+            out.push(Evaluation { objectives: values, status });
+        }
+        Ok(out)
+    }
+}

@@ -1,0 +1,454 @@
+//! The one swarm core: an argmin-shaped [`Solver`] trait and [`Swarm`], its only
+//! implementation, whose behaviour is set by [`Strategies`] hooks.
+//!
+//! One iteration of [`Swarm::next_iter`], in order:
+//!
+//! 1. **Population control** (DP-DZIA-PSO, Eq. 24): evolutionary-state estimation on the
+//!    current positions; converged: remove particles at random (never the best);
+//!    jumping out: add fresh particles at random positions.
+//! 2. **Fitness**: the scalar fitness of each current position and personal best
+//!    ([`Scalarizer`], a function of the archive).
+//! 3. **Dead zone** (DZIA-PSO, DP-DZIA-PSO, Eq. 15-23): if the last iteration's H1/H2
+//!    test failed, find the particles caught in a dead zone; `K` grows.
+//! 4. **Move**: fresh particles stay where they were put; caught particles are
+//!    re-initialised (Eq. 19-21) and excluded from the zone (Eq. 22-23); every other
+//!    particle picks a leader, gets its inertia (constant or Eq. 25) and learning factors
+//!    (constant or Eq. 26), takes a clamped velocity step, then maybe turbulence.
+//! 5. **Evaluate** all positions as one batch (truncated to the remaining budget; the
+//!    particles left out keep their previous position, fresh ones left out are dropped).
+//! 6. **Update** personal bests, the archive, and the H1/H2 test (Eq. 17-18) of this
+//!    iteration.
+//!
+//! Every random draw comes from `state.rng`, in a fixed order, so the same seed gives
+//! bit-identical runs.
+
+use rand::Rng;
+
+use super::archive::dominates;
+use super::config::SwarmConfig;
+use super::error::SwarmError;
+use super::evaluator::Evaluator;
+use super::executor::TerminationReason;
+use super::scalar::Scalarizer;
+use super::state::{Evolution, IterationRecord, Particle, Solution, SwarmState};
+use super::strategies::population::{mean_distances, EvolutionaryState};
+use super::strategies::Strategies;
+use crate::problem::Problem;
+
+/// argmin's solver shape: `init` once, `next_iter` until `terminate` says stop. State goes
+/// in by value and comes back out; the solver keeps nothing between calls but its
+/// configuration.
+pub trait Solver {
+    /// Name for reports.
+    fn name(&self) -> &'static str;
+
+    /// Creates and evaluates the initial population (iteration 0).
+    fn init<P: Problem + ?Sized>(
+        &mut self,
+        eval: &mut Evaluator<'_, P>,
+        state: SwarmState,
+    ) -> Result<SwarmState, SwarmError>;
+
+    /// One iteration.
+    fn next_iter<P: Problem + ?Sized>(
+        &mut self,
+        eval: &mut Evaluator<'_, P>,
+        state: SwarmState,
+    ) -> Result<SwarmState, SwarmError>;
+
+    /// Whether to stop, and why.
+    fn terminate(&self, state: &SwarmState) -> Option<TerminationReason>;
+}
+
+/// PSO, DZIA-PSO or DP-DZIA-PSO: one core, the algorithm picks the hooks.
+#[derive(Clone, Debug)]
+pub struct Swarm {
+    config: SwarmConfig,
+    strategies: Strategies,
+}
+
+impl Swarm {
+    /// The swarm of `config` (validated by the caller) for `n_objectives`.
+    pub fn new(config: SwarmConfig, n_objectives: usize) -> Self {
+        let strategies = Strategies::from_config(&config, n_objectives);
+        Self { config, strategies }
+    }
+
+    /// The hooks in use.
+    pub fn strategies(&self) -> &Strategies {
+        &self.strategies
+    }
+
+    fn random_position<R: Rng>(rng: &mut R, state_bounds: &[crate::problem::Bound]) -> Vec<f64> {
+        state_bounds
+            .iter()
+            .map(|b| b.lo + rng.random::<f64>() * b.width())
+            .collect()
+    }
+
+    fn record(
+        state: &SwarmState,
+        batch: usize,
+        resets: usize,
+        ese: Option<EvolutionaryState>,
+    ) -> IterationRecord {
+        let best = if state.n_objectives == 1 {
+            state
+                .archive
+                .members()
+                .first()
+                .map(|m| m.objectives.clone())
+                .unwrap_or_default()
+        } else {
+            state
+                .archive
+                .extents()
+                .map(|(lo, _)| lo)
+                .unwrap_or_default()
+        };
+        IterationRecord {
+            iteration: state.iteration.unwrap_or(0),
+            evaluations: state.evaluations,
+            batch_size: batch,
+            population: state.particles.len(),
+            best,
+            archive_size: state.archive.len(),
+            dead_zone_resets: resets,
+            dead_zones: state.dead_zones,
+            ese,
+            evolution: state.evolution,
+        }
+    }
+
+    /// Step 1: ESE and population control.
+    fn control_population(&self, state: &mut SwarmState) -> Option<EvolutionaryState> {
+        let dp = self.strategies.population.as_ref()?;
+        if state.particles.len() < 2 {
+            return None;
+        }
+        let sc = Scalarizer::from_archive(&state.archive, state.n_objectives);
+        let pf: Vec<f64> = state
+            .particles
+            .iter()
+            .map(|p| {
+                p.best
+                    .as_ref()
+                    .map_or(f64::INFINITY, |b| sc.fitness(&b.objectives))
+            })
+            .collect();
+        let cf: Vec<f64> = state
+            .particles
+            .iter()
+            .map(|p| {
+                if p.is_fresh() {
+                    f64::INFINITY
+                } else {
+                    sc.fitness(&p.objectives)
+                }
+            })
+            .collect();
+        let g = argmin(&pf);
+        let c = argmin(&cf);
+        let pos: Vec<&[f64]> = state
+            .particles
+            .iter()
+            .map(|p| p.position.as_slice())
+            .collect();
+        let d = mean_distances(&pos, &state.bounds);
+        let ese = dp.classify(&d, g);
+        match ese {
+            EvolutionaryState::Converged => {
+                let n = state.particles.len();
+                let gone = dp.removals(&mut state.rng, n, &[g, c]);
+                for &i in gone.iter().rev() {
+                    state.particles.remove(i);
+                }
+            }
+            EvolutionaryState::JumpingOut => {
+                for _ in 0..dp.additions(state.particles.len()) {
+                    let id = state.take_id();
+                    let position = Self::random_position(&mut state.rng, &state.bounds);
+                    let dim = position.len();
+                    state.particles.push(Particle {
+                        id,
+                        position,
+                        velocity: vec![0.0; dim],
+                        objectives: Vec::new(),
+                        best: None,
+                        stall: 0,
+                    });
+                }
+            }
+            EvolutionaryState::Neutral => {}
+        }
+        Some(ese)
+    }
+}
+
+fn argmin(v: &[f64]) -> usize {
+    let mut b = 0;
+    for i in 1..v.len() {
+        if v[i] < v[b] {
+            b = i;
+        }
+    }
+    b
+}
+
+impl Solver for Swarm {
+    fn name(&self) -> &'static str {
+        self.config.algorithm.name()
+    }
+
+    fn init<P: Problem + ?Sized>(
+        &mut self,
+        eval: &mut Evaluator<'_, P>,
+        mut state: SwarmState,
+    ) -> Result<SwarmState, SwarmError> {
+        let n = self.config.population;
+        let mut ids = Vec::with_capacity(n);
+        let mut points = Vec::with_capacity(n);
+        for _ in 0..n {
+            ids.push(state.take_id());
+            points.push(Self::random_position(&mut state.rng, &state.bounds));
+        }
+        let evals = eval.evaluate(&mut state.evaluations, 0, &ids, &points)?;
+        let dim = state.dim();
+        for ((id, x), e) in ids.into_iter().zip(points).zip(evals) {
+            let s = Solution {
+                params: x.clone(),
+                objectives: e.objectives.clone(),
+            };
+            state.archive.insert(s.clone());
+            state.particles.push(Particle {
+                id,
+                position: x,
+                velocity: vec![0.0; dim],
+                objectives: e.objectives,
+                best: Some(s),
+                stall: 0,
+            });
+        }
+        state.iteration = Some(0);
+        let batch = state.particles.len();
+        let rec = Self::record(&state, batch, 0, None);
+        state.history.push(rec);
+        Ok(state)
+    }
+
+    fn next_iter<P: Problem + ?Sized>(
+        &mut self,
+        eval: &mut Evaluator<'_, P>,
+        mut state: SwarmState,
+    ) -> Result<SwarmState, SwarmError> {
+        let k = state.iteration.map_or(0, |i| i + 1);
+        let st = &self.strategies;
+
+        // 1. Population control.
+        let ese = self.control_population(&mut state);
+
+        // 2. Fitness.
+        let sc = Scalarizer::from_archive(&state.archive, state.n_objectives);
+        let n = state.particles.len();
+        let f_cur: Vec<f64> = state
+            .particles
+            .iter()
+            .map(|p| {
+                if p.is_fresh() {
+                    f64::NAN
+                } else {
+                    sc.fitness(&p.objectives)
+                }
+            })
+            .collect();
+        let f_pb: Vec<f64> = state
+            .particles
+            .iter()
+            .map(|p| {
+                p.best
+                    .as_ref()
+                    .map_or(f64::INFINITY, |b| sc.fitness(&b.objectives))
+            })
+            .collect();
+        let live: Vec<f64> = f_cur.iter().copied().filter(|f| !f.is_nan()).collect();
+        let f_min = live.iter().copied().fold(f64::INFINITY, f64::min);
+        let f_ave = live.iter().sum::<f64>() / live.len().max(1) as f64;
+        let crowding = state.archive.crowding();
+
+        // 3. Dead zone.
+        let caught = match &st.dead_zone {
+            Some(dz) => dz.caught(&state.particles, &f_pb, state.evolution, &state.bounds),
+            None => vec![None; n],
+        };
+        let resets = caught.iter().filter(|c| c.is_some()).count();
+        if let Some(dz) = &st.dead_zone {
+            if resets > 0 {
+                state.dead_zones = (state.dead_zones + 1).min(dz.max_zones);
+            }
+        }
+
+        // 4. Move.
+        let mut new_x = Vec::with_capacity(n);
+        let mut new_v = Vec::with_capacity(n);
+        {
+            let SwarmState {
+                particles,
+                archive,
+                rng,
+                bounds,
+                dead_zones,
+                ..
+            } = &mut state;
+            let range = st
+                .dead_zone
+                .as_ref()
+                .map(|dz| dz.range(*dead_zones, bounds));
+            for (i, p) in particles.iter().enumerate() {
+                let Some(pb) = &p.best else {
+                    new_x.push(p.position.clone());
+                    new_v.push(p.velocity.clone());
+                    continue;
+                };
+                if let (Some(j), Some(dz), Some(range)) = (caught[i], &st.dead_zone, &range) {
+                    let mut x = dz.reset(rng, &pb.params, range, bounds);
+                    if let Some(centre) = &particles[j].best {
+                        dz.exclude(rng, &mut x, &centre.params, bounds);
+                    }
+                    new_x.push(x);
+                    new_v.push(vec![0.0; p.velocity.len()]);
+                    continue;
+                }
+                let leader = st.leader.select(archive, &crowding, rng);
+                let w = st.inertia.weight(f_cur[i], f_min, f_ave);
+                let cs = st
+                    .learning
+                    .factors(f_cur[i], f_pb[i], sc.fitness(&leader.objectives));
+                let mut x = p.position.clone();
+                let mut v = p.velocity.clone();
+                st.velocity.step(
+                    rng,
+                    &mut x,
+                    &mut v,
+                    &pb.params,
+                    &leader.params,
+                    w,
+                    cs,
+                    bounds,
+                );
+                st.turbulence.apply(rng, &mut x, bounds);
+                new_x.push(x);
+                new_v.push(v);
+            }
+        }
+
+        // 5. Evaluate.
+        let ids: Vec<_> = state.particles.iter().map(|p| p.id).collect();
+        let evals = eval.evaluate(&mut state.evaluations, k, &ids, &new_x)?;
+        let m = evals.len();
+
+        // 6. Update.
+        let old_best: Vec<Option<Vec<f64>>> = state
+            .particles
+            .iter()
+            .map(|p| p.best.as_ref().map(|b| b.objectives.clone()))
+            .collect();
+        let multi = state.n_objectives > 1;
+        {
+            let SwarmState {
+                particles,
+                archive,
+                rng,
+                ..
+            } = &mut state;
+            for (i, ((x, v), e)) in new_x.into_iter().zip(new_v).zip(evals).enumerate() {
+                let p = &mut particles[i];
+                let cur = Solution {
+                    params: x.clone(),
+                    objectives: e.objectives.clone(),
+                };
+                p.position = x;
+                p.velocity = v;
+                p.objectives = e.objectives;
+                match &p.best {
+                    None => {
+                        p.best = Some(cur.clone());
+                        p.stall = 0;
+                    }
+                    Some(b) => {
+                        if dominates(&cur.objectives, &b.objectives) {
+                            p.best = Some(cur.clone());
+                            p.stall = 0;
+                        } else {
+                            // Not strictly better. With two objectives a non-dominated
+                            // newcomer replaces the personal best with probability 1/2
+                            // (SMPSO's rule), which does not count as an improvement.
+                            if multi
+                                && !dominates(&b.objectives, &cur.objectives)
+                                && rng.random_bool(0.5)
+                            {
+                                p.best = Some(cur.clone());
+                            }
+                            p.stall += 1;
+                        }
+                    }
+                }
+                if caught[i].is_some() {
+                    p.stall = 0;
+                }
+                archive.insert(cur);
+            }
+        }
+
+        // H1/H2 of Eq. 17-18, old and new personal bests scored alike.
+        let sc = Scalarizer::from_archive(&state.archive, state.n_objectives);
+        let (mut ob, mut nb, mut om, mut nm, mut cnt) =
+            (f64::INFINITY, f64::INFINITY, 0.0, 0.0, 0usize);
+        for (p, old) in state.particles.iter().zip(&old_best) {
+            let (Some(old), Some(new)) = (old, &p.best) else {
+                continue;
+            };
+            let (fo, fnew) = (sc.fitness(old), sc.fitness(&new.objectives));
+            ob = ob.min(fo);
+            nb = nb.min(fnew);
+            om += fo;
+            nm += fnew;
+            cnt += 1;
+        }
+        state.evolution = (cnt > 0).then_some(Evolution {
+            h1: nb < ob,
+            h2: nm < om,
+        });
+
+        // Fresh particles the budget left unevaluated never joined.
+        let mut i = m;
+        while i < state.particles.len() {
+            if state.particles[i].is_fresh() {
+                state.particles.remove(i);
+            } else {
+                i += 1;
+            }
+        }
+
+        state.iteration = Some(k);
+        let rec = Self::record(&state, m, resets, ese);
+        state.history.push(rec);
+        Ok(state)
+    }
+
+    fn terminate(&self, state: &SwarmState) -> Option<TerminationReason> {
+        if let Some(max) = self.config.max_evals {
+            if state.evaluations >= max {
+                return Some(TerminationReason::MaxEvaluations);
+            }
+        }
+        if let (Some(max), Some(it)) = (self.config.iterations, state.iteration) {
+            if it >= max {
+                return Some(TerminationReason::MaxIterations);
+            }
+        }
+        if state.particles.is_empty() {
+            return Some(TerminationReason::MaxEvaluations);
+        }
+        None
+    }
+}

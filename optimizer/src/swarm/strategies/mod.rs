@@ -1,0 +1,107 @@
+//! Strategy hooks of the one swarm core, one rule per file. The three algorithms differ
+//! only in which of these [`Strategies`] holds (built by [`Strategies::from_config`]).
+
+pub mod dead_zone;
+pub mod inertia;
+pub mod leader;
+pub mod learning;
+pub mod population;
+pub mod turbulence;
+pub mod velocity;
+
+use self::dead_zone::DeadZone;
+use self::inertia::InertiaSchedule;
+use self::leader::LeaderSelection;
+use self::learning::LearningFactors;
+use self::population::DynamicPopulation;
+use self::turbulence::Turbulence;
+use self::velocity::VelocityRule;
+use super::config::SwarmConfig;
+
+/// The hooks of one algorithm.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Strategies {
+    /// Velocity update, clamp and bound handling.
+    pub velocity: VelocityRule,
+    /// Inertia schedule (constant, or Eq. 25).
+    pub inertia: InertiaSchedule,
+    /// Learning factors (constant, or Eq. 26).
+    pub learning: LearningFactors,
+    /// Leader selection (global best, or a crowding tournament in the archive).
+    pub leader: LeaderSelection,
+    /// Turbulence (mutation).
+    pub turbulence: Turbulence,
+    /// Dead-zone re-initialisation (Eq. 15-23), if on.
+    pub dead_zone: Option<DeadZone>,
+    /// ESE and population control (Eq. 24), if on.
+    pub population: Option<DynamicPopulation>,
+}
+
+impl Strategies {
+    /// PSO, DZIA-PSO or DP-DZIA-PSO as `config.algorithm` says.
+    pub fn from_config(config: &SwarmConfig, n_objectives: usize) -> Self {
+        let alg = config.algorithm;
+        let dy = &config.dynamic;
+        Self {
+            velocity: VelocityRule {
+                clamp: config.velocity_clamp,
+            },
+            inertia: if alg.is_dynamic() {
+                InertiaSchedule::Adaptive {
+                    w_min: dy.w_min,
+                    w_max: dy.w_max,
+                }
+            } else {
+                InertiaSchedule::Constant(config.inertia)
+            },
+            learning: if alg.is_dynamic() {
+                LearningFactors::Adaptive {
+                    k1: dy.k1,
+                    k2: dy.k2,
+                    c_min: dy.c_min,
+                }
+            } else {
+                LearningFactors::Constant {
+                    c1: config.c1,
+                    c2: config.c2,
+                }
+            },
+            leader: if n_objectives == 1 {
+                LeaderSelection::GlobalBest
+            } else {
+                LeaderSelection::CrowdingTournament
+            },
+            turbulence: Turbulence {
+                probability: config.mutation_probability,
+                eta: config.mutation_eta,
+            },
+            dead_zone: alg.has_dead_zone().then(|| DeadZone {
+                radius: config.dead_zone.radius,
+                patience: config.dead_zone.patience,
+                max_zones: config.dead_zone.max_zones,
+            }),
+            population: alg.is_dynamic().then(|| DynamicPopulation {
+                min: dy.min_population,
+                max: dy.max_population,
+                step: dy.step,
+                converged_below: dy.converged_below,
+                jumping_out_above: dy.jumping_out_above,
+            }),
+        }
+    }
+}
+
+/// RMS distance between two points in the unit box (each coordinate divided by its
+/// variable's range): `sqrt(mean_d ((a_d - b_d) / w_d)^2)`, in [0, 1].
+pub fn unit_distance(a: &[f64], b: &[f64], bounds: &[crate::problem::Bound]) -> f64 {
+    let s: f64 = a
+        .iter()
+        .zip(b)
+        .zip(bounds)
+        .map(|((x, y), bd)| {
+            let t = (x - y) / bd.width();
+            t * t
+        })
+        .sum();
+    (s / a.len().max(1) as f64).sqrt()
+}

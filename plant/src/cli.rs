@@ -1,0 +1,53 @@
+//! The command line of a plant process (`cosim-plant`, and `cosim plant`).
+
+use crate::model::ArmModel;
+use crate::{serve, RapierArm, RapierOptions};
+use anyhow::Context;
+use clap::Args;
+
+/// Arguments of a plant process. The run and worker come from the environment that
+/// `cosim run` sets (`COSIM_RUN`, `COSIM_WORKER`) unless given here.
+#[derive(Debug, Clone, Args)]
+pub struct PlantArgs {
+    /// Built-in arm to simulate: single-joint (more with `cosim models`).
+    #[arg(long, default_value = "single-joint")]
+    pub arm: String,
+    /// Physics steps per control period.
+    #[arg(long, default_value_t = 1)]
+    pub substeps: u32,
+    /// Do not enforce joint ranges.
+    #[arg(long)]
+    pub no_joint_limits: bool,
+    /// Run id (default: $COSIM_RUN).
+    #[arg(long)]
+    pub run: Option<String>,
+    /// Worker id (default: $COSIM_WORKER).
+    #[arg(long)]
+    pub worker: Option<u32>,
+}
+
+/// The built-in arm called `name`.
+pub fn builtin_arm(name: &str) -> anyhow::Result<ArmModel> {
+    match name {
+        "single-joint" => Ok(ArmModel::single_joint()),
+        other => anyhow::bail!("unknown arm {other:?}; built-in arms: single-joint"),
+    }
+}
+
+/// Serves the arm the arguments name until shut down.
+pub fn run(args: &PlantArgs) -> anyhow::Result<()> {
+    let opts = cosim_bus::shm::ServeOptions::from_env_or(args.run.as_deref(), args.worker)?;
+    anyhow::ensure!(args.substeps >= 1, "--substeps must be at least 1");
+    let model = builtin_arm(&args.arm)?;
+    let options = RapierOptions { substeps: args.substeps, joint_limits: !args.no_joint_limits };
+    let plant = RapierArm::new(model, options).context("building the rapier plant")?;
+    serve(plant, &opts).context("serving the plant")?;
+    Ok(())
+}
+
+/// Logs to stderr, filtered by `RUST_LOG` (default: warnings).
+pub fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).try_init();
+}

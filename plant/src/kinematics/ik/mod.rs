@@ -1,0 +1,309 @@
+//! Inverse kinematics in the manner of TRAC-IK (§2.2.2): two searches on one target, a
+//! Newton-Raphson iteration on the SVD pseudo-inverse with joint-limit clamping and random
+//! restarts ([`newton`]), and a bound-constrained Levenberg-Marquardt optimisation
+//! ([`lm`]), run together within a time budget until either meets the tolerances.
+//!
+//! [`IkMode::Interleaved`] (default) alternates one step of each in the calling thread;
+//! [`IkMode::Concurrent`] runs them on two threads and takes the first success (as TRAC-IK
+//! does); [`IkMode::Newton`] and [`IkMode::Optimizer`] run one alone. Restarts draw from a
+//! ChaCha8 stream seeded by [`IkOptions::seed`]: without a timeout hit, a solve is
+//! deterministic (except in `Concurrent` mode, where the winner depends on timing).
+//!
+//! ```
+//! use cosim_plant::kinematics::{Chain, IkOptions, IkSolver};
+//! use cosim_plant::model::ArmModel;
+//! let chain = Chain::new(&ArmModel::paper_6dof()).unwrap();
+//! let target = chain.fk(&[0.3, -0.8, 0.4, 0.2, -0.7, 1.0]);
+//! let ik = IkSolver::new(chain.clone(), IkOptions::default());
+//! let sol = ik.solve(&target, &chain.mid_range()).unwrap();
+//! assert!(sol.pos_err <= 1e-6 && sol.rot_err <= 1e-6);
+//! assert!(chain.within_limits(&sol.q));
+//! ```
+
+mod lm;
+mod newton;
+mod search;
+
+use super::chain::{Chain, MAX_JOINTS};
+use super::frame::Frame;
+use nalgebra::Isometry3;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use search::{Best, Joints, Problem, Step};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// How the two searches share the time budget.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IkMode {
+    /// One step of each in turn, in the calling thread (default; best on a small machine).
+    #[default]
+    Interleaved,
+    /// Each on its own thread; the first success wins.
+    Concurrent,
+    /// Newton-Raphson with restarts only (KDL-like plus restarts).
+    Newton,
+    /// Bounded Levenberg-Marquardt with restarts only.
+    Optimizer,
+}
+
+/// Which search found the solution.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IkSearch {
+    /// The Newton-Raphson search.
+    Newton,
+    /// The bounded Levenberg-Marquardt search.
+    Optimizer,
+}
+
+/// Tolerances and budget of an IK solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IkOptions {
+    /// Largest accepted tool position error (m). Default `1e-6`.
+    pub pos_tol: f64,
+    /// Largest accepted tool rotation error (rad). Default `1e-6`.
+    pub rot_tol: f64,
+    /// Wall-clock budget. Default 5 ms (TRAC-IK's default).
+    pub timeout: Duration,
+    /// Budget of search steps (all searches together), for deterministic limits.
+    /// Default 100 000.
+    pub max_steps: usize,
+    /// Seed of the restart RNG. Default 0.
+    pub seed: u64,
+    /// How the searches run. Default [`IkMode::Interleaved`].
+    pub mode: IkMode,
+}
+
+impl Default for IkOptions {
+    fn default() -> Self {
+        Self {
+            pos_tol: 1e-6,
+            rot_tol: 1e-6,
+            timeout: Duration::from_millis(5),
+            max_steps: 100_000,
+            seed: 0,
+            mode: IkMode::Interleaved,
+        }
+    }
+}
+
+/// A solution.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IkSolution {
+    /// Joint angles (rad), within the ranges.
+    pub q: Vec<f64>,
+    /// Tool position error (m).
+    pub pos_err: f64,
+    /// Tool rotation error (rad).
+    pub rot_err: f64,
+    /// Search steps taken (both searches).
+    pub iterations: usize,
+    /// Random restarts taken (both searches).
+    pub restarts: u32,
+    /// The search that found it.
+    pub found_by: IkSearch,
+}
+
+/// Why a solve failed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum IkError {
+    /// The seed has the wrong length or a non-finite entry, or the target is not finite.
+    #[error("`IkSolver`: {what}")]
+    BadInput {
+        /// What is wrong.
+        what: String,
+    },
+    /// The target position lies beyond any reach of the chain.
+    #[error("target unreachable: it is {distance:.6} m from the shoulder, the arm reaches at most {reach:.6} m")]
+    Unreachable {
+        /// Distance of the target from frame 1's origin (m).
+        distance: f64,
+        /// Upper bound of the reach (m).
+        reach: f64,
+    },
+    /// The budget ran out; the closest point found is returned.
+    #[error("no IK solution within the budget ({iterations} steps, {micros} us): best position error {pos_err:.3e} m, rotation error {rot_err:.3e} rad")]
+    Timeout {
+        /// Closest joint vector found (within the ranges).
+        best_q: Vec<f64>,
+        /// Its position error (m).
+        pos_err: f64,
+        /// Its rotation error (rad).
+        rot_err: f64,
+        /// Steps taken.
+        iterations: usize,
+        /// Time spent (µs).
+        micros: u64,
+    },
+}
+
+/// A TRAC-IK-style solver for one chain: immutable, shareable, `solve` by `&self`.
+#[derive(Clone, Debug)]
+pub struct IkSolver {
+    chain: Chain,
+    options: IkOptions,
+}
+
+/// How often (in rounds) the clock is read.
+const CLOCK_EVERY: usize = 2;
+/// Optimiser steps per Newton step in [`IkMode::Interleaved`].
+const LM_STEPS_PER_ROUND: usize = 3;
+
+impl IkSolver {
+    /// A solver for `chain` with `options`.
+    pub fn new(chain: Chain, options: IkOptions) -> Self {
+        Self { chain, options }
+    }
+
+    /// The chain.
+    pub fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
+    /// The options.
+    pub fn options(&self) -> &IkOptions {
+        &self.options
+    }
+
+    /// Joint angles that put the tool at `target` (base frame), starting from `seed`.
+    pub fn solve(&self, target: &Isometry3<f64>, seed: &[f64]) -> Result<IkSolution, IkError> {
+        self.solve_frame(&Frame::from_isometry(target), seed)
+    }
+
+    /// As [`IkSolver::solve`], the target given as a [`Frame`].
+    pub fn solve_frame(&self, target: &Frame, seed: &[f64]) -> Result<IkSolution, IkError> {
+        let start = Instant::now();
+        let n = self.chain.dof();
+        if seed.len() != n {
+            return Err(IkError::BadInput { what: format!("expected a seed of {n} joint angles, got {}", seed.len()) });
+        }
+        if !seed.iter().all(|v| v.is_finite()) || !target.rot.iter().chain(target.pos.iter()).all(|v| v.is_finite()) {
+            return Err(IkError::BadInput { what: "seed or target has a non-finite number".into() });
+        }
+        let distance = (target.pos - self.chain.shoulder()).norm();
+        let reach = self.chain.reach();
+        if distance > reach + self.options.pos_tol {
+            return Err(IkError::Unreachable { distance, reach });
+        }
+        let p = Problem { chain: &self.chain, target: *target, pos_tol: self.options.pos_tol, rot_tol: self.options.rot_tol };
+        let mut q0: Joints = [0.0; MAX_JOINTS];
+        q0[..n].copy_from_slice(seed);
+        p.clamp(&mut q0);
+        let outcome = match self.options.mode {
+            IkMode::Concurrent => self.run_concurrent(&p, &q0, start),
+            mode => self.run_interleaved(&p, &q0, start, mode),
+        };
+        let micros = start.elapsed().as_micros() as u64;
+        match outcome {
+            Outcome::Found { q, iterations, restarts, by } => {
+                let err = p.eval(&q).err;
+                let (pos_err, rot_err) = Problem::norms(&err);
+                Ok(IkSolution { q: q[..n].to_vec(), pos_err, rot_err, iterations, restarts, found_by: by })
+            }
+            Outcome::Failed { best, iterations } => {
+                let (pos_err, rot_err) = Problem::norms(&best.err);
+                let best_q = if best.cost.is_finite() { best.q[..n].to_vec() } else { q0[..n].to_vec() };
+                Err(IkError::Timeout { best_q, pos_err, rot_err, iterations, micros })
+            }
+        }
+    }
+
+    /// Whether the step budget is spent, or (read every [`CLOCK_EVERY`] rounds) the time.
+    fn out_of_budget(&self, steps: usize, round: usize, start: Instant) -> bool {
+        steps >= self.options.max_steps || (round % CLOCK_EVERY == 0 && start.elapsed() >= self.options.timeout)
+    }
+
+    fn run_interleaved(&self, p: &Problem<'_>, q0: &Joints, start: Instant, mode: IkMode) -> Outcome {
+        let mut rng_n = ChaCha8Rng::seed_from_u64(self.options.seed);
+        let mut rng_o = ChaCha8Rng::seed_from_u64(self.options.seed ^ 0x9E37_79B9_7F4A_7C15);
+        let mut newton = newton::Newton::new(q0);
+        let mut lm = lm::BoundedLm::new(q0);
+        let mut best = Best::new();
+        let use_newton = mode != IkMode::Optimizer;
+        let use_lm = mode != IkMode::Newton;
+        let mut steps = 0usize;
+        let mut round = 0usize;
+        loop {
+            round += 1;
+            // The optimiser's step costs about a third of a Newton step (a Cholesky against
+            // an SVD), so each round gives it three: equal time, as on two threads.
+            if use_lm {
+                for _ in 0..LM_STEPS_PER_ROUND {
+                    steps += 1;
+                    if lm.step(p, &mut rng_o, &mut best) == Step::Converged {
+                        let restarts = newton.restarts + lm.restarts;
+                        return Outcome::Found { q: *lm.q(), iterations: steps, restarts, by: IkSearch::Optimizer };
+                    }
+                }
+            }
+            if use_newton {
+                steps += 1;
+                if newton.step(p, &mut rng_n, &mut best) == Step::Converged {
+                    let restarts = newton.restarts + lm.restarts;
+                    return Outcome::Found { q: *newton.q(), iterations: steps, restarts, by: IkSearch::Newton };
+                }
+            }
+            if self.out_of_budget(steps, round, start) {
+                return Outcome::Failed { best, iterations: steps };
+            }
+        }
+    }
+
+    fn run_concurrent(&self, p: &Problem<'_>, q0: &Joints, start: Instant) -> Outcome {
+        let done = AtomicBool::new(false);
+        let result: Mutex<Option<Outcome>> = Mutex::new(None);
+        let bests: Mutex<Vec<(Best, usize)>> = Mutex::new(Vec::new());
+        let finish = |o: Outcome| {
+            if !done.swap(true, Ordering::AcqRel) {
+                if let Ok(mut r) = result.lock() {
+                    *r = Some(o);
+                }
+            }
+        };
+        std::thread::scope(|s| {
+            s.spawn(|| {
+                let mut rng = ChaCha8Rng::seed_from_u64(self.options.seed ^ 0x9E37_79B9_7F4A_7C15);
+                let mut lm = lm::BoundedLm::new(q0);
+                let mut best = Best::new();
+                let mut steps = 0;
+                while !done.load(Ordering::Acquire) && !self.out_of_budget(steps, steps, start) {
+                    steps += 1;
+                    if lm.step(p, &mut rng, &mut best) == Step::Converged {
+                        finish(Outcome::Found { q: *lm.q(), iterations: steps, restarts: lm.restarts, by: IkSearch::Optimizer });
+                    }
+                }
+                if let Ok(mut b) = bests.lock() {
+                    b.push((best, steps));
+                }
+            });
+            let mut rng = ChaCha8Rng::seed_from_u64(self.options.seed);
+            let mut newton = newton::Newton::new(q0);
+            let mut best = Best::new();
+            let mut steps = 0;
+            while !done.load(Ordering::Acquire) && !self.out_of_budget(steps, steps, start) {
+                steps += 1;
+                if newton.step(p, &mut rng, &mut best) == Step::Converged {
+                    finish(Outcome::Found { q: *newton.q(), iterations: steps, restarts: newton.restarts, by: IkSearch::Newton });
+                }
+            }
+            if let Ok(mut b) = bests.lock() {
+                b.push((best, steps));
+            }
+        });
+        if let Some(o) = result.into_inner().ok().flatten() {
+            return o;
+        }
+        let all = bests.into_inner().unwrap_or_default();
+        let iterations = all.iter().map(|(_, s)| s).sum();
+        let best = all.into_iter().map(|(b, _)| b).min_by(|a, b| a.cost.total_cmp(&b.cost)).unwrap_or_else(Best::new);
+        Outcome::Failed { best, iterations }
+    }
+}
+
+enum Outcome {
+    Found { q: Joints, iterations: usize, restarts: u32, by: IkSearch },
+    Failed { best: Best, iterations: usize },
+}

@@ -1,0 +1,18 @@
+//! Kinematics of serial arms (§2.2): forward kinematics (Eq. 1-3) and the geometric
+//! Jacobian on a precomputed [`Chain`], and TRAC-IK-style inverse kinematics ([`IkSolver`],
+//! Eq. 7-11).
+//!
+//! - [`Chain`]: built once from an [`ArmModel`](crate::model::ArmModel); `fk`, `jacobian`.
+//! - [`Frame`]: rotation matrix + translation, the allocation-free pose type.
+//! - [`IkSolver`] with [`IkOptions`]: `solve(target, seed) -> Result<IkSolution, IkError>`.
+
+mod chain;
+mod frame;
+pub mod ik;
+
+pub use chain::{Chain, MAX_JOINTS};
+pub use frame::{pose_error, rotation_log, Frame};
+pub use ik::{IkError, IkMode, IkOptions, IkSearch, IkSolution, IkSolver};
+
+#[cfg(test)]
+mod tests;

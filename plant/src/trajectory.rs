@@ -1,0 +1,319 @@
+//! Reference trajectories (§3.1): joint paths sampled at the control period.
+//!
+//! - [`cartesian_circle`]: the tool moves at a cruise speed (180 mm/s by default) round a
+//!   circle at fixed orientation; each sample is solved by IK seeded with the previous
+//!   one (continuity), and joint velocities are `J⁺ v` (v the tool's linear velocity).
+//! - [`ramp`]: the joint-space profile of §3.1: each joint accelerates from rest to its
+//!   cruise speed, then holds it.
+//!
+//! Both start from rest with a half-cosine speed ramp (`v(t) = v_c (1 - cos(π t / t_acc)) / 2`)
+//! so accelerations stay finite.
+
+use crate::kinematics::{Chain, Frame, IkError, IkOptions, IkSolver};
+use nalgebra::{Matrix6xX, Vector3, Vector6};
+use std::f64::consts::PI;
+
+/// A joint trajectory sampled every `dt` seconds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory {
+    /// Sample period (s).
+    pub dt: f64,
+    /// Joints per sample.
+    pub dof: usize,
+    /// Joint angles (rad), row-major `(steps + 1) × dof`.
+    pub q: Vec<f64>,
+    /// Joint velocities (rad/s), same layout.
+    pub qd: Vec<f64>,
+}
+
+/// Why a trajectory could not be built.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TrajectoryError {
+    /// A parameter is out of range.
+    #[error("trajectory: {0}")]
+    BadSpec(String),
+    /// IK failed at a sample (the path leaves the workspace or the joint ranges).
+    #[error("trajectory: IK failed at sample {step} (t = {t:.3} s): {source}")]
+    Ik {
+        /// Sample index.
+        step: usize,
+        /// Its time (s).
+        t: f64,
+        /// The IK error.
+        source: IkError,
+    },
+    /// Consecutive samples jumped (IK switched branch).
+    #[error("trajectory: joint {joint} jumps {jump:.3} rad between samples {step} and {next}", next = step + 1)]
+    Jump {
+        /// Sample index.
+        step: usize,
+        /// Joint (0-based).
+        joint: usize,
+        /// Jump (rad).
+        jump: f64,
+    },
+}
+
+impl Trajectory {
+    /// Number of steps (samples - 1).
+    pub fn steps(&self) -> usize {
+        (self.q.len() / self.dof.max(1)).saturating_sub(1)
+    }
+
+    /// Joint angles of sample `k`.
+    pub fn q_at(&self, k: usize) -> &[f64] {
+        &self.q[k * self.dof..(k + 1) * self.dof]
+    }
+
+    /// Joint velocities of sample `k`.
+    pub fn qd_at(&self, k: usize) -> &[f64] {
+        &self.qd[k * self.dof..(k + 1) * self.dof]
+    }
+
+    /// Writes CSV with columns `t, q1..qn, qd1..qdn` (s, rad, rad/s).
+    pub fn write_csv<W: std::io::Write>(&self, w: W) -> Result<(), csv::Error> {
+        let mut out = csv::Writer::from_writer(w);
+        let mut header = vec!["t".to_string()];
+        header.extend((1..=self.dof).map(|i| format!("q{i}")));
+        header.extend((1..=self.dof).map(|i| format!("qd{i}")));
+        out.write_record(&header)?;
+        for k in 0..=self.steps() {
+            let mut row = vec![format!("{}", k as f64 * self.dt)];
+            row.extend(self.q_at(k).iter().map(|v| v.to_string()));
+            row.extend(self.qd_at(k).iter().map(|v| v.to_string()));
+            out.write_record(&row)?;
+        }
+        out.flush()?;
+        Ok(())
+    }
+}
+
+/// Distance travelled and speed at `t` under a half-cosine ramp to `v` over `t_acc`.
+fn ramp_profile(t: f64, v: f64, t_acc: f64) -> (f64, f64) {
+    if t_acc <= 0.0 || t >= t_acc {
+        (v * (t - 0.5 * t_acc.max(0.0)), v)
+    } else {
+        (v * (0.5 * t - t_acc / (2.0 * PI) * (PI * t / t_acc).sin()), 0.5 * v * (1.0 - (PI * t / t_acc).cos()))
+    }
+}
+
+/// A circle for the tool at fixed orientation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CircleSpec {
+    /// The joint pose the circle is built round: its tool point is the centre, its tool
+    /// orientation is held, and IK starts from it.
+    pub home: Vec<f64>,
+    /// Radius (m).
+    pub radius: f64,
+    /// Unit normal of the circle's plane (base frame); the path starts at
+    /// `centre + radius · u` with `u` the base x (or y) axis projected into the plane.
+    pub normal: [f64; 3],
+    /// Cruise speed of the tool point (m/s).
+    pub speed: f64,
+    /// Ramp time from rest to the cruise speed (s).
+    pub accel_time: f64,
+    /// Duration (s).
+    pub duration: f64,
+}
+
+impl CircleSpec {
+    /// The built-in path for the paper arm (§3.1): home `q = (0, -45, 30, 0, -60, 0)` deg
+    /// (elbow bent, wrist away from its `q5 = 0` singularity; tool at (0.588, 0, 0.050) m
+    /// pointing down and out), a horizontal circle of radius 100 mm round the home tool point, 180 mm/s
+    /// after a 0.5 s ramp, 10 s (1.76 m, 2.8 turns).
+    pub fn paper_default() -> Self {
+        let d = PI / 180.0;
+        Self {
+            home: vec![0.0, -45.0 * d, 30.0 * d, 0.0, -60.0 * d, 0.0],
+            radius: 0.1,
+            normal: [0.0, 0.0, 1.0],
+            speed: 0.18,
+            accel_time: 0.5,
+            duration: 10.0,
+        }
+    }
+}
+
+/// The tool path of `spec` converted to joint space at period `dt` (see the module doc).
+pub fn cartesian_circle(chain: &Chain, spec: &CircleSpec, dt: f64) -> Result<Trajectory, TrajectoryError> {
+    let n = chain.dof();
+    if spec.home.len() != n {
+        return Err(TrajectoryError::BadSpec(format!("home has {} joints, the chain {n}", spec.home.len())));
+    }
+    if !(dt > 0.0 && spec.duration > dt && spec.radius > 0.0 && spec.speed > 0.0 && spec.accel_time >= 0.0) {
+        return Err(TrajectoryError::BadSpec("dt, duration, radius and speed must be > 0, duration > dt".into()));
+    }
+    let normal = Vector3::from(spec.normal);
+    let Some(normal) = normal.try_normalize(1e-12) else {
+        return Err(TrajectoryError::BadSpec("normal is zero".into()));
+    };
+    let u = [Vector3::x(), Vector3::y()]
+        .iter()
+        .map(|a| a - normal * a.dot(&normal))
+        .find(|a| a.norm() > 1e-6)
+        .map_or_else(Vector3::x, |a| a.normalize());
+    let w = normal.cross(&u);
+    let home = chain.fk_frame(&spec.home);
+    let centre = home.pos;
+    let steps = (spec.duration / dt).round() as usize;
+    let ik = IkSolver::new(chain.clone(), IkOptions { timeout: std::time::Duration::from_millis(50), ..IkOptions::default() });
+    let mut q = Vec::with_capacity((steps + 1) * n);
+    let mut qd = Vec::with_capacity((steps + 1) * n);
+    let mut prev = spec.home.clone();
+    for k in 0..=steps {
+        let t = k as f64 * dt;
+        let (s, v) = ramp_profile(t, spec.speed, spec.accel_time);
+        let phi = s / spec.radius;
+        let target = Frame { rot: home.rot, pos: centre + spec.radius * (u * phi.cos() + w * phi.sin()) };
+        let vel = v * (-u * phi.sin() + w * phi.cos());
+        let sol = ik.solve_frame(&target, &prev).map_err(|source| TrajectoryError::Ik { step: k, t, source })?;
+        if k > 0 {
+            if let Some((joint, jump)) =
+                sol.q.iter().zip(&prev).map(|(a, b)| (a - b).abs()).enumerate().find(|(_, j)| *j > 0.2)
+            {
+                return Err(TrajectoryError::Jump { step: k - 1, joint, jump });
+            }
+        }
+        let jac: Matrix6xX<f64> = chain.jacobian(&sol.q);
+        let twist = Vector6::new(vel.x, vel.y, vel.z, 0.0, 0.0, 0.0);
+        let rates = jac
+            .pseudo_inverse(1e-9)
+            .map(|p| p * twist)
+            .map_err(|e| TrajectoryError::BadSpec(format!("Jacobian pseudo-inverse failed: {e}")))?;
+        q.extend_from_slice(&sol.q);
+        qd.extend(rates.iter());
+        prev = sol.q;
+    }
+    Ok(Trajectory { dt, dof: n, q, qd })
+}
+
+/// The joint-space profile of §3.1.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RampSpec {
+    /// Start pose (rad).
+    pub start: Vec<f64>,
+    /// Cruise speed of each joint (rad/s, signed).
+    pub cruise: Vec<f64>,
+    /// Ramp time from rest (s).
+    pub accel_time: f64,
+    /// Duration (s).
+    pub duration: f64,
+}
+
+impl RampSpec {
+    /// The built-in ramp for `chain`: from mid-range, each joint towards its upper limit at
+    /// the speed that alone moves the tool point at `tool_speed` (m/s; the paper's 180 mm/s),
+    /// capped so it covers at most 80 % of the way to the limit in `duration` (s).
+    /// Ramp 1 s.
+    pub fn paper_default(chain: &Chain, tool_speed: f64, duration: f64) -> Self {
+        let start = chain.mid_range();
+        let mut frames = [Frame::identity(); crate::kinematics::MAX_JOINTS];
+        let n = chain.dof();
+        let tool = chain.fk_all(&start, &mut frames[..n]);
+        let accel_time = 1.0;
+        let cruise = (0..n)
+            .map(|i| {
+                let z = frames[i].rot.column(2).into_owned();
+                let r = tool.pos - frames[i].pos;
+                let lever = (r - z * r.dot(&z)).norm();
+                let by_speed = if lever > 1e-9 { tool_speed / lever } else { f64::INFINITY };
+                let room = 0.8 * (chain.upper()[i] - start[i]) / (duration - 0.5 * accel_time);
+                by_speed.min(room)
+            })
+            .collect();
+        Self { start, cruise, accel_time, duration }
+    }
+}
+
+/// Samples `spec` every `dt` seconds.
+pub fn ramp(spec: &RampSpec, dt: f64) -> Result<Trajectory, TrajectoryError> {
+    let n = spec.start.len();
+    if spec.cruise.len() != n || n == 0 {
+        return Err(TrajectoryError::BadSpec(format!("start has {n} joints, cruise {}", spec.cruise.len())));
+    }
+    if !(dt > 0.0 && spec.duration > dt && spec.accel_time >= 0.0) {
+        return Err(TrajectoryError::BadSpec("dt and duration must be > 0, duration > dt".into()));
+    }
+    let steps = (spec.duration / dt).round() as usize;
+    let mut q = Vec::with_capacity((steps + 1) * n);
+    let mut qd = Vec::with_capacity((steps + 1) * n);
+    for k in 0..=steps {
+        let t = k as f64 * dt;
+        for i in 0..n {
+            let (s, v) = ramp_profile(t, spec.cruise[i], spec.accel_time);
+            q.push(spec.start[i] + s);
+            qd.push(v);
+        }
+    }
+    Ok(Trajectory { dt, dof: n, q, qd })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::{InverseDynamics, RneaOptions};
+    use crate::model::ArmModel;
+
+    /// Peak |τ| per joint along `traj` (accelerations by central differences of qd).
+    fn peak_torques(model: &ArmModel, traj: &Trajectory) -> Vec<f64> {
+        let id = InverseDynamics::new(model, RneaOptions::default()).unwrap();
+        let n = traj.dof;
+        let mut peak = vec![0.0f64; n];
+        let mut tau = vec![0.0; n];
+        for k in 1..traj.steps() {
+            let qdd: Vec<f64> = (0..n).map(|i| (traj.qd_at(k + 1)[i] - traj.qd_at(k - 1)[i]) / (2.0 * traj.dt)).collect();
+            id.torques(traj.q_at(k), traj.qd_at(k), &qdd, &mut tau).unwrap();
+            for i in 0..n {
+                peak[i] = peak[i].max(tau[i].abs());
+            }
+        }
+        peak
+    }
+
+    #[test]
+    fn circle_tracks_180_mm_per_s_within_limits_and_torque_margins() {
+        let model = ArmModel::paper_6dof();
+        let chain = Chain::new(&model).unwrap();
+        let traj = cartesian_circle(&chain, &CircleSpec::paper_default(), 0.01).unwrap();
+        assert_eq!(traj.steps(), 1000);
+        for k in 0..=traj.steps() {
+            assert!(chain.within_limits(traj.q_at(k)));
+        }
+        // Tool speed from J qd at cruise.
+        let k = 600;
+        let v = chain.jacobian(traj.q_at(k)) * nalgebra::DVector::from_column_slice(traj.qd_at(k));
+        assert!((v.rows(0, 3).norm() - 0.18).abs() < 1e-6 && v.rows(3, 3).norm() < 1e-6, "{v}");
+        // qd agrees with finite differences of q.
+        let fd: Vec<f64> = (0..6).map(|i| (traj.q_at(k + 1)[i] - traj.q_at(k - 1)[i]) / 0.02).collect();
+        assert!(fd.iter().zip(traj.qd_at(k)).all(|(a, b)| (a - b).abs() < 1e-3), "{fd:?} vs {:?}", traj.qd_at(k));
+        let peak = peak_torques(&model, &traj);
+        for (i, j) in model.joints.iter().enumerate() {
+            assert!(peak[i] * 2.0 <= j.torque_limit, "joint {i}: peak {} vs limit {}", peak[i], j.torque_limit);
+            let top = (0..=traj.steps()).map(|k| traj.qd_at(k)[i].abs()).fold(0.0, f64::max);
+            assert!(top < j.speed_limit, "joint {i} speed {top}");
+        }
+    }
+
+    #[test]
+    fn ramp_accelerates_then_holds_within_limits() {
+        let model = ArmModel::paper_6dof();
+        let chain = Chain::new(&model).unwrap();
+        let spec = RampSpec::paper_default(&chain, 0.18, 10.0);
+        let traj = ramp(&spec, 0.001).unwrap();
+        assert_eq!(traj.steps(), 10_000);
+        assert!(traj.qd_at(0).iter().all(|v| *v == 0.0));
+        assert_eq!(traj.qd_at(5000), spec.cruise.as_slice());
+        for k in [0, traj.steps()] {
+            assert!(chain.within_limits(traj.q_at(k)));
+        }
+        let peak = peak_torques(&model, &traj);
+        for (i, j) in model.joints.iter().enumerate() {
+            assert!(peak[i] * 2.0 <= j.torque_limit, "joint {i}: peak {} vs limit {}", peak[i], j.torque_limit);
+        }
+        let mut buf = Vec::new();
+        traj.write_csv(&mut buf).unwrap();
+        let text = String::from_utf8(buf).unwrap();
+        assert!(text.starts_with("t,q1,q2,q3,q4,q5,q6,qd1,"));
+        assert_eq!(text.lines().count(), 10_002);
+    }
+}
