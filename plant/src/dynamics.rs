@@ -32,7 +32,11 @@ pub struct RneaOptions {
 
 impl Default for RneaOptions {
     fn default() -> Self {
-        Self { gravity: [0.0; 3], armature: true, damping: true }
+        Self {
+            gravity: [0.0; 3],
+            armature: true,
+            damping: true,
+        }
     }
 }
 
@@ -110,11 +114,26 @@ impl InverseDynamics {
 
     /// Joint torques (N·m) into `tau` for joint angles `q` (rad), velocities `qd` (rad/s)
     /// and accelerations `qdd` (rad/s²).
-    pub fn torques(&self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) -> Result<(), DynamicsError> {
+    pub fn torques(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        tau: &mut [f64],
+    ) -> Result<(), DynamicsError> {
         let n = self.dof();
-        for (what, got) in [("q", q.len()), ("qd", qd.len()), ("qdd", qdd.len()), ("tau", tau.len())] {
+        for (what, got) in [
+            ("q", q.len()),
+            ("qd", qd.len()),
+            ("qdd", qdd.len()),
+            ("tau", tau.len()),
+        ] {
             if got != n {
-                return Err(DynamicsError::BadLen { what, expected: n, got });
+                return Err(DynamicsError::BadLen {
+                    what,
+                    expected: n,
+                    got,
+                });
             }
         }
         // R[i]: rotation from frame i to frame i-1; p[i]: origin of i in frame i-1.
@@ -129,7 +148,17 @@ impl InverseDynamics {
         let mut vd = -Vector3::from(self.options.gravity);
         for (i, b) in self.bodies.iter().enumerate() {
             let (s, c) = (q[i] + b.offset).sin_cos();
-            let r = Matrix3::new(c, -s, 0.0, s * b.ca, c * b.ca, -b.sa, s * b.sa, c * b.sa, b.ca);
+            let r = Matrix3::new(
+                c,
+                -s,
+                0.0,
+                s * b.ca,
+                c * b.ca,
+                -b.sa,
+                s * b.sa,
+                c * b.sa,
+                b.ca,
+            );
             let p = Vector3::new(b.a, -b.sa * b.d, b.ca * b.d);
             let rt = r.transpose();
             // Craig Eq. 6.45-6.48 (revolute joint).
@@ -151,7 +180,10 @@ impl InverseDynamics {
         for i in (0..n).rev() {
             let b = &self.bodies[i];
             let (f_out, n_out) = if i + 1 < n {
-                (rot[i + 1] * f_next, rot[i + 1] * n_next + pos[i + 1].cross(&(rot[i + 1] * f_next)))
+                (
+                    rot[i + 1] * f_next,
+                    rot[i + 1] * n_next + pos[i + 1].cross(&(rot[i + 1] * f_next)),
+                )
             } else {
                 (Vector3::zeros(), Vector3::zeros())
             };
@@ -178,7 +210,11 @@ impl InverseDynamics {
         let n = self.dof();
         let plain = InverseDynamics {
             bodies: self.bodies.clone(),
-            options: RneaOptions { gravity: [0.0; 3], damping: false, ..self.options },
+            options: RneaOptions {
+                gravity: [0.0; 3],
+                damping: false,
+                ..self.options
+            },
         };
         let mut m = vec![0.0; n * n];
         let zeros = vec![0.0; n];
@@ -204,7 +240,12 @@ mod tests {
     fn planar_joint(a: f64, link: LinkInertia) -> Joint {
         Joint {
             name: "j".into(),
-            dh: DhRow { alpha: 0.0, a, d: 0.0, theta_offset: 0.0 },
+            dh: DhRow {
+                alpha: 0.0,
+                a,
+                d: 0.0,
+                theta_offset: 0.0,
+            },
             range: [-3.0, 3.0],
             damping: 0.0,
             armature: 0.0,
@@ -227,7 +268,15 @@ mod tests {
             assert!((tau[0] - expect).abs() < 1e-12, "{} vs {expect}", tau[0]);
         }
         // Options off: the rigid body alone.
-        let bare = InverseDynamics::new(&m, RneaOptions { armature: false, damping: false, ..Default::default() }).unwrap();
+        let bare = InverseDynamics::new(
+            &m,
+            RneaOptions {
+                armature: false,
+                damping: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         bare.torques(&[0.1], &[5.0], &[2.0], &mut tau).unwrap();
         assert!((tau[0] - j.link.izz_about_origin() * 2.0).abs() < 1e-12);
     }
@@ -239,15 +288,29 @@ mod tests {
         let (l1, m1, m2) = (0.5, 2.0, 1.5);
         let (c1, c2) = (0.2, 0.3); // com along x of each link frame
         let (i1, i2) = (0.03, 0.02); // izz about com
-        let link = |m: f64, c: f64, i: f64| LinkInertia { mass: m, com: [c, 0.0, 0.0], inertia: [0.01, i, i, 0.0, 0.0, 0.0] };
+        let link = |m: f64, c: f64, i: f64| LinkInertia {
+            mass: m,
+            com: [c, 0.0, 0.0],
+            inertia: [0.01, i, i, 0.0, 0.0, 0.0],
+        };
         let model = ArmModel {
             name: "planar".into(),
-            joints: vec![planar_joint(0.0, link(m1, c1, i1)), planar_joint(l1, link(m2, c2, i2))],
+            joints: vec![
+                planar_joint(0.0, link(m1, c1, i1)),
+                planar_joint(l1, link(m2, c2, i2)),
+            ],
             tool: [0.4, 0.0, 0.0],
             tool_rpy: [0.0; 3],
         };
         let g = 9.81;
-        let id = InverseDynamics::new(&model, RneaOptions { gravity: [0.0, -g, 0.0], ..Default::default() }).unwrap();
+        let id = InverseDynamics::new(
+            &model,
+            RneaOptions {
+                gravity: [0.0, -g, 0.0],
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let (q, qd, qdd) = ([0.4, -0.9], [1.3, -0.6], [0.7, 2.1]);
         let mut tau = [0.0; 2];
         id.torques(&q, &qd, &qdd, &mut tau).unwrap();
@@ -262,7 +325,10 @@ mod tests {
         let g2 = g * m2 * c2 * (q[0] + q[1]).cos();
         let t1 = m11 * qdd[0] + m12 * qdd[1] - h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]) + g1;
         let t2 = m12 * qdd[0] + m22 * qdd[1] + h * qd[0] * qd[0] + g2;
-        assert!((tau[0] - t1).abs() < 1e-12 && (tau[1] - t2).abs() < 1e-12, "{tau:?} vs [{t1}, {t2}]");
+        assert!(
+            (tau[0] - t1).abs() < 1e-12 && (tau[1] - t2).abs() < 1e-12,
+            "{tau:?} vs [{t1}, {t2}]"
+        );
     }
 
     #[test]
@@ -274,11 +340,21 @@ mod tests {
         let mat = nalgebra::DMatrix::from_row_slice(6, 6, &mm);
         assert!((&mat - mat.transpose()).amax() < 1e-12);
         assert!(mat.clone().cholesky().is_some());
-        let bare = InverseDynamics::new(&m, RneaOptions { armature: false, ..Default::default() }).unwrap();
+        let bare = InverseDynamics::new(
+            &m,
+            RneaOptions {
+                armature: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let mb = bare.mass_matrix(&q).unwrap();
         for i in 0..6 {
             assert!((mm[i * 6 + i] - mb[i * 6 + i] - m.joints[i].armature).abs() < 1e-12);
         }
-        assert!(matches!(id.torques(&q, &q, &[0.0; 5], &mut [0.0; 6]), Err(DynamicsError::BadLen { what: "qdd", .. })));
+        assert!(matches!(
+            id.torques(&q, &q, &[0.0; 5], &mut [0.0; 6]),
+            Err(DynamicsError::BadLen { what: "qdd", .. })
+        ));
     }
 }

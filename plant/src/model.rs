@@ -94,7 +94,10 @@ impl Shape {
         match *self {
             Shape::Rod { from, to, radius } => PI * radius * radius * dist(from, to),
             Shape::Sphere { radius, .. } => 4.0 / 3.0 * PI * radius.powi(3),
-            Shape::Cuboid { half_extents: [x, y, z], .. } => 8.0 * x * y * z,
+            Shape::Cuboid {
+                half_extents: [x, y, z],
+                ..
+            } => 8.0 * x * y * z,
         }
     }
 
@@ -106,7 +109,11 @@ impl Shape {
             Shape::Rod { from, to, radius } => {
                 let len = dist(from, to);
                 let u = if len > 0.0 {
-                    [(to[0] - from[0]) / len, (to[1] - from[1]) / len, (to[2] - from[2]) / len]
+                    [
+                        (to[0] - from[0]) / len,
+                        (to[1] - from[1]) / len,
+                        (to[2] - from[2]) / len,
+                    ]
                 } else {
                     [0.0, 0.0, 1.0]
                 };
@@ -119,21 +126,39 @@ impl Shape {
                 };
                 LinkInertia {
                     mass,
-                    com: [0.5 * (from[0] + to[0]), 0.5 * (from[1] + to[1]), 0.5 * (from[2] + to[2])],
+                    com: [
+                        0.5 * (from[0] + to[0]),
+                        0.5 * (from[1] + to[1]),
+                        0.5 * (from[2] + to[2]),
+                    ],
                     inertia: [t(0, 0), t(1, 1), t(2, 2), t(0, 1), t(0, 2), t(1, 2)],
                 }
             }
             Shape::Sphere { center, radius } => {
                 let i = 0.4 * mass * radius * radius;
-                LinkInertia { mass, com: center, inertia: [i, i, i, 0.0, 0.0, 0.0] }
+                LinkInertia {
+                    mass,
+                    com: center,
+                    inertia: [i, i, i, 0.0, 0.0, 0.0],
+                }
             }
-            Shape::Cuboid { center, half_extents: [x, y, z] } => {
+            Shape::Cuboid {
+                center,
+                half_extents: [x, y, z],
+            } => {
                 // Edge lengths 2x, 2y, 2z: I_xx = m ((2y)² + (2z)²) / 12.
                 let k = mass / 3.0;
                 LinkInertia {
                     mass,
                     com: center,
-                    inertia: [k * (y * y + z * z), k * (x * x + z * z), k * (x * x + y * y), 0.0, 0.0, 0.0],
+                    inertia: [
+                        k * (y * y + z * z),
+                        k * (x * x + z * z),
+                        k * (x * x + y * y),
+                        0.0,
+                        0.0,
+                        0.0,
+                    ],
                 }
             }
         }
@@ -143,12 +168,19 @@ impl Shape {
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         match self {
             Shape::Rod { from, to, radius } => {
-                finite(from) && finite(to) && *radius > 0.0 && radius.is_finite() && dist(*from, *to) > 0.0
+                finite(from)
+                    && finite(to)
+                    && *radius > 0.0
+                    && radius.is_finite()
+                    && dist(*from, *to) > 0.0
             }
-            Shape::Sphere { center, radius } => finite(center) && *radius > 0.0 && radius.is_finite(),
-            Shape::Cuboid { center, half_extents } => {
-                finite(center) && finite(half_extents) && half_extents.iter().all(|h| *h > 0.0)
+            Shape::Sphere { center, radius } => {
+                finite(center) && *radius > 0.0 && radius.is_finite()
             }
+            Shape::Cuboid {
+                center,
+                half_extents,
+            } => finite(center) && finite(half_extents) && half_extents.iter().all(|h| *h > 0.0),
         }
     }
 }
@@ -173,7 +205,11 @@ impl LinkGeometry {
     /// Exact mass, centre of mass and inertia about it of the union of the shapes
     /// (parallel-axis theorem). `None` if there are no shapes.
     pub fn inertia(&self) -> Option<LinkInertia> {
-        let parts: Vec<LinkInertia> = self.shapes.iter().map(|s| s.inertia(self.density)).collect();
+        let parts: Vec<LinkInertia> = self
+            .shapes
+            .iter()
+            .map(|s| s.inertia(self.density))
+            .collect();
         LinkInertia::combine(&parts)
     }
 
@@ -186,7 +222,9 @@ impl LinkGeometry {
             return Err("geometry has no shapes".into());
         }
         if let Some(k) = self.shapes.iter().position(|s| !s.is_valid()) {
-            return Err(format!("geometry shape {k} has a non-positive size or a non-finite number"));
+            return Err(format!(
+                "geometry shape {k} has a non-positive size or a non-finite number"
+            ));
         }
         Ok(())
     }
@@ -309,7 +347,11 @@ impl ArmModel {
         if self.joints.is_empty() || self.joints.len() > cosim_bus::MAX_DOF {
             return Err(ModelError::BadShape {
                 model: self.name.clone(),
-                what: format!("has {} joints; 1 to {} are supported", self.joints.len(), cosim_bus::MAX_DOF),
+                what: format!(
+                    "has {} joints; 1 to {} are supported",
+                    self.joints.len(),
+                    cosim_bus::MAX_DOF
+                ),
             });
         }
         for (i, j) in self.joints.iter().enumerate() {
@@ -319,16 +361,26 @@ impl ArmModel {
                 name: j.name.clone(),
                 what,
             };
-            let finite = [j.dh.alpha, j.dh.a, j.dh.d, j.dh.theta_offset, j.range[0], j.range[1]]
-                .iter()
-                .chain(j.link.com.iter())
-                .chain(j.link.inertia.iter())
-                .all(|v| v.is_finite());
+            let finite = [
+                j.dh.alpha,
+                j.dh.a,
+                j.dh.d,
+                j.dh.theta_offset,
+                j.range[0],
+                j.range[1],
+            ]
+            .iter()
+            .chain(j.link.com.iter())
+            .chain(j.link.inertia.iter())
+            .all(|v| v.is_finite());
             if !finite {
                 return Err(bad("has a non-finite number".into()));
             }
             if !(j.range[0] < j.range[1]) {
-                return Err(bad(format!("range [{}, {}] must have min < max", j.range[0], j.range[1])));
+                return Err(bad(format!(
+                    "range [{}, {}] must have min < max",
+                    j.range[0], j.range[1]
+                )));
             }
             if !(j.damping >= 0.0) || !(j.armature >= 0.0) {
                 return Err(bad("damping and armature must be >= 0".into()));
@@ -344,8 +396,16 @@ impl ArmModel {
                 return Err(bad("link mass and principal inertias must be > 0".into()));
             }
         }
-        if !self.tool.iter().chain(self.tool_rpy.iter()).all(|v| v.is_finite()) {
-            return Err(ModelError::BadShape { model: self.name.clone(), what: "tool has a non-finite number".into() });
+        if !self
+            .tool
+            .iter()
+            .chain(self.tool_rpy.iter())
+            .all(|v| v.is_finite())
+        {
+            return Err(ModelError::BadShape {
+                model: self.name.clone(),
+                what: "tool has a non-finite number".into(),
+            });
         }
         Ok(())
     }
@@ -358,7 +418,12 @@ impl ArmModel {
             name: "single-joint".into(),
             joints: vec![Joint {
                 name: "joint1".into(),
-                dh: DhRow { alpha: 0.0, a: 0.0, d: 0.0, theta_offset: 0.0 },
+                dh: DhRow {
+                    alpha: 0.0,
+                    a: 0.0,
+                    d: 0.0,
+                    theta_offset: 0.0,
+                },
                 range: [-std::f64::consts::PI, std::f64::consts::PI],
                 damping: 0.05,
                 armature: 0.01,
@@ -378,7 +443,7 @@ pub const PAPER_6DOF_ARMATURE: [f64; 6] = [0.3, 0.3, 0.2, 0.05, 0.05, 0.05];
 /// The viscous joint damping (N·m·s/rad) of [`ArmModel::paper_6dof`], joints 1-6.
 pub const PAPER_6DOF_DAMPING: [f64; 6] = [2.0, 2.0, 1.0, 0.2, 0.2, 0.2];
 /// The torque limits (N·m) of [`ArmModel::paper_6dof`], joints 1-6.
-pub const PAPER_6DOF_TORQUE_LIMIT: [f64; 6] = [60.0, 60.0, 40.0, 10.0, 10.0, 10.0];
+pub const PAPER_6DOF_TORQUE_LIMIT: [f64; 6] = [20.0, 20.0, 10.0, 2.0, 2.0, 2.0];
 /// The speed limits (rad/s) of [`ArmModel::paper_6dof`], joints 1-6.
 pub const PAPER_6DOF_SPEED_LIMIT: [f64; 6] = [3.0, 3.0, 3.0, 6.0, 6.0, 6.0];
 
@@ -412,11 +477,20 @@ impl ArmModel {
             (-FRAC_PI_2, 0.0, 0.0, [-270.0, 270.0]),
         ];
         let shapes: [Vec<Shape>; 6] = [
-            vec![Shape::Cuboid { center: [0.03, 0.0, -0.03], half_extents: [0.06, 0.04, 0.03] }],
+            vec![Shape::Cuboid {
+                center: [0.03, 0.0, -0.03],
+                half_extents: [0.06, 0.04, 0.03],
+            }],
             vec![rod([0.0; 3], [0.3, 0.0, 0.0], 0.03)],
-            vec![rod([0.0; 3], [0.1, 0.0, 0.0], 0.025), rod([0.1, 0.025, 0.0], [0.1, 0.175, 0.0], 0.025)],
+            vec![
+                rod([0.0; 3], [0.1, 0.0, 0.0], 0.025),
+                rod([0.1, 0.025, 0.0], [0.1, 0.175, 0.0], 0.025),
+            ],
             vec![rod([0.0, 0.0, -0.175], [0.0, 0.0, -0.03], 0.02)],
-            vec![Shape::Sphere { center: [0.0; 3], radius: 0.03 }],
+            vec![Shape::Sphere {
+                center: [0.0; 3],
+                radius: 0.03,
+            }],
             vec![rod([0.0, 0.0, 0.03], [0.0, 0.0, 0.085], 0.015)],
         ];
         let joints = rows
@@ -424,10 +498,18 @@ impl ArmModel {
             .zip(shapes)
             .enumerate()
             .map(|(i, (&(alpha, a, d, range), shapes))| {
-                let geometry = LinkGeometry { density: TITANIUM_DENSITY, shapes };
+                let geometry = LinkGeometry {
+                    density: TITANIUM_DENSITY,
+                    shapes,
+                };
                 Joint {
                     name: format!("joint{}", i + 1),
-                    dh: DhRow { alpha, a, d, theta_offset: 0.0 },
+                    dh: DhRow {
+                        alpha,
+                        a,
+                        d,
+                        theta_offset: 0.0,
+                    },
                     range: [range[0] * deg, range[1] * deg],
                     damping: PAPER_6DOF_DAMPING[i],
                     armature: PAPER_6DOF_ARMATURE[i],
@@ -438,7 +520,12 @@ impl ArmModel {
                 }
             })
             .collect();
-        Self { name: "paper-6dof".into(), joints, tool: [0.0, 0.0, 0.085], tool_rpy: [0.0; 3] }
+        Self {
+            name: "paper-6dof".into(),
+            joints,
+            tool: [0.0, 0.0, 0.085],
+            tool_rpy: [0.0; 3],
+        }
     }
 }
 

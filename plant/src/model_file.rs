@@ -153,9 +153,19 @@ struct FileGeometry {
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 enum FileShape {
-    Rod { from: [f64; 3], to: [f64; 3], radius: f64 },
-    Sphere { center: [f64; 3], radius: f64 },
-    Cuboid { center: [f64; 3], half_extents: [f64; 3] },
+    Rod {
+        from: [f64; 3],
+        to: [f64; 3],
+        radius: f64,
+    },
+    Sphere {
+        center: [f64; 3],
+        radius: f64,
+    },
+    Cuboid {
+        center: [f64; 3],
+        half_extents: [f64; 3],
+    },
 }
 
 fn scale3(v: [f64; 3], k: f64) -> [f64; 3] {
@@ -165,33 +175,62 @@ fn scale3(v: [f64; 3], k: f64) -> [f64; 3] {
 impl FileShape {
     fn to_model(&self) -> Shape {
         match *self {
-            FileShape::Rod { from, to, radius } => Shape::Rod { from: scale3(from, MM), to: scale3(to, MM), radius: radius * MM },
-            FileShape::Sphere { center, radius } => Shape::Sphere { center: scale3(center, MM), radius: radius * MM },
-            FileShape::Cuboid { center, half_extents } => {
-                Shape::Cuboid { center: scale3(center, MM), half_extents: scale3(half_extents, MM) }
-            }
+            FileShape::Rod { from, to, radius } => Shape::Rod {
+                from: scale3(from, MM),
+                to: scale3(to, MM),
+                radius: radius * MM,
+            },
+            FileShape::Sphere { center, radius } => Shape::Sphere {
+                center: scale3(center, MM),
+                radius: radius * MM,
+            },
+            FileShape::Cuboid {
+                center,
+                half_extents,
+            } => Shape::Cuboid {
+                center: scale3(center, MM),
+                half_extents: scale3(half_extents, MM),
+            },
         }
     }
 
     fn from_model(s: &Shape) -> Self {
         let k = 1.0 / MM;
         match *s {
-            Shape::Rod { from, to, radius } => FileShape::Rod { from: scale3(from, k), to: scale3(to, k), radius: radius * k },
-            Shape::Sphere { center, radius } => FileShape::Sphere { center: scale3(center, k), radius: radius * k },
-            Shape::Cuboid { center, half_extents } => {
-                FileShape::Cuboid { center: scale3(center, k), half_extents: scale3(half_extents, k) }
-            }
+            Shape::Rod { from, to, radius } => FileShape::Rod {
+                from: scale3(from, k),
+                to: scale3(to, k),
+                radius: radius * k,
+            },
+            Shape::Sphere { center, radius } => FileShape::Sphere {
+                center: scale3(center, k),
+                radius: radius * k,
+            },
+            Shape::Cuboid {
+                center,
+                half_extents,
+            } => FileShape::Cuboid {
+                center: scale3(center, k),
+                half_extents: scale3(half_extents, k),
+            },
         }
     }
 }
 
 /// Parses a TOML model (see the module doc for the format); `path` only labels errors.
 pub fn from_toml_str(text: &str, path: &Path) -> Result<ArmModel, ModelFileError> {
-    let file: FileModel =
-        toml::from_str(text).map_err(|e| ModelFileError::Toml { path: path.into(), message: e.to_string() })?;
+    let file: FileModel = toml::from_str(text).map_err(|e| ModelFileError::Toml {
+        path: path.into(),
+        message: e.to_string(),
+    })?;
     let mut joints = Vec::with_capacity(file.joint.len());
     for (i, j) in file.joint.iter().enumerate() {
-        let field = |what: &str| ModelFileError::Field { path: path.into(), joint: i, name: j.name.clone(), what: what.into() };
+        let field = |what: &str| ModelFileError::Field {
+            path: path.into(),
+            joint: i,
+            name: j.name.clone(),
+            what: what.into(),
+        };
         let geometry = j.geometry.as_ref().map(|g| LinkGeometry {
             density: g.density,
             shapes: g.shape.iter().map(FileShape::to_model).collect(),
@@ -200,13 +239,28 @@ pub fn from_toml_str(text: &str, path: &Path) -> Result<ArmModel, ModelFileError
             g.check().map_err(|w| field(&format!("`geometry`: {w}")))?;
         }
         let link = match (&j.link, &geometry) {
-            (Some(l), _) => LinkInertia { mass: l.mass, com: scale3(l.com, MM), inertia: l.inertia },
-            (None, Some(g)) => g.inertia().ok_or_else(|| field("`geometry` has no shapes"))?,
-            (None, None) => return Err(field("needs `link` (mass, com, inertia) or `geometry` (density, shapes)")),
+            (Some(l), _) => LinkInertia {
+                mass: l.mass,
+                com: scale3(l.com, MM),
+                inertia: l.inertia,
+            },
+            (None, Some(g)) => g
+                .inertia()
+                .ok_or_else(|| field("`geometry` has no shapes"))?,
+            (None, None) => {
+                return Err(field(
+                    "needs `link` (mass, com, inertia) or `geometry` (density, shapes)",
+                ))
+            }
         };
         joints.push(Joint {
             name: j.name.clone(),
-            dh: DhRow { alpha: j.alpha * DEG, a: j.a * MM, d: j.d * MM, theta_offset: j.theta_offset * DEG },
+            dh: DhRow {
+                alpha: j.alpha * DEG,
+                a: j.a * MM,
+                d: j.d * MM,
+                theta_offset: j.theta_offset * DEG,
+            },
             range: [j.range[0] * DEG, j.range[1] * DEG],
             damping: j.damping,
             armature: j.armature,
@@ -216,8 +270,16 @@ pub fn from_toml_str(text: &str, path: &Path) -> Result<ArmModel, ModelFileError
             geometry,
         });
     }
-    let model = ArmModel { name: file.name, joints, tool: scale3(file.tool, MM), tool_rpy: scale3(file.tool_rpy, DEG) };
-    model.validate().map_err(|source| ModelFileError::Invalid { path: path.into(), source })?;
+    let model = ArmModel {
+        name: file.name,
+        joints,
+        tool: scale3(file.tool, MM),
+        tool_rpy: scale3(file.tool_rpy, DEG),
+    };
+    model.validate().map_err(|source| ModelFileError::Invalid {
+        path: path.into(),
+        source,
+    })?;
     Ok(model)
 }
 
@@ -226,8 +288,14 @@ fn link_matches_geometry(link: &LinkInertia, g: &LinkGeometry) -> bool {
     let Some(c) = g.inertia() else { return false };
     let scale = link.mass.abs().max(1e-300);
     (c.mass - link.mass).abs() <= 1e-12 * scale
-        && c.com.iter().zip(&link.com).all(|(a, b)| (a - b).abs() <= 1e-12)
-        && c.inertia.iter().zip(&link.inertia).all(|(a, b)| (a - b).abs() <= 1e-12 * (1.0 + b.abs()))
+        && c.com
+            .iter()
+            .zip(&link.com)
+            .all(|(a, b)| (a - b).abs() <= 1e-12)
+        && c.inertia
+            .iter()
+            .zip(&link.inertia)
+            .all(|(a, b)| (a - b).abs() <= 1e-12 * (1.0 + b.abs()))
 }
 
 /// The TOML text of `model` (mm, deg; the link's inertial data is written only when its
@@ -245,7 +313,10 @@ pub fn to_toml_string(model: &ArmModel) -> String {
                     density: g.density,
                     shape: g.shapes.iter().map(FileShape::from_model).collect(),
                 });
-                let need_link = j.geometry.as_ref().is_none_or(|g| !link_matches_geometry(&j.link, g));
+                let need_link = j
+                    .geometry
+                    .as_ref()
+                    .is_none_or(|g| !link_matches_geometry(&j.link, g));
                 FileJoint {
                     name: j.name.clone(),
                     alpha: j.dh.alpha / DEG,
@@ -257,7 +328,11 @@ pub fn to_toml_string(model: &ArmModel) -> String {
                     armature: j.armature,
                     torque_limit: j.torque_limit,
                     speed_limit: j.speed_limit / DEG,
-                    link: need_link.then(|| FileLink { mass: j.link.mass, com: scale3(j.link.com, 1.0 / MM), inertia: j.link.inertia }),
+                    link: need_link.then(|| FileLink {
+                        mass: j.link.mass,
+                        com: scale3(j.link.com, 1.0 / MM),
+                        inertia: j.link.inertia,
+                    }),
                     geometry,
                 }
             })
@@ -273,23 +348,38 @@ pub fn to_toml_string(model: &ArmModel) -> String {
 
 /// Reads a TOML model file.
 pub fn load_toml(path: &Path) -> Result<ArmModel, ModelFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ModelFileError::Io { path: path.into(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| ModelFileError::Io {
+        path: path.into(),
+        source,
+    })?;
     from_toml_str(&text, path)
 }
 
 /// Writes `model` as TOML.
 pub fn save_toml(model: &ArmModel, path: &Path) -> Result<(), ModelFileError> {
-    std::fs::write(path, to_toml_string(model)).map_err(|source| ModelFileError::Io { path: path.into(), source })
+    std::fs::write(path, to_toml_string(model)).map_err(|source| ModelFileError::Io {
+        path: path.into(),
+        source,
+    })
 }
 
 /// Reads a model file: URDF if the name ends in `.urdf` (see [`crate::urdf`]), TOML
 /// otherwise.
 pub fn load_model(path: &Path) -> Result<ArmModel, ModelFileError> {
-    let is_urdf = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+    let is_urdf = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
     if is_urdf {
-        let text = std::fs::read_to_string(path).map_err(|source| ModelFileError::Io { path: path.into(), source })?;
-        crate::urdf::from_urdf_str(&text, &crate::urdf::UrdfImport::default())
-            .map_err(|source| ModelFileError::Urdf { path: path.into(), source })
+        let text = std::fs::read_to_string(path).map_err(|source| ModelFileError::Io {
+            path: path.into(),
+            source,
+        })?;
+        crate::urdf::from_urdf_str(&text, &crate::urdf::UrdfImport::default()).map_err(|source| {
+            ModelFileError::Urdf {
+                path: path.into(),
+                source,
+            }
+        })
     } else {
         load_toml(path)
     }
@@ -323,8 +413,16 @@ mod tests {
             ] {
                 close(x, y);
             }
-            ja.link.com.iter().zip(&jb.link.com).for_each(|(x, y)| close(*x, *y));
-            ja.link.inertia.iter().zip(&jb.link.inertia).for_each(|(x, y)| close(*x, *y));
+            ja.link
+                .com
+                .iter()
+                .zip(&jb.link.com)
+                .for_each(|(x, y)| close(*x, *y));
+            ja.link
+                .inertia
+                .iter()
+                .zip(&jb.link.inertia)
+                .for_each(|(x, y)| close(*x, *y));
         }
         a.tool.iter().zip(&b.tool).for_each(|(x, y)| close(*x, *y));
     }
@@ -335,10 +433,16 @@ mod tests {
             let text = to_toml_string(&m);
             let back = from_toml_str(&text, p()).unwrap();
             assert_same(&back, &m);
-            assert_eq!(back.joints[0].geometry.is_some(), m.joints[0].geometry.is_some());
+            assert_eq!(
+                back.joints[0].geometry.is_some(),
+                m.joints[0].geometry.is_some()
+            );
         }
         let text = to_toml_string(&ArmModel::paper_6dof());
-        assert!(text.contains("a = 300.0") && text.contains("alpha = -90.0"), "{text}");
+        assert!(
+            text.contains("a = 300.0") && text.contains("alpha = -90.0"),
+            "{text}"
+        );
     }
 
     #[test]
@@ -348,12 +452,18 @@ mod tests {
             (good.replace("armature = ", "armatur = "), "armatur"),
             (good.replace("damping = 0.05\n", ""), "damping"),
             (good.replace("range = [", "range = [\"x\", "), "range"),
-            (good.replace("torque_limit = 20.0", "torque_limit = -1.0"), "torque_limit"),
+            (
+                good.replace("torque_limit = 20.0", "torque_limit = -1.0"),
+                "torque_limit",
+            ),
             (good.replace("[joint.link]", "[joint.lnk]"), "lnk"),
         ];
         for (text, field) in cases {
             let err = from_toml_str(&text, p()).unwrap_err().to_string();
-            assert!(err.contains(field) && err.contains("test.toml"), "{field}: {err}");
+            assert!(
+                err.contains(field) && err.contains("test.toml"),
+                "{field}: {err}"
+            );
         }
         let no_link = "name = \"x\"\n[[joint]]\nname = \"j\"\nalpha = 0.0\na = 0.0\nd = 0.0\nrange = [-1.0, 1.0]\n\
                        damping = 0.0\narmature = 0.0\ntorque_limit = 1.0\nspeed_limit = 1.0\n";
@@ -363,7 +473,9 @@ mod tests {
 
     #[test]
     fn io_errors_name_the_file() {
-        let err = load_model(Path::new("/nonexistent/arm.toml")).unwrap_err().to_string();
+        let err = load_model(Path::new("/nonexistent/arm.toml"))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("/nonexistent/arm.toml"), "{err}");
     }
 }

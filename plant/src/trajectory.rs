@@ -93,7 +93,10 @@ fn ramp_profile(t: f64, v: f64, t_acc: f64) -> (f64, f64) {
     if t_acc <= 0.0 || t >= t_acc {
         (v * (t - 0.5 * t_acc.max(0.0)), v)
     } else {
-        (v * (0.5 * t - t_acc / (2.0 * PI) * (PI * t / t_acc).sin()), 0.5 * v * (1.0 - (PI * t / t_acc).cos()))
+        (
+            v * (0.5 * t - t_acc / (2.0 * PI) * (PI * t / t_acc).sin()),
+            0.5 * v * (1.0 - (PI * t / t_acc).cos()),
+        )
     }
 }
 
@@ -118,9 +121,10 @@ pub struct CircleSpec {
 
 impl CircleSpec {
     /// The built-in path for the paper arm (§3.1): home `q = (0, -45, 30, 0, -60, 0)` deg
-    /// (elbow bent, wrist away from its `q5 = 0` singularity; tool at (0.588, 0, 0.050) m
-    /// pointing down and out), a horizontal circle of radius 100 mm round the home tool point, 180 mm/s
-    /// after a 0.5 s ramp, 10 s (1.76 m, 2.8 turns).
+    /// (elbow bent, wrist away from its `q5 = 0` singularity; tool point at
+    /// (541.4, 0, -122.1) mm, tool z pointing out along +x0 and 15° down), a horizontal
+    /// circle of radius 100 mm round that point, 180 mm/s after a 0.5 s ramp, 10 s
+    /// (1.755 m of path, 2.8 turns).
     pub fn paper_default() -> Self {
         let d = PI / 180.0;
         Self {
@@ -135,13 +139,27 @@ impl CircleSpec {
 }
 
 /// The tool path of `spec` converted to joint space at period `dt` (see the module doc).
-pub fn cartesian_circle(chain: &Chain, spec: &CircleSpec, dt: f64) -> Result<Trajectory, TrajectoryError> {
+pub fn cartesian_circle(
+    chain: &Chain,
+    spec: &CircleSpec,
+    dt: f64,
+) -> Result<Trajectory, TrajectoryError> {
     let n = chain.dof();
     if spec.home.len() != n {
-        return Err(TrajectoryError::BadSpec(format!("home has {} joints, the chain {n}", spec.home.len())));
+        return Err(TrajectoryError::BadSpec(format!(
+            "home has {} joints, the chain {n}",
+            spec.home.len()
+        )));
     }
-    if !(dt > 0.0 && spec.duration > dt && spec.radius > 0.0 && spec.speed > 0.0 && spec.accel_time >= 0.0) {
-        return Err(TrajectoryError::BadSpec("dt, duration, radius and speed must be > 0, duration > dt".into()));
+    if !(dt > 0.0
+        && spec.duration > dt
+        && spec.radius > 0.0
+        && spec.speed > 0.0
+        && spec.accel_time >= 0.0)
+    {
+        return Err(TrajectoryError::BadSpec(
+            "dt, duration, radius and speed must be > 0, duration > dt".into(),
+        ));
     }
     let normal = Vector3::from(spec.normal);
     let Some(normal) = normal.try_normalize(1e-12) else {
@@ -156,7 +174,13 @@ pub fn cartesian_circle(chain: &Chain, spec: &CircleSpec, dt: f64) -> Result<Tra
     let home = chain.fk_frame(&spec.home);
     let centre = home.pos;
     let steps = (spec.duration / dt).round() as usize;
-    let ik = IkSolver::new(chain.clone(), IkOptions { timeout: std::time::Duration::from_millis(50), ..IkOptions::default() });
+    let ik = IkSolver::new(
+        chain.clone(),
+        IkOptions {
+            timeout: std::time::Duration::from_millis(50),
+            ..IkOptions::default()
+        },
+    );
     let mut q = Vec::with_capacity((steps + 1) * n);
     let mut qd = Vec::with_capacity((steps + 1) * n);
     let mut prev = spec.home.clone();
@@ -164,22 +188,35 @@ pub fn cartesian_circle(chain: &Chain, spec: &CircleSpec, dt: f64) -> Result<Tra
         let t = k as f64 * dt;
         let (s, v) = ramp_profile(t, spec.speed, spec.accel_time);
         let phi = s / spec.radius;
-        let target = Frame { rot: home.rot, pos: centre + spec.radius * (u * phi.cos() + w * phi.sin()) };
+        let target = Frame {
+            rot: home.rot,
+            pos: centre + spec.radius * (u * phi.cos() + w * phi.sin()),
+        };
         let vel = v * (-u * phi.sin() + w * phi.cos());
-        let sol = ik.solve_frame(&target, &prev).map_err(|source| TrajectoryError::Ik { step: k, t, source })?;
+        let sol = ik
+            .solve_frame(&target, &prev)
+            .map_err(|source| TrajectoryError::Ik { step: k, t, source })?;
         if k > 0 {
-            if let Some((joint, jump)) =
-                sol.q.iter().zip(&prev).map(|(a, b)| (a - b).abs()).enumerate().find(|(_, j)| *j > 0.2)
+            if let Some((joint, jump)) = sol
+                .q
+                .iter()
+                .zip(&prev)
+                .map(|(a, b)| (a - b).abs())
+                .enumerate()
+                .find(|(_, j)| *j > 0.2)
             {
-                return Err(TrajectoryError::Jump { step: k - 1, joint, jump });
+                return Err(TrajectoryError::Jump {
+                    step: k - 1,
+                    joint,
+                    jump,
+                });
             }
         }
         let jac: Matrix6xX<f64> = chain.jacobian(&sol.q);
         let twist = Vector6::new(vel.x, vel.y, vel.z, 0.0, 0.0, 0.0);
-        let rates = jac
-            .pseudo_inverse(1e-9)
-            .map(|p| p * twist)
-            .map_err(|e| TrajectoryError::BadSpec(format!("Jacobian pseudo-inverse failed: {e}")))?;
+        let rates = jac.pseudo_inverse(1e-9).map(|p| p * twist).map_err(|e| {
+            TrajectoryError::BadSpec(format!("Jacobian pseudo-inverse failed: {e}"))
+        })?;
         q.extend_from_slice(&sol.q);
         qd.extend(rates.iter());
         prev = sol.q;
@@ -216,12 +253,21 @@ impl RampSpec {
                 let z = frames[i].rot.column(2).into_owned();
                 let r = tool.pos - frames[i].pos;
                 let lever = (r - z * r.dot(&z)).norm();
-                let by_speed = if lever > 1e-9 { tool_speed / lever } else { f64::INFINITY };
+                let by_speed = if lever > 1e-9 {
+                    tool_speed / lever
+                } else {
+                    f64::INFINITY
+                };
                 let room = 0.8 * (chain.upper()[i] - start[i]) / (duration - 0.5 * accel_time);
                 by_speed.min(room)
             })
             .collect();
-        Self { start, cruise, accel_time, duration }
+        Self {
+            start,
+            cruise,
+            accel_time,
+            duration,
+        }
     }
 }
 
@@ -229,10 +275,15 @@ impl RampSpec {
 pub fn ramp(spec: &RampSpec, dt: f64) -> Result<Trajectory, TrajectoryError> {
     let n = spec.start.len();
     if spec.cruise.len() != n || n == 0 {
-        return Err(TrajectoryError::BadSpec(format!("start has {n} joints, cruise {}", spec.cruise.len())));
+        return Err(TrajectoryError::BadSpec(format!(
+            "start has {n} joints, cruise {}",
+            spec.cruise.len()
+        )));
     }
     if !(dt > 0.0 && spec.duration > dt && spec.accel_time >= 0.0) {
-        return Err(TrajectoryError::BadSpec("dt and duration must be > 0, duration > dt".into()));
+        return Err(TrajectoryError::BadSpec(
+            "dt and duration must be > 0, duration > dt".into(),
+        ));
     }
     let steps = (spec.duration / dt).round() as usize;
     let mut q = Vec::with_capacity((steps + 1) * n);
@@ -261,8 +312,11 @@ mod tests {
         let mut peak = vec![0.0f64; n];
         let mut tau = vec![0.0; n];
         for k in 1..traj.steps() {
-            let qdd: Vec<f64> = (0..n).map(|i| (traj.qd_at(k + 1)[i] - traj.qd_at(k - 1)[i]) / (2.0 * traj.dt)).collect();
-            id.torques(traj.q_at(k), traj.qd_at(k), &qdd, &mut tau).unwrap();
+            let qdd: Vec<f64> = (0..n)
+                .map(|i| (traj.qd_at(k + 1)[i] - traj.qd_at(k - 1)[i]) / (2.0 * traj.dt))
+                .collect();
+            id.torques(traj.q_at(k), traj.qd_at(k), &qdd, &mut tau)
+                .unwrap();
             for i in 0..n {
                 peak[i] = peak[i].max(tau[i].abs());
             }
@@ -282,14 +336,32 @@ mod tests {
         // Tool speed from J qd at cruise.
         let k = 600;
         let v = chain.jacobian(traj.q_at(k)) * nalgebra::DVector::from_column_slice(traj.qd_at(k));
-        assert!((v.rows(0, 3).norm() - 0.18).abs() < 1e-6 && v.rows(3, 3).norm() < 1e-6, "{v}");
+        assert!(
+            (v.rows(0, 3).norm() - 0.18).abs() < 1e-6 && v.rows(3, 3).norm() < 1e-6,
+            "{v}"
+        );
         // qd agrees with finite differences of q.
-        let fd: Vec<f64> = (0..6).map(|i| (traj.q_at(k + 1)[i] - traj.q_at(k - 1)[i]) / 0.02).collect();
-        assert!(fd.iter().zip(traj.qd_at(k)).all(|(a, b)| (a - b).abs() < 1e-3), "{fd:?} vs {:?}", traj.qd_at(k));
+        let fd: Vec<f64> = (0..6)
+            .map(|i| (traj.q_at(k + 1)[i] - traj.q_at(k - 1)[i]) / 0.02)
+            .collect();
+        assert!(
+            fd.iter()
+                .zip(traj.qd_at(k))
+                .all(|(a, b)| (a - b).abs() < 1e-3),
+            "{fd:?} vs {:?}",
+            traj.qd_at(k)
+        );
         let peak = peak_torques(&model, &traj);
         for (i, j) in model.joints.iter().enumerate() {
-            assert!(peak[i] * 2.0 <= j.torque_limit, "joint {i}: peak {} vs limit {}", peak[i], j.torque_limit);
-            let top = (0..=traj.steps()).map(|k| traj.qd_at(k)[i].abs()).fold(0.0, f64::max);
+            assert!(
+                peak[i] * 2.0 <= j.torque_limit,
+                "joint {i}: peak {} vs limit {}",
+                peak[i],
+                j.torque_limit
+            );
+            let top = (0..=traj.steps())
+                .map(|k| traj.qd_at(k)[i].abs())
+                .fold(0.0, f64::max);
             assert!(top < j.speed_limit, "joint {i} speed {top}");
         }
     }
@@ -308,12 +380,80 @@ mod tests {
         }
         let peak = peak_torques(&model, &traj);
         for (i, j) in model.joints.iter().enumerate() {
-            assert!(peak[i] * 2.0 <= j.torque_limit, "joint {i}: peak {} vs limit {}", peak[i], j.torque_limit);
+            assert!(
+                peak[i] * 2.0 <= j.torque_limit,
+                "joint {i}: peak {} vs limit {}",
+                peak[i],
+                j.torque_limit
+            );
         }
         let mut buf = Vec::new();
         traj.write_csv(&mut buf).unwrap();
         let text = String::from_utf8(buf).unwrap();
         assert!(text.starts_with("t,q1,q2,q3,q4,q5,q6,qd1,"));
         assert_eq!(text.lines().count(), 10_002);
+    }
+}
+
+#[cfg(test)]
+mod figures {
+    use super::*;
+    use crate::model::ArmModel;
+
+    #[test]
+    #[ignore = "prints the figures ROBOTICS.md quotes"]
+    fn print_figures() {
+        let model = ArmModel::paper_6dof();
+        let chain = Chain::new(&model).unwrap();
+        let spec = CircleSpec::paper_default();
+        let home = chain.fk_frame(&spec.home);
+        println!("home tool pos {:?}\nrot {}", home.pos, home.rot);
+        for j in &model.joints {
+            println!(
+                "{}: m {:.4} com {:?} I {:?} Izz_o {:.6e} arm {}",
+                j.name,
+                j.link.mass,
+                j.link.com,
+                j.link.inertia,
+                j.link.izz_about_origin(),
+                j.armature
+            );
+        }
+        let id =
+            crate::dynamics::InverseDynamics::new(&model, crate::dynamics::RneaOptions::default())
+                .unwrap();
+        for (name, traj) in [
+            ("circle", cartesian_circle(&chain, &spec, 0.001).unwrap()),
+            (
+                "ramp",
+                ramp(&RampSpec::paper_default(&chain, 0.18, 10.0), 0.001).unwrap(),
+            ),
+        ] {
+            let n = 6;
+            let mut peak = vec![0.0f64; n];
+            let mut vmax = vec![0.0f64; n];
+            let mut mmin = vec![f64::INFINITY; n];
+            let mut tau = vec![0.0; n];
+            for k in 1..traj.steps() {
+                let qdd: Vec<f64> = (0..n)
+                    .map(|i| (traj.qd_at(k + 1)[i] - traj.qd_at(k - 1)[i]) / (2.0 * traj.dt))
+                    .collect();
+                id.torques(traj.q_at(k), traj.qd_at(k), &qdd, &mut tau)
+                    .unwrap();
+                let m = id.mass_matrix(traj.q_at(k)).unwrap();
+                for i in 0..n {
+                    peak[i] = peak[i].max(tau[i].abs());
+                    vmax[i] = vmax[i].max(traj.qd_at(k)[i].abs());
+                    mmin[i] = mmin[i].min(m[i * n + i]);
+                }
+            }
+            println!("{name}: peak tau {peak:.3?}\n  peak qd {vmax:.3?}\n  min M_ii {mmin:.4?}");
+            if name == "ramp" {
+                println!(
+                    "  cruise {:?}",
+                    RampSpec::paper_default(&chain, 0.18, 10.0).cruise
+                );
+            }
+        }
     }
 }

@@ -42,7 +42,10 @@ pub struct UrdfImport {
 
 impl Default for UrdfImport {
     fn default() -> Self {
-        Self { default_armature: 0.0, tip_link: None }
+        Self {
+            default_armature: 0.0,
+            tip_link: None,
+        }
     }
 }
 
@@ -96,13 +99,24 @@ fn inertial_in(link: &urdf_rs::Link, link_pose: &Frame, frame: &Frame) -> Option
         return None;
     }
     let i = &inl.inertia;
-    let tensor = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
-    let g = frame.inverse().compose(&link_pose.compose(&frame_of(&inl.origin)));
+    let tensor = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    );
+    let g = frame
+        .inverse()
+        .compose(&link_pose.compose(&frame_of(&inl.origin)));
     let t = g.rot * tensor * g.rot.transpose();
     Some(LinkInertia {
         mass: inl.mass.value,
         com: [g.pos.x, g.pos.y, g.pos.z],
-        inertia: [t[(0, 0)], t[(1, 1)], t[(2, 2)], t[(0, 1)], t[(0, 2)], t[(1, 2)]],
+        inertia: [
+            t[(0, 0)],
+            t[(1, 1)],
+            t[(2, 2)],
+            t[(0, 1)],
+            t[(0, 2)],
+            t[(1, 2)],
+        ],
     })
 }
 
@@ -121,7 +135,11 @@ fn scan_armature(text: &str) -> HashMap<String, f64> {
         rest = &rest[start + 6..];
         let Some(tag_end) = rest.find('>') else { break };
         let open = &rest[..tag_end];
-        let body_end = if open.ends_with('/') { 0 } else { rest.find("</joint>").unwrap_or(rest.len()) };
+        let body_end = if open.ends_with('/') {
+            0
+        } else {
+            rest.find("</joint>").unwrap_or(rest.len())
+        };
         let body = &rest[..body_end];
         if let (Some(name), Some(d)) = (attr(open, "name"), body.find("<dynamics")) {
             let dyn_tag = &body[d..body[d..].find('>').map_or(body.len(), |e| d + e)];
@@ -177,10 +195,18 @@ fn dh_of(t: &Frame) -> Result<(f64, f64, f64, f64), String> {
     let a = t.pos.x;
     let d = -sa * t.pos.y + ca * t.pos.z;
     let rebuilt = Frame::from_xyz_rpy([0.0; 3], [alpha, 0.0, 0.0])
-        .compose(&Frame { rot: Matrix3::identity(), pos: Vector3::new(a, 0.0, 0.0) })
+        .compose(&Frame {
+            rot: Matrix3::identity(),
+            pos: Vector3::new(a, 0.0, 0.0),
+        })
         .compose(&Frame::from_xyz_rpy([0.0; 3], [0.0, 0.0, theta]))
-        .compose(&Frame { rot: Matrix3::identity(), pos: Vector3::new(0.0, 0.0, d) });
-    let res = (rebuilt.rot - t.rot).amax().max((rebuilt.pos - t.pos).amax());
+        .compose(&Frame {
+            rot: Matrix3::identity(),
+            pos: Vector3::new(0.0, 0.0, d),
+        });
+    let res = (rebuilt.rot - t.rot)
+        .amax()
+        .max((rebuilt.pos - t.pos).amax());
     if res > 1e-9 {
         return Err(format!("the joint axis is not met at right angles by the previous frame's x axis (residual {res:.3e})"));
     }
@@ -190,9 +216,18 @@ fn dh_of(t: &Frame) -> Result<(f64, f64, f64, f64), String> {
 /// Converts a URDF serial revolute chain into an [`ArmModel`] (see the module doc).
 pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfError> {
     let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfError::Parse(e.to_string()))?;
-    let links: HashMap<&str, &urdf_rs::Link> = robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
-    let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot.joints.iter().map(|j| (j.child.link.as_str(), j)).collect();
-    let has_child: std::collections::HashSet<&str> = robot.joints.iter().map(|j| j.parent.link.as_str()).collect();
+    let links: HashMap<&str, &urdf_rs::Link> =
+        robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
+    let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot
+        .joints
+        .iter()
+        .map(|j| (j.child.link.as_str(), j))
+        .collect();
+    let has_child: std::collections::HashSet<&str> = robot
+        .joints
+        .iter()
+        .map(|j| j.parent.link.as_str())
+        .collect();
     let tip = match &options.tip_link {
         Some(t) => {
             if !links.contains_key(t.as_str()) {
@@ -201,11 +236,21 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
             t.clone()
         }
         None => {
-            let leaves: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).filter(|n| !has_child.contains(n)).collect();
+            let leaves: Vec<&str> = robot
+                .links
+                .iter()
+                .map(|l| l.name.as_str())
+                .filter(|n| !has_child.contains(n))
+                .collect();
             match leaves.as_slice() {
                 [one] => one.to_string(),
                 [] => return Err(UrdfError::NoChain("no leaf link".into())),
-                many => return Err(UrdfError::NoChain(format!("several leaf links ({}); name the tip", many.join(", ")))),
+                many => {
+                    return Err(UrdfError::NoChain(format!(
+                        "several leaf links ({}); name the tip",
+                        many.join(", ")
+                    )))
+                }
             }
         }
     };
@@ -238,14 +283,24 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
                 let axis = Vector3::from(j.axis.xyz.0);
                 if !(axis.norm() > 1e-12) {
-                    return Err(UrdfError::BadJoint { joint: j.name.clone(), what: "axis is zero".into() });
+                    return Err(UrdfError::BadJoint {
+                        joint: j.name.clone(),
+                        what: "axis is zero".into(),
+                    });
                 }
-                axes.push(Axis { joint: j, frame: pose, z: pose.rot * axis.normalize() });
+                axes.push(Axis {
+                    joint: j,
+                    frame: pose,
+                    z: pose.rot * axis.normalize(),
+                });
                 body_links.push(Vec::new());
             }
             urdf_rs::JointType::Fixed => {}
             ref other => {
-                return Err(UrdfError::UnsupportedJoint { joint: j.name.clone(), kind: format!("{other:?}").to_lowercase() })
+                return Err(UrdfError::UnsupportedJoint {
+                    joint: j.name.clone(),
+                    kind: format!("{other:?}").to_lowercase(),
+                })
             }
         }
         if let (Some(body), Some(l)) = (body_links.last_mut(), child) {
@@ -253,7 +308,9 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
         }
     }
     if axes.is_empty() {
-        return Err(UrdfError::NoChain(format!("no revolute joint between the root and `{tip}`")));
+        return Err(UrdfError::NoChain(format!(
+            "no revolute joint between the root and `{tip}`"
+        )));
     }
     let tip_pose = pose;
     let n = axes.len();
@@ -272,11 +329,18 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
             (None, _) => p + z * z.dot(&(prev.pos - p)),
         };
         let (origin, x) = if k + 1 < n {
-            let (foot, dir) = common_normal(&p, &z, &axes[k + 1].frame.pos, &axes[k + 1].z, &link_x);
+            let (foot, dir) =
+                common_normal(&p, &z, &axes[k + 1].frame.pos, &axes[k + 1].z, &link_x);
             let origin = foot.unwrap_or(hit);
             let x = dir.unwrap_or_else(|| {
                 let xp = prev_x - z * prev_x.dot(&z);
-                if xp.norm() > 1e-9 { xp.normalize() } else { z.cross(&Vector3::x()).try_normalize(1e-9).unwrap_or_else(|| z.cross(&Vector3::y()).normalize()) }
+                if xp.norm() > 1e-9 {
+                    xp.normalize()
+                } else {
+                    z.cross(&Vector3::x())
+                        .try_normalize(1e-9)
+                        .unwrap_or_else(|| z.cross(&Vector3::y()).normalize())
+                }
             });
             (origin, x)
         } else {
@@ -290,7 +354,10 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
             (hit, x)
         };
         let y = z.cross(&x);
-        let f = Frame { rot: Matrix3::from_columns(&[x, y, z]), pos: origin };
+        let f = Frame {
+            rot: Matrix3::from_columns(&[x, y, z]),
+            pos: origin,
+        };
         frames.push(f);
         prev = f;
     }
@@ -300,9 +367,15 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
     for (k, ax) in axes.iter().enumerate() {
         let j = ax.joint;
         let t = prev.inverse().compose(&frames[k]);
-        let (alpha, a, theta, d) = dh_of(&t).map_err(|what| UrdfError::NotDhExpressible { joint: j.name.clone(), what })?;
+        let (alpha, a, theta, d) = dh_of(&t).map_err(|what| UrdfError::NotDhExpressible {
+            joint: j.name.clone(),
+            what,
+        })?;
         // URDF q = 0 is at frame angle `theta`.
-        let bad = |what: &str| UrdfError::BadJoint { joint: j.name.clone(), what: what.into() };
+        let bad = |what: &str| UrdfError::BadJoint {
+            joint: j.name.clone(),
+            what: what.into(),
+        };
         let range = if j.joint_type == urdf_rs::JointType::Continuous {
             [-std::f64::consts::PI, std::f64::consts::PI]
         } else {
@@ -314,14 +387,26 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
         if !(j.limit.velocity > 0.0) {
             return Err(bad("needs <limit velocity> > 0 (the speed limit)"));
         }
-        let parts: Vec<LinkInertia> = body_links[k].iter().filter_map(|(l, pose)| inertial_in(l, pose, &frames[k])).collect();
-        let link = LinkInertia::combine(&parts).ok_or_else(|| bad("its child link has no mass: add an <inertial>"))?;
+        let parts: Vec<LinkInertia> = body_links[k]
+            .iter()
+            .filter_map(|(l, pose)| inertial_in(l, pose, &frames[k]))
+            .collect();
+        let link = LinkInertia::combine(&parts)
+            .ok_or_else(|| bad("its child link has no mass: add an <inertial>"))?;
         joints.push(Joint {
             name: j.name.clone(),
-            dh: DhRow { alpha, a, d, theta_offset: theta },
+            dh: DhRow {
+                alpha,
+                a,
+                d,
+                theta_offset: theta,
+            },
             range,
             damping: j.dynamics.as_ref().map_or(0.0, |d| d.damping),
-            armature: armature.get(&j.name).copied().unwrap_or(options.default_armature),
+            armature: armature
+                .get(&j.name)
+                .copied()
+                .unwrap_or(options.default_armature),
             torque_limit: j.limit.effort,
             speed_limit: j.limit.velocity,
             link,
@@ -331,7 +416,11 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
     }
     let tool = frames[n - 1].inverse().compose(&tip_pose);
     let model = ArmModel {
-        name: if robot.name.is_empty() { "urdf".into() } else { robot.name.clone() },
+        name: if robot.name.is_empty() {
+            "urdf".into()
+        } else {
+            robot.name.clone()
+        },
         joints,
         tool: [tool.pos.x, tool.pos.y, tool.pos.z],
         tool_rpy: tool.rpy(),
@@ -341,7 +430,10 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
 }
 
 fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 /// The URDF text of `model`: link `i`'s frame is D-H frame `i`, every joint axis is its
@@ -350,12 +442,18 @@ pub fn to_urdf_string(model: &ArmModel) -> String {
     let mut s = String::new();
     let v3 = |v: [f64; 3]| format!("{} {} {}", v[0], v[1], v[2]);
     let _ = writeln!(s, "<?xml version=\"1.0\"?>\n<!-- cosim arm model {}: modified D-H frames as link frames; SI units -->", xml_escape(&model.name));
-    let _ = writeln!(s, "<robot name=\"{}\">\n  <link name=\"base_link\"/>", xml_escape(&model.name));
+    let _ = writeln!(
+        s,
+        "<robot name=\"{}\">\n  <link name=\"base_link\"/>",
+        xml_escape(&model.name)
+    );
     let mut parent = "base_link".to_string();
     for (i, j) in model.joints.iter().enumerate() {
         let child = format!("link{}", i + 1);
         let (sa, ca) = j.dh.alpha.sin_cos();
-        let origin = Frame::from_xyz_rpy([0.0; 3], [j.dh.alpha, 0.0, 0.0]).compose(&Frame::from_xyz_rpy([0.0; 3], [0.0, 0.0, j.dh.theta_offset]));
+        let origin = Frame::from_xyz_rpy([0.0; 3], [j.dh.alpha, 0.0, 0.0]).compose(
+            &Frame::from_xyz_rpy([0.0; 3], [0.0, 0.0, j.dh.theta_offset]),
+        );
         let xyz = [j.dh.a, -sa * j.dh.d, ca * j.dh.d];
         let [ixx, iyy, izz, ixy, ixz, iyz] = j.link.inertia;
         let _ = write!(
@@ -401,19 +499,34 @@ mod tests {
         for _ in 0..20 {
             let q: Vec<f64> = (0..a.dof()).map(|_| rng.random_range(-3.0..3.0)).collect();
             let (fa, fb) = (ca.fk_frame(&q), cb.fk_frame(&q));
-            assert!((fa.pos - fb.pos).amax() < 1e-9 && (fa.rot - fb.rot).amax() < 1e-9, "fk differs at {q:?}");
+            assert!(
+                (fa.pos - fb.pos).amax() < 1e-9 && (fa.rot - fb.rot).amax() < 1e-9,
+                "fk differs at {q:?}"
+            );
             let (ma, mb) = (ia.mass_matrix(&q).unwrap(), ib.mass_matrix(&q).unwrap());
-            assert!(ma.iter().zip(&mb).all(|(x, y)| (x - y).abs() < 1e-9), "mass matrix differs at {q:?}");
+            assert!(
+                ma.iter().zip(&mb).all(|(x, y)| (x - y).abs() < 1e-9),
+                "mass matrix differs at {q:?}"
+            );
             let qd: Vec<f64> = (0..a.dof()).map(|_| rng.random_range(-2.0..2.0)).collect();
             let (mut ta, mut tb) = (vec![0.0; a.dof()], vec![0.0; a.dof()]);
             ia.torques(&q, &qd, &q, &mut ta).unwrap();
             ib.torques(&q, &qd, &q, &mut tb).unwrap();
-            assert!(ta.iter().zip(&tb).all(|(x, y)| (x - y).abs() < 1e-9), "torques differ");
+            assert!(
+                ta.iter().zip(&tb).all(|(x, y)| (x - y).abs() < 1e-9),
+                "torques differ"
+            );
         }
         for (ja, jb) in a.joints.iter().zip(&b.joints) {
             assert!((ja.link.mass - jb.link.mass).abs() < 1e-9);
-            assert!((ja.range[0] - jb.range[0]).abs() < 1e-12 && (ja.range[1] - jb.range[1]).abs() < 1e-12);
-            assert_eq!((ja.damping, ja.armature, ja.torque_limit, ja.speed_limit), (jb.damping, jb.armature, jb.torque_limit, jb.speed_limit));
+            assert!(
+                (ja.range[0] - jb.range[0]).abs() < 1e-12
+                    && (ja.range[1] - jb.range[1]).abs() < 1e-12
+            );
+            assert_eq!(
+                (ja.damping, ja.armature, ja.torque_limit, ja.speed_limit),
+                (jb.damping, jb.armature, jb.torque_limit, jb.speed_limit)
+            );
         }
     }
 
@@ -426,7 +539,12 @@ mod tests {
             // The D-H rows come back as they were.
             for (ja, jb) in m.joints.iter().zip(&back.joints) {
                 let (x, y) = (ja.dh, jb.dh);
-                assert!((x.alpha - y.alpha).abs() < 1e-9 && (x.a - y.a).abs() < 1e-9 && (x.d - y.d).abs() < 1e-9, "{x:?} vs {y:?}");
+                assert!(
+                    (x.alpha - y.alpha).abs() < 1e-9
+                        && (x.a - y.a).abs() < 1e-9
+                        && (x.d - y.d).abs() < 1e-9,
+                    "{x:?} vs {y:?}"
+                );
             }
         }
     }
@@ -443,21 +561,39 @@ mod tests {
           <joint name="j2" type="revolute"><origin xyz="0 0.05 0.2" rpy="1.5707963267948966 0 0"/><parent link="l1"/><child link="l2"/><axis xyz="0 0 -1"/><limit lower="-2" upper="2" effort="5" velocity="2"/></joint>
           <joint name="fl" type="fixed"><origin xyz="0.4 0 0" rpy="0 0.3 0"/><parent link="l2"/><child link="flange"/></joint>
         </robot>"#;
-        let m = from_urdf_str(urdf, &UrdfImport { default_armature: 0.01, ..Default::default() }).unwrap();
+        let m = from_urdf_str(
+            urdf,
+            &UrdfImport {
+                default_armature: 0.01,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         assert_eq!(m.dof(), 2);
         assert_eq!(m.joints[0].damping, 0.3);
         assert_eq!(m.joints[1].armature, 0.01);
-        assert!((m.joints[1].link.mass - 2.5).abs() < 1e-12, "flange merged into link 2");
+        assert!(
+            (m.joints[1].link.mass - 2.5).abs() < 1e-12,
+            "flange merged into link 2"
+        );
         // FK agrees with composing the URDF transforms directly.
         let c = Chain::new(&m).unwrap();
         for q in [[0.0, 0.0], [0.7, -1.1], [-2.0, 1.5]] {
             let f = Frame::from_xyz_rpy([0.0, 0.0, 0.1], [0.0; 3])
                 .compose(&Frame::from_xyz_rpy([0.0; 3], [0.0, 0.0, q[0]]))
-                .compose(&Frame::from_xyz_rpy([0.0, 0.05, 0.2], [std::f64::consts::FRAC_PI_2, 0.0, 0.0]))
+                .compose(&Frame::from_xyz_rpy(
+                    [0.0, 0.05, 0.2],
+                    [std::f64::consts::FRAC_PI_2, 0.0, 0.0],
+                ))
                 .compose(&Frame::from_xyz_rpy([0.0; 3], [0.0, 0.0, -q[1]]))
                 .compose(&Frame::from_xyz_rpy([0.4, 0.0, 0.0], [0.0, 0.3, 0.0]));
             let g = c.fk_frame(&q);
-            assert!((f.pos - g.pos).amax() < 1e-12 && (f.rot - g.rot).amax() < 1e-12, "{q:?}: {} vs {}", f.pos, g.pos);
+            assert!(
+                (f.pos - g.pos).amax() < 1e-12 && (f.rot - g.rot).amax() < 1e-12,
+                "{q:?}: {} vs {}",
+                f.pos,
+                g.pos
+            );
         }
         // Re-export and import: same again.
         let back = from_urdf_str(&to_urdf_string(&m), &UrdfImport::default()).unwrap();
@@ -468,17 +604,28 @@ mod tests {
     fn bad_urdfs_are_typed_errors() {
         let prismatic = r#"<robot name="p"><link name="a"/><link name="b"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
           <joint name="slide" type="prismatic"><parent link="a"/><child link="b"/><axis xyz="1 0 0"/><limit lower="0" upper="1" effort="1" velocity="1"/></joint></robot>"#;
-        assert!(matches!(from_urdf_str(prismatic, &UrdfImport::default()), Err(UrdfError::UnsupportedJoint { .. })));
+        assert!(matches!(
+            from_urdf_str(prismatic, &UrdfImport::default()),
+            Err(UrdfError::UnsupportedJoint { .. })
+        ));
         // Joint 1's axis along base x but offset in y: base x never meets it.
-        let skew = prismatic.replace("prismatic", "revolute").replace("<axis xyz=\"1 0 0\"/>", "<axis xyz=\"1 0 0\"/><origin xyz=\"0 0.2 0.3\"/>");
+        let skew = prismatic.replace("prismatic", "revolute").replace(
+            "<axis xyz=\"1 0 0\"/>",
+            "<axis xyz=\"1 0 0\"/><origin xyz=\"0 0.2 0.3\"/>",
+        );
         let err = from_urdf_str(&skew, &UrdfImport::default()).unwrap_err();
         assert!(matches!(err, UrdfError::NotDhExpressible { .. }), "{err}");
         let no_effort = prismatic
             .replace("prismatic", "revolute")
             .replace("effort=\"1\"", "effort=\"0\"")
             .replace("<axis xyz=\"1 0 0\"/>", "<axis xyz=\"0 0 1\"/>");
-        let err = from_urdf_str(&no_effort, &UrdfImport::default()).unwrap_err().to_string();
+        let err = from_urdf_str(&no_effort, &UrdfImport::default())
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("slide") && err.contains("effort"), "{err}");
-        assert!(matches!(from_urdf_str("<robot", &UrdfImport::default()), Err(UrdfError::Parse(_))));
+        assert!(matches!(
+            from_urdf_str("<robot", &UrdfImport::default()),
+            Err(UrdfError::Parse(_))
+        ));
     }
 }

@@ -1,1 +1,140 @@
-//! placeholder
+//! Support for cosim's end-to-end tests: find the built binaries, give each test its own
+//! run id and directory, run a command with a deadline, and check that a run left no
+//! process and no iceoryx2 file behind.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// The target directory the tests were built into (`target/<profile>`).
+pub fn target_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    // target/<profile>/deps/<test-binary>
+    exe.parent().and_then(Path::parent).expect("target/<profile>").to_path_buf()
+}
+
+/// A binary of the workspace, built by `cargo test --workspace` (or `cargo build`).
+pub fn bin(name: &str) -> PathBuf {
+    let path = target_dir().join(name);
+    assert!(
+        path.exists(),
+        "{} is missing: run the tests with `cargo test --workspace` (which builds every binary and example), or build it first",
+        path.display()
+    );
+    path
+}
+
+/// An example of the workspace (`target/<profile>/examples/<name>`).
+pub fn example(name: &str) -> PathBuf {
+    let path = target_dir().join("examples").join(name);
+    assert!(path.exists(), "{} is missing: run the tests with `cargo test --workspace`, which builds the examples", path.display());
+    path
+}
+
+/// A unique run id for one test.
+pub fn run_id(test: &str) -> String {
+    let clean: String = test.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '-' }).take(24).collect();
+    format!("t{}-{}", std::process::id(), clean)
+}
+
+/// A finished command.
+#[derive(Debug)]
+pub struct Finished {
+    /// Exit status and output.
+    pub output: Output,
+    /// How long it took.
+    pub elapsed: Duration,
+}
+
+impl Finished {
+    /// Standard error as text.
+    pub fn stderr(&self) -> String {
+        String::from_utf8_lossy(&self.output.stderr).into_owned()
+    }
+
+    /// Standard output as text.
+    pub fn stdout(&self) -> String {
+        String::from_utf8_lossy(&self.output.stdout).into_owned()
+    }
+}
+
+/// Runs `cmd` to completion, killing it if it outlives `deadline`.
+pub fn run_with_deadline(mut cmd: Command, deadline: Duration) -> Finished {
+    let start = Instant::now();
+    let child = cmd
+        .env("IOX2_LOG_LEVEL", "Error")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let pid = child.id();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    match rx.recv_timeout(deadline) {
+        Ok(output) => Finished { output: output.expect("wait"), elapsed: start.elapsed() },
+        Err(_) => {
+            // SAFETY: kill(2) on the child we started.
+            unsafe {
+                libc::kill(pid as libc::pid_t, libc::SIGKILL);
+            }
+            panic!("command did not finish within {deadline:?}: {cmd:?}");
+        }
+    }
+}
+
+/// `cosim` with arguments, in `dir`.
+pub fn cosim(dir: &Path, args: &[&str]) -> Command {
+    let mut cmd = Command::new(bin("cosim"));
+    cmd.current_dir(dir).args(args);
+    cmd
+}
+
+/// Asserts that run `id` left no iceoryx2 file behind.
+pub fn assert_no_leftovers(id: &str) {
+    let ns = cosim_bus::RunNamespace::new(id).expect("run id");
+    let left = cosim_bus::shm::leftover_files(&ns);
+    assert!(left.is_empty(), "run {id} left files behind: {left:?}");
+}
+
+/// Processes whose command line mentions `needle` (other than this test process).
+pub fn processes_mentioning(needle: &str) -> Vec<u32> {
+    let me = std::process::id();
+    let mut out = Vec::new();
+    let Ok(entries) = std::fs::read_dir("/proc") else { return out };
+    for e in entries.flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else { continue };
+        if pid == me {
+            continue;
+        }
+        if let Ok(env) = std::fs::read(format!("/proc/{pid}/environ")) {
+            if String::from_utf8_lossy(&env).contains(needle) {
+                out.push(pid);
+            }
+        }
+    }
+    out
+}
+
+/// Asserts that no process of run `id` is alive (worker processes carry `COSIM_RUN=<id>`).
+pub fn assert_no_processes(id: &str) {
+    let needle = format!("COSIM_RUN={id}");
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        let left = processes_mentioning(&needle);
+        if left.is_empty() {
+            return;
+        }
+        assert!(Instant::now() < deadline, "run {id} left processes behind: {left:?}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The `evaluations` and `best` of a result.json.
+pub fn deterministic_part(dir: &Path) -> (serde_json::Value, serde_json::Value) {
+    let text = std::fs::read_to_string(dir.join("result.json")).expect("result.json");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    (v["evaluations"].clone(), v["best"].clone())
+}

@@ -169,25 +169,22 @@ impl OutputPlan {
 }
 
 /// `(∫H dt, ∫t H dt)` on `[0, 1]` for `H = max(min(a, 1 - t), min(b, t))`.
-#[inline]
+#[inline(always)]
 fn pair(a: f64, b: f64) -> (f64, f64) {
-    let ts = if a <= b && a <= 0.5 {
-        a
-    } else if b <= a && b <= 0.5 {
-        1.0 - b
-    } else {
-        0.5
-    };
+    const THIRD: f64 = 1.0 / 3.0;
+    // ts = a if a <= min(b, 1/2); 1 - b if b <= min(a, 1/2); else 1/2 — written as
+    // selects so it compiles without branches.
+    let ts = if a <= b { a.min(0.5) } else { 1.0 - b.min(0.5) };
     // Left of ts: plateau a on [0, p], then the falling line 1 - t on [p, ts].
-    let p = if ts < 1.0 - a { ts } else { 1.0 - a };
+    let p = ts.min(1.0 - a);
     let (ts2, p2) = (ts * ts, p * p);
     let a1 = a * p + (ts - p) - 0.5 * (ts2 - p2);
-    let m1 = 0.5 * a * p2 + 0.5 * (ts2 - p2) - (ts2 * ts - p2 * p) / 3.0;
+    let m1 = 0.5 * a * p2 + 0.5 * (ts2 - p2) - (ts2 * ts - p2 * p) * THIRD;
     // Right of ts: the rising line t on [ts, q], then plateau b on [q, 1].
-    let q = if ts > b { ts } else { b };
+    let q = ts.max(b);
     let q2 = q * q;
     let a2 = 0.5 * (q2 - ts2) + b * (1.0 - q);
-    let m2 = (q2 * q - ts2 * ts) / 3.0 + 0.5 * b * (1.0 - q2);
+    let m2 = (q2 * q - ts2 * ts) * THIRD + 0.5 * b * (1.0 - q2);
     (a1 + a2, m1 + m2)
 }
 

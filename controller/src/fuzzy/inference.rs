@@ -13,6 +13,39 @@ use super::centroid::OutputPlan;
 use super::fis::{Fis, MAX_INPUTS, MAX_OUTPUTS, MAX_TERMS};
 use super::membership::MembershipFn;
 
+/// `exp(x)` for `x <= 0`, inlined: range reduction `x = n ln2 + r`, `|r| <= ln2 / 2`, and
+/// the degree-12 Taylor polynomial of `exp(r)` (truncation error < 2e-16 relative), then
+/// `2^n` by building the exponent bits. Within a few ulp of `f64::exp`; about three times
+/// cheaper than the libm call, and it lets the term loop be unrolled.
+#[inline(always)]
+fn exp_neg(x: f64) -> f64 {
+    if x < -708.0 {
+        // 2^n would be subnormal: leave the rare tail to libm (0 below about -745).
+        return x.exp();
+    }
+    const LOG2E: f64 = std::f64::consts::LOG2_E;
+    const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52: adding it rounds to integer
+    let n = (x * LOG2E + MAGIC) - MAGIC;
+    let r = (x - n * LN2_HI) - n * LN2_LO;
+    let mut p = 1.0 / 479_001_600.0;
+    p = p * r + 1.0 / 39_916_800.0;
+    p = p * r + 1.0 / 3_628_800.0;
+    p = p * r + 1.0 / 362_880.0;
+    p = p * r + 1.0 / 40_320.0;
+    p = p * r + 1.0 / 5_040.0;
+    p = p * r + 1.0 / 720.0;
+    p = p * r + 1.0 / 120.0;
+    p = p * r + 1.0 / 24.0;
+    p = p * r + 1.0 / 6.0;
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
+    let scale = f64::from_bits(((n as i64 + 1023) as u64) << 52);
+    p * scale
+}
+
 /// An input term, precomputed for evaluation.
 #[derive(Clone, Copy, Debug)]
 enum InTerm {
@@ -42,7 +75,7 @@ impl InTerm {
         match *self {
             InTerm::Gauss { mean, k } => {
                 let z = x - mean;
-                (-k * z * z).exp()
+                exp_neg(-k * z * z)
             }
             InTerm::Lin { a, b, c, d, rise, fall } => {
                 if x < a || x > d {
@@ -56,6 +89,23 @@ impl InTerm {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::exp_neg;
+
+    #[test]
+    fn exp_neg_is_within_a_few_ulp_of_libm() {
+        let mut x = 0.0f64;
+        while x > -760.0 {
+            let (a, b) = (exp_neg(x), x.exp());
+            assert!((a - b).abs() <= 4.0 * f64::EPSILON * b, "x={x}: {a} vs {b}");
+            x -= 0.0137;
+        }
+        assert_eq!(exp_neg(0.0), 1.0);
+        assert_eq!(exp_neg(-1e6), 0.0);
     }
 }
 
@@ -82,6 +132,10 @@ pub struct CompiledFis {
     /// Per rule, `n_out` clip-slot indices (`dummy_slot` where the rule is silent).
     rule_cons: Vec<u16>,
     rule_w: Vec<f64>,
+    /// Two-input FIS only: per output clip slot `t`, the rules concluding it,
+    /// `grouped[group_off[t]..group_off[t + 1]]` as (antecedent slot 0, slot 1, weight).
+    grouped: Vec<(u16, u16, f64)>,
+    group_off: Vec<u32>,
     /// Output `o`'s terms are clip slots `out_off[o]..out_off[o + 1]`.
     out_off: Vec<usize>,
     outputs: Vec<OutputPlan>,
@@ -118,7 +172,21 @@ impl CompiledFis {
             }
             rule_w.push(r.weight);
         }
+        let mut grouped = Vec::new();
+        let mut group_off = vec![0u32];
+        if n_in == 2 {
+            for slot in 0..dummy_slot {
+                for (r, w) in rule_w.iter().enumerate() {
+                    if (0..n_out).any(|o| rule_cons[r * n_out + o] as usize == slot) {
+                        grouped.push((rule_ante[2 * r], rule_ante[2 * r + 1], *w));
+                    }
+                }
+                group_off.push(grouped.len() as u32);
+            }
+        }
         CompiledFis {
+            grouped,
+            group_off,
             n_in,
             n_out,
             in_lo: fis.inputs().iter().map(|v| v.min).collect(),
@@ -171,22 +239,16 @@ impl CompiledFis {
         let mut clip = [0.0f64; CLIP_LEN];
         let n_out = self.n_out;
         if self.n_in == 2 {
-            for ((ante, cons), &w) in self
-                .rule_ante
-                .chunks_exact(2)
-                .zip(self.rule_cons.chunks_exact(n_out))
-                .zip(&self.rule_w)
-            {
-                let (m0, m1) = (mu[ante[0] as usize], mu[ante[1] as usize]);
-                let f = w * if m0 < m1 { m0 } else { m1 };
-                if f > 0.0 {
-                    for &c in cons {
-                        let slot = &mut clip[c as usize];
-                        if f > *slot {
-                            *slot = f;
-                        }
-                    }
+            // Max over each output term's rules, reduced in a register (no scatter).
+            for (slot, c) in clip[..self.group_off.len() - 1].iter_mut().enumerate() {
+                let (s, e) = (self.group_off[slot] as usize, self.group_off[slot + 1] as usize);
+                let mut acc = 0.0f64;
+                for &(a0, a1, w) in &self.grouped[s..e] {
+                    let (m0, m1) = (mu[a0 as usize], mu[a1 as usize]);
+                    let f = w * if m0 < m1 { m0 } else { m1 };
+                    acc = if f > acc { f } else { acc };
                 }
+                *c = acc;
             }
         } else {
             for ((ante, cons), &w) in self

@@ -67,7 +67,10 @@ pub fn run(args: BenchIkArgs) -> anyhow::Result<()> {
     if args.poses == 0 {
         anyhow::bail!("--poses must be at least 1");
     }
-    if !(args.timeout_ms > 0.0 && args.timeout_ms.is_finite()) || !(args.pos_tol > 0.0) || !(args.rot_tol > 0.0) {
+    if !(args.timeout_ms > 0.0 && args.timeout_ms.is_finite())
+        || !(args.pos_tol > 0.0)
+        || !(args.rot_tol > 0.0)
+    {
         anyhow::bail!("--timeout-ms, --pos-tol and --rot-tol must be positive numbers");
     }
     let model = super::kinematics::load_model(args.model.as_deref())?;
@@ -75,7 +78,12 @@ pub fn run(args: BenchIkArgs) -> anyhow::Result<()> {
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
     let targets: Vec<_> = (0..args.poses)
         .map(|_| {
-            let q: Vec<f64> = chain.lower().iter().zip(chain.upper()).map(|(l, u)| rng.random_range(*l..=*u)).collect();
+            let q: Vec<f64> = chain
+                .lower()
+                .iter()
+                .zip(chain.upper())
+                .map(|(l, u)| rng.random_range(*l..=*u))
+                .collect();
             chain.fk(&q)
         })
         .collect();
@@ -110,7 +118,9 @@ pub fn run(args: BenchIkArgs) -> anyhow::Result<()> {
                 restarts += u64::from(s.restarts);
                 by_newton += usize::from(s.found_by == cosim_plant::kinematics::IkSearch::Newton);
             }
-            Err(cosim_plant::kinematics::IkError::Timeout { iterations: it, .. }) => iterations += it,
+            Err(cosim_plant::kinematics::IkError::Timeout { iterations: it, .. }) => {
+                iterations += it
+            }
             Err(_) => {}
         }
     }
@@ -118,7 +128,11 @@ pub fn run(args: BenchIkArgs) -> anyhow::Result<()> {
     times.sort_by(f64::total_cmp);
     let n = times.len();
     let mean = times.iter().sum::<f64>() / n as f64;
-    let median = if n % 2 == 1 { times[n / 2] } else { 0.5 * (times[n / 2 - 1] + times[n / 2]) };
+    let median = if n % 2 == 1 {
+        times[n / 2]
+    } else {
+        0.5 * (times[n / 2 - 1] + times[n / 2])
+    };
     let p99 = times[((n as f64 * 0.99) as usize).min(n - 1)];
     let max = times[n - 1];
     let success_rate = ok as f64 / n as f64;
@@ -145,10 +159,21 @@ pub fn run(args: BenchIkArgs) -> anyhow::Result<()> {
     } else {
         println!("IK benchmark: {} ({} poses, seed {}, mode {:?}, tolerance {:e} m / {:e} rad, budget {} ms)",
             model.name, n, args.seed, args.mode, args.pos_tol, args.rot_tol, args.timeout_ms);
-        println!("  success   {:.3} % ({} failures)", 100.0 * success_rate, n - ok);
-        println!("  time      mean {:.4} ms, median {:.4} ms, p99 {:.4} ms, max {:.4} ms", mean, median, p99, max);
-        println!("  steps     mean {:.1} per solve, {:.2} restarts per success, {:.1} % found by Newton",
-            iterations as f64 / n as f64, restarts as f64 / ok.max(1) as f64, 100.0 * by_newton as f64 / ok.max(1) as f64);
+        println!(
+            "  success   {:.3} % ({} failures)",
+            100.0 * success_rate,
+            n - ok
+        );
+        println!(
+            "  time      mean {:.4} ms, median {:.4} ms, p99 {:.4} ms, max {:.4} ms",
+            mean, median, p99, max
+        );
+        println!(
+            "  steps     mean {:.1} per solve, {:.2} restarts per success, {:.1} % found by Newton",
+            iterations as f64 / n as f64,
+            restarts as f64 / ok.max(1) as f64,
+            100.0 * by_newton as f64 / ok.max(1) as f64
+        );
     }
     Ok(())
 }

@@ -1,13 +1,223 @@
 //! `cosim fk`, `cosim ik` and `cosim trajectory`: kinematics on the command line.
+//!
+//! `fk` and `ik` read JSON lines on stdin and write one JSON line per input line; lengths
+//! on the wire are millimetres, angles radians.
 
+use anyhow::Context;
+use cosim_plant::kinematics::{Chain, Frame, IkError, IkOptions, IkSolver};
 use cosim_plant::model::ArmModel;
-use std::path::Path;
+use cosim_plant::trajectory::{self, CircleSpec, RampSpec};
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 /// The model named by `--model` (TOML, or URDF if the name ends in `.urdf`), or the
 /// built-in paper-6dof arm.
 pub fn load_model(path: Option<&Path>) -> anyhow::Result<ArmModel> {
     match path {
         None => Ok(ArmModel::paper_6dof()),
-        Some(p) => anyhow::bail!("model files are not supported yet: {}", p.display()),
+        Some(p) => Ok(cosim_plant::model_file::load_model(p)?),
     }
+}
+
+/// Arguments of `cosim fk`.
+#[derive(Debug, clap::Args)]
+pub struct FkArgs {
+    /// Robot model file (TOML, or URDF if it ends in .urdf); default: the built-in paper-6dof.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+}
+
+/// Arguments of `cosim ik`.
+#[derive(Debug, clap::Args)]
+pub struct IkArgs {
+    /// Robot model file (TOML, or URDF if it ends in .urdf); default: the built-in paper-6dof.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Position tolerance (mm).
+    #[arg(long, default_value_t = 1e-3)]
+    pub pos_tol_mm: f64,
+    /// Rotation tolerance (rad).
+    #[arg(long, default_value_t = 1e-6)]
+    pub rot_tol: f64,
+    /// Time budget per pose (ms).
+    #[arg(long, default_value_t = 5.0)]
+    pub timeout_ms: f64,
+    /// Seed of the restart RNG.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// Which reference trajectory.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum TrajectoryKind {
+    /// The tool round a circle at 180 mm/s, fixed orientation, by IK.
+    Cartesian,
+    /// Every joint ramps to a cruise speed and holds it (§3.1).
+    Ramp,
+}
+
+/// Arguments of `cosim trajectory`.
+#[derive(Debug, clap::Args)]
+pub struct TrajectoryArgs {
+    /// Robot model file (TOML, or URDF if it ends in .urdf); default: the built-in paper-6dof.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Which trajectory.
+    #[arg(long, value_enum, default_value_t = TrajectoryKind::Cartesian)]
+    pub kind: TrajectoryKind,
+    /// Sample period (s).
+    #[arg(long, default_value_t = 0.001)]
+    pub dt: f64,
+    /// Duration (s).
+    #[arg(long, default_value_t = 10.0)]
+    pub duration: f64,
+    /// Tool speed (mm/s).
+    #[arg(long, default_value_t = 180.0)]
+    pub speed_mm_s: f64,
+    /// Output CSV (columns t, q1..qn, qd1..qdn; s, rad, rad/s).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FkLine {
+    q: Vec<f64>,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct IkLine {
+    #[serde(rename = "T")]
+    t: [[f64; 4]; 4],
+    #[serde(default)]
+    seed: Option<Vec<f64>>,
+}
+
+/// Runs `cosim fk`.
+pub fn run_fk(args: FkArgs) -> anyhow::Result<()> {
+    let model = load_model(args.model.as_deref())?;
+    let chain = Chain::new(&model)?;
+    let stdin = std::io::stdin();
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    for (i, line) in stdin.lock().lines().enumerate() {
+        let line = line.context("reading stdin")?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let no = i + 1;
+        let req: FkLine = serde_json::from_str(&line)
+            .with_context(|| format!("line {no}: expected {{\"q\": [{} numbers]}}", chain.dof()))?;
+        if req.q.len() != chain.dof() || !req.q.iter().all(|v| v.is_finite()) {
+            anyhow::bail!(
+                "line {no}: `q` must hold {} finite numbers (rad), got {}",
+                chain.dof(),
+                req.q.len()
+            );
+        }
+        let f = chain.fk_frame(&req.q);
+        writeln!(
+            out,
+            "{}",
+            serde_json::json!({ "q": req.q, "T": f.to_rows(1e3) })
+        )?;
+    }
+    out.flush()?;
+    Ok(())
+}
+
+/// Runs `cosim ik`.
+pub fn run_ik(args: IkArgs) -> anyhow::Result<()> {
+    if !(args.pos_tol_mm > 0.0
+        && args.rot_tol > 0.0
+        && args.timeout_ms > 0.0
+        && args.timeout_ms.is_finite())
+    {
+        anyhow::bail!("--pos-tol-mm, --rot-tol and --timeout-ms must be positive numbers");
+    }
+    let model = load_model(args.model.as_deref())?;
+    let chain = Chain::new(&model)?;
+    let options = IkOptions {
+        pos_tol: args.pos_tol_mm * 1e-3,
+        rot_tol: args.rot_tol,
+        timeout: Duration::from_secs_f64(args.timeout_ms * 1e-3),
+        seed: args.seed,
+        ..IkOptions::default()
+    };
+    let ik = IkSolver::new(chain.clone(), options);
+    let stdin = std::io::stdin();
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    for (i, line) in stdin.lock().lines().enumerate() {
+        let line = line.context("reading stdin")?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let no = i + 1;
+        let req: IkLine = serde_json::from_str(&line)
+            .with_context(|| format!("line {no}: expected {{\"T\": [[4 numbers] x 4] (mm), \"seed\": [optional {} numbers]}}", chain.dof()))?;
+        let target = Frame::from_rows(&req.t, 1e-3)
+            .with_context(|| format!("line {no}: `T` is not a rigid transform (rotation block orthonormal, last row 0 0 0 1)"))?;
+        let seed = req.seed.unwrap_or_else(|| chain.mid_range());
+        let start = Instant::now();
+        let result = ik.solve_frame(&target, &seed);
+        let micros = start.elapsed().as_micros() as u64;
+        let reply = match result {
+            Ok(s) => serde_json::json!({
+                "q": s.q, "ok": true, "pos_err_mm": s.pos_err * 1e3, "rot_err_rad": s.rot_err,
+                "iterations": s.iterations, "micros": micros,
+            }),
+            Err(IkError::Timeout {
+                best_q,
+                pos_err,
+                rot_err,
+                iterations,
+                ..
+            }) => serde_json::json!({
+                "q": best_q, "ok": false, "pos_err_mm": pos_err * 1e3, "rot_err_rad": rot_err,
+                "iterations": iterations, "micros": micros, "error": "timeout",
+            }),
+            Err(IkError::Unreachable { distance, reach }) => serde_json::json!({
+                "q": serde_json::Value::Null, "ok": false, "pos_err_mm": (distance - reach) * 1e3, "rot_err_rad": serde_json::Value::Null,
+                "iterations": 0, "micros": micros, "error": "unreachable",
+            }),
+            Err(e @ IkError::BadInput { .. }) => anyhow::bail!("line {no}: {e}"),
+        };
+        writeln!(out, "{reply}")?;
+    }
+    out.flush()?;
+    Ok(())
+}
+
+/// Runs `cosim trajectory`.
+pub fn run_trajectory(args: TrajectoryArgs) -> anyhow::Result<()> {
+    let model = load_model(args.model.as_deref())?;
+    let chain = Chain::new(&model)?;
+    let speed = args.speed_mm_s * 1e-3;
+    let traj = match args.kind {
+        TrajectoryKind::Cartesian => {
+            let mut spec = CircleSpec::paper_default();
+            if spec.home.len() != chain.dof() {
+                anyhow::bail!("the built-in Cartesian path is defined for 6 joints; the model has {}: use --kind ramp", chain.dof());
+            }
+            spec.speed = speed;
+            spec.duration = args.duration;
+            trajectory::cartesian_circle(&chain, &spec, args.dt)?
+        }
+        TrajectoryKind::Ramp => trajectory::ramp(
+            &RampSpec::paper_default(&chain, speed, args.duration),
+            args.dt,
+        )?,
+    };
+    let file = std::fs::File::create(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    traj.write_csv(std::io::BufWriter::new(file))
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    eprintln!(
+        "wrote {} samples of {} joints to {}",
+        traj.steps() + 1,
+        traj.dof,
+        args.out.display()
+    );
+    Ok(())
 }

@@ -49,6 +49,12 @@ pub enum Command {
     /// IK benchmark: random reachable poses solved from the mid-range pose.
     #[command(name = "bench-ik")]
     BenchIk(bench_ik::BenchIkArgs),
+    /// Forward kinematics: JSON lines {"q": [...]} in, {"q", "T" (mm)} out.
+    Fk(kinematics::FkArgs),
+    /// Inverse kinematics: JSON lines {"T" (mm), "seed"} in, {"q", "ok", ...} out.
+    Ik(kinematics::IkArgs),
+    /// Writes a reference trajectory as CSV.
+    Trajectory(kinematics::TrajectoryArgs),
     /// Swarm benchmark: PSO, DZIA-PSO, DP-DZIA-PSO on ZDT1-3 and four single-objective
     /// problems, medians over seeds (temporary name; to be folded under `bench swarm`).
     #[command(name = "bench-swarm")]
@@ -71,6 +77,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Run(args) => run::run(args),
         Command::BenchFuzzy(args) => bench_fuzzy::run(args),
         Command::BenchIk(args) => bench_ik::run(args),
+        Command::Fk(args) => kinematics::run_fk(args),
+        Command::Ik(args) => kinematics::run_ik(args),
+        Command::Trajectory(args) => kinematics::run_trajectory(args),
         Command::BenchSwarm(args) => bench_swarm::run(args),
         Command::Fuzzy(cmd) => fuzzy::run(cmd),
         Command::Optimize(args) => optimize::run(args),

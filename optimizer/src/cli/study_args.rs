@@ -64,6 +64,9 @@ pub struct StudyArgs {
     /// Longest wait for worker processes to start, in milliseconds.
     #[arg(long, value_name = "MS")]
     pub startup_timeout: Option<u64>,
+    /// Run id naming the run's shared-memory services and files (default: generated).
+    #[arg(long, value_name = "ID")]
+    pub run_id: Option<String>,
     /// Swarm algorithm.
     #[arg(long, value_enum)]
     pub algorithm: Option<AlgorithmArg>,
@@ -115,6 +118,9 @@ impl StudyArgs {
         }
         if let Some(ms) = self.startup_timeout {
             e.startup_timeout_ms = ms;
+        }
+        if let Some(id) = &self.run_id {
+            e.run_id = Some(id.clone());
         }
         if e.plant_cmd.is_some() && e.transport == Transport::Inproc {
             anyhow::bail!("--plant-cmd needs --transport shm: an in-process run has no plant processes");

@@ -165,6 +165,9 @@ pub struct EnsembleConfig {
     pub startup_timeout_ms: u64,
     /// Pin worker w's two processes to core w mod cores. Default true.
     pub pin_cores: bool,
+    /// Run id naming the run's services and shared-memory files; default: generated,
+    /// unique on this host.
+    pub run_id: Option<String>,
 }
 
 impl Default for EnsembleConfig {
@@ -177,6 +180,7 @@ impl Default for EnsembleConfig {
             step_timeout_ms: 5000,
             startup_timeout_ms: 10000,
             pin_cores: true,
+            run_id: None,
         }
     }
 }
@@ -241,6 +245,9 @@ impl RunConfig {
         }
         if e.step_timeout_ms == 0 || e.startup_timeout_ms == 0 {
             return Err(bad("ensemble", "timeouts must be > 0 ms"));
+        }
+        if let Some(id) = &e.run_id {
+            cosim_bus::RunNamespace::new(id).map_err(|err| bad("ensemble.run_id", err.to_string()))?;
         }
         if matches!(&e.plant_cmd, Some(c) if c.trim().is_empty()) {
             return Err(bad("ensemble.plant_cmd", "is empty"));

@@ -65,7 +65,10 @@ impl Ensemble {
         let (res_tx, res_rx) = channel::<JobResult>();
         let (ready_tx, ready_rx) = channel::<(u32, Result<(), String>)>();
         let namespace = match setup.config.transport {
-            Transport::Shm => Some(RunNamespace::generate()),
+            Transport::Shm => Some(match &setup.config.run_id {
+                Some(id) => RunNamespace::new(id).map_err(|e| CoordinatorError::Other(e.to_string()))?,
+                None => RunNamespace::generate(),
+            }),
             Transport::Inproc => None,
         };
         let mut ensemble = Self {
@@ -163,7 +166,7 @@ impl Drop for Ensemble {
 /// An exchange error as a message that says what to do.
 fn exchange_advice(e: &ExchangeError) -> String {
     match e {
-        ExchangeError::PeerDead { peer } => format!("{peer}; see its message above, or run it by hand to see why"),
+        ExchangeError::PeerDead { peer } => peer.clone(),
         ExchangeError::Timeout { .. } => format!("{e}; is the process stuck? raise --step-timeout if episodes are long"),
         other => other.to_string(),
     }
@@ -285,12 +288,7 @@ fn shm_worker(
     })();
     if let Err(msg) = started {
         // A process that already exited explains itself best.
-        let msg = procs
-            .lock()
-            .ok()
-            .and_then(|mut v| v.iter_mut().find_map(|p| p.exited()))
-            .map(|exit| format!("{msg}\n{exit}"))
-            .unwrap_or(msg);
+        let msg = procs.lock().ok().and_then(|mut v| v.iter_mut().find_map(|p| p.exited())).unwrap_or(msg);
         let _ = ready.send((w, Err(msg)));
         let _ = worker.shutdown();
         stop_all(&procs, Duration::from_millis(500));

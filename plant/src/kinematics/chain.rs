@@ -77,12 +77,19 @@ impl Chain {
 
     /// The middle of each joint's range.
     pub fn mid_range(&self) -> Vec<f64> {
-        self.lower.iter().zip(&self.upper).map(|(l, u)| 0.5 * (l + u)).collect()
+        self.lower
+            .iter()
+            .zip(&self.upper)
+            .map(|(l, u)| 0.5 * (l + u))
+            .collect()
     }
 
     /// Whether every `q_i` lies within its range (inclusive).
     pub fn within_limits(&self, q: &[f64]) -> bool {
-        q.len() == self.dof() && q.iter().zip(self.lower.iter().zip(&self.upper)).all(|(q, (l, u))| *l <= *q && *q <= *u)
+        q.len() == self.dof()
+            && q.iter()
+                .zip(self.lower.iter().zip(&self.upper))
+                .all(|(q, (l, u))| *l <= *q && *q <= *u)
     }
 
     /// The tool transform in the last link frame.
@@ -93,7 +100,12 @@ impl Chain {
     /// Upper bound of the distance from frame 1's origin the tool point can reach:
     /// the sum of every `|a|`, `|d|` after joint 1 and the tool offset.
     pub fn reach(&self) -> f64 {
-        self.links.iter().skip(1).map(|l| l.a.abs() + l.d.abs()).sum::<f64>() + self.tool.pos.norm()
+        self.links
+            .iter()
+            .skip(1)
+            .map(|l| l.a.abs() + l.d.abs())
+            .sum::<f64>()
+            + self.tool.pos.norm()
     }
 
     /// Frame 1's origin (on joint 1's axis) in the base frame; it does not move with `q`.

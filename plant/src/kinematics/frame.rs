@@ -1,7 +1,9 @@
 //! [`Frame`]: a rigid transform held as a rotation matrix and a translation, the form
 //! forward kinematics composes fastest; and the pose error (twist) between two frames.
 
-use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{
+    Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,
+};
 
 /// A rigid transform `x ↦ rot · x + pos` (rotation matrix, translation in m).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,14 +23,20 @@ impl Default for Frame {
 impl Frame {
     /// The identity transform.
     pub fn identity() -> Self {
-        Self { rot: Matrix3::identity(), pos: Vector3::zeros() }
+        Self {
+            rot: Matrix3::identity(),
+            pos: Vector3::zeros(),
+        }
     }
 
     /// A translation `pos` followed by the URDF roll-pitch-yaw rotation
     /// `Rz(yaw) · Ry(pitch) · Rx(roll)`.
     pub fn from_xyz_rpy(pos: [f64; 3], rpy: [f64; 3]) -> Self {
         let rot = Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]).into_inner();
-        Self { rot, pos: Vector3::from(pos) }
+        Self {
+            rot,
+            pos: Vector3::from(pos),
+        }
     }
 
     /// URDF roll-pitch-yaw of `rot` (inverse of [`Frame::from_xyz_rpy`]).
@@ -40,13 +48,19 @@ impl Frame {
     /// `self · other`.
     #[inline]
     pub fn compose(&self, other: &Frame) -> Frame {
-        Frame { rot: self.rot * other.rot, pos: self.pos + self.rot * other.pos }
+        Frame {
+            rot: self.rot * other.rot,
+            pos: self.pos + self.rot * other.pos,
+        }
     }
 
     /// The inverse transform.
     pub fn inverse(&self) -> Frame {
         let rt = self.rot.transpose();
-        Frame { rot: rt, pos: -(rt * self.pos) }
+        Frame {
+            rot: rt,
+            pos: -(rt * self.pos),
+        }
     }
 
     /// As an nalgebra isometry.
@@ -57,7 +71,10 @@ impl Frame {
 
     /// From an nalgebra isometry.
     pub fn from_isometry(iso: &Isometry3<f64>) -> Self {
-        Self { rot: iso.rotation.to_rotation_matrix().into_inner(), pos: iso.translation.vector }
+        Self {
+            rot: iso.rotation.to_rotation_matrix().into_inner(),
+            pos: iso.translation.vector,
+        }
     }
 
     /// As a homogeneous 4×4 matrix.
@@ -68,6 +85,30 @@ impl Frame {
         m
     }
 
+    /// From the rows of a homogeneous 4×4 matrix, translation scaled by `scale` (e.g. 1e-3
+    /// for millimetres); see [`Frame::from_matrix4`].
+    pub fn from_rows(rows: &[[f64; 4]; 4], scale: f64) -> Option<Self> {
+        let mut m = Matrix4::from_fn(|r, c| rows[r][c]);
+        for r in 0..3 {
+            m[(r, 3)] *= scale;
+        }
+        Self::from_matrix4(&m)
+    }
+
+    /// The rows of the homogeneous 4×4 matrix, translation scaled by `scale`.
+    pub fn to_rows(&self, scale: f64) -> [[f64; 4]; 4] {
+        let m = self.to_matrix4();
+        std::array::from_fn(|r| {
+            std::array::from_fn(|c| {
+                if c == 3 && r < 3 {
+                    m[(r, c)] * scale
+                } else {
+                    m[(r, c)]
+                }
+            })
+        })
+    }
+
     /// From a homogeneous 4×4 matrix whose top-left 3×3 block is a rotation; `None` if the
     /// block is not orthonormal with det +1 to `1e-6`, or the last row is not `0 0 0 1`.
     pub fn from_matrix4(m: &Matrix4<f64>) -> Option<Self> {
@@ -75,7 +116,11 @@ impl Frame {
         let pos: Vector3<f64> = m.fixed_view::<3, 1>(0, 3).into_owned();
         let orth = (rot.transpose() * rot - Matrix3::identity()).amax();
         let last_ok = m[(3, 0)] == 0.0 && m[(3, 1)] == 0.0 && m[(3, 2)] == 0.0 && m[(3, 3)] == 1.0;
-        if !m.iter().all(|v| v.is_finite()) || orth > 1e-6 || (rot.determinant() - 1.0).abs() > 1e-6 || !last_ok {
+        if !m.iter().all(|v| v.is_finite())
+            || orth > 1e-6
+            || (rot.determinant() - 1.0).abs() > 1e-6
+            || !last_ok
+        {
             return None;
         }
         // Re-orthonormalise so small input rounding does not bias the IK target.
@@ -87,7 +132,12 @@ impl Frame {
 /// The rotation vector (axis · angle, rad) of the rotation matrix `r`: the inverse of the
 /// exponential map, accurate near 0 and near π.
 pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
-    let v = 0.5 * Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]);
+    let v = 0.5
+        * Vector3::new(
+            r[(2, 1)] - r[(1, 2)],
+            r[(0, 2)] - r[(2, 0)],
+            r[(1, 0)] - r[(0, 1)],
+        );
     let c = 0.5 * (r.trace() - 1.0);
     let s = v.norm();
     let theta = s.atan2(c);
@@ -100,7 +150,9 @@ pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
     }
     // Near π: R ≈ 2 k kᵀ - 1, so the axis is the largest column of (R + 1)/2.
     let b = 0.5 * (r + Matrix3::identity());
-    let k = (0..3).max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)])).unwrap_or(0);
+    let k = (0..3)
+        .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
+        .unwrap_or(0);
     let mut axis: Vector3<f64> = b.column(k).into_owned() / b[(k, k)].max(1e-300).sqrt();
     axis /= axis.norm().max(1e-300);
     if axis.dot(&v) < 0.0 {

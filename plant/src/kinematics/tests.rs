@@ -40,7 +40,11 @@ fn fk_at_hand_computed_poses() {
     // Joint 5 by +90° (about z5 = +y0 at the wrist centre (0.46, 0, -0.35)): the tool
     // turns from -z0 towards -x0... Rot_y(90°) maps -z to -x.
     let f = c.fk_frame(&[0.0, 0.0, 0.0, 0.0, FRAC_PI_2, 0.0]);
-    assert!((f.pos - Vector3::new(0.46 - 0.085, 0.0, -0.35)).norm() < 1e-12, "{:?}", f.pos);
+    assert!(
+        (f.pos - Vector3::new(0.46 - 0.085, 0.0, -0.35)).norm() < 1e-12,
+        "{:?}",
+        f.pos
+    );
 }
 
 #[test]
@@ -48,7 +52,9 @@ fn jacobian_matches_finite_differences_of_fk() {
     let c = paper();
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     for _ in 0..20 {
-        let q: Vec<f64> = (0..6).map(|i| rng.random_range(c.lower()[i]..c.upper()[i])).collect();
+        let q: Vec<f64> = (0..6)
+            .map(|i| rng.random_range(c.lower()[i]..c.upper()[i]))
+            .collect();
         let j = c.jacobian(&q);
         let f0 = c.fk_frame(&q);
         let h = 1e-6;
@@ -59,31 +65,57 @@ fn jacobian_matches_finite_differences_of_fk() {
             qm[i] -= h;
             let (fp, fm) = (c.fk_frame(&qp), c.fk_frame(&qm));
             let v = (fp.pos - fm.pos) / (2.0 * h);
-            let w = (rotation_log(&(fp.rot * f0.rot.transpose())) - rotation_log(&(fm.rot * f0.rot.transpose()))) / (2.0 * h);
+            let w = (rotation_log(&(fp.rot * f0.rot.transpose()))
+                - rotation_log(&(fm.rot * f0.rot.transpose())))
+                / (2.0 * h);
             let fd = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
-            assert!((j.column(i) - fd).amax() < 1e-7, "col {i}: {} vs {}", j.column(i), fd);
+            assert!(
+                (j.column(i) - fd).amax() < 1e-7,
+                "col {i}: {} vs {}",
+                j.column(i),
+                fd
+            );
         }
     }
 }
 
 #[test]
 fn rotation_log_is_accurate_near_zero_and_pi() {
-    for angle in [0.0, 1e-9, 1e-3, 1.0, 3.0, std::f64::consts::PI - 1e-9, std::f64::consts::PI] {
+    for angle in [
+        0.0,
+        1e-9,
+        1e-3,
+        1.0,
+        3.0,
+        std::f64::consts::PI - 1e-9,
+        std::f64::consts::PI,
+    ] {
         let axis = Vector3::new(0.3, -0.5, 0.8).normalize();
         let r = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle);
         let w = rotation_log(r.matrix());
-        assert!((w - axis * angle).norm() < 1e-8 || (angle > 3.0 && (w + axis * angle).norm() < 1e-8), "{angle}: {w}");
+        assert!(
+            (w - axis * angle).norm() < 1e-8 || (angle > 3.0 && (w + axis * angle).norm() < 1e-8),
+            "{angle}: {w}"
+        );
     }
 }
 
 #[test]
 fn ik_round_trips_random_poses_within_limits() {
     let c = paper();
-    let ik = IkSolver::new(c.clone(), IkOptions { timeout: std::time::Duration::from_millis(200), ..Default::default() });
+    let ik = IkSolver::new(
+        c.clone(),
+        IkOptions {
+            timeout: std::time::Duration::from_millis(200),
+            ..Default::default()
+        },
+    );
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let seed = c.mid_range();
     for _ in 0..200 {
-        let q: Vec<f64> = (0..6).map(|i| rng.random_range(c.lower()[i]..c.upper()[i])).collect();
+        let q: Vec<f64> = (0..6)
+            .map(|i| rng.random_range(c.lower()[i]..c.upper()[i]))
+            .collect();
         let target = c.fk(&q);
         let sol = ik.solve(&target, &seed).unwrap();
         assert!(c.within_limits(&sol.q), "{:?}", sol.q);
@@ -98,9 +130,20 @@ fn each_search_alone_and_both_threads_solve() {
     let c = paper();
     let q = [0.5, -1.0, 0.3, -0.4, 0.8, 2.0];
     let target = c.fk(&q);
-    for mode in [IkMode::Newton, IkMode::Optimizer, IkMode::Concurrent, IkMode::Interleaved] {
-        let opts = IkOptions { mode, timeout: std::time::Duration::from_millis(500), ..Default::default() };
-        let sol = IkSolver::new(c.clone(), opts).solve(&target, &c.mid_range()).unwrap();
+    for mode in [
+        IkMode::Newton,
+        IkMode::Optimizer,
+        IkMode::Concurrent,
+        IkMode::Interleaved,
+    ] {
+        let opts = IkOptions {
+            mode,
+            timeout: std::time::Duration::from_millis(500),
+            ..Default::default()
+        };
+        let sol = IkSolver::new(c.clone(), opts)
+            .solve(&target, &c.mid_range())
+            .unwrap();
         assert!(sol.pos_err <= 1e-6 && sol.rot_err <= 1e-6, "{mode:?}");
     }
 }
@@ -109,9 +152,18 @@ fn each_search_alone_and_both_threads_solve() {
 fn ik_is_deterministic_for_a_seed() {
     let c = paper();
     let target = c.fk(&[2.5, -2.5, 1.2, 2.0, -1.4, -4.0]);
-    let opts = IkOptions { max_steps: 20_000, timeout: std::time::Duration::from_secs(10), seed: 3, ..Default::default() };
-    let a = IkSolver::new(c.clone(), opts).solve(&target, &c.mid_range()).unwrap();
-    let b = IkSolver::new(c.clone(), opts).solve(&target, &c.mid_range()).unwrap();
+    let opts = IkOptions {
+        max_steps: 20_000,
+        timeout: std::time::Duration::from_secs(10),
+        seed: 3,
+        ..Default::default()
+    };
+    let a = IkSolver::new(c.clone(), opts)
+        .solve(&target, &c.mid_range())
+        .unwrap();
+    let b = IkSolver::new(c.clone(), opts)
+        .solve(&target, &c.mid_range())
+        .unwrap();
     assert_eq!(a, b);
 }
 
@@ -120,18 +172,29 @@ fn ik_unreachable_is_a_typed_error() {
     let c = paper();
     let ik = IkSolver::new(c.clone(), IkOptions::default());
     let target = nalgebra::Isometry3::translation(2.0, 0.0, 0.0);
-    assert!(matches!(ik.solve(&target, &c.mid_range()), Err(IkError::Unreachable { .. })));
+    assert!(matches!(
+        ik.solve(&target, &c.mid_range()),
+        Err(IkError::Unreachable { .. })
+    ));
     // Within the reach bound but not reachable (beyond the stretched arm): a timeout that
     // carries the closest point, within the limits.
     let target = nalgebra::Isometry3::translation(0.0, 0.0, 0.88);
-    let opts = IkOptions { timeout: std::time::Duration::from_millis(20), ..Default::default() };
+    let opts = IkOptions {
+        timeout: std::time::Duration::from_millis(20),
+        ..Default::default()
+    };
     match IkSolver::new(c.clone(), opts).solve(&target, &c.mid_range()) {
-        Err(IkError::Timeout { best_q, pos_err, .. }) => {
+        Err(IkError::Timeout {
+            best_q, pos_err, ..
+        }) => {
             assert!(c.within_limits(&best_q) && pos_err > 1e-3);
         }
         other => panic!("expected a timeout, got {other:?}"),
     }
-    assert!(matches!(ik.solve(&target, &[0.0; 5]), Err(IkError::BadInput { .. })));
+    assert!(matches!(
+        ik.solve(&target, &[0.0; 5]),
+        Err(IkError::BadInput { .. })
+    ));
 }
 
 #[test]
@@ -140,7 +203,9 @@ fn ik_respects_limits_when_the_unlimited_answer_is_outside() {
     let c = paper();
     let q = [0.2, -0.9, 0.6, 0.1, -FRAC_PI_2 + 1e-3, 0.5];
     let target = c.fk(&q);
-    let sol = IkSolver::new(c.clone(), IkOptions::default()).solve(&target, &[0.0; 6]).unwrap();
+    let sol = IkSolver::new(c.clone(), IkOptions::default())
+        .solve(&target, &[0.0; 6])
+        .unwrap();
     assert!(c.within_limits(&sol.q));
 }
 
@@ -154,15 +219,29 @@ fn diagnose_hard_poses() {
     let all = std::time::Instant::now();
     let mut fails = 0;
     for k in 0..10_000 {
-        let q: Vec<f64> = c.lower().iter().zip(c.upper()).map(|(l, u)| rng.random_range(*l..=*u)).collect();
+        let q: Vec<f64> = c
+            .lower()
+            .iter()
+            .zip(c.upper())
+            .map(|(l, u)| rng.random_range(*l..=*u))
+            .collect();
         let t = std::time::Instant::now();
         let r = ik.solve(&c.fk(&q), &seed);
         let us = t.elapsed().as_micros();
         if us > 1000 || r.is_err() {
             let deg: Vec<String> = q.iter().map(|v| format!("{:.1}", v.to_degrees())).collect();
             fails += usize::from(r.is_err());
-            println!("{k}: {us} us q_deg=[{}] {:?}", deg.join(", "), r.as_ref().map(|s| (s.iterations, s.restarts)).map_err(|e| e.to_string()));
+            println!(
+                "{k}: {us} us q_deg=[{}] {:?}",
+                deg.join(", "),
+                r.as_ref()
+                    .map(|s| (s.iterations, s.restarts))
+                    .map_err(|e| e.to_string())
+            );
         }
     }
-    println!("mean {:.1} us, {fails} failures", all.elapsed().as_secs_f64() * 1e6 / 1e4);
+    println!(
+        "mean {:.1} us, {fails} failures",
+        all.elapsed().as_secs_f64() * 1e6 / 1e4
+    );
 }

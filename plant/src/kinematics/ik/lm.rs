@@ -31,7 +31,14 @@ pub(crate) struct BoundedLm {
 
 impl BoundedLm {
     pub fn new(seed: &Joints) -> Self {
-        Self { q: *seed, cur: None, mu: 1e-4, best_here: f64::INFINITY, stale: 0, restarts: 0 }
+        Self {
+            q: *seed,
+            cur: None,
+            mu: 1e-4,
+            best_here: f64::INFINITY,
+            stale: 0,
+            restarts: 0,
+        }
     }
 
     /// One trial step (one evaluation).
@@ -64,7 +71,8 @@ impl BoundedLm {
         let mut free = [false; MAX_JOINTS];
         for i in 0..n {
             let g = cur.cols[i].dot(&cur.err); // descent direction of f along q_i
-            free[i] = p.wraps(i) || !((self.q[i] <= lo[i] && g < 0.0) || (self.q[i] >= hi[i] && g > 0.0));
+            free[i] =
+                p.wraps(i) || !((self.q[i] <= lo[i] && g < 0.0) || (self.q[i] >= hi[i] && g > 0.0));
         }
         let mut a = p.normal(&cur.cols, &free);
         let scale = a.trace() / 6.0 + 1e-12;

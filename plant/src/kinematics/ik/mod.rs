@@ -178,17 +178,32 @@ impl IkSolver {
         let start = Instant::now();
         let n = self.chain.dof();
         if seed.len() != n {
-            return Err(IkError::BadInput { what: format!("expected a seed of {n} joint angles, got {}", seed.len()) });
+            return Err(IkError::BadInput {
+                what: format!("expected a seed of {n} joint angles, got {}", seed.len()),
+            });
         }
-        if !seed.iter().all(|v| v.is_finite()) || !target.rot.iter().chain(target.pos.iter()).all(|v| v.is_finite()) {
-            return Err(IkError::BadInput { what: "seed or target has a non-finite number".into() });
+        if !seed.iter().all(|v| v.is_finite())
+            || !target
+                .rot
+                .iter()
+                .chain(target.pos.iter())
+                .all(|v| v.is_finite())
+        {
+            return Err(IkError::BadInput {
+                what: "seed or target has a non-finite number".into(),
+            });
         }
         let distance = (target.pos - self.chain.shoulder()).norm();
         let reach = self.chain.reach();
         if distance > reach + self.options.pos_tol {
             return Err(IkError::Unreachable { distance, reach });
         }
-        let p = Problem { chain: &self.chain, target: *target, pos_tol: self.options.pos_tol, rot_tol: self.options.rot_tol };
+        let p = Problem {
+            chain: &self.chain,
+            target: *target,
+            pos_tol: self.options.pos_tol,
+            rot_tol: self.options.rot_tol,
+        };
         let mut q0: Joints = [0.0; MAX_JOINTS];
         q0[..n].copy_from_slice(seed);
         p.clamp(&mut q0);
@@ -198,25 +213,54 @@ impl IkSolver {
         };
         let micros = start.elapsed().as_micros() as u64;
         match outcome {
-            Outcome::Found { q, iterations, restarts, by } => {
+            Outcome::Found {
+                q,
+                iterations,
+                restarts,
+                by,
+            } => {
                 let err = p.eval(&q).err;
                 let (pos_err, rot_err) = Problem::norms(&err);
-                Ok(IkSolution { q: q[..n].to_vec(), pos_err, rot_err, iterations, restarts, found_by: by })
+                Ok(IkSolution {
+                    q: q[..n].to_vec(),
+                    pos_err,
+                    rot_err,
+                    iterations,
+                    restarts,
+                    found_by: by,
+                })
             }
             Outcome::Failed { best, iterations } => {
                 let (pos_err, rot_err) = Problem::norms(&best.err);
-                let best_q = if best.cost.is_finite() { best.q[..n].to_vec() } else { q0[..n].to_vec() };
-                Err(IkError::Timeout { best_q, pos_err, rot_err, iterations, micros })
+                let best_q = if best.cost.is_finite() {
+                    best.q[..n].to_vec()
+                } else {
+                    q0[..n].to_vec()
+                };
+                Err(IkError::Timeout {
+                    best_q,
+                    pos_err,
+                    rot_err,
+                    iterations,
+                    micros,
+                })
             }
         }
     }
 
     /// Whether the step budget is spent, or (read every [`CLOCK_EVERY`] rounds) the time.
     fn out_of_budget(&self, steps: usize, round: usize, start: Instant) -> bool {
-        steps >= self.options.max_steps || (round % CLOCK_EVERY == 0 && start.elapsed() >= self.options.timeout)
+        steps >= self.options.max_steps
+            || (round % CLOCK_EVERY == 0 && start.elapsed() >= self.options.timeout)
     }
 
-    fn run_interleaved(&self, p: &Problem<'_>, q0: &Joints, start: Instant, mode: IkMode) -> Outcome {
+    fn run_interleaved(
+        &self,
+        p: &Problem<'_>,
+        q0: &Joints,
+        start: Instant,
+        mode: IkMode,
+    ) -> Outcome {
         let mut rng_n = ChaCha8Rng::seed_from_u64(self.options.seed);
         let mut rng_o = ChaCha8Rng::seed_from_u64(self.options.seed ^ 0x9E37_79B9_7F4A_7C15);
         let mut newton = newton::Newton::new(q0);
@@ -235,7 +279,12 @@ impl IkSolver {
                     steps += 1;
                     if lm.step(p, &mut rng_o, &mut best) == Step::Converged {
                         let restarts = newton.restarts + lm.restarts;
-                        return Outcome::Found { q: *lm.q(), iterations: steps, restarts, by: IkSearch::Optimizer };
+                        return Outcome::Found {
+                            q: *lm.q(),
+                            iterations: steps,
+                            restarts,
+                            by: IkSearch::Optimizer,
+                        };
                     }
                 }
             }
@@ -243,11 +292,19 @@ impl IkSolver {
                 steps += 1;
                 if newton.step(p, &mut rng_n, &mut best) == Step::Converged {
                     let restarts = newton.restarts + lm.restarts;
-                    return Outcome::Found { q: *newton.q(), iterations: steps, restarts, by: IkSearch::Newton };
+                    return Outcome::Found {
+                        q: *newton.q(),
+                        iterations: steps,
+                        restarts,
+                        by: IkSearch::Newton,
+                    };
                 }
             }
             if self.out_of_budget(steps, round, start) {
-                return Outcome::Failed { best, iterations: steps };
+                return Outcome::Failed {
+                    best,
+                    iterations: steps,
+                };
             }
         }
     }
@@ -272,7 +329,12 @@ impl IkSolver {
                 while !done.load(Ordering::Acquire) && !self.out_of_budget(steps, steps, start) {
                     steps += 1;
                     if lm.step(p, &mut rng, &mut best) == Step::Converged {
-                        finish(Outcome::Found { q: *lm.q(), iterations: steps, restarts: lm.restarts, by: IkSearch::Optimizer });
+                        finish(Outcome::Found {
+                            q: *lm.q(),
+                            iterations: steps,
+                            restarts: lm.restarts,
+                            by: IkSearch::Optimizer,
+                        });
                     }
                 }
                 if let Ok(mut b) = bests.lock() {
@@ -286,7 +348,12 @@ impl IkSolver {
             while !done.load(Ordering::Acquire) && !self.out_of_budget(steps, steps, start) {
                 steps += 1;
                 if newton.step(p, &mut rng, &mut best) == Step::Converged {
-                    finish(Outcome::Found { q: *newton.q(), iterations: steps, restarts: newton.restarts, by: IkSearch::Newton });
+                    finish(Outcome::Found {
+                        q: *newton.q(),
+                        iterations: steps,
+                        restarts: newton.restarts,
+                        by: IkSearch::Newton,
+                    });
                 }
             }
             if let Ok(mut b) = bests.lock() {
@@ -298,12 +365,24 @@ impl IkSolver {
         }
         let all = bests.into_inner().unwrap_or_default();
         let iterations = all.iter().map(|(_, s)| s).sum();
-        let best = all.into_iter().map(|(b, _)| b).min_by(|a, b| a.cost.total_cmp(&b.cost)).unwrap_or_else(Best::new);
+        let best = all
+            .into_iter()
+            .map(|(b, _)| b)
+            .min_by(|a, b| a.cost.total_cmp(&b.cost))
+            .unwrap_or_else(Best::new);
         Outcome::Failed { best, iterations }
     }
 }
 
 enum Outcome {
-    Found { q: Joints, iterations: usize, restarts: u32, by: IkSearch },
-    Failed { best: Best, iterations: usize },
+    Found {
+        q: Joints,
+        iterations: usize,
+        restarts: u32,
+        by: IkSearch,
+    },
+    Failed {
+        best: Best,
+        iterations: usize,
+    },
 }

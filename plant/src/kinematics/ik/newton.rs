@@ -33,7 +33,12 @@ pub(crate) struct Newton {
 
 impl Newton {
     pub fn new(seed: &Joints) -> Self {
-        Self { q: *seed, best_here: f64::INFINITY, stale: 0, restarts: 0 }
+        Self {
+            q: *seed,
+            best_here: f64::INFINITY,
+            stale: 0,
+            restarts: 0,
+        }
     }
 
     /// Current joints.
@@ -87,7 +92,11 @@ impl Newton {
             dq[i] = ev.cols[i].dot(&y);
             largest = largest.max(dq[i].abs());
         }
-        let scale = if largest > MAX_STEP { MAX_STEP / largest } else { 1.0 };
+        let scale = if largest > MAX_STEP {
+            MAX_STEP / largest
+        } else {
+            1.0
+        };
         let before = self.q;
         for i in 0..n {
             self.q[i] += scale * dq[i];

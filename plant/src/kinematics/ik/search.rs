@@ -5,8 +5,8 @@ use crate::kinematics::chain::{Chain, MAX_JOINTS};
 use crate::kinematics::frame::{pose_error, Frame};
 use nalgebra::{Matrix6, Vector6};
 use rand::Rng;
-use std::f64::consts::TAU;
 use rand_chacha::ChaCha8Rng;
+use std::f64::consts::TAU;
 
 /// A fixed-capacity joint vector (no heap).
 pub(crate) type Joints = [f64; MAX_JOINTS];
@@ -38,7 +38,10 @@ impl Problem<'_> {
         let mut cols = [Vector6::zeros(); MAX_JOINTS];
         let n = self.n();
         let tool = self.chain.jacobian_into(&q[..n], &mut cols[..n]);
-        Eval { err: pose_error(&tool, &self.target), cols }
+        Eval {
+            err: pose_error(&tool, &self.target),
+            cols,
+        }
     }
 
     /// Position and rotation error norms of `err`.
@@ -56,7 +59,11 @@ impl Problem<'_> {
 
     /// `Σ_{i free} c_i c_iᵀ`: `J_F J_Fᵀ` over the columns with `free[i]`.
     #[inline]
-    pub fn normal(&self, cols: &[Vector6<f64>; MAX_JOINTS], free: &[bool; MAX_JOINTS]) -> Matrix6<f64> {
+    pub fn normal(
+        &self,
+        cols: &[Vector6<f64>; MAX_JOINTS],
+        free: &[bool; MAX_JOINTS],
+    ) -> Matrix6<f64> {
         let mut a = Matrix6::zeros();
         for i in 0..self.n() {
             if free[i] {
@@ -118,14 +125,22 @@ pub(crate) struct Best {
 
 impl Best {
     pub fn new() -> Self {
-        Self { q: [0.0; MAX_JOINTS], cost: f64::INFINITY, err: Vector6::repeat(f64::INFINITY) }
+        Self {
+            q: [0.0; MAX_JOINTS],
+            cost: f64::INFINITY,
+            err: Vector6::repeat(f64::INFINITY),
+        }
     }
 
     #[inline]
     pub fn offer(&mut self, q: &Joints, err: &Vector6<f64>) {
         let cost = err.norm_squared();
         if cost < self.cost {
-            *self = Self { q: *q, cost, err: *err };
+            *self = Self {
+                q: *q,
+                cost,
+                err: *err,
+            };
         }
     }
 }

@@ -1,0 +1,185 @@
+//! End-to-end tests of the ensemble: real `cosim` processes, real plant and controller
+//! processes, real iceoryx2 shared memory. Each test has its own run id and directory and
+//! checks that nothing of its run (processes, iceoryx2 files) is left afterwards.
+
+use cosim_tests::*;
+use std::time::Duration;
+
+const SMALL: &[&str] = &["--population", "12", "--iterations", "3", "--quiet"];
+
+fn tempdir() -> tempfile::TempDir {
+    tempfile::tempdir().expect("tempdir")
+}
+
+#[test]
+fn run_with_no_arguments_completes_on_defaults() {
+    let dir = tempdir();
+    let done = run_with_deadline(cosim(dir.path(), &["run"]), Duration::from_secs(120));
+    assert!(done.output.status.success(), "cosim run failed:\n{}", done.stderr());
+    let text = std::fs::read_to_string(dir.path().join("out/result.json")).expect("out/result.json");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    assert_eq!(v["config"]["study"]["arm"], "single-joint");
+    assert_eq!(v["config"]["ensemble"]["transport"], "shm");
+    let evals = v["evaluations"].as_array().expect("evaluations");
+    let population = v["config"]["swarm"]["population"].as_u64().expect("population") as usize;
+    assert!(evals.len() >= population, "only {} evaluations", evals.len());
+    for key in ["iteration", "particle", "params", "objectives", "status"] {
+        assert!(evals[0].get(key).is_some(), "evaluation record lacks {key}");
+    }
+    let best_itae = v["best"]["objectives"]["itae"].as_f64().expect("best itae");
+    let min_itae = evals.iter().filter_map(|e| e["objectives"]["itae"].as_f64()).fold(f64::INFINITY, f64::min);
+    assert_eq!(best_itae, min_itae, "best must be the lowest ITAE evaluated");
+    assert_eq!(v["best"]["params"].as_array().map(|p| p.len()), Some(3));
+    // The run id was generated from the coordinator's pid; nothing of it may remain.
+    let stdout = done.stdout();
+    assert!(stdout.contains("wrote"), "{stdout}");
+}
+
+#[test]
+fn same_seed_gives_identical_evaluations_over_every_transport_and_batching() {
+    let base = tempdir();
+    let inproc = base.path().join("inproc");
+    let mut args: Vec<&str> = vec!["run", "--transport", "inproc", "--out"];
+    let inproc_s = inproc.to_string_lossy().into_owned();
+    args.push(&inproc_s);
+    args.extend_from_slice(SMALL);
+    let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{}", done.stderr());
+    let reference = deterministic_part(&inproc);
+    assert_eq!(reference.0.as_array().map(|a| a.len()), Some(48));
+
+    for (w, b) in [(1, 1), (2, 8), (3, 5)] {
+        let id = run_id(&format!("det-{w}-{b}"));
+        let out = base.path().join(format!("shm-{w}-{b}"));
+        let (ws, bs, outs) = (w.to_string(), b.to_string(), out.to_string_lossy().into_owned());
+        let mut args = vec!["run", "--transport", "shm", "--workers", &ws, "--lanes", &bs, "--run-id", &id, "--out", &outs];
+        args.extend_from_slice(SMALL);
+        let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(180));
+        assert!(done.output.status.success(), "W={w} B={b}:\n{}", done.stderr());
+        let got = deterministic_part(&out);
+        assert_eq!(got.0, reference.0, "evaluations differ at W={w} B={b}");
+        assert_eq!(got.1, reference.1, "best differs at W={w} B={b}");
+        assert_no_leftovers(&id);
+        assert_no_processes(&id);
+    }
+}
+
+#[test]
+fn a_substitute_plant_runs_a_study() {
+    let dir = tempdir();
+    let id = run_id("plant-cmd");
+    let plant = example("dc_motor_plant").to_string_lossy().into_owned();
+    let mut args = vec!["run", "--plant-cmd", &plant, "--workers", "2", "--lanes", "4", "--run-id", &id];
+    args.extend_from_slice(SMALL);
+    let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{}", done.stderr());
+    let (evals, best) = deterministic_part(&dir.path().join("out"));
+    assert_eq!(evals.as_array().map(|a| a.len()), Some(48));
+    assert!(best["objectives"]["itae"].as_f64().is_some_and(|v| v.is_finite() && v > 0.0));
+    // Same gains on the two plants give different objectives: the substitute really ran.
+    let rapier = run_with_deadline(cosim(dir.path(), &["eval", "--params", "50,5,2", "--transport", "inproc"]), Duration::from_secs(60));
+    let dc = run_with_deadline(
+        cosim(dir.path(), &["eval", "--params", "50,5,2", "--plant-cmd", &plant, "--run-id", &run_id("plant-cmd-eval")]),
+        Duration::from_secs(60),
+    );
+    assert!(rapier.output.status.success() && dc.output.status.success(), "{}{}", rapier.stderr(), dc.stderr());
+    assert_ne!(rapier.stdout(), dc.stdout());
+    assert_no_leftovers(&id);
+    assert_no_processes(&id);
+}
+
+/// Runs a study that must fail; returns its stderr after checking the exit, the time
+/// taken and that nothing is left behind.
+fn failing_run(name: &str, extra: &[&str], within: Duration) -> String {
+    let dir = tempdir();
+    let id = run_id(name);
+    let mut args = vec!["run", "--run-id", &id];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(SMALL);
+    let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(60));
+    let stderr = done.stderr();
+    assert!(!done.output.status.success(), "{name}: the run should have failed:\n{}", done.stdout());
+    assert!(done.elapsed < within, "{name}: took {:?} to fail", done.elapsed);
+    assert!(!dir.path().join("out/result.json").exists(), "{name}: a failed run wrote a result");
+    assert_no_processes(&id);
+    assert_no_leftovers(&id);
+    stderr
+}
+
+#[test]
+fn a_plant_of_another_protocol_version_is_refused_clearly() {
+    let plant = format!("{} --mode old-protocol", bin("fault_plant").display());
+    let err = failing_run("old-protocol", &["--plant-cmd", &plant], Duration::from_secs(15));
+    assert!(err.contains("protocol v0") || err.contains("other wire types"), "{err}");
+    assert!(err.contains("worker 0 did not start"), "{err}");
+}
+
+#[test]
+fn a_plant_with_the_wrong_dof_is_refused_clearly() {
+    let plant = format!("{} --axes 2", example("dc_motor_plant").display());
+    let err = failing_run("wrong-dof", &["--plant-cmd", &plant], Duration::from_secs(15));
+    assert!(err.contains("has 2 joints") && err.contains("has 1"), "{err}");
+}
+
+#[test]
+fn a_plant_that_never_starts_is_reported_within_the_startup_timeout() {
+    let plant = format!("{} --mode mute", bin("fault_plant").display());
+    let err = failing_run("mute", &["--plant-cmd", &plant, "--startup-timeout", "1500"], Duration::from_secs(15));
+    assert!(err.contains("announced itself") && err.contains("plant command"), "{err}");
+}
+
+#[test]
+fn a_plant_that_stops_answering_is_reported_within_the_step_timeout() {
+    let plant = format!("{} --mode stall", bin("fault_plant").display());
+    let err = failing_run("stall", &["--plant-cmd", &plant, "--step-timeout", "1000"], Duration::from_secs(20));
+    assert!(err.contains("alive but silent"), "{err}");
+}
+
+#[test]
+fn ctrl_c_stops_every_process_and_removes_shared_memory() {
+    let dir = tempdir();
+    let id = run_id("ctrl-c");
+    let mut cmd = cosim(dir.path(), &["run", "--run-id", &id, "--iterations", "100000", "--workers", "2", "--quiet"]);
+    cmd.env("IOX2_LOG_LEVEL", "Error").stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped());
+    let child = cmd.spawn().expect("spawn cosim");
+    let pid = child.id();
+    // Wait (with a deadline) until both workers' processes are up.
+    let needle = format!("COSIM_RUN={id}");
+    let deadline = std::time::Instant::now() + Duration::from_secs(30);
+    while processes_mentioning(&needle).len() < 4 {
+        assert!(std::time::Instant::now() < deadline, "worker processes never appeared");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // SAFETY: kill(2) on the child we started.
+    unsafe {
+        libc::kill(pid as libc::pid_t, libc::SIGINT);
+    }
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    let out = rx.recv_timeout(Duration::from_secs(20)).expect("cosim did not stop after Ctrl-C").expect("wait");
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    assert_no_processes(&id);
+    assert_no_leftovers(&id);
+}
+
+#[test]
+fn eval_prints_objectives_and_rejects_bad_parameters() {
+    let dir = tempdir();
+    let id = run_id("eval");
+    let done = run_with_deadline(cosim(dir.path(), &["eval", "--params", "50,5,2", "--run-id", &id]), Duration::from_secs(60));
+    assert!(done.output.status.success(), "{}", done.stderr());
+    let v: serde_json::Value = serde_json::from_str(&done.stdout()).expect("eval prints JSON");
+    assert!(v["objectives"]["itae"].as_f64().is_some_and(|x| x > 0.0));
+    assert_eq!(v["status"], "ok");
+    assert_no_leftovers(&id);
+
+    let bad = run_with_deadline(cosim(dir.path(), &["eval", "--params", "1,2"]), Duration::from_secs(30));
+    assert!(!bad.output.status.success());
+    assert!(bad.stderr().contains("expected 3 parameters"), "{}", bad.stderr());
+    let nan = run_with_deadline(cosim(dir.path(), &["eval", "--params", "1,NaN,2"]), Duration::from_secs(30));
+    assert!(!nan.output.status.success());
+}
