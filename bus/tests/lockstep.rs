@@ -179,3 +179,12 @@ fn missing_reference_and_bad_params_are_reported() {
     params.values.clear();
     assert!(inproc.run_episode(&spec, &params).is_err());
 }
+
+#[test]
+fn files_of_crashed_generated_runs_are_removed() {
+    // pid 999999999 exceeds Linux's pid_max: that coordinator cannot be alive.
+    let path = std::path::Path::new("/dev/shm/cosim_r999999999x1_leftover");
+    std::fs::write(path, b"stale").unwrap();
+    assert!(shm::cleanup_stale_runs() >= 1);
+    assert!(!path.exists());
+}

@@ -20,7 +20,7 @@ mod wait;
 
 pub use controller_side::serve_controller;
 pub use coordinator_side::ShmWorker;
-pub use liveness::{cleanup_run, leftover_files, peer_state, PeerState};
+pub use liveness::{cleanup_run, cleanup_stale_runs, leftover_files, peer_state, PeerState};
 pub use plant_side::serve_plant;
 pub use wait::WaitPolicy;
 

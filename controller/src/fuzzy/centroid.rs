@@ -50,6 +50,9 @@ pub(crate) struct OutputPlan {
     pub(crate) mid: f64,
     lo: f64,
     hi: f64,
+    /// Pair intervals, flattened for a tight loop: (x0, w, down term, up term).
+    pairs: Vec<(f64, f64, u16, u16)>,
+    /// General intervals.
     intervals: Vec<Interval>,
     pieces: Vec<Piece>,
 }
@@ -133,7 +136,15 @@ impl OutputPlan {
             }
             intervals.push(Interval { x0, w, kind });
         }
-        OutputPlan { mid: var.midpoint(), lo, hi, intervals, pieces }
+        let pairs = intervals
+            .iter()
+            .filter_map(|iv| match iv.kind {
+                Kind::Pair { down, up } => Some((iv.x0, iv.w, down, up)),
+                Kind::General { .. } => None,
+            })
+            .collect();
+        intervals.retain(|iv| matches!(iv.kind, Kind::General { .. }));
+        OutputPlan { mid: var.midpoint(), lo, hi, pairs, intervals, pieces }
     }
 
     /// The centroid of the aggregate for clip levels `alpha` (one per term, >= 0), or the
@@ -153,6 +164,11 @@ impl OutputPlan {
     pub(crate) fn area_moment(&self, alpha: &[f64]) -> (f64, f64) {
         let mut area = 0.0;
         let mut moment = 0.0;
+        for &(x0, w, down, up) in &self.pairs {
+            let (at, mt) = pair(alpha[down as usize], alpha[up as usize]);
+            area += w * at;
+            moment += w * (x0 * at + w * mt);
+        }
         for iv in &self.intervals {
             let (at, mt) = match iv.kind {
                 Kind::Pair { down, up } => pair(alpha[down as usize], alpha[up as usize]),

@@ -6,6 +6,7 @@
 use clap::{Parser, Subcommand};
 
 // -- subcommand modules (one line each; keep this list sorted) --
+pub mod bench_ensemble;
 pub mod bench_fuzzy;
 pub mod bench_ik;
 pub mod bench_swarm;
@@ -32,6 +33,8 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     // -- subcommand variants (one each; keep this list sorted) --
+    /// Benchmarks: the ensemble against in-process (default), or `bench swarm|fuzzy|ik|plant`.
+    Bench(BenchArgs),
     /// Print the effective config (defaults, a --config file and flags) as TOML.
     Config(config::ConfigArgs),
     /// A worker's controller process (started by `cosim run`).
@@ -66,10 +69,33 @@ pub enum Command {
     Optimize(optimize::OptimizeArgs),
 }
 
+/// `cosim bench`: which benchmark.
+#[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct BenchArgs {
+    /// Which benchmark (default: the ensemble).
+    #[command(subcommand)]
+    pub what: Option<BenchWhat>,
+    /// Options of the ensemble benchmark.
+    #[command(flatten)]
+    pub ensemble: bench_ensemble::BenchEnsembleArgs,
+}
+
+/// The benchmarks.
+#[derive(Debug, Subcommand)]
+pub enum BenchWhat {
+    /// The ensemble (processes over iceoryx2) against in-process threads.
+    Ensemble(bench_ensemble::BenchEnsembleArgs),
+}
+
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         // -- subcommand dispatch (one arm each; keep this list sorted) --
+        Command::Bench(args) => match args.what {
+            None => bench_ensemble::run(args.ensemble),
+            Some(BenchWhat::Ensemble(a)) => bench_ensemble::run(a),
+        },
         Command::Config(args) => config::run(args),
         Command::Controller(args) => worker::run_controller(args),
         Command::Eval(args) => eval::run(args),

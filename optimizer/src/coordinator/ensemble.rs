@@ -64,6 +64,12 @@ impl Ensemble {
         let job_rx = Arc::new(Mutex::new(job_rx));
         let (res_tx, res_rx) = channel::<JobResult>();
         let (ready_tx, ready_rx) = channel::<(u32, Result<(), String>)>();
+        if setup.config.transport == Transport::Shm {
+            let stale = shm::cleanup_stale_runs();
+            if stale > 0 {
+                tracing::info!(files = stale, "removed shared memory left by crashed runs");
+            }
+        }
         let namespace = match setup.config.transport {
             Transport::Shm => Some(match &setup.config.run_id {
                 Some(id) => RunNamespace::new(id).map_err(|e| CoordinatorError::Other(e.to_string()))?,
