@@ -1,10 +1,23 @@
 //! The controller half of a worker: one control law per joint per lane, tracking the
 //! reference, accumulating the objectives.
 
-use crate::kind::ControllerKind;
+use crate::fuzzy_pid::FuzzyPid;
+use crate::kind::{layout_from_flags, ControllerKind};
 use crate::objectives::{Accumulator, N_OBJECTIVES};
 use crate::pid::{pid_step, PidGains, PidState};
 use cosim_bus::{ControllerNode, EpisodeResult, EpisodeSpec, LaneStatus, ParamsHeader, Reference, WorkerStatus};
+
+/// The control law of every lane of an episode.
+#[derive(Debug, Default)]
+enum Law {
+    /// No episode yet.
+    #[default]
+    None,
+    /// PID gains per lane and joint (lane-major).
+    Pid(Vec<PidGains>),
+    /// One fuzzy PID (all its joints) per lane.
+    Fuzzy(Vec<FuzzyPid>),
+}
 
 /// Tracks the reference with a PID (or fuzzy PID) per joint per lane; see the crate docs.
 #[derive(Debug, Default)]
@@ -13,7 +26,7 @@ pub struct TrackingController {
     lanes: usize,
     dt: f64,
     torque_limit: Vec<f64>,
-    gains: Vec<PidGains>,
+    law: Law,
     states: Vec<PidState>,
     acc: Vec<Accumulator>,
     reference: Option<Reference>,
@@ -29,14 +42,28 @@ impl TrackingController {
         if n_params != 3 * self.dof {
             return Err(WorkerStatus::BadParams);
         }
-        self.gains.clear();
+        let mut gains = Vec::with_capacity(values.len() / 3);
         for v in values.chunks_exact(3) {
             let g = PidGains { kp: v[0], ki: v[1], kd: v[2] };
             if !(g.kp.is_finite() && g.ki.is_finite() && g.kd.is_finite()) || g.kp < 0.0 || g.ki < 0.0 || g.kd < 0.0 {
                 return Err(WorkerStatus::BadParams);
             }
-            self.gains.push(g);
+            gains.push(g);
         }
+        self.law = Law::Pid(gains);
+        Ok(())
+    }
+
+    fn decode_fuzzy(&mut self, values: &[f64], n_params: usize, flags: u32) -> Result<(), WorkerStatus> {
+        let layout = layout_from_flags(self.dof, flags);
+        if layout.validate().is_err() || layout.len() != n_params || n_params == 0 {
+            return Err(WorkerStatus::BadParams);
+        }
+        let mut lanes = Vec::with_capacity(self.lanes);
+        for v in values.chunks_exact(n_params) {
+            lanes.push(layout.decode(v).map_err(|_| WorkerStatus::BadParams)?);
+        }
+        self.law = Law::Fuzzy(lanes);
         Ok(())
     }
 }
@@ -64,7 +91,8 @@ impl ControllerNode for TrackingController {
         }
         match ControllerKind::from_wire(params.controller) {
             Some(ControllerKind::Pid) => self.decode_pid(values, params.n_params as usize)?,
-            Some(ControllerKind::FuzzyPid) | None => return Err(WorkerStatus::BadParams),
+            Some(ControllerKind::FuzzyPid) => self.decode_fuzzy(values, params.n_params as usize, params.layout)?,
+            None => return Err(WorkerStatus::BadParams),
         }
         let n = self.lanes * self.dof;
         self.states.clear();
@@ -96,7 +124,12 @@ impl ControllerNode for TrackingController {
                 let i = l * dof + j;
                 let e = q_ref[j] - q[i];
                 let ec = qd_ref[j] - qd[i];
-                let u = pid_step(&self.gains[i], &mut self.states[i], e, ec, self.dt, self.torque_limit[j]);
+                let u_max = self.torque_limit[j];
+                let u = match &self.law {
+                    Law::Pid(gains) => pid_step(&gains[i], &mut self.states[i], e, ec, self.dt, u_max),
+                    Law::Fuzzy(lanes) => lanes[l].step(j, e, ec, self.dt, u_max, &mut self.states[i]),
+                    Law::None => 0.0,
+                };
                 tau[i] = u;
                 acc.add(t, self.dt, e, u);
             }

@@ -39,14 +39,26 @@ impl ScaleFactors {
 
     /// From an array in the order `ke, kec, kup, kui, kud`.
     pub fn from_array(a: [f64; 5]) -> Self {
-        ScaleFactors { ke: a[0], kec: a[1], kup: a[2], kui: a[3], kud: a[4] }
+        ScaleFactors {
+            ke: a[0],
+            kec: a[1],
+            kup: a[2],
+            kui: a[3],
+            kud: a[4],
+        }
     }
 }
 
 impl Default for ScaleFactors {
     /// All ones: the FIS works directly on `e`, `ec` and its outputs are added unscaled.
     fn default() -> Self {
-        ScaleFactors { ke: 1.0, kec: 1.0, kup: 1.0, kui: 1.0, kud: 1.0 }
+        ScaleFactors {
+            ke: 1.0,
+            kec: 1.0,
+            kup: 1.0,
+            kui: 1.0,
+            kud: 1.0,
+        }
     }
 }
 
@@ -94,28 +106,48 @@ pub struct FuzzyPid {
 impl FuzzyPid {
     /// Builds a fuzzy PID: one FIS for all joints, per joint scale factors and base gains
     /// (`scales.len() == base.len() == dof >= 1`).
-    pub fn new(fis: &Fis, scales: Vec<ScaleFactors>, base: Vec<PidGains>) -> Result<Self, FuzzyPidError> {
+    pub fn new(
+        fis: &Fis,
+        scales: Vec<ScaleFactors>,
+        base: Vec<PidGains>,
+    ) -> Result<Self, FuzzyPidError> {
         let (inputs, outputs) = (fis.inputs().len(), fis.outputs().len());
         if inputs != 2 || outputs != 3 {
             return Err(FuzzyPidError::FisShape { inputs, outputs });
         }
         let dof = base.len();
         if dof == 0 {
-            return Err(FuzzyPidError::Count { dof: 1, what: "base gains (one per joint)", got: 0 });
+            return Err(FuzzyPidError::Count {
+                dof: 1,
+                what: "base gains (one per joint)",
+                got: 0,
+            });
         }
         if scales.len() != dof {
-            return Err(FuzzyPidError::Count { dof, what: "scale factor sets", got: scales.len() });
+            return Err(FuzzyPidError::Count {
+                dof,
+                what: "scale factor sets",
+                got: scales.len(),
+            });
         }
         for (j, (s, g)) in scales.iter().zip(&base).enumerate() {
             let names = ["ke", "kec", "kup", "kui", "kud", "kp0", "ki0", "kd0"];
             let values = [s.ke, s.kec, s.kup, s.kui, s.kud, g.kp, g.ki, g.kd];
             for (what, value) in names.into_iter().zip(values) {
                 if !(value.is_finite() && value >= 0.0) {
-                    return Err(FuzzyPidError::BadValue { joint: j, what, value });
+                    return Err(FuzzyPidError::BadValue {
+                        joint: j,
+                        what,
+                        value,
+                    });
                 }
             }
         }
-        Ok(FuzzyPid { engine: fis.compile(), scales, base })
+        Ok(FuzzyPid {
+            engine: fis.compile(),
+            scales,
+            base,
+        })
     }
 
     /// Number of joints.
@@ -161,7 +193,15 @@ impl FuzzyPid {
     /// # Panics
     /// If `joint >= dof()`.
     #[inline]
-    pub fn step(&self, joint: usize, e: f64, ec: f64, dt: f64, u_max: f64, state: &mut PidState) -> f64 {
+    pub fn step(
+        &self,
+        joint: usize,
+        e: f64,
+        ec: f64,
+        dt: f64,
+        u_max: f64,
+        state: &mut PidState,
+    ) -> f64 {
         let g = self.gains(joint, e, ec);
         pid_step(&g, state, e, ec, dt, u_max)
     }
@@ -181,7 +221,11 @@ impl FuzzyPid {
     ) {
         let n = self.dof();
         assert!(
-            e.len() == n && ec.len() == n && u_max.len() == n && state.len() == n && torque.len() == n,
+            e.len() == n
+                && ec.len() == n
+                && u_max.len() == n
+                && state.len() == n
+                && torque.len() == n,
             "FuzzyPid::step_all: every slice must have {n} (dof) entries"
         );
         for j in 0..n {
@@ -204,8 +248,25 @@ mod tests {
     #[test]
     fn gains_are_base_plus_scaled_fis_output_and_never_negative() {
         let fis = default_fis();
-        let s = ScaleFactors { ke: 10.0, kec: 2.0, kup: 5.0, kui: 1.0, kud: 0.5 };
-        let base = vec![PidGains { kp: 100.0, ki: 10.0, kd: 1.0 }, PidGains { kp: 0.0, ki: 0.0, kd: 0.0 }];
+        let s = ScaleFactors {
+            ke: 10.0,
+            kec: 2.0,
+            kup: 5.0,
+            kui: 1.0,
+            kud: 0.5,
+        };
+        let base = vec![
+            PidGains {
+                kp: 100.0,
+                ki: 10.0,
+                kd: 1.0,
+            },
+            PidGains {
+                kp: 0.0,
+                ki: 0.0,
+                kd: 0.0,
+            },
+        ];
         let pid = FuzzyPid::new(&fis, vec![s; 2], base).expect("valid");
         let [dkp, dki, dkd] = fis.compile().infer_array::<2, 3>([10.0 * 0.05, 2.0 * -0.3]);
         let g = pid.gains(0, 0.05, -0.3);
@@ -216,7 +277,14 @@ mod tests {
         assert_eq!(g.kp, 0.0);
         let mut st = pid.new_state();
         let mut u = [0.0; 2];
-        pid.step_all(&[0.05, 0.3], &[-0.3, 0.3], 1e-3, &[50.0, 50.0], &mut st, &mut u);
+        pid.step_all(
+            &[0.05, 0.3],
+            &[-0.3, 0.3],
+            1e-3,
+            &[50.0, 50.0],
+            &mut st,
+            &mut u,
+        );
         let mut s0 = PidState::default();
         let want = crate::pid::pid_step(&pid.gains(0, 0.05, -0.3), &mut s0, 0.05, -0.3, 1e-3, 50.0);
         assert_eq!(u[0], want);
@@ -226,9 +294,16 @@ mod tests {
     #[test]
     fn bad_configurations_are_rejected() {
         let fis = default_fis();
-        let g = PidGains { kp: 1.0, ki: 0.0, kd: 0.0 };
+        let g = PidGains {
+            kp: 1.0,
+            ki: 0.0,
+            kd: 0.0,
+        };
         let err = FuzzyPid::new(&fis, vec![ScaleFactors::default(); 5], vec![g; 6]).unwrap_err();
-        assert_eq!(err.to_string(), "`FuzzyPid`: expected 6 scale factor sets, got 5");
+        assert_eq!(
+            err.to_string(),
+            "`FuzzyPid`: expected 6 scale factor sets, got 5"
+        );
         let bad = PidGains { kp: -1.0, ..g };
         assert!(FuzzyPid::new(&fis, vec![ScaleFactors::default()], vec![bad]).is_err());
     }

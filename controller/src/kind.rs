@@ -20,3 +20,60 @@ impl ControllerKind {
         }
     }
 }
+
+use crate::params::{FuzzyPidLayout, ParamGroups};
+
+const FLAG_SCALES: u32 = 1;
+const FLAG_WEIGHTS: u32 = 1 << 1;
+const FLAG_PLACEMENT: u32 = 1 << 2;
+const FLAG_CONSEQUENTS: u32 = 1 << 3;
+const FLAG_BASE_GAINS: u32 = 1 << 4;
+const FLAG_PER_JOINT_SCALES: u32 = 1 << 5;
+
+/// The fuzzy-PID layout as the `layout` flags of [`cosim_bus::ParamsHeader`]: which groups
+/// are free and whether scale factors are per joint. The layout's bounds and fixed values
+/// are the defaults of [`FuzzyPidLayout::new`] on both sides.
+pub fn layout_flags(groups: ParamGroups, shared_scales: bool) -> u32 {
+    let mut f = 0;
+    for (on, bit) in [
+        (groups.scales, FLAG_SCALES),
+        (groups.weights, FLAG_WEIGHTS),
+        (groups.placement, FLAG_PLACEMENT),
+        (groups.consequents, FLAG_CONSEQUENTS),
+        (groups.base_gains, FLAG_BASE_GAINS),
+        (!shared_scales, FLAG_PER_JOINT_SCALES),
+    ] {
+        if on {
+            f |= bit;
+        }
+    }
+    f
+}
+
+/// The layout for `dof` joints named by `flags` (see [`layout_flags`]).
+pub fn layout_from_flags(dof: usize, flags: u32) -> FuzzyPidLayout {
+    let groups = ParamGroups {
+        scales: flags & FLAG_SCALES != 0,
+        weights: flags & FLAG_WEIGHTS != 0,
+        placement: flags & FLAG_PLACEMENT != 0,
+        consequents: flags & FLAG_CONSEQUENTS != 0,
+        base_gains: flags & FLAG_BASE_GAINS != 0,
+    };
+    FuzzyPidLayout::new(dof, groups).with_shared_scales(flags & FLAG_PER_JOINT_SCALES == 0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layout_flags_round_trip() {
+        for groups in [ParamGroups::ALL, ParamGroups::PAPER_MINIMAL] {
+            for shared in [true, false] {
+                let l = layout_from_flags(6, layout_flags(groups, shared));
+                assert_eq!(l.groups, groups);
+                assert_eq!(l.shared_scales, shared);
+            }
+        }
+    }
+}

@@ -18,3 +18,5 @@ pub mod pid;
 pub mod fuzzy;
 pub mod fuzzy_pid;
 pub mod params;
+pub use fuzzy_pid::{FuzzyPid, ScaleFactors};
+pub use params::{FuzzyPidLayout, ParamGroups};

@@ -53,11 +53,21 @@ pub struct ParamGroups {
 
 impl ParamGroups {
     /// Every group free.
-    pub const ALL: ParamGroups =
-        ParamGroups { scales: true, weights: true, placement: true, consequents: true, base_gains: true };
+    pub const ALL: ParamGroups = ParamGroups {
+        scales: true,
+        weights: true,
+        placement: true,
+        consequents: true,
+        base_gains: true,
+    };
     /// What §2.4.2 names: scale factors and rule weights.
-    pub const PAPER_MINIMAL: ParamGroups =
-        ParamGroups { scales: true, weights: true, placement: false, consequents: false, base_gains: false };
+    pub const PAPER_MINIMAL: ParamGroups = ParamGroups {
+        scales: true,
+        weights: true,
+        placement: false,
+        consequents: false,
+        base_gains: false,
+    };
 }
 
 impl Default for ParamGroups {
@@ -82,7 +92,13 @@ pub struct ParamBounds {
 impl Default for ParamBounds {
     fn default() -> Self {
         ParamBounds {
-            scales: [[0.0, 100.0], [0.0, 100.0], [0.0, 200.0], [0.0, 100.0], [0.0, 20.0]],
+            scales: [
+                [0.0, 100.0],
+                [0.0, 100.0],
+                [0.0, 200.0],
+                [0.0, 100.0],
+                [0.0, 20.0],
+            ],
             domain: [0.5, 10.0],
             base_gains: [[0.0, 1000.0], [0.0, 500.0], [0.0, 100.0]],
         }
@@ -180,7 +196,14 @@ impl FuzzyPidLayout {
             groups,
             shared_scales: true,
             bounds: ParamBounds::default(),
-            fixed: FuzzyPidDesign::with_base_gains(vec![PidGains { kp: 100.0, ki: 10.0, kd: 10.0 }; dof]),
+            fixed: FuzzyPidDesign::with_base_gains(vec![
+                PidGains {
+                    kp: 100.0,
+                    ki: 10.0,
+                    kd: 10.0
+                };
+                dof
+            ]),
         }
     }
 
@@ -211,7 +234,10 @@ impl FuzzyPidLayout {
     pub fn validate(&self) -> Result<(), ParamsError> {
         let bad = |m: String| Err(ParamsError::BadLayout(m));
         if self.version != LAYOUT_VERSION {
-            return bad(format!("version {} is not supported, expected {LAYOUT_VERSION}", self.version));
+            return bad(format!(
+                "version {} is not supported, expected {LAYOUT_VERSION}",
+                self.version
+            ));
         }
         if self.dof == 0 {
             return bad("dof must be >= 1".into());
@@ -225,10 +251,16 @@ impl FuzzyPidLayout {
             ));
         }
         let b = &self.bounds;
-        let all = b.scales.iter().chain(std::iter::once(&b.domain)).chain(b.base_gains.iter());
+        let all = b
+            .scales
+            .iter()
+            .chain(std::iter::once(&b.domain))
+            .chain(b.base_gains.iter());
         for [lo, hi] in all {
             if !(lo.is_finite() && hi.is_finite() && lo <= hi && *lo >= 0.0) {
-                return bad(format!("bounds [{lo}, {hi}] must be finite with 0 <= lo <= hi"));
+                return bad(format!(
+                    "bounds [{lo}, {hi}] must be finite with 0 <= lo <= hi"
+                ));
             }
         }
         if b.domain[0] <= 0.0 {
@@ -271,7 +303,11 @@ impl FuzzyPidLayout {
         if g.scales {
             for j in 0..self.scale_sets() {
                 for (k, n) in SCALE_NAMES.iter().enumerate() {
-                    let name = if self.shared_scales { n.to_string() } else { format!("{n}[{j}]") };
+                    let name = if self.shared_scales {
+                        n.to_string()
+                    } else {
+                        format!("{n}[{j}]")
+                    };
                     v.push((name, b.scales[k]));
                 }
             }
@@ -312,14 +348,20 @@ impl FuzzyPidLayout {
 
     /// Lower and upper bounds, in layout order.
     pub fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
-        self.entries().into_iter().map(|(_, [lo, hi])| (lo, hi)).unzip()
+        self.entries()
+            .into_iter()
+            .map(|(_, [lo, hi])| (lo, hi))
+            .unzip()
     }
 
     /// Decodes a parameter vector into a design (clamping into the bounds).
     pub fn decode_design(&self, params: &[f64]) -> Result<FuzzyPidDesign, ParamsError> {
         self.validate()?;
         if params.len() != self.len() {
-            return Err(ParamsError::BadLen { expected: self.len(), got: params.len() });
+            return Err(ParamsError::BadLen {
+                expected: self.len(),
+                got: params.len(),
+            });
         }
         let entries = self.entries();
         let mut x = Vec::with_capacity(params.len());
@@ -337,7 +379,9 @@ impl FuzzyPidLayout {
             let sets: Vec<ScaleFactors> = (0..self.scale_sets())
                 .map(|_| ScaleFactors::from_array([next(), next(), next(), next(), next()]))
                 .collect();
-            d.scales = (0..self.dof).map(|j| sets[if self.shared_scales { 0 } else { j }]).collect();
+            d.scales = (0..self.dof)
+                .map(|j| sets[if self.shared_scales { 0 } else { j }])
+                .collect();
         }
         if g.weights {
             for row in d.fis.weights.iter_mut() {
@@ -351,7 +395,8 @@ impl FuzzyPidLayout {
                 let domain = next();
                 let mut u = [next(), next(), next()];
                 u.sort_by(f64::total_cmp);
-                let xs = [0usize, 1, 2].map(|k| domain * ((k + 1) as f64 * MIN_GAP + (1.0 - 3.0 * MIN_GAP) * u[k]));
+                let xs = [0usize, 1, 2]
+                    .map(|k| domain * ((k + 1) as f64 * MIN_GAP + (1.0 - 3.0 * MIN_GAP) * u[k]));
                 let p = Placement { domain, x: xs };
                 if v < 2 {
                     d.fis.inputs[v] = p;
@@ -371,7 +416,11 @@ impl FuzzyPidLayout {
         }
         if g.base_gains {
             for b in d.base.iter_mut() {
-                *b = PidGains { kp: next(), ki: next(), kd: next() };
+                *b = PidGains {
+                    kp: next(),
+                    ki: next(),
+                    kd: next(),
+                };
             }
         }
         Ok(d)
@@ -410,12 +459,21 @@ impl FuzzyPidLayout {
                 v.push(p.domain);
                 for k in 0..3 {
                     let frac = p.x[k] / p.domain;
-                    v.push(((frac - (k + 1) as f64 * MIN_GAP) / (1.0 - 3.0 * MIN_GAP)).clamp(0.0, 1.0));
+                    v.push(
+                        ((frac - (k + 1) as f64 * MIN_GAP) / (1.0 - 3.0 * MIN_GAP)).clamp(0.0, 1.0),
+                    );
                 }
             }
         }
         if g.consequents {
-            v.extend(d.fis.table.iter().flatten().flatten().map(|&t| t as f64 + 0.5));
+            v.extend(
+                d.fis
+                    .table
+                    .iter()
+                    .flatten()
+                    .flatten()
+                    .map(|&t| t as f64 + 0.5),
+            );
         }
         if g.base_gains {
             for b in &d.base {
@@ -423,7 +481,10 @@ impl FuzzyPidLayout {
             }
         }
         let (lo, hi) = self.bounds();
-        Ok(v.iter().zip(lo.iter().zip(&hi)).map(|(x, (l, h))| x.clamp(*l, *h)).collect())
+        Ok(v.iter()
+            .zip(lo.iter().zip(&hi))
+            .map(|(x, (l, h))| x.clamp(*l, *h))
+            .collect())
     }
 }
 
@@ -472,7 +533,12 @@ mod tests {
         assert_eq!(lo.len(), l.len());
         assert!(lo.iter().zip(&hi).all(|(a, b)| a <= b));
         assert_eq!(FuzzyPidLayout::new(6, ParamGroups::PAPER_MINIMAL).len(), 54);
-        assert_eq!(FuzzyPidLayout::new(2, ParamGroups::ALL).with_shared_scales(false).len(), 10 + 216 + 6);
+        assert_eq!(
+            FuzzyPidLayout::new(2, ParamGroups::ALL)
+                .with_shared_scales(false)
+                .len(),
+            10 + 216 + 6
+        );
     }
 
     #[test]
@@ -491,7 +557,9 @@ mod tests {
                         _ => rng.random_range(a..=b),
                     })
                     .collect();
-                let d = l.decode_design(&p).unwrap_or_else(|e| panic!("case {case}: {e}"));
+                let d = l
+                    .decode_design(&p)
+                    .unwrap_or_else(|e| panic!("case {case}: {e}"));
                 for pl in d.fis.inputs.iter().chain(&d.fis.outputs) {
                     assert!(pl.is_valid(), "case {case}: {pl:?}");
                     assert!(pl.x[2] <= pl.domain * (1.0 + 1e-12));
@@ -500,7 +568,14 @@ mod tests {
                 let pid = d.build().unwrap_or_else(|e| panic!("case {case}: {e}"));
                 let mut st = pid.new_state();
                 for j in 0..6 {
-                    let u = pid.step(j, rng.random_range(-1.0..1.0), rng.random_range(-5.0..5.0), 1e-3, 100.0, &mut st[j]);
+                    let u = pid.step(
+                        j,
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-5.0..5.0),
+                        1e-3,
+                        100.0,
+                        &mut st[j],
+                    );
                     assert!(u.is_finite() && u.abs() <= 100.0);
                 }
             }
@@ -515,7 +590,10 @@ mod tests {
         p.iter_mut().for_each(|x| *x = -1e9);
         assert!(l.decode(&p).is_ok());
         p[3] = f64::NAN;
-        assert!(matches!(l.decode(&p), Err(ParamsError::NaN { index: 3, .. })));
+        assert!(matches!(
+            l.decode(&p),
+            Err(ParamsError::NaN { index: 3, .. })
+        ));
         assert!(matches!(l.decode(&p[1..]), Err(ParamsError::BadLen { .. })));
     }
 
@@ -528,7 +606,13 @@ mod tests {
         assert_eq!(d.fis.weights, l.fixed.fis.weights);
         assert_eq!(d.scales, l.fixed.scales);
         assert_eq!(d.base, l.fixed.base);
-        for (a, b) in d.fis.inputs.iter().chain(&d.fis.outputs).zip(l.fixed.fis.inputs.iter().chain(&l.fixed.fis.outputs)) {
+        for (a, b) in d
+            .fis
+            .inputs
+            .iter()
+            .chain(&d.fis.outputs)
+            .zip(l.fixed.fis.inputs.iter().chain(&l.fixed.fis.outputs))
+        {
             assert_eq!(a.domain, b.domain);
             for k in 0..3 {
                 assert!((a.x[k] - b.x[k]).abs() < 1e-12, "{a:?} vs {b:?}");
@@ -539,8 +623,16 @@ mod tests {
     #[test]
     fn a_params_file_without_layout_infers_the_default() {
         let l = FuzzyPidLayout::new(6, ParamGroups::ALL);
-        let f = ParamsFile { layout: None, params: l.encode(&l.fixed).expect("encodes") };
+        let f = ParamsFile {
+            layout: None,
+            params: l.encode(&l.fixed).expect("encodes"),
+        };
         assert_eq!(f.layout().expect("inferred"), l);
-        assert!(ParamsFile { layout: None, params: vec![0.0; 10] }.layout().is_err());
+        assert!(ParamsFile {
+            layout: None,
+            params: vec![0.0; 10]
+        }
+        .layout()
+        .is_err());
     }
 }

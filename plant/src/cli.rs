@@ -9,7 +9,7 @@ use clap::Args;
 /// `cosim run` sets (`COSIM_RUN`, `COSIM_WORKER`) unless given here.
 #[derive(Debug, Clone, Args)]
 pub struct PlantArgs {
-    /// Built-in arm to simulate: single-joint (more with `cosim models`).
+    /// Built-in arm to simulate: single-joint or paper-6dof.
     #[arg(long, default_value = "single-joint")]
     pub arm: String,
     /// Physics steps per control period.
@@ -30,7 +30,8 @@ pub struct PlantArgs {
 pub fn builtin_arm(name: &str) -> anyhow::Result<ArmModel> {
     match name {
         "single-joint" => Ok(ArmModel::single_joint()),
-        other => anyhow::bail!("unknown arm {other:?}; built-in arms: single-joint"),
+        "paper-6dof" => Ok(ArmModel::paper_6dof()),
+        other => anyhow::bail!("unknown arm {other:?}; built-in arms: single-joint, paper-6dof"),
     }
 }
 

@@ -59,12 +59,17 @@ impl World {
     }
 }
 
+/// Where one lane lives in the world, looked up once at build (the topology never changes
+/// afterwards, and the snapshot is a clone, so handles and indices stay valid).
 #[derive(Clone, Debug)]
 struct LaneHandles {
     /// Body of each link, base first (index 0 = fixed base, i+1 = link of joint i).
     bodies: Vec<RigidBodyHandle>,
-    /// Joint handles (one per joint).
-    joints: Vec<MultibodyJointHandle>,
+    /// The lane's multibody.
+    multibody: MultibodyIndex,
+    /// Per joint: its link id in the multibody. (Not the assembly id, the index of its
+    /// coordinate: that shifts by 6 when the first step turns the root fixed.)
+    links: Vec<usize>,
 }
 
 /// A rapier3d plant of an [`ArmModel`]; see the module docs.
@@ -80,6 +85,10 @@ pub struct RapierArm {
     params: IntegrationParameters,
     /// Lanes that received a non-finite torque: their state reads NaN until reset.
     poisoned: Vec<bool>,
+    /// Torque limit of each joint (N m).
+    torque_limits: Vec<f64>,
+    /// Scratch for `reset_lane`: displacements and velocities per generalized coordinate.
+    scratch: (Vec<f64>, Vec<f64>),
 }
 
 impl std::fmt::Debug for RapierArm {
@@ -102,20 +111,29 @@ impl RapierArm {
     pub fn new(model: ArmModel, options: RapierOptions) -> Result<Self, crate::model::ModelError> {
         model.validate()?;
         let empty = World::new();
+        // One solver iteration (more only cost: physics-facts), no stabilisation pass, CCD
+        // off (there are no colliders), counters off below. The PGS iteration stays: it
+        // solves the joint-limit constraints.
         let mut params = IntegrationParameters::default();
         params.num_solver_iterations = 1;
         params.num_internal_stabilization_iterations = 0;
+        params.max_ccd_substeps = 0;
+        let mut pipeline = PhysicsPipeline::new();
+        pipeline.counters.disable();
+        let torque_limits = model.joints.iter().map(|j| j.torque_limit).collect();
         let mut arm = Self {
             model,
             options,
             pristine: empty.clone(),
             world: empty,
             lanes: Vec::new(),
-            pipeline: PhysicsPipeline::new(),
+            pipeline,
             soft_bodies: SoftBodySet::default(),
             ccd: CCDSolver::new(),
             params,
             poisoned: Vec::new(),
+            torque_limits,
+            scratch: (Vec::new(), Vec::new()),
         };
         arm.build(1);
         Ok(arm)
@@ -126,10 +144,34 @@ impl RapierArm {
         &self.model
     }
 
+    /// One bare `PhysicsPipeline::step` of the whole world over `dt` seconds: no torques
+    /// set or cleared (those of the last [`Plant::step`], if any, stay applied), no
+    /// poisoning checks, no substeps. The baseline of
+    /// `cosim bench plant` (the plant's own cost is [`Plant::step`] minus this).
+    pub fn step_bare(&mut self, dt: f64) {
+        self.params.dt = dt;
+        let w = &mut self.world;
+        self.pipeline.step(
+            Vector::ZERO,
+            &self.params,
+            &mut w.islands,
+            &mut w.broad_phase,
+            &mut w.narrow_phase,
+            &mut w.bodies,
+            &mut w.colliders,
+            &mut w.impulse_joints,
+            &mut w.multibody_joints,
+            &mut self.soft_bodies,
+            &mut self.ccd,
+            &(),
+            &(),
+        );
+    }
+
     /// Builds a fresh world of `lanes` arms at rest and snapshots it.
     fn build(&mut self, lanes: usize) {
         let mut w = World::new();
-        let mut handles = Vec::with_capacity(lanes);
+        let mut lane_joints = Vec::with_capacity(lanes);
         for _ in 0..lanes {
             let base = w.bodies.insert(RigidBodyBuilder::fixed().build());
             let mut bodies = vec![base];
@@ -170,17 +212,26 @@ impl RapierArm {
                 bodies.push(child);
                 joints.push(handle);
             }
-            handles.push(LaneHandles { bodies, joints });
+            lane_joints.push((bodies, joints));
         }
         // Damping and armature are per generalized coordinate, indexed by assembly id.
-        for h in &handles {
+        let mut handles = Vec::with_capacity(lanes);
+        for (bodies, joints) in lane_joints {
+            let mut links = Vec::with_capacity(joints.len());
             for (i, joint) in self.model.joints.iter().enumerate() {
-                if let Some((mb, link_id)) = w.multibody_joints.get_mut(h.joints[i]) {
+                if let Some((mb, link_id)) = w.multibody_joints.get_mut(joints[i]) {
                     let dof_id = mb.link(link_id).map(|l| l.assembly_id()).unwrap_or(0);
                     mb.damping_mut()[dof_id] = joint.damping;
                     mb.armature_mut()[dof_id] = joint.armature;
+                    links.push(link_id);
                 }
             }
+            let multibody = w
+                .multibody_joints
+                .rigid_body_link(bodies[bodies.len() - 1])
+                .map(|link| link.multibody)
+                .expect("every link of the chain belongs to the lane's multibody");
+            handles.push(LaneHandles { bodies, multibody, links });
         }
         // Apply the additional mass properties now (rapier applies them lazily).
         for (_, body) in w.bodies.iter_mut() {
@@ -218,25 +269,23 @@ impl Plant for RapierArm {
     fn reset_lane(&mut self, lane: usize, q0: &[f64], qd0: &[f64]) {
         let Some(h) = self.lanes.get(lane) else { return };
         self.poisoned[lane] = false;
+        let Some(mb) = self.world.multibody_joints.get_multibody_mut(h.multibody) else { return };
         // Generalized coordinates are indexed by each link's assembly id.
-        let mut slots = Vec::with_capacity(h.joints.len());
-        for &joint in &h.joints {
-            if let Some((mb, link_id)) = self.world.multibody_joints.get(joint) {
-                if let Some(link) = mb.link(link_id) {
-                    slots.push((link.assembly_id(), link.joint().coords()[3]));
-                }
+        let n = mb.ndofs();
+        let (disp, vel) = &mut self.scratch;
+        disp.clear();
+        disp.resize(n, 0.0);
+        vel.clear();
+        vel.resize(n, 0.0);
+        for (i, &link_id) in h.links.iter().enumerate() {
+            if let Some(link) = mb.link(link_id) {
+                let id = link.assembly_id();
+                disp[id] = q0[i] - link.joint().coords()[3];
+                vel[id] = qd0[i];
             }
         }
-        let Some((mb, _)) = self.world.multibody_joints.get_mut(h.joints[0]) else { return };
-        let n = mb.ndofs();
-        let mut disp = vec![0.0; n];
-        let mut vel = vec![0.0; n];
-        for (i, &(id, current)) in slots.iter().enumerate() {
-            disp[id] = q0[i] - current;
-            vel[id] = qd0[i];
-        }
-        mb.apply_displacements(&disp);
-        mb.generalized_velocity_mut().copy_from_slice(&vel);
+        mb.apply_displacements(disp);
+        mb.generalized_velocity_mut().copy_from_slice(vel);
         mb.forward_kinematics(&self.world.bodies, false);
         mb.update_rigid_bodies(&mut self.world.bodies, false);
     }
@@ -245,26 +294,26 @@ impl Plant for RapierArm {
         let dof = self.model.dof();
         let substeps = self.options.substeps.max(1);
         self.params.dt = dt / substeps as f64;
+        for l in 0..self.lanes.len() {
+            if tau[l * dof..(l + 1) * dof].iter().any(|t| !t.is_finite()) {
+                self.poisoned[l] = true;
+            }
+        }
         for _ in 0..substeps {
+            // Link i gets +tau_i z_i from its own joint and -tau_{i+1} z_{i+1} from its
+            // child's: one body access per link, from the tip down (z_{i+1} is carried).
+            // The torque set replaces the previous step's (no separate clearing pass).
             for (l, h) in self.lanes.iter().enumerate() {
-                for i in 0..dof {
-                    let raw = tau[l * dof + i];
-                    if !raw.is_finite() {
-                        self.poisoned[l] = true;
-                    }
-                }
-                for i in 0..dof {
-                    let limit = self.model.joints[i].torque_limit;
-                    let t = if self.poisoned[l] { 0.0 } else { tau[l * dof + i].clamp(-limit, limit) };
-                    let axis = self.world.bodies.get(h.bodies[i + 1]).map(|b| b.position().rotation * Vector::Z).unwrap_or(Vector::Z);
-                    if let Some(child) = self.world.bodies.get_mut(h.bodies[i + 1]) {
-                        child.add_torque(axis * t, false);
-                    }
-                    if i > 0 {
-                        if let Some(parent) = self.world.bodies.get_mut(h.bodies[i]) {
-                            parent.add_torque(-(axis * t), false);
-                        }
-                    }
+                let poisoned = self.poisoned[l];
+                let mut from_child = Vector::ZERO;
+                for i in (0..dof).rev() {
+                    let Some(body) = self.world.bodies.get_mut(h.bodies[i + 1]) else { continue };
+                    let limit = self.torque_limits[i];
+                    let t = if poisoned { 0.0 } else { tau[l * dof + i].clamp(-limit, limit) };
+                    let own = (body.position().rotation * Vector::Z) * t;
+                    body.reset_torques(false);
+                    body.add_torque(own - from_child, false);
+                    from_child = own;
                 }
             }
             let w = &mut self.world;
@@ -283,29 +332,33 @@ impl Plant for RapierArm {
                 &(),
                 &(),
             );
-            for h in &self.lanes {
-                for &b in &h.bodies[1..] {
-                    if let Some(body) = w.bodies.get_mut(b) {
-                        body.reset_torques(false);
-                    }
-                }
-            }
         }
     }
 
     fn read_state(&self, q: &mut [f64], qd: &mut [f64]) {
         let dof = self.model.dof();
         for (l, h) in self.lanes.iter().enumerate() {
-            for (i, &joint) in h.joints.iter().enumerate() {
-                let (pos, vel) = match self.world.multibody_joints.get(joint) {
-                    Some((mb, link_id)) if !self.poisoned[l] => match mb.link(link_id) {
-                        Some(link) => (link.joint().coords()[3], mb.joint_velocity(link)[0]),
-                        None => (f64::NAN, f64::NAN),
-                    },
-                    _ => (f64::NAN, f64::NAN),
-                };
-                q[l * dof + i] = pos;
-                qd[l * dof + i] = vel;
+            let (q, qd) = (&mut q[l * dof..(l + 1) * dof], &mut qd[l * dof..(l + 1) * dof]);
+            let mb = match self.world.multibody_joints.get_multibody(h.multibody) {
+                Some(mb) if !self.poisoned[l] => mb,
+                _ => {
+                    q.fill(f64::NAN);
+                    qd.fill(f64::NAN);
+                    continue;
+                }
+            };
+            let vel = mb.generalized_velocity();
+            for (i, &link_id) in h.links.iter().enumerate() {
+                match mb.link(link_id) {
+                    Some(link) => {
+                        q[i] = link.joint().coords()[3];
+                        qd[i] = vel[link.assembly_id()];
+                    }
+                    None => {
+                        q[i] = f64::NAN;
+                        qd[i] = f64::NAN;
+                    }
+                }
             }
         }
     }

@@ -241,13 +241,14 @@ impl RampSpec {
     /// The built-in ramp for `chain`: from mid-range, each joint towards its upper limit at
     /// the speed that alone moves the tool point at `tool_speed` (m/s; the paper's 180 mm/s),
     /// capped so it covers at most 80 % of the way to the limit in `duration` (s).
-    /// Ramp 1 s.
+    /// Ramp 1 s (or half the duration, if that is shorter).
     pub fn paper_default(chain: &Chain, tool_speed: f64, duration: f64) -> Self {
         let start = chain.mid_range();
         let mut frames = [Frame::identity(); crate::kinematics::MAX_JOINTS];
         let n = chain.dof();
         let tool = chain.fk_all(&start, &mut frames[..n]);
-        let accel_time = 1.0;
+        // 1 s ramp, shortened for short runs so the cruise covers half of the run at least.
+        let accel_time = 1.0f64.min(0.5 * duration);
         let cruise = (0..n)
             .map(|i| {
                 let z = frames[i].rot.column(2).into_owned();

@@ -183,3 +183,60 @@ fn eval_prints_objectives_and_rejects_bad_parameters() {
     let nan = run_with_deadline(cosim(dir.path(), &["eval", "--params", "1,NaN,2"]), Duration::from_secs(30));
     assert!(!nan.output.status.success());
 }
+
+/// A fuzzy-PID study of `arm` gives the same evaluations in-process and over shm.
+fn fuzzy_identical(arm: &str, reference: &str) {
+    let base = tempdir();
+    let common = [
+        "--arm", arm, "--reference", reference, "--controller", "fuzzy-pid", "--duration", "0.5", "--population", "8",
+        "--iterations", "1", "--quiet",
+    ];
+    let inproc = base.path().join("inproc");
+    let mut args = vec!["run", "--transport", "inproc", "--out", inproc.to_str().unwrap()];
+    args.extend_from_slice(&common);
+    let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{}", done.stderr());
+    let id = run_id(&format!("fuzzy-{arm}"));
+    let shm = base.path().join("shm");
+    let mut args = vec!["run", "--workers", "2", "--lanes", "3", "--run-id", &id, "--out", shm.to_str().unwrap()];
+    args.extend_from_slice(&common);
+    let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{}", done.stderr());
+    let (a, b) = (deterministic_part(&inproc), deterministic_part(&shm));
+    assert_eq!(a.0.as_array().map(|v| v.len()), Some(16));
+    assert_eq!(a, b, "fuzzy-PID evaluations of {arm} differ between transports");
+    assert!(a.0.as_array().unwrap().iter().all(|e| e["status"] == "ok"), "a fuzzy-PID lane diverged");
+    assert_no_leftovers(&id);
+    assert_no_processes(&id);
+}
+
+#[test]
+fn fuzzy_pid_single_joint_is_identical_in_process_and_over_shm() {
+    fuzzy_identical("single-joint", "quintic");
+}
+
+#[test]
+fn fuzzy_pid_six_dof_arm_is_identical_in_process_and_over_shm() {
+    fuzzy_identical("paper-6dof", "cartesian");
+}
+
+#[test]
+fn pid_six_dof_arm_is_identical_in_process_and_over_shm() {
+    let base = tempdir();
+    let common = ["--arm", "paper-6dof", "--reference", "ramp", "--duration", "0.5", "--population", "6", "--iterations", "1", "--quiet"];
+    let inproc = base.path().join("inproc");
+    let mut args = vec!["run", "--transport", "inproc", "--out", inproc.to_str().unwrap()];
+    args.extend_from_slice(&common);
+    let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{}", done.stderr());
+    let id = run_id("pid-6dof");
+    let shm = base.path().join("shm");
+    let mut args = vec!["run", "--lanes", "4", "--run-id", &id, "--out", shm.to_str().unwrap()];
+    args.extend_from_slice(&common);
+    let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{}", done.stderr());
+    let (a, b) = (deterministic_part(&inproc), deterministic_part(&shm));
+    assert_eq!(a, b);
+    assert_eq!(a.1["params"].as_array().map(|p| p.len()), Some(18));
+    assert_no_leftovers(&id);
+}

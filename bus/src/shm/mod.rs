@@ -44,7 +44,8 @@ pub struct ServeOptions {
 
 impl ServeOptions {
     /// Options from the environment the coordinator sets ([`crate::ENV_RUN`],
-    /// [`crate::ENV_WORKER`], `COSIM_STEP_TIMEOUT_MS`), with `exit_with_parent` on.
+    /// [`crate::ENV_WORKER`], `COSIM_STEP_TIMEOUT_MS`, and `COSIM_SPIN_US` for the poll before blocking), with
+    /// `exit_with_parent` on.
     pub fn from_env() -> Result<Self, crate::ExchangeError> {
         let namespace = crate::RunNamespace::from_env().map_err(|e| {
             crate::ExchangeError::Invalid(format!(
@@ -62,13 +63,11 @@ impl ServeOptions {
             .and_then(|v| v.parse::<u64>().ok())
             .map(Duration::from_millis)
             .unwrap_or(Duration::from_secs(5));
-        Ok(Self {
-            namespace,
-            worker: crate::WorkerId(worker),
-            step_timeout,
-            wait: WaitPolicy::default(),
-            exit_with_parent: true,
-        })
+        let mut wait = WaitPolicy::default();
+        if let Some(us) = std::env::var("COSIM_SPIN_US").ok().and_then(|v| v.parse::<u64>().ok()) {
+            wait.spin = Duration::from_micros(us);
+        }
+        Ok(Self { namespace, worker: crate::WorkerId(worker), step_timeout, wait, exit_with_parent: true })
     }
 
     /// Options from explicit flags where given, else from the environment. With both

@@ -6,9 +6,15 @@ use iceoryx2::prelude::ipc;
 use std::time::{Duration, Instant};
 
 /// How a receiver waits for its next sample.
+///
+/// A worker's plant and controller are pinned to one core, so a poller that yields hands
+/// the core straight to its peer: polling costs the peer little, and a lock-step whose
+/// waits end while polling needs no wake-up syscall. Blocking costs ~8 us per hand-off on
+/// one core and ~60 us across cores (see `shared/notes/ipc-facts.md`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WaitPolicy {
-    /// Poll (with `yield_now`) this long before blocking. Default 100 us.
+    /// Poll (with `yield_now`) this long before blocking. Default 1 ms: longer than a
+    /// 64-lane 6-DOF physics step, so a running episode rarely blocks.
     pub spin: Duration,
     /// Block in slices of this length, checking the interrupt and peer between slices.
     /// Default 50 ms.
@@ -17,7 +23,7 @@ pub struct WaitPolicy {
 
 impl Default for WaitPolicy {
     fn default() -> Self {
-        Self { spin: Duration::from_micros(100), slice: Duration::from_millis(50) }
+        Self { spin: Duration::from_millis(1), slice: Duration::from_millis(50) }
     }
 }
 
@@ -32,15 +38,17 @@ pub(crate) fn wait_for<T>(
     mut poll: impl FnMut() -> Result<Option<T>, ExchangeError>,
     mut between: impl FnMut() -> Result<(), ExchangeError>,
 ) -> Result<Option<T>, ExchangeError> {
+    // Data found while polling leaves the peer's notification pending on purpose: while
+    // it is pending, iceoryx2's notifier skips its syscall (it only flips shared state), so
+    // a lock-step whose two sides keep finding data by polling makes no syscalls at all.
+    // The pending notification costs one spurious wake-up the next time we block.
     if let Some(v) = poll()? {
-        drain(listener);
         return Ok(Some(v));
     }
     let start = Instant::now();
     while start.elapsed() < policy.spin {
         std::thread::yield_now();
         if let Some(v) = poll()? {
-            drain(listener);
             return Ok(Some(v));
         }
     }
@@ -57,10 +65,6 @@ pub(crate) fn wait_for<T>(
         }
         between()?;
     }
-}
-
-fn drain(listener: &Listener<ipc::Service>) {
-    let _ = listener.try_wait(|_| {});
 }
 
 /// Whether this process was asked to terminate (SIGINT/SIGTERM via iceoryx2's handler).

@@ -9,9 +9,9 @@
 //! `∫x H dx` have closed forms:
 //!
 //! - **Pair** intervals (the usual case: one term falling from 1 to 0, its neighbour
-//!   rising from 0 to 1, as in a fuzzy partition of triangles) use a branch-light closed
-//!   form: `H = min(a, 1 - t)` left of the crossing `t*` and `min(b, t)` right of it, with
-//!   `t* = a` if `a <= min(b, 1/2)`, `1 - b` if `b <= min(a, 1/2)`, else `1/2`.
+//!   rising from 0 to 1, as in a fuzzy partition of triangles) use a branch-free closed
+//!   form: `H = min(a, 1 - t) + min(b, t) - min(a, b, 1/2, t, 1 - t)`, three clipped
+//!   shapes with polynomial area and moment (see `pair`).
 //! - **General** intervals collect every point where `H` can bend (each line meeting its
 //!   clip level, each pair of lines crossing, each line meeting another's clip level),
 //!   sort them, and integrate `H` exactly between consecutive ones (it is linear there).
@@ -50,8 +50,13 @@ pub(crate) struct OutputPlan {
     pub(crate) mid: f64,
     lo: f64,
     hi: f64,
-    /// Pair intervals, flattened for a tight loop: (x0, w, down term, up term).
-    pairs: Vec<(f64, f64, u16, u16)>,
+    /// Pair intervals as parallel arrays for a tight two-lane loop, padded to an even
+    /// length with `w = 0` entries (which add exactly 0): left end, width, falling and
+    /// rising term.
+    pair_x0: Vec<f64>,
+    pair_w: Vec<f64>,
+    pair_down: Vec<u8>,
+    pair_up: Vec<u8>,
     /// General intervals.
     intervals: Vec<Interval>,
     pieces: Vec<Piece>,
@@ -117,40 +122,69 @@ impl OutputPlan {
                 let v0 = right_limit(*v, x0);
                 let v1 = left_limit(*v, x1);
                 if v0 > 0.0 || v1 > 0.0 {
-                    pieces.push(Piece { term: k as u16, v0, s: v1 - v0 });
+                    pieces.push(Piece {
+                        term: k as u16,
+                        v0,
+                        s: v1 - v0,
+                    });
                 }
             }
             let mine = &pieces[start..];
             let kind = match mine {
                 [] => continue,
-                [p, q] if p.v0 == 1.0 && p.s == -1.0 && q.v0 == 0.0 && q.s == 1.0 => {
-                    Kind::Pair { down: p.term, up: q.term }
-                }
-                [p, q] if q.v0 == 1.0 && q.s == -1.0 && p.v0 == 0.0 && p.s == 1.0 => {
-                    Kind::Pair { down: q.term, up: p.term }
-                }
-                _ => Kind::General { start: start as u32, end: pieces.len() as u32 },
+                [p, q] if p.v0 == 1.0 && p.s == -1.0 && q.v0 == 0.0 && q.s == 1.0 => Kind::Pair {
+                    down: p.term,
+                    up: q.term,
+                },
+                [p, q] if q.v0 == 1.0 && q.s == -1.0 && p.v0 == 0.0 && p.s == 1.0 => Kind::Pair {
+                    down: q.term,
+                    up: p.term,
+                },
+                _ => Kind::General {
+                    start: start as u32,
+                    end: pieces.len() as u32,
+                },
             };
             if matches!(kind, Kind::Pair { .. }) {
                 pieces.truncate(start);
             }
             intervals.push(Interval { x0, w, kind });
         }
-        let pairs = intervals
-            .iter()
-            .filter_map(|iv| match iv.kind {
-                Kind::Pair { down, up } => Some((iv.x0, iv.w, down, up)),
-                Kind::General { .. } => None,
-            })
-            .collect();
+        let (mut pair_x0, mut pair_w, mut pair_down, mut pair_up) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for iv in &intervals {
+            if let Kind::Pair { down, up } = iv.kind {
+                pair_x0.push(iv.x0);
+                pair_w.push(iv.w);
+                pair_down.push(down as u8);
+                pair_up.push(up as u8);
+            }
+        }
+        if pair_w.len() % 2 == 1 {
+            pair_x0.push(0.0);
+            pair_w.push(0.0);
+            pair_down.push(0);
+            pair_up.push(0);
+        }
         intervals.retain(|iv| matches!(iv.kind, Kind::General { .. }));
-        OutputPlan { mid: var.midpoint(), lo, hi, pairs, intervals, pieces }
+        OutputPlan {
+            mid: var.midpoint(),
+            lo,
+            hi,
+            pair_x0,
+            pair_w,
+            pair_down,
+            pair_up,
+            intervals,
+            pieces,
+        }
     }
 
-    /// The centroid of the aggregate for clip levels `alpha` (one per term, >= 0), or the
-    /// universe midpoint if the aggregate has zero area.
+    /// The centroid of the aggregate for clip levels `alpha` (one per term, in `[0, 1]`;
+    /// entries past the variable's terms are ignored), or the universe midpoint if the
+    /// aggregate has zero area.
     #[inline]
-    pub(crate) fn centroid(&self, alpha: &[f64]) -> f64 {
+    pub(crate) fn centroid(&self, alpha: &[f64; MAX_TERMS]) -> f64 {
         let (area, moment) = self.area_moment(alpha);
         if area > 0.0 {
             (moment / area).clamp(self.lo, self.hi)
@@ -161,19 +195,34 @@ impl OutputPlan {
 
     /// `(∫H dx, ∫x H dx)` over the universe for clip levels `alpha`.
     #[inline]
-    pub(crate) fn area_moment(&self, alpha: &[f64]) -> (f64, f64) {
-        let mut area = 0.0;
-        let mut moment = 0.0;
-        for &(x0, w, down, up) in &self.pairs {
-            let (at, mt) = pair(alpha[down as usize], alpha[up as usize]);
-            area += w * at;
-            moment += w * (x0 * at + w * mt);
+    pub(crate) fn area_moment(&self, alpha: &[f64; MAX_TERMS]) -> (f64, f64) {
+        const MASK: usize = MAX_TERMS - 1;
+        const _: () = assert!(MAX_TERMS.is_power_of_two() && MAX_TERMS <= 256);
+        // Two independent lanes (SSE2 width); term indices are < MAX_TERMS, so the masks
+        // only remove bounds checks.
+        let (mut area2, mut moment2) = ([0.0f64; 2], [0.0f64; 2]);
+        let chunks = self
+            .pair_x0
+            .chunks_exact(2)
+            .zip(self.pair_w.chunks_exact(2))
+            .zip(self.pair_down.chunks_exact(2).zip(self.pair_up.chunks_exact(2)));
+        for ((x0, w), (down, up)) in chunks {
+            for l in 0..2 {
+                let (at, mt) = pair(
+                    alpha[down[l] as usize & MASK],
+                    alpha[up[l] as usize & MASK],
+                );
+                area2[l] += w[l] * at;
+                moment2[l] += w[l] * (x0[l] * at + w[l] * mt);
+            }
         }
+        let mut area = area2[0] + area2[1];
+        let mut moment = moment2[0] + moment2[1];
         for iv in &self.intervals {
             let (at, mt) = match iv.kind {
                 Kind::Pair { down, up } => pair(alpha[down as usize], alpha[up as usize]),
                 Kind::General { start, end } => {
-                    general(&self.pieces[start as usize..end as usize], alpha)
+                    general(&self.pieces[start as usize..end as usize], &alpha[..])
                 }
             };
             // x = x0 + w t: ∫H dx = w At, ∫x H dx = w (x0 At + w Mt).
@@ -184,24 +233,23 @@ impl OutputPlan {
     }
 }
 
-/// `(∫H dt, ∫t H dt)` on `[0, 1]` for `H = max(min(a, 1 - t), min(b, t))`.
+/// `(∫H dt, ∫t H dt)` on `[0, 1]` for `H = max(min(a, 1 - t), min(b, t))`, `a, b` in
+/// `[0, 1]`.
+///
+/// With `f = min(a, 1 - t)`, `g = min(b, t)`: `max(f, g) = f + g - min(f, g)` and
+/// `min(f, g) = min(c, t, 1 - t)` with `c = min(a, b)`, a tent clipped at
+/// `c' = min(c, 1/2)`. Each of the three has a polynomial area and moment:
+/// `∫f = a - a²/2`, `∫t f = a/2 - a²/2 + a³/6`; `∫g = b - b²/2`, `∫t g = b/2 - b³/6`;
+/// `∫tent = c' - c'²`, `∫t tent = (c' - c'²)/2`. Branch-free (two `min`s). Since
+/// `min(f, g) <= f, g` the subtraction loses at most one bit.
 #[inline(always)]
 fn pair(a: f64, b: f64) -> (f64, f64) {
-    const THIRD: f64 = 1.0 / 3.0;
-    // ts = a if a <= min(b, 1/2); 1 - b if b <= min(a, 1/2); else 1/2 — written as
-    // selects so it compiles without branches.
-    let ts = if a <= b { a.min(0.5) } else { 1.0 - b.min(0.5) };
-    // Left of ts: plateau a on [0, p], then the falling line 1 - t on [p, ts].
-    let p = ts.min(1.0 - a);
-    let (ts2, p2) = (ts * ts, p * p);
-    let a1 = a * p + (ts - p) - 0.5 * (ts2 - p2);
-    let m1 = 0.5 * a * p2 + 0.5 * (ts2 - p2) - (ts2 * ts - p2 * p) * THIRD;
-    // Right of ts: the rising line t on [ts, q], then plateau b on [q, 1].
-    let q = ts.max(b);
-    let q2 = q * q;
-    let a2 = 0.5 * (q2 - ts2) + b * (1.0 - q);
-    let m2 = (q2 * q - ts2 * ts) * THIRD + 0.5 * b * (1.0 - q2);
-    (a1 + a2, m1 + m2)
+    const SIXTH: f64 = 1.0 / 6.0;
+    let c = a.min(b).min(0.5);
+    let tent = c - c * c;
+    let area = (a - 0.5 * a * a) + (b - 0.5 * b * b) - tent;
+    let moment = a * (0.5 - a * (0.5 - a * SIXTH)) + b * (0.5 - b * b * SIXTH) - 0.5 * tent;
+    (area, moment)
 }
 
 /// Most candidate bend points of one general interval.
@@ -287,7 +335,18 @@ mod tests {
     /// The pair closed form against the general envelope on a grid of clip levels.
     #[test]
     fn pair_closed_form_matches_general_envelope() {
-        let pieces = [Piece { term: 0, v0: 1.0, s: -1.0 }, Piece { term: 1, v0: 0.0, s: 1.0 }];
+        let pieces = [
+            Piece {
+                term: 0,
+                v0: 1.0,
+                s: -1.0,
+            },
+            Piece {
+                term: 1,
+                v0: 0.0,
+                s: 1.0,
+            },
+        ];
         let levels = [0.0, 0.1, 0.25, 0.5, 0.6, 0.75, 1.0, 0.3333];
         for &a in &levels {
             for &b in &levels {

@@ -42,13 +42,69 @@ pub const TABLE_2: RuleTable = {
     const PM: u8 = 5;
     const PB: u8 = 6;
     [
-        [[PB, NB, PS], [PB, NB, PS], [PM, NB, Z], [PM, NM, Z], [PS, NM, Z], [PS, Z, PB], [Z, Z, PB]],
-        [[PB, NB, NS], [PB, NB, NS], [PM, NM, NS], [PM, NM, NS], [Z, Z, Z], [Z, Z, NS], [Z, Z, PM]],
-        [[PM, NM, NB], [PM, NM, NB], [PM, NS, NM], [PS, NS, NS], [Z, Z, Z], [NS, PS, PS], [NM, PS, NM]],
-        [[PS, NM, NB], [PS, NM, NM], [PS, NS, NM], [NS, Z, NS], [NS, PS, Z], [NM, PS, PS], [NM, PM, PM]],
-        [[PS, NS, NB], [PS, NS, NM], [Z, Z, NS], [NS, PS, NS], [NS, PS, Z], [NM, PM, PS], [NM, PM, PS]],
-        [[Z, Z, NM], [Z, Z, NS], [NS, PS, NS], [NM, PM, NS], [NM, PM, Z], [NM, PB, PS], [NB, PB, PS]],
-        [[Z, Z, PS], [NS, Z, Z], [NS, PS, Z], [NM, PM, Z], [NM, PB, Z], [NB, PB, PB], [NB, PB, PB]],
+        [
+            [PB, NB, PS],
+            [PB, NB, PS],
+            [PM, NB, Z],
+            [PM, NM, Z],
+            [PS, NM, Z],
+            [PS, Z, PB],
+            [Z, Z, PB],
+        ],
+        [
+            [PB, NB, NS],
+            [PB, NB, NS],
+            [PM, NM, NS],
+            [PM, NM, NS],
+            [Z, Z, Z],
+            [Z, Z, NS],
+            [Z, Z, PM],
+        ],
+        [
+            [PM, NM, NB],
+            [PM, NM, NB],
+            [PM, NS, NM],
+            [PS, NS, NS],
+            [Z, Z, Z],
+            [NS, PS, PS],
+            [NM, PS, NM],
+        ],
+        [
+            [PS, NM, NB],
+            [PS, NM, NM],
+            [PS, NS, NM],
+            [NS, Z, NS],
+            [NS, PS, Z],
+            [NM, PS, PS],
+            [NM, PM, PM],
+        ],
+        [
+            [PS, NS, NB],
+            [PS, NS, NM],
+            [Z, Z, NS],
+            [NS, PS, NS],
+            [NS, PS, Z],
+            [NM, PM, PS],
+            [NM, PM, PS],
+        ],
+        [
+            [Z, Z, NM],
+            [Z, Z, NS],
+            [NS, PS, NS],
+            [NM, PM, NS],
+            [NM, PM, Z],
+            [NM, PB, PS],
+            [NB, PB, PS],
+        ],
+        [
+            [Z, Z, PS],
+            [NS, Z, Z],
+            [NS, PS, Z],
+            [NM, PM, Z],
+            [NM, PB, Z],
+            [NB, PB, PB],
+            [NB, PB, PB],
+        ],
     ]
 };
 
@@ -64,7 +120,10 @@ pub struct Placement {
 
 impl Placement {
     /// The paper's default: domain 3, vertices 1, 2, 3.
-    pub const DEFAULT: Placement = Placement { domain: 3.0, x: [1.0, 2.0, 3.0] };
+    pub const DEFAULT: Placement = Placement {
+        domain: 3.0,
+        x: [1.0, 2.0, 3.0],
+    };
 
     /// The seven centres `-x3 .. x3`.
     pub fn centres(&self) -> [f64; 7] {
@@ -140,7 +199,12 @@ impl SevenTermFis {
                         }
                     })
                     .collect();
-                Variable { name: INPUT_NAMES[i].to_string(), min: -p.domain, max: p.domain, terms }
+                Variable {
+                    name: INPUT_NAMES[i].to_string(),
+                    min: -p.domain,
+                    max: p.domain,
+                    terms,
+                }
             })
             .collect();
         let outputs = (0..3)
@@ -153,11 +217,20 @@ impl SevenTermFis {
                         let right = if k == 6 { 2.0 * c[6] - c[5] } else { c[k + 1] };
                         Term {
                             name: TERM_NAMES[k].to_string(),
-                            mf: MembershipFn::Triangular { a: left, b: c[k], c: right },
+                            mf: MembershipFn::Triangular {
+                                a: left,
+                                b: c[k],
+                                c: right,
+                            },
                         }
                     })
                     .collect();
-                Variable { name: OUTPUT_NAMES[o].to_string(), min: -p.domain, max: p.domain, terms }
+                Variable {
+                    name: OUTPUT_NAMES[o].to_string(),
+                    min: -p.domain,
+                    max: p.domain,
+                    terms,
+                }
             })
             .collect();
         let mut rules = Vec::with_capacity(49);
@@ -176,5 +249,7 @@ impl SevenTermFis {
 
 /// The built-in default FIS: the paper's §2.3.2 with Table 2, all weights 1.
 pub fn default_fis() -> Fis {
-    SevenTermFis::default().build().expect("the default FIS is valid by construction")
+    SevenTermFis::default()
+        .build()
+        .expect("the default FIS is valid by construction")
 }

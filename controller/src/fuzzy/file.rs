@@ -138,28 +138,39 @@ pub struct RuleSpec {
 }
 
 fn line_of(text: &str, offset: usize) -> usize {
-    text.as_bytes()[..offset.min(text.len())].iter().filter(|&&b| b == b'\n').count() + 1
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
 }
 
 /// Parses a FIS from TOML text.
 pub fn parse_fis(text: &str) -> Result<Fis, FisFileError> {
     let doc: FisFile = toml::from_str(text).map_err(|e| FisFileError::Syntax(e.to_string()))?;
-    let invalid = |span: std::ops::Range<usize>, field: String, message: String| {
-        FisFileError::Invalid { line: line_of(text, span.start), field, message }
-    };
+    let invalid =
+        |span: std::ops::Range<usize>, field: String, message: String| FisFileError::Invalid {
+            line: line_of(text, span.start),
+            field,
+            message,
+        };
     if let Some(f) = &doc.format {
         if *f.get_ref() != FORMAT_VERSION {
             return Err(invalid(
                 f.span(),
                 "format".into(),
-                format!("unsupported version {}, this build reads {FORMAT_VERSION}", f.get_ref()),
+                format!(
+                    "unsupported version {}, this build reads {FORMAT_VERSION}",
+                    f.get_ref()
+                ),
             ));
         }
     }
     let mut vars = [Vec::new(), Vec::new()];
-    for (kind, specs, out) in
-        [("input", &doc.input, 0usize), ("output", &doc.output, 1usize)]
-    {
+    for (kind, specs, out) in [
+        ("input", &doc.input, 0usize),
+        ("output", &doc.output, 1usize),
+    ] {
         if specs.is_empty() {
             return Err(FisFileError::Syntax(format!(
                 "no [[{kind}]] table: a FIS needs at least one {kind} variable"
@@ -181,20 +192,32 @@ pub fn parse_fis(text: &str) -> Result<Fis, FisFileError> {
                 let field = format!("{kind} \"{}\", term \"{}\", params", vs.name, ts.name);
                 let p = &ts.params;
                 let mf = match (ts.shape, p.len()) {
-                    (Shape::Gaussian, 2) => MembershipFn::Gaussian { mean: p[0], sigma: p[1] },
-                    (Shape::Triangular, 3) => {
-                        MembershipFn::Triangular { a: p[0], b: p[1], c: p[2] }
-                    }
-                    (Shape::Trapezoidal, 4) => {
-                        MembershipFn::Trapezoidal { a: p[0], b: p[1], c: p[2], d: p[3] }
-                    }
+                    (Shape::Gaussian, 2) => MembershipFn::Gaussian {
+                        mean: p[0],
+                        sigma: p[1],
+                    },
+                    (Shape::Triangular, 3) => MembershipFn::Triangular {
+                        a: p[0],
+                        b: p[1],
+                        c: p[2],
+                    },
+                    (Shape::Trapezoidal, 4) => MembershipFn::Trapezoidal {
+                        a: p[0],
+                        b: p[1],
+                        c: p[2],
+                        d: p[3],
+                    },
                     (shape, n) => {
                         let want = match shape {
                             Shape::Gaussian => "2 (mean, sigma)",
                             Shape::Triangular => "3 (a, b, c)",
                             Shape::Trapezoidal => "4 (a, b, c, d)",
                         };
-                        return Err(invalid(t.span(), field, format!("expected {want}, got {n}")));
+                        return Err(invalid(
+                            t.span(),
+                            field,
+                            format!("expected {want}, got {n}"),
+                        ));
                     }
                 };
                 if let Err(e) = mf.validate() {
@@ -207,9 +230,17 @@ pub fn parse_fis(text: &str) -> Result<Fis, FisFileError> {
                         "output terms must be triangular or trapezoidal".into(),
                     ));
                 }
-                terms.push(Term { name: ts.name.clone(), mf });
+                terms.push(Term {
+                    name: ts.name.clone(),
+                    mf,
+                });
             }
-            vars[out].push(Variable { name: vs.name.clone(), min, max, terms });
+            vars[out].push(Variable {
+                name: vs.name.clone(),
+                min,
+                max,
+                terms,
+            });
         }
     }
     let [inputs, outputs] = vars;
@@ -259,9 +290,18 @@ pub fn parse_fis(text: &str) -> Result<Fis, FisFileError> {
                 "needs at least one `if` and one `then` entry".into(),
             ));
         }
-        rules.push(Rule { antecedents, consequents, weight });
+        rules.push(Rule {
+            antecedents,
+            consequents,
+            weight,
+        });
     }
-    Ok(Fis::new(doc.name.unwrap_or_else(|| "fis".into()), inputs, outputs, rules)?)
+    Ok(Fis::new(
+        doc.name.unwrap_or_else(|| "fis".into()),
+        inputs,
+        outputs,
+        rules,
+    )?)
 }
 
 /// A TOML string literal.
@@ -271,7 +311,9 @@ fn q(s: &str) -> String {
 
 /// A TOML key: bare if it can be, quoted otherwise.
 fn key(s: &str) -> String {
-    let bare = !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    let bare = !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
     if bare {
         s.to_string()
     } else {
@@ -282,8 +324,14 @@ fn key(s: &str) -> String {
 /// Writes a FIS as TOML text (the format [`parse_fis`] reads; floats round-trip exactly).
 pub fn to_toml(fis: &Fis) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "# Mamdani FIS: AND = min, implication = min * weight, aggregation = max,");
-    let _ = writeln!(s, "# centroid defuzzification; inputs are clipped to their range.");
+    let _ = writeln!(
+        s,
+        "# Mamdani FIS: AND = min, implication = min * weight, aggregation = max,"
+    );
+    let _ = writeln!(
+        s,
+        "# centroid defuzzification; inputs are clipped to their range."
+    );
     let _ = writeln!(s, "format = {FORMAT_VERSION}");
     let _ = writeln!(s, "name = {}", q(fis.name()));
     let _ = writeln!(s, "\nrules = [");
@@ -292,7 +340,9 @@ pub fn to_toml(fis: &Fis) -> String {
             let items: Vec<String> = vars
                 .iter()
                 .zip(idx)
-                .filter_map(|(v, i)| i.map(|i| format!("{} = {}", key(&v.name), q(&v.terms[i].name))))
+                .filter_map(|(v, i)| {
+                    i.map(|i| format!("{} = {}", key(&v.name), q(&v.terms[i].name)))
+                })
                 .collect();
             items.join(", ")
         };
@@ -307,7 +357,13 @@ pub fn to_toml(fis: &Fis) -> String {
     let _ = writeln!(s, "]");
     for (kind, vars) in [("input", fis.inputs()), ("output", fis.outputs())] {
         for v in vars {
-            let _ = writeln!(s, "\n[[{kind}]]\nname = {}\nrange = [{:?}, {:?}]\nterms = [", q(&v.name), v.min, v.max);
+            let _ = writeln!(
+                s,
+                "\n[[{kind}]]\nname = {}\nrange = [{:?}, {:?}]\nterms = [",
+                q(&v.name),
+                v.min,
+                v.max
+            );
             for t in &v.terms {
                 let (shape, params): (&str, Vec<f64>) = match t.mf {
                     MembershipFn::Gaussian { mean, sigma } => ("gaussian", vec![mean, sigma]),
@@ -330,12 +386,20 @@ pub fn to_toml(fis: &Fis) -> String {
 
 /// Reads a FIS file.
 pub fn load_fis(path: &Path) -> Result<Fis, FisFileError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|source| FisFileError::Io { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| FisFileError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     parse_fis(&text).map_err(|e| match e {
-        FisFileError::Invalid { line, field, message } => {
-            FisFileError::Invalid { line, field: format!("{}: {field}", path.display()), message }
-        }
+        FisFileError::Invalid {
+            line,
+            field,
+            message,
+        } => FisFileError::Invalid {
+            line,
+            field: format!("{}: {field}", path.display()),
+            message,
+        },
         FisFileError::Syntax(m) => FisFileError::Syntax(format!("{}: {m}", path.display())),
         other => other,
     })
@@ -343,6 +407,8 @@ pub fn load_fis(path: &Path) -> Result<Fis, FisFileError> {
 
 /// Writes a FIS file.
 pub fn save_fis(fis: &Fis, path: &Path) -> Result<(), FisFileError> {
-    std::fs::write(path, to_toml(fis))
-        .map_err(|source| FisFileError::Io { path: path.to_path_buf(), source })
+    std::fs::write(path, to_toml(fis)).map_err(|source| FisFileError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }

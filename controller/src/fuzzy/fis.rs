@@ -181,14 +181,21 @@ impl Fis {
             || inputs.len() > MAX_INPUTS
             || outputs.len() > MAX_OUTPUTS
         {
-            return Err(FisError::VariableCount { inputs: inputs.len(), outputs: outputs.len() });
+            return Err(FisError::VariableCount {
+                inputs: inputs.len(),
+                outputs: outputs.len(),
+            });
         }
         let mut names: Vec<&str> = Vec::new();
-        for (is_output, v) in
-            inputs.iter().map(|v| (false, v)).chain(outputs.iter().map(|v| (true, v)))
+        for (is_output, v) in inputs
+            .iter()
+            .map(|v| (false, v))
+            .chain(outputs.iter().map(|v| (true, v)))
         {
             if names.contains(&v.name.as_str()) {
-                return Err(FisError::DuplicateName { name: v.name.clone() });
+                return Err(FisError::DuplicateName {
+                    name: v.name.clone(),
+                });
             }
             names.push(&v.name);
             if !(v.min.is_finite() && v.max.is_finite() && v.min < v.max) {
@@ -199,7 +206,10 @@ impl Fis {
                 });
             }
             if v.terms.is_empty() || v.terms.len() > MAX_TERMS {
-                return Err(FisError::TermCount { variable: v.name.clone(), count: v.terms.len() });
+                return Err(FisError::TermCount {
+                    variable: v.name.clone(),
+                    count: v.terms.len(),
+                });
             }
             for (k, t) in v.terms.iter().enumerate() {
                 if v.terms[..k].iter().any(|u| u.name == t.name) {
@@ -251,10 +261,18 @@ impl Fis {
                 return Err(FisError::EmptyRule { rule: r });
             }
             if !(0.0..=1.0).contains(&rule.weight) {
-                return Err(FisError::RuleWeight { rule: r, weight: rule.weight });
+                return Err(FisError::RuleWeight {
+                    rule: r,
+                    weight: rule.weight,
+                });
             }
         }
-        Ok(Fis { name: name.into(), inputs, outputs, rules })
+        Ok(Fis {
+            name: name.into(),
+            inputs,
+            outputs,
+            rules,
+        })
     }
 
     /// The FIS name.

@@ -11,6 +11,7 @@
 
 use super::centroid::OutputPlan;
 use super::fis::{Fis, MAX_INPUTS, MAX_OUTPUTS, MAX_TERMS};
+use super::grid::Grid;
 use super::membership::MembershipFn;
 
 /// `exp(x)` for `x <= 0`, inlined: range reduction `x = n ln2 + r`, `|r| <= ln2 / 2`, and
@@ -18,16 +19,28 @@ use super::membership::MembershipFn;
 /// `2^n` by building the exponent bits. Within a few ulp of `f64::exp`; about three times
 /// cheaper than the libm call, and it lets the term loop be unrolled.
 #[inline(always)]
-fn exp_neg(x: f64) -> f64 {
-    if x < -708.0 {
+pub(crate) fn exp_neg(x: f64) -> f64 {
+    if x < EXP_NEG_POLY_MIN {
         // 2^n would be subnormal: leave the rare tail to libm (0 below about -745).
         return x.exp();
     }
+    exp_neg_poly(x)
+}
+
+/// Below this `2^n` in [`exp_neg_poly`] would be subnormal.
+pub(crate) const EXP_NEG_POLY_MIN: f64 = -708.0;
+
+/// The polynomial part of [`exp_neg`], valid for `EXP_NEG_POLY_MIN <= x <= 0`. Branch-
+/// and conversion-free (`n` is read from the bits of `x log2(e) + 1.5 * 2^52`, whose unit
+/// in the last place is 1), so a loop over it vectorises.
+#[inline(always)]
+pub(crate) fn exp_neg_poly(x: f64) -> f64 {
     const LOG2E: f64 = std::f64::consts::LOG2_E;
     const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
     const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
     const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52: adding it rounds to integer
-    let n = (x * LOG2E + MAGIC) - MAGIC;
+    let t = x * LOG2E + MAGIC;
+    let n = t - MAGIC;
     let r = (x - n * LN2_HI) - n * LN2_LO;
     let mut p = 1.0 / 479_001_600.0;
     p = p * r + 1.0 / 39_916_800.0;
@@ -42,42 +55,66 @@ fn exp_neg(x: f64) -> f64 {
     p = p * r + 0.5;
     p = p * r + 1.0;
     p = p * r + 1.0;
-    let scale = f64::from_bits(((n as i64 + 1023) as u64) << 52);
+    // t - MAGIC = n exactly, so the bit patterns differ by n (two's complement).
+    let n_bits = t.to_bits().wrapping_sub(MAGIC.to_bits());
+    let scale = f64::from_bits(n_bits.wrapping_add(1023) << 52);
     p * scale
 }
 
 /// An input term, precomputed for evaluation.
 #[derive(Clone, Copy, Debug)]
-enum InTerm {
+pub(crate) enum InTerm {
     /// `exp(-k (x - mean)^2)` with `k = 1 / (2 sigma^2)`.
     Gauss { mean: f64, k: f64 },
     /// Trapezoid `a <= b <= c <= d` with inverse edge slopes.
-    Lin { a: f64, b: f64, c: f64, d: f64, rise: f64, fall: f64 },
+    Lin {
+        a: f64,
+        b: f64,
+        c: f64,
+        d: f64,
+        rise: f64,
+        fall: f64,
+    },
 }
 
 impl InTerm {
-    fn new(mf: &MembershipFn) -> Self {
+    pub(crate) fn new(mf: &MembershipFn) -> Self {
         match *mf {
-            MembershipFn::Gaussian { mean, sigma } => {
-                InTerm::Gauss { mean, k: 0.5 / (sigma * sigma) }
-            }
+            MembershipFn::Gaussian { mean, sigma } => InTerm::Gauss {
+                mean,
+                k: 0.5 / (sigma * sigma),
+            },
             MembershipFn::Triangular { a, b, c } => InTerm::lin(a, b, b, c),
             MembershipFn::Trapezoidal { a, b, c, d } => InTerm::lin(a, b, c, d),
         }
     }
 
     fn lin(a: f64, b: f64, c: f64, d: f64) -> Self {
-        InTerm::Lin { a, b, c, d, rise: 1.0 / (b - a), fall: 1.0 / (d - c) }
+        InTerm::Lin {
+            a,
+            b,
+            c,
+            d,
+            rise: 1.0 / (b - a),
+            fall: 1.0 / (d - c),
+        }
     }
 
     #[inline(always)]
-    fn eval(&self, x: f64) -> f64 {
+    pub(crate) fn eval(&self, x: f64) -> f64 {
         match *self {
             InTerm::Gauss { mean, k } => {
                 let z = x - mean;
                 exp_neg(-k * z * z)
             }
-            InTerm::Lin { a, b, c, d, rise, fall } => {
+            InTerm::Lin {
+                a,
+                b,
+                c,
+                d,
+                rise,
+                fall,
+            } => {
                 if x < a || x > d {
                     0.0
                 } else if x < b {
@@ -139,6 +176,8 @@ pub struct CompiledFis {
     /// Output `o`'s terms are clip slots `out_off[o]..out_off[o + 1]`.
     out_off: Vec<usize>,
     outputs: Vec<OutputPlan>,
+    /// The fast path, for two inputs with every rule testing both (see `grid.rs`).
+    grid: Option<Grid>,
 }
 
 impl CompiledFis {
@@ -199,6 +238,7 @@ impl CompiledFis {
             rule_w,
             out_off,
             outputs: fis.outputs().iter().map(OutputPlan::new).collect(),
+            grid: Grid::new(fis),
         }
     }
 
@@ -222,8 +262,31 @@ impl CompiledFis {
     /// If `inputs.len() != n_inputs()` or `outputs.len() != n_outputs()`.
     #[inline]
     pub fn infer(&self, inputs: &[f64], outputs: &mut [f64]) {
-        assert_eq!(inputs.len(), self.n_in, "CompiledFis::infer: wrong number of inputs");
-        assert_eq!(outputs.len(), self.n_out, "CompiledFis::infer: wrong number of outputs");
+        assert_eq!(
+            inputs.len(),
+            self.n_in,
+            "CompiledFis::infer: wrong number of inputs"
+        );
+        assert_eq!(
+            outputs.len(),
+            self.n_out,
+            "CompiledFis::infer: wrong number of outputs"
+        );
+        match &self.grid {
+            Some(g) => g.infer([inputs[0], inputs[1]], &self.outputs, outputs),
+            None => self.infer_general(inputs, outputs),
+        }
+    }
+
+    /// Whether inference takes the fast two-input path (`grid.rs`).
+    #[cfg(test)]
+    pub(crate) fn uses_fast_path(&self) -> bool {
+        self.grid.is_some()
+    }
+
+    /// The general path, for any FIS (the fast path gives the same results where it
+    /// applies; the tests check both).
+    pub(crate) fn infer_general(&self, inputs: &[f64], outputs: &mut [f64]) {
         let mut mu = [0.0f64; MU_LEN];
         for (i, &x) in inputs.iter().enumerate() {
             let (s, e) = (self.in_off[i], self.in_off[i + 1]);
@@ -241,7 +304,10 @@ impl CompiledFis {
         if self.n_in == 2 {
             // Max over each output term's rules, reduced in a register (no scatter).
             for (slot, c) in clip[..self.group_off.len() - 1].iter_mut().enumerate() {
-                let (s, e) = (self.group_off[slot] as usize, self.group_off[slot + 1] as usize);
+                let (s, e) = (
+                    self.group_off[slot] as usize,
+                    self.group_off[slot + 1] as usize,
+                );
                 let mut acc = 0.0f64;
                 for &(a0, a1, w) in &self.grouped[s..e] {
                     let (m0, m1) = (mu[a0 as usize], mu[a1 as usize]);
@@ -277,8 +343,10 @@ impl CompiledFis {
             }
         }
         for (o, out) in outputs.iter_mut().enumerate() {
-            let alpha = &clip[self.out_off[o]..self.out_off[o + 1]];
-            *out = self.outputs[o].centroid(alpha);
+            let mut alpha = [0.0f64; MAX_TERMS];
+            let src = &clip[self.out_off[o]..self.out_off[o + 1]];
+            alpha[..src.len()].copy_from_slice(src);
+            *out = self.outputs[o].centroid(&alpha);
         }
     }
 

@@ -60,7 +60,11 @@ pub enum MembershipError {
 impl MembershipFn {
     /// A triangle with peak `centre` and feet `centre - half_width`, `centre + half_width`.
     pub fn triangle_around(centre: f64, half_width: f64) -> Self {
-        MembershipFn::Triangular { a: centre - half_width, b: centre, c: centre + half_width }
+        MembershipFn::Triangular {
+            a: centre - half_width,
+            b: centre,
+            c: centre + half_width,
+        }
     }
 
     /// Checks that the parameters describe a valid shape.
@@ -154,31 +158,61 @@ mod tests {
 
     #[test]
     fn shapes_take_their_defining_values() {
-        let t = MembershipFn::Triangular { a: -1.0, b: 0.0, c: 2.0 };
+        let t = MembershipFn::Triangular {
+            a: -1.0,
+            b: 0.0,
+            c: 2.0,
+        };
         assert_eq!(t.eval(0.0), 1.0);
         assert_eq!(t.eval(-1.0), 0.0);
         assert_eq!(t.eval(1.0), 0.5);
         assert_eq!(t.eval(3.0), 0.0);
-        let shoulder = MembershipFn::Triangular { a: 0.0, b: 0.0, c: 1.0 };
+        let shoulder = MembershipFn::Triangular {
+            a: 0.0,
+            b: 0.0,
+            c: 1.0,
+        };
         assert_eq!(shoulder.eval(0.0), 1.0);
         assert_eq!(shoulder.eval(-1e-9), 0.0);
-        let z = MembershipFn::Trapezoidal { a: 0.0, b: 1.0, c: 2.0, d: 4.0 };
+        let z = MembershipFn::Trapezoidal {
+            a: 0.0,
+            b: 1.0,
+            c: 2.0,
+            d: 4.0,
+        };
         assert_eq!(z.eval(1.5), 1.0);
         assert_eq!(z.eval(3.0), 0.5);
-        let g = MembershipFn::Gaussian { mean: 1.0, sigma: 0.5 };
+        let g = MembershipFn::Gaussian {
+            mean: 1.0,
+            sigma: 0.5,
+        };
         assert_eq!(g.eval(1.0), 1.0);
         assert!((g.eval(1.5) - (-0.5f64).exp()).abs() < 1e-15);
     }
 
     #[test]
     fn invalid_shapes_are_rejected() {
-        let bad = MembershipFn::Triangular { a: 1.0, b: 0.0, c: 2.0 };
+        let bad = MembershipFn::Triangular {
+            a: 1.0,
+            b: 0.0,
+            c: 2.0,
+        };
         assert_eq!(bad.validate(), Err(MembershipError::Unordered));
-        let flat = MembershipFn::Triangular { a: 1.0, b: 1.0, c: 1.0 };
+        let flat = MembershipFn::Triangular {
+            a: 1.0,
+            b: 1.0,
+            c: 1.0,
+        };
         assert_eq!(flat.validate(), Err(MembershipError::Unordered));
-        let g = MembershipFn::Gaussian { mean: 0.0, sigma: 0.0 };
+        let g = MembershipFn::Gaussian {
+            mean: 0.0,
+            sigma: 0.0,
+        };
         assert_eq!(g.validate(), Err(MembershipError::NonPositiveSigma(0.0)));
-        let nan = MembershipFn::Gaussian { mean: f64::NAN, sigma: 1.0 };
+        let nan = MembershipFn::Gaussian {
+            mean: f64::NAN,
+            sigma: 1.0,
+        };
         assert_eq!(nan.validate(), Err(MembershipError::NotFinite));
     }
 }

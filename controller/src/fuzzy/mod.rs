@@ -24,6 +24,7 @@ mod centroid;
 mod default_fis;
 mod file;
 mod fis;
+mod grid;
 mod inference;
 mod membership;
 #[cfg(test)]
@@ -31,12 +32,11 @@ mod membership;
 mod tests;
 
 pub use default_fis::{
-    default_fis, Placement, RuleTable, SevenTermFis, INPUT_NAMES, OUTPUT_NAMES, TABLE_2,
-    TERM_NAMES,
+    default_fis, Placement, RuleTable, SevenTermFis, INPUT_NAMES, OUTPUT_NAMES, TABLE_2, TERM_NAMES,
 };
 pub use file::{
-    load_fis, parse_fis, save_fis, to_toml, FisFile, FisFileError, RuleSpec, Shape, TermSpec, VarSpec,
-    FORMAT_VERSION,
+    load_fis, parse_fis, save_fis, to_toml, FisFile, FisFileError, RuleSpec, Shape, TermSpec,
+    VarSpec, FORMAT_VERSION,
 };
 pub use fis::{Fis, FisError, Rule, Term, Variable, MAX_INPUTS, MAX_OUTPUTS, MAX_TERMS};
 pub use inference::CompiledFis;

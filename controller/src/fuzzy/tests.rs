@@ -7,10 +7,16 @@ use rand_chacha::ChaCha8Rng;
 /// Membership, written again here so the reference does not share the engine's code.
 fn mu(mf: &MembershipFn, x: f64) -> f64 {
     match *mf {
-        MembershipFn::Gaussian { mean, sigma } => (-(x - mean).powi(2) / (2.0 * sigma * sigma)).exp(),
+        MembershipFn::Gaussian { mean, sigma } => {
+            (-(x - mean).powi(2) / (2.0 * sigma * sigma)).exp()
+        }
         MembershipFn::Triangular { a, b, c } => {
             if x <= a || x >= c {
-                if x == b { 1.0 } else { 0.0 }
+                if x == b {
+                    1.0
+                } else {
+                    0.0
+                }
             } else if x <= b {
                 (x - a) / (b - a)
             } else {
@@ -33,14 +39,26 @@ fn mu(mf: &MembershipFn, x: f64) -> f64 {
 
 /// Adaptive Simpson of `(∫f, ∫x f)` on `[a, b]` given `f` at `a`, the middle and `b`.
 #[allow(clippy::too_many_arguments)]
-fn adaptive(f: &dyn Fn(f64) -> f64, a: f64, b: f64, fa: f64, fm: f64, fb: f64, tol: f64, depth: u32) -> (f64, f64) {
+fn adaptive(
+    f: &dyn Fn(f64) -> f64,
+    a: f64,
+    b: f64,
+    fa: f64,
+    fm: f64,
+    fb: f64,
+    tol: f64,
+    depth: u32,
+) -> (f64, f64) {
     let m = 0.5 * (a + b);
     let (l, r) = (0.5 * (a + m), 0.5 * (m + b));
     let (fl, fr) = (f(l), f(r));
     let simpson = |a: f64, b: f64, fa: f64, fm: f64, fb: f64| {
         let m = 0.5 * (a + b);
         let h = (b - a) / 6.0;
-        (h * (fa + 4.0 * fm + fb), h * (a * fa + 4.0 * m * fm + b * fb))
+        (
+            h * (fa + 4.0 * fm + fb),
+            h * (a * fa + 4.0 * m * fm + b * fb),
+        )
     };
     let whole = simpson(a, b, fa, fm, fb);
     let left = simpson(a, m, fa, fl, fm);
@@ -120,7 +138,11 @@ fn reference(fis: &Fis, x: &[f64]) -> Vec<f64> {
                     moment += dm;
                 }
             }
-            if area > 0.0 { moment / area } else { 0.5 * (var.min + var.max) }
+            if area > 0.0 {
+                moment / area
+            } else {
+                0.5 * (var.min + var.max)
+            }
         })
         .collect()
 }
@@ -129,14 +151,21 @@ fn reference(fis: &Fis, x: &[f64]) -> Vec<f64> {
 fn default_fis_matches_sampled_centroid_on_a_grid_including_out_of_range() {
     let fis = default_fis();
     let engine = fis.compile();
-    let grid = [-4.5, -3.0, -2.3, -1.0, -0.4, 0.0, 0.25, 0.5, 1.7, 2.5, 3.0, 5.0];
+    let grid = [
+        -4.5, -3.0, -2.3, -1.0, -0.4, 0.0, 0.25, 0.5, 1.7, 2.5, 3.0, 5.0,
+    ];
     for &e in &grid {
         for &ec in &grid {
             let got = engine.infer_array::<2, 3>([e, ec]);
             let want = reference(&fis, &[e, ec]);
             for o in 0..3 {
                 let err = (got[o] - want[o]).abs();
-                assert!(err < 1e-6, "e={e} ec={ec} output {o}: exact {} vs sampled {}", got[o], want[o]);
+                assert!(
+                    err < 1e-6,
+                    "e={e} ec={ec} output {o}: exact {} vs sampled {}",
+                    got[o],
+                    want[o]
+                );
             }
         }
     }
@@ -162,32 +191,70 @@ fn random_fis(rng: &mut ChaCha8Rng) -> Fis {
                 }
                 let kind = rng.random_range(0..if output { 2 } else { 3 });
                 let mf = match kind {
-                    0 => MembershipFn::Triangular { a: pts[0], b: pts[1], c: pts[3] },
-                    1 => MembershipFn::Trapezoidal { a: pts[0], b: pts[1], c: pts[2], d: pts[3] },
-                    _ => MembershipFn::Gaussian { mean: pts[1], sigma: rng.random_range(0.1..2.0) },
+                    0 => MembershipFn::Triangular {
+                        a: pts[0],
+                        b: pts[1],
+                        c: pts[3],
+                    },
+                    1 => MembershipFn::Trapezoidal {
+                        a: pts[0],
+                        b: pts[1],
+                        c: pts[2],
+                        d: pts[3],
+                    },
+                    _ => MembershipFn::Gaussian {
+                        mean: pts[1],
+                        sigma: rng.random_range(0.1..2.0),
+                    },
                 };
-                Term { name: format!("T{k}"), mf }
+                Term {
+                    name: format!("T{k}"),
+                    mf,
+                }
             })
             .collect::<Vec<_>>();
-        Variable { name, min: lo, max: hi, terms }
+        Variable {
+            name,
+            min: lo,
+            max: hi,
+            terms,
+        }
     };
-    let inputs: Vec<Variable> = (0..n_in).map(|i| var(format!("in{i}"), false, rng)).collect();
-    let outputs: Vec<Variable> = (0..n_out).map(|i| var(format!("out{i}"), true, rng)).collect();
+    let inputs: Vec<Variable> = (0..n_in)
+        .map(|i| var(format!("in{i}"), false, rng))
+        .collect();
+    let outputs: Vec<Variable> = (0..n_out)
+        .map(|i| var(format!("out{i}"), true, rng))
+        .collect();
     let n_rules = rng.random_range(1..20);
     let rules = (0..n_rules)
         .map(|_| {
             let mut antecedents: Vec<Option<usize>> = inputs
                 .iter()
-                .map(|v| rng.random_bool(0.8).then(|| rng.random_range(0..v.terms.len())))
+                .map(|v| {
+                    rng.random_bool(0.8)
+                        .then(|| rng.random_range(0..v.terms.len()))
+                })
                 .collect();
             antecedents[0] = Some(rng.random_range(0..inputs[0].terms.len()));
             let mut consequents: Vec<Option<usize>> = outputs
                 .iter()
-                .map(|v| rng.random_bool(0.8).then(|| rng.random_range(0..v.terms.len())))
+                .map(|v| {
+                    rng.random_bool(0.8)
+                        .then(|| rng.random_range(0..v.terms.len()))
+                })
                 .collect();
             consequents[0] = Some(rng.random_range(0..outputs[0].terms.len()));
-            let weight = if rng.random_bool(0.2) { 1.0 } else { rng.random_range(0.0..=1.0) };
-            Rule { antecedents, consequents, weight }
+            let weight = if rng.random_bool(0.2) {
+                1.0
+            } else {
+                rng.random_range(0.0..=1.0)
+            };
+            Rule {
+                antecedents,
+                consequents,
+                weight,
+            }
         })
         .collect();
     Fis::new("random", inputs, outputs, rules).expect("random FIS is valid")
@@ -226,9 +293,29 @@ fn nothing_fires_gives_the_midpoint_and_never_nan() {
     let tri = |a, b, c| MembershipFn::Triangular { a, b, c };
     let fis = Fis::new(
         "gap",
-        vec![Variable { name: "x".into(), min: 0.0, max: 10.0, terms: vec![Term { name: "low".into(), mf: tri(0.0, 1.0, 2.0) }] }],
-        vec![Variable { name: "y".into(), min: -1.0, max: 5.0, terms: vec![Term { name: "a".into(), mf: tri(-1.0, 0.0, 1.0) }] }],
-        vec![Rule { antecedents: vec![Some(0)], consequents: vec![Some(0)], weight: 1.0 }],
+        vec![Variable {
+            name: "x".into(),
+            min: 0.0,
+            max: 10.0,
+            terms: vec![Term {
+                name: "low".into(),
+                mf: tri(0.0, 1.0, 2.0),
+            }],
+        }],
+        vec![Variable {
+            name: "y".into(),
+            min: -1.0,
+            max: 5.0,
+            terms: vec![Term {
+                name: "a".into(),
+                mf: tri(-1.0, 0.0, 1.0),
+            }],
+        }],
+        vec![Rule {
+            antecedents: vec![Some(0)],
+            consequents: vec![Some(0)],
+            weight: 1.0,
+        }],
     )
     .expect("valid");
     let engine = fis.compile();
@@ -242,8 +329,14 @@ fn inputs_outside_the_universe_are_clipped() {
     let engine = default_fis().compile();
     for &(far, edge) in &[(10.0, 3.0), (-1e9, -3.0), (f64::INFINITY, 3.0)] {
         for &other in &[-2.0, 0.3, 3.0] {
-            assert_eq!(engine.infer_array::<2, 3>([far, other]), engine.infer_array::<2, 3>([edge, other]));
-            assert_eq!(engine.infer_array::<2, 3>([other, far]), engine.infer_array::<2, 3>([other, edge]));
+            assert_eq!(
+                engine.infer_array::<2, 3>([far, other]),
+                engine.infer_array::<2, 3>([edge, other])
+            );
+            assert_eq!(
+                engine.infer_array::<2, 3>([other, far]),
+                engine.infer_array::<2, 3>([other, edge])
+            );
         }
     }
 }
@@ -280,7 +373,10 @@ fn table_2_is_odd_or_even_where_its_cells_are() {
                 for &ec in &[-2.9, -1.0, 0.0, 0.45, 1.9] {
                     let a = engine.infer_array::<2, 3>([e, ec])[o];
                     let b = engine.infer_array::<2, 3>([-e, -ec])[o];
-                    assert!((a - sign * b).abs() < 1e-12, "output {o} odd={odd} at ({e}, {ec}): {a} vs {b}");
+                    assert!(
+                        (a - sign * b).abs() < 1e-12,
+                        "output {o} odd={odd} at ({e}, {ec}): {a} vs {b}"
+                    );
                 }
             }
         }
@@ -296,8 +392,21 @@ fn default_fis_reproduces_the_paper_layout() {
     assert_eq!(fis.outputs().len(), 3);
     assert_eq!(fis.rules().len(), 49);
     let pb = &fis.outputs()[0].terms[6];
-    assert_eq!(pb.mf, MembershipFn::Triangular { a: 2.0, b: 3.0, c: 4.0 });
-    assert_eq!(fis.inputs()[1].terms[0].mf, MembershipFn::Gaussian { mean: -3.0, sigma: 0.5 });
+    assert_eq!(
+        pb.mf,
+        MembershipFn::Triangular {
+            a: 2.0,
+            b: 3.0,
+            c: 4.0
+        }
+    );
+    assert_eq!(
+        fis.inputs()[1].terms[0].mf,
+        MembershipFn::Gaussian {
+            mean: -3.0,
+            sigma: 0.5
+        }
+    );
     // Row e = PB, column ec = PM: NB/PB/PB (NOTES.md item 5).
     let r = &fis.rules()[6 * 7 + 5];
     assert_eq!(r.antecedents, vec![Some(6), Some(5)]);
@@ -365,10 +474,17 @@ fn expect_error(text: &str, needles: &[&str]) {
 fn malformed_files_are_rejected_naming_line_and_field() {
     let good = to_toml(&default_fis());
     let line_of = |needle: &str| {
-        good.lines().position(|l| l.contains(needle)).expect("needle present") + 1
+        good.lines()
+            .position(|l| l.contains(needle))
+            .expect("needle present")
+            + 1
     };
     // Rule with an unknown term.
-    let bad = good.replacen("dKp = \"PB\", dKi = \"NB\", dKd = \"PS\"", "dKp = \"HUGE\", dKi = \"NB\", dKd = \"PS\"", 1);
+    let bad = good.replacen(
+        "dKp = \"PB\", dKi = \"NB\", dKd = \"PS\"",
+        "dKp = \"HUGE\", dKi = \"NB\", dKd = \"PS\"",
+        1,
+    );
     let l = line_of("dKp = \"PB\", dKi = \"NB\", dKd = \"PS\"");
     expect_error(&bad, &[&format!("line {l}"), "rule 1, then.dKp", "HUGE"]);
     // Rule naming an unknown variable.
@@ -377,12 +493,23 @@ fn malformed_files_are_rejected_naming_line_and_field() {
     // Wrong number of parameters.
     let bad = good.replacen("params = [-3.0, 0.5]", "params = [-3.0]", 1);
     let l = line_of("params = [-3.0, 0.5]");
-    expect_error(&bad, &[&format!("line {l}"), "term \"NB\", params", "expected 2"]);
+    expect_error(
+        &bad,
+        &[&format!("line {l}"), "term \"NB\", params", "expected 2"],
+    );
     // Unordered triangle.
-    let bad = good.replacen("params = [-4.0, -3.0, -2.0]", "params = [-2.0, -3.0, -4.0]", 1);
+    let bad = good.replacen(
+        "params = [-4.0, -3.0, -2.0]",
+        "params = [-2.0, -3.0, -4.0]",
+        1,
+    );
     expect_error(&bad, &["output \"dKp\", term \"NB\"", "non-decreasing"]);
     // Gaussian output.
-    let bad = good.replacen("shape = \"triangular\", params = [-4.0, -3.0, -2.0]", "shape = \"gaussian\", params = [-3.0, 0.5]", 1);
+    let bad = good.replacen(
+        "shape = \"triangular\", params = [-4.0, -3.0, -2.0]",
+        "shape = \"gaussian\", params = [-3.0, 0.5]",
+        1,
+    );
     expect_error(&bad, &["shape", "triangular or trapezoidal"]);
     // Reversed range.
     let bad = good.replacen("range = [-3.0, 3.0]", "range = [3.0, -3.0]", 1);
@@ -391,10 +518,21 @@ fn malformed_files_are_rejected_naming_line_and_field() {
     let bad = good.replacen("weight = 1.0", "weight = 1.5", 1);
     expect_error(&bad, &["rule 1, weight", "[0, 1]"]);
     // Unknown field, bad shape name, bad syntax, wrong version: toml names the line.
-    expect_error(&good.replacen("name = \"e\"", "name = \"e\"\ncolour = 3", 1), &["line", "colour"]);
-    expect_error(&good.replacen("\"gaussian\"", "\"bell\"", 1), &["line", "bell"]);
-    expect_error(&good.replacen("range = [-3.0, 3.0]", "range = [-3.0, 3.0", 1), &["line"]);
-    expect_error(&good.replacen("format = 1", "format = 2", 1), &["line 3", "format", "version 2"]);
+    expect_error(
+        &good.replacen("name = \"e\"", "name = \"e\"\ncolour = 3", 1),
+        &["line", "colour"],
+    );
+    expect_error(
+        &good.replacen("\"gaussian\"", "\"bell\"", 1),
+        &["line", "bell"],
+    );
+    expect_error(
+        &good.replacen("range = [-3.0, 3.0]", "range = [-3.0, 3.0", 1),
+        &["line"],
+    );
+    expect_error(
+        &good.replacen("format = 1", "format = 2", 1),
+        &["line 3", "format", "version 2"],
+    );
     expect_error("name = \"x\"\n", &["[[input]]"]);
 }
-

@@ -71,9 +71,9 @@ struct Report {
 
 fn time_points(config: &RunConfig, points: &[Vec<f64>]) -> anyhow::Result<(f64, Vec<String>)> {
     let arm = study_arm(config)?;
-    let (setup, _) = ensemble_setup(config, &arm);
+    let (setup, reference) = ensemble_setup(config, &arm)?;
     let mut ensemble = Ensemble::start(&setup)?;
-    let mut study = ArmStudy::new(config, arm, &mut ensemble);
+    let mut study = ArmStudy::new(config, arm, reference, &mut ensemble);
     // Warm up: page in shared memory, build worlds.
     let warm = points.len().min(config.ensemble.lanes * config.ensemble.workers);
     study.evaluate_points(&points[..warm])?;
@@ -91,7 +91,7 @@ fn split_costs(config: &RunConfig, points: &[Vec<f64>], lanes: usize) -> anyhow:
     let arm = study_arm(config)?;
     let dof = arm.dof();
     let steps = config.study.steps();
-    let (setup, reference) = ensemble_setup(config, &arm);
+    let (setup, reference) = ensemble_setup(config, &arm)?;
     let mut plant = RapierArm::new(arm.clone(), RapierOptions { substeps: config.study.substeps, ..Default::default() })?;
     let mut controller = TrackingController::new();
     let mut spec = zeroed_box::<cosim_bus::EpisodeSpec>();

@@ -32,11 +32,14 @@ fn inputs(n: usize) -> Vec<(f64, f64)> {
         (s >> 11) as f64 / (1u64 << 53) as f64
     };
     // Mostly inside the universe [-3, 3], some beyond it.
-    (0..n).map(|_| (8.0 * next() - 4.0, 8.0 * next() - 4.0)).collect()
+    (0..n)
+        .map(|_| (8.0 * next() - 4.0, 8.0 * next() - 4.0))
+        .collect()
 }
 
-/// Median nanoseconds per call of `f` (called with an index into the inputs).
-fn time_ns(rounds: usize, seconds: f64, mut f: impl FnMut(usize)) -> f64 {
+/// (median, minimum) nanoseconds per call of `f` over the rounds (called with an index
+/// into the inputs). On a shared machine the minimum is the less disturbed figure.
+fn time_ns(rounds: usize, seconds: f64, mut f: impl FnMut(usize)) -> (f64, f64) {
     // Calibrate the batch so a round lasts about `seconds`.
     let mut batch = 1024usize;
     loop {
@@ -61,7 +64,7 @@ fn time_ns(rounds: usize, seconds: f64, mut f: impl FnMut(usize)) -> f64 {
         })
         .collect();
     samples.sort_by(f64::total_cmp);
-    samples[samples.len() / 2]
+    (samples[samples.len() / 2], samples[0])
 }
 
 /// Runs the benchmark.
@@ -69,23 +72,37 @@ pub fn run(args: BenchFuzzyArgs) -> Result<()> {
     const N: usize = 4096;
     let xs = inputs(N);
     let engine = default_fis().compile();
-    let ns_inf = time_ns(args.rounds, args.seconds, |i| {
+    let (ns_inf, ns_inf_min) = time_ns(args.rounds, args.seconds, |i| {
         let (e, ec) = xs[i % N];
         black_box(engine.infer_array::<2, 3>([black_box(e), black_box(ec)]));
     });
-    let design = FuzzyPidDesign::with_base_gains(vec![PidGains { kp: 100.0, ki: 10.0, kd: 10.0 }; 6]);
+    let design = FuzzyPidDesign::with_base_gains(vec![
+        PidGains {
+            kp: 100.0,
+            ki: 10.0,
+            kd: 10.0
+        };
+        6
+    ]);
     let pid = design.build()?;
     let mut state = pid.new_state();
     let u_max = [100.0; 6];
     let mut torque = [0.0; 6];
     let (mut e, mut ec) = ([0.0; 6], [0.0; 6]);
-    let ns_step = time_ns(args.rounds, args.seconds, |i| {
+    let (ns_step, ns_step_min) = time_ns(args.rounds, args.seconds, |i| {
         for j in 0..6 {
             let (a, b) = xs[(i * 6 + j) % N];
             e[j] = 0.3 * a;
             ec[j] = b;
         }
-        pid.step_all(black_box(&e), black_box(&ec), 1e-3, &u_max, &mut state, &mut torque);
+        pid.step_all(
+            black_box(&e),
+            black_box(&ec),
+            1e-3,
+            &u_max,
+            &mut state,
+            &mut torque,
+        );
         black_box(&torque);
     });
     if args.json {
@@ -94,14 +111,16 @@ pub fn run(args: BenchFuzzyArgs) -> Result<()> {
             serde_json::json!({
                 "ns_per_inference": ns_inf,
                 "ns_per_controller_step": ns_step,
+                "ns_per_inference_min": ns_inf_min,
+                "ns_per_controller_step_min": ns_step_min,
                 "dof": 6,
                 "fis": "default (paper §2.3.2, Table 2)",
                 "rounds": args.rounds,
             })
         );
     } else {
-        println!("fuzzy inference (e, ec -> dKp, dKi, dKd), default FIS: {ns_inf:.1} ns");
-        println!("6-DOF fuzzy-PID controller step:                      {ns_step:.1} ns");
+        println!("fuzzy inference (e, ec -> dKp, dKi, dKd), default FIS: {ns_inf:.1} ns (median; min {ns_inf_min:.1})");
+        println!("6-DOF fuzzy-PID controller step:                      {ns_step:.1} ns (median; min {ns_step_min:.1})");
     }
     Ok(())
 }

@@ -36,6 +36,10 @@ pub struct BenchSwarmArgs {
     /// Override the initial population (default 200).
     #[arg(long)]
     pub population: Option<usize>,
+    /// Optional TOML file with a `SwarmConfig` used as the base of every run instead of
+    /// the defaults (its algorithm and budget are overridden per run).
+    #[arg(long)]
+    pub config: Option<std::path::PathBuf>,
     /// Worker threads.
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
@@ -122,6 +126,15 @@ pub fn run(args: BenchSwarmArgs) -> anyhow::Result<()> {
     if args.seeds == 0 {
         anyhow::bail!("--seeds must be >= 1");
     }
+    let base = match &args.config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read swarm config {}", p.display()))?;
+            toml::from_str::<SwarmConfig>(&text)
+                .with_context(|| format!("{} is not a valid SwarmConfig", p.display()))?
+        }
+        None => SwarmConfig::default(),
+    };
     let mut jobs = Vec::new();
     for (pi, p) in problems.iter().enumerate() {
         for (ai, a) in algorithms.iter().enumerate() {
@@ -142,7 +155,8 @@ pub fn run(args: BenchSwarmArgs) -> anyhow::Result<()> {
                     break;
                 };
                 let (evals, _) = spec(p);
-                let mut cfg = SwarmConfig::for_algorithm(*a);
+                let mut cfg = base.clone();
+                cfg.algorithm = *a;
                 cfg.iterations = None;
                 cfg.max_evals = Some(args.evals.unwrap_or(evals));
                 if let Some(n) = args.population {
@@ -247,7 +261,7 @@ pub fn run(args: BenchSwarmArgs) -> anyhow::Result<()> {
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
                 "seeds": args.seeds,
-                "population": args.population.unwrap_or(SwarmConfig::default().population),
+                "population": args.population.unwrap_or(base.population),
                 "rows": rows,
             }))?
         );

@@ -11,7 +11,8 @@ use std::path::PathBuf;
 pub struct EvalArgs {
     #[command(flatten)]
     study: StudyArgs,
-    /// Parameters, comma-separated (PID: kp,ki,kd per joint).
+    /// Parameters, comma-separated (PID: kp,ki,kd per joint; fuzzy PID: its layout, see
+    /// `cosim fuzzy export`).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true, conflicts_with = "params_file")]
     params: Option<Vec<f64>>,
     /// JSON file with `{"params": [...]}`, or a result.json (its `best` is evaluated).
@@ -40,16 +41,19 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     let params = match (&args.params, &args.params_file) {
         (Some(p), _) => p.clone(),
         (None, Some(path)) => params_from_file(path)?,
-        (None, None) => anyhow::bail!("give --params kp,ki,kd (per joint) or --params-file FILE"),
+        (None, None) => anyhow::bail!("give --params p1,p2,... or --params-file FILE"),
     };
     let arm = study_arm(&config)?;
     let bounds = study_bounds(&config, arm.dof());
+    let layout = match config.study.controller {
+        crate::coordinator::ControllerChoice::Pid => format!("{} joints x kp,ki,kd", arm.dof()),
+        crate::coordinator::ControllerChoice::FuzzyPid => "the fuzzy-PID layout of study.fuzzy".to_string(),
+    };
     anyhow::ensure!(
         params.len() == bounds.len(),
-        "expected {} parameters for arm `{}` ({} joints x kp,ki,kd), got {}",
+        "expected {} parameters for arm `{}` ({layout}), got {}",
         bounds.len(),
         arm.name,
-        arm.dof(),
         params.len()
     );
     for (i, (p, b)) in params.iter().zip(&bounds).enumerate() {
@@ -59,9 +63,9 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         }
     }
     interrupt::install_handler();
-    let (setup, _) = ensemble_setup(&config, &arm);
+    let (setup, reference) = ensemble_setup(&config, &arm)?;
     let mut ensemble = Ensemble::start(&setup)?;
-    let mut study = ArmStudy::new(&config, arm, &mut ensemble);
+    let mut study = ArmStudy::new(&config, arm, reference, &mut ensemble);
     let results = study.evaluate_points(&[params.clone()])?;
     drop(study);
     ensemble.close();

@@ -75,7 +75,11 @@ pub fn eval_lines(fis: &Fis, input: impl BufRead, out: &mut impl Write) -> Resul
     let mut x = vec![0.0; n_in];
     let mut y = vec![0.0; fis.outputs().len()];
     let names: Vec<&str> = fis.inputs().iter().map(|v| v.name.as_str()).collect();
-    let out_names: Vec<String> = fis.outputs().iter().map(|v| v.name.to_lowercase()).collect();
+    let out_names: Vec<String> = fis
+        .outputs()
+        .iter()
+        .map(|v| v.name.to_lowercase())
+        .collect();
     for (k, line) in input.lines().enumerate() {
         let n = k + 1;
         let line = line.with_context(|| format!("stdin line {n}: could not read"))?;
@@ -83,21 +87,33 @@ pub fn eval_lines(fis: &Fis, input: impl BufRead, out: &mut impl Write) -> Resul
             continue;
         }
         let obj: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&line)
-            .with_context(|| format!("stdin line {n}: expected a JSON object like {{\"e\": 0.1, \"ec\": -0.2}}"))?;
+            .with_context(|| {
+                format!("stdin line {n}: expected a JSON object like {{\"e\": 0.1, \"ec\": -0.2}}")
+            })?;
         for (i, name) in names.iter().enumerate() {
             x[i] = match obj.get(*name) {
-                Some(v) => v.as_f64().with_context(|| format!("stdin line {n}: `{name}` must be a number, got {v}"))?,
+                Some(v) => v.as_f64().with_context(|| {
+                    format!("stdin line {n}: `{name}` must be a number, got {v}")
+                })?,
                 None => bail!("stdin line {n}: missing `{name}` (the FIS inputs are {names:?})"),
             };
         }
         engine.infer(&x, &mut y);
         let mut s = String::from("{");
         for (i, name) in names.iter().enumerate() {
-            s += &format!("{}: {}, ", serde_json::Value::from(*name), serde_json::Value::from(x[i]));
+            s += &format!(
+                "{}: {}, ",
+                serde_json::Value::from(*name),
+                serde_json::Value::from(x[i])
+            );
         }
         for (o, name) in out_names.iter().enumerate() {
             let sep = if o + 1 == out_names.len() { "}" } else { ", " };
-            s += &format!("{}: {}{sep}", serde_json::Value::from(name.as_str()), serde_json::Value::from(y[o]));
+            s += &format!(
+                "{}: {}{sep}",
+                serde_json::Value::from(name.as_str()),
+                serde_json::Value::from(y[o])
+            );
         }
         writeln!(out, "{s}")?;
     }
@@ -106,9 +122,19 @@ pub fn eval_lines(fis: &Fis, input: impl BufRead, out: &mut impl Write) -> Resul
 
 /// A viridis-like colour map on `[0, 1]`.
 fn colour(t: f64) -> RGBColor {
-    const STOPS: [(u8, u8, u8); 6] =
-        [(68, 1, 84), (65, 68, 135), (42, 120, 142), (34, 168, 132), (122, 209, 81), (253, 231, 37)];
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 } * (STOPS.len() - 1) as f64;
+    const STOPS: [(u8, u8, u8); 6] = [
+        (68, 1, 84),
+        (65, 68, 135),
+        (42, 120, 142),
+        (34, 168, 132),
+        (122, 209, 81),
+        (253, 231, 37),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    } * (STOPS.len() - 1) as f64;
     let i = (t.floor() as usize).min(STOPS.len() - 2);
     let f = t - i as f64;
     let lerp = |a: u8, b: u8| (a as f64 + f * (b as f64 - a as f64)).round() as u8;
@@ -118,7 +144,10 @@ fn colour(t: f64) -> RGBColor {
 
 fn surface(fis: &Fis, dir: &Path, points: usize) -> Result<()> {
     if fis.inputs().len() != 2 {
-        bail!("a control surface needs a FIS with 2 inputs, this one has {}", fis.inputs().len());
+        bail!(
+            "a control surface needs a FIS with 2 inputs, this one has {}",
+            fis.inputs().len()
+        );
     }
     if points < 2 {
         bail!("--points must be >= 2");
@@ -127,14 +156,17 @@ fn surface(fis: &Fis, dir: &Path, points: usize) -> Result<()> {
     let engine = fis.compile();
     let (u, v) = (&fis.inputs()[0], &fis.inputs()[1]);
     let axis = |lo: f64, hi: f64| -> Vec<f64> {
-        (0..points).map(|k| lo + (hi - lo) * k as f64 / (points - 1) as f64).collect()
+        (0..points)
+            .map(|k| lo + (hi - lo) * k as f64 / (points - 1) as f64)
+            .collect()
     };
     let (xs, ys) = (axis(u.min, u.max), axis(v.min, v.max));
     let n_out = fis.outputs().len();
     let mut grid = vec![vec![0.0; points * points]; n_out];
     let mut y = vec![0.0; n_out];
     let csv_path = dir.join("surface.csv");
-    let mut w = csv::Writer::from_path(&csv_path).with_context(|| format!("could not write {}", csv_path.display()))?;
+    let mut w = csv::Writer::from_path(&csv_path)
+        .with_context(|| format!("could not write {}", csv_path.display()))?;
     let mut header = vec![u.name.clone(), v.name.clone()];
     header.extend(fis.outputs().iter().map(|o| o.name.to_lowercase()));
     w.write_record(&header)?;
@@ -152,8 +184,17 @@ fn surface(fis: &Fis, dir: &Path, points: usize) -> Result<()> {
     w.flush()?;
     for (o, var) in fis.outputs().iter().enumerate() {
         let path = dir.join(format!("{}.png", var.name));
-        draw_heat_map(&path, &var.name, &u.name, &v.name, &xs, &ys, &grid[o], (var.min, var.max))
-            .with_context(|| format!("could not draw {}", path.display()))?;
+        draw_heat_map(
+            &path,
+            &var.name,
+            &u.name,
+            &v.name,
+            &xs,
+            &ys,
+            &grid[o],
+            (var.min, var.max),
+        )
+        .with_context(|| format!("could not draw {}", path.display()))?;
         println!("wrote {}", path.display());
     }
     println!("wrote {}", csv_path.display());
@@ -202,7 +243,10 @@ fn draw_heat_map(
             xs.iter().enumerate().map(move |(i, &x)| {
                 let c = colour(norm(z[j * n + i]));
                 Rectangle::new(
-                    [((x - dx / 2.0).max(x0), (y - dy / 2.0).max(y0)), ((x + dx / 2.0).min(x1), (y + dy / 2.0).min(y1))],
+                    [
+                        ((x - dx / 2.0).max(x0), (y - dy / 2.0).max(y0)),
+                        ((x + dx / 2.0).min(x1), (y + dy / 2.0).min(y1)),
+                    ],
                     c.filled(),
                 )
             })
@@ -234,19 +278,30 @@ fn draw_heat_map(
 }
 
 fn export(params: &Path, out: Option<&Path>) -> Result<()> {
-    let text = std::fs::read_to_string(params).with_context(|| format!("could not read {}", params.display()))?;
-    let file: ParamsFile = serde_json::from_str(&text)
-        .with_context(|| format!("{}: expected {{\"params\": [...], \"layout\": {{...}}}}", params.display()))?;
-    let layout = file.layout().with_context(|| params.display().to_string())?;
-    let design = layout.decode_design(&file.params).with_context(|| params.display().to_string())?;
+    let text = std::fs::read_to_string(params)
+        .with_context(|| format!("could not read {}", params.display()))?;
+    let file: ParamsFile = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{}: expected {{\"params\": [...], \"layout\": {{...}}}}",
+            params.display()
+        )
+    })?;
+    let layout = file
+        .layout()
+        .with_context(|| params.display().to_string())?;
+    let design = layout
+        .decode_design(&file.params)
+        .with_context(|| params.display().to_string())?;
     let fis = design.fis.build().context("the decoded FIS is invalid")?;
     let out = match out {
         Some(p) => p.to_path_buf(),
         None => params.with_extension("fis.toml"),
     };
     save_fis(&fis, &out)?;
-    print!("{}", report(&design));
-    println!("wrote {}", out.display());
+    // write! rather than print!: a closed pipe (`| head`) is an error, not a panic.
+    let mut stdout = std::io::stdout().lock();
+    write!(stdout, "{}", report(&design))?;
+    writeln!(stdout, "wrote {}", out.display())?;
     Ok(())
 }
 
@@ -255,7 +310,10 @@ pub fn report(d: &FuzzyPidDesign) -> String {
     let mut s = String::new();
     s += "Scale factors (joint: ke kec kup kui kud)\n";
     for (j, sc) in d.scales.iter().enumerate() {
-        s += &format!("  {j}: {:.4} {:.4} {:.4} {:.4} {:.4}\n", sc.ke, sc.kec, sc.kup, sc.kui, sc.kud);
+        s += &format!(
+            "  {j}: {:.4} {:.4} {:.4} {:.4} {:.4}\n",
+            sc.ke, sc.kec, sc.kup, sc.kui, sc.kud
+        );
     }
     s += "Base gains (joint: Kp0 Ki0 Kd0)\n";
     for (j, g) in d.base.iter().enumerate() {
@@ -267,17 +325,23 @@ pub fn report(d: &FuzzyPidDesign) -> String {
 }
 
 fn placement_table(f: &SevenTermFis) -> String {
-    let mut s = String::from("Membership functions (Table 6 layout)\n  variable  domain      X1      X2      X3\n");
+    let mut s = String::from(
+        "Membership functions (Table 6 layout)\n  variable  domain      X1      X2      X3\n",
+    );
     let names = ["e", "ec", "dKp", "dKi", "dKd"];
     for (name, p) in names.iter().zip(f.inputs.iter().chain(&f.outputs)) {
-        s += &format!("  {name:<8} {:>7.3} {:>7.3} {:>7.3} {:>7.3}\n", p.domain, p.x[0], p.x[1], p.x[2]);
+        s += &format!(
+            "  {name:<8} {:>7.3} {:>7.3} {:>7.3} {:>7.3}\n",
+            p.domain, p.x[0], p.x[1], p.x[2]
+        );
     }
     s
 }
 
 /// Tables 7-9 layout: rows ec, columns e, cells dKp/dKi/dKd (and the weights the same way).
 fn rule_table(f: &SevenTermFis) -> String {
-    let mut s = String::from("Rules dKp/dKi/dKd (Tables 7-9 layout: rows ec, columns e)\n  ec\\e  ");
+    let mut s =
+        String::from("Rules dKp/dKi/dKd (Tables 7-9 layout: rows ec, columns e)\n  ec\\e  ");
     for t in TERM_NAMES {
         s += &format!("{t:<10}");
     }
@@ -286,7 +350,10 @@ fn rule_table(f: &SevenTermFis) -> String {
         s += &format!("  {ec:<6}");
         for i in 0..7 {
             let c = f.table[i][j];
-            let cell = format!("{}/{}/{}", TERM_NAMES[c[0] as usize], TERM_NAMES[c[1] as usize], TERM_NAMES[c[2] as usize]);
+            let cell = format!(
+                "{}/{}/{}",
+                TERM_NAMES[c[0] as usize], TERM_NAMES[c[1] as usize], TERM_NAMES[c[2] as usize]
+            );
             s += &format!("{cell:<10}");
         }
         s += "\n";
@@ -307,6 +374,7 @@ fn rule_table(f: &SevenTermFis) -> String {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
@@ -314,7 +382,12 @@ mod tests {
     fn eval_writes_one_line_per_input_and_names_bad_lines() {
         let fis = default_fis();
         let mut out = Vec::new();
-        eval_lines(&fis, "{\"e\": 0.5, \"ec\": -1}\n\n{\"e\": 9, \"ec\": 0}\n".as_bytes(), &mut out).expect("evaluates");
+        eval_lines(
+            &fis,
+            "{\"e\": 0.5, \"ec\": -1}\n\n{\"e\": 9, \"ec\": 0}\n".as_bytes(),
+            &mut out,
+        )
+        .expect("evaluates");
         let text = String::from_utf8(out).expect("utf8");
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines.len(), 2);
@@ -324,8 +397,16 @@ mod tests {
         assert_eq!(v["dki"].as_f64(), Some(dki));
         assert_eq!(v["dkd"].as_f64(), Some(dkd));
         assert!(lines[0].starts_with("{\"e\": 0.5, \"ec\": -1.0, \"dkp\""));
-        let err = eval_lines(&fis, "{\"e\": 1, \"ec\": 0}\n{\"e\": 1}\n".as_bytes(), &mut Vec::new()).unwrap_err();
-        assert!(format!("{err:#}").contains("line 2: missing `ec`"), "{err:#}");
+        let err = eval_lines(
+            &fis,
+            "{\"e\": 1, \"ec\": 0}\n{\"e\": 1}\n".as_bytes(),
+            &mut Vec::new(),
+        )
+        .unwrap_err();
+        assert!(
+            format!("{err:#}").contains("line 2: missing `ec`"),
+            "{err:#}"
+        );
         let err = eval_lines(&fis, "not json\n".as_bytes(), &mut Vec::new()).unwrap_err();
         assert!(format!("{err:#}").contains("line 1"), "{err:#}");
     }
@@ -334,7 +415,10 @@ mod tests {
     fn rule_table_is_transposed_like_tables_7_to_9() {
         let t = rule_table(&SevenTermFis::default());
         // Table 2 row e = NB, column ec = PB is Z/Z/PB: in Tables 7-9 layout it is row ec = PB, column e = NB.
-        let row = t.lines().find(|l| l.trim_start().starts_with("PB ")).expect("row PB");
+        let row = t
+            .lines()
+            .find(|l| l.trim_start().starts_with("PB "))
+            .expect("row PB");
         assert!(row.split_whitespace().nth(1) == Some("Z/Z/PB"), "{row}");
     }
 }

@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 pub mod bench_ensemble;
 pub mod bench_fuzzy;
 pub mod bench_ik;
+pub mod bench_plant;
 pub mod bench_swarm;
 pub mod config;
 pub mod eval;
@@ -17,6 +18,7 @@ pub mod kinematics;
 pub mod optimize;
 pub mod run;
 pub mod study_args;
+pub mod torques;
 pub mod worker;
 
 /// cosim: tune fuzzy-PID controllers of robot arms with particle swarms, every fitness
@@ -58,6 +60,8 @@ pub enum Command {
     Ik(kinematics::IkArgs),
     /// Writes a reference trajectory as CSV.
     Trajectory(kinematics::TrajectoryArgs),
+    /// Drives the arm along a reference: joint torques (RNEA and rapier), speeds, motor sizing.
+    Torques(torques::TorquesArgs),
     /// Swarm benchmark: PSO, DZIA-PSO, DP-DZIA-PSO on ZDT1-3 and four single-objective
     /// problems, medians over seeds (temporary name; to be folded under `bench swarm`).
     #[command(name = "bench-swarm")]
@@ -86,6 +90,8 @@ pub struct BenchArgs {
 pub enum BenchWhat {
     /// The ensemble (processes over iceoryx2) against in-process threads.
     Ensemble(bench_ensemble::BenchEnsembleArgs),
+    /// The rapier arm plant against a bare rapier step of the same world (us per lane-step).
+    Plant(bench_plant::BenchPlantArgs),
 }
 
 /// Runs the parsed command line.
@@ -95,6 +101,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench(args) => match args.what {
             None => bench_ensemble::run(args.ensemble),
             Some(BenchWhat::Ensemble(a)) => bench_ensemble::run(a),
+            Some(BenchWhat::Plant(a)) => bench_plant::run(a),
         },
         Command::Config(args) => config::run(args),
         Command::Controller(args) => worker::run_controller(args),
@@ -106,6 +113,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Fk(args) => kinematics::run_fk(args),
         Command::Ik(args) => kinematics::run_ik(args),
         Command::Trajectory(args) => kinematics::run_trajectory(args),
+        Command::Torques(args) => torques::run(args),
         Command::BenchSwarm(args) => bench_swarm::run(args),
         Command::Fuzzy(cmd) => fuzzy::run(cmd),
         Command::Optimize(args) => optimize::run(args),

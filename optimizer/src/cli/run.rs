@@ -41,9 +41,9 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     };
     let path = write_result(&result, &args.out)?;
     let b = &result.best;
+    let params = if b.params.len() <= 9 { format!("{:?}", b.params) } else { format!("({} values, see result.json)", b.params.len()) };
     println!(
-        "best: params {:?}  ITAE {:.6}  effort {:.4}  ({} evaluations in {:.2} s, {:.0} evals/s)",
-        b.params,
+        "best: params {params}  ITAE {:.6}  effort {:.4}  ({} evaluations in {:.2} s, {:.0} evals/s)",
         b.objectives.itae,
         b.objectives.effort,
         result.evaluations.len(),

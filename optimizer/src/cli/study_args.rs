@@ -1,7 +1,7 @@
 //! Flags shared by `cosim run`, `cosim eval` and `cosim bench`: a config file, then
 //! overrides of single fields, then validation.
 
-use crate::coordinator::{ObjectiveChoice, RunConfig, Transport};
+use crate::coordinator::{ControllerChoice, ObjectiveChoice, ReferenceKind, RunConfig, Transport};
 use crate::swarm::Algorithm;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
@@ -34,6 +34,26 @@ pub enum ObjectivesArg {
     Itae,
     /// ITAE and effort (Pareto front).
     ItaeEffort,
+}
+
+/// `--controller`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ControllerArg {
+    /// PID per joint.
+    Pid,
+    /// Fuzzy PID per joint.
+    FuzzyPid,
+}
+
+/// `--reference`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ReferenceArg {
+    /// Minimum-jerk move per joint.
+    Quintic,
+    /// The tool on the built-in Cartesian circle (6-joint arms).
+    Cartesian,
+    /// The joint-space ramp to cruise speed (§3.1).
+    Ramp,
 }
 
 /// How a study is configured from the command line.
@@ -79,9 +99,15 @@ pub struct StudyArgs {
     /// Objectives to minimise.
     #[arg(long, value_enum)]
     pub objectives: Option<ObjectivesArg>,
-    /// Built-in arm.
+    /// Built-in arm: single-joint or paper-6dof.
     #[arg(long)]
     pub arm: Option<String>,
+    /// Controller to tune.
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerArg>,
+    /// Reference trajectory.
+    #[arg(long, value_enum)]
+    pub reference: Option<ReferenceArg>,
     /// Episode length in seconds.
     #[arg(long)]
     pub duration: Option<f64>,
@@ -149,6 +175,19 @@ impl StudyArgs {
         }
         if let Some(arm) = &self.arm {
             c.study.arm = arm.clone();
+        }
+        if let Some(ctrl) = self.controller {
+            c.study.controller = match ctrl {
+                ControllerArg::Pid => ControllerChoice::Pid,
+                ControllerArg::FuzzyPid => ControllerChoice::FuzzyPid,
+            };
+        }
+        if let Some(r) = self.reference {
+            c.study.reference.kind = match r {
+                ReferenceArg::Quintic => ReferenceKind::Quintic,
+                ReferenceArg::Cartesian => ReferenceKind::Cartesian,
+                ReferenceArg::Ramp => ReferenceKind::Ramp,
+            };
         }
         if let Some(d) = self.duration {
             c.study.duration = d;

@@ -36,6 +36,41 @@ impl Default for RunConfig {
 pub enum ControllerChoice {
     /// PID per joint; the decision vector is `[kp, ki, kd]` per joint.
     Pid,
+    /// Fuzzy PID per joint (§2.3.2); the decision vector is the fuzzy-PID layout of the
+    /// groups in `study.fuzzy` (see `cosim_controller::params`).
+    FuzzyPid,
+}
+
+/// What of the fuzzy PID the swarm moves (the rest keeps the paper's values: Table 2,
+/// unit scale factors, base gains 100 / 10 / 10).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FuzzyStudyConfig {
+    /// Free groups. Default: scale factors, rule weights and base gains.
+    pub groups: cosim_controller::ParamGroups,
+    /// One set of scale factors for all joints. Default true.
+    pub shared_scales: bool,
+}
+
+impl Default for FuzzyStudyConfig {
+    fn default() -> Self {
+        let groups = cosim_controller::ParamGroups { placement: false, consequents: false, ..cosim_controller::ParamGroups::ALL };
+        Self { groups, shared_scales: true }
+    }
+}
+
+/// Shape of the reference trajectory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReferenceKind {
+    /// Per joint, a minimum-jerk move from rest at 0 by `amplitude` over `move_time`,
+    /// then hold.
+    Quintic,
+    /// The tool on the built-in Cartesian circle at `speed_mm_s`, through IK (6-joint arms;
+    /// see `cosim_plant::trajectory`).
+    Cartesian,
+    /// The joint-space ramp-to-cruise of §3.1.
+    Ramp,
 }
 
 /// What the swarm minimises.
@@ -76,11 +111,14 @@ impl Default for GainBounds {
     }
 }
 
-/// The reference each joint tracks: a minimum-jerk (quintic) move from rest at 0 by
-/// `amplitude` over `move_time`, then holding.
+/// The reference the joints track.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ReferenceConfig {
+    /// Shape. Default quintic.
+    pub kind: ReferenceKind,
+    /// Tool speed of the Cartesian and ramp references (mm/s). Default 180 (§3.1).
+    pub speed_mm_s: f64,
     /// Move per joint (rad); one value applies to every joint. Default [1.0].
     pub amplitude: Vec<f64>,
     /// Duration of the move (s). Default 1.0.
@@ -89,7 +127,7 @@ pub struct ReferenceConfig {
 
 impl Default for ReferenceConfig {
     fn default() -> Self {
-        Self { amplitude: vec![1.0], move_time: 1.0 }
+        Self { kind: ReferenceKind::Quintic, speed_mm_s: 180.0, amplitude: vec![1.0], move_time: 1.0 }
     }
 }
 
@@ -113,6 +151,8 @@ pub struct StudyConfig {
     pub reference: ReferenceConfig,
     /// PID gain bounds.
     pub gains: GainBounds,
+    /// The fuzzy PID's free groups (controller = fuzzy-pid).
+    pub fuzzy: FuzzyStudyConfig,
 }
 
 impl Default for StudyConfig {
@@ -126,6 +166,7 @@ impl Default for StudyConfig {
             substeps: 1,
             reference: ReferenceConfig::default(),
             gains: GainBounds::default(),
+            fuzzy: FuzzyStudyConfig::default(),
         }
     }
 }
@@ -163,7 +204,7 @@ pub struct EnsembleConfig {
     pub step_timeout_ms: u64,
     /// Longest wait for worker processes to announce themselves (ms). Default 10000.
     pub startup_timeout_ms: u64,
-    /// Pin worker w's two processes to core w mod cores. Default true.
+    /// Pin worker w's plant and controller together to core w mod cores. Default true.
     pub pin_cores: bool,
     /// Run id naming the run's services and shared-memory files; default: generated,
     /// unique on this host.
@@ -227,6 +268,9 @@ impl RunConfig {
         }
         if s.reference.amplitude.is_empty() || !s.reference.amplitude.iter().all(|a| a.is_finite()) {
             return Err(bad("study.reference.amplitude", "needs one or more finite values (rad)"));
+        }
+        if !(s.reference.speed_mm_s > 0.0 && s.reference.speed_mm_s < 10_000.0) {
+            return Err(bad("study.reference.speed_mm_s", "must be in (0, 10000) mm/s"));
         }
         if !(s.reference.move_time > 0.0) {
             return Err(bad("study.reference.move_time", "must be > 0 s"));

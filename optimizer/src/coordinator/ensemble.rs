@@ -228,7 +228,7 @@ fn shm_worker(
             return;
         }
     };
-    let core = cfg.pin_cores.then(|| w as usize % available_cores());
+    let core = cfg.pin_cores.then(|| worker_core(w as usize, available_cores()));
     let step_timeout = Duration::from_millis(cfg.step_timeout_ms);
     let plant_launch = match &cfg.plant_cmd {
         Some(line) => Launch::Shell(line.clone()),
@@ -311,6 +311,14 @@ fn shm_worker(
     let _ = worker.shutdown();
     stop_all(&procs, Duration::from_secs(2));
     drop(worker);
+}
+
+/// The core for worker `w`'s plant and controller: both on one core, `w mod cores`. A
+/// poller that yields then hands the core straight to its peer, and no pair waits for a
+/// core another pair holds. (Giving the two sides a core each measured 3x slower here:
+/// a poller on a core shared with any other work waits out that work's time slice.)
+fn worker_core(w: usize, cores: usize) -> usize {
+    w % cores.max(1)
 }
 
 fn stop_all(procs: &Mutex<Vec<Proc>>, grace: Duration) {

@@ -1,7 +1,10 @@
 //! The reference trajectory of a study, sampled at the control period.
 
-use super::config::StudyConfig;
+use super::config::{ReferenceKind, StudyConfig};
 use cosim_bus::Reference;
+use cosim_plant::kinematics::Chain;
+use cosim_plant::model::ArmModel;
+use cosim_plant::trajectory::{cartesian_circle, ramp, CircleSpec, RampSpec, Trajectory};
 
 /// Minimum-jerk position and velocity of a move by `a` over `tm`, at time `t`.
 fn quintic(a: f64, tm: f64, t: f64) -> (f64, f64) {
@@ -14,8 +17,40 @@ fn quintic(a: f64, tm: f64, t: f64) -> (f64, f64) {
     (pos, vel)
 }
 
-/// The study's reference for `dof` joints, tagged `tag`.
-pub fn build_reference(study: &StudyConfig, dof: usize, tag: u64) -> Reference {
+/// The study's reference for `arm`, tagged `tag`.
+pub fn build_reference(study: &StudyConfig, arm: &ArmModel, tag: u64) -> Result<Reference, String> {
+    let dof = arm.dof();
+    let from_trajectory = |t: Trajectory| -> Result<Reference, String> {
+        let steps = study.steps();
+        if t.steps() < steps {
+            return Err(format!("the trajectory has {} steps, the episode {steps}", t.steps()));
+        }
+        let mut data = Vec::with_capacity((steps + 1) * dof * 2);
+        for k in 0..=steps {
+            data.extend_from_slice(t.q_at(k));
+            data.extend_from_slice(t.qd_at(k));
+        }
+        Ok(Reference { tag, dt: study.dt, steps, dof, data })
+    };
+    let speed = study.reference.speed_mm_s / 1000.0;
+    match study.reference.kind {
+        ReferenceKind::Quintic => Ok(quintic_reference(study, dof, tag)),
+        ReferenceKind::Cartesian => {
+            let chain = Chain::new(arm).map_err(|e| e.to_string())?;
+            let spec = CircleSpec { speed, duration: study.duration, ..CircleSpec::paper_default() };
+            let t = cartesian_circle(&chain, &spec, study.dt).map_err(|e| format!("study.reference (cartesian): {e}"))?;
+            from_trajectory(t)
+        }
+        ReferenceKind::Ramp => {
+            let chain = Chain::new(arm).map_err(|e| e.to_string())?;
+            let spec = RampSpec::paper_default(&chain, speed, study.duration);
+            let t = ramp(&spec, study.dt).map_err(|e| format!("study.reference (ramp): {e}"))?;
+            from_trajectory(t)
+        }
+    }
+}
+
+fn quintic_reference(study: &StudyConfig, dof: usize, tag: u64) -> Reference {
     let steps = study.steps();
     let amp = |j: usize| study.reference.amplitude.get(j).or(study.reference.amplitude.last()).copied().unwrap_or(0.0);
     let mut data = Vec::with_capacity((steps + 1) * dof * 2);
@@ -42,7 +77,7 @@ mod tests {
 
     #[test]
     fn reference_has_every_sample() {
-        let r = build_reference(&StudyConfig::default(), 1, 9);
+        let r = build_reference(&StudyConfig::default(), &ArmModel::single_joint(), 9).unwrap();
         r.validate().unwrap();
         assert_eq!(r.steps, 2000);
         assert!((r.q(2000)[0] - 1.0).abs() < 1e-12);

@@ -51,10 +51,10 @@ pub struct RunResult {
 pub fn run_study(config: &RunConfig, mut progress: impl FnMut(&IterationReport<'_>)) -> Result<RunResult, CoordinatorError> {
     config.validate()?;
     let arm = study_arm(config)?;
-    let (setup, _reference) = ensemble_setup(config, &arm);
+    let (setup, reference) = ensemble_setup(config, &arm)?;
     let mut ensemble = Ensemble::start(&setup)?;
     let started = std::time::Instant::now();
-    let mut study = ArmStudy::new(config, arm, &mut ensemble);
+    let mut study = ArmStudy::new(config, arm, reference, &mut ensemble);
     let outcome = Executor::new(config.swarm.clone(), config.seed)
         .observer(|r: &IterationReport<'_>| progress(r))
         .run(&mut study)

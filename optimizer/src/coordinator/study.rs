@@ -47,6 +47,7 @@ pub struct EvaluationRecord {
 pub struct ArmStudy<'e> {
     config: RunConfig,
     arm: ArmModel,
+    reference: Reference,
     bounds: Vec<Bound>,
     ensemble: &'e mut Ensemble,
     next_episode: u64,
@@ -59,19 +60,40 @@ pub fn study_arm(config: &RunConfig) -> Result<ArmModel, CoordinatorError> {
     cosim_plant::cli::builtin_arm(&config.study.arm).map_err(|e| CoordinatorError::Other(format!("study.arm: {e}")))
 }
 
-/// The decision space of a study: PID gains per joint.
+/// The fuzzy-PID layout of a study.
+pub fn fuzzy_layout(config: &RunConfig, dof: usize) -> cosim_controller::FuzzyPidLayout {
+    let f = &config.study.fuzzy;
+    cosim_controller::kind::layout_from_flags(dof, cosim_controller::kind::layout_flags(f.groups, f.shared_scales))
+}
+
+/// The decision space of a study: PID gains per joint, or the fuzzy-PID layout.
 pub fn study_bounds(config: &RunConfig, dof: usize) -> Vec<Bound> {
     let g = &config.study.gains;
     match config.study.controller {
         ControllerChoice::Pid => (0..dof)
             .flat_map(|_| [Bound::new(g.kp[0], g.kp[1]), Bound::new(g.ki[0], g.ki[1]), Bound::new(g.kd[0], g.kd[1])])
             .collect(),
+        ControllerChoice::FuzzyPid => {
+            let (lo, hi) = fuzzy_layout(config, dof).bounds();
+            lo.into_iter().zip(hi).map(|(l, h)| Bound::new(l, h)).collect()
+        }
+    }
+}
+
+/// The wire header fields `(controller, layout)` of a study.
+fn controller_code(config: &RunConfig) -> (u32, u32) {
+    match config.study.controller {
+        ControllerChoice::Pid => (ControllerKind::Pid as u32, 0),
+        ControllerChoice::FuzzyPid => {
+            let f = &config.study.fuzzy;
+            (ControllerKind::FuzzyPid as u32, cosim_controller::kind::layout_flags(f.groups, f.shared_scales))
+        }
     }
 }
 
 /// What starting the ensemble of a study needs.
-pub fn ensemble_setup(config: &RunConfig, arm: &ArmModel) -> (EnsembleSetup, Reference) {
-    let reference = build_reference(&config.study, arm.dof(), REFERENCE_TAG);
+pub fn ensemble_setup(config: &RunConfig, arm: &ArmModel) -> Result<(EnsembleSetup, Reference), CoordinatorError> {
+    let reference = build_reference(&config.study, arm, REFERENCE_TAG).map_err(CoordinatorError::Other)?;
     let n_params = study_bounds(config, arm.dof()).len();
     let setup = EnsembleSetup {
         config: config.ensemble.clone(),
@@ -81,14 +103,14 @@ pub fn ensemble_setup(config: &RunConfig, arm: &ArmModel) -> (EnsembleSetup, Ref
         reference: reference.clone(),
         max_param_values: config.ensemble.lanes * n_params,
     };
-    (setup, reference)
+    Ok((setup, reference))
 }
 
 impl<'e> ArmStudy<'e> {
-    /// A study of `config` evaluated on `ensemble`.
-    pub fn new(config: &RunConfig, arm: ArmModel, ensemble: &'e mut Ensemble) -> Self {
+    /// A study of `config` tracking `reference`, evaluated on `ensemble`.
+    pub fn new(config: &RunConfig, arm: ArmModel, reference: Reference, ensemble: &'e mut Ensemble) -> Self {
         let bounds = study_bounds(config, arm.dof());
-        Self { config: config.clone(), arm, bounds, ensemble, next_episode: 1, records: Vec::new() }
+        Self { config: config.clone(), arm, reference, bounds, ensemble, next_episode: 1, records: Vec::new() }
     }
 
     /// Evaluates `points` (all four values each), `lanes` per episode.
@@ -111,13 +133,18 @@ impl<'e> ArmStudy<'e> {
             for (j, joint) in self.arm.joints.iter().enumerate() {
                 spec.torque_limit[j] = joint.torque_limit;
             }
-            // Every lane starts at rest at q = 0 (spec is zero-filled).
+            // Every lane starts on the reference.
+            for l in 0..chunk.len() {
+                spec.q0[l * dof..(l + 1) * dof].copy_from_slice(self.reference.q(0));
+                spec.qd0[l * dof..(l + 1) * dof].copy_from_slice(self.reference.qd(0));
+            }
+            let (controller, layout) = controller_code(&self.config);
             let header = ParamsHeader {
                 episode: spec.episode,
                 lanes: chunk.len() as u32,
                 n_params: n_params as u32,
-                controller: ControllerKind::Pid as u32,
-                layout: 0,
+                controller,
+                layout,
             };
             let values = chunk.iter().flat_map(|p| p.iter().copied()).collect();
             jobs.push(Job { spec, params: Params { header, values } });

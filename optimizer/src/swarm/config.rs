@@ -7,6 +7,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::scalar::Scalarization;
+
 /// Which of the three swarms to run; all are configurations of one core
 /// ([`crate::swarm::Swarm`]), not separate loops.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -162,8 +164,16 @@ pub struct SwarmConfig {
     pub c1: f64,
     /// Social learning factor `c2` (PSO, DZIA-PSO). Default 1.5.
     pub c2: f64,
-    /// Velocity clamp as a fraction of each variable's range. Default 0.08 (Table 5).
+    /// Velocity clamp as a fraction of each variable's range at the end of the run.
+    /// Default 0.08 (Table 5).
     pub velocity_clamp: f64,
+    /// Leader-spread speed limit (a reading, see
+    /// [`VelocityRule`](crate::swarm::strategies::velocity::VelocityRule)): with two
+    /// objectives each variable's speed limit is the larger of `velocity_clamp` times its
+    /// range and this factor times the extent of the archive (the leaders) in that
+    /// variable. 0 = Table 5's fixed limit. With one objective the archive is one point,
+    /// so the limit is Table 5's. Default 0.5.
+    pub velocity_leader_spread: f64,
     /// Probability that a particle is hit by turbulence (polynomial mutation) in an
     /// iteration. Default 0.07 (Table 5).
     pub mutation_probability: f64,
@@ -174,6 +184,9 @@ pub struct SwarmConfig {
     /// Capacity of the external archive of non-dominated solutions (two objectives).
     /// Default 100.
     pub archive_size: usize,
+    /// Two-objective scalar fitness of Eq. 15-18 and 25-26 (NOTES item 9; see
+    /// [`Scalarizer`](crate::swarm::Scalarizer)). Default `front-distance`.
+    pub scalarization: Scalarization,
     /// Dead-zone parameters (DZIA-PSO, DP-DZIA-PSO).
     pub dead_zone: DeadZoneConfig,
     /// Dynamic-population and adaptive parameters (DP-DZIA-PSO).
@@ -191,9 +204,11 @@ impl Default for SwarmConfig {
             c1: 1.5,
             c2: 1.5,
             velocity_clamp: 0.08,
+            velocity_leader_spread: 0.5,
             mutation_probability: 0.07,
             mutation_eta: 5.0,
             archive_size: 100,
+            scalarization: Scalarization::FrontDistance,
             dead_zone: DeadZoneConfig::default(),
             dynamic: DynamicConfig::default(),
         }
@@ -259,6 +274,12 @@ impl SwarmConfig {
                 format!("must be in (0, 1], got {}", self.velocity_clamp),
             );
         }
+        check_range(
+            "velocity_leader_spread",
+            self.velocity_leader_spread,
+            0.0,
+            2.0,
+        )?;
         check_range("mutation_probability", self.mutation_probability, 0.0, 1.0)?;
         if !(self.mutation_eta.is_finite() && self.mutation_eta >= 0.0) {
             return err(

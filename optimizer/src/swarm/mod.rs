@@ -52,7 +52,7 @@ pub use error::SwarmError;
 pub use evaluator::{EvaluatedBatch, Evaluator};
 pub use executor::{Executor, Outcome, TerminationReason};
 pub use observer::{IterationReport, Observer};
-pub use scalar::Scalarizer;
+pub use scalar::{Scalarization, Scalarizer};
 pub use solver::{Solver, Swarm};
 pub use state::{Evolution, IterationRecord, Particle, ParticleId, Solution, SwarmState};
 pub use strategies::population::EvolutionaryState;

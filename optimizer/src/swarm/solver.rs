@@ -126,7 +126,7 @@ impl Swarm {
         if state.particles.len() < 2 {
             return None;
         }
-        let sc = Scalarizer::from_archive(&state.archive, state.n_objectives);
+        let sc = Scalarizer::with(&state.archive, state.n_objectives, self.config.scalarization);
         let pf: Vec<f64> = state
             .particles
             .iter()
@@ -248,7 +248,7 @@ impl Solver for Swarm {
         let ese = self.control_population(&mut state);
 
         // 2. Fitness.
-        let sc = Scalarizer::from_archive(&state.archive, state.n_objectives);
+        let sc = Scalarizer::with(&state.archive, state.n_objectives, self.config.scalarization);
         let n = state.particles.len();
         let f_cur: Vec<f64> = state
             .particles
@@ -288,6 +288,7 @@ impl Solver for Swarm {
         }
 
         // 4. Move.
+        let vmax = st.velocity.limits(&state.archive, &state.bounds);
         let mut new_x = Vec::with_capacity(n);
         let mut new_v = Vec::with_capacity(n);
         {
@@ -333,6 +334,7 @@ impl Solver for Swarm {
                     &leader.params,
                     w,
                     cs,
+                    &vmax,
                     bounds,
                 );
                 st.turbulence.apply(rng, &mut x, bounds);
@@ -400,7 +402,7 @@ impl Solver for Swarm {
         }
 
         // H1/H2 of Eq. 17-18, old and new personal bests scored alike.
-        let sc = Scalarizer::from_archive(&state.archive, state.n_objectives);
+        let sc = Scalarizer::with(&state.archive, state.n_objectives, self.config.scalarization);
         let (mut ob, mut nb, mut om, mut nm, mut cnt) =
             (f64::INFINITY, f64::INFINITY, 0.0, 0.0, 0usize);
         for (p, old) in state.particles.iter().zip(&old_best) {

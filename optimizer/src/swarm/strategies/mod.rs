@@ -45,6 +45,7 @@ impl Strategies {
         Self {
             velocity: VelocityRule {
                 clamp: config.velocity_clamp,
+                leader_spread: config.velocity_leader_spread,
             },
             inertia: if alg.is_dynamic() {
                 InertiaSchedule::Adaptive {

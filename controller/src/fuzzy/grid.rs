@@ -1,0 +1,197 @@
+//! The fast path for the common structure: two inputs, every rule testing both.
+//!
+//! When a FIS has two inputs with at most [`G`] terms each and every rule names a term of
+//! both inputs (each `(term of input 0, term of input 1)` cell at most once, as in a rule
+//! table such as Table 2), inference is laid out as dense, fixed-size arrays:
+//!
+//! 1. the memberships `a[i]`, `b[j]` of the two clipped inputs (Gaussian inputs in a
+//!    branch-free, vectorisable loop: [`exp_neg_lanes`]);
+//! 2. the firing strength of every cell, `F[i][j] = w[i][j] * min(a[i], b[j])`, as one
+//!    `G x G` vector loop (cells without a rule have `w = 0`);
+//! 3. each output term's clip level, the max of `F` over the cells concluding it (a list
+//!    of `u8` cell indices per term, reduced in a register);
+//! 4. the exact centroid of each output (`centroid.rs`), unchanged.
+//!
+//! The result is the same Mamdani max-min inference as the general path, computed with
+//! the same operations (min, one multiplication by the weight, max), so the clip levels
+//! are bit-identical to the general path's; only the fixed-size layout differs. No
+//! cut-off or approximation is involved. Scratch is a few fixed-size stack arrays (no
+//! large zeroing, no heap allocation).
+
+use super::centroid::OutputPlan;
+use super::fis::{Fis, MAX_OUTPUTS, MAX_TERMS};
+use super::inference::{exp_neg, InTerm, EXP_NEG_POLY_MIN};
+use super::membership::MembershipFn;
+
+/// Most terms per input on the fast path.
+pub(crate) const G: usize = 8;
+const CELLS: usize = G * G;
+
+/// One input's terms, padded to [`G`].
+#[derive(Clone, Debug)]
+enum GridInput {
+    /// All terms Gaussian: `exp(-k (x - mean)^2)`; padding terms have `k = 0` (their
+    /// membership is 1, but no cell of a padding term has a rule or a nonzero weight).
+    Gauss { mean: [f64; G], k: [f64; G] },
+    /// Any other mix of shapes, evaluated term by term.
+    Terms(Vec<InTerm>),
+}
+
+impl GridInput {
+    /// The memberships of (unclipped, possibly NaN) `x`, clipped to `[lo, hi]`.
+    #[inline(always)]
+    fn eval(&self, x: f64, lo: f64, hi: f64) -> [f64; G] {
+        let mut m = [0.0f64; G];
+        if x.is_nan() {
+            return m; // a NaN input belongs to no term
+        }
+        let x = x.clamp(lo, hi);
+        match self {
+            GridInput::Gauss { mean, k } => {
+                let mut arg = [0.0f64; G];
+                for t in 0..G {
+                    let z = x - mean[t];
+                    arg[t] = -k[t] * z * z;
+                }
+                exp_neg_lanes(&arg, &mut m);
+            }
+            GridInput::Terms(terms) => {
+                for (m, t) in m.iter_mut().zip(terms) {
+                    *m = t.eval(x);
+                }
+            }
+        }
+        m
+    }
+}
+
+/// `out[t] = exp_neg(arg[t])` for `arg[t] <= 0`, bit-identical to [`exp_neg`]: the
+/// polynomial on all lanes with the argument clamped to the range where it is valid (no
+/// branches, so the loop vectorises), then the rare lanes below that range redone.
+#[inline(always)]
+fn exp_neg_lanes(arg: &[f64; G], out: &mut [f64; G]) {
+    for t in 0..G {
+        out[t] = super::inference::exp_neg_poly(arg[t].max(EXP_NEG_POLY_MIN));
+    }
+    for t in 0..G {
+        if arg[t] < EXP_NEG_POLY_MIN {
+            out[t] = exp_neg(arg[t]);
+        }
+    }
+}
+
+/// The compiled fast path (see the module documentation).
+#[derive(Clone, Debug)]
+pub(crate) struct Grid {
+    lo: [f64; 2],
+    hi: [f64; 2],
+    inputs: [GridInput; 2],
+    /// `w[i * G + j]`: weight of the rule on cell `(i, j)`, 0 if there is none.
+    w: [f64; CELLS],
+    /// Output term `s` (flattened over outputs) takes the max over the cells
+    /// `cells[off[s]..off[s + 1]]`.
+    cells: Vec<u8>,
+    off: Vec<u32>,
+    /// Output `o`'s terms are flattened slots `out_off[o]..out_off[o + 1]`.
+    out_off: Vec<usize>,
+}
+
+impl Grid {
+    /// The fast path for `fis`, or `None` if its structure does not fit.
+    pub(crate) fn new(fis: &Fis) -> Option<Grid> {
+        let ins = fis.inputs();
+        if ins.len() != 2 || fis.outputs().len() > MAX_OUTPUTS {
+            return None;
+        }
+        if ins.iter().any(|v| v.terms.len() > G) {
+            return None;
+        }
+        let mut w = [0.0f64; CELLS];
+        let mut used = [false; CELLS];
+        let mut out_off = vec![0usize];
+        for v in fis.outputs() {
+            out_off.push(out_off[out_off.len() - 1] + v.terms.len());
+        }
+        let mut lists: Vec<Vec<u8>> = vec![Vec::new(); out_off[out_off.len() - 1]];
+        for r in fis.rules() {
+            let (Some(i), Some(j)) = (r.antecedents[0], r.antecedents[1]) else {
+                return None;
+            };
+            let cell = i * G + j;
+            if used[cell] {
+                return None; // two rules on one cell: leave it to the general path
+            }
+            used[cell] = true;
+            if r.weight <= 0.0 {
+                continue; // never fires (w stays 0, the cell is in no list)
+            }
+            w[cell] = r.weight;
+            for (o, c) in r.consequents.iter().enumerate() {
+                if let Some(k) = c {
+                    lists[out_off[o] + k].push(cell as u8);
+                }
+            }
+        }
+        let mut cells = Vec::new();
+        let mut off = vec![0u32];
+        for l in &lists {
+            cells.extend_from_slice(l);
+            off.push(cells.len() as u32);
+        }
+        let input = |v: &super::fis::Variable| {
+            let all_gauss = v
+                .terms
+                .iter()
+                .all(|t| matches!(t.mf, MembershipFn::Gaussian { .. }));
+            if all_gauss {
+                let (mut mean, mut k) = ([0.0; G], [0.0; G]);
+                for (t, term) in v.terms.iter().enumerate() {
+                    if let MembershipFn::Gaussian { mean: m, sigma } = term.mf {
+                        mean[t] = m;
+                        k[t] = 0.5 / (sigma * sigma);
+                    }
+                }
+                GridInput::Gauss { mean, k }
+            } else {
+                GridInput::Terms(v.terms.iter().map(|t| InTerm::new(&t.mf)).collect())
+            }
+        };
+        Some(Grid {
+            lo: [ins[0].min, ins[1].min],
+            hi: [ins[0].max, ins[1].max],
+            inputs: [input(&ins[0]), input(&ins[1])],
+            w,
+            cells,
+            off,
+            out_off,
+        })
+    }
+
+    /// Inference on the fast path (`outputs.len()` outputs, `plans` their centroid plans).
+    #[inline]
+    pub(crate) fn infer(&self, x: [f64; 2], plans: &[OutputPlan], outputs: &mut [f64]) {
+        let a = self.inputs[0].eval(x[0], self.lo[0], self.hi[0]);
+        let b = self.inputs[1].eval(x[1], self.lo[1], self.hi[1]);
+        let mut f = [0.0f64; CELLS];
+        for i in 0..G {
+            for j in 0..G {
+                let m = if a[i] < b[j] { a[i] } else { b[j] };
+                f[i * G + j] = self.w[i * G + j] * m;
+            }
+        }
+        for (o, (out, plan)) in outputs.iter_mut().zip(plans).enumerate() {
+            let mut alpha = [0.0f64; MAX_TERMS];
+            let (s, e) = (self.out_off[o], self.out_off[o + 1]);
+            for (al, slot) in alpha.iter_mut().zip(s..e) {
+                let (cs, ce) = (self.off[slot] as usize, self.off[slot + 1] as usize);
+                let mut acc = 0.0f64;
+                for &c in &self.cells[cs..ce] {
+                    let v = f[c as usize & (CELLS - 1)];
+                    acc = if v > acc { v } else { acc };
+                }
+                *al = acc;
+            }
+            *out = plan.centroid(&alpha);
+        }
+    }
+}

@@ -1,0 +1,173 @@
+//! `cosim bench plant`: the cost of the rapier arm plant per lane-step, against a bare
+//! `PhysicsPipeline::step` of the same world, measured interleaved in one process.
+//!
+//! A "lane-step" is one control period of one arm. The plant's figure is what a worker pays
+//! per period: [`Plant::step`] (poisoning checks, torque clamping, equal-and-opposite body
+//! torques, the pipeline step, clearing the torques) plus [`Plant::read_state`]. The bare
+//! figure is [`RapierArm::step_bare`] on a second plant of the same model and lane count: the
+//! pipeline step alone. Each round times a block of plant steps, then a block of bare steps;
+//! the medians over rounds are reported, and the ratio is the median of per-round ratios.
+
+use anyhow::Context;
+use cosim_plant::{Plant, RapierArm, RapierOptions};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `cosim bench plant`.
+#[derive(Debug, clap::Args)]
+pub struct BenchPlantArgs {
+    /// Robot model file (TOML, or URDF if it ends in .urdf); default: the built-in paper-6dof.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Lane counts to measure, comma-separated; the first is the headline figure.
+    #[arg(long, value_delimiter = ',', default_values_t = vec![64usize, 1])]
+    pub lanes: Vec<usize>,
+    /// Timed rounds per lane count (each: one plant block, one bare block); medians reported.
+    #[arg(long, default_value_t = 31)]
+    pub rounds: usize,
+    /// Lane-steps per block (divided by the lane count to give world steps, at least 10).
+    #[arg(long, default_value_t = 12_800)]
+    pub lane_steps: usize,
+    /// Control period (s).
+    #[arg(long, default_value_t = 1e-3)]
+    pub dt: f64,
+    /// Measure with the model's joint limits off.
+    #[arg(long)]
+    pub no_limits: bool,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The figures of one lane count.
+#[derive(Debug, Clone, serde::Serialize)]
+struct Figures {
+    lanes: usize,
+    plant_us_per_step: f64,
+    rapier_us_per_step: f64,
+    overhead_pct: f64,
+    plant_min_us: f64,
+    rapier_min_us: f64,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Joint-space PD towards `target` with the torques the plant would get from a controller.
+fn pd(q: &[f64], qd: &[f64], target: &[f64], dof: usize, tau: &mut [f64]) {
+    for (k, t) in tau.iter_mut().enumerate() {
+        let j = k % dof;
+        *t = 20.0 * (target[j] - q[k]) - 4.0 * qd[k];
+    }
+}
+
+fn measure(model: &cosim_plant::model::ArmModel, options: RapierOptions, lanes: usize, args: &BenchPlantArgs) -> anyhow::Result<Figures> {
+    let dof = model.dof();
+    let mut plant = RapierArm::new(model.clone(), options)?;
+    let mut bare = RapierArm::new(model.clone(), options)?;
+    plant.set_lanes(lanes).map_err(|s| anyhow::anyhow!("{lanes} lanes refused: {s:?}"))?;
+    bare.set_lanes(lanes).map_err(|s| anyhow::anyhow!("{lanes} lanes refused: {s:?}"))?;
+    let mid: Vec<f64> = model.joints.iter().map(|j| 0.5 * (j.range[0] + j.range[1])).collect();
+    let target: Vec<f64> = model.joints.iter().map(|j| j.range[0] + 0.7 * (j.range[1] - j.range[0])).collect();
+    let qd0: Vec<f64> = vec![0.2; dof];
+    let reset = |arm: &mut RapierArm| {
+        for l in 0..lanes {
+            arm.reset_lane(l, &mid, &qd0);
+        }
+    };
+    let steps = (args.lane_steps / lanes).max(10);
+    let n = lanes * dof;
+    let (mut q, mut qd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut plant_us = Vec::new();
+    let mut bare_us = Vec::new();
+    let mut ratios = Vec::new();
+    // One untimed warm-up round, then the timed ones.
+    for round in 0..=args.rounds.max(1) {
+        reset(&mut plant);
+        reset(&mut bare);
+        plant.read_state(&mut q, &mut qd);
+        let t = Instant::now();
+        for _ in 0..steps {
+            pd(&q, &qd, &target, dof, &mut tau);
+            plant.step(&tau, args.dt);
+            plant.read_state(&mut q, &mut qd);
+        }
+        let p = t.elapsed().as_secs_f64() * 1e6 / (steps * lanes) as f64;
+        let t = Instant::now();
+        for _ in 0..steps {
+            bare.step_bare(args.dt);
+        }
+        let b = t.elapsed().as_secs_f64() * 1e6 / (steps * lanes) as f64;
+        if !q.iter().all(|v| v.is_finite()) {
+            anyhow::bail!("the plant diverged during the benchmark ({} lanes)", lanes);
+        }
+        if round > 0 {
+            plant_us.push(p);
+            bare_us.push(b);
+            ratios.push(p / b);
+        }
+    }
+    let plant_min_us = plant_us.iter().copied().fold(f64::INFINITY, f64::min);
+    let rapier_min_us = bare_us.iter().copied().fold(f64::INFINITY, f64::min);
+    Ok(Figures {
+        lanes,
+        plant_us_per_step: median(&mut plant_us),
+        rapier_us_per_step: median(&mut bare_us),
+        overhead_pct: (median(&mut ratios) - 1.0) * 100.0,
+        plant_min_us,
+        rapier_min_us,
+    })
+}
+
+/// Runs the benchmark.
+pub fn run(args: BenchPlantArgs) -> anyhow::Result<()> {
+    if args.lanes.is_empty() || args.lanes.iter().any(|&l| l == 0 || l > cosim_bus::MAX_LANES) {
+        anyhow::bail!("--lanes must list lane counts in 1..={}", cosim_bus::MAX_LANES);
+    }
+    if !(args.dt > 0.0 && args.dt.is_finite()) || args.rounds == 0 || args.lane_steps == 0 {
+        anyhow::bail!("--dt, --rounds and --lane-steps must be positive");
+    }
+    let model = super::kinematics::load_model(args.model.as_deref())?;
+    let options = RapierOptions { joint_limits: !args.no_limits, ..RapierOptions::default() };
+    let mut all = Vec::new();
+    for &lanes in &args.lanes {
+        all.push(measure(&model, options, lanes, &args).with_context(|| format!("model {}", model.name))?);
+    }
+    let head = &all[0];
+    if args.json {
+        let obj = serde_json::json!({
+            "model": model.name,
+            "dof": model.dof(),
+            "joint_limits": options.joint_limits,
+            "lanes": head.lanes,
+            "plant_us_per_step": head.plant_us_per_step,
+            "rapier_us_per_step": head.rapier_us_per_step,
+            "overhead_pct": head.overhead_pct,
+            "runs": all,
+        });
+        println!("{obj}");
+    } else {
+        println!(
+            "model {} ({} DOF), joint limits {}, {} rounds (medians; min in brackets), us per lane-step",
+            model.name,
+            model.dof(),
+            if options.joint_limits { "on" } else { "off" },
+            args.rounds
+        );
+        println!("{:>6} {:>16} {:>16} {:>10}", "lanes", "plant", "bare rapier", "overhead");
+        for f in &all {
+            println!(
+                "{:>6} {:>7.2} ({:>5.2}) {:>7.2} ({:>5.2}) {:>9.1}%",
+                f.lanes, f.plant_us_per_step, f.plant_min_us, f.rapier_us_per_step, f.rapier_min_us, f.overhead_pct
+            );
+        }
+    }
+    Ok(())
+}
