@@ -154,3 +154,70 @@ impl ControllerNode for TrackingController {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::objectives::PENALTY;
+    use cosim_bus::{zeroed_box, Command, ControllerNode};
+
+    fn setup(lanes: usize) -> (TrackingController, Box<EpisodeResult>) {
+        let mut spec = zeroed_box::<EpisodeSpec>();
+        spec.episode = 1;
+        spec.reference = 3;
+        spec.dt = 1e-3;
+        spec.command = Command::Run as u32;
+        spec.lanes = lanes as u32;
+        spec.dof = 1;
+        spec.steps = 10;
+        spec.torque_limit[0] = 5.0;
+        let reference = Reference { tag: 3, dt: 1e-3, steps: 10, dof: 1, data: vec![1.0, 0.0].repeat(11) };
+        let header = ParamsHeader { episode: 1, lanes: lanes as u32, n_params: 3, controller: ControllerKind::Pid as u32, layout: 0 };
+        let values: Vec<f64> = [10.0, 0.0, 1.0].repeat(lanes);
+        let mut c = TrackingController::new();
+        c.begin(&spec, &header, &values, &reference).unwrap();
+        (c, zeroed_box::<EpisodeResult>())
+    }
+
+    #[test]
+    fn a_non_finite_lane_is_flagged_and_penalised_alone() {
+        let (mut c, mut result) = setup(2);
+        let mut tau = [0.0; 2];
+        for k in 0..10 {
+            let q = if k >= 4 { [f64::NAN, 0.0] } else { [0.0, 0.0] };
+            c.step(k, &q, &[0.0, 0.0], &mut tau);
+            if k >= 4 {
+                assert_eq!(tau[0], 0.0, "a diverged lane gets no torque");
+            }
+            assert_eq!(tau[1], 5.0, "saturated at the torque limit: kp e = 10 > 5");
+        }
+        c.finish(&[f64::NAN, 0.0], &[0.0, 0.0]);
+        c.write_result(&mut result);
+        assert_eq!(result.lane_status[0], LaneStatus::Diverged as u32);
+        assert_eq!(result.lane_status[1], LaneStatus::Ok as u32);
+        assert_eq!(result.objectives[..N_OBJECTIVES], [PENALTY; N_OBJECTIVES]);
+        // Lane 1: |e| = 1 for 10 steps: ITAE = sum_k k dt * 1 * dt, effort = 10 * 5 * dt.
+        let itae: f64 = (0..10).map(|k| k as f64 * 1e-3 * 1e-3).sum();
+        assert!((result.objectives[N_OBJECTIVES] - itae).abs() < 1e-15);
+        assert!((result.objectives[N_OBJECTIVES + 1] - 0.05).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_parameters_are_refused() {
+        let mut spec = zeroed_box::<EpisodeSpec>();
+        spec.lanes = 1;
+        spec.dof = 1;
+        spec.dt = 1e-3;
+        spec.steps = 1;
+        spec.torque_limit[0] = 1.0;
+        let reference = Reference { tag: 0, dt: 1e-3, steps: 1, dof: 1, data: vec![0.0; 4] };
+        let mut c = TrackingController::new();
+        let h = ParamsHeader { episode: 0, lanes: 1, n_params: 3, controller: ControllerKind::Pid as u32, layout: 0 };
+        assert_eq!(c.begin(&spec, &h, &[1.0, -1.0, 0.0], &reference), Err(WorkerStatus::BadParams));
+        assert_eq!(c.begin(&spec, &h, &[1.0, f64::NAN, 0.0], &reference), Err(WorkerStatus::BadParams));
+        let wrong = ParamsHeader { n_params: 2, ..h };
+        assert_eq!(c.begin(&spec, &wrong, &[1.0, 1.0], &reference), Err(WorkerStatus::BadParams));
+        let unknown = ParamsHeader { controller: 99, ..h };
+        assert_eq!(c.begin(&spec, &unknown, &[1.0, 1.0, 1.0], &reference), Err(WorkerStatus::BadParams));
+    }
+}

@@ -12,6 +12,7 @@ pub mod model_file;
 pub mod urdf;
 pub mod trajectory;
 pub mod model;
+pub mod torque_sizing;
 mod plant;
 mod rapier_arm;
 mod serve;

@@ -88,19 +88,18 @@ pub fn serve_controller<C: ControllerNode>(controller: &mut C, opts: &ServeOptio
             have_params = header.episode == spec.episode;
         }
         let outcome = if !have_params {
-            Err((WorkerStatus::BadParams, 0, 0))
+            Outcome::Failed(WorkerStatus::BadParams, 0, 0)
         } else {
             match reference.as_ref().filter(|r| r.tag == spec.reference && r.validate().is_ok()) {
-                None => Err((WorkerStatus::NoReference, 0, 0)),
+                None => Outcome::Failed(WorkerStatus::NoReference, 0, 0),
                 Some(r) => run_episode(controller, spec, &header, &values, r, opts, &states, &torques, &wake_me, &wake_plant, &interrupted),
             }
         };
-        let outcome = match outcome {
-            Err((WorkerStatus::Ok, _, _)) => return Ok(()), // interrupted mid-episode
-            other => other,
-        };
-        send_in_place(&results, "result", |r| match &outcome {
-            Ok(()) => {
+        if outcome == Outcome::Interrupted {
+            return Ok(());
+        }
+        send_in_place(&results, "result", |r| match outcome {
+            Outcome::Done | Outcome::Interrupted => {
                 r.episode = spec.episode;
                 r.lanes = spec.lanes;
                 r.status = WorkerStatus::Ok as u32;
@@ -109,13 +108,13 @@ pub fn serve_controller<C: ControllerNode>(controller: &mut C, opts: &ServeOptio
                 r.reserved = 0;
                 controller.write_result(r);
             }
-            Err((status, step, detail)) => {
+            Outcome::Failed(status, step, detail) => {
                 r.episode = spec.episode;
                 r.lanes = spec.lanes;
                 r.n_objectives = 0;
-                r.status = *status as u32;
-                r.fail_step = *step;
-                r.detail = *detail;
+                r.status = status as u32;
+                r.fail_step = step;
+                r.detail = detail;
                 r.reserved = 0;
             }
         })?;
@@ -123,8 +122,18 @@ pub fn serve_controller<C: ControllerNode>(controller: &mut C, opts: &ServeOptio
     }
 }
 
-/// Runs the lock-step of one episode; `Err((status, step, detail))` on failure,
-/// `Err((WorkerStatus::Ok, ..))` when interrupted.
+/// How one episode's lock-step ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Outcome {
+    /// Every step ran.
+    Done,
+    /// The episode failed: status, step, detail (see [`EpisodeResult`]).
+    Failed(WorkerStatus, u32, u32),
+    /// A termination signal arrived mid-episode.
+    Interrupted,
+}
+
+/// Runs the lock-step of one episode.
 #[allow(clippy::too_many_arguments)]
 fn run_episode<C: ControllerNode>(
     controller: &mut C,
@@ -138,13 +147,15 @@ fn run_episode<C: ControllerNode>(
     wake_me: &iceoryx2::port::listener::Listener<iceoryx2::prelude::ipc::Service>,
     wake_plant: &iceoryx2::port::notifier::Notifier<iceoryx2::prelude::ipc::Service>,
     interrupted: &dyn Fn() -> bool,
-) -> Result<(), (WorkerStatus, u32, u32)> {
+) -> Outcome {
     let lanes = spec.lanes as usize;
     let dof = spec.dof as usize;
     if lanes == 0 || lanes > MAX_LANES || header.lanes != spec.lanes || values.len() != lanes * header.n_params as usize {
-        return Err((WorkerStatus::BadParams, 0, 0));
+        return Outcome::Failed(WorkerStatus::BadParams, 0, 0);
     }
-    controller.begin(spec, header, values, reference).map_err(|s| (s, 0, 0))?;
+    if let Err(status) = controller.begin(spec, header, values, reference) {
+        return Outcome::Failed(status, 0, 0);
+    }
     let n = lanes * dof;
     let (ns, w) = (&opts.namespace, opts.worker);
     for k in 0..=spec.steps as u64 {
@@ -170,20 +181,20 @@ fn run_episode<C: ControllerNode>(
                     PeerState::Alive => WorkerStatus::PlantTimeout,
                     PeerState::Dead | PeerState::Absent => WorkerStatus::PlantDead,
                 };
-                return Err((status, k as u32, opts.step_timeout.as_millis() as u32));
+                return Outcome::Failed(status, k as u32, opts.step_timeout.as_millis() as u32);
             }
-            Err(ExchangeError::Interrupted) => return Err((WorkerStatus::Ok, 0, 0)),
-            Err(_) => return Err((WorkerStatus::BadState, k as u32, 0)),
+            Err(ExchangeError::Interrupted) => return Outcome::Interrupted,
+            Err(_) => return Outcome::Failed(WorkerStatus::BadState, k as u32, 0),
         };
         let s: &StateBatch = state.payload();
         if s.status != PlantStatus::Ok as u32 {
             if s.status == PlantStatus::DofMismatch as u32 {
-                return Err((WorkerStatus::DofMismatch, k as u32, s.dof));
+                return Outcome::Failed(WorkerStatus::DofMismatch, k as u32, s.dof);
             }
-            return Err((WorkerStatus::PlantRefused, k as u32, s.status));
+            return Outcome::Failed(WorkerStatus::PlantRefused, k as u32, s.status);
         }
         if s.episode != spec.episode || s.step != k || s.lanes != spec.lanes || s.dof != spec.dof {
-            return Err((WorkerStatus::BadState, k as u32, 0));
+            return Outcome::Failed(WorkerStatus::BadState, k as u32, 0);
         }
         if k < spec.steps as u64 {
             let sent = send_in_place(torques, "torque", |t| {
@@ -195,11 +206,11 @@ fn run_episode<C: ControllerNode>(
             });
             drop(state);
             if sent.is_err() || ports::notify(wake_plant, "torque").is_err() {
-                return Err((WorkerStatus::BadState, k as u32, 0));
+                return Outcome::Failed(WorkerStatus::BadState, k as u32, 0);
             }
         } else {
             controller.finish(&s.q[..n], &s.qd[..n]);
         }
     }
-    Ok(())
+    Outcome::Done
 }

@@ -60,6 +60,31 @@ pub(crate) struct OutputPlan {
     /// General intervals.
     intervals: Vec<Interval>,
     pieces: Vec<Piece>,
+    /// Set if the output is a *chain* (see [`Chain`]); then `pair_*` and `intervals`
+    /// are unused.
+    chain: Option<Chain>,
+    /// Position `p` of the clip levels given to [`centroid_ordered`](Self::centroid_ordered)
+    /// is term `order[p]`: the chain order for a chain, else the term order.
+    order: Vec<u8>,
+}
+
+/// Length of the clip-level array of [`OutputPlan::centroid_ordered`] (room for a chain's
+/// `n + 1` levels with `n` padded to even).
+pub(crate) const ALPHA_LEN: usize = MAX_TERMS + 2;
+
+/// An output whose elementary intervals are all pairs, interval `k` between the terms at
+/// chain positions `k` (falling) and `k + 1` (rising), every term at one position: a
+/// fuzzy partition of triangles such as the default FIS's outputs. The clip levels are
+/// then laid out in chain order, so both levels of an interval are contiguous loads and
+/// the interval loop vectorises.
+#[derive(Clone, Debug)]
+struct Chain {
+    /// Number of intervals, padded to even with `w = 0` entries (they add exactly 0).
+    n: usize,
+    /// Per interval: width `w`, `w x0` (left end times width) and `w^2`.
+    w: [f64; MAX_TERMS],
+    wx0: [f64; MAX_TERMS],
+    w2: [f64; MAX_TERMS],
 }
 
 /// Value of the piecewise-linear shape `[a, b, c, d]` just right of `x`.
@@ -166,8 +191,26 @@ impl OutputPlan {
             pair_down.push(0);
             pair_up.push(0);
         }
+        let chain_order = chain_order(&intervals, var.terms.len());
+        let chain = chain_order.as_ref().map(|_| {
+            let (mut w, mut wx0, mut w2) = ([0.0; MAX_TERMS], [0.0; MAX_TERMS], [0.0; MAX_TERMS]);
+            for (k, iv) in intervals.iter().enumerate() {
+                w[k] = iv.w;
+                wx0[k] = iv.w * iv.x0;
+                w2[k] = iv.w * iv.w;
+            }
+            Chain {
+                n: (intervals.len() + 1) / 2 * 2,
+                w,
+                wx0,
+                w2,
+            }
+        });
+        let order = chain_order.unwrap_or_else(|| (0..var.terms.len() as u8).collect());
         intervals.retain(|iv| matches!(iv.kind, Kind::General { .. }));
         OutputPlan {
+            chain,
+            order,
             mid: var.midpoint(),
             lo,
             hi,
@@ -180,12 +223,31 @@ impl OutputPlan {
         }
     }
 
-    /// The centroid of the aggregate for clip levels `alpha` (one per term, in `[0, 1]`;
-    /// entries past the variable's terms are ignored), or the universe midpoint if the
-    /// aggregate has zero area.
+    /// Position `p` of [`centroid_ordered`](Self::centroid_ordered)'s clip levels is term
+    /// `order()[p]`.
+    pub(crate) fn order(&self) -> &[u8] {
+        &self.order
+    }
+
+    /// The centroid for clip levels `alpha` indexed by term (one per term, in `[0, 1]`).
     #[inline]
-    pub(crate) fn centroid(&self, alpha: &[f64; MAX_TERMS]) -> f64 {
-        let (area, moment) = self.area_moment(alpha);
+    pub(crate) fn centroid(&self, alpha: &[f64]) -> f64 {
+        let mut ordered = [0.0f64; ALPHA_LEN];
+        for (o, &t) in ordered.iter_mut().zip(&self.order) {
+            *o = alpha[t as usize];
+        }
+        self.centroid_ordered(&ordered)
+    }
+
+    /// The centroid of the aggregate for clip levels `alpha` (in `[0, 1]`; position `p`
+    /// is term `order()[p]`, entries past the variable's terms must be 0), or the
+    /// universe midpoint if the aggregate has zero area.
+    #[inline]
+    pub(crate) fn centroid_ordered(&self, alpha: &[f64; ALPHA_LEN]) -> f64 {
+        let (area, moment) = match &self.chain {
+            Some(ch) => ch.area_moment(alpha),
+            None => self.area_moment(alpha),
+        };
         if area > 0.0 {
             (moment / area).clamp(self.lo, self.hi)
         } else {
@@ -195,7 +257,7 @@ impl OutputPlan {
 
     /// `(∫H dx, ∫x H dx)` over the universe for clip levels `alpha`.
     #[inline]
-    pub(crate) fn area_moment(&self, alpha: &[f64; MAX_TERMS]) -> (f64, f64) {
+    pub(crate) fn area_moment(&self, alpha: &[f64; ALPHA_LEN]) -> (f64, f64) {
         const MASK: usize = MAX_TERMS - 1;
         const _: () = assert!(MAX_TERMS.is_power_of_two() && MAX_TERMS <= 256);
         // Two independent lanes (SSE2 width); term indices are < MAX_TERMS, so the masks
@@ -233,6 +295,48 @@ impl OutputPlan {
     }
 }
 
+impl Chain {
+    /// `(∫H dx, ∫x H dx)` for clip levels in chain order.
+    #[inline(always)]
+    fn area_moment(&self, alpha: &[f64; ALPHA_LEN]) -> (f64, f64) {
+        let n = self.n.min(MAX_TERMS);
+        let (mut area2, mut moment2) = ([0.0f64; 2], [0.0f64; 2]);
+        for c in 0..n / 2 {
+            for l in 0..2 {
+                let k = 2 * c + l;
+                let (at, mt) = pair(alpha[k], alpha[k + 1]);
+                area2[l] += self.w[k] * at;
+                moment2[l] += self.wx0[k] * at + self.w2[k] * mt;
+            }
+        }
+        (area2[0] + area2[1], moment2[0] + moment2[1])
+    }
+}
+
+/// The chain order of the terms if the intervals (all of the output's, in order) form a
+/// chain (see [`Chain`]).
+fn chain_order(intervals: &[Interval], n_terms: usize) -> Option<Vec<u8>> {
+    let mut order: Vec<u8> = Vec::new();
+    for iv in intervals {
+        let Kind::Pair { down, up } = iv.kind else {
+            return None;
+        };
+        match order.last() {
+            None => order.push(down as u8),
+            Some(&last) if last as u16 == down => {}
+            Some(_) => return None,
+        }
+        order.push(up as u8);
+    }
+    let mut seen = vec![false; n_terms];
+    for &t in &order {
+        if std::mem::replace(&mut seen[t as usize], true) {
+            return None;
+        }
+    }
+    (order.len() == n_terms).then_some(order)
+}
+
 /// `(∫H dt, ∫t H dt)` on `[0, 1]` for `H = max(min(a, 1 - t), min(b, t))`, `a, b` in
 /// `[0, 1]`.
 ///
@@ -245,7 +349,9 @@ impl OutputPlan {
 #[inline(always)]
 fn pair(a: f64, b: f64) -> (f64, f64) {
     const SIXTH: f64 = 1.0 / 6.0;
-    let c = a.min(b).min(0.5);
+    // Plain compares (no NaN handling: the levels are never NaN) compile to `minsd`.
+    let c = if a < b { a } else { b };
+    let c = if c < 0.5 { c } else { 0.5 };
     let tent = c - c * c;
     let area = (a - 0.5 * a * a) + (b - 0.5 * b * b) - tent;
     let moment = a * (0.5 - a * (0.5 - a * SIXTH)) + b * (0.5 - b * b * SIXTH) - 0.5 * tent;

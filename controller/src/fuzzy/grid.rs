@@ -18,9 +18,9 @@
 //! cut-off or approximation is involved. Scratch is a few fixed-size stack arrays (no
 //! large zeroing, no heap allocation).
 
-use super::centroid::OutputPlan;
-use super::fis::{Fis, MAX_OUTPUTS, MAX_TERMS};
-use super::inference::{exp_neg, InTerm, EXP_NEG_POLY_MIN};
+use super::centroid::{OutputPlan, ALPHA_LEN};
+use super::fis::{Fis, MAX_OUTPUTS};
+use super::inference::{exp_neg, exp_neg_poly, InTerm, EXP_NEG_POLY_MIN};
 use super::membership::MembershipFn;
 
 /// Most terms per input on the fast path.
@@ -71,7 +71,12 @@ impl GridInput {
 #[inline(always)]
 fn exp_neg_lanes(arg: &[f64; G], out: &mut [f64; G]) {
     for t in 0..G {
-        out[t] = super::inference::exp_neg_poly(arg[t].max(EXP_NEG_POLY_MIN));
+        let x = if arg[t] > EXP_NEG_POLY_MIN {
+            arg[t]
+        } else {
+            EXP_NEG_POLY_MIN
+        };
+        out[t] = exp_neg_poly(x);
     }
     for t in 0..G {
         if arg[t] < EXP_NEG_POLY_MIN {
@@ -98,7 +103,7 @@ pub(crate) struct Grid {
 
 impl Grid {
     /// The fast path for `fis`, or `None` if its structure does not fit.
-    pub(crate) fn new(fis: &Fis) -> Option<Grid> {
+    pub(crate) fn new(fis: &Fis, plans: &[OutputPlan]) -> Option<Grid> {
         let ins = fis.inputs();
         if ins.len() != 2 || fis.outputs().len() > MAX_OUTPUTS {
             return None;
@@ -132,11 +137,15 @@ impl Grid {
                 }
             }
         }
+        // Slot `out_off[o] + p` holds the list of term `order()[p]` of output `o`, so the
+        // clip levels come out in the order the output's centroid plan wants.
         let mut cells = Vec::new();
         let mut off = vec![0u32];
-        for l in &lists {
-            cells.extend_from_slice(l);
-            off.push(cells.len() as u32);
+        for (o, plan) in plans.iter().enumerate() {
+            for &t in plan.order() {
+                cells.extend_from_slice(&lists[out_off[o] + t as usize]);
+                off.push(cells.len() as u32);
+            }
         }
         let input = |v: &super::fis::Variable| {
             let all_gauss = v
@@ -180,7 +189,7 @@ impl Grid {
             }
         }
         for (o, (out, plan)) in outputs.iter_mut().zip(plans).enumerate() {
-            let mut alpha = [0.0f64; MAX_TERMS];
+            let mut alpha = [0.0f64; ALPHA_LEN];
             let (s, e) = (self.out_off[o], self.out_off[o + 1]);
             for (al, slot) in alpha.iter_mut().zip(s..e) {
                 let (cs, ce) = (self.off[slot] as usize, self.off[slot + 1] as usize);
@@ -191,7 +200,7 @@ impl Grid {
                 }
                 *al = acc;
             }
-            *out = plan.centroid(&alpha);
+            *out = plan.centroid_ordered(&alpha);
         }
     }
 }

@@ -223,6 +223,8 @@ impl CompiledFis {
                 group_off.push(grouped.len() as u32);
             }
         }
+        let outputs: Vec<OutputPlan> = fis.outputs().iter().map(OutputPlan::new).collect();
+        let grid = Grid::new(fis, &outputs);
         CompiledFis {
             grouped,
             group_off,
@@ -237,8 +239,8 @@ impl CompiledFis {
             rule_cons,
             rule_w,
             out_off,
-            outputs: fis.outputs().iter().map(OutputPlan::new).collect(),
-            grid: Grid::new(fis),
+            outputs,
+            grid,
         }
     }
 
@@ -343,10 +345,8 @@ impl CompiledFis {
             }
         }
         for (o, out) in outputs.iter_mut().enumerate() {
-            let mut alpha = [0.0f64; MAX_TERMS];
-            let src = &clip[self.out_off[o]..self.out_off[o + 1]];
-            alpha[..src.len()].copy_from_slice(src);
-            *out = self.outputs[o].centroid(&alpha);
+            let alpha = &clip[self.out_off[o]..self.out_off[o + 1]];
+            *out = self.outputs[o].centroid(alpha);
         }
     }
 

@@ -22,6 +22,12 @@ pub struct BenchEnsembleArgs {
     /// Episode length (s).
     #[arg(long, default_value_t = 2.0)]
     pub duration: f64,
+    /// Built-in arm: single-joint or paper-6dof.
+    #[arg(long, default_value = "single-joint")]
+    pub arm: String,
+    /// Reference trajectory (paper-6dof: cartesian or ramp).
+    #[arg(long, value_enum, default_value = "quintic")]
+    pub reference: super::study_args::ReferenceArg,
     /// Worker counts to measure.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub workers: Vec<usize>,
@@ -134,6 +140,12 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
     interrupt::install_handler();
     let mut base = RunConfig::default();
     base.study.duration = args.duration;
+    base.study.arm = args.arm.clone();
+    base.study.reference.kind = match args.reference {
+        super::study_args::ReferenceArg::Quintic => crate::coordinator::ReferenceKind::Quintic,
+        super::study_args::ReferenceArg::Cartesian => crate::coordinator::ReferenceKind::Cartesian,
+        super::study_args::ReferenceArg::Ramp => crate::coordinator::ReferenceKind::Ramp,
+    };
     base.validate()?;
     let arm = study_arm(&base)?;
     let bounds = study_bounds(&base, arm.dof());

@@ -1,10 +1,266 @@
-//! `cosim torques`: placeholder, filled in below.
+//! `cosim torques`: drive the arm along a reference trajectory and size its drives (the
+//! analogue of the paper's Table 4 and Fig. 8).
+//!
+//! The torques are computed by RNEA along the reference (feed-forward) and applied to the
+//! rapier plant, plus a light joint PD on the tracking error (`--pd-omega`, critically
+//! damped at that bandwidth on each joint's own inertia; 0 turns it off) that stops the
+//! open-loop drift. Reported per joint: peak and RMS torque and peak speed, both of the RNEA
+//! torques and of what the plant needed, and how far the plant moved off the reference
+//! (with the PD, and open-loop for comparison). Written to `--out`: `torques.csv` (the
+//! curves), `torques.png` (a panel per joint) and `summary.json`. With `--motors`, the
+//! smallest adequate motor per joint is picked (rated >= safety x RMS, peak >= safety x
+//! peak, speed >= safety x peak speed, on the larger of the RNEA and plant figures).
+
+use super::kinematics::{load_model, TrajectoryKind};
+use anyhow::Context;
+use cosim_plant::dynamics::{InverseDynamics, RneaOptions};
+use cosim_plant::kinematics::Chain;
+use cosim_plant::model::ArmModel;
+use cosim_plant::torque_sizing::{self, DriveRecord, JointStats, Motor, PdGains};
+use cosim_plant::trajectory::{self, CircleSpec, RampSpec, Trajectory};
+use cosim_plant::{RapierArm, RapierOptions};
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `cosim torques`.
 #[derive(Debug, clap::Args)]
-pub struct TorquesArgs {}
+pub struct TorquesArgs {
+    /// Robot model file (TOML, or URDF if it ends in .urdf); default: the built-in paper-6dof.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Which reference trajectory.
+    #[arg(long, value_enum, default_value_t = TrajectoryKind::Cartesian)]
+    pub kind: TrajectoryKind,
+    /// Motor list (CSV: name,rated_torque_nm,peak_torque_nm,speed_rpm; see examples/motors.csv).
+    #[arg(long)]
+    pub motors: Option<PathBuf>,
+    /// Sizing factor on torques and speed when picking motors (>= 1).
+    #[arg(long, default_value_t = 1.5)]
+    pub safety: f64,
+    /// Output directory (created if missing): torques.csv, torques.png, summary.json.
+    #[arg(long, default_value = "torques")]
+    pub out: PathBuf,
+    /// Control period (s).
+    #[arg(long, default_value_t = 0.001)]
+    pub dt: f64,
+    /// Duration (s).
+    #[arg(long, default_value_t = 10.0)]
+    pub duration: f64,
+    /// Tool speed (mm/s).
+    #[arg(long, default_value_t = 180.0)]
+    pub speed_mm_s: f64,
+    /// Bandwidth of the tracking PD (rad/s); 0 applies the RNEA torques open-loop.
+    #[arg(long, default_value_t = 10.0)]
+    pub pd_omega: f64,
+    /// Print the summary as one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One joint's line of the summary.
+#[derive(Debug, serde::Serialize)]
+struct JointLine {
+    joint: usize,
+    name: String,
+    rnea: JointStats,
+    plant: JointStats,
+    torque_limit_nm: f64,
+    speed_limit_rad_s: f64,
+    max_deviation_rad: f64,
+    open_loop_deviation_rad: f64,
+    motor: Option<Motor>,
+}
+
+fn reference(model: &ArmModel, args: &TorquesArgs) -> anyhow::Result<Trajectory> {
+    let chain = Chain::new(model)?;
+    let speed = args.speed_mm_s * 1e-3;
+    Ok(match args.kind {
+        TrajectoryKind::Cartesian => {
+            let mut spec = CircleSpec::paper_default();
+            if spec.home.len() != chain.dof() {
+                anyhow::bail!("the built-in Cartesian path is defined for 6 joints; the model has {}: use --kind ramp", chain.dof());
+            }
+            spec.speed = speed;
+            spec.duration = args.duration;
+            trajectory::cartesian_circle(&chain, &spec, args.dt)?
+        }
+        TrajectoryKind::Ramp => trajectory::ramp(&RampSpec::paper_default(&chain, speed, args.duration), args.dt)?,
+    })
+}
 
 /// Runs `cosim torques`.
-pub fn run(_args: TorquesArgs) -> anyhow::Result<()> {
-    anyhow::bail!("not yet")
+pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
+    if !(args.dt > 0.0 && args.dt.is_finite() && args.duration > 0.0 && args.duration.is_finite()) {
+        anyhow::bail!("--dt and --duration must be positive numbers");
+    }
+    if !(args.pd_omega >= 0.0 && args.pd_omega.is_finite()) {
+        anyhow::bail!("--pd-omega must be a number >= 0 (0: open loop)");
+    }
+    if !(args.safety >= 1.0 && args.safety.is_finite()) {
+        anyhow::bail!("--safety must be a number >= 1");
+    }
+    let motors = match &args.motors {
+        Some(p) => Some(torque_sizing::load_motors(p).context("reading the motor list (see examples/motors.csv for the format)")?),
+        None => None,
+    };
+    let model = load_model(args.model.as_deref())?;
+    let traj = reference(&model, &args)?;
+    let n = traj.dof;
+    let id = InverseDynamics::new(&model, RneaOptions::default())?;
+    let ff = torque_sizing::feedforward(&id, &traj)?;
+    let mut arm = RapierArm::new(model.clone(), RapierOptions::default())?;
+    let open = torque_sizing::drive(&mut arm, &traj, &ff, None).context("open-loop drive")?;
+    let closed = if args.pd_omega > 0.0 {
+        let gains = PdGains::light(&id, traj.q_at(0), args.pd_omega)?;
+        torque_sizing::drive(&mut arm, &traj, &ff, Some(&gains)).context("drive with the tracking PD")?
+    } else {
+        open.clone()
+    };
+    let rnea = JointStats::of_run(&ff, &traj.qd, n);
+    let plant = JointStats::of_run(&closed.tau, &closed.qd, n);
+    let lines: Vec<JointLine> = (0..n)
+        .map(|j| {
+            let need = rnea[j].max(&plant[j]);
+            JointLine {
+                joint: j + 1,
+                name: model.joints[j].name.clone(),
+                rnea: rnea[j],
+                plant: plant[j],
+                torque_limit_nm: model.joints[j].torque_limit,
+                speed_limit_rad_s: model.joints[j].speed_limit,
+                max_deviation_rad: closed.max_deviation[j],
+                open_loop_deviation_rad: open.max_deviation[j],
+                motor: motors.as_ref().and_then(|m| torque_sizing::pick_motor(m, &need, args.safety).cloned()),
+            }
+        })
+        .collect();
+
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let csv_path = args.out.join("torques.csv");
+    write_curves(&csv_path, &traj, &ff, &closed).with_context(|| format!("writing {}", csv_path.display()))?;
+    let png_path = args.out.join("torques.png");
+    let labelled = plot(&png_path, &model, &traj, &ff, &closed)?;
+    let summary = serde_json::json!({
+        "model": model.name,
+        "kind": format!("{:?}", args.kind).to_lowercase(),
+        "dt": traj.dt,
+        "steps": traj.steps(),
+        "pd_omega": args.pd_omega,
+        "safety": args.safety,
+        "max_deviation_rad": closed.max_deviation.iter().copied().fold(0.0, f64::max),
+        "open_loop_deviation_rad": open.max_deviation.iter().copied().fold(0.0, f64::max),
+        "joints": lines,
+        "files": { "csv": csv_path, "png": png_path, "png_labelled": labelled },
+    });
+    let summary_path = args.out.join("summary.json");
+    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)? + "\n").with_context(|| format!("writing {}", summary_path.display()))?;
+
+    if args.json {
+        println!("{summary}");
+        return Ok(());
+    }
+    println!(
+        "{} along the {} reference ({} steps of {} ms); RNEA feed-forward{}",
+        model.name,
+        format!("{:?}", args.kind).to_lowercase(),
+        traj.steps(),
+        traj.dt * 1e3,
+        if args.pd_omega > 0.0 { format!(" + PD at {} rad/s", args.pd_omega) } else { " only (open loop)".into() }
+    );
+    println!("{:>5} {:>10} {:>10} {:>10} {:>10} {:>11} {:>10} {:>11}  motor (x{})", "joint", "RNEA pk", "RNEA rms", "plant pk", "plant rms", "pk speed", "limit", "max dev", args.safety);
+    println!("{:>5} {:>10} {:>10} {:>10} {:>10} {:>11} {:>10} {:>11}", "", "N m", "N m", "N m", "N m", "rad/s", "N m", "mrad");
+    for l in &lines {
+        let motor = match (&motors, &l.motor) {
+            (None, _) => "-".to_string(),
+            (Some(_), Some(m)) => m.name.clone(),
+            (Some(_), None) => "none adequate".to_string(),
+        };
+        println!(
+            "{:>5} {:>10.4} {:>10.4} {:>10.4} {:>10.4} {:>11.4} {:>10.1} {:>11.4}  {motor}",
+            l.joint, l.rnea.peak_torque, l.rnea.rms_torque, l.plant.peak_torque, l.plant.rms_torque, l.plant.peak_speed, l.torque_limit_nm, l.max_deviation_rad * 1e3
+        );
+    }
+    println!(
+        "plant off the reference: max {:.3} mrad with the PD, {:.3} mrad open-loop",
+        summary["max_deviation_rad"].as_f64().unwrap_or(f64::NAN) * 1e3,
+        summary["open_loop_deviation_rad"].as_f64().unwrap_or(f64::NAN) * 1e3
+    );
+    println!("wrote {}, {}, {}", csv_path.display(), png_path.display(), summary_path.display());
+    Ok(())
+}
+
+/// Columns: t, q_ref1..n, q1..n (plant), qd1..n (plant), tau_rnea1..n, tau_plant1..n.
+fn write_curves(path: &Path, traj: &Trajectory, ff: &[f64], rec: &DriveRecord) -> anyhow::Result<()> {
+    let n = traj.dof;
+    let mut w = csv::Writer::from_path(path)?;
+    let mut header = vec!["t".to_string()];
+    for prefix in ["q_ref", "q", "qd", "tau_rnea", "tau_plant"] {
+        header.extend((1..=n).map(|i| format!("{prefix}{i}")));
+    }
+    w.write_record(&header)?;
+    for k in 0..=traj.steps() {
+        let r = k * n..(k + 1) * n;
+        let mut row = vec![format!("{}", k as f64 * traj.dt)];
+        for v in traj.q_at(k).iter().chain(&rec.q[r.clone()]).chain(&rec.qd[r.clone()]).chain(&ff[r.clone()]).chain(&rec.tau[r]) {
+            row.push(v.to_string());
+        }
+        w.write_record(&row)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// Draws a panel per joint (RNEA and plant torque against time). Returns whether text
+/// (titles, axis labels) was drawn: with no usable system font the plot is drawn without
+/// it and a warning says so.
+fn plot(path: &Path, model: &ArmModel, traj: &Trajectory, ff: &[f64], rec: &DriveRecord) -> anyhow::Result<bool> {
+    match draw(path, model, traj, ff, rec, true) {
+        Ok(()) => Ok(true),
+        Err(first) => {
+            draw(path, model, traj, ff, rec, false).map_err(|e| anyhow::anyhow!("drawing {}: {e} (with text: {first})", path.display()))?;
+            eprintln!("warning: {}: no usable font ({first}); drawn without text (install a TrueType font, e.g. the Debian package fonts-dejavu-core)", path.display());
+            Ok(false)
+        }
+    }
+}
+
+fn draw(path: &Path, model: &ArmModel, traj: &Trajectory, ff: &[f64], rec: &DriveRecord, text: bool) -> Result<(), String> {
+    let err = |e: &dyn std::fmt::Display| e.to_string();
+    let n = traj.dof;
+    let cols = if n > 1 { 2 } else { 1 };
+    let rows = n.div_ceil(cols);
+    let root = BitMapBackend::new(path, (1200, 300 * rows as u32 + if text { 40 } else { 0 })).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let root = if text {
+        root.titled(&format!("{}: joint torques along the reference (blue RNEA, red plant)", model.name), ("sans-serif", 24)).map_err(|e| err(&e))?
+    } else {
+        root
+    };
+    let t_end = traj.steps() as f64 * traj.dt;
+    for (j, area) in root.split_evenly((rows, cols)).iter().enumerate().take(n) {
+        let series = |src: &[f64]| -> Vec<(f64, f64)> { (0..=traj.steps()).map(|k| (k as f64 * traj.dt, src[k * n + j])).collect() };
+        let a = series(ff);
+        let b = series(&rec.tau);
+        let (lo, hi) = a.iter().chain(&b).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.1), hi.max(p.1)));
+        let pad = ((hi - lo) * 0.05).max(1e-6);
+        let mut builder = ChartBuilder::on(area);
+        builder.margin(10);
+        if text {
+            builder.caption(format!("joint {} ({})", j + 1, model.joints[j].name), ("sans-serif", 18)).x_label_area_size(35).y_label_area_size(60);
+        } else {
+            builder.x_label_area_size(0).y_label_area_size(0);
+        }
+        let mut chart = builder.build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad)).map_err(|e| err(&e))?;
+        let mut mesh = chart.configure_mesh();
+        if text {
+            mesh.x_desc("t (s)").y_desc("torque (N m)").label_style(("sans-serif", 14));
+        } else {
+            mesh.disable_x_axis().disable_y_axis();
+        }
+        mesh.draw().map_err(|e| err(&e))?;
+        chart.draw_series(LineSeries::new(a, BLUE.stroke_width(2))).map_err(|e| err(&e))?;
+        chart.draw_series(LineSeries::new(b, RED.stroke_width(1))).map_err(|e| err(&e))?;
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
 }

@@ -184,8 +184,11 @@ pub struct SwarmConfig {
     /// Capacity of the external archive of non-dominated solutions (two objectives).
     /// Default 100.
     pub archive_size: usize,
+    /// Two objectives: probability that a new position neither dominating nor dominated
+    /// by the personal best replaces it. Default 0.5.
+    pub pbest_swap: f64,
     /// Two-objective scalar fitness of Eq. 15-18 and 25-26 (NOTES item 9; see
-    /// [`Scalarizer`](crate::swarm::Scalarizer)). Default `front-distance`.
+    /// [`Scalarizer`](crate::swarm::Scalarizer)). Default `normalised-sum`.
     pub scalarization: Scalarization,
     /// Dead-zone parameters (DZIA-PSO, DP-DZIA-PSO).
     pub dead_zone: DeadZoneConfig,
@@ -208,7 +211,8 @@ impl Default for SwarmConfig {
             mutation_probability: 0.07,
             mutation_eta: 5.0,
             archive_size: 100,
-            scalarization: Scalarization::FrontDistance,
+            pbest_swap: 0.5,
+            scalarization: Scalarization::NormalisedSum,
             dead_zone: DeadZoneConfig::default(),
             dynamic: DynamicConfig::default(),
         }
@@ -287,6 +291,7 @@ impl SwarmConfig {
                 format!("must be >= 0, got {}", self.mutation_eta),
             );
         }
+        check_range("pbest_swap", self.pbest_swap, 0.0, 1.0)?;
         if self.archive_size < 1 {
             return err(
                 "archive_size",

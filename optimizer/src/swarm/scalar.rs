@@ -30,9 +30,9 @@ use super::archive::Archive;
 #[serde(rename_all = "kebab-case")]
 pub enum Scalarization {
     /// Additive epsilon indicator against the archive (0 on the front).
-    #[default]
     FrontDistance,
     /// Sum of the archive-normalised objectives (a knee preference).
+    #[default]
     NormalisedSum,
 }
 

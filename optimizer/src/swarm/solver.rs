@@ -355,6 +355,7 @@ impl Solver for Swarm {
             .map(|p| p.best.as_ref().map(|b| b.objectives.clone()))
             .collect();
         let multi = state.n_objectives > 1;
+        let pbest_swap = self.config.pbest_swap;
         {
             let SwarmState {
                 particles,
@@ -382,11 +383,12 @@ impl Solver for Swarm {
                             p.stall = 0;
                         } else {
                             // Not strictly better. With two objectives a non-dominated
-                            // newcomer replaces the personal best with probability 1/2
-                            // (SMPSO's rule), which does not count as an improvement.
+                            // newcomer replaces the personal best with probability
+                            // `pbest_swap` (default 1/2, MOPSO's coin), which does not
+                            // count as an improvement.
                             if multi
                                 && !dominates(&b.objectives, &cur.objectives)
-                                && rng.random_bool(0.5)
+                                && rng.random_bool(pbest_swap)
                             {
                                 p.best = Some(cur.clone());
                             }
