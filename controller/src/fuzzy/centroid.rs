@@ -249,7 +249,14 @@ impl OutputPlan {
             None => self.area_moment(alpha),
         };
         if area > 0.0 {
-            (moment / area).clamp(self.lo, self.hi)
+            let c = moment / area;
+            if c < self.lo {
+                self.lo
+            } else if c > self.hi {
+                self.hi
+            } else {
+                c
+            }
         } else {
             self.mid
         }

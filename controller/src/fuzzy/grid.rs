@@ -19,7 +19,7 @@
 //! large zeroing, no heap allocation).
 
 use super::centroid::{OutputPlan, ALPHA_LEN};
-use super::fis::{Fis, MAX_OUTPUTS};
+use super::fis::{Fis, MAX_TERMS};
 use super::inference::{exp_neg, exp_neg_poly, InTerm, EXP_NEG_POLY_MIN};
 use super::membership::MembershipFn;
 
@@ -45,7 +45,7 @@ impl GridInput {
         if x.is_nan() {
             return m; // a NaN input belongs to no term
         }
-        let x = x.clamp(lo, hi);
+        let x = if x < lo { lo } else if x > hi { hi } else { x };
         match self {
             GridInput::Gauss { mean, k } => {
                 let mut arg = [0.0f64; G];
@@ -93,19 +93,33 @@ pub(crate) struct Grid {
     inputs: [GridInput; 2],
     /// `w[i * G + j]`: weight of the rule on cell `(i, j)`, 0 if there is none.
     w: [f64; CELLS],
-    /// Output term `s` (flattened over outputs) takes the max over the cells
-    /// `cells[off[s]..off[s + 1]]`.
-    cells: Vec<u8>,
-    off: Vec<u32>,
-    /// Output `o`'s terms are flattened slots `out_off[o]..out_off[o + 1]`.
-    out_off: Vec<usize>,
+    /// The max-aggregation as *lanes* of four cells, output `o`'s being
+    /// `lanes[lane_off[o]..lane_off[o + 1]]`. A term's cells are split into consecutive
+    /// lanes of four, the last one padded by repeating a cell (max is idempotent).
+    /// Fixed-size lanes need no inner loop, and their tree-shaped max keeps the
+    /// dependency chains short.
+    lanes: Vec<Lane>,
+    lane_off: Vec<usize>,
 }
+
+/// Four cells of one output term's list: `acc = max(keep * acc, F[cells])` (`keep` is 0
+/// on a term's first lane, 1 on the others), then clip level `pos = acc`. The last lane
+/// of a term stores its full max; stores only, no read-modify-write of the levels.
+#[derive(Clone, Copy, Debug)]
+struct Lane {
+    cells: [u8; 4],
+    pos: u8,
+    keep: f64,
+}
+
+/// Most outputs on the fast path.
+pub(crate) const MAX_GRID_OUTPUTS: usize = 4;
 
 impl Grid {
     /// The fast path for `fis`, or `None` if its structure does not fit.
     pub(crate) fn new(fis: &Fis, plans: &[OutputPlan]) -> Option<Grid> {
         let ins = fis.inputs();
-        if ins.len() != 2 || fis.outputs().len() > MAX_OUTPUTS {
+        if ins.len() != 2 || fis.outputs().len() > MAX_GRID_OUTPUTS {
             return None;
         }
         if ins.iter().any(|v| v.terms.len() > G) {
@@ -137,15 +151,23 @@ impl Grid {
                 }
             }
         }
-        // Slot `out_off[o] + p` holds the list of term `order()[p]` of output `o`, so the
-        // clip levels come out in the order the output's centroid plan wants.
-        let mut cells = Vec::new();
-        let mut off = vec![0u32];
+        // Position `p` of output `o` is term `order()[p]`, so the clip levels come out in
+        // the order the output's centroid plan wants.
+        let mut lanes = Vec::new();
+        let mut lane_off = vec![0];
         for (o, plan) in plans.iter().enumerate() {
-            for &t in plan.order() {
-                cells.extend_from_slice(&lists[out_off[o] + t as usize]);
-                off.push(cells.len() as u32);
+            for (p, &t) in plan.order().iter().enumerate() {
+                for (n, chunk) in lists[out_off[o] + t as usize].chunks(4).enumerate() {
+                    let mut cells = [chunk[chunk.len() - 1]; 4];
+                    cells[..chunk.len()].copy_from_slice(chunk);
+                    lanes.push(Lane {
+                        cells,
+                        pos: p as u8,
+                        keep: if n == 0 { 0.0 } else { 1.0 },
+                    });
+                }
             }
+            lane_off.push(lanes.len());
         }
         let input = |v: &super::fis::Variable| {
             let all_gauss = v
@@ -170,9 +192,8 @@ impl Grid {
             hi: [ins[0].max, ins[1].max],
             inputs: [input(&ins[0]), input(&ins[1])],
             w,
-            cells,
-            off,
-            out_off,
+            lanes,
+            lane_off,
         })
     }
 
@@ -188,17 +209,16 @@ impl Grid {
                 f[i * G + j] = self.w[i * G + j] * m;
             }
         }
+        let max = |x: f64, y: f64| if x > y { x } else { y };
+        let at = |c: u8| f[c as usize & (CELLS - 1)];
         for (o, (out, plan)) in outputs.iter_mut().zip(plans).enumerate() {
             let mut alpha = [0.0f64; ALPHA_LEN];
-            let (s, e) = (self.out_off[o], self.out_off[o + 1]);
-            for (al, slot) in alpha.iter_mut().zip(s..e) {
-                let (cs, ce) = (self.off[slot] as usize, self.off[slot + 1] as usize);
-                let mut acc = 0.0f64;
-                for &c in &self.cells[cs..ce] {
-                    let v = f[c as usize & (CELLS - 1)];
-                    acc = if v > acc { v } else { acc };
-                }
-                *al = acc;
+            let mut acc = 0.0f64;
+            for l in &self.lanes[self.lane_off[o]..self.lane_off[o + 1]] {
+                let c = l.cells;
+                let m = max(max(at(c[0]), at(c[1])), max(at(c[2]), at(c[3])));
+                acc = max(m, l.keep * acc);
+                alpha[l.pos as usize & (MAX_TERMS - 1)] = acc;
             }
             *out = plan.centroid_ordered(&alpha);
         }

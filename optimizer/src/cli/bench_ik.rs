@@ -1,4 +1,4 @@
-//! `cosim bench-ik`: the IK benchmark. FK of seeded random joint vectors within the limits
+//! `cosim bench ik`: the IK benchmark. FK of seeded random joint vectors within the limits
 //! gives reachable poses; each is solved from the mid-range pose; success rate and solve
 //! times are reported.
 
@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-/// Arguments of `cosim bench-ik`.
+/// Arguments of `cosim bench ik`.
 #[derive(Debug, clap::Args)]
 pub struct BenchIkArgs {
     /// Robot model file (TOML, or URDF if it ends in .urdf); default: the built-in paper-6dof.

@@ -60,12 +60,23 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-/// Joint-space PD towards `target` with the torques the plant would get from a controller.
-fn pd(q: &[f64], qd: &[f64], target: &[f64], dof: usize, tau: &mut [f64]) {
-    for (k, t) in tau.iter_mut().enumerate() {
-        let j = k % dof;
-        *t = 20.0 * (target[j] - q[k]) - 4.0 * qd[k];
+/// Period (steps) of the benchmark's torque pattern.
+const PATTERN: usize = 256;
+
+/// A precomputed torque pattern, `PATTERN` rows of `lanes * dof` (so that no controller
+/// work is timed): smooth, different per lane and joint, a tenth of each torque limit.
+fn pattern(model: &cosim_plant::model::ArmModel, lanes: usize) -> Vec<f64> {
+    let dof = model.dof();
+    let mut out = Vec::with_capacity(PATTERN * lanes * dof);
+    for k in 0..PATTERN {
+        for l in 0..lanes {
+            for (j, joint) in model.joints.iter().enumerate() {
+                let phase = std::f64::consts::TAU * k as f64 / PATTERN as f64 + 0.7 * l as f64 + 1.3 * j as f64;
+                out.push(0.1 * joint.torque_limit * phase.sin());
+            }
+        }
     }
+    out
 }
 
 fn measure(model: &cosim_plant::model::ArmModel, options: RapierOptions, lanes: usize, args: &BenchPlantArgs) -> anyhow::Result<Figures> {
@@ -75,8 +86,8 @@ fn measure(model: &cosim_plant::model::ArmModel, options: RapierOptions, lanes: 
     plant.set_lanes(lanes).map_err(|s| anyhow::anyhow!("{lanes} lanes refused: {s:?}"))?;
     bare.set_lanes(lanes).map_err(|s| anyhow::anyhow!("{lanes} lanes refused: {s:?}"))?;
     let mid: Vec<f64> = model.joints.iter().map(|j| 0.5 * (j.range[0] + j.range[1])).collect();
-    let target: Vec<f64> = model.joints.iter().map(|j| j.range[0] + 0.7 * (j.range[1] - j.range[0])).collect();
     let qd0: Vec<f64> = vec![0.2; dof];
+    let torques = pattern(model, lanes);
     let reset = |arm: &mut RapierArm| {
         for l in 0..lanes {
             arm.reset_lane(l, &mid, &qd0);
@@ -84,7 +95,7 @@ fn measure(model: &cosim_plant::model::ArmModel, options: RapierOptions, lanes: 
     };
     let steps = (args.lane_steps / lanes).max(10);
     let n = lanes * dof;
-    let (mut q, mut qd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
     let mut plant_us = Vec::new();
     let mut bare_us = Vec::new();
     let mut ratios = Vec::new();
@@ -92,11 +103,10 @@ fn measure(model: &cosim_plant::model::ArmModel, options: RapierOptions, lanes: 
     for round in 0..=args.rounds.max(1) {
         reset(&mut plant);
         reset(&mut bare);
-        plant.read_state(&mut q, &mut qd);
         let t = Instant::now();
-        for _ in 0..steps {
-            pd(&q, &qd, &target, dof, &mut tau);
-            plant.step(&tau, args.dt);
+        for k in 0..steps {
+            let row = k % PATTERN;
+            plant.step(&torques[row * n..(row + 1) * n], args.dt);
             plant.read_state(&mut q, &mut qd);
         }
         let p = t.elapsed().as_secs_f64() * 1e6 / (steps * lanes) as f64;

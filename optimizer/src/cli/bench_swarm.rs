@@ -5,7 +5,9 @@
 //! (1.1, 1.1)) and IGD; targets are the hypervolume of a good NSGA-II at that budget
 //! (0.870 / 0.536 / 0.725). Sphere, Rastrigin, Rosenbrock, Ackley (30-D, 100 000
 //! evaluations): best value; Rastrigin's target is a DP-DZIA-PSO median below 15. Runs
-//! use `SwarmConfig::default()` (Table 5) with the budget as the only limit. Seeds run in
+//! use `SwarmConfig::default()` (Table 5 plus the documented multi-objective readings,
+//! see `swarm::SwarmConfig`), or the `--config` TOML file, with the budget as the only
+//! limit. Seeds run in
 //! parallel on std threads; the results do not depend on the thread count.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -272,7 +274,7 @@ pub fn run(args: BenchSwarmArgs) -> anyhow::Result<()> {
 }
 
 fn print_table(rows: &[Row], algorithms: &[Algorithm], seeds: u64) {
-    println!("swarm benchmark: medians over {seeds} seeds (30 variables; Table 5 defaults)");
+    println!("swarm benchmark: medians over {seeds} seeds (30 variables)");
     print!("{:<11} {:<12} {:>7}", "problem", "metric", "evals");
     for a in algorithms {
         print!(" {:>13}", a.name());

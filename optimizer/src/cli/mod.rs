@@ -51,9 +51,6 @@ pub enum Command {
     /// (temporary name; to be folded under `bench fuzzy`).
     #[command(name = "bench-fuzzy")]
     BenchFuzzy(bench_fuzzy::BenchFuzzyArgs),
-    /// IK benchmark: random reachable poses solved from the mid-range pose.
-    #[command(name = "bench-ik")]
-    BenchIk(bench_ik::BenchIkArgs),
     /// Forward kinematics: JSON lines {"q": [...]} in, {"q", "T" (mm)} out.
     Fk(kinematics::FkArgs),
     /// Inverse kinematics: JSON lines {"T" (mm), "seed"} in, {"q", "ok", ...} out.
@@ -62,10 +59,6 @@ pub enum Command {
     Trajectory(kinematics::TrajectoryArgs),
     /// Drives the arm along a reference: joint torques (RNEA and rapier), speeds, motor sizing.
     Torques(torques::TorquesArgs),
-    /// Swarm benchmark: PSO, DZIA-PSO, DP-DZIA-PSO on ZDT1-3 and four single-objective
-    /// problems, medians over seeds (temporary name; to be folded under `bench swarm`).
-    #[command(name = "bench-swarm")]
-    BenchSwarm(bench_swarm::BenchSwarmArgs),
     /// Fuzzy inference: evaluate a FIS, draw its control surfaces, export an optimised one.
     #[command(subcommand)]
     Fuzzy(fuzzy::FuzzyCommand),
@@ -92,6 +85,12 @@ pub enum BenchWhat {
     Ensemble(bench_ensemble::BenchEnsembleArgs),
     /// The rapier arm plant against a bare rapier step of the same world (us per lane-step).
     Plant(bench_plant::BenchPlantArgs),
+    /// IK: random reachable poses solved from the mid-range pose (success rate, mean and
+    /// median time).
+    Ik(bench_ik::BenchIkArgs),
+    /// Swarms: PSO, DZIA-PSO, DP-DZIA-PSO on ZDT1-3 and four single-objective problems,
+    /// medians over seeds.
+    Swarm(bench_swarm::BenchSwarmArgs),
 }
 
 /// Runs the parsed command line.
@@ -102,6 +101,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             None => bench_ensemble::run(args.ensemble),
             Some(BenchWhat::Ensemble(a)) => bench_ensemble::run(a),
             Some(BenchWhat::Plant(a)) => bench_plant::run(a),
+            Some(BenchWhat::Ik(a)) => bench_ik::run(a),
+            Some(BenchWhat::Swarm(a)) => bench_swarm::run(a),
         },
         Command::Config(args) => config::run(args),
         Command::Controller(args) => worker::run_controller(args),
@@ -109,12 +110,10 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Plant(args) => worker::run_plant(args),
         Command::Run(args) => run::run(args),
         Command::BenchFuzzy(args) => bench_fuzzy::run(args),
-        Command::BenchIk(args) => bench_ik::run(args),
         Command::Fk(args) => kinematics::run_fk(args),
         Command::Ik(args) => kinematics::run_ik(args),
         Command::Trajectory(args) => kinematics::run_trajectory(args),
         Command::Torques(args) => torques::run(args),
-        Command::BenchSwarm(args) => bench_swarm::run(args),
         Command::Fuzzy(cmd) => fuzzy::run(cmd),
         Command::Optimize(args) => optimize::run(args),
     }

@@ -4,6 +4,14 @@
 //! [`Default`] is Table 5 of the paper as read in `NOTES.md` item 10: population 200,
 //! 100 iterations, inertia 0.6, maximum speed 0.08 of each variable's range, mutation
 //! (turbulence) probability 0.07, for all three algorithms.
+//!
+//! Three multi-objective readings are defaults too (each documented where it is
+//! implemented, each switchable back; none changes a one-objective run):
+//! `velocity_leader_spread = 0.5` (the speed limit grows with the leaders' extent above
+//! Table 5's 0.08; `0` restores the fixed limit), `pbest_swap = 1` (SMPSO's
+//! personal-best rule; `0.5` was the earlier coin) and `archive_size = 200` (Table 5's
+//! population; `100` before). Table 5 strictly, for two objectives:
+//! `velocity_leader_spread = 0`, `pbest_swap = 0.5`, `archive_size = 100`.
 
 use serde::{Deserialize, Serialize};
 
@@ -182,10 +190,14 @@ pub struct SwarmConfig {
     /// speed limit).
     pub mutation_eta: f64,
     /// Capacity of the external archive of non-dominated solutions (two objectives).
-    /// Default 100.
+    /// Default 200, Table 5's population (read: the archive holds as many leaders as
+    /// there are particles; 100 before, worth about 0.002 of hypervolume on ZDT1-2).
     pub archive_size: usize,
-    /// Two objectives: probability that a new position neither dominating nor dominated
-    /// by the personal best replaces it. Default 0.5.
+    /// Two objectives: probability that a new position that neither dominates nor is
+    /// dominated by the personal best replaces it (not counted as an improvement).
+    /// Default 1 (SMPSO: the memory follows the particle unless the new position is
+    /// dominated; the coin of 0.5 used before kept stale bests and cost 0.01-0.02 of
+    /// hypervolume on ZDT1-3). Not used with one objective.
     pub pbest_swap: f64,
     /// Two-objective scalar fitness of Eq. 15-18 and 25-26 (NOTES item 9; see
     /// [`Scalarizer`](crate::swarm::Scalarizer)). Default `normalised-sum`.
@@ -210,8 +222,8 @@ impl Default for SwarmConfig {
             velocity_leader_spread: 0.5,
             mutation_probability: 0.07,
             mutation_eta: 5.0,
-            archive_size: 100,
-            pbest_swap: 0.5,
+            archive_size: 200,
+            pbest_swap: 1.0,
             scalarization: Scalarization::NormalisedSum,
             dead_zone: DeadZoneConfig::default(),
             dynamic: DynamicConfig::default(),

@@ -126,7 +126,11 @@ impl Swarm {
         if state.particles.len() < 2 {
             return None;
         }
-        let sc = Scalarizer::with(&state.archive, state.n_objectives, self.config.scalarization);
+        let sc = Scalarizer::with(
+            &state.archive,
+            state.n_objectives,
+            self.config.scalarization,
+        );
         let pf: Vec<f64> = state
             .particles
             .iter()
@@ -248,7 +252,11 @@ impl Solver for Swarm {
         let ese = self.control_population(&mut state);
 
         // 2. Fitness.
-        let sc = Scalarizer::with(&state.archive, state.n_objectives, self.config.scalarization);
+        let sc = Scalarizer::with(
+            &state.archive,
+            state.n_objectives,
+            self.config.scalarization,
+        );
         let n = state.particles.len();
         let f_cur: Vec<f64> = state
             .particles
@@ -404,7 +412,11 @@ impl Solver for Swarm {
         }
 
         // H1/H2 of Eq. 17-18, old and new personal bests scored alike.
-        let sc = Scalarizer::with(&state.archive, state.n_objectives, self.config.scalarization);
+        let sc = Scalarizer::with(
+            &state.archive,
+            state.n_objectives,
+            self.config.scalarization,
+        );
         let (mut ob, mut nb, mut om, mut nm, mut cnt) =
             (f64::INFINITY, f64::INFINITY, 0.0, 0.0, 0usize);
         for (p, old) in state.particles.iter().zip(&old_best) {
