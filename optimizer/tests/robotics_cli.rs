@@ -1,6 +1,8 @@
 //! The robotics subcommands run as a user would: `cosim fk`, `cosim ik`, `cosim trajectory`
 //! and `cosim torques` (issue 3), each in a fresh temporary directory.
 
+#![allow(clippy::unwrap_used)]
+
 use std::io::Write;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
@@ -14,30 +16,50 @@ fn cosim(args: &[&str], stdin: &str, dir: &Path) -> Output {
         .stderr(Stdio::piped())
         .spawn()
         .expect("cosim starts");
-    child.stdin.take().expect("stdin piped").write_all(stdin.as_bytes()).expect("stdin written");
+    child
+        .stdin
+        .take()
+        .expect("stdin piped")
+        .write_all(stdin.as_bytes())
+        .expect("stdin written");
     child.wait_with_output().expect("cosim ends")
 }
 
 fn ok(out: &Output) -> String {
-    assert!(out.status.success(), "cosim failed: {}\n{}", out.status, String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "cosim failed: {}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8(out.stdout.clone()).expect("utf-8 stdout")
 }
 
 fn json_lines(text: &str) -> Vec<serde_json::Value> {
-    text.lines().filter(|l| !l.trim().is_empty()).map(|l| serde_json::from_str(l).expect("a JSON line")).collect()
+    text.lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .collect()
 }
 
 #[test]
 fn fk_of_the_zero_pose_is_the_documented_tool_point() {
     let dir = tempfile::tempdir().unwrap();
-    let out = ok(&cosim(&["fk"], "{\"q\": [0, 0, 0, 0, 0, 0]}\n\n{\"q\": [0.1, -0.2, 0.3, 0, 0.5, 0]}\n", dir.path()));
+    let out = ok(&cosim(
+        &["fk"],
+        "{\"q\": [0, 0, 0, 0, 0, 0]}\n\n{\"q\": [0.1, -0.2, 0.3, 0, 0.5, 0]}\n",
+        dir.path(),
+    ));
     let lines = json_lines(&out);
     assert_eq!(lines.len(), 2);
     let t = &lines[0]["T"];
     // ROBOTICS.md: at q = 0 the tool point is at (460, 0, -435) mm, tool z along -z0.
     for (row, want) in [(0, 460.0), (1, 0.0), (2, -435.0)] {
         let got = t[row][3].as_f64().unwrap();
-        assert!((got - want).abs() < 1e-9, "T[{row}][3] = {got}, want {want}");
+        assert!(
+            (got - want).abs() < 1e-9,
+            "T[{row}][3] = {got}, want {want}"
+        );
     }
     assert!((t[2][2].as_f64().unwrap() + 1.0).abs() < 1e-12);
     assert_eq!(t[3], serde_json::json!([0.0, 0.0, 0.0, 1.0]));
@@ -46,7 +68,11 @@ fn fk_of_the_zero_pose_is_the_documented_tool_point() {
 #[test]
 fn fk_rejects_a_malformed_line_naming_it() {
     let dir = tempfile::tempdir().unwrap();
-    let out = cosim(&["fk"], "{\"q\": [0, 0, 0, 0, 0, 0]}\n{\"q\": [1, 2]}\n", dir.path());
+    let out = cosim(
+        &["fk"],
+        "{\"q\": [0, 0, 0, 0, 0, 0]}\n{\"q\": [1, 2]}\n",
+        dir.path(),
+    );
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("line 2"), "{err}");
@@ -56,18 +82,33 @@ fn fk_rejects_a_malformed_line_naming_it() {
 fn ik_inverts_fk() {
     let dir = tempfile::tempdir().unwrap();
     let q = [0.3, -0.6, 0.4, 0.2, -0.9, 0.5];
-    let fk = json_lines(&ok(&cosim(&["fk"], &format!("{{\"q\": {:?}}}\n", q), dir.path())));
+    let fk = json_lines(&ok(&cosim(
+        &["fk"],
+        &format!("{{\"q\": {:?}}}\n", q),
+        dir.path(),
+    )));
     let t = fk[0]["T"].clone();
-    let ik = json_lines(&ok(&cosim(&["ik", "--timeout-ms", "200"], &format!("{}\n", serde_json::json!({ "T": t })), dir.path())));
+    let ik = json_lines(&ok(&cosim(
+        &["ik", "--timeout-ms", "200"],
+        &format!("{}\n", serde_json::json!({ "T": t })),
+        dir.path(),
+    )));
     assert_eq!(ik.len(), 1);
     assert_eq!(ik[0]["ok"], serde_json::json!(true), "{}", ik[0]);
     assert!(ik[0]["pos_err_mm"].as_f64().unwrap() <= 1e-3);
     // The solution (maybe another branch) has the same FK.
     let q_ik: Vec<f64> = serde_json::from_value(ik[0]["q"].clone()).unwrap();
-    let back = json_lines(&ok(&cosim(&["fk"], &format!("{}\n", serde_json::json!({ "q": q_ik })), dir.path())));
+    let back = json_lines(&ok(&cosim(
+        &["fk"],
+        &format!("{}\n", serde_json::json!({ "q": q_ik })),
+        dir.path(),
+    )));
     for r in 0..3 {
         for c in 0..4 {
-            let (a, b) = (back[0]["T"][r][c].as_f64().unwrap(), t[r][c].as_f64().unwrap());
+            let (a, b) = (
+                back[0]["T"][r][c].as_f64().unwrap(),
+                t[r][c].as_f64().unwrap(),
+            );
             let tol = if c == 3 { 1e-3 } else { 1e-5 };
             assert!((a - b).abs() < tol, "T[{r}][{c}]: {a} vs {b}");
         }
@@ -77,7 +118,8 @@ fn ik_inverts_fk() {
 #[test]
 fn ik_reports_an_unreachable_pose() {
     let dir = tempfile::tempdir().unwrap();
-    let far = serde_json::json!({ "T": [[1, 0, 0, 5000], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]] });
+    let far =
+        serde_json::json!({ "T": [[1, 0, 0, 5000], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]] });
     let ik = json_lines(&ok(&cosim(&["ik"], &format!("{far}\n"), dir.path())));
     assert_eq!(ik[0]["ok"], serde_json::json!(false));
     assert_eq!(ik[0]["error"], serde_json::json!("unreachable"));
@@ -88,19 +130,38 @@ fn trajectory_writes_the_documented_csv() {
     let dir = tempfile::tempdir().unwrap();
     for kind in ["cartesian", "ramp"] {
         let file = dir.path().join(format!("{kind}.csv"));
-        ok(&cosim(&["trajectory", "--kind", kind, "--duration", "1", "--out", file.to_str().unwrap()], "", dir.path()));
+        ok(&cosim(
+            &[
+                "trajectory",
+                "--kind",
+                kind,
+                "--duration",
+                "1",
+                "--out",
+                file.to_str().unwrap(),
+            ],
+            "",
+            dir.path(),
+        ));
         let mut rdr = csv::Reader::from_path(&file).unwrap();
         let header: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
         assert_eq!(header.len(), 13);
         assert_eq!(header[0], "t");
         assert_eq!(header[1], "q1");
         assert_eq!(header[12], "qd6");
-        let rows: Vec<Vec<f64>> = rdr.records().map(|r| r.unwrap().iter().map(|v| v.parse().unwrap()).collect()).collect();
+        let rows: Vec<Vec<f64>> = rdr
+            .records()
+            .map(|r| r.unwrap().iter().map(|v| v.parse().unwrap()).collect())
+            .collect();
         assert_eq!(rows.len(), 1001, "{kind}");
         assert_eq!(rows[0][0], 0.0);
         assert!((rows[1000][0] - 1.0).abs() < 1e-12);
         // Starts from rest.
-        assert!(rows[0][7..].iter().all(|v| v.abs() < 1e-9), "{kind}: {:?}", &rows[0][7..]);
+        assert!(
+            rows[0][7..].iter().all(|v| v.abs() < 1e-9),
+            "{kind}: {:?}",
+            &rows[0][7..]
+        );
         assert!(rows.iter().flatten().all(|v| v.is_finite()));
     }
 }
@@ -110,7 +171,18 @@ fn torques_reports_stats_writes_curves_and_plot_and_sizes_motors() {
     let dir = tempfile::tempdir().unwrap();
     let motors = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/motors.csv");
     let out_dir = dir.path().join("out");
-    let stdout = ok(&cosim(&["torques", "--motors", motors, "--out", out_dir.to_str().unwrap(), "--json"], "", dir.path()));
+    let stdout = ok(&cosim(
+        &[
+            "torques",
+            "--motors",
+            motors,
+            "--out",
+            out_dir.to_str().unwrap(),
+            "--json",
+        ],
+        "",
+        dir.path(),
+    ));
     let summary: serde_json::Value = serde_json::from_str(stdout.trim()).expect("one JSON object");
     let joints = summary["joints"].as_array().unwrap();
     assert_eq!(joints.len(), 6);
@@ -119,16 +191,34 @@ fn torques_reports_stats_writes_curves_and_plot_and_sizes_motors() {
     for (j, want) in joints.iter().zip(documented) {
         let rnea = j["rnea"]["peak_torque"].as_f64().unwrap();
         let plant = j["plant"]["peak_torque"].as_f64().unwrap();
-        assert!((rnea - want).abs() < 0.01, "joint {}: RNEA peak {rnea} vs {want}", j["joint"]);
-        assert!((plant - rnea).abs() < 0.02 * rnea, "joint {}: plant needed {plant} vs RNEA {rnea}", j["joint"]);
+        assert!(
+            (rnea - want).abs() < 0.01,
+            "joint {}: RNEA peak {rnea} vs {want}",
+            j["joint"]
+        );
+        assert!(
+            (plant - rnea).abs() < 0.02 * rnea,
+            "joint {}: plant needed {plant} vs RNEA {rnea}",
+            j["joint"]
+        );
         assert!(j["rnea"]["rms_torque"].as_f64().unwrap() <= rnea);
         assert!(j["plant"]["peak_speed"].as_f64().unwrap() < 0.7);
         assert!(j["max_deviation_rad"].as_f64().unwrap() < 1e-3);
-        assert!(j["motor"]["name"].is_string(), "joint {}: no motor picked", j["joint"]);
+        assert!(
+            j["motor"]["name"].is_string(),
+            "joint {}: no motor picked",
+            j["joint"]
+        );
     }
     // The base needs a bigger drive than the wrist.
-    assert!(joints[0]["motor"]["rated_torque_nm"].as_f64().unwrap() > joints[5]["motor"]["rated_torque_nm"].as_f64().unwrap());
-    assert!(summary["max_deviation_rad"].as_f64().unwrap() <= summary["open_loop_deviation_rad"].as_f64().unwrap());
+    assert!(
+        joints[0]["motor"]["rated_torque_nm"].as_f64().unwrap()
+            > joints[5]["motor"]["rated_torque_nm"].as_f64().unwrap()
+    );
+    assert!(
+        summary["max_deviation_rad"].as_f64().unwrap()
+            <= summary["open_loop_deviation_rad"].as_f64().unwrap()
+    );
 
     let mut rdr = csv::Reader::from_path(out_dir.join("torques.csv")).unwrap();
     let header: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
@@ -144,14 +234,31 @@ fn torques_reports_stats_writes_curves_and_plot_and_sizes_motors() {
 #[test]
 fn torques_table_and_bad_motor_list() {
     let dir = tempfile::tempdir().unwrap();
-    let out = ok(&cosim(&["torques", "--kind", "ramp", "--duration", "2", "--out", "o"], "", dir.path()));
+    let out = ok(&cosim(
+        &["torques", "--kind", "ramp", "--duration", "2", "--out", "o"],
+        "",
+        dir.path(),
+    ));
     assert!(out.contains("RNEA pk"), "{out}");
-    assert_eq!(out.lines().filter(|l| l.trim_start().starts_with(|c: char| c.is_ascii_digit())).count(), 6, "{out}");
+    assert_eq!(
+        out.lines()
+            .filter(|l| l.trim_start().starts_with(|c: char| c.is_ascii_digit()))
+            .count(),
+        6,
+        "{out}"
+    );
     assert!(dir.path().join("o/torques.png").exists());
 
     std::fs::write(dir.path().join("bad.csv"), "name,torque\nx,1\n").unwrap();
-    let out = cosim(&["torques", "--motors", "bad.csv", "--out", "o2"], "", dir.path());
+    let out = cosim(
+        &["torques", "--motors", "bad.csv", "--out", "o2"],
+        "",
+        dir.path(),
+    );
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("bad.csv") && err.contains("rated_torque_nm"), "{err}");
+    assert!(
+        err.contains("bad.csv") && err.contains("rated_torque_nm"),
+        "{err}"
+    );
 }

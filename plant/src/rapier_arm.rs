@@ -9,7 +9,13 @@
 //!
 //! Joint torques: rapier has no generalized-force call, so a joint torque `tau` about the
 //! joint axis `z_i` is applied as `+tau z_i` on link `i` and `-tau z_i` on its parent,
-//! cleared every step. Reset restores a snapshot of the world at rest (taken at build)
+//! replaced every step.
+//!
+//! Cost: each lane's multibody index and link ids are looked up once at build; a step does
+//! one body access per link and no allocation. Integration parameters: one solver
+//! iteration, no stabilisation pass, CCD off, counters off; the one PGS iteration stays
+//! because it solves the joint limits. `cosim bench plant` measures the plant against a
+//! bare pipeline step ([`RapierArm::step_bare`]) of the same world. Reset restores a snapshot of the world at rest (taken at build)
 //! and sets each lane's joint coordinates and velocities: exact and cheap.
 
 use crate::model::ArmModel;
@@ -29,7 +35,10 @@ pub struct RapierOptions {
 
 impl Default for RapierOptions {
     fn default() -> Self {
-        Self { substeps: 1, joint_limits: true }
+        Self {
+            substeps: 1,
+            joint_limits: true,
+        }
     }
 }
 
@@ -93,7 +102,10 @@ pub struct RapierArm {
 
 impl std::fmt::Debug for RapierArm {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("RapierArm").field("model", &self.model.name).field("lanes", &self.lanes.len()).finish()
+        f.debug_struct("RapierArm")
+            .field("model", &self.model.name)
+            .field("lanes", &self.lanes.len())
+            .finish()
     }
 }
 
@@ -114,10 +126,12 @@ impl RapierArm {
         // One solver iteration (more only cost: physics-facts), no stabilisation pass, CCD
         // off (there are no colliders), counters off below. The PGS iteration stays: it
         // solves the joint-limit constraints.
-        let mut params = IntegrationParameters::default();
-        params.num_solver_iterations = 1;
-        params.num_internal_stabilization_iterations = 0;
-        params.max_ccd_substeps = 0;
+        let params = IntegrationParameters {
+            num_solver_iterations: 1,
+            num_internal_stabilization_iterations: 0,
+            max_ccd_substeps: 0,
+            ..IntegrationParameters::default()
+        };
         let mut pipeline = PhysicsPipeline::new();
         pipeline.counters.disable();
         let torque_limits = model.joints.iter().map(|j| j.torque_limit).collect();
@@ -179,7 +193,7 @@ impl RapierArm {
             let mut pose = Pose::IDENTITY;
             for joint in &self.model.joints {
                 let to_child = dh_pose(&joint.dh);
-                pose = pose * to_child;
+                pose *= to_child;
                 let li = &joint.link;
                 let [ixx, iyy, izz, ixy, ixz, iyz] = li.inertia;
                 let inertia = Matrix::from_cols(
@@ -187,7 +201,11 @@ impl RapierArm {
                     Vector::new(ixy, iyy, iyz),
                     Vector::new(ixz, iyz, izz),
                 );
-                let mprops = MassProperties::with_inertia_matrix(Vector::from_array(li.com), li.mass, inertia);
+                let mprops = MassProperties::with_inertia_matrix(
+                    Vector::from_array(li.com),
+                    li.mass,
+                    inertia,
+                );
                 let body = RigidBodyBuilder::dynamic()
                     .pose(pose)
                     .additional_mass_properties(mprops)
@@ -231,7 +249,11 @@ impl RapierArm {
                 .rigid_body_link(bodies[bodies.len() - 1])
                 .map(|link| link.multibody)
                 .expect("every link of the chain belongs to the lane's multibody");
-            handles.push(LaneHandles { bodies, multibody, links });
+            handles.push(LaneHandles {
+                bodies,
+                multibody,
+                links,
+            });
         }
         // Apply the additional mass properties now (rapier applies them lazily).
         for (_, body) in w.bodies.iter_mut() {
@@ -267,9 +289,13 @@ impl Plant for RapierArm {
     }
 
     fn reset_lane(&mut self, lane: usize, q0: &[f64], qd0: &[f64]) {
-        let Some(h) = self.lanes.get(lane) else { return };
+        let Some(h) = self.lanes.get(lane) else {
+            return;
+        };
         self.poisoned[lane] = false;
-        let Some(mb) = self.world.multibody_joints.get_multibody_mut(h.multibody) else { return };
+        let Some(mb) = self.world.multibody_joints.get_multibody_mut(h.multibody) else {
+            return;
+        };
         // Generalized coordinates are indexed by each link's assembly id.
         let n = mb.ndofs();
         let (disp, vel) = &mut self.scratch;
@@ -307,9 +333,15 @@ impl Plant for RapierArm {
                 let poisoned = self.poisoned[l];
                 let mut from_child = Vector::ZERO;
                 for i in (0..dof).rev() {
-                    let Some(body) = self.world.bodies.get_mut(h.bodies[i + 1]) else { continue };
+                    let Some(body) = self.world.bodies.get_mut(h.bodies[i + 1]) else {
+                        continue;
+                    };
                     let limit = self.torque_limits[i];
-                    let t = if poisoned { 0.0 } else { tau[l * dof + i].clamp(-limit, limit) };
+                    let t = if poisoned {
+                        0.0
+                    } else {
+                        tau[l * dof + i].clamp(-limit, limit)
+                    };
                     let own = (body.position().rotation * Vector::Z) * t;
                     body.reset_torques(false);
                     body.add_torque(own - from_child, false);
@@ -338,7 +370,10 @@ impl Plant for RapierArm {
     fn read_state(&self, q: &mut [f64], qd: &mut [f64]) {
         let dof = self.model.dof();
         for (l, h) in self.lanes.iter().enumerate() {
-            let (q, qd) = (&mut q[l * dof..(l + 1) * dof], &mut qd[l * dof..(l + 1) * dof]);
+            let (q, qd) = (
+                &mut q[l * dof..(l + 1) * dof],
+                &mut qd[l * dof..(l + 1) * dof],
+            );
             let mb = match self.world.multibody_joints.get_multibody(h.multibody) {
                 Some(mb) if !self.poisoned[l] => mb,
                 _ => {

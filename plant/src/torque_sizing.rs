@@ -48,22 +48,39 @@ pub enum DriveError {
 pub fn feedforward(id: &InverseDynamics, traj: &Trajectory) -> Result<Vec<f64>, DriveError> {
     let n = traj.dof;
     if id.dof() != n {
-        return Err(DriveError::BadLen { what: "trajectory joints", expected: id.dof(), got: n });
+        return Err(DriveError::BadLen {
+            what: "trajectory joints",
+            expected: id.dof(),
+            got: n,
+        });
     }
     let samples = traj.steps() + 1;
     if traj.q.len() != samples * n || traj.qd.len() != samples * n {
-        return Err(DriveError::BadLen { what: "trajectory velocity samples", expected: traj.q.len(), got: traj.qd.len() });
+        return Err(DriveError::BadLen {
+            what: "trajectory velocity samples",
+            expected: traj.q.len(),
+            got: traj.qd.len(),
+        });
     }
     let mut out = vec![0.0; samples * n];
     let mut qdd = vec![0.0; n];
     for k in 0..samples {
         if samples > 1 {
-            let (a, b) = if k + 1 < samples { (k, k + 1) } else { (k - 1, k) };
-            for j in 0..n {
-                qdd[j] = (traj.qd_at(b)[j] - traj.qd_at(a)[j]) / traj.dt;
+            let (a, b) = if k + 1 < samples {
+                (k, k + 1)
+            } else {
+                (k - 1, k)
+            };
+            for ((v, hi), lo) in qdd.iter_mut().zip(traj.qd_at(b)).zip(traj.qd_at(a)) {
+                *v = (hi - lo) / traj.dt;
             }
         }
-        id.torques(traj.q_at(k), traj.qd_at(k), &qdd, &mut out[k * n..(k + 1) * n])?;
+        id.torques(
+            traj.q_at(k),
+            traj.qd_at(k),
+            &qdd,
+            &mut out[k * n..(k + 1) * n],
+        )?;
     }
     Ok(out)
 }
@@ -86,7 +103,10 @@ impl PdGains {
         let n = id.dof();
         let m = id.mass_matrix(q)?;
         let diag: Vec<f64> = (0..n).map(|j| m[j * n + j]).collect();
-        Ok(Self { kp: diag.iter().map(|i| i * omega * omega).collect(), kd: diag.iter().map(|i| 2.0 * i * omega).collect() })
+        Ok(Self {
+            kp: diag.iter().map(|i| i * omega * omega).collect(),
+            kd: diag.iter().map(|i| 2.0 * i * omega).collect(),
+        })
     }
 }
 
@@ -109,24 +129,46 @@ pub struct DriveRecord {
 ///
 /// The plant is set to one lane. Torques beyond the model's limits are clamped by the
 /// plant, so the record holds what was asked.
-pub fn drive(arm: &mut RapierArm, traj: &Trajectory, tau_ff: &[f64], gains: Option<&PdGains>) -> Result<DriveRecord, DriveError> {
+pub fn drive(
+    arm: &mut RapierArm,
+    traj: &Trajectory,
+    tau_ff: &[f64],
+    gains: Option<&PdGains>,
+) -> Result<DriveRecord, DriveError> {
     let n = traj.dof;
     if arm.dof() != n {
-        return Err(DriveError::BadLen { what: "plant joints", expected: n, got: arm.dof() });
+        return Err(DriveError::BadLen {
+            what: "plant joints",
+            expected: n,
+            got: arm.dof(),
+        });
     }
     let samples = traj.steps() + 1;
     if tau_ff.len() != samples * n {
-        return Err(DriveError::BadLen { what: "feed-forward torques", expected: samples * n, got: tau_ff.len() });
+        return Err(DriveError::BadLen {
+            what: "feed-forward torques",
+            expected: samples * n,
+            got: tau_ff.len(),
+        });
     }
     if let Some(g) = gains {
         if g.kp.len() != n || g.kd.len() != n {
-            return Err(DriveError::BadLen { what: "PD gains", expected: n, got: g.kp.len().min(g.kd.len()) });
+            return Err(DriveError::BadLen {
+                what: "PD gains",
+                expected: n,
+                got: g.kp.len().min(g.kd.len()),
+            });
         }
     }
     // One lane is always accepted (1 <= MAX_LANES).
     let _ = arm.set_lanes(1);
     arm.reset_lane(0, traj.q_at(0), traj.qd_at(0));
-    let mut rec = DriveRecord { q: vec![0.0; samples * n], qd: vec![0.0; samples * n], tau: vec![0.0; samples * n], max_deviation: vec![0.0; n] };
+    let mut rec = DriveRecord {
+        q: vec![0.0; samples * n],
+        qd: vec![0.0; samples * n],
+        tau: vec![0.0; samples * n],
+        max_deviation: vec![0.0; n],
+    };
     let mut tau = vec![0.0; n];
     for k in 0..samples {
         let r = k * n..(k + 1) * n;
@@ -173,15 +215,24 @@ impl JointStats {
                 let ts = (0..held).map(|k| tau[k * dof + j]);
                 let peak_torque = ts.clone().fold(0.0f64, |m, t| m.max(t.abs()));
                 let rms_torque = (ts.map(|t| t * t).sum::<f64>() / held.max(1) as f64).sqrt();
-                let peak_speed = (0..qd.len() / dof.max(1)).fold(0.0f64, |m, k| m.max(qd[k * dof + j].abs()));
-                JointStats { peak_torque, rms_torque, peak_speed }
+                let peak_speed =
+                    (0..qd.len() / dof.max(1)).fold(0.0f64, |m, k| m.max(qd[k * dof + j].abs()));
+                JointStats {
+                    peak_torque,
+                    rms_torque,
+                    peak_speed,
+                }
             })
             .collect()
     }
 
     /// The larger of each figure of `self` and `other`.
     pub fn max(&self, other: &JointStats) -> JointStats {
-        JointStats { peak_torque: self.peak_torque.max(other.peak_torque), rms_torque: self.rms_torque.max(other.rms_torque), peak_speed: self.peak_speed.max(other.peak_speed) }
+        JointStats {
+            peak_torque: self.peak_torque.max(other.peak_torque),
+            rms_torque: self.rms_torque.max(other.rms_torque),
+            peak_speed: self.peak_speed.max(other.peak_speed),
+        }
     }
 }
 
@@ -208,7 +259,9 @@ impl Motor {
     /// Whether the motor covers `need` with the sizing factor `safety` (>= 1) on the
     /// torques and speed: rated >= safety RMS, peak >= safety peak, speed >= safety peak speed.
     pub fn covers(&self, need: &JointStats, safety: f64) -> bool {
-        self.rated_torque_nm >= safety * need.rms_torque && self.peak_torque_nm >= safety * need.peak_torque && self.speed_rad_s() >= safety * need.peak_speed
+        self.rated_torque_nm >= safety * need.rms_torque
+            && self.peak_torque_nm >= safety * need.peak_torque
+            && self.speed_rad_s() >= safety * need.peak_speed
     }
 }
 
@@ -224,7 +277,9 @@ pub enum MotorFileError {
         source: std::io::Error,
     },
     /// A record is malformed (wrong columns or a non-number).
-    #[error("{path}: {source} (expected the header name,rated_torque_nm,peak_torque_nm,speed_rpm)")]
+    #[error(
+        "{path}: {source} (expected the header name,rated_torque_nm,peak_torque_nm,speed_rpm)"
+    )]
     Csv {
         /// The file.
         path: String,
@@ -254,17 +309,30 @@ pub enum MotorFileError {
 /// positive.
 pub fn load_motors(path: &Path) -> Result<Vec<Motor>, MotorFileError> {
     let shown = path.display().to_string();
-    let file = std::fs::File::open(path).map_err(|source| MotorFileError::Io { path: shown.clone(), source })?;
+    let file = std::fs::File::open(path).map_err(|source| MotorFileError::Io {
+        path: shown.clone(),
+        source,
+    })?;
     parse_motors(file, &shown)
 }
 
 /// [`load_motors`] from any reader; `path` names the source in errors.
 pub fn parse_motors<R: std::io::Read>(reader: R, path: &str) -> Result<Vec<Motor>, MotorFileError> {
-    let mut rdr = csv::ReaderBuilder::new().comment(Some(b'#')).trim(csv::Trim::All).from_reader(reader);
+    let mut rdr = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .from_reader(reader);
     let mut motors = Vec::new();
     for rec in rdr.deserialize::<Motor>() {
-        let m = rec.map_err(|source| MotorFileError::Csv { path: path.to_string(), source })?;
-        let bad = |what| MotorFileError::BadValue { path: path.to_string(), name: m.name.clone(), what };
+        let m = rec.map_err(|source| MotorFileError::Csv {
+            path: path.to_string(),
+            source,
+        })?;
+        let bad = |what| MotorFileError::BadValue {
+            path: path.to_string(),
+            name: m.name.clone(),
+            what,
+        };
         if !(m.rated_torque_nm > 0.0 && m.rated_torque_nm.is_finite()) {
             return Err(bad("rated_torque_nm must be a positive number"));
         }
@@ -277,7 +345,9 @@ pub fn parse_motors<R: std::io::Read>(reader: R, path: &str) -> Result<Vec<Motor
         motors.push(m);
     }
     if motors.is_empty() {
-        return Err(MotorFileError::Empty { path: path.to_string() });
+        return Err(MotorFileError::Empty {
+            path: path.to_string(),
+        });
     }
     Ok(motors)
 }
@@ -285,18 +355,33 @@ pub fn parse_motors<R: std::io::Read>(reader: R, path: &str) -> Result<Vec<Motor
 /// The smallest motor of `motors` that covers `need` (see [`Motor::covers`]): least rated
 /// torque, then least peak torque, then least speed; `None` if none is adequate.
 pub fn pick_motor<'a>(motors: &'a [Motor], need: &JointStats, safety: f64) -> Option<&'a Motor> {
-    motors.iter().filter(|m| m.covers(need, safety)).min_by(|a, b| {
-        a.rated_torque_nm.total_cmp(&b.rated_torque_nm).then(a.peak_torque_nm.total_cmp(&b.peak_torque_nm)).then(a.speed_rpm.total_cmp(&b.speed_rpm))
-    })
+    motors
+        .iter()
+        .filter(|m| m.covers(need, safety))
+        .min_by(|a, b| {
+            a.rated_torque_nm
+                .total_cmp(&b.rated_torque_nm)
+                .then(a.peak_torque_nm.total_cmp(&b.peak_torque_nm))
+                .then(a.speed_rpm.total_cmp(&b.speed_rpm))
+        })
 }
 
 /// Torque and speed limits a model states, as [`JointStats`] per joint (the model's own
 /// drive ratings: torque limit as both peak and RMS, speed limit as speed).
 pub fn model_ratings(model: &ArmModel) -> Vec<JointStats> {
-    model.joints.iter().map(|j| JointStats { peak_torque: j.torque_limit, rms_torque: j.torque_limit, peak_speed: j.speed_limit }).collect()
+    model
+        .joints
+        .iter()
+        .map(|j| JointStats {
+            peak_torque: j.torque_limit,
+            rms_torque: j.torque_limit,
+            peak_speed: j.speed_limit,
+        })
+        .collect()
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
@@ -308,21 +393,52 @@ mod tests {
     #[test]
     fn picks_the_smallest_adequate_motor() {
         let m = motors();
-        let need = JointStats { peak_torque: 1.0, rms_torque: 0.4, peak_speed: 1.0 };
+        let need = JointStats {
+            peak_torque: 1.0,
+            rms_torque: 0.4,
+            peak_speed: 1.0,
+        };
         assert_eq!(pick_motor(&m, &need, 1.0).unwrap().name, "small");
         assert_eq!(pick_motor(&m, &need, 1.6).unwrap().name, "mid");
-        let fast = JointStats { peak_speed: 5.0, ..need };
+        let fast = JointStats {
+            peak_speed: 5.0,
+            ..need
+        };
         assert_eq!(pick_motor(&m, &fast, 1.0).unwrap().name, "small");
-        let strong = JointStats { peak_torque: 40.0, ..need };
+        let strong = JointStats {
+            peak_torque: 40.0,
+            ..need
+        };
         assert!(pick_motor(&m, &strong, 1.0).is_none());
     }
 
     #[test]
     fn rejects_bad_motor_lists() {
-        assert!(matches!(parse_motors("name,rated_torque_nm,peak_torque_nm,speed_rpm\n".as_bytes(), "x"), Err(MotorFileError::Empty { .. })));
-        assert!(matches!(parse_motors("name,rated_torque_nm,peak_torque_nm,speed_rpm\na,2,1,10\n".as_bytes(), "x"), Err(MotorFileError::BadValue { .. })));
-        assert!(matches!(parse_motors("name,rated_torque_nm,peak_torque_nm,speed_rpm\na,two,1,10\n".as_bytes(), "x"), Err(MotorFileError::Csv { .. })));
-        assert!(matches!(parse_motors("name,torque\na,2\n".as_bytes(), "x"), Err(MotorFileError::Csv { .. })));
+        assert!(matches!(
+            parse_motors(
+                "name,rated_torque_nm,peak_torque_nm,speed_rpm\n".as_bytes(),
+                "x"
+            ),
+            Err(MotorFileError::Empty { .. })
+        ));
+        assert!(matches!(
+            parse_motors(
+                "name,rated_torque_nm,peak_torque_nm,speed_rpm\na,2,1,10\n".as_bytes(),
+                "x"
+            ),
+            Err(MotorFileError::BadValue { .. })
+        ));
+        assert!(matches!(
+            parse_motors(
+                "name,rated_torque_nm,peak_torque_nm,speed_rpm\na,two,1,10\n".as_bytes(),
+                "x"
+            ),
+            Err(MotorFileError::Csv { .. })
+        ));
+        assert!(matches!(
+            parse_motors("name,torque\na,2\n".as_bytes(), "x"),
+            Err(MotorFileError::Csv { .. })
+        ));
     }
 
     #[test]

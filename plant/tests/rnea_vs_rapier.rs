@@ -5,6 +5,8 @@
 //! - Joint-1 acceleration of the 6-DOF arm under a known torque, the other joints held,
 //!   is `tau / M_11` (RNEA mass matrix, armature included) to 1e-6 relative.
 
+#![allow(clippy::unwrap_used)]
+
 use cosim_plant::dynamics::{InverseDynamics, RneaOptions};
 use cosim_plant::kinematics::Chain;
 use cosim_plant::model::ArmModel;
@@ -39,8 +41,14 @@ fn check(name: &str, traj: &Trajectory) {
     let (dev, qd_err) = open_loop(traj);
     let worst = dev.iter().copied().fold(0.0, f64::max);
     eprintln!("{name}: open-loop max |q - q_ref| per joint {:?} (worst {worst:.2e} rad), max |qd - qd_ref| {qd_err:.2e} rad/s", dev.iter().map(|v| format!("{v:.2e}")).collect::<Vec<_>>());
-    assert!(worst < OPEN_LOOP_Q_TOL, "{name}: open-loop deviation {worst:e} rad");
-    assert!(qd_err < OPEN_LOOP_QD_TOL, "{name}: open-loop velocity error {qd_err:e} rad/s");
+    assert!(
+        worst < OPEN_LOOP_Q_TOL,
+        "{name}: open-loop deviation {worst:e} rad"
+    );
+    assert!(
+        qd_err < OPEN_LOOP_QD_TOL,
+        "{name}: open-loop velocity error {qd_err:e} rad/s"
+    );
 }
 
 #[test]
@@ -76,7 +84,13 @@ fn a_light_pd_keeps_the_plant_on_the_reference() {
     let s_pd = JointStats::of_run(&closed.tau, &closed.qd, n);
     for j in 0..n {
         let rel = (s_pd[j].peak_torque - s_ff[j].peak_torque).abs() / s_ff[j].peak_torque;
-        assert!(rel < 0.05, "joint {}: peak {} vs {}", j + 1, s_pd[j].peak_torque, s_ff[j].peak_torque);
+        assert!(
+            rel < 0.05,
+            "joint {}: peak {} vs {}",
+            j + 1,
+            s_pd[j].peak_torque,
+            s_ff[j].peak_torque
+        );
     }
 }
 
@@ -98,7 +112,14 @@ fn joint1_accel(q: &[f64]) {
     let mut tau = [0.0; 6];
     id.torques(q, &[0.0; 6], &qdd, &mut tau).unwrap();
     assert!((tau[0] - i11 * a).abs() <= 1e-12 * tau[0].abs());
-    let mut arm = RapierArm::new(model, RapierOptions { joint_limits: false, ..Default::default() }).unwrap();
+    let mut arm = RapierArm::new(
+        model,
+        RapierOptions {
+            joint_limits: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     arm.set_lanes(1).unwrap();
     arm.reset_lane(0, q, &[0.0; 6]);
     let dt = 1e-3;
@@ -109,9 +130,17 @@ fn joint1_accel(q: &[f64]) {
     let expect = tau[0] / i11;
     let rel = ((qdd1 - expect) / expect).abs();
     eprintln!("q {q:?}: I_11 = {i11:.6} kg m^2, qdd1 {qdd1:.12} vs tau/I {expect:.12}: rel {rel:.1e}; other joints' qdd {:.1e}", qd1[1..].iter().fold(0.0f64, |m, v| m.max(v.abs())) / dt);
-    assert!(rel < 1e-6, "qdd1 {qdd1} vs tau1 / M11 {expect} (rel {rel:e})");
+    assert!(
+        rel < 1e-6,
+        "qdd1 {qdd1} vs tau1 / M11 {expect} (rel {rel:e})"
+    );
     for (j, v) in qd1.iter().enumerate().skip(1) {
-        assert!((v / dt).abs() < 1e-6 * a, "joint {} not held: qdd {}", j + 1, v / dt);
+        assert!(
+            (v / dt).abs() < 1e-6 * a,
+            "joint {} not held: qdd {}",
+            j + 1,
+            v / dt
+        );
     }
 }
 
@@ -120,5 +149,11 @@ fn six_dof_joint1_acceleration_is_tau_over_m11() {
     joint1_accel(&[0.0; 6]);
     let d = std::f64::consts::PI / 180.0;
     joint1_accel(&[0.3, -45.0 * d, 30.0 * d, 0.4, -60.0 * d, 0.7]);
-    joint1_accel(&ArmModel::paper_6dof().joints.iter().map(|j| 0.5 * (j.range[0] + j.range[1])).collect::<Vec<_>>());
+    joint1_accel(
+        &ArmModel::paper_6dof()
+            .joints
+            .iter()
+            .map(|j| 0.5 * (j.range[0] + j.range[1]))
+            .collect::<Vec<_>>(),
+    );
 }

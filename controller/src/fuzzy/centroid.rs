@@ -75,16 +75,91 @@ pub(crate) const ALPHA_LEN: usize = MAX_TERMS + 2;
 /// An output whose elementary intervals are all pairs, interval `k` between the terms at
 /// chain positions `k` (falling) and `k + 1` (rising), every term at one position: a
 /// fuzzy partition of triangles such as the default FIS's outputs. The clip levels are
-/// then laid out in chain order, so both levels of an interval are contiguous loads and
-/// the interval loop vectorises.
+/// then laid out in chain order, and area and moment become one short vector loop over
+/// positions (the same closed form as `pair`, regrouped per term).
 #[derive(Clone, Debug)]
 struct Chain {
-    /// Number of intervals, padded to even with `w = 0` entries (they add exactly 0).
-    n: usize,
-    /// Per interval: width `w`, `w x0` (left end times width) and `w^2`.
-    w: [f64; MAX_TERMS],
-    wx0: [f64; MAX_TERMS],
-    w2: [f64; MAX_TERMS],
+    /// Number of 4-lane chunks covering the terms (and so the intervals), <= 4.
+    chunks: usize,
+    /// Lane `p` adds term `p`'s share and interval `p`'s tent (see [`Chain::area_moment`]);
+    /// lanes past the terms (intervals past the last) have all-zero coefficients.
+    /// Area: `a (ta1 + a ta2) - iw T`; moment: `a (tm1 + a (tm2 + a tm3)) - im T`.
+    ta1: [f64; MAX_TERMS],
+    ta2: [f64; MAX_TERMS],
+    tm1: [f64; MAX_TERMS],
+    tm2: [f64; MAX_TERMS],
+    tm3: [f64; MAX_TERMS],
+    iw: [f64; MAX_TERMS],
+    im: [f64; MAX_TERMS],
+}
+
+impl Chain {
+    /// The coefficients for a chain of `n` terms over `intervals` (`n - 1` of them, in
+    /// order, interval `k` between chain positions `k` and `k + 1`).
+    fn new(intervals: &[Interval], n: usize) -> Chain {
+        let z = [0.0; MAX_TERMS];
+        let mut ch = Chain {
+            chunks: n.div_ceil(4),
+            ta1: z,
+            ta2: z,
+            tm1: z,
+            tm2: z,
+            tm3: z,
+            iw: z,
+            im: z,
+        };
+        // Interval k, x = x0 + w t: area w (F(a_k) + F(a_k+1) - T_k), moment
+        // w x0 (F(a_k) + F(a_k+1) - T_k) + w^2 (Ma(a_k) + Mb(a_k+1) - T_k / 2), with (see
+        // `pair`) F(a) = a - a^2/2, Ma(a) = a/2 - a^2/2 + a^3/6, Mb(b) = b/2 - b^3/6.
+        // Collected per term: the interval it falls in (`dn`) and the one it rises in
+        // (`up`).
+        let wxw = |k: Option<usize>| match k.and_then(|k| intervals.get(k)) {
+            Some(iv) => (iv.w, iv.w * iv.x0, iv.w * iv.w),
+            None => (0.0, 0.0, 0.0),
+        };
+        for p in 0..n {
+            let (w_dn, wx0_dn, w2_dn) = wxw(Some(p));
+            let (w_up, wx0_up, w2_up) = wxw(p.checked_sub(1));
+            let (cw, cx) = (w_dn + w_up, wx0_dn + wx0_up);
+            ch.ta1[p] = cw;
+            ch.ta2[p] = -0.5 * cw;
+            ch.tm1[p] = cx + 0.5 * (w2_dn + w2_up);
+            ch.tm2[p] = -0.5 * (cx + w2_dn);
+            ch.tm3[p] = (w2_dn - w2_up) / 6.0;
+            if p + 1 < n {
+                ch.iw[p] = w_dn;
+                ch.im[p] = wx0_dn + 0.5 * w2_dn;
+            }
+        }
+        ch
+    }
+
+    /// `(∫H dx, ∫x H dx)` for clip levels in chain order (zero past the terms).
+    ///
+    /// Interval `k`'s `H = f + g - min(f, g)` (see `pair`): the `f`, `g` parts are
+    /// polynomials in the term's own level, summed per term; the tent
+    /// `T_k = c - c^2`, `c = min(a_k, a_k+1, 1/2)`, per interval. Four lanes of plain
+    /// arithmetic and `min`s: it vectorises.
+    #[inline(always)]
+    fn area_moment(&self, alpha: &[f64; ALPHA_LEN]) -> (f64, f64) {
+        let (mut area4, mut moment4) = ([0.0f64; 4], [0.0f64; 4]);
+        for c in 0..self.chunks.min(MAX_TERMS / 4) {
+            for l in 0..4 {
+                let k = 4 * c + l;
+                let (a, b) = (alpha[k], alpha[k + 1]);
+                let m = if a < b { a } else { b };
+                let m = if m < 0.5 { m } else { 0.5 };
+                let tent = m - m * m;
+                area4[l] += a * (self.ta1[k] + a * self.ta2[k]) - self.iw[k] * tent;
+                moment4[l] +=
+                    a * (self.tm1[k] + a * (self.tm2[k] + a * self.tm3[k])) - self.im[k] * tent;
+            }
+        }
+        (
+            (area4[0] + area4[1]) + (area4[2] + area4[3]),
+            (moment4[0] + moment4[1]) + (moment4[2] + moment4[3]),
+        )
+    }
 }
 
 /// Value of the piecewise-linear shape `[a, b, c, d]` just right of `x`.
@@ -192,20 +267,9 @@ impl OutputPlan {
             pair_up.push(0);
         }
         let chain_order = chain_order(&intervals, var.terms.len());
-        let chain = chain_order.as_ref().map(|_| {
-            let (mut w, mut wx0, mut w2) = ([0.0; MAX_TERMS], [0.0; MAX_TERMS], [0.0; MAX_TERMS]);
-            for (k, iv) in intervals.iter().enumerate() {
-                w[k] = iv.w;
-                wx0[k] = iv.w * iv.x0;
-                w2[k] = iv.w * iv.w;
-            }
-            Chain {
-                n: (intervals.len() + 1) / 2 * 2,
-                w,
-                wx0,
-                w2,
-            }
-        });
+        let chain = chain_order
+            .as_ref()
+            .map(|_| Chain::new(&intervals, var.terms.len()));
         let order = chain_order.unwrap_or_else(|| (0..var.terms.len() as u8).collect());
         intervals.retain(|iv| matches!(iv.kind, Kind::General { .. }));
         OutputPlan {
@@ -274,13 +338,14 @@ impl OutputPlan {
             .pair_x0
             .chunks_exact(2)
             .zip(self.pair_w.chunks_exact(2))
-            .zip(self.pair_down.chunks_exact(2).zip(self.pair_up.chunks_exact(2)));
+            .zip(
+                self.pair_down
+                    .chunks_exact(2)
+                    .zip(self.pair_up.chunks_exact(2)),
+            );
         for ((x0, w), (down, up)) in chunks {
             for l in 0..2 {
-                let (at, mt) = pair(
-                    alpha[down[l] as usize & MASK],
-                    alpha[up[l] as usize & MASK],
-                );
+                let (at, mt) = pair(alpha[down[l] as usize & MASK], alpha[up[l] as usize & MASK]);
                 area2[l] += w[l] * at;
                 moment2[l] += w[l] * (x0[l] * at + w[l] * mt);
             }
@@ -299,24 +364,6 @@ impl OutputPlan {
             moment += iv.w * (iv.x0 * at + iv.w * mt);
         }
         (area, moment)
-    }
-}
-
-impl Chain {
-    /// `(∫H dx, ∫x H dx)` for clip levels in chain order.
-    #[inline(always)]
-    fn area_moment(&self, alpha: &[f64; ALPHA_LEN]) -> (f64, f64) {
-        let n = self.n.min(MAX_TERMS);
-        let (mut area2, mut moment2) = ([0.0f64; 2], [0.0f64; 2]);
-        for c in 0..n / 2 {
-            for l in 0..2 {
-                let k = 2 * c + l;
-                let (at, mt) = pair(alpha[k], alpha[k + 1]);
-                area2[l] += self.w[k] * at;
-                moment2[l] += self.wx0[k] * at + self.w2[k] * mt;
-            }
-        }
-        (area2[0] + area2[1], moment2[0] + moment2[1])
     }
 }
 
@@ -444,6 +491,32 @@ fn general(pieces: &[Piece], alpha: &[f64]) -> (f64, f64) {
 #[allow(clippy::unwrap_used, clippy::needless_range_loop)]
 mod tests {
     use super::*;
+
+    /// A chain's regrouped vector form against the per-interval pair form.
+    #[test]
+    fn chain_form_matches_pair_intervals() {
+        let fis = crate::fuzzy::default_fis();
+        for var in fis.outputs() {
+            let plan = OutputPlan::new(var);
+            let ch = plan.chain.as_ref().expect("default outputs are chains");
+            let levels = [0.0, 1e-20, 0.1, 0.25, 0.5, 0.6, 0.75, 1.0, 0.3333];
+            for s in 0..200usize {
+                let alpha: Vec<f64> = (0..var.terms.len())
+                    .map(|t| levels[(s * 7 + t * t * 3 + s / 5) % levels.len()])
+                    .collect();
+                let mut by_term = [0.0; ALPHA_LEN];
+                by_term[..alpha.len()].copy_from_slice(&alpha);
+                let mut ordered = [0.0; ALPHA_LEN];
+                for (p, &t) in plan.order().iter().enumerate() {
+                    ordered[p] = alpha[t as usize];
+                }
+                let (ca, cm) = ch.area_moment(&ordered);
+                let (pa, pm) = plan.area_moment(&by_term);
+                assert!((ca - pa).abs() < 1e-13, "area {alpha:?}: {ca} vs {pa}");
+                assert!((cm - pm).abs() < 1e-13, "moment {alpha:?}: {cm} vs {pm}");
+            }
+        }
+    }
 
     /// The pair closed form against the general envelope on a grid of clip levels.
     #[test]

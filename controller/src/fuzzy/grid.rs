@@ -33,8 +33,97 @@ enum GridInput {
     /// All terms Gaussian: `exp(-k (x - mean)^2)`; padding terms have `k = 0` (their
     /// membership is 1, but no cell of a padding term has a rule or a nonzero weight).
     Gauss { mean: [f64; G], k: [f64; G] },
+    /// Gaussians with one `k` and evenly spaced centres `c_t = c_0 + t h` (the default
+    /// FIS): see [`Uniform`].
+    Uniform(Uniform),
     /// Any other mix of shapes, evaluated term by term.
     Terms(Vec<InTerm>),
+}
+
+/// Evenly spaced Gaussians with one `k = 1 / (2 sigma^2)`, from two `exp`s instead of
+/// one per term:
+/// `exp(-k (x - c_t)^2) = exp(-k x^2 + 2 k c_0 x) * exp(2 k h x)^t * exp(-k c_t^2)`,
+/// the last factor precomputed (`d[t]`), the power by repeated multiplication.
+///
+/// Error bound (relative, per membership): the exponent arguments `A = -k x^2 + 2 k c_0 x`
+/// and `B = 2 k h x` are computed with relative rounding error <= 3 eps (eps = 2^-53),
+/// so `exp` of them carries a relative error <= 3 eps |A| (resp. 3 eps |B|) plus 2 ulp;
+/// the power `B^t` multiplies `B`'s error by `t` and adds `t` roundings, the two final
+/// products 2 more. In all, `rel_err <= eps (3 A_max + 3 (n - 1) B_max + 8 n)` with
+/// `A_max`, `B_max` the largest `|A|`, `|B|` over the universe. [`Uniform::new`] accepts
+/// the structure only if that is <= [`UNIFORM_REL_ERR`] and no factor can overflow or
+/// underflow (for the default FIS it is about 3e-14). A relative error `r` in every
+/// membership is a relative error `<= r` in every clip level, which moves a centroid by
+/// at most `2 r (hi - lo)` (area and moment each change by a factor within `1 +- r`):
+/// below 1e-11 on the default FIS's universe of width 6.
+#[derive(Clone, Debug)]
+struct Uniform {
+    k: f64,
+    c0: f64,
+    h: f64,
+    d: [f64; G],
+}
+
+/// The largest relative membership error [`Uniform`] may have.
+pub(crate) const UNIFORM_REL_ERR: f64 = 1e-12;
+
+impl Uniform {
+    fn new(v: &super::fis::Variable) -> Option<Uniform> {
+        let mut gs = v.terms.iter().map(|t| match t.mf {
+            MembershipFn::Gaussian { mean, sigma } => Some((mean, sigma)),
+            _ => None,
+        });
+        let (c0, sigma) = gs.next()??;
+        let n = v.terms.len();
+        if n < 2 {
+            return None;
+        }
+        let k = 0.5 / (sigma * sigma);
+        let h = match v.terms[1].mf {
+            MembershipFn::Gaussian { mean, .. } => mean - c0,
+            _ => return None,
+        };
+        if h <= 0.0 {
+            return None;
+        }
+        let mut d = [0.0; G];
+        for (t, term) in v.terms.iter().enumerate() {
+            let MembershipFn::Gaussian { mean, sigma: s } = term.mf else {
+                return None;
+            };
+            let c = c0 + t as f64 * h;
+            // Exactly evenly spaced and equal widths only.
+            if s != sigma || mean != c {
+                return None;
+            }
+            d[t] = (-k * c * c).exp();
+        }
+        let xm = v.min.abs().max(v.max.abs());
+        let a_max = k * xm * xm + 2.0 * k * c0.abs() * xm;
+        let b_max = 2.0 * k * h * xm;
+        let c_max = k * c0.abs().max((c0 + (n - 1) as f64 * h).abs()).powi(2);
+        let eps = f64::EPSILON / 2.0;
+        let rel = eps * (3.0 * a_max + 3.0 * (n - 1) as f64 * b_max + 8.0 * n as f64);
+        // Every factor and partial product (powers up to G - 1, for the padding terms too)
+        // within about [e^-690, e^690].
+        let fits = a_max + (G - 1) as f64 * b_max + c_max < 690.0;
+        (rel <= UNIFORM_REL_ERR && fits).then_some(Uniform { k, c0, h, d })
+    }
+
+    /// The memberships of `x` (clipped, not NaN); padding terms get 0 (`d = 0`; the
+    /// powers stay finite, see `fits` in [`Uniform::new`]).
+    #[inline(always)]
+    fn eval(&self, x: f64) -> [f64; G] {
+        let e = exp_neg_poly(-self.k * x * x + 2.0 * self.k * self.c0 * x);
+        let b = exp_neg_poly(2.0 * self.k * self.h * x);
+        let b2 = b * b;
+        let b4 = b2 * b2;
+        let mut p = [1.0, b, b2, b2 * b, b4, b4 * b, b4 * b2, b4 * (b2 * b)];
+        for (p, d) in p.iter_mut().zip(&self.d) {
+            *p = e * *p * d;
+        }
+        p
+    }
 }
 
 impl GridInput {
@@ -45,7 +134,13 @@ impl GridInput {
         if x.is_nan() {
             return m; // a NaN input belongs to no term
         }
-        let x = if x < lo { lo } else if x > hi { hi } else { x };
+        let x = if x < lo {
+            lo
+        } else if x > hi {
+            hi
+        } else {
+            x
+        };
         match self {
             GridInput::Gauss { mean, k } => {
                 let mut arg = [0.0f64; G];
@@ -55,6 +150,7 @@ impl GridInput {
                 }
                 exp_neg_lanes(&arg, &mut m);
             }
+            GridInput::Uniform(u) => m = u.eval(x),
             GridInput::Terms(terms) => {
                 for (m, t) in m.iter_mut().zip(terms) {
                     *m = t.eval(x);
@@ -100,6 +196,8 @@ pub(crate) struct Grid {
     /// dependency chains short.
     lanes: Vec<Lane>,
     lane_off: Vec<usize>,
+    /// Terms of input 0.
+    rows: usize,
 }
 
 /// Four cells of one output term's list: `acc = max(keep * acc, F[cells])` (`keep` is 0
@@ -174,7 +272,9 @@ impl Grid {
                 .terms
                 .iter()
                 .all(|t| matches!(t.mf, MembershipFn::Gaussian { .. }));
-            if all_gauss {
+            if let Some(u) = Uniform::new(v) {
+                GridInput::Uniform(u)
+            } else if all_gauss {
                 let (mut mean, mut k) = ([0.0; G], [0.0; G]);
                 for (t, term) in v.terms.iter().enumerate() {
                     if let MembershipFn::Gaussian { mean: m, sigma } = term.mf {
@@ -194,6 +294,7 @@ impl Grid {
             w,
             lanes,
             lane_off,
+            rows: ins[0].terms.len(),
         })
     }
 
@@ -202,8 +303,9 @@ impl Grid {
     pub(crate) fn infer(&self, x: [f64; 2], plans: &[OutputPlan], outputs: &mut [f64]) {
         let a = self.inputs[0].eval(x[0], self.lo[0], self.hi[0]);
         let b = self.inputs[1].eval(x[1], self.lo[1], self.hi[1]);
+        // Rows past input 0's terms are never read: leave them 0.
         let mut f = [0.0f64; CELLS];
-        for i in 0..G {
+        for i in 0..self.rows.min(G) {
             for j in 0..G {
                 let m = if a[i] < b[j] { a[i] } else { b[j] };
                 f[i * G + j] = self.w[i * G + j] * m;
@@ -222,5 +324,41 @@ impl Grid {
             }
             *out = plan.centroid_ordered(&alpha);
         }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::fuzzy::default_fis;
+
+    /// The documented bound of the two-`exp` Gaussians, against libm term by term.
+    #[test]
+    fn uniform_gaussians_are_within_their_error_bound() {
+        let fis = default_fis();
+        let v = &fis.inputs()[0];
+        let u = Uniform::new(v).expect("the default FIS's inputs are evenly spaced");
+        let mut x = v.min;
+        while x <= v.max {
+            let got = u.eval(x);
+            for (t, term) in v.terms.iter().enumerate() {
+                let want = term.mf.eval(x);
+                let rel = (got[t] - want).abs() / want;
+                assert!(
+                    rel <= UNIFORM_REL_ERR,
+                    "x={x} term {t}: {} vs {want}",
+                    got[t]
+                );
+            }
+            for g in &got[v.terms.len()..] {
+                assert_eq!(*g, 0.0);
+            }
+            x += 0.001_7;
+        }
+        // Uneven spacing or widths fall back to one exp per term.
+        let mut spec = crate::fuzzy::SevenTermFis::default();
+        spec.inputs[0].x = [1.0, 2.5, 3.0];
+        assert!(Uniform::new(&spec.build().unwrap().inputs()[0]).is_none());
     }
 }

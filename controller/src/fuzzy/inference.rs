@@ -30,7 +30,8 @@ pub(crate) fn exp_neg(x: f64) -> f64 {
 /// Below this `2^n` in [`exp_neg_poly`] would be subnormal.
 pub(crate) const EXP_NEG_POLY_MIN: f64 = -708.0;
 
-/// The polynomial part of [`exp_neg`], valid for `EXP_NEG_POLY_MIN <= x <= 0`. Branch-
+/// The polynomial part of [`exp_neg`], valid for `EXP_NEG_POLY_MIN <= x <= 708` (it is
+/// `exp` with the same accuracy for positive `x` too). Branch-
 /// and conversion-free (`n` is read from the bits of `x log2(e) + 1.5 * 2^52`, whose unit
 /// in the last place is 1), so a loop over it vectorises.
 #[inline(always)]

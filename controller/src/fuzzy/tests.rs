@@ -536,3 +536,98 @@ fn malformed_files_are_rejected_naming_line_and_field() {
     );
     expect_error("name = \"x\"\n", &["[[input]]"]);
 }
+
+/// A random two-input FIS in rule-table form (every rule tests both inputs, each cell at
+/// most once), so that it takes the fast path.
+fn random_table_fis(rng: &mut ChaCha8Rng) -> Fis {
+    loop {
+        let fis = random_fis(rng);
+        if fis.inputs().len() != 2 || fis.inputs().iter().any(|v| v.terms.len() > 8) {
+            continue;
+        }
+        let mut seen = std::collections::HashSet::new();
+        let rules: Vec<Rule> = fis
+            .rules()
+            .iter()
+            .map(|r| {
+                let mut r = r.clone();
+                r.antecedents[1] = Some(r.antecedents[1].unwrap_or(0));
+                r
+            })
+            .filter(|r| seen.insert((r.antecedents[0], r.antecedents[1])))
+            .collect();
+        let f = Fis::new(
+            "table",
+            fis.inputs().to_vec(),
+            fis.outputs().to_vec(),
+            rules,
+        )
+        .expect("valid");
+        if f.compile().uses_fast_path() {
+            return f;
+        }
+    }
+}
+
+/// The fast two-input path (dense cells, lanes, chains, two-exp Gaussians) against the
+/// general path and the sampled reference, including out-of-range and NaN inputs.
+#[test]
+fn fast_path_matches_general_path_and_reference() {
+    let engine = default_fis().compile();
+    assert!(engine.uses_fast_path());
+    let grid = [
+        -4.5,
+        -3.0,
+        -2.3,
+        -1.0,
+        -0.4,
+        0.0,
+        0.25,
+        0.5,
+        1.7,
+        2.5,
+        3.0,
+        5.0,
+        f64::NAN,
+    ];
+    for &e in &grid {
+        for &ec in &grid {
+            let fast = engine.infer_array::<2, 3>([e, ec]);
+            let mut slow = [0.0; 3];
+            engine.infer_general(&[e, ec], &mut slow);
+            for o in 0..3 {
+                assert!(
+                    (fast[o] - slow[o]).abs() < 1e-11,
+                    "e={e} ec={ec}: {fast:?} vs {slow:?}"
+                );
+            }
+        }
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for case in 0..60 {
+        let fis = random_table_fis(&mut rng);
+        let engine = fis.compile();
+        for _ in 0..6 {
+            let x: Vec<f64> = fis
+                .inputs()
+                .iter()
+                .map(|v| rng.random_range(v.min - 1.0..v.max + 1.0))
+                .collect();
+            let n = fis.outputs().len();
+            let (mut fast, mut slow) = (vec![0.0; n], vec![0.0; n]);
+            engine.infer(&x, &mut fast);
+            engine.infer_general(&x, &mut slow);
+            let want = reference(&fis, &x);
+            for o in 0..n {
+                assert!(
+                    (fast[o] - slow[o]).abs() < 1e-11 && (fast[o] - want[o]).abs() < 1e-6,
+                    "case {case} x={x:?} output {o}: fast {} general {} sampled {}\n{}",
+                    fast[o],
+                    slow[o],
+                    want[o],
+                    to_toml(&fis)
+                );
+            }
+        }
+    }
+}

@@ -1,4 +1,4 @@
-//! `cosim bench-fuzzy`: the cost of one fuzzy inference and of one 6-DOF fuzzy-PID step.
+//! `cosim bench fuzzy`: the cost of one fuzzy inference and of one 6-DOF fuzzy-PID step.
 
 use anyhow::Result;
 use clap::Args;
@@ -8,7 +8,7 @@ use cosim_controller::pid::PidGains;
 use std::hint::black_box;
 use std::time::Instant;
 
-/// Arguments of `cosim bench-fuzzy`.
+/// Arguments of `cosim bench fuzzy`.
 #[derive(Debug, Args)]
 pub struct BenchFuzzyArgs {
     /// Print one JSON object instead of text.

@@ -3,9 +3,11 @@
 //!
 //! A "lane-step" is one control period of one arm. The plant's figure is what a worker pays
 //! per period: [`Plant::step`] (poisoning checks, torque clamping, equal-and-opposite body
-//! torques, the pipeline step, clearing the torques) plus [`Plant::read_state`]. The bare
+//! torques replacing the last ones, the pipeline step) plus [`Plant::read_state`], fed a
+//! precomputed torque pattern so that no controller work is timed. The bare
 //! figure is [`RapierArm::step_bare`] on a second plant of the same model and lane count: the
-//! pipeline step alone. Each round times a block of plant steps, then a block of bare steps;
+//! pipeline step alone (one plant step first leaves the same kind of body torques applied).
+//! Each round times a block of plant steps, then a block of bare steps;
 //! the medians over rounds are reported, and the ratio is the median of per-round ratios.
 
 use anyhow::Context;
@@ -71,7 +73,9 @@ fn pattern(model: &cosim_plant::model::ArmModel, lanes: usize) -> Vec<f64> {
     for k in 0..PATTERN {
         for l in 0..lanes {
             for (j, joint) in model.joints.iter().enumerate() {
-                let phase = std::f64::consts::TAU * k as f64 / PATTERN as f64 + 0.7 * l as f64 + 1.3 * j as f64;
+                let phase = std::f64::consts::TAU * k as f64 / PATTERN as f64
+                    + 0.7 * l as f64
+                    + 1.3 * j as f64;
                 out.push(0.1 * joint.torque_limit * phase.sin());
             }
         }
@@ -79,13 +83,25 @@ fn pattern(model: &cosim_plant::model::ArmModel, lanes: usize) -> Vec<f64> {
     out
 }
 
-fn measure(model: &cosim_plant::model::ArmModel, options: RapierOptions, lanes: usize, args: &BenchPlantArgs) -> anyhow::Result<Figures> {
+fn measure(
+    model: &cosim_plant::model::ArmModel,
+    options: RapierOptions,
+    lanes: usize,
+    args: &BenchPlantArgs,
+) -> anyhow::Result<Figures> {
     let dof = model.dof();
     let mut plant = RapierArm::new(model.clone(), options)?;
     let mut bare = RapierArm::new(model.clone(), options)?;
-    plant.set_lanes(lanes).map_err(|s| anyhow::anyhow!("{lanes} lanes refused: {s:?}"))?;
-    bare.set_lanes(lanes).map_err(|s| anyhow::anyhow!("{lanes} lanes refused: {s:?}"))?;
-    let mid: Vec<f64> = model.joints.iter().map(|j| 0.5 * (j.range[0] + j.range[1])).collect();
+    plant
+        .set_lanes(lanes)
+        .map_err(|s| anyhow::anyhow!("{lanes} lanes refused: {s:?}"))?;
+    bare.set_lanes(lanes)
+        .map_err(|s| anyhow::anyhow!("{lanes} lanes refused: {s:?}"))?;
+    let mid: Vec<f64> = model
+        .joints
+        .iter()
+        .map(|j| 0.5 * (j.range[0] + j.range[1]))
+        .collect();
     let qd0: Vec<f64> = vec![0.2; dof];
     let torques = pattern(model, lanes);
     let reset = |arm: &mut RapierArm| {
@@ -110,6 +126,9 @@ fn measure(model: &cosim_plant::model::ArmModel, options: RapierOptions, lanes: 
             plant.read_state(&mut q, &mut qd);
         }
         let p = t.elapsed().as_secs_f64() * 1e6 / (steps * lanes) as f64;
+        // One plant step first, so the bare steps integrate the same kind of (non-zero)
+        // body torques; `step_bare` leaves them applied.
+        bare.step(&torques[..n], args.dt);
         let t = Instant::now();
         for _ in 0..steps {
             bare.step_bare(args.dt);
@@ -138,17 +157,31 @@ fn measure(model: &cosim_plant::model::ArmModel, options: RapierOptions, lanes: 
 
 /// Runs the benchmark.
 pub fn run(args: BenchPlantArgs) -> anyhow::Result<()> {
-    if args.lanes.is_empty() || args.lanes.iter().any(|&l| l == 0 || l > cosim_bus::MAX_LANES) {
-        anyhow::bail!("--lanes must list lane counts in 1..={}", cosim_bus::MAX_LANES);
+    if args.lanes.is_empty()
+        || args
+            .lanes
+            .iter()
+            .any(|&l| l == 0 || l > cosim_bus::MAX_LANES)
+    {
+        anyhow::bail!(
+            "--lanes must list lane counts in 1..={}",
+            cosim_bus::MAX_LANES
+        );
     }
     if !(args.dt > 0.0 && args.dt.is_finite()) || args.rounds == 0 || args.lane_steps == 0 {
         anyhow::bail!("--dt, --rounds and --lane-steps must be positive");
     }
     let model = super::kinematics::load_model(args.model.as_deref())?;
-    let options = RapierOptions { joint_limits: !args.no_limits, ..RapierOptions::default() };
+    let options = RapierOptions {
+        joint_limits: !args.no_limits,
+        ..RapierOptions::default()
+    };
     let mut all = Vec::new();
     for &lanes in &args.lanes {
-        all.push(measure(&model, options, lanes, &args).with_context(|| format!("model {}", model.name))?);
+        all.push(
+            measure(&model, options, lanes, &args)
+                .with_context(|| format!("model {}", model.name))?,
+        );
     }
     let head = &all[0];
     if args.json {
@@ -171,11 +204,19 @@ pub fn run(args: BenchPlantArgs) -> anyhow::Result<()> {
             if options.joint_limits { "on" } else { "off" },
             args.rounds
         );
-        println!("{:>6} {:>16} {:>16} {:>10}", "lanes", "plant", "bare rapier", "overhead");
+        println!(
+            "{:>6} {:>16} {:>16} {:>10}",
+            "lanes", "plant", "bare rapier", "overhead"
+        );
         for f in &all {
             println!(
                 "{:>6} {:>7.2} ({:>5.2}) {:>7.2} ({:>5.2}) {:>9.1}%",
-                f.lanes, f.plant_us_per_step, f.plant_min_us, f.rapier_us_per_step, f.rapier_min_us, f.overhead_pct
+                f.lanes,
+                f.plant_us_per_step,
+                f.plant_min_us,
+                f.rapier_us_per_step,
+                f.rapier_min_us,
+                f.overhead_pct
             );
         }
     }

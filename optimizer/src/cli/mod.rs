@@ -47,10 +47,6 @@ pub enum Command {
     Plant(cosim_plant::cli::PlantArgs),
     /// Run a study: tune the controller with the swarm, every evaluation a closed loop.
     Run(run::RunArgs),
-    /// Fuzzy inference benchmark: ns per inference and per 6-DOF fuzzy-PID step
-    /// (temporary name; to be folded under `bench fuzzy`).
-    #[command(name = "bench-fuzzy")]
-    BenchFuzzy(bench_fuzzy::BenchFuzzyArgs),
     /// Forward kinematics: JSON lines {"q": [...]} in, {"q", "T" (mm)} out.
     Fk(kinematics::FkArgs),
     /// Inverse kinematics: JSON lines {"T" (mm), "seed"} in, {"q", "ok", ...} out.
@@ -85,6 +81,8 @@ pub enum BenchWhat {
     Ensemble(bench_ensemble::BenchEnsembleArgs),
     /// The rapier arm plant against a bare rapier step of the same world (us per lane-step).
     Plant(bench_plant::BenchPlantArgs),
+    /// Fuzzy inference: ns per inference (default FIS) and per 6-DOF fuzzy-PID step.
+    Fuzzy(bench_fuzzy::BenchFuzzyArgs),
     /// IK: random reachable poses solved from the mid-range pose (success rate, mean and
     /// median time).
     Ik(bench_ik::BenchIkArgs),
@@ -102,6 +100,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             Some(BenchWhat::Ensemble(a)) => bench_ensemble::run(a),
             Some(BenchWhat::Plant(a)) => bench_plant::run(a),
             Some(BenchWhat::Ik(a)) => bench_ik::run(a),
+            Some(BenchWhat::Fuzzy(a)) => bench_fuzzy::run(a),
             Some(BenchWhat::Swarm(a)) => bench_swarm::run(a),
         },
         Command::Config(args) => config::run(args),
@@ -109,7 +108,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Eval(args) => eval::run(args),
         Command::Plant(args) => worker::run_plant(args),
         Command::Run(args) => run::run(args),
-        Command::BenchFuzzy(args) => bench_fuzzy::run(args),
         Command::Fk(args) => kinematics::run_fk(args),
         Command::Ik(args) => kinematics::run_ik(args),
         Command::Trajectory(args) => kinematics::run_trajectory(args),

@@ -84,7 +84,10 @@ fn reference(model: &ArmModel, args: &TorquesArgs) -> anyhow::Result<Trajectory>
             spec.duration = args.duration;
             trajectory::cartesian_circle(&chain, &spec, args.dt)?
         }
-        TrajectoryKind::Ramp => trajectory::ramp(&RampSpec::paper_default(&chain, speed, args.duration), args.dt)?,
+        TrajectoryKind::Ramp => trajectory::ramp(
+            &RampSpec::paper_default(&chain, speed, args.duration),
+            args.dt,
+        )?,
     })
 }
 
@@ -100,7 +103,10 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
         anyhow::bail!("--safety must be a number >= 1");
     }
     let motors = match &args.motors {
-        Some(p) => Some(torque_sizing::load_motors(p).context("reading the motor list (see examples/motors.csv for the format)")?),
+        Some(p) => Some(
+            torque_sizing::load_motors(p)
+                .context("reading the motor list (see examples/motors.csv for the format)")?,
+        ),
         None => None,
     };
     let model = load_model(args.model.as_deref())?;
@@ -112,7 +118,8 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
     let open = torque_sizing::drive(&mut arm, &traj, &ff, None).context("open-loop drive")?;
     let closed = if args.pd_omega > 0.0 {
         let gains = PdGains::light(&id, traj.q_at(0), args.pd_omega)?;
-        torque_sizing::drive(&mut arm, &traj, &ff, Some(&gains)).context("drive with the tracking PD")?
+        torque_sizing::drive(&mut arm, &traj, &ff, Some(&gains))
+            .context("drive with the tracking PD")?
     } else {
         open.clone()
     };
@@ -130,14 +137,18 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
                 speed_limit_rad_s: model.joints[j].speed_limit,
                 max_deviation_rad: closed.max_deviation[j],
                 open_loop_deviation_rad: open.max_deviation[j],
-                motor: motors.as_ref().and_then(|m| torque_sizing::pick_motor(m, &need, args.safety).cloned()),
+                motor: motors
+                    .as_ref()
+                    .and_then(|m| torque_sizing::pick_motor(m, &need, args.safety).cloned()),
             }
         })
         .collect();
 
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     let csv_path = args.out.join("torques.csv");
-    write_curves(&csv_path, &traj, &ff, &closed).with_context(|| format!("writing {}", csv_path.display()))?;
+    write_curves(&csv_path, &traj, &ff, &closed)
+        .with_context(|| format!("writing {}", csv_path.display()))?;
     let png_path = args.out.join("torques.png");
     let labelled = plot(&png_path, &model, &traj, &ff, &closed)?;
     let summary = serde_json::json!({
@@ -153,7 +164,11 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
         "files": { "csv": csv_path, "png": png_path, "png_labelled": labelled },
     });
     let summary_path = args.out.join("summary.json");
-    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)? + "\n").with_context(|| format!("writing {}", summary_path.display()))?;
+    std::fs::write(
+        &summary_path,
+        serde_json::to_string_pretty(&summary)? + "\n",
+    )
+    .with_context(|| format!("writing {}", summary_path.display()))?;
 
     if args.json {
         println!("{summary}");
@@ -165,10 +180,28 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
         format!("{:?}", args.kind).to_lowercase(),
         traj.steps(),
         traj.dt * 1e3,
-        if args.pd_omega > 0.0 { format!(" + PD at {} rad/s", args.pd_omega) } else { " only (open loop)".into() }
+        if args.pd_omega > 0.0 {
+            format!(" + PD at {} rad/s", args.pd_omega)
+        } else {
+            " only (open loop)".into()
+        }
     );
-    println!("{:>5} {:>10} {:>10} {:>10} {:>10} {:>11} {:>10} {:>11}  motor (x{})", "joint", "RNEA pk", "RNEA rms", "plant pk", "plant rms", "pk speed", "limit", "max dev", args.safety);
-    println!("{:>5} {:>10} {:>10} {:>10} {:>10} {:>11} {:>10} {:>11}", "", "N m", "N m", "N m", "N m", "rad/s", "N m", "mrad");
+    println!(
+        "{:>5} {:>10} {:>10} {:>10} {:>10} {:>11} {:>10} {:>11}  motor (x{})",
+        "joint",
+        "RNEA pk",
+        "RNEA rms",
+        "plant pk",
+        "plant rms",
+        "pk speed",
+        "limit",
+        "max dev",
+        args.safety
+    );
+    println!(
+        "{:>5} {:>10} {:>10} {:>10} {:>10} {:>11} {:>10} {:>11}",
+        "", "N m", "N m", "N m", "N m", "rad/s", "N m", "mrad"
+    );
     for l in &lines {
         let motor = match (&motors, &l.motor) {
             (None, _) => "-".to_string(),
@@ -177,20 +210,40 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
         };
         println!(
             "{:>5} {:>10.4} {:>10.4} {:>10.4} {:>10.4} {:>11.4} {:>10.1} {:>11.4}  {motor}",
-            l.joint, l.rnea.peak_torque, l.rnea.rms_torque, l.plant.peak_torque, l.plant.rms_torque, l.plant.peak_speed, l.torque_limit_nm, l.max_deviation_rad * 1e3
+            l.joint,
+            l.rnea.peak_torque,
+            l.rnea.rms_torque,
+            l.plant.peak_torque,
+            l.plant.rms_torque,
+            l.plant.peak_speed,
+            l.torque_limit_nm,
+            l.max_deviation_rad * 1e3
         );
     }
     println!(
         "plant off the reference: max {:.3} mrad with the PD, {:.3} mrad open-loop",
         summary["max_deviation_rad"].as_f64().unwrap_or(f64::NAN) * 1e3,
-        summary["open_loop_deviation_rad"].as_f64().unwrap_or(f64::NAN) * 1e3
+        summary["open_loop_deviation_rad"]
+            .as_f64()
+            .unwrap_or(f64::NAN)
+            * 1e3
     );
-    println!("wrote {}, {}, {}", csv_path.display(), png_path.display(), summary_path.display());
+    println!(
+        "wrote {}, {}, {}",
+        csv_path.display(),
+        png_path.display(),
+        summary_path.display()
+    );
     Ok(())
 }
 
 /// Columns: t, q_ref1..n, q1..n (plant), qd1..n (plant), tau_rnea1..n, tau_plant1..n.
-fn write_curves(path: &Path, traj: &Trajectory, ff: &[f64], rec: &DriveRecord) -> anyhow::Result<()> {
+fn write_curves(
+    path: &Path,
+    traj: &Trajectory,
+    ff: &[f64],
+    rec: &DriveRecord,
+) -> anyhow::Result<()> {
     let n = traj.dof;
     let mut w = csv::Writer::from_path(path)?;
     let mut header = vec!["t".to_string()];
@@ -201,7 +254,14 @@ fn write_curves(path: &Path, traj: &Trajectory, ff: &[f64], rec: &DriveRecord) -
     for k in 0..=traj.steps() {
         let r = k * n..(k + 1) * n;
         let mut row = vec![format!("{}", k as f64 * traj.dt)];
-        for v in traj.q_at(k).iter().chain(&rec.q[r.clone()]).chain(&rec.qd[r.clone()]).chain(&ff[r.clone()]).chain(&rec.tau[r]) {
+        for v in traj
+            .q_at(k)
+            .iter()
+            .chain(&rec.q[r.clone()])
+            .chain(&rec.qd[r.clone()])
+            .chain(&ff[r.clone()])
+            .chain(&rec.tau[r])
+        {
             row.push(v.to_string());
         }
         w.write_record(&row)?;
@@ -213,53 +273,99 @@ fn write_curves(path: &Path, traj: &Trajectory, ff: &[f64], rec: &DriveRecord) -
 /// Draws a panel per joint (RNEA and plant torque against time). Returns whether text
 /// (titles, axis labels) was drawn: with no usable system font the plot is drawn without
 /// it and a warning says so.
-fn plot(path: &Path, model: &ArmModel, traj: &Trajectory, ff: &[f64], rec: &DriveRecord) -> anyhow::Result<bool> {
+fn plot(
+    path: &Path,
+    model: &ArmModel,
+    traj: &Trajectory,
+    ff: &[f64],
+    rec: &DriveRecord,
+) -> anyhow::Result<bool> {
     match draw(path, model, traj, ff, rec, true) {
         Ok(()) => Ok(true),
         Err(first) => {
-            draw(path, model, traj, ff, rec, false).map_err(|e| anyhow::anyhow!("drawing {}: {e} (with text: {first})", path.display()))?;
+            draw(path, model, traj, ff, rec, false).map_err(|e| {
+                anyhow::anyhow!("drawing {}: {e} (with text: {first})", path.display())
+            })?;
             eprintln!("warning: {}: no usable font ({first}); drawn without text (install a TrueType font, e.g. the Debian package fonts-dejavu-core)", path.display());
             Ok(false)
         }
     }
 }
 
-fn draw(path: &Path, model: &ArmModel, traj: &Trajectory, ff: &[f64], rec: &DriveRecord, text: bool) -> Result<(), String> {
+fn draw(
+    path: &Path,
+    model: &ArmModel,
+    traj: &Trajectory,
+    ff: &[f64],
+    rec: &DriveRecord,
+    text: bool,
+) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Display| e.to_string();
     let n = traj.dof;
     let cols = if n > 1 { 2 } else { 1 };
     let rows = n.div_ceil(cols);
-    let root = BitMapBackend::new(path, (1200, 300 * rows as u32 + if text { 40 } else { 0 })).into_drawing_area();
+    let root = BitMapBackend::new(path, (1200, 300 * rows as u32 + if text { 40 } else { 0 }))
+        .into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let root = if text {
-        root.titled(&format!("{}: joint torques along the reference (blue RNEA, red plant)", model.name), ("sans-serif", 24)).map_err(|e| err(&e))?
+        root.titled(
+            &format!(
+                "{}: joint torques along the reference (blue RNEA, red plant)",
+                model.name
+            ),
+            ("sans-serif", 24),
+        )
+        .map_err(|e| err(&e))?
     } else {
         root
     };
     let t_end = traj.steps() as f64 * traj.dt;
     for (j, area) in root.split_evenly((rows, cols)).iter().enumerate().take(n) {
-        let series = |src: &[f64]| -> Vec<(f64, f64)> { (0..=traj.steps()).map(|k| (k as f64 * traj.dt, src[k * n + j])).collect() };
+        let series = |src: &[f64]| -> Vec<(f64, f64)> {
+            (0..=traj.steps())
+                .map(|k| (k as f64 * traj.dt, src[k * n + j]))
+                .collect()
+        };
         let a = series(ff);
         let b = series(&rec.tau);
-        let (lo, hi) = a.iter().chain(&b).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.1), hi.max(p.1)));
+        let (lo, hi) = a
+            .iter()
+            .chain(&b)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p.1), hi.max(p.1))
+            });
         let pad = ((hi - lo) * 0.05).max(1e-6);
         let mut builder = ChartBuilder::on(area);
         builder.margin(10);
         if text {
-            builder.caption(format!("joint {} ({})", j + 1, model.joints[j].name), ("sans-serif", 18)).x_label_area_size(35).y_label_area_size(60);
+            builder
+                .caption(
+                    format!("joint {} ({})", j + 1, model.joints[j].name),
+                    ("sans-serif", 18),
+                )
+                .x_label_area_size(35)
+                .y_label_area_size(60);
         } else {
             builder.x_label_area_size(0).y_label_area_size(0);
         }
-        let mut chart = builder.build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad)).map_err(|e| err(&e))?;
+        let mut chart = builder
+            .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))
+            .map_err(|e| err(&e))?;
         let mut mesh = chart.configure_mesh();
         if text {
-            mesh.x_desc("t (s)").y_desc("torque (N m)").label_style(("sans-serif", 14));
+            mesh.x_desc("t (s)")
+                .y_desc("torque (N m)")
+                .label_style(("sans-serif", 14));
         } else {
             mesh.disable_x_axis().disable_y_axis();
         }
         mesh.draw().map_err(|e| err(&e))?;
-        chart.draw_series(LineSeries::new(a, BLUE.stroke_width(2))).map_err(|e| err(&e))?;
-        chart.draw_series(LineSeries::new(b, RED.stroke_width(1))).map_err(|e| err(&e))?;
+        chart
+            .draw_series(LineSeries::new(a, BLUE.stroke_width(2)))
+            .map_err(|e| err(&e))?;
+        chart
+            .draw_series(LineSeries::new(b, RED.stroke_width(1)))
+            .map_err(|e| err(&e))?;
     }
     root.present().map_err(|e| err(&e))?;
     Ok(())
