@@ -34,6 +34,10 @@ pub struct BenchEnsembleArgs {
     /// Lane counts to measure.
     #[arg(long, value_delimiter = ',', default_value = "1,16,64")]
     pub lanes: Vec<usize>,
+    /// Timed rounds per configuration (in-process and ensemble interleaved; the best of
+    /// each is reported).
+    #[arg(long, default_value_t = 5)]
+    pub rounds: usize,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -64,6 +68,7 @@ struct Report {
     arm: String,
     particles: usize,
     steps: usize,
+    rounds: usize,
     cores: usize,
     rows: Vec<Row>,
     /// Per lane-step cost at W = 1: plant and controller timed alone, exchange the rest of
@@ -72,24 +77,49 @@ struct Report {
     best_workers: usize,
     best_lanes: usize,
     best_ratio: f64,
+    /// Ensemble evals/s at W = 2 over W = 1, at the best B.
     scaling_2w: Option<f64>,
+    /// The same for the in-process transport: what this machine's cores give at all.
+    inproc_scaling_2w: Option<f64>,
 }
 
-fn time_points(config: &RunConfig, points: &[Vec<f64>]) -> anyhow::Result<(f64, Vec<String>)> {
+/// Times the in-process transport and the ensemble on the same points, `rounds` times
+/// each, interleaved (so both see the same machine load); returns the best (least) seconds
+/// of each, the usual estimate of a cost on a machine with noisy neighbours, and whether
+/// their results were bit-identical.
+fn time_pair(config: &RunConfig, points: &[Vec<f64>], rounds: usize) -> anyhow::Result<(f64, f64, bool)> {
     let arm = study_arm(config)?;
-    let (setup, reference) = ensemble_setup(config, &arm)?;
-    let mut ensemble = Ensemble::start(&setup)?;
-    let mut study = ArmStudy::new(config, arm, reference, &mut ensemble);
+    let mut inproc_cfg = config.clone();
+    inproc_cfg.ensemble.transport = Transport::Inproc;
+    let mut shm_cfg = config.clone();
+    shm_cfg.ensemble.transport = Transport::Shm;
+    let (setup_i, reference) = ensemble_setup(&inproc_cfg, &arm)?;
+    let (setup_s, _) = ensemble_setup(&shm_cfg, &arm)?;
+    let mut ens_i = Ensemble::start(&setup_i).context("starting the in-process workers")?;
+    let mut ens_s = Ensemble::start(&setup_s).context("starting the ensemble")?;
+    let mut study_i = ArmStudy::new(&inproc_cfg, arm.clone(), reference.clone(), &mut ens_i);
+    let mut study_s = ArmStudy::new(&shm_cfg, arm, reference, &mut ens_s);
     // Warm up: page in shared memory, build worlds.
     let warm = points.len().min(config.ensemble.lanes * config.ensemble.workers);
-    study.evaluate_points(&points[..warm])?;
-    let start = Instant::now();
-    let results = study.evaluate_points(points)?;
-    let seconds = start.elapsed().as_secs_f64();
-    drop(study);
-    ensemble.close();
-    let fingerprint = results.iter().map(|(o, s)| format!("{:?}{:?}", o.itae.to_bits(), s)).collect();
-    Ok((seconds, fingerprint))
+    study_i.evaluate_points(&points[..warm])?;
+    study_s.evaluate_points(&points[..warm])?;
+    let (mut ti, mut ts) = (Vec::new(), Vec::new());
+    let mut identical = true;
+    for _ in 0..rounds.max(1) {
+        let start = Instant::now();
+        let a = study_i.evaluate_points(points)?;
+        ti.push(start.elapsed().as_secs_f64());
+        let start = Instant::now();
+        let b = study_s.evaluate_points(points)?;
+        ts.push(start.elapsed().as_secs_f64());
+        identical &= a.iter().zip(&b).all(|(x, y)| x.0.itae.to_bits() == y.0.itae.to_bits() && x.1 == y.1);
+    }
+    drop(study_s);
+    drop(study_i);
+    ens_s.close();
+    ens_i.close();
+    let best = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    Ok((best(&ti), best(&ts), identical))
 }
 
 /// Plant-alone and controller-alone cost per lane-step (us) for `lanes` lanes.
@@ -160,10 +190,7 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
             cfg.ensemble.workers = w;
             cfg.ensemble.lanes = b;
             cfg.validate()?;
-            cfg.ensemble.transport = Transport::Inproc;
-            let (ti, fi) = time_points(&cfg, &points).with_context(|| format!("in-process W={w} B={b}"))?;
-            cfg.ensemble.transport = Transport::Shm;
-            let (ts, fs) = time_points(&cfg, &points).with_context(|| format!("ensemble W={w} B={b}"))?;
+            let (ti, ts, identical) = time_pair(&cfg, &points, args.rounds).with_context(|| format!("W={w} B={b}"))?;
             let lane_steps = (points.len() * steps) as f64;
             rows.push(Row {
                 workers: w,
@@ -171,7 +198,7 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
                 inproc_evals_per_s: points.len() as f64 / ti,
                 shm_evals_per_s: points.len() as f64 / ts,
                 ratio: ti / ts,
-                identical: fi == fs,
+                identical,
                 inproc_us_per_lane_step: ti * w as f64 / lane_steps * 1e6,
                 shm_us_per_lane_step: ts * w as f64 / lane_steps * 1e6,
             });
@@ -192,20 +219,24 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
         .iter()
         .max_by(|a, b| a.shm_evals_per_s.total_cmp(&b.shm_evals_per_s))
         .context("no configuration measured")?;
-    let at = |w: usize, b: usize| rows.iter().find(|r| r.workers == w && r.lanes == b).map(|r| r.shm_evals_per_s);
-    let scaling_2w = match (at(2, best.lanes), at(1, best.lanes)) {
-        (Some(two), Some(one)) => Some(two / one),
+    let at = |w: usize, b: usize| rows.iter().find(|r| r.workers == w && r.lanes == b);
+    let scaling = |rate: fn(&Row) -> f64| match (at(2, best.lanes), at(1, best.lanes)) {
+        (Some(two), Some(one)) => Some(rate(two) / rate(one)),
         _ => None,
     };
+    let scaling_2w = scaling(|r| r.shm_evals_per_s);
+    let inproc_scaling_2w = scaling(|r| r.inproc_evals_per_s);
     let report = Report {
         arm: arm.name.clone(),
         particles: points.len(),
         steps,
+        rounds: args.rounds,
         cores: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
         best_workers: best.workers,
         best_lanes: best.lanes,
         best_ratio: best.ratio,
         scaling_2w,
+        inproc_scaling_2w,
         rows,
         split,
     };
@@ -214,8 +245,8 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     println!(
-        "ensemble benchmark: {} particles x {} steps of `{}`, {} cores",
-        report.particles, report.steps, report.arm, report.cores
+        "ensemble benchmark: {} particles x {} steps of `{}`, {} cores, best of {} rounds",
+        report.particles, report.steps, report.arm, report.cores, report.rounds
     );
     println!("{:>3} {:>4} {:>14} {:>14} {:>7} {:>10} {:>10} {:>9}", "W", "B", "inproc eval/s", "shm eval/s", "ratio", "inproc us", "shm us", "identical");
     for r in &report.rows {
@@ -232,8 +263,11 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
         "best (W, B) = ({}, {}): ensemble / in-process = {:.3} (target >= 0.95)",
         report.best_workers, report.best_lanes, report.best_ratio
     );
-    if let Some(s) = report.scaling_2w {
-        println!("2 workers / 1 worker at B={}: {:.3} (target >= 1.9)", report.best_lanes, s);
+    if let (Some(s), Some(i)) = (report.scaling_2w, report.inproc_scaling_2w) {
+        println!(
+            "2 workers / 1 worker at B={}: {:.3} (target >= 1.9; in-process threads on this machine: {:.3})",
+            report.best_lanes, s, i
+        );
     }
     Ok(())
 }
