@@ -72,10 +72,16 @@ impl Reference {
     pub fn validate(&self) -> Result<(), ExchangeError> {
         let want = (self.steps + 1) * self.dof * 2;
         if self.data.len() != want {
-            return Err(ExchangeError::BadLen { what: "reference samples".into(), expected: want, got: self.data.len() });
+            return Err(ExchangeError::BadLen {
+                what: "reference samples".into(),
+                expected: want,
+                got: self.data.len(),
+            });
         }
         if !self.data.iter().all(|v| v.is_finite()) || !(self.dt > 0.0) {
-            return Err(ExchangeError::Invalid("reference holds a non-finite value or dt <= 0".into()));
+            return Err(ExchangeError::Invalid(
+                "reference holds a non-finite value or dt <= 0".into(),
+            ));
         }
         Ok(())
     }
@@ -109,28 +115,47 @@ pub trait Exchange {
     /// Hands the run's reference trajectory to the worker (before its first episode).
     fn set_reference(&mut self, reference: &Reference) -> Result<(), ExchangeError>;
     /// Runs one episode and returns its result.
-    fn run_episode(&mut self, spec: &EpisodeSpec, params: &Params) -> Result<Box<EpisodeResult>, ExchangeError>;
+    fn run_episode(
+        &mut self,
+        spec: &EpisodeSpec,
+        params: &Params,
+    ) -> Result<Box<EpisodeResult>, ExchangeError>;
 }
 
 /// Checks an episode request before it is sent anywhere.
 pub fn validate_request(spec: &EpisodeSpec, params: &Params) -> Result<(), ExchangeError> {
     let lanes = spec.lanes as usize;
     if lanes == 0 || lanes > crate::MAX_LANES {
-        return Err(ExchangeError::Invalid(format!("episode has {lanes} lanes; 1 to {} are allowed", crate::MAX_LANES)));
+        return Err(ExchangeError::Invalid(format!(
+            "episode has {lanes} lanes; 1 to {} are allowed",
+            crate::MAX_LANES
+        )));
     }
     if spec.dof == 0 || spec.dof as usize > crate::MAX_DOF {
-        return Err(ExchangeError::Invalid(format!("episode has {} joints; 1 to {} are allowed", spec.dof, crate::MAX_DOF)));
+        return Err(ExchangeError::Invalid(format!(
+            "episode has {} joints; 1 to {} are allowed",
+            spec.dof,
+            crate::MAX_DOF
+        )));
     }
     if !(spec.dt > 0.0 && spec.dt.is_finite()) || spec.steps == 0 {
-        return Err(ExchangeError::Invalid("episode needs dt > 0 and at least one step".into()));
+        return Err(ExchangeError::Invalid(
+            "episode needs dt > 0 and at least one step".into(),
+        ));
     }
     let h = &params.header;
     if h.episode != spec.episode || h.lanes != spec.lanes {
-        return Err(ExchangeError::Invalid("parameters are for another episode or lane count".into()));
+        return Err(ExchangeError::Invalid(
+            "parameters are for another episode or lane count".into(),
+        ));
     }
     let want = lanes * h.n_params as usize;
     if params.values.len() != want {
-        return Err(ExchangeError::BadLen { what: "parameter values".into(), expected: want, got: params.values.len() });
+        return Err(ExchangeError::BadLen {
+            what: "parameter values".into(),
+            expected: want,
+            got: params.values.len(),
+        });
     }
     Ok(())
 }
@@ -143,7 +168,12 @@ pub fn zeroed_box<T: crate::wire::Pod>() -> Box<T> {
 }
 
 /// A result for an episode that failed as a whole.
-pub fn failed_result(spec: &EpisodeSpec, status: WorkerStatus, step: u32, detail: u32) -> Box<EpisodeResult> {
+pub fn failed_result(
+    spec: &EpisodeSpec,
+    status: WorkerStatus,
+    step: u32,
+    detail: u32,
+) -> Box<EpisodeResult> {
     let mut r = zeroed_box::<EpisodeResult>();
     r.episode = spec.episode;
     r.lanes = spec.lanes;

@@ -4,7 +4,9 @@
 //! where shared memory is unavailable.
 
 use crate::error::ExchangeError;
-use crate::exchange::{failed_result, validate_request, ControllerNode, Exchange, Params, PlantNode, Reference};
+use crate::exchange::{
+    failed_result, validate_request, ControllerNode, Exchange, Params, PlantNode, Reference,
+};
 use crate::wire::{EpisodeResult, EpisodeSpec, WorkerStatus};
 
 /// One worker whose plant and controller live in this thread.
@@ -20,7 +22,14 @@ pub struct InprocWorker<P, C> {
 impl<P: PlantNode, C: ControllerNode> InprocWorker<P, C> {
     /// A worker made of `plant` and `controller`.
     pub fn new(plant: P, controller: C) -> Self {
-        Self { plant, controller, reference: None, q: Vec::new(), qd: Vec::new(), tau: Vec::new() }
+        Self {
+            plant,
+            controller,
+            reference: None,
+            q: Vec::new(),
+            qd: Vec::new(),
+            tau: Vec::new(),
+        }
     }
 
     /// The plant, e.g. to time it.
@@ -36,19 +45,36 @@ impl<P: PlantNode, C: ControllerNode> Exchange for InprocWorker<P, C> {
         Ok(())
     }
 
-    fn run_episode(&mut self, spec: &EpisodeSpec, params: &Params) -> Result<Box<EpisodeResult>, ExchangeError> {
+    fn run_episode(
+        &mut self,
+        spec: &EpisodeSpec,
+        params: &Params,
+    ) -> Result<Box<EpisodeResult>, ExchangeError> {
         validate_request(spec, params)?;
         let dof = self.plant.dof();
         if dof != spec.dof as usize {
-            return Ok(failed_result(spec, WorkerStatus::DofMismatch, 0, dof as u32));
+            return Ok(failed_result(
+                spec,
+                WorkerStatus::DofMismatch,
+                0,
+                dof as u32,
+            ));
         }
         let Some(reference) = self.reference.as_ref().filter(|r| r.tag == spec.reference) else {
             return Ok(failed_result(spec, WorkerStatus::NoReference, 0, 0));
         };
         if let Err(status) = self.plant.begin(spec) {
-            return Ok(failed_result(spec, WorkerStatus::PlantRefused, 0, status as u32));
+            return Ok(failed_result(
+                spec,
+                WorkerStatus::PlantRefused,
+                0,
+                status as u32,
+            ));
         }
-        if let Err(status) = self.controller.begin(spec, &params.header, &params.values, reference) {
+        if let Err(status) = self
+            .controller
+            .begin(spec, &params.header, &params.values, reference)
+        {
             return Ok(failed_result(spec, status, 0, 0));
         }
         let n = spec.lanes as usize * dof;
@@ -59,7 +85,12 @@ impl<P: PlantNode, C: ControllerNode> Exchange for InprocWorker<P, C> {
             self.plant.write_state(&mut self.q, &mut self.qd);
             self.controller.step(k, &self.q, &self.qd, &mut self.tau);
             if let Err(status) = self.plant.advance(&self.tau) {
-                return Ok(failed_result(spec, WorkerStatus::PlantRefused, k as u32, status as u32));
+                return Ok(failed_result(
+                    spec,
+                    WorkerStatus::PlantRefused,
+                    k as u32,
+                    status as u32,
+                ));
             }
         }
         self.plant.write_state(&mut self.q, &mut self.qd);

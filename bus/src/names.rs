@@ -84,9 +84,13 @@ impl RunNamespace {
     pub fn new(run: &str) -> Result<Self, RunIdError> {
         let ok = !run.is_empty()
             && run.len() <= 48
-            && run.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_');
+            && run
+                .bytes()
+                .all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_');
         if ok {
-            Ok(Self { run: run.to_owned() })
+            Ok(Self {
+                run: run.to_owned(),
+            })
         } else {
             Err(RunIdError { id: run.to_owned() })
         }
@@ -98,7 +102,9 @@ impl RunNamespace {
             .duration_since(std::time::UNIX_EPOCH)
             .map(|d| d.as_nanos())
             .unwrap_or(0);
-        Self { run: format!("r{}x{:x}", std::process::id(), nanos & 0xffff_ffff_ffff) }
+        Self {
+            run: format!("r{}x{:x}", std::process::id(), nanos & 0xffff_ffff_ffff),
+        }
     }
 
     /// The namespace named by [`ENV_RUN`].

@@ -332,10 +332,22 @@ mod tests {
     #[test]
     fn layouts_have_no_implicit_padding() {
         assert_eq!(std::mem::size_of::<Hello>(), 24 + NAME_LEN);
-        assert_eq!(std::mem::size_of::<EpisodeSpec>(), 8 * 3 + 4 * 4 + 8 * MAX_DOF + 2 * 8 * MAX_LANE_DOF);
-        assert_eq!(std::mem::size_of::<StateBatch>(), 8 * 3 + 4 * 4 + 2 * 8 * MAX_LANE_DOF);
-        assert_eq!(std::mem::size_of::<TorqueBatch>(), 8 * 2 + 4 * 2 + 8 * MAX_LANE_DOF);
-        assert_eq!(std::mem::size_of::<EpisodeResult>(), 8 + 4 * 6 + 4 * MAX_LANES + 8 * MAX_LANES * MAX_OBJECTIVES);
+        assert_eq!(
+            std::mem::size_of::<EpisodeSpec>(),
+            8 * 3 + 4 * 4 + 8 * MAX_DOF + 2 * 8 * MAX_LANE_DOF
+        );
+        assert_eq!(
+            std::mem::size_of::<StateBatch>(),
+            8 * 3 + 4 * 4 + 2 * 8 * MAX_LANE_DOF
+        );
+        assert_eq!(
+            std::mem::size_of::<TorqueBatch>(),
+            8 * 2 + 4 * 2 + 8 * MAX_LANE_DOF
+        );
+        assert_eq!(
+            std::mem::size_of::<EpisodeResult>(),
+            8 + 4 * 6 + 4 * MAX_LANES + 8 * MAX_LANES * MAX_OBJECTIVES
+        );
     }
 
     #[test]

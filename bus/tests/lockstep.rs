@@ -53,7 +53,13 @@ struct Pd {
 }
 
 impl ControllerNode for Pd {
-    fn begin(&mut self, spec: &EpisodeSpec, h: &ParamsHeader, values: &[f64], r: &Reference) -> Result<(), WorkerStatus> {
+    fn begin(
+        &mut self,
+        spec: &EpisodeSpec,
+        h: &ParamsHeader,
+        values: &[f64],
+        r: &Reference,
+    ) -> Result<(), WorkerStatus> {
         if h.n_params != 2 {
             return Err(WorkerStatus::BadParams);
         }
@@ -92,7 +98,13 @@ fn reference(dof: usize, steps: usize) -> Reference {
         data.extend((0..dof).map(|j| (t * (j + 1) as f64).sin()));
         data.extend((0..dof).map(|j| (j + 1) as f64 * (t * (j + 1) as f64).cos()));
     }
-    Reference { tag: 7, dt: 1e-3, steps, dof, data }
+    Reference {
+        tag: 7,
+        dt: 1e-3,
+        steps,
+        dof,
+        data,
+    }
 }
 
 fn episode(id: u64, lanes: usize, dof: usize, steps: usize) -> (Box<EpisodeSpec>, Params) {
@@ -107,8 +119,16 @@ fn episode(id: u64, lanes: usize, dof: usize, steps: usize) -> (Box<EpisodeSpec>
     for i in 0..lanes * dof {
         spec.q0[i] = 0.01 * i as f64;
     }
-    let values: Vec<f64> = (0..lanes).flat_map(|l| [50.0 + l as f64, 5.0 + 0.5 * l as f64]).collect();
-    let header = ParamsHeader { episode: id, lanes: lanes as u32, n_params: 2, controller: 0, layout: 0 };
+    let values: Vec<f64> = (0..lanes)
+        .flat_map(|l| [50.0 + l as f64, 5.0 + 0.5 * l as f64])
+        .collect();
+    let header = ParamsHeader {
+        episode: id,
+        lanes: lanes as u32,
+        n_params: 2,
+        controller: 0,
+        layout: 0,
+    };
     (spec, Params { header, values })
 }
 
@@ -126,7 +146,15 @@ fn opts(ns: &RunNamespace) -> ServeOptions {
 fn shm_lockstep_is_bit_identical_to_inproc() {
     let (dof, steps) = (3, 400);
     let r = reference(dof, steps);
-    let mut inproc = InprocWorker::new(Integrator { dof, dt: 0.0, q: vec![], qd: vec![] }, Pd::default());
+    let mut inproc = InprocWorker::new(
+        Integrator {
+            dof,
+            dt: 0.0,
+            q: vec![],
+            qd: vec![],
+        },
+        Pd::default(),
+    );
     inproc.set_reference(&r).unwrap();
 
     let ns = RunNamespace::new(&format!("bus-lockstep-{}", std::process::id())).unwrap();
@@ -134,7 +162,17 @@ fn shm_lockstep_is_bit_identical_to_inproc() {
     let o = opts(&ns);
     let plant = std::thread::spawn({
         let o = o.clone();
-        move || shm::serve_plant(&mut Integrator { dof, dt: 0.0, q: vec![], qd: vec![] }, &o)
+        move || {
+            shm::serve_plant(
+                &mut Integrator {
+                    dof,
+                    dt: 0.0,
+                    q: vec![],
+                    qd: vec![],
+                },
+                &o,
+            )
+        }
     });
     let controller = std::thread::spawn(move || shm::serve_controller(&mut Pd::default(), &o));
     let info = worker.await_hellos(Duration::from_secs(10)).unwrap();
@@ -147,9 +185,19 @@ fn shm_lockstep_is_bit_identical_to_inproc() {
         let a = inproc.run_episode(&spec, &params).unwrap();
         let b = worker.run_episode(&spec, &params).unwrap();
         assert_eq!(a.status, WorkerStatus::Ok as u32);
-        assert_eq!(b.status, WorkerStatus::Ok as u32, "shm episode {id} failed: {}", b.status);
-        assert_eq!(a.objectives[..lanes].to_vec(), b.objectives[..lanes].to_vec());
-        assert!(a.objectives[..lanes].iter().all(|c| c.is_finite() && *c > 0.0));
+        assert_eq!(
+            b.status,
+            WorkerStatus::Ok as u32,
+            "shm episode {id} failed: {}",
+            b.status
+        );
+        assert_eq!(
+            a.objectives[..lanes].to_vec(),
+            b.objectives[..lanes].to_vec()
+        );
+        assert!(a.objectives[..lanes]
+            .iter()
+            .all(|c| c.is_finite() && *c > 0.0));
     }
     // Wrong DOF request: the plant refuses, the controller reports it with the plant's DOF.
     let (spec, params) = episode(4, 2, dof + 1, steps);
@@ -168,14 +216,28 @@ fn shm_lockstep_is_bit_identical_to_inproc() {
 #[test]
 fn missing_reference_and_bad_params_are_reported() {
     let (dof, steps) = (1, 10);
-    let mut inproc = InprocWorker::new(Integrator { dof, dt: 0.0, q: vec![], qd: vec![] }, Pd::default());
+    let mut inproc = InprocWorker::new(
+        Integrator {
+            dof,
+            dt: 0.0,
+            q: vec![],
+            qd: vec![],
+        },
+        Pd::default(),
+    );
     let (spec, params) = episode(1, 1, dof, steps);
-    assert_eq!(inproc.run_episode(&spec, &params).unwrap().status, WorkerStatus::NoReference as u32);
+    assert_eq!(
+        inproc.run_episode(&spec, &params).unwrap().status,
+        WorkerStatus::NoReference as u32
+    );
     inproc.set_reference(&reference(dof, steps)).unwrap();
     let (spec, mut params) = episode(2, 1, dof, steps);
     params.header.n_params = 1;
     params.values.truncate(1);
-    assert_eq!(inproc.run_episode(&spec, &params).unwrap().status, WorkerStatus::BadParams as u32);
+    assert_eq!(
+        inproc.run_episode(&spec, &params).unwrap().status,
+        WorkerStatus::BadParams as u32
+    );
     params.values.clear();
     assert!(inproc.run_episode(&spec, &params).is_err());
 }

@@ -5,7 +5,9 @@ use crate::fuzzy_pid::FuzzyPid;
 use crate::kind::{layout_from_flags, ControllerKind};
 use crate::objectives::{Accumulator, N_OBJECTIVES};
 use crate::pid::{pid_step, PidGains, PidState};
-use cosim_bus::{ControllerNode, EpisodeResult, EpisodeSpec, LaneStatus, ParamsHeader, Reference, WorkerStatus};
+use cosim_bus::{
+    ControllerNode, EpisodeResult, EpisodeSpec, LaneStatus, ParamsHeader, Reference, WorkerStatus,
+};
 
 /// The control law of every lane of an episode.
 #[derive(Debug, Default)]
@@ -44,8 +46,16 @@ impl TrackingController {
         }
         let mut gains = Vec::with_capacity(values.len() / 3);
         for v in values.chunks_exact(3) {
-            let g = PidGains { kp: v[0], ki: v[1], kd: v[2] };
-            if !(g.kp.is_finite() && g.ki.is_finite() && g.kd.is_finite()) || g.kp < 0.0 || g.ki < 0.0 || g.kd < 0.0 {
+            let g = PidGains {
+                kp: v[0],
+                ki: v[1],
+                kd: v[2],
+            };
+            if !(g.kp.is_finite() && g.ki.is_finite() && g.kd.is_finite())
+                || g.kp < 0.0
+                || g.ki < 0.0
+                || g.kd < 0.0
+            {
                 return Err(WorkerStatus::BadParams);
             }
             gains.push(g);
@@ -54,7 +64,12 @@ impl TrackingController {
         Ok(())
     }
 
-    fn decode_fuzzy(&mut self, values: &[f64], n_params: usize, flags: u32) -> Result<(), WorkerStatus> {
+    fn decode_fuzzy(
+        &mut self,
+        values: &[f64],
+        n_params: usize,
+        flags: u32,
+    ) -> Result<(), WorkerStatus> {
         let layout = layout_from_flags(self.dof, flags);
         if layout.validate().is_err() || layout.len() != n_params || n_params == 0 {
             return Err(WorkerStatus::BadParams);
@@ -79,7 +94,10 @@ impl ControllerNode for TrackingController {
         self.dof = spec.dof as usize;
         self.lanes = spec.lanes as usize;
         self.dt = spec.dt;
-        if reference.dof != self.dof || reference.steps < spec.steps as usize || reference.dt != spec.dt {
+        if reference.dof != self.dof
+            || reference.steps < spec.steps as usize
+            || reference.dt != spec.dt
+        {
             return Err(WorkerStatus::NoReference);
         }
         if self.reference.as_ref().map(|r| r.tag) != Some(reference.tag) {
@@ -91,7 +109,9 @@ impl ControllerNode for TrackingController {
         }
         match ControllerKind::from_wire(params.controller) {
             Some(ControllerKind::Pid) => self.decode_pid(values, params.n_params as usize)?,
-            Some(ControllerKind::FuzzyPid) => self.decode_fuzzy(values, params.n_params as usize, params.layout)?,
+            Some(ControllerKind::FuzzyPid) => {
+                self.decode_fuzzy(values, params.n_params as usize, params.layout)?
+            }
             None => return Err(WorkerStatus::BadParams),
         }
         let n = self.lanes * self.dof;
@@ -113,7 +133,12 @@ impl ControllerNode for TrackingController {
         for l in 0..self.lanes {
             let acc = &mut self.acc[l];
             let lane = l * dof..(l + 1) * dof;
-            if !acc.diverged && !(q[lane.clone()].iter().chain(&qd[lane.clone()]).all(|v| v.is_finite())) {
+            if !acc.diverged
+                && !(q[lane.clone()]
+                    .iter()
+                    .chain(&qd[lane.clone()])
+                    .all(|v| v.is_finite()))
+            {
                 acc.diverged = true;
             }
             if acc.diverged {
@@ -126,8 +151,12 @@ impl ControllerNode for TrackingController {
                 let ec = qd_ref[j] - qd[i];
                 let u_max = self.torque_limit[j];
                 let u = match &self.law {
-                    Law::Pid(gains) => pid_step(&gains[i], &mut self.states[i], e, ec, self.dt, u_max),
-                    Law::Fuzzy(lanes) => lanes[l].step(j, e, ec, self.dt, u_max, &mut self.states[i]),
+                    Law::Pid(gains) => {
+                        pid_step(&gains[i], &mut self.states[i], e, ec, self.dt, u_max)
+                    }
+                    Law::Fuzzy(lanes) => {
+                        lanes[l].step(j, e, ec, self.dt, u_max, &mut self.states[i])
+                    }
                     Law::None => 0.0,
                 };
                 tau[i] = u;
@@ -140,7 +169,11 @@ impl ControllerNode for TrackingController {
         let dof = self.dof;
         for (l, acc) in self.acc.iter_mut().enumerate() {
             let lane = l * dof..(l + 1) * dof;
-            if !(q[lane.clone()].iter().chain(&qd[lane]).all(|v| v.is_finite())) {
+            if !(q[lane.clone()]
+                .iter()
+                .chain(&qd[lane])
+                .all(|v| v.is_finite()))
+            {
                 acc.diverged = true;
             }
         }
@@ -149,8 +182,13 @@ impl ControllerNode for TrackingController {
     fn write_result(&self, result: &mut EpisodeResult) {
         result.n_objectives = N_OBJECTIVES as u32;
         for (l, acc) in self.acc.iter().enumerate() {
-            result.lane_status[l] = if acc.diverged { LaneStatus::Diverged } else { LaneStatus::Ok } as u32;
-            result.objectives[l * N_OBJECTIVES..(l + 1) * N_OBJECTIVES].copy_from_slice(&acc.values());
+            result.lane_status[l] = if acc.diverged {
+                LaneStatus::Diverged
+            } else {
+                LaneStatus::Ok
+            } as u32;
+            result.objectives[l * N_OBJECTIVES..(l + 1) * N_OBJECTIVES]
+                .copy_from_slice(&acc.values());
         }
     }
 }
@@ -171,8 +209,20 @@ mod tests {
         spec.dof = 1;
         spec.steps = 10;
         spec.torque_limit[0] = 5.0;
-        let reference = Reference { tag: 3, dt: 1e-3, steps: 10, dof: 1, data: vec![1.0, 0.0].repeat(11) };
-        let header = ParamsHeader { episode: 1, lanes: lanes as u32, n_params: 3, controller: ControllerKind::Pid as u32, layout: 0 };
+        let reference = Reference {
+            tag: 3,
+            dt: 1e-3,
+            steps: 10,
+            dof: 1,
+            data: vec![1.0, 0.0].repeat(11),
+        };
+        let header = ParamsHeader {
+            episode: 1,
+            lanes: lanes as u32,
+            n_params: 3,
+            controller: ControllerKind::Pid as u32,
+            layout: 0,
+        };
         let values: Vec<f64> = [10.0, 0.0, 1.0].repeat(lanes);
         let mut c = TrackingController::new();
         c.begin(&spec, &header, &values, &reference).unwrap();
@@ -210,14 +260,41 @@ mod tests {
         spec.dt = 1e-3;
         spec.steps = 1;
         spec.torque_limit[0] = 1.0;
-        let reference = Reference { tag: 0, dt: 1e-3, steps: 1, dof: 1, data: vec![0.0; 4] };
+        let reference = Reference {
+            tag: 0,
+            dt: 1e-3,
+            steps: 1,
+            dof: 1,
+            data: vec![0.0; 4],
+        };
         let mut c = TrackingController::new();
-        let h = ParamsHeader { episode: 0, lanes: 1, n_params: 3, controller: ControllerKind::Pid as u32, layout: 0 };
-        assert_eq!(c.begin(&spec, &h, &[1.0, -1.0, 0.0], &reference), Err(WorkerStatus::BadParams));
-        assert_eq!(c.begin(&spec, &h, &[1.0, f64::NAN, 0.0], &reference), Err(WorkerStatus::BadParams));
+        let h = ParamsHeader {
+            episode: 0,
+            lanes: 1,
+            n_params: 3,
+            controller: ControllerKind::Pid as u32,
+            layout: 0,
+        };
+        assert_eq!(
+            c.begin(&spec, &h, &[1.0, -1.0, 0.0], &reference),
+            Err(WorkerStatus::BadParams)
+        );
+        assert_eq!(
+            c.begin(&spec, &h, &[1.0, f64::NAN, 0.0], &reference),
+            Err(WorkerStatus::BadParams)
+        );
         let wrong = ParamsHeader { n_params: 2, ..h };
-        assert_eq!(c.begin(&spec, &wrong, &[1.0, 1.0], &reference), Err(WorkerStatus::BadParams));
-        let unknown = ParamsHeader { controller: 99, ..h };
-        assert_eq!(c.begin(&spec, &unknown, &[1.0, 1.0, 1.0], &reference), Err(WorkerStatus::BadParams));
+        assert_eq!(
+            c.begin(&spec, &wrong, &[1.0, 1.0], &reference),
+            Err(WorkerStatus::BadParams)
+        );
+        let unknown = ParamsHeader {
+            controller: 99,
+            ..h
+        };
+        assert_eq!(
+            c.begin(&spec, &unknown, &[1.0, 1.0, 1.0], &reference),
+            Err(WorkerStatus::BadParams)
+        );
     }
 }

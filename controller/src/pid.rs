@@ -60,14 +60,22 @@ mod tests {
 
     #[test]
     fn proportional_only_is_kp_times_error() {
-        let g = PidGains { kp: 10.0, ki: 0.0, kd: 0.0 };
+        let g = PidGains {
+            kp: 10.0,
+            ki: 0.0,
+            kd: 0.0,
+        };
         let mut s = PidState::default();
         assert_eq!(pid_step(&g, &mut s, 0.5, 0.0, 1e-3, 100.0), 5.0);
     }
 
     #[test]
     fn output_is_saturated_and_integral_does_not_wind_up() {
-        let g = PidGains { kp: 1000.0, ki: 100.0, kd: 0.0 };
+        let g = PidGains {
+            kp: 1000.0,
+            ki: 100.0,
+            kd: 0.0,
+        };
         let mut s = PidState::default();
         for _ in 0..10_000 {
             assert_eq!(pid_step(&g, &mut s, 1.0, 0.0, 1e-3, 50.0), 50.0);
@@ -78,7 +86,11 @@ mod tests {
 
     #[test]
     fn integral_accumulates_when_unsaturated() {
-        let g = PidGains { kp: 0.0, ki: 2.0, kd: 0.0 };
+        let g = PidGains {
+            kp: 0.0,
+            ki: 2.0,
+            kd: 0.0,
+        };
         let mut s = PidState::default();
         let mut u = 0.0;
         for _ in 0..1000 {
@@ -90,7 +102,11 @@ mod tests {
 
     #[test]
     fn derivative_acts_on_error_rate() {
-        let g = PidGains { kp: 0.0, ki: 0.0, kd: 3.0 };
+        let g = PidGains {
+            kp: 0.0,
+            ki: 0.0,
+            kd: 3.0,
+        };
         let mut s = PidState::default();
         assert_eq!(pid_step(&g, &mut s, 0.0, -2.0, 1e-3, 100.0), -6.0);
     }

@@ -112,7 +112,9 @@ impl Plant for DcMotorPlant {
         for (s, &u) in self.state.iter_mut().zip(tau) {
             let u = if u.is_finite() { u } else { f64::NAN };
             for _ in 0..self.substeps {
-                let add = |a: [f64; 3], k: [f64; 3], f: f64| [a[0] + f * k[0], a[1] + f * k[1], a[2] + f * k[2]];
+                let add = |a: [f64; 3], k: [f64; 3], f: f64| {
+                    [a[0] + f * k[0], a[1] + f * k[1], a[2] + f * k[2]]
+                };
                 let k1 = self.axis.deriv(*s, u);
                 let k2 = self.axis.deriv(add(*s, k1, h / 2.0), u);
                 let k3 = self.axis.deriv(add(*s, k2, h / 2.0), u);
@@ -153,10 +155,18 @@ struct Cli {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     if cli.axes == 0 || cli.axes > cosim_bus::MAX_DOF || cli.substeps == 0 {
-        eprintln!("dc_motor_plant: --axes must be 1 to {} and --substeps at least 1", cosim_bus::MAX_DOF);
+        eprintln!(
+            "dc_motor_plant: --axes must be 1 to {} and --substeps at least 1",
+            cosim_bus::MAX_DOF
+        );
         return ExitCode::from(2);
     }
-    let plant = DcMotorPlant { axis: Axis::default(), axes: cli.axes, substeps: cli.substeps, state: Vec::new() };
+    let plant = DcMotorPlant {
+        axis: Axis::default(),
+        axes: cli.axes,
+        substeps: cli.substeps,
+        state: Vec::new(),
+    };
     let result = cosim_bus::shm::ServeOptions::from_env_or(cli.run.as_deref(), cli.worker)
         .and_then(|opts| cosim_plant::serve(plant, &opts));
     match result {

@@ -63,7 +63,10 @@ pub struct Evaluation {
 impl Evaluation {
     /// A normal evaluation with these objectives.
     pub fn ok(objectives: Vec<f64>) -> Self {
-        Self { objectives, status: EvalStatus::Ok }
+        Self {
+            objectives,
+            status: EvalStatus::Ok,
+        }
     }
 }
 

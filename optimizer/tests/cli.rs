@@ -5,7 +5,10 @@
 use std::process::Command;
 
 fn cosim(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_cosim")).args(args).output().expect("run cosim")
+    Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args(args)
+        .output()
+        .expect("run cosim")
 }
 
 #[test]
@@ -13,7 +16,14 @@ fn config_prints_every_default_as_toml_that_loads_back() {
     let out = cosim(&["config"]);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
-    for key in ["seed", "[study]", "[swarm]", "[ensemble]", "transport", "lanes"] {
+    for key in [
+        "seed",
+        "[study]",
+        "[swarm]",
+        "[ensemble]",
+        "transport",
+        "lanes",
+    ] {
         assert!(text.contains(key), "missing {key} in:\n{text}");
     }
     let dir = tempfile::tempdir().unwrap();
@@ -35,7 +45,10 @@ fn bad_flags_and_files_are_refused_with_the_field_named() {
     let out = cosim(&["run", "--config", path.to_str().unwrap()]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("population") && err.contains("bad.toml"), "{err}");
+    assert!(
+        err.contains("population") && err.contains("bad.toml"),
+        "{err}"
+    );
 
     let out = cosim(&["run", "--config", "/nonexistent/cosim.toml"]);
     assert!(!out.status.success());

@@ -40,7 +40,10 @@ pub fn run(args: &PlantArgs) -> anyhow::Result<()> {
     let opts = cosim_bus::shm::ServeOptions::from_env_or(args.run.as_deref(), args.worker)?;
     anyhow::ensure!(args.substeps >= 1, "--substeps must be at least 1");
     let model = builtin_arm(&args.arm)?;
-    let options = RapierOptions { substeps: args.substeps, joint_limits: !args.no_joint_limits };
+    let options = RapierOptions {
+        substeps: args.substeps,
+        joint_limits: !args.no_joint_limits,
+    };
     let plant = RapierArm::new(model, options).context("building the rapier plant")?;
     serve(plant, &opts).context("serving the plant")?;
     Ok(())
@@ -50,5 +53,8 @@ pub fn run(args: &PlantArgs) -> anyhow::Result<()> {
 pub fn init_logging() {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
-    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).try_init();
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
 }

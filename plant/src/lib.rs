@@ -6,16 +6,16 @@
 //!   implementation for any [`model::ArmModel`].
 //! - [`serve`]: runs any [`Plant`] as a worker's plant process.
 pub mod cli;
-pub mod kinematics;
 pub mod dynamics;
-pub mod model_file;
-pub mod urdf;
-pub mod trajectory;
+pub mod kinematics;
 pub mod model;
-pub mod torque_sizing;
+pub mod model_file;
 mod plant;
 mod rapier_arm;
 mod serve;
+pub mod torque_sizing;
+pub mod trajectory;
+pub mod urdf;
 
 pub use plant::{Plant, PlantAdapter};
 pub use rapier_arm::{RapierArm, RapierOptions};

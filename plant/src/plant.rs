@@ -59,7 +59,10 @@ impl<P: Plant> PlantNode for PlantAdapter<P> {
         if lanes == 0 || lanes > MAX_LANES {
             return Err(PlantStatus::BadLanes);
         }
-        let finite = spec.q0[..lanes * dof].iter().chain(&spec.qd0[..lanes * dof]).all(|v| v.is_finite());
+        let finite = spec.q0[..lanes * dof]
+            .iter()
+            .chain(&spec.qd0[..lanes * dof])
+            .all(|v| v.is_finite());
         if !finite || !(spec.dt > 0.0 && spec.dt.is_finite()) {
             return Err(PlantStatus::Internal);
         }

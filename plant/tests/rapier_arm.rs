@@ -3,7 +3,12 @@
 use cosim_plant::model::ArmModel;
 use cosim_plant::{Plant, RapierArm, RapierOptions};
 
-fn run(arm: &mut RapierArm, lanes: usize, tau_of: impl Fn(usize, usize) -> f64, steps: usize) -> (Vec<f64>, Vec<f64>) {
+fn run(
+    arm: &mut RapierArm,
+    lanes: usize,
+    tau_of: impl Fn(usize, usize) -> f64,
+    steps: usize,
+) -> (Vec<f64>, Vec<f64>) {
     let dof = arm.dof();
     let mut q = vec![0.0; lanes * dof];
     let mut qd = vec![0.0; lanes * dof];
@@ -24,14 +29,24 @@ fn single_joint_accelerates_at_tau_over_inertia() {
     model.joints[0].damping = 0.0;
     let j = model.joints[0].clone();
     let inertia = j.link.izz_about_origin() + j.armature;
-    let mut arm = RapierArm::new(model, RapierOptions { joint_limits: false, ..Default::default() }).unwrap();
+    let mut arm = RapierArm::new(
+        model,
+        RapierOptions {
+            joint_limits: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     arm.set_lanes(1).unwrap();
     arm.reset_lane(0, &[0.0], &[0.0]);
     let tau = 0.5;
     let (_, qd) = run(&mut arm, 1, |_, _| tau, 1);
     let qdd = qd[0] / 1e-3;
     let expect = tau / inertia;
-    assert!(((qdd - expect) / expect).abs() < 1e-6, "qdd {qdd} vs tau/I {expect}");
+    assert!(
+        ((qdd - expect) / expect).abs() < 1e-6,
+        "qdd {qdd} vs tau/I {expect}"
+    );
 }
 
 #[test]
@@ -39,7 +54,14 @@ fn damping_brakes_a_spinning_joint() {
     let model = ArmModel::single_joint();
     let j = model.joints[0].clone();
     let inertia = j.link.izz_about_origin() + j.armature;
-    let mut arm = RapierArm::new(model, RapierOptions { joint_limits: false, ..Default::default() }).unwrap();
+    let mut arm = RapierArm::new(
+        model,
+        RapierOptions {
+            joint_limits: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     arm.set_lanes(1).unwrap();
     arm.reset_lane(0, &[0.0], &[1.0]);
     let (_, qd) = run(&mut arm, 1, |_, _| 0.0, 1000);
@@ -90,7 +112,12 @@ fn a_non_finite_torque_poisons_only_its_lane() {
     arm.set_lanes(2).unwrap();
     arm.reset_lane(0, &[0.0], &[0.0]);
     arm.reset_lane(1, &[0.0], &[0.0]);
-    let (q, _) = run(&mut arm, 2, |k, l| if l == 0 && k == 5 { f64::NAN } else { 1.0 }, 10);
+    let (q, _) = run(
+        &mut arm,
+        2,
+        |k, l| if l == 0 && k == 5 { f64::NAN } else { 1.0 },
+        10,
+    );
     assert!(q[0].is_nan());
     assert!(q[1].is_finite() && q[1] > 0.0);
 }

@@ -10,7 +10,10 @@ use std::time::{Duration, Instant};
 pub fn target_dir() -> PathBuf {
     let exe = std::env::current_exe().expect("test executable path");
     // target/<profile>/deps/<test-binary>
-    exe.parent().and_then(Path::parent).expect("target/<profile>").to_path_buf()
+    exe.parent()
+        .and_then(Path::parent)
+        .expect("target/<profile>")
+        .to_path_buf()
 }
 
 /// A binary of the workspace, built by `cargo test --workspace` (or `cargo build`).
@@ -27,13 +30,21 @@ pub fn bin(name: &str) -> PathBuf {
 /// An example of the workspace (`target/<profile>/examples/<name>`).
 pub fn example(name: &str) -> PathBuf {
     let path = target_dir().join("examples").join(name);
-    assert!(path.exists(), "{} is missing: run the tests with `cargo test --workspace`, which builds the examples", path.display());
+    assert!(
+        path.exists(),
+        "{} is missing: run the tests with `cargo test --workspace`, which builds the examples",
+        path.display()
+    );
     path
 }
 
 /// A unique run id for one test.
 pub fn run_id(test: &str) -> String {
-    let clean: String = test.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '-' }).take(24).collect();
+    let clean: String = test
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+        .take(24)
+        .collect();
     format!("t{}-{}", std::process::id(), clean)
 }
 
@@ -74,7 +85,10 @@ pub fn run_with_deadline(mut cmd: Command, deadline: Duration) -> Finished {
         let _ = tx.send(child.wait_with_output());
     });
     match rx.recv_timeout(deadline) {
-        Ok(output) => Finished { output: output.expect("wait"), elapsed: start.elapsed() },
+        Ok(output) => Finished {
+            output: output.expect("wait"),
+            elapsed: start.elapsed(),
+        },
         Err(_) => {
             // SAFETY: kill(2) on the child we started.
             unsafe {
@@ -103,9 +117,13 @@ pub fn assert_no_leftovers(id: &str) {
 pub fn processes_mentioning(needle: &str) -> Vec<u32> {
     let me = std::process::id();
     let mut out = Vec::new();
-    let Ok(entries) = std::fs::read_dir("/proc") else { return out };
+    let Ok(entries) = std::fs::read_dir("/proc") else {
+        return out;
+    };
     for e in entries.flatten() {
-        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else { continue };
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
         if pid == me {
             continue;
         }
@@ -127,7 +145,10 @@ pub fn assert_no_processes(id: &str) {
         if left.is_empty() {
             return;
         }
-        assert!(Instant::now() < deadline, "run {id} left processes behind: {left:?}");
+        assert!(
+            Instant::now() < deadline,
+            "run {id} left processes behind: {left:?}"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
 }

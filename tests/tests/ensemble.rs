@@ -15,20 +15,37 @@ fn tempdir() -> tempfile::TempDir {
 fn run_with_no_arguments_completes_on_defaults() {
     let dir = tempdir();
     let done = run_with_deadline(cosim(dir.path(), &["run"]), Duration::from_secs(120));
-    assert!(done.output.status.success(), "cosim run failed:\n{}", done.stderr());
-    let text = std::fs::read_to_string(dir.path().join("out/result.json")).expect("out/result.json");
+    assert!(
+        done.output.status.success(),
+        "cosim run failed:\n{}",
+        done.stderr()
+    );
+    let text =
+        std::fs::read_to_string(dir.path().join("out/result.json")).expect("out/result.json");
     let v: serde_json::Value = serde_json::from_str(&text).expect("json");
     assert_eq!(v["config"]["study"]["arm"], "single-joint");
     assert_eq!(v["config"]["ensemble"]["transport"], "shm");
     let evals = v["evaluations"].as_array().expect("evaluations");
-    let population = v["config"]["swarm"]["population"].as_u64().expect("population") as usize;
-    assert!(evals.len() >= population, "only {} evaluations", evals.len());
+    let population = v["config"]["swarm"]["population"]
+        .as_u64()
+        .expect("population") as usize;
+    assert!(
+        evals.len() >= population,
+        "only {} evaluations",
+        evals.len()
+    );
     for key in ["iteration", "particle", "params", "objectives", "status"] {
         assert!(evals[0].get(key).is_some(), "evaluation record lacks {key}");
     }
     let best_itae = v["best"]["objectives"]["itae"].as_f64().expect("best itae");
-    let min_itae = evals.iter().filter_map(|e| e["objectives"]["itae"].as_f64()).fold(f64::INFINITY, f64::min);
-    assert_eq!(best_itae, min_itae, "best must be the lowest ITAE evaluated");
+    let min_itae = evals
+        .iter()
+        .filter_map(|e| e["objectives"]["itae"].as_f64())
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(
+        best_itae, min_itae,
+        "best must be the lowest ITAE evaluated"
+    );
     assert_eq!(v["best"]["params"].as_array().map(|p| p.len()), Some(3));
     // The run id was generated from the coordinator's pid; nothing of it may remain.
     let stdout = done.stdout();
@@ -51,11 +68,31 @@ fn same_seed_gives_identical_evaluations_over_every_transport_and_batching() {
     for (w, b) in [(1, 1), (2, 8), (3, 5)] {
         let id = run_id(&format!("det-{w}-{b}"));
         let out = base.path().join(format!("shm-{w}-{b}"));
-        let (ws, bs, outs) = (w.to_string(), b.to_string(), out.to_string_lossy().into_owned());
-        let mut args = vec!["run", "--transport", "shm", "--workers", &ws, "--lanes", &bs, "--run-id", &id, "--out", &outs];
+        let (ws, bs, outs) = (
+            w.to_string(),
+            b.to_string(),
+            out.to_string_lossy().into_owned(),
+        );
+        let mut args = vec![
+            "run",
+            "--transport",
+            "shm",
+            "--workers",
+            &ws,
+            "--lanes",
+            &bs,
+            "--run-id",
+            &id,
+            "--out",
+            &outs,
+        ];
         args.extend_from_slice(SMALL);
         let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(180));
-        assert!(done.output.status.success(), "W={w} B={b}:\n{}", done.stderr());
+        assert!(
+            done.output.status.success(),
+            "W={w} B={b}:\n{}",
+            done.stderr()
+        );
         let got = deterministic_part(&out);
         assert_eq!(got.0, reference.0, "evaluations differ at W={w} B={b}");
         assert_eq!(got.1, reference.1, "best differs at W={w} B={b}");
@@ -69,20 +106,54 @@ fn a_substitute_plant_runs_a_study() {
     let dir = tempdir();
     let id = run_id("plant-cmd");
     let plant = example("dc_motor_plant").to_string_lossy().into_owned();
-    let mut args = vec!["run", "--plant-cmd", &plant, "--workers", "2", "--lanes", "4", "--run-id", &id];
+    let mut args = vec![
+        "run",
+        "--plant-cmd",
+        &plant,
+        "--workers",
+        "2",
+        "--lanes",
+        "4",
+        "--run-id",
+        &id,
+    ];
     args.extend_from_slice(SMALL);
     let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(120));
     assert!(done.output.status.success(), "{}", done.stderr());
     let (evals, best) = deterministic_part(&dir.path().join("out"));
     assert_eq!(evals.as_array().map(|a| a.len()), Some(48));
-    assert!(best["objectives"]["itae"].as_f64().is_some_and(|v| v.is_finite() && v > 0.0));
+    assert!(best["objectives"]["itae"]
+        .as_f64()
+        .is_some_and(|v| v.is_finite() && v > 0.0));
     // Same gains on the two plants give different objectives: the substitute really ran.
-    let rapier = run_with_deadline(cosim(dir.path(), &["eval", "--params", "50,5,2", "--transport", "inproc"]), Duration::from_secs(60));
-    let dc = run_with_deadline(
-        cosim(dir.path(), &["eval", "--params", "50,5,2", "--plant-cmd", &plant, "--run-id", &run_id("plant-cmd-eval")]),
+    let rapier = run_with_deadline(
+        cosim(
+            dir.path(),
+            &["eval", "--params", "50,5,2", "--transport", "inproc"],
+        ),
         Duration::from_secs(60),
     );
-    assert!(rapier.output.status.success() && dc.output.status.success(), "{}{}", rapier.stderr(), dc.stderr());
+    let dc = run_with_deadline(
+        cosim(
+            dir.path(),
+            &[
+                "eval",
+                "--params",
+                "50,5,2",
+                "--plant-cmd",
+                &plant,
+                "--run-id",
+                &run_id("plant-cmd-eval"),
+            ],
+        ),
+        Duration::from_secs(60),
+    );
+    assert!(
+        rapier.output.status.success() && dc.output.status.success(),
+        "{}{}",
+        rapier.stderr(),
+        dc.stderr()
+    );
     assert_ne!(rapier.stdout(), dc.stdout());
     assert_no_leftovers(&id);
     assert_no_processes(&id);
@@ -98,9 +169,20 @@ fn failing_run(name: &str, extra: &[&str], within: Duration) -> String {
     args.extend_from_slice(SMALL);
     let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(60));
     let stderr = done.stderr();
-    assert!(!done.output.status.success(), "{name}: the run should have failed:\n{}", done.stdout());
-    assert!(done.elapsed < within, "{name}: took {:?} to fail", done.elapsed);
-    assert!(!dir.path().join("out/result.json").exists(), "{name}: a failed run wrote a result");
+    assert!(
+        !done.output.status.success(),
+        "{name}: the run should have failed:\n{}",
+        done.stdout()
+    );
+    assert!(
+        done.elapsed < within,
+        "{name}: took {:?} to fail",
+        done.elapsed
+    );
+    assert!(
+        !dir.path().join("out/result.json").exists(),
+        "{name}: a failed run wrote a result"
+    );
     assert_no_processes(&id);
     assert_no_leftovers(&id);
     stderr
@@ -109,29 +191,54 @@ fn failing_run(name: &str, extra: &[&str], within: Duration) -> String {
 #[test]
 fn a_plant_of_another_protocol_version_is_refused_clearly() {
     let plant = format!("{} --mode old-protocol", bin("fault_plant").display());
-    let err = failing_run("old-protocol", &["--plant-cmd", &plant], Duration::from_secs(15));
-    assert!(err.contains("protocol v0") || err.contains("other wire types"), "{err}");
+    let err = failing_run(
+        "old-protocol",
+        &["--plant-cmd", &plant],
+        Duration::from_secs(15),
+    );
+    assert!(
+        err.contains("protocol v0") || err.contains("other wire types"),
+        "{err}"
+    );
     assert!(err.contains("worker 0 did not start"), "{err}");
 }
 
 #[test]
 fn a_plant_with_the_wrong_dof_is_refused_clearly() {
     let plant = format!("{} --axes 2", example("dc_motor_plant").display());
-    let err = failing_run("wrong-dof", &["--plant-cmd", &plant], Duration::from_secs(15));
-    assert!(err.contains("has 2 joints") && err.contains("has 1"), "{err}");
+    let err = failing_run(
+        "wrong-dof",
+        &["--plant-cmd", &plant],
+        Duration::from_secs(15),
+    );
+    assert!(
+        err.contains("has 2 joints") && err.contains("has 1"),
+        "{err}"
+    );
 }
 
 #[test]
 fn a_plant_that_never_starts_is_reported_within_the_startup_timeout() {
     let plant = format!("{} --mode mute", bin("fault_plant").display());
-    let err = failing_run("mute", &["--plant-cmd", &plant, "--startup-timeout", "1500"], Duration::from_secs(15));
-    assert!(err.contains("announced itself") && err.contains("plant command"), "{err}");
+    let err = failing_run(
+        "mute",
+        &["--plant-cmd", &plant, "--startup-timeout", "1500"],
+        Duration::from_secs(15),
+    );
+    assert!(
+        err.contains("announced itself") && err.contains("plant command"),
+        "{err}"
+    );
 }
 
 #[test]
 fn a_plant_that_stops_answering_is_reported_within_the_step_timeout() {
     let plant = format!("{} --mode stall", bin("fault_plant").display());
-    let err = failing_run("stall", &["--plant-cmd", &plant, "--step-timeout", "1000"], Duration::from_secs(20));
+    let err = failing_run(
+        "stall",
+        &["--plant-cmd", &plant, "--step-timeout", "1000"],
+        Duration::from_secs(20),
+    );
     assert!(err.contains("alive but silent"), "{err}");
 }
 
@@ -139,15 +246,32 @@ fn a_plant_that_stops_answering_is_reported_within_the_step_timeout() {
 fn ctrl_c_stops_every_process_and_removes_shared_memory() {
     let dir = tempdir();
     let id = run_id("ctrl-c");
-    let mut cmd = cosim(dir.path(), &["run", "--run-id", &id, "--iterations", "100000", "--workers", "2", "--quiet"]);
-    cmd.env("IOX2_LOG_LEVEL", "Error").stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped());
+    let mut cmd = cosim(
+        dir.path(),
+        &[
+            "run",
+            "--run-id",
+            &id,
+            "--iterations",
+            "100000",
+            "--workers",
+            "2",
+            "--quiet",
+        ],
+    );
+    cmd.env("IOX2_LOG_LEVEL", "Error")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped());
     let child = cmd.spawn().expect("spawn cosim");
     let pid = child.id();
     // Wait (with a deadline) until both workers' processes are up.
     let needle = format!("COSIM_RUN={id}");
     let deadline = std::time::Instant::now() + Duration::from_secs(30);
     while processes_mentioning(&needle).len() < 4 {
-        assert!(std::time::Instant::now() < deadline, "worker processes never appeared");
+        assert!(
+            std::time::Instant::now() < deadline,
+            "worker processes never appeared"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     // SAFETY: kill(2) on the child we started.
@@ -158,7 +282,10 @@ fn ctrl_c_stops_every_process_and_removes_shared_memory() {
     std::thread::spawn(move || {
         let _ = tx.send(child.wait_with_output());
     });
-    let out = rx.recv_timeout(Duration::from_secs(20)).expect("cosim did not stop after Ctrl-C").expect("wait");
+    let out = rx
+        .recv_timeout(Duration::from_secs(20))
+        .expect("cosim did not stop after Ctrl-C")
+        .expect("wait");
     assert!(!out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("interrupted"), "{stderr}");
@@ -170,17 +297,30 @@ fn ctrl_c_stops_every_process_and_removes_shared_memory() {
 fn eval_prints_objectives_and_rejects_bad_parameters() {
     let dir = tempdir();
     let id = run_id("eval");
-    let done = run_with_deadline(cosim(dir.path(), &["eval", "--params", "50,5,2", "--run-id", &id]), Duration::from_secs(60));
+    let done = run_with_deadline(
+        cosim(dir.path(), &["eval", "--params", "50,5,2", "--run-id", &id]),
+        Duration::from_secs(60),
+    );
     assert!(done.output.status.success(), "{}", done.stderr());
     let v: serde_json::Value = serde_json::from_str(&done.stdout()).expect("eval prints JSON");
     assert!(v["objectives"]["itae"].as_f64().is_some_and(|x| x > 0.0));
     assert_eq!(v["status"], "ok");
     assert_no_leftovers(&id);
 
-    let bad = run_with_deadline(cosim(dir.path(), &["eval", "--params", "1,2"]), Duration::from_secs(30));
+    let bad = run_with_deadline(
+        cosim(dir.path(), &["eval", "--params", "1,2"]),
+        Duration::from_secs(30),
+    );
     assert!(!bad.output.status.success());
-    assert!(bad.stderr().contains("expected 3 parameters"), "{}", bad.stderr());
-    let nan = run_with_deadline(cosim(dir.path(), &["eval", "--params", "1,NaN,2"]), Duration::from_secs(30));
+    assert!(
+        bad.stderr().contains("expected 3 parameters"),
+        "{}",
+        bad.stderr()
+    );
+    let nan = run_with_deadline(
+        cosim(dir.path(), &["eval", "--params", "1,NaN,2"]),
+        Duration::from_secs(30),
+    );
     assert!(!nan.output.status.success());
 }
 
@@ -188,24 +328,57 @@ fn eval_prints_objectives_and_rejects_bad_parameters() {
 fn fuzzy_identical(arm: &str, reference: &str) {
     let base = tempdir();
     let common = [
-        "--arm", arm, "--reference", reference, "--controller", "fuzzy-pid", "--duration", "0.5", "--population", "8",
-        "--iterations", "1", "--quiet",
+        "--arm",
+        arm,
+        "--reference",
+        reference,
+        "--controller",
+        "fuzzy-pid",
+        "--duration",
+        "0.5",
+        "--population",
+        "8",
+        "--iterations",
+        "1",
+        "--quiet",
     ];
     let inproc = base.path().join("inproc");
-    let mut args = vec!["run", "--transport", "inproc", "--out", inproc.to_str().unwrap()];
+    let mut args = vec![
+        "run",
+        "--transport",
+        "inproc",
+        "--out",
+        inproc.to_str().unwrap(),
+    ];
     args.extend_from_slice(&common);
     let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
     assert!(done.output.status.success(), "{}", done.stderr());
     let id = run_id(&format!("fuzzy-{arm}"));
     let shm = base.path().join("shm");
-    let mut args = vec!["run", "--workers", "2", "--lanes", "3", "--run-id", &id, "--out", shm.to_str().unwrap()];
+    let mut args = vec![
+        "run",
+        "--workers",
+        "2",
+        "--lanes",
+        "3",
+        "--run-id",
+        &id,
+        "--out",
+        shm.to_str().unwrap(),
+    ];
     args.extend_from_slice(&common);
     let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
     assert!(done.output.status.success(), "{}", done.stderr());
     let (a, b) = (deterministic_part(&inproc), deterministic_part(&shm));
     assert_eq!(a.0.as_array().map(|v| v.len()), Some(16));
-    assert_eq!(a, b, "fuzzy-PID evaluations of {arm} differ between transports");
-    assert!(a.0.as_array().unwrap().iter().all(|e| e["status"] == "ok"), "a fuzzy-PID lane diverged");
+    assert_eq!(
+        a, b,
+        "fuzzy-PID evaluations of {arm} differ between transports"
+    );
+    assert!(
+        a.0.as_array().unwrap().iter().all(|e| e["status"] == "ok"),
+        "a fuzzy-PID lane diverged"
+    );
     assert_no_leftovers(&id);
     assert_no_processes(&id);
 }
@@ -223,15 +396,41 @@ fn fuzzy_pid_six_dof_arm_is_identical_in_process_and_over_shm() {
 #[test]
 fn pid_six_dof_arm_is_identical_in_process_and_over_shm() {
     let base = tempdir();
-    let common = ["--arm", "paper-6dof", "--reference", "ramp", "--duration", "0.5", "--population", "6", "--iterations", "1", "--quiet"];
+    let common = [
+        "--arm",
+        "paper-6dof",
+        "--reference",
+        "ramp",
+        "--duration",
+        "0.5",
+        "--population",
+        "6",
+        "--iterations",
+        "1",
+        "--quiet",
+    ];
     let inproc = base.path().join("inproc");
-    let mut args = vec!["run", "--transport", "inproc", "--out", inproc.to_str().unwrap()];
+    let mut args = vec![
+        "run",
+        "--transport",
+        "inproc",
+        "--out",
+        inproc.to_str().unwrap(),
+    ];
     args.extend_from_slice(&common);
     let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
     assert!(done.output.status.success(), "{}", done.stderr());
     let id = run_id("pid-6dof");
     let shm = base.path().join("shm");
-    let mut args = vec!["run", "--lanes", "4", "--run-id", &id, "--out", shm.to_str().unwrap()];
+    let mut args = vec![
+        "run",
+        "--lanes",
+        "4",
+        "--run-id",
+        &id,
+        "--out",
+        shm.to_str().unwrap(),
+    ];
     args.extend_from_slice(&common);
     let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
     assert!(done.output.status.success(), "{}", done.stderr());

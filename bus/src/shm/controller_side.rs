@@ -8,8 +8,8 @@ use crate::error::ExchangeError;
 use crate::exchange::{ControllerNode, Reference};
 use crate::names::Channel;
 use crate::wire::{
-    Command, EpisodeResult, EpisodeSpec, Hello, ParamsHeader, PlantStatus, ReferenceHeader, Role, StateBatch,
-    TorqueBatch, WorkerStatus, MAX_LANES,
+    Command, EpisodeResult, EpisodeSpec, Hello, ParamsHeader, PlantStatus, ReferenceHeader, Role,
+    StateBatch, TorqueBatch, WorkerStatus, MAX_LANES,
 };
 use std::time::{Duration, Instant};
 
@@ -21,7 +21,10 @@ use std::time::{Duration, Instant};
 /// publish the [`EpisodeResult`]. Every failure (silent or dead plant, malformed state,
 /// bad parameters) becomes a result with a [`WorkerStatus`], so the coordinator always
 /// learns what happened.
-pub fn serve_controller<C: ControllerNode>(controller: &mut C, opts: &ServeOptions) -> Result<(), ExchangeError> {
+pub fn serve_controller<C: ControllerNode>(
+    controller: &mut C,
+    opts: &ServeOptions,
+) -> Result<(), ExchangeError> {
     let (ns, w) = (&opts.namespace, opts.worker);
     let node = ports::node(ns, "controller", w, true)?;
     let episodes = ports::subscriber::<EpisodeSpec>(&node, ns, w, Channel::Episode)?;
@@ -43,7 +46,9 @@ pub fn serve_controller<C: ControllerNode>(controller: &mut C, opts: &ServeOptio
     let wake_plant = ports::notifier(&node, ns, w, Channel::WakePlant)?;
     let wake_coordinator = ports::notifier(&node, ns, w, Channel::WakeCoordinator)?;
 
-    send_in_place(&hello, "hello", |h| *h = Hello::new(Role::Controller, w.0, 0, "controller"))?;
+    send_in_place(&hello, "hello", |h| {
+        *h = Hello::new(Role::Controller, w.0, 0, "controller")
+    })?;
     ports::notify(&wake_coordinator, "hello")?;
 
     let parent = std::os::unix::process::parent_id();
@@ -53,12 +58,20 @@ pub fn serve_controller<C: ControllerNode>(controller: &mut C, opts: &ServeOptio
     let mut header = ParamsHeader::default();
     loop {
         let far = Instant::now() + Duration::from_secs(3600);
-        let got = wait_for(&wake_me, opts.wait, far, || recv(&episodes, "episode spec"), || {
-            if interrupted() || (opts.exit_with_parent && std::os::unix::process::parent_id() != parent) {
-                return Err(ExchangeError::Interrupted);
-            }
-            Ok(())
-        });
+        let got = wait_for(
+            &wake_me,
+            opts.wait,
+            far,
+            || recv(&episodes, "episode spec"),
+            || {
+                if interrupted()
+                    || (opts.exit_with_parent && std::os::unix::process::parent_id() != parent)
+                {
+                    return Err(ExchangeError::Interrupted);
+                }
+                Ok(())
+            },
+        );
         let spec = match got {
             Ok(Some(spec)) => spec,
             Ok(None) => continue,
@@ -70,7 +83,10 @@ pub fn serve_controller<C: ControllerNode>(controller: &mut C, opts: &ServeOptio
             return Ok(());
         }
         // The coordinator sends the reference (once) and the parameters before the spec.
-        while let Some(sample) = references.receive().map_err(|e| ExchangeError::iox("receive reference", e))? {
+        while let Some(sample) = references
+            .receive()
+            .map_err(|e| ExchangeError::iox("receive reference", e))?
+        {
             let h = *sample.user_header();
             reference = Some(Reference {
                 tag: h.tag,
@@ -81,7 +97,10 @@ pub fn serve_controller<C: ControllerNode>(controller: &mut C, opts: &ServeOptio
             });
         }
         let mut have_params = false;
-        while let Some(sample) = params.receive().map_err(|e| ExchangeError::iox("receive params", e))? {
+        while let Some(sample) = params
+            .receive()
+            .map_err(|e| ExchangeError::iox("receive params", e))?
+        {
             header = *sample.user_header();
             values.clear();
             values.extend_from_slice(sample.payload());
@@ -90,9 +109,24 @@ pub fn serve_controller<C: ControllerNode>(controller: &mut C, opts: &ServeOptio
         let outcome = if !have_params {
             Outcome::Failed(WorkerStatus::BadParams, 0, 0)
         } else {
-            match reference.as_ref().filter(|r| r.tag == spec.reference && r.validate().is_ok()) {
+            match reference
+                .as_ref()
+                .filter(|r| r.tag == spec.reference && r.validate().is_ok())
+            {
                 None => Outcome::Failed(WorkerStatus::NoReference, 0, 0),
-                Some(r) => run_episode(controller, spec, &header, &values, r, opts, &states, &torques, &wake_me, &wake_plant, &interrupted),
+                Some(r) => run_episode(
+                    controller,
+                    spec,
+                    &header,
+                    &values,
+                    r,
+                    opts,
+                    &states,
+                    &torques,
+                    &wake_me,
+                    &wake_plant,
+                    &interrupted,
+                ),
             }
         };
         if outcome == Outcome::Interrupted {
@@ -150,7 +184,11 @@ fn run_episode<C: ControllerNode>(
 ) -> Outcome {
     let lanes = spec.lanes as usize;
     let dof = spec.dof as usize;
-    if lanes == 0 || lanes > MAX_LANES || header.lanes != spec.lanes || values.len() != lanes * header.n_params as usize {
+    if lanes == 0
+        || lanes > MAX_LANES
+        || header.lanes != spec.lanes
+        || values.len() != lanes * header.n_params as usize
+    {
         return Outcome::Failed(WorkerStatus::BadParams, 0, 0);
     }
     if let Err(status) = controller.begin(spec, header, values, reference) {

@@ -7,7 +7,10 @@ use super::{peer_state, PeerState};
 use crate::error::ExchangeError;
 use crate::exchange::{validate_request, zeroed_box, Exchange, Params, Reference};
 use crate::names::{Channel, RunNamespace, WorkerId};
-use crate::wire::{Command, EpisodeResult, EpisodeSpec, Hello, ParamsHeader, ReferenceHeader, Role, PROTOCOL_VERSION};
+use crate::wire::{
+    Command, EpisodeResult, EpisodeSpec, Hello, ParamsHeader, ReferenceHeader, Role,
+    PROTOCOL_VERSION,
+};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
@@ -27,7 +30,11 @@ pub struct ShmWorker {
     episodes: Pub<EpisodeSpec>,
     params: SlicePub<ParamsHeader>,
     reference: Option<SlicePub<ReferenceHeader>>,
-    reference_service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, [f64], ReferenceHeader>,
+    reference_service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+        ipc::Service,
+        [f64],
+        ReferenceHeader,
+    >,
     results: Sub<EpisodeResult>,
     hellos: Sub<Hello>,
     wake_me: Listener<ipc::Service>,
@@ -52,16 +59,35 @@ pub struct WorkerInfo {
 impl ShmWorker {
     /// Creates the services of `worker` in `ns`. `max_param_values` bounds one episode's
     /// `lanes * n_params`.
-    pub fn create(ns: &RunNamespace, worker: WorkerId, max_param_values: usize) -> Result<Self, ExchangeError> {
+    pub fn create(
+        ns: &RunNamespace,
+        worker: WorkerId,
+        max_param_values: usize,
+    ) -> Result<Self, ExchangeError> {
         let node = ports::node(ns, "coordinator", worker, false)?;
         let w = worker;
         // Services the coordinator does not use itself are created here so that they exist
         // with our settings before any worker opens them; their factories are kept alive.
         let mut keep: Vec<Box<dyn std::any::Any>> = Vec::new();
-        keep.push(Box::new(ports::pubsub::<crate::wire::StateBatch>(&node, ns, w, Channel::State)?));
-        keep.push(Box::new(ports::pubsub::<crate::wire::TorqueBatch>(&node, ns, w, Channel::Torque)?));
+        keep.push(Box::new(ports::pubsub::<crate::wire::StateBatch>(
+            &node,
+            ns,
+            w,
+            Channel::State,
+        )?));
+        keep.push(Box::new(ports::pubsub::<crate::wire::TorqueBatch>(
+            &node,
+            ns,
+            w,
+            Channel::Torque,
+        )?));
         keep.push(Box::new(ports::event(&node, ns, w, Channel::WakePlant)?));
-        keep.push(Box::new(ports::event(&node, ns, w, Channel::WakeController)?));
+        keep.push(Box::new(ports::event(
+            &node,
+            ns,
+            w,
+            Channel::WakeController,
+        )?));
         let episodes = ports::publisher::<EpisodeSpec>(&node, ns, w, Channel::Episode)?;
         let params_name = ns.service(w, Channel::Params);
         let params = ports::slice_service::<ParamsHeader>(&node, &params_name, 0)?
@@ -70,7 +96,8 @@ impl ShmWorker {
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
             .map_err(|e| ExchangeError::iox(format!("publisher {params_name}"), e))?;
-        let reference_service = ports::slice_service::<ReferenceHeader>(&node, &ns.service(w, Channel::Reference), 0)?;
+        let reference_service =
+            ports::slice_service::<ReferenceHeader>(&node, &ns.service(w, Channel::Reference), 0)?;
         let results = ports::subscriber::<EpisodeResult>(&node, ns, w, Channel::Result)?;
         let hellos = ports::subscriber::<Hello>(&node, ns, w, Channel::Hello)?;
         let wake_me = ports::listener(&node, ns, w, Channel::WakeCoordinator)?;
@@ -88,7 +115,10 @@ impl ShmWorker {
             wake_me,
             wake_plant,
             wake_controller,
-            policy: WaitPolicy { spin: Duration::from_micros(20), slice: Duration::from_millis(50) },
+            policy: WaitPolicy {
+                spin: Duration::from_micros(20),
+                slice: Duration::from_millis(50),
+            },
             result_timeout: Duration::from_secs(600),
             watchdog: None,
             _keep: keep,
@@ -114,10 +144,16 @@ impl ShmWorker {
         while plant.is_none() || controller.is_none() {
             let hellos = &self.hellos;
             let watchdog = &mut self.watchdog;
-            let got = wait_for(&self.wake_me, self.policy, deadline, || recv(hellos, "hello"), || match watchdog {
-                Some(w) => w(),
-                None => Ok(()),
-            })?;
+            let got = wait_for(
+                &self.wake_me,
+                self.policy,
+                deadline,
+                || recv(hellos, "hello"),
+                || match watchdog {
+                    Some(w) => w(),
+                    None => Ok(()),
+                },
+            )?;
             let Some(sample) = got else {
                 let missing = match (&plant, &controller) {
                     (None, None) => "neither the plant nor the controller",
@@ -132,12 +168,19 @@ impl ShmWorker {
             };
             let h = *sample.payload();
             if h.protocol != PROTOCOL_VERSION {
-                return Err(ExchangeError::ProtocolMismatch { service: self.ns.service(self.worker, Channel::Hello) });
+                return Err(ExchangeError::ProtocolMismatch {
+                    service: self.ns.service(self.worker, Channel::Hello),
+                });
             }
             match Role::from_wire(h.role) {
                 Some(Role::Plant) => plant = Some(h),
                 Some(Role::Controller) => controller = Some(h),
-                None => return Err(ExchangeError::Invalid(format!("{}: hello with unknown role {}", self.worker, h.role))),
+                None => {
+                    return Err(ExchangeError::Invalid(format!(
+                        "{}: hello with unknown role {}",
+                        self.worker, h.role
+                    )))
+                }
             }
         }
         match (plant, controller) {
@@ -187,11 +230,17 @@ impl Exchange for ShmWorker {
             dof: reference.dof as u32,
         };
         let sample = sample.write_from_slice(&reference.data);
-        sample.send().map_err(|e| ExchangeError::iox(format!("send {name}"), e))?;
+        sample
+            .send()
+            .map_err(|e| ExchangeError::iox(format!("send {name}"), e))?;
         Ok(())
     }
 
-    fn run_episode(&mut self, spec: &EpisodeSpec, params: &Params) -> Result<Box<EpisodeResult>, ExchangeError> {
+    fn run_episode(
+        &mut self,
+        spec: &EpisodeSpec,
+        params: &Params,
+    ) -> Result<Box<EpisodeResult>, ExchangeError> {
         validate_request(spec, params)?;
         // Parameters first: the controller reads them when the spec arrives.
         let name = self.ns.service(self.worker, Channel::Params);
@@ -201,7 +250,9 @@ impl Exchange for ShmWorker {
             .map_err(|e| ExchangeError::iox(format!("loan {name}"), e))?;
         *sample.user_header_mut() = params.header;
         let sample = sample.write_from_slice(&params.values);
-        sample.send().map_err(|e| ExchangeError::iox(format!("send {name}"), e))?;
+        sample
+            .send()
+            .map_err(|e| ExchangeError::iox(format!("send {name}"), e))?;
         send_in_place(&self.episodes, "episode spec", |s| *s = *spec)?;
         ports::notify(&self.wake_controller, "episode")?;
         ports::notify(&self.wake_plant, "episode")?;
@@ -227,7 +278,9 @@ impl Exchange for ShmWorker {
                 if let Some(w) = watchdog {
                     w()?;
                 }
-                if started.elapsed() > Duration::from_secs(1) && peer_state(&ns, &controller) != PeerState::Alive {
+                if started.elapsed() > Duration::from_secs(1)
+                    && peer_state(&ns, &controller) != PeerState::Alive
+                {
                     return Err(ExchangeError::PeerDead { peer: peer.clone() });
                 }
                 Ok(())

@@ -79,7 +79,9 @@ pub fn leftover_files(ns: &RunNamespace) -> Vec<PathBuf> {
 }
 
 fn collect(dir: &Path, prefix: &str, out: &mut Vec<PathBuf>, depth: usize) {
-    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
     for entry in entries.flatten() {
         let path = entry.path();
         let name = entry.file_name();
@@ -98,15 +100,26 @@ fn collect(dir: &Path, prefix: &str, out: &mut Vec<PathBuf>, depth: usize) {
 /// [`RunNamespace::generate`]) whose coordinator process no longer exists: what a
 /// crashed or killed run left behind. Returns how many files it removed.
 pub fn cleanup_stale_runs() -> usize {
-    let root = PathBuf::from(iceoryx2::config::Config::default().global.root_path().to_string());
+    let root = PathBuf::from(
+        iceoryx2::config::Config::default()
+            .global
+            .root_path()
+            .to_string(),
+    );
     let mut files = Vec::new();
     for dir in [PathBuf::from("/dev/shm"), root] {
         collect(&dir, "cosim_r", &mut files, 0);
     }
     let mut removed = 0;
     for file in files {
-        let name = file.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let Some(pid) = name.strip_prefix("cosim_r").and_then(|rest| rest.split('x').next()).and_then(|p| p.parse::<u32>().ok())
+        let name = file
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let Some(pid) = name
+            .strip_prefix("cosim_r")
+            .and_then(|rest| rest.split('x').next())
+            .and_then(|p| p.parse::<u32>().ok())
         else {
             continue;
         };

@@ -57,23 +57,40 @@ impl ServeOptions {
         let worker = std::env::var(crate::ENV_WORKER)
             .ok()
             .and_then(|v| v.parse::<u32>().ok())
-            .ok_or_else(|| crate::ExchangeError::Invalid(format!("{} must be a worker number", crate::ENV_WORKER)))?;
+            .ok_or_else(|| {
+                crate::ExchangeError::Invalid(format!(
+                    "{} must be a worker number",
+                    crate::ENV_WORKER
+                ))
+            })?;
         let step_timeout = std::env::var("COSIM_STEP_TIMEOUT_MS")
             .ok()
             .and_then(|v| v.parse::<u64>().ok())
             .map(Duration::from_millis)
             .unwrap_or(Duration::from_secs(5));
         let mut wait = WaitPolicy::default();
-        if let Some(us) = std::env::var("COSIM_SPIN_US").ok().and_then(|v| v.parse::<u64>().ok()) {
+        if let Some(us) = std::env::var("COSIM_SPIN_US")
+            .ok()
+            .and_then(|v| v.parse::<u64>().ok())
+        {
             wait.spin = Duration::from_micros(us);
         }
-        Ok(Self { namespace, worker: crate::WorkerId(worker), step_timeout, wait, exit_with_parent: true })
+        Ok(Self {
+            namespace,
+            worker: crate::WorkerId(worker),
+            step_timeout,
+            wait,
+            exit_with_parent: true,
+        })
     }
 
     /// Options from explicit flags where given, else from the environment. With both
     /// `run` and `worker` given the process is taken to be started by hand: it does not
     /// exit with its parent.
-    pub fn from_env_or(run: Option<&str>, worker: Option<u32>) -> Result<Self, crate::ExchangeError> {
+    pub fn from_env_or(
+        run: Option<&str>,
+        worker: Option<u32>,
+    ) -> Result<Self, crate::ExchangeError> {
         let invalid = |e: crate::RunIdError| crate::ExchangeError::Invalid(e.to_string());
         if let (Some(run), Some(worker)) = (run, worker) {
             return Ok(Self {

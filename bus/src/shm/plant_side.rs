@@ -6,7 +6,9 @@ use super::ServeOptions;
 use crate::error::ExchangeError;
 use crate::exchange::PlantNode;
 use crate::names::Channel;
-use crate::wire::{Command, EpisodeSpec, Hello, PlantStatus, Role, StateBatch, TorqueBatch, MAX_LANES};
+use crate::wire::{
+    Command, EpisodeSpec, Hello, PlantStatus, Role, StateBatch, TorqueBatch, MAX_LANES,
+};
 use std::time::{Duration, Instant};
 
 /// Serves `plant` as the plant of `opts.worker` until a shutdown command, a termination
@@ -28,20 +30,30 @@ pub fn serve_plant<P: PlantNode>(plant: &mut P, opts: &ServeOptions) -> Result<(
     let wake_coordinator = ports::notifier(&node, ns, w, Channel::WakeCoordinator)?;
 
     let dof = plant.dof();
-    send_in_place(&hello, "hello", |h| *h = Hello::new(Role::Plant, w.0, dof as u32, &plant.name()))?;
+    send_in_place(&hello, "hello", |h| {
+        *h = Hello::new(Role::Plant, w.0, dof as u32, &plant.name())
+    })?;
     ports::notify(&wake_coordinator, "hello")?;
     tracing::debug!(worker = w.0, dof, "plant serving");
 
     let parent = std::os::unix::process::parent_id();
     let idle_check = || {
-        if termination_requested(&node) || (opts.exit_with_parent && std::os::unix::process::parent_id() != parent) {
+        if termination_requested(&node)
+            || (opts.exit_with_parent && std::os::unix::process::parent_id() != parent)
+        {
             return Err(ExchangeError::Interrupted);
         }
         Ok(())
     };
     loop {
         let far = Instant::now() + Duration::from_secs(3600);
-        let spec = match wait_for(&wake_me, opts.wait, far, || recv(&episodes, "episode spec"), idle_check) {
+        let spec = match wait_for(
+            &wake_me,
+            opts.wait,
+            far,
+            || recv(&episodes, "episode spec"),
+            idle_check,
+        ) {
             Ok(Some(spec)) => spec,
             Ok(None) => continue,
             Err(ExchangeError::Interrupted) => return Ok(()),
@@ -69,16 +81,24 @@ pub fn serve_plant<P: PlantNode>(plant: &mut P, opts: &ServeOptions) -> Result<(
             continue;
         }
         let n = lanes * dof;
-        publish_state(&states, spec, 0, dof, PlantStatus::Ok, |q, qd| plant.write_state(q, qd))?;
+        publish_state(&states, spec, 0, dof, PlantStatus::Ok, |q, qd| {
+            plant.write_state(q, qd)
+        })?;
         ports::notify(&wake_controller, "state")?;
         for k in 0..spec.steps as u64 {
             let deadline = Instant::now() + opts.step_timeout;
-            let got = wait_for(&wake_me, opts.wait, deadline, || recv(&torques, "torque"), || {
-                if termination_requested(&node) {
-                    return Err(ExchangeError::Interrupted);
-                }
-                Ok(())
-            });
+            let got = wait_for(
+                &wake_me,
+                opts.wait,
+                deadline,
+                || recv(&torques, "torque"),
+                || {
+                    if termination_requested(&node) {
+                        return Err(ExchangeError::Interrupted);
+                    }
+                    Ok(())
+                },
+            );
             let torque = match got {
                 Ok(Some(t)) => t,
                 Ok(None) => {
@@ -90,8 +110,16 @@ pub fn serve_plant<P: PlantNode>(plant: &mut P, opts: &ServeOptions) -> Result<(
                 Err(e) => return Err(e),
             };
             let t: &TorqueBatch = torque.payload();
-            if t.episode != spec.episode || t.step != k || t.lanes as usize != lanes || t.dof as usize != dof {
-                tracing::warn!(worker = w.0, step = k, "malformed torque sample; episode abandoned");
+            if t.episode != spec.episode
+                || t.step != k
+                || t.lanes as usize != lanes
+                || t.dof as usize != dof
+            {
+                tracing::warn!(
+                    worker = w.0,
+                    step = k,
+                    "malformed torque sample; episode abandoned"
+                );
                 publish_state(&states, spec, k + 1, dof, PlantStatus::BadTorque, |_, _| {})?;
                 ports::notify(&wake_controller, "state")?;
                 break;
@@ -103,7 +131,9 @@ pub fn serve_plant<P: PlantNode>(plant: &mut P, opts: &ServeOptions) -> Result<(
                 ports::notify(&wake_controller, "state")?;
                 break;
             }
-            publish_state(&states, spec, k + 1, dof, PlantStatus::Ok, |q, qd| plant.write_state(q, qd))?;
+            publish_state(&states, spec, k + 1, dof, PlantStatus::Ok, |q, qd| {
+                plant.write_state(q, qd)
+            })?;
             ports::notify(&wake_controller, "state")?;
         }
     }
@@ -115,7 +145,8 @@ pub(crate) fn recv<T: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend>(
     sub: &ports::Sub<T>,
     what: &str,
 ) -> Result<Option<Sample<T>>, ExchangeError> {
-    sub.receive().map_err(|e| ExchangeError::iox(format!("receive {what}"), e))
+    sub.receive()
+        .map_err(|e| ExchangeError::iox(format!("receive {what}"), e))
 }
 
 /// Publishes a state, letting `write` fill the lanes' `q` and `qd` in place.
@@ -127,7 +158,11 @@ fn publish_state(
     status: PlantStatus,
     write: impl FnOnce(&mut [f64], &mut [f64]),
 ) -> Result<(), ExchangeError> {
-    let n = if status == PlantStatus::Ok { spec.lanes as usize * dof } else { 0 };
+    let n = if status == PlantStatus::Ok {
+        spec.lanes as usize * dof
+    } else {
+        0
+    };
     send_in_place(states, "state", |s| {
         s.episode = spec.episode;
         s.step = step;

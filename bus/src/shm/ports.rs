@@ -26,8 +26,13 @@ pub(crate) fn node(
     handle_signals: bool,
 ) -> Result<Node<ipc::Service>, ExchangeError> {
     let name = ns.node_name(role, worker);
-    let node_name = NodeName::new(&name).map_err(|e| ExchangeError::iox(format!("node name {name}"), e))?;
-    let mode = if handle_signals { SignalHandlingMode::HandleTerminationRequests } else { SignalHandlingMode::Disabled };
+    let node_name =
+        NodeName::new(&name).map_err(|e| ExchangeError::iox(format!("node name {name}"), e))?;
+    let mode = if handle_signals {
+        SignalHandlingMode::HandleTerminationRequests
+    } else {
+        SignalHandlingMode::Disabled
+    };
     NodeBuilder::new()
         .name(&node_name)
         .config(&ns.iox_config())
@@ -154,16 +159,23 @@ pub(crate) fn send_in_place<T: Debug + ZeroCopySend + crate::wire::Pod>(
     what: &str,
     fill: impl FnOnce(&mut T),
 ) -> Result<(), ExchangeError> {
-    let mut sample = publisher.loan_uninit().map_err(|e| ExchangeError::iox(format!("loan {what}"), e))?;
+    let mut sample = publisher
+        .loan_uninit()
+        .map_err(|e| ExchangeError::iox(format!("loan {what}"), e))?;
     // SAFETY: see above: the chunk's bytes are initialised and any bit pattern is a valid T.
     let payload = unsafe { sample.payload_mut().assume_init_mut() };
     fill(payload);
     // SAFETY: as above.
     let sample = unsafe { sample.assume_init() };
-    sample.send().map_err(|e| ExchangeError::iox(format!("send {what}"), e))?;
+    sample
+        .send()
+        .map_err(|e| ExchangeError::iox(format!("send {what}"), e))?;
     Ok(())
 }
 
 pub(crate) fn notify(notifier: &Notifier<ipc::Service>, what: &str) -> Result<(), ExchangeError> {
-    notifier.notify().map(|_| ()).map_err(|e| ExchangeError::iox(format!("notify {what}"), e))
+    notifier
+        .notify()
+        .map(|_| ())
+        .map_err(|e| ExchangeError::iox(format!("notify {what}"), e))
 }

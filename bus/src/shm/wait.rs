@@ -23,7 +23,10 @@ pub struct WaitPolicy {
 
 impl Default for WaitPolicy {
     fn default() -> Self {
-        Self { spin: Duration::from_millis(1), slice: Duration::from_millis(50) }
+        Self {
+            spin: Duration::from_millis(1),
+            slice: Duration::from_millis(50),
+        }
     }
 }
 
@@ -68,6 +71,8 @@ pub(crate) fn wait_for<T>(
 }
 
 /// Whether this process was asked to terminate (SIGINT/SIGTERM via iceoryx2's handler).
-pub(crate) fn termination_requested<S: iceoryx2::service::Service>(node: &iceoryx2::node::Node<S>) -> bool {
+pub(crate) fn termination_requested<S: iceoryx2::service::Service>(
+    node: &iceoryx2::node::Node<S>,
+) -> bool {
     node.wait(Duration::ZERO).is_err()
 }

@@ -3,7 +3,9 @@
 //! iceoryx2), in one run, for W in {1, 2} and B in {1, 16, 64}; plus the cost per
 //! lane-step split into plant, controller and exchange.
 
-use crate::coordinator::{ensemble_setup, interrupt, study_arm, study_bounds, ArmStudy, Ensemble, RunConfig, Transport};
+use crate::coordinator::{
+    ensemble_setup, interrupt, study_arm, study_bounds, ArmStudy, Ensemble, RunConfig, Transport,
+};
 use anyhow::Context;
 use clap::Args;
 use cosim_bus::{zeroed_box, Command, ControllerNode, ParamsHeader};
@@ -87,7 +89,11 @@ struct Report {
 /// each, interleaved (so both see the same machine load); returns the best (least) seconds
 /// of each, the usual estimate of a cost on a machine with noisy neighbours, and whether
 /// their results were bit-identical.
-fn time_pair(config: &RunConfig, points: &[Vec<f64>], rounds: usize) -> anyhow::Result<(f64, f64, bool)> {
+fn time_pair(
+    config: &RunConfig,
+    points: &[Vec<f64>],
+    rounds: usize,
+) -> anyhow::Result<(f64, f64, bool)> {
     let arm = study_arm(config)?;
     let mut inproc_cfg = config.clone();
     inproc_cfg.ensemble.transport = Transport::Inproc;
@@ -100,7 +106,9 @@ fn time_pair(config: &RunConfig, points: &[Vec<f64>], rounds: usize) -> anyhow::
     let mut study_i = ArmStudy::new(&inproc_cfg, arm.clone(), reference.clone(), &mut ens_i);
     let mut study_s = ArmStudy::new(&shm_cfg, arm, reference, &mut ens_s);
     // Warm up: page in shared memory, build worlds.
-    let warm = points.len().min(config.ensemble.lanes * config.ensemble.workers);
+    let warm = points
+        .len()
+        .min(config.ensemble.lanes * config.ensemble.workers);
     study_i.evaluate_points(&points[..warm])?;
     study_s.evaluate_points(&points[..warm])?;
     let (mut ti, mut ts) = (Vec::new(), Vec::new());
@@ -112,7 +120,10 @@ fn time_pair(config: &RunConfig, points: &[Vec<f64>], rounds: usize) -> anyhow::
         let start = Instant::now();
         let b = study_s.evaluate_points(points)?;
         ts.push(start.elapsed().as_secs_f64());
-        identical &= a.iter().zip(&b).all(|(x, y)| x.0.itae.to_bits() == y.0.itae.to_bits() && x.1 == y.1);
+        identical &= a
+            .iter()
+            .zip(&b)
+            .all(|(x, y)| x.0.itae.to_bits() == y.0.itae.to_bits() && x.1 == y.1);
     }
     drop(study_s);
     drop(study_i);
@@ -123,12 +134,22 @@ fn time_pair(config: &RunConfig, points: &[Vec<f64>], rounds: usize) -> anyhow::
 }
 
 /// Plant-alone and controller-alone cost per lane-step (us) for `lanes` lanes.
-fn split_costs(config: &RunConfig, points: &[Vec<f64>], lanes: usize) -> anyhow::Result<(f64, f64)> {
+fn split_costs(
+    config: &RunConfig,
+    points: &[Vec<f64>],
+    lanes: usize,
+) -> anyhow::Result<(f64, f64)> {
     let arm = study_arm(config)?;
     let dof = arm.dof();
     let steps = config.study.steps();
     let (setup, reference) = ensemble_setup(config, &arm)?;
-    let mut plant = RapierArm::new(arm.clone(), RapierOptions { substeps: config.study.substeps, ..Default::default() })?;
+    let mut plant = RapierArm::new(
+        arm.clone(),
+        RapierOptions {
+            substeps: config.study.substeps,
+            ..Default::default()
+        },
+    )?;
     let mut controller = TrackingController::new();
     let mut spec = zeroed_box::<cosim_bus::EpisodeSpec>();
     spec.episode = 1;
@@ -142,11 +163,22 @@ fn split_costs(config: &RunConfig, points: &[Vec<f64>], lanes: usize) -> anyhow:
         spec.torque_limit[j] = joint.torque_limit;
     }
     let n_params = setup.max_param_values / config.ensemble.lanes.max(1);
-    let values: Vec<f64> = (0..lanes).flat_map(|l| points[l % points.len()].clone()).collect();
-    let header =
-        ParamsHeader { episode: 1, lanes: lanes as u32, n_params: n_params as u32, controller: ControllerKind::Pid as u32, layout: 0 };
-    controller.begin(&spec, &header, &values, &reference).map_err(|s| anyhow::anyhow!("controller refused: {s:?}"))?;
-    plant.set_lanes(lanes).map_err(|s| anyhow::anyhow!("plant refused: {s:?}"))?;
+    let values: Vec<f64> = (0..lanes)
+        .flat_map(|l| points[l % points.len()].clone())
+        .collect();
+    let header = ParamsHeader {
+        episode: 1,
+        lanes: lanes as u32,
+        n_params: n_params as u32,
+        controller: ControllerKind::Pid as u32,
+        layout: 0,
+    };
+    controller
+        .begin(&spec, &header, &values, &reference)
+        .map_err(|s| anyhow::anyhow!("controller refused: {s:?}"))?;
+    plant
+        .set_lanes(lanes)
+        .map_err(|s| anyhow::anyhow!("plant refused: {s:?}"))?;
     let n = lanes * dof;
     let (mut q, mut qd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut plant_s = 0.0;
@@ -180,8 +212,14 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
     let arm = study_arm(&base)?;
     let bounds = study_bounds(&base, arm.dof());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-    let points: Vec<Vec<f64>> =
-        (0..args.particles).map(|_| bounds.iter().map(|b| rng.random_range(b.lo..=b.hi)).collect()).collect();
+    let points: Vec<Vec<f64>> = (0..args.particles)
+        .map(|_| {
+            bounds
+                .iter()
+                .map(|b| rng.random_range(b.lo..=b.hi))
+                .collect()
+        })
+        .collect();
     let steps = base.study.steps();
     let mut rows = Vec::new();
     for &w in &args.workers {
@@ -190,7 +228,8 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
             cfg.ensemble.workers = w;
             cfg.ensemble.lanes = b;
             cfg.validate()?;
-            let (ti, ts, identical) = time_pair(&cfg, &points, args.rounds).with_context(|| format!("W={w} B={b}"))?;
+            let (ti, ts, identical) =
+                time_pair(&cfg, &points, args.rounds).with_context(|| format!("W={w} B={b}"))?;
             let lane_steps = (points.len() * steps) as f64;
             rows.push(Row {
                 workers: w,
@@ -211,9 +250,19 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
     let mut split = Vec::new();
     for &b in &args.lanes {
         let (plant_us, controller_us) = split_costs(&base, &points, b)?;
-        let shm = rows.iter().find(|r| r.workers == 1 && r.lanes == b).map(|r| r.shm_us_per_lane_step);
-        let exchange_us = shm.map(|s| (s - plant_us - controller_us).max(0.0)).unwrap_or(f64::NAN);
-        split.push(Split { lanes: b, plant_us, controller_us, exchange_us });
+        let shm = rows
+            .iter()
+            .find(|r| r.workers == 1 && r.lanes == b)
+            .map(|r| r.shm_us_per_lane_step);
+        let exchange_us = shm
+            .map(|s| (s - plant_us - controller_us).max(0.0))
+            .unwrap_or(f64::NAN);
+        split.push(Split {
+            lanes: b,
+            plant_us,
+            controller_us,
+            exchange_us,
+        });
     }
     let best = rows
         .iter()
@@ -231,7 +280,9 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
         particles: points.len(),
         steps,
         rounds: args.rounds,
-        cores: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+        cores: std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1),
         best_workers: best.workers,
         best_lanes: best.lanes,
         best_ratio: best.ratio,
@@ -248,16 +299,29 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
         "ensemble benchmark: {} particles x {} steps of `{}`, {} cores, best of {} rounds",
         report.particles, report.steps, report.arm, report.cores, report.rounds
     );
-    println!("{:>3} {:>4} {:>14} {:>14} {:>7} {:>10} {:>10} {:>9}", "W", "B", "inproc eval/s", "shm eval/s", "ratio", "inproc us", "shm us", "identical");
+    println!(
+        "{:>3} {:>4} {:>14} {:>14} {:>7} {:>10} {:>10} {:>9}",
+        "W", "B", "inproc eval/s", "shm eval/s", "ratio", "inproc us", "shm us", "identical"
+    );
     for r in &report.rows {
         println!(
             "{:>3} {:>4} {:>14.1} {:>14.1} {:>7.3} {:>10.3} {:>10.3} {:>9}",
-            r.workers, r.lanes, r.inproc_evals_per_s, r.shm_evals_per_s, r.ratio, r.inproc_us_per_lane_step, r.shm_us_per_lane_step, r.identical
+            r.workers,
+            r.lanes,
+            r.inproc_evals_per_s,
+            r.shm_evals_per_s,
+            r.ratio,
+            r.inproc_us_per_lane_step,
+            r.shm_us_per_lane_step,
+            r.identical
         );
     }
     println!("cost per lane-step at W=1 (us): plant / controller / exchange");
     for s in &report.split {
-        println!("  B={:<3} {:>8.3} {:>8.3} {:>8.3}", s.lanes, s.plant_us, s.controller_us, s.exchange_us);
+        println!(
+            "  B={:<3} {:>8.3} {:>8.3} {:>8.3}",
+            s.lanes, s.plant_us, s.controller_us, s.exchange_us
+        );
     }
     println!(
         "best (W, B) = ({}, {}): ensemble / in-process = {:.3} (target >= 0.95)",

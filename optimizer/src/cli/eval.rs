@@ -13,7 +13,12 @@ pub struct EvalArgs {
     study: StudyArgs,
     /// Parameters, comma-separated (PID: kp,ki,kd per joint; fuzzy PID: its layout, see
     /// `cosim fuzzy export`).
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, conflicts_with = "params_file")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        conflicts_with = "params_file"
+    )]
     params: Option<Vec<f64>>,
     /// JSON file with `{"params": [...]}`, or a result.json (its `best` is evaluated).
     #[arg(long, value_name = "FILE")]
@@ -21,16 +26,26 @@ pub struct EvalArgs {
 }
 
 fn params_from_file(path: &PathBuf) -> anyhow::Result<Vec<f64>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let v: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))?;
-    let params = v.get("params").or_else(|| v.get("best").and_then(|b| b.get("params")));
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))?;
+    let params = v
+        .get("params")
+        .or_else(|| v.get("best").and_then(|b| b.get("params")));
     let Some(serde_json::Value::Array(items)) = params else {
-        anyhow::bail!("{}: expected {{\"params\": [numbers]}} or a result.json with best.params", path.display());
+        anyhow::bail!(
+            "{}: expected {{\"params\": [numbers]}} or a result.json with best.params",
+            path.display()
+        );
     };
     items
         .iter()
         .enumerate()
-        .map(|(i, x)| x.as_f64().with_context(|| format!("{}: params[{i}] is not a number", path.display())))
+        .map(|(i, x)| {
+            x.as_f64()
+                .with_context(|| format!("{}: params[{i}] is not a number", path.display()))
+        })
         .collect()
 }
 
@@ -47,7 +62,9 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     let bounds = study_bounds(&config, arm.dof());
     let layout = match config.study.controller {
         crate::coordinator::ControllerChoice::Pid => format!("{} joints x kp,ki,kd", arm.dof()),
-        crate::coordinator::ControllerChoice::FuzzyPid => "the fuzzy-PID layout of study.fuzzy".to_string(),
+        crate::coordinator::ControllerChoice::FuzzyPid => {
+            "the fuzzy-PID layout of study.fuzzy".to_string()
+        }
     };
     anyhow::ensure!(
         params.len() == bounds.len(),
@@ -57,9 +74,15 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         params.len()
     );
     for (i, (p, b)) in params.iter().zip(&bounds).enumerate() {
-        anyhow::ensure!(p.is_finite() && *p >= 0.0, "parameter {i} is {p}: gains must be finite and >= 0");
+        anyhow::ensure!(
+            p.is_finite() && *p >= 0.0,
+            "parameter {i} is {p}: gains must be finite and >= 0"
+        );
         if *p < b.lo || *p > b.hi {
-            eprintln!("note: parameter {i} = {p} lies outside the search bounds [{}, {}]", b.lo, b.hi);
+            eprintln!(
+                "note: parameter {i} = {p} lies outside the search bounds [{}, {}]",
+                b.lo, b.hi
+            );
         }
     }
     interrupt::install_handler();

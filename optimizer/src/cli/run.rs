@@ -23,11 +23,17 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let config = args.study.to_config()?;
     interrupt::install_handler();
     let iterations = config.swarm.iterations.unwrap_or(0) as u64 + 1;
-    let bar = if args.quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(iterations) };
+    let bar = if args.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(iterations)
+    };
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{elapsed:>4} [{bar:30}] iteration {pos}/{len} {msg}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-            .progress_chars("=> "),
+        indicatif::ProgressStyle::with_template(
+            "{elapsed:>4} [{bar:30}] iteration {pos}/{len} {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
     );
     let result = run_study(&config, |r| {
         bar.set_position(r.iteration as u64 + 1);
@@ -36,12 +42,18 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     });
     bar.finish_and_clear();
     let result = match result {
-        Err(CoordinatorError::Interrupted) => anyhow::bail!("interrupted: every worker process was stopped and its shared memory removed"),
+        Err(CoordinatorError::Interrupted) => anyhow::bail!(
+            "interrupted: every worker process was stopped and its shared memory removed"
+        ),
         other => other?,
     };
     let path = write_result(&result, &args.out)?;
     let b = &result.best;
-    let params = if b.params.len() <= 9 { format!("{:?}", b.params) } else { format!("({} values, see result.json)", b.params.len()) };
+    let params = if b.params.len() <= 9 {
+        format!("{:?}", b.params)
+    } else {
+        format!("({} values, see result.json)", b.params.len())
+    };
     println!(
         "best: params {params}  ITAE {:.6}  effort {:.4}  ({} evaluations in {:.2} s, {:.0} evals/s)",
         b.objectives.itae,

@@ -118,8 +118,10 @@ impl StudyArgs {
     pub fn to_config(&self) -> anyhow::Result<RunConfig> {
         let mut c = match &self.config {
             Some(path) => {
-                let text = std::fs::read_to_string(path).with_context(|| format!("reading config {}", path.display()))?;
-                RunConfig::from_toml(&text).with_context(|| format!("in config {}", path.display()))?
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("reading config {}", path.display()))?;
+                RunConfig::from_toml(&text)
+                    .with_context(|| format!("in config {}", path.display()))?
             }
             None => RunConfig::default(),
         };
@@ -149,7 +151,9 @@ impl StudyArgs {
             e.run_id = Some(id.clone());
         }
         if e.plant_cmd.is_some() && e.transport == Transport::Inproc {
-            anyhow::bail!("--plant-cmd needs --transport shm: an in-process run has no plant processes");
+            anyhow::bail!(
+                "--plant-cmd needs --transport shm: an in-process run has no plant processes"
+            );
         }
         if let Some(s) = self.seed {
             c.seed = s;

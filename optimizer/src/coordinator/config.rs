@@ -26,7 +26,12 @@ impl Default for RunConfig {
             iterations: Some(12),
             ..SwarmConfig::default()
         };
-        Self { seed: 1, study: StudyConfig::default(), swarm, ensemble: EnsembleConfig::default() }
+        Self {
+            seed: 1,
+            study: StudyConfig::default(),
+            swarm,
+            ensemble: EnsembleConfig::default(),
+        }
     }
 }
 
@@ -54,8 +59,15 @@ pub struct FuzzyStudyConfig {
 
 impl Default for FuzzyStudyConfig {
     fn default() -> Self {
-        let groups = cosim_controller::ParamGroups { placement: false, consequents: false, ..cosim_controller::ParamGroups::ALL };
-        Self { groups, shared_scales: true }
+        let groups = cosim_controller::ParamGroups {
+            placement: false,
+            consequents: false,
+            ..cosim_controller::ParamGroups::ALL
+        };
+        Self {
+            groups,
+            shared_scales: true,
+        }
     }
 }
 
@@ -107,7 +119,11 @@ pub struct GainBounds {
 
 impl Default for GainBounds {
     fn default() -> Self {
-        Self { kp: [0.0, 200.0], ki: [0.0, 100.0], kd: [0.0, 20.0] }
+        Self {
+            kp: [0.0, 200.0],
+            ki: [0.0, 100.0],
+            kd: [0.0, 20.0],
+        }
     }
 }
 
@@ -127,7 +143,12 @@ pub struct ReferenceConfig {
 
 impl Default for ReferenceConfig {
     fn default() -> Self {
-        Self { kind: ReferenceKind::Quintic, speed_mm_s: 180.0, amplitude: vec![1.0], move_time: 1.0 }
+        Self {
+            kind: ReferenceKind::Quintic,
+            speed_mm_s: 180.0,
+            amplitude: vec![1.0],
+            move_time: 1.0,
+        }
     }
 }
 
@@ -237,7 +258,10 @@ pub struct RunConfigError {
 }
 
 fn bad(field: &str, reason: impl Into<String>) -> RunConfigError {
-    RunConfigError { field: field.into(), reason: reason.into() }
+    RunConfigError {
+        field: field.into(),
+        reason: reason.into(),
+    }
 }
 
 impl RunConfig {
@@ -255,43 +279,68 @@ impl RunConfig {
 
     /// Checks every field.
     pub fn validate(&self) -> Result<(), RunConfigError> {
-        self.swarm.validate().map_err(|e| bad(&format!("swarm.{}", e.field), e.reason))?;
+        self.swarm
+            .validate()
+            .map_err(|e| bad(&format!("swarm.{}", e.field), e.reason))?;
         let s = &self.study;
         if !(s.dt > 0.0 && s.dt <= 0.1) {
-            return Err(bad("study.dt", format!("must be in (0, 0.1] s, got {}", s.dt)));
+            return Err(bad(
+                "study.dt",
+                format!("must be in (0, 0.1] s, got {}", s.dt),
+            ));
         }
         if !(s.duration > 0.0) || s.steps() == 0 || s.steps() > 10_000_000 {
-            return Err(bad("study.duration", format!("must give 1 to 10^7 steps of dt, got {}", s.duration)));
+            return Err(bad(
+                "study.duration",
+                format!("must give 1 to 10^7 steps of dt, got {}", s.duration),
+            ));
         }
         if s.substeps == 0 || s.substeps > 100 {
             return Err(bad("study.substeps", "must be 1 to 100"));
         }
-        if s.reference.amplitude.is_empty() || !s.reference.amplitude.iter().all(|a| a.is_finite()) {
-            return Err(bad("study.reference.amplitude", "needs one or more finite values (rad)"));
+        if s.reference.amplitude.is_empty() || !s.reference.amplitude.iter().all(|a| a.is_finite())
+        {
+            return Err(bad(
+                "study.reference.amplitude",
+                "needs one or more finite values (rad)",
+            ));
         }
         if !(s.reference.speed_mm_s > 0.0 && s.reference.speed_mm_s < 10_000.0) {
-            return Err(bad("study.reference.speed_mm_s", "must be in (0, 10000) mm/s"));
+            return Err(bad(
+                "study.reference.speed_mm_s",
+                "must be in (0, 10000) mm/s",
+            ));
         }
         if !(s.reference.move_time > 0.0) {
             return Err(bad("study.reference.move_time", "must be > 0 s"));
         }
         for (name, b) in [("kp", s.gains.kp), ("ki", s.gains.ki), ("kd", s.gains.kd)] {
             if !(b[0] >= 0.0 && b[1] > b[0] && b[1].is_finite()) {
-                return Err(bad(&format!("study.gains.{name}"), format!("must be [lo, hi] with 0 <= lo < hi, got {b:?}")));
+                return Err(bad(
+                    &format!("study.gains.{name}"),
+                    format!("must be [lo, hi] with 0 <= lo < hi, got {b:?}"),
+                ));
             }
         }
         let e = &self.ensemble;
         if e.workers == 0 || e.workers > 64 {
-            return Err(bad("ensemble.workers", format!("must be 1 to 64, got {}", e.workers)));
+            return Err(bad(
+                "ensemble.workers",
+                format!("must be 1 to 64, got {}", e.workers),
+            ));
         }
         if e.lanes == 0 || e.lanes > cosim_bus::MAX_LANES {
-            return Err(bad("ensemble.lanes", format!("must be 1 to {}, got {}", cosim_bus::MAX_LANES, e.lanes)));
+            return Err(bad(
+                "ensemble.lanes",
+                format!("must be 1 to {}, got {}", cosim_bus::MAX_LANES, e.lanes),
+            ));
         }
         if e.step_timeout_ms == 0 || e.startup_timeout_ms == 0 {
             return Err(bad("ensemble", "timeouts must be > 0 ms"));
         }
         if let Some(id) = &e.run_id {
-            cosim_bus::RunNamespace::new(id).map_err(|err| bad("ensemble.run_id", err.to_string()))?;
+            cosim_bus::RunNamespace::new(id)
+                .map_err(|err| bad("ensemble.run_id", err.to_string()))?;
         }
         if matches!(&e.plant_cmd, Some(c) if c.trim().is_empty()) {
             return Err(bad("ensemble.plant_cmd", "is empty"));

@@ -9,7 +9,9 @@ use super::interrupt::interrupted;
 use super::process::{available_cores, Launch, Proc};
 use cosim_bus::inproc::InprocWorker;
 use cosim_bus::shm::{self, ShmWorker};
-use cosim_bus::{EpisodeResult, EpisodeSpec, Exchange, ExchangeError, Params, Reference, RunNamespace, WorkerId};
+use cosim_bus::{
+    EpisodeResult, EpisodeSpec, Exchange, ExchangeError, Params, Reference, RunNamespace, WorkerId,
+};
 use cosim_controller::TrackingController;
 use cosim_plant::model::ArmModel;
 use cosim_plant::{PlantAdapter, RapierArm, RapierOptions};
@@ -72,7 +74,9 @@ impl Ensemble {
         }
         let namespace = match setup.config.transport {
             Transport::Shm => Some(match &setup.config.run_id {
-                Some(id) => RunNamespace::new(id).map_err(|e| CoordinatorError::Other(e.to_string()))?,
+                Some(id) => {
+                    RunNamespace::new(id).map_err(|e| CoordinatorError::Other(e.to_string()))?
+                }
                 None => RunNamespace::generate(),
             }),
             Transport::Inproc => None,
@@ -85,15 +89,22 @@ impl Ensemble {
             workers: setup.config.workers,
         };
         for w in 0..setup.config.workers as u32 {
-            let (setup, job_rx, res_tx, ready_tx, ns) =
-                (setup.clone(), Arc::clone(&job_rx), res_tx.clone(), ready_tx.clone(), namespace.clone());
+            let (setup, job_rx, res_tx, ready_tx, ns) = (
+                setup.clone(),
+                Arc::clone(&job_rx),
+                res_tx.clone(),
+                ready_tx.clone(),
+                namespace.clone(),
+            );
             let handle = std::thread::Builder::new()
                 .name(format!("worker-{w}"))
                 .spawn(move || match ns {
                     Some(ns) => shm_worker(w, &setup, &ns, ready_tx, job_rx, res_tx),
                     None => inproc_worker(w, &setup, ready_tx, job_rx, res_tx),
                 })
-                .map_err(|e| CoordinatorError::Other(format!("cannot start a worker thread: {e}")))?;
+                .map_err(|e| {
+                    CoordinatorError::Other(format!("cannot start a worker thread: {e}"))
+                })?;
             ensemble.threads.push(handle);
         }
         drop(ready_tx);
@@ -145,7 +156,12 @@ impl Ensemble {
                 Ok(r) => out[i] = Some(r),
                 Err(ExchangeError::Interrupted) => return Err(CoordinatorError::Interrupted),
                 Err(_) if interrupted() => return Err(CoordinatorError::Interrupted),
-                Err(e) => return Err(CoordinatorError::Worker { worker: w, message: exchange_advice(&e) }),
+                Err(e) => {
+                    return Err(CoordinatorError::Worker {
+                        worker: w,
+                        message: exchange_advice(&e),
+                    })
+                }
             }
         }
         Ok(out.into_iter().flatten().collect())
@@ -173,7 +189,9 @@ impl Drop for Ensemble {
 fn exchange_advice(e: &ExchangeError) -> String {
     match e {
         ExchangeError::PeerDead { peer } => peer.clone(),
-        ExchangeError::Timeout { .. } => format!("{e}; is the process stuck? raise --step-timeout if episodes are long"),
+        ExchangeError::Timeout { .. } => {
+            format!("{e}; is the process stuck? raise --step-timeout if episodes are long")
+        }
         other => other.to_string(),
     }
 }
@@ -189,7 +207,10 @@ fn inproc_worker(
     jobs: Arc<Mutex<Receiver<(usize, Job)>>>,
     results: Sender<JobResult>,
 ) {
-    let options = RapierOptions { substeps: setup.substeps, ..Default::default() };
+    let options = RapierOptions {
+        substeps: setup.substeps,
+        ..Default::default()
+    };
     let plant = match RapierArm::new(setup.arm.clone(), options) {
         Ok(p) => p,
         Err(e) => {
@@ -204,7 +225,11 @@ fn inproc_worker(
     }
     let _ = ready.send((w, Ok(())));
     while let Some((i, job)) = next_job(&jobs) {
-        let result = if interrupted() { Err(ExchangeError::Interrupted) } else { worker.run_episode(&job.spec, &job.params) };
+        let result = if interrupted() {
+            Err(ExchangeError::Interrupted)
+        } else {
+            worker.run_episode(&job.spec, &job.params)
+        };
         if results.send((i, w, result)).is_err() {
             break;
         }
@@ -224,11 +249,16 @@ fn shm_worker(
     let mut worker = match ShmWorker::create(ns, id, setup.max_param_values) {
         Ok(x) => x,
         Err(e) => {
-            let _ = ready.send((w, Err(format!("cannot create its shared-memory services: {e}"))));
+            let _ = ready.send((
+                w,
+                Err(format!("cannot create its shared-memory services: {e}")),
+            ));
             return;
         }
     };
-    let core = cfg.pin_cores.then(|| worker_core(w as usize, available_cores()));
+    let core = cfg
+        .pin_cores
+        .then(|| worker_core(w as usize, available_cores()));
     let step_timeout = Duration::from_millis(cfg.step_timeout_ms);
     let plant_launch = match &cfg.plant_cmd {
         Some(line) => Launch::Shell(line.clone()),
@@ -290,11 +320,17 @@ fn shm_worker(
                 setup.arm.name
             ));
         }
-        worker.set_reference(&setup.reference).map_err(|e| e.to_string())
+        worker
+            .set_reference(&setup.reference)
+            .map_err(|e| e.to_string())
     })();
     if let Err(msg) = started {
         // A process that already exited explains itself best.
-        let msg = procs.lock().ok().and_then(|mut v| v.iter_mut().find_map(|p| p.exited())).unwrap_or(msg);
+        let msg = procs
+            .lock()
+            .ok()
+            .and_then(|mut v| v.iter_mut().find_map(|p| p.exited()))
+            .unwrap_or(msg);
         let _ = ready.send((w, Err(msg)));
         let _ = worker.shutdown();
         stop_all(&procs, Duration::from_millis(500));

@@ -15,11 +15,13 @@ mod run;
 mod study;
 
 pub use config::{
-    ControllerChoice, EnsembleConfig, FuzzyStudyConfig, GainBounds, ObjectiveChoice, ReferenceConfig, ReferenceKind,
-    RunConfig, RunConfigError, StudyConfig, Transport,
+    ControllerChoice, EnsembleConfig, FuzzyStudyConfig, GainBounds, ObjectiveChoice,
+    ReferenceConfig, ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport,
 };
 pub use ensemble::{Ensemble, EnsembleSetup, Job};
 pub use error::CoordinatorError;
 pub use reference::build_reference;
 pub use run::{run_study, write_result, Best, RunInfo, RunResult};
-pub use study::{ensemble_setup, fuzzy_layout, study_arm, study_bounds, ArmStudy, EvaluationRecord, Objectives};
+pub use study::{
+    ensemble_setup, fuzzy_layout, study_arm, study_bounds, ArmStudy, EvaluationRecord, Objectives,
+};

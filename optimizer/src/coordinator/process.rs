@@ -62,11 +62,19 @@ impl Proc {
         step_timeout: Duration,
         core: Option<usize>,
     ) -> Result<Self, String> {
-        let mut cmd = launch.command().map_err(|e| format!("cannot find the cosim executable: {e}"))?;
+        let mut cmd = launch
+            .command()
+            .map_err(|e| format!("cannot find the cosim executable: {e}"))?;
         cmd.env(ENV_RUN, ns.run_id())
             .env(ENV_WORKER, worker.0.to_string())
-            .env("COSIM_STEP_TIMEOUT_MS", step_timeout.as_millis().to_string())
-            .env("IOX2_LOG_LEVEL", std::env::var("IOX2_LOG_LEVEL").unwrap_or_else(|_| "Error".into()))
+            .env(
+                "COSIM_STEP_TIMEOUT_MS",
+                step_timeout.as_millis().to_string(),
+            )
+            .env(
+                "IOX2_LOG_LEVEL",
+                std::env::var("IOX2_LOG_LEVEL").unwrap_or_else(|_| "Error".into()),
+            )
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped());
@@ -81,7 +89,9 @@ impl Proc {
                 });
             }
         }
-        let mut child = cmd.spawn().map_err(|e| format!("cannot start {role} `{}`: {e}", launch.describe()))?;
+        let mut child = cmd
+            .spawn()
+            .map_err(|e| format!("cannot start {role} `{}`: {e}", launch.describe()))?;
         let stderr = Arc::new(Mutex::new(String::new()));
         let reader = child.stderr.take().map(|mut pipe| {
             let sink = Arc::clone(&stderr);
@@ -95,19 +105,30 @@ impl Proc {
                         s.push_str(&String::from_utf8_lossy(&buf[..n]));
                         if s.len() > 16_384 {
                             let cut = s.len() - 8_192;
-                            let cut = (cut..s.len()).find(|&i| s.is_char_boundary(i)).unwrap_or(cut);
+                            let cut = (cut..s.len())
+                                .find(|&i| s.is_char_boundary(i))
+                                .unwrap_or(cut);
                             s.drain(..cut);
                         }
                     }
                 }
             })
         });
-        Ok(Self { role, what: launch.describe(), child, stderr, reader })
+        Ok(Self {
+            role,
+            what: launch.describe(),
+            child,
+            stderr,
+            reader,
+        })
     }
 
     /// The process's stderr so far (its last 8-16 KiB), trimmed.
     pub fn stderr_tail(&self) -> String {
-        self.stderr.lock().map(|s| s.trim().to_owned()).unwrap_or_default()
+        self.stderr
+            .lock()
+            .map(|s| s.trim().to_owned())
+            .unwrap_or_default()
     }
 
     /// `Some(description)` if the process has exited.
@@ -126,7 +147,10 @@ impl Proc {
                 Some(msg)
             }
             Ok(None) => None,
-            Err(e) => Some(format!("{} `{}`: cannot query its status: {e}", self.role, self.what)),
+            Err(e) => Some(format!(
+                "{} `{}`: cannot query its status: {e}",
+                self.role, self.what
+            )),
         }
     }
 
@@ -173,5 +197,7 @@ fn wait_exit(child: &mut Child, grace: Duration) -> bool {
 
 /// Number of cores this process may run on.
 pub fn available_cores() -> usize {
-    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
 }

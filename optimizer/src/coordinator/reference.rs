@@ -23,22 +23,36 @@ pub fn build_reference(study: &StudyConfig, arm: &ArmModel, tag: u64) -> Result<
     let from_trajectory = |t: Trajectory| -> Result<Reference, String> {
         let steps = study.steps();
         if t.steps() < steps {
-            return Err(format!("the trajectory has {} steps, the episode {steps}", t.steps()));
+            return Err(format!(
+                "the trajectory has {} steps, the episode {steps}",
+                t.steps()
+            ));
         }
         let mut data = Vec::with_capacity((steps + 1) * dof * 2);
         for k in 0..=steps {
             data.extend_from_slice(t.q_at(k));
             data.extend_from_slice(t.qd_at(k));
         }
-        Ok(Reference { tag, dt: study.dt, steps, dof, data })
+        Ok(Reference {
+            tag,
+            dt: study.dt,
+            steps,
+            dof,
+            data,
+        })
     };
     let speed = study.reference.speed_mm_s / 1000.0;
     match study.reference.kind {
         ReferenceKind::Quintic => Ok(quintic_reference(study, dof, tag)),
         ReferenceKind::Cartesian => {
             let chain = Chain::new(arm).map_err(|e| e.to_string())?;
-            let spec = CircleSpec { speed, duration: study.duration, ..CircleSpec::paper_default() };
-            let t = cartesian_circle(&chain, &spec, study.dt).map_err(|e| format!("study.reference (cartesian): {e}"))?;
+            let spec = CircleSpec {
+                speed,
+                duration: study.duration,
+                ..CircleSpec::paper_default()
+            };
+            let t = cartesian_circle(&chain, &spec, study.dt)
+                .map_err(|e| format!("study.reference (cartesian): {e}"))?;
             from_trajectory(t)
         }
         ReferenceKind::Ramp => {
@@ -52,15 +66,31 @@ pub fn build_reference(study: &StudyConfig, arm: &ArmModel, tag: u64) -> Result<
 
 fn quintic_reference(study: &StudyConfig, dof: usize, tag: u64) -> Reference {
     let steps = study.steps();
-    let amp = |j: usize| study.reference.amplitude.get(j).or(study.reference.amplitude.last()).copied().unwrap_or(0.0);
+    let amp = |j: usize| {
+        study
+            .reference
+            .amplitude
+            .get(j)
+            .or(study.reference.amplitude.last())
+            .copied()
+            .unwrap_or(0.0)
+    };
     let mut data = Vec::with_capacity((steps + 1) * dof * 2);
     for k in 0..=steps {
         let t = k as f64 * study.dt;
-        let samples: Vec<(f64, f64)> = (0..dof).map(|j| quintic(amp(j), study.reference.move_time, t)).collect();
+        let samples: Vec<(f64, f64)> = (0..dof)
+            .map(|j| quintic(amp(j), study.reference.move_time, t))
+            .collect();
         data.extend(samples.iter().map(|s| s.0));
         data.extend(samples.iter().map(|s| s.1));
     }
-    Reference { tag, dt: study.dt, steps, dof, data }
+    Reference {
+        tag,
+        dt: study.dt,
+        steps,
+        dof,
+        data,
+    }
 }
 
 #[cfg(test)]

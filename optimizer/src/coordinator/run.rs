@@ -48,7 +48,10 @@ pub struct RunResult {
 }
 
 /// Runs the study `config`; `progress` sees every iteration.
-pub fn run_study(config: &RunConfig, mut progress: impl FnMut(&IterationReport<'_>)) -> Result<RunResult, CoordinatorError> {
+pub fn run_study(
+    config: &RunConfig,
+    mut progress: impl FnMut(&IterationReport<'_>),
+) -> Result<RunResult, CoordinatorError> {
     config.validate()?;
     let arm = study_arm(config)?;
     let (setup, reference) = ensemble_setup(config, &arm)?;
@@ -71,14 +74,21 @@ pub fn run_study(config: &RunConfig, mut progress: impl FnMut(&IterationReport<'
             .iter()
             .find(|r| r.params == params && r.status == EvalStatus::Ok)
             .or_else(|| records.iter().find(|r| r.params == params))
-            .map(|r| Best { params: r.params.clone(), objectives: r.objectives })
+            .map(|r| Best {
+                params: r.params.clone(),
+                objectives: r.objectives,
+            })
     };
     let best = outcome
         .best
         .as_ref()
         .and_then(|b| find(&b.params))
         .ok_or_else(|| CoordinatorError::Other("the swarm found no solution".into()))?;
-    let front = outcome.front.iter().filter_map(|s| find(&s.params)).collect();
+    let front = outcome
+        .front
+        .iter()
+        .filter_map(|s| find(&s.params))
+        .collect();
     let n = records.len();
     Ok(RunResult {
         config: config.clone(),
@@ -95,11 +105,18 @@ pub fn run_study(config: &RunConfig, mut progress: impl FnMut(&IterationReport<'
 }
 
 /// Writes `result` as `dir/result.json` (creating `dir`).
-pub fn write_result(result: &RunResult, dir: &Path) -> Result<std::path::PathBuf, CoordinatorError> {
-    let io = |path: &Path, source| CoordinatorError::Io { path: path.display().to_string(), source };
+pub fn write_result(
+    result: &RunResult,
+    dir: &Path,
+) -> Result<std::path::PathBuf, CoordinatorError> {
+    let io = |path: &Path, source| CoordinatorError::Io {
+        path: path.display().to_string(),
+        source,
+    };
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     let path = dir.join("result.json");
-    let json = serde_json::to_string_pretty(result).map_err(|e| CoordinatorError::Other(e.to_string()))?;
+    let json =
+        serde_json::to_string_pretty(result).map_err(|e| CoordinatorError::Other(e.to_string()))?;
     std::fs::write(&path, json + "\n").map_err(|e| io(&path, e))?;
     Ok(path)
 }

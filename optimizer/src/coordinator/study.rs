@@ -6,7 +6,9 @@ use super::ensemble::{Ensemble, EnsembleSetup, Job};
 use super::error::CoordinatorError;
 use super::reference::build_reference;
 use crate::problem::{Batch, Bound, EvalStatus, Evaluation, Problem, ProblemError};
-use cosim_bus::{zeroed_box, Command, EpisodeResult, LaneStatus, Params, ParamsHeader, Reference, WorkerStatus};
+use cosim_bus::{
+    zeroed_box, Command, EpisodeResult, LaneStatus, Params, ParamsHeader, Reference, WorkerStatus,
+};
 use cosim_controller::objectives::N_OBJECTIVES;
 use cosim_controller::ControllerKind;
 use cosim_plant::model::ArmModel;
@@ -57,13 +59,17 @@ pub struct ArmStudy<'e> {
 
 /// The arm a study simulates.
 pub fn study_arm(config: &RunConfig) -> Result<ArmModel, CoordinatorError> {
-    cosim_plant::cli::builtin_arm(&config.study.arm).map_err(|e| CoordinatorError::Other(format!("study.arm: {e}")))
+    cosim_plant::cli::builtin_arm(&config.study.arm)
+        .map_err(|e| CoordinatorError::Other(format!("study.arm: {e}")))
 }
 
 /// The fuzzy-PID layout of a study.
 pub fn fuzzy_layout(config: &RunConfig, dof: usize) -> cosim_controller::FuzzyPidLayout {
     let f = &config.study.fuzzy;
-    cosim_controller::kind::layout_from_flags(dof, cosim_controller::kind::layout_flags(f.groups, f.shared_scales))
+    cosim_controller::kind::layout_from_flags(
+        dof,
+        cosim_controller::kind::layout_flags(f.groups, f.shared_scales),
+    )
 }
 
 /// The decision space of a study: PID gains per joint, or the fuzzy-PID layout.
@@ -71,11 +77,20 @@ pub fn study_bounds(config: &RunConfig, dof: usize) -> Vec<Bound> {
     let g = &config.study.gains;
     match config.study.controller {
         ControllerChoice::Pid => (0..dof)
-            .flat_map(|_| [Bound::new(g.kp[0], g.kp[1]), Bound::new(g.ki[0], g.ki[1]), Bound::new(g.kd[0], g.kd[1])])
+            .flat_map(|_| {
+                [
+                    Bound::new(g.kp[0], g.kp[1]),
+                    Bound::new(g.ki[0], g.ki[1]),
+                    Bound::new(g.kd[0], g.kd[1]),
+                ]
+            })
             .collect(),
         ControllerChoice::FuzzyPid => {
             let (lo, hi) = fuzzy_layout(config, dof).bounds();
-            lo.into_iter().zip(hi).map(|(l, h)| Bound::new(l, h)).collect()
+            lo.into_iter()
+                .zip(hi)
+                .map(|(l, h)| Bound::new(l, h))
+                .collect()
         }
     }
 }
@@ -86,14 +101,21 @@ fn controller_code(config: &RunConfig) -> (u32, u32) {
         ControllerChoice::Pid => (ControllerKind::Pid as u32, 0),
         ControllerChoice::FuzzyPid => {
             let f = &config.study.fuzzy;
-            (ControllerKind::FuzzyPid as u32, cosim_controller::kind::layout_flags(f.groups, f.shared_scales))
+            (
+                ControllerKind::FuzzyPid as u32,
+                cosim_controller::kind::layout_flags(f.groups, f.shared_scales),
+            )
         }
     }
 }
 
 /// What starting the ensemble of a study needs.
-pub fn ensemble_setup(config: &RunConfig, arm: &ArmModel) -> Result<(EnsembleSetup, Reference), CoordinatorError> {
-    let reference = build_reference(&config.study, arm, REFERENCE_TAG).map_err(CoordinatorError::Other)?;
+pub fn ensemble_setup(
+    config: &RunConfig,
+    arm: &ArmModel,
+) -> Result<(EnsembleSetup, Reference), CoordinatorError> {
+    let reference =
+        build_reference(&config.study, arm, REFERENCE_TAG).map_err(CoordinatorError::Other)?;
     let n_params = study_bounds(config, arm.dof()).len();
     let setup = EnsembleSetup {
         config: config.ensemble.clone(),
@@ -108,13 +130,29 @@ pub fn ensemble_setup(config: &RunConfig, arm: &ArmModel) -> Result<(EnsembleSet
 
 impl<'e> ArmStudy<'e> {
     /// A study of `config` tracking `reference`, evaluated on `ensemble`.
-    pub fn new(config: &RunConfig, arm: ArmModel, reference: Reference, ensemble: &'e mut Ensemble) -> Self {
+    pub fn new(
+        config: &RunConfig,
+        arm: ArmModel,
+        reference: Reference,
+        ensemble: &'e mut Ensemble,
+    ) -> Self {
         let bounds = study_bounds(config, arm.dof());
-        Self { config: config.clone(), arm, reference, bounds, ensemble, next_episode: 1, records: Vec::new() }
+        Self {
+            config: config.clone(),
+            arm,
+            reference,
+            bounds,
+            ensemble,
+            next_episode: 1,
+            records: Vec::new(),
+        }
     }
 
     /// Evaluates `points` (all four values each), `lanes` per episode.
-    pub fn evaluate_points(&mut self, points: &[Vec<f64>]) -> Result<Vec<(Objectives, EvalStatus)>, CoordinatorError> {
+    pub fn evaluate_points(
+        &mut self,
+        points: &[Vec<f64>],
+    ) -> Result<Vec<(Objectives, EvalStatus)>, CoordinatorError> {
         let lanes = self.config.ensemble.lanes;
         let dof = self.arm.dof();
         let steps = self.config.study.steps();
@@ -147,7 +185,10 @@ impl<'e> ArmStudy<'e> {
                 layout,
             };
             let values = chunk.iter().flat_map(|p| p.iter().copied()).collect();
-            jobs.push(Job { spec, params: Params { header, values } });
+            jobs.push(Job {
+                spec,
+                params: Params { header, values },
+            });
         }
         let results = self.ensemble.run(jobs)?;
         let mut out = Vec::with_capacity(points.len());
@@ -155,7 +196,12 @@ impl<'e> ArmStudy<'e> {
             check_episode(r, &self.arm)?;
             for l in 0..r.lanes as usize {
                 let v = &r.objectives[l * N_OBJECTIVES..(l + 1) * N_OBJECTIVES];
-                let objectives = Objectives { itae: v[0], effort: v[1], error_norm: v[2], torque_norm: v[3] };
+                let objectives = Objectives {
+                    itae: v[0],
+                    effort: v[1],
+                    error_norm: v[2],
+                    torque_norm: v[3],
+                };
                 let status = match LaneStatus::from_wire(r.lane_status[l]) {
                     Some(LaneStatus::Ok) => EvalStatus::Ok,
                     _ => EvalStatus::Diverged,
@@ -211,7 +257,9 @@ impl Problem for ArmStudy<'_> {
             Err(e) => return Err(ProblemError::Failed(Box::new(e))),
         };
         let mut out = Vec::with_capacity(results.len());
-        for (particle, ((objectives, status), params)) in results.into_iter().zip(batch.points).enumerate() {
+        for (particle, ((objectives, status), params)) in
+            results.into_iter().zip(batch.points).enumerate()
+        {
             self.records.push(EvaluationRecord {
                 iteration: batch.iteration,
                 particle,
@@ -223,7 +271,10 @@ impl Problem for ArmStudy<'_> {
                 ObjectiveChoice::Itae => vec![objectives.itae],
                 ObjectiveChoice::ItaeEffort => vec![objectives.itae, objectives.effort],
             };
-            out.push(Evaluation { objectives: values, status });
+            out.push(Evaluation {
+                objectives: values,
+                status,
+            });
         }
         Ok(out)
     }

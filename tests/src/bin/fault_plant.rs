@@ -60,12 +60,17 @@ fn old_protocol(opts: &ServeOptions) -> Result<(), String> {
     node.service_builder(&service_name)
         .publish_subscribe::<OldStateBatch>()
         .open_or_create()
-        .map_err(|e| format!("cannot open service {name}: {e:?} (this plant speaks protocol v0)"))?;
+        .map_err(|e| {
+            format!("cannot open service {name}: {e:?} (this plant speaks protocol v0)")
+        })?;
     Ok(())
 }
 
 fn main() -> ExitCode {
-    let mode = std::env::args().skip_while(|a| a != "--mode").nth(1).unwrap_or_default();
+    let mode = std::env::args()
+        .skip_while(|a| a != "--mode")
+        .nth(1)
+        .unwrap_or_default();
     let opts = match ServeOptions::from_env() {
         Ok(o) => o,
         Err(e) => {
