@@ -319,7 +319,7 @@ impl Plant for RapierArm {
     fn step(&mut self, tau: &[f64], dt: f64) {
         let dof = self.model.dof();
         let substeps = self.options.substeps.max(1);
-        self.params.dt = dt / substeps as f64;
+        let sub_dt = dt / substeps as f64;
         for l in 0..self.lanes.len() {
             if tau[l * dof..(l + 1) * dof].iter().any(|t| !t.is_finite()) {
                 self.poisoned[l] = true;
@@ -348,22 +348,7 @@ impl Plant for RapierArm {
                     from_child = own;
                 }
             }
-            let w = &mut self.world;
-            self.pipeline.step(
-                Vector::ZERO,
-                &self.params,
-                &mut w.islands,
-                &mut w.broad_phase,
-                &mut w.narrow_phase,
-                &mut w.bodies,
-                &mut w.colliders,
-                &mut w.impulse_joints,
-                &mut w.multibody_joints,
-                &mut self.soft_bodies,
-                &mut self.ccd,
-                &(),
-                &(),
-            );
+            self.step_bare(sub_dt);
         }
     }
 

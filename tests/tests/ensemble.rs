@@ -324,78 +324,96 @@ fn eval_prints_objectives_and_rejects_bad_parameters() {
     assert!(!nan.output.status.success());
 }
 
-/// A fuzzy-PID study of `arm` gives the same evaluations in-process and over shm.
-fn fuzzy_identical(arm: &str, reference: &str) {
+/// Runs the study `common` in-process and over shm (with `shm` flags added); asserts the
+/// two results agree exactly and nothing of the shm run is left; returns them.
+fn identical_across_transports(
+    name: &str,
+    common: &[&str],
+    shm: &[&str],
+) -> (serde_json::Value, serde_json::Value) {
     let base = tempdir();
-    let common = [
-        "--arm",
-        arm,
-        "--reference",
-        reference,
-        "--controller",
-        "fuzzy-pid",
-        "--duration",
-        "0.5",
-        "--population",
-        "8",
-        "--iterations",
-        "1",
-        "--quiet",
-    ];
     let inproc = base.path().join("inproc");
     let mut args = vec![
         "run",
         "--transport",
         "inproc",
+        "--quiet",
         "--out",
         inproc.to_str().unwrap(),
     ];
-    args.extend_from_slice(&common);
+    args.extend_from_slice(common);
     let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
-    assert!(done.output.status.success(), "{}", done.stderr());
-    let id = run_id(&format!("fuzzy-{arm}"));
-    let shm = base.path().join("shm");
+    assert!(
+        done.output.status.success(),
+        "{name} in-process: {}",
+        done.stderr()
+    );
+    let id = run_id(name);
+    let out = base.path().join("shm");
     let mut args = vec![
         "run",
-        "--workers",
-        "2",
-        "--lanes",
-        "3",
+        "--quiet",
         "--run-id",
         &id,
         "--out",
-        shm.to_str().unwrap(),
+        out.to_str().unwrap(),
     ];
-    args.extend_from_slice(&common);
+    args.extend_from_slice(common);
+    args.extend_from_slice(shm);
     let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
-    assert!(done.output.status.success(), "{}", done.stderr());
-    let (a, b) = (deterministic_part(&inproc), deterministic_part(&shm));
-    assert_eq!(a.0.as_array().map(|v| v.len()), Some(16));
-    assert_eq!(
-        a, b,
-        "fuzzy-PID evaluations of {arm} differ between transports"
-    );
     assert!(
-        a.0.as_array().unwrap().iter().all(|e| e["status"] == "ok"),
-        "a fuzzy-PID lane diverged"
+        done.output.status.success(),
+        "{name} over shm: {}",
+        done.stderr()
     );
+    let (a, b) = (deterministic_part(&inproc), deterministic_part(&out));
+    assert_eq!(a, b, "{name}: evaluations differ between transports");
     assert_no_leftovers(&id);
     assert_no_processes(&id);
+    a
 }
+
+const FUZZY: &[&str] = &[
+    "--controller",
+    "fuzzy-pid",
+    "--duration",
+    "0.5",
+    "--population",
+    "8",
+    "--iterations",
+    "1",
+];
 
 #[test]
 fn fuzzy_pid_single_joint_is_identical_in_process_and_over_shm() {
-    fuzzy_identical("single-joint", "quintic");
+    let mut common = vec!["--arm", "single-joint", "--reference", "quintic"];
+    common.extend_from_slice(FUZZY);
+    let (evals, _) =
+        identical_across_transports("fuzzy-1", &common, &["--workers", "2", "--lanes", "3"]);
+    let evals = evals.as_array().expect("evaluations");
+    assert_eq!(evals.len(), 16);
+    assert!(
+        evals.iter().all(|e| e["status"] == "ok"),
+        "a fuzzy-PID lane diverged"
+    );
 }
 
 #[test]
 fn fuzzy_pid_six_dof_arm_is_identical_in_process_and_over_shm() {
-    fuzzy_identical("paper-6dof", "cartesian");
+    let mut common = vec!["--arm", "paper-6dof", "--reference", "cartesian"];
+    common.extend_from_slice(FUZZY);
+    let (evals, _) =
+        identical_across_transports("fuzzy-6", &common, &["--workers", "2", "--lanes", "3"]);
+    let evals = evals.as_array().expect("evaluations");
+    assert_eq!(evals.len(), 16);
+    assert!(
+        evals.iter().all(|e| e["status"] == "ok"),
+        "a fuzzy-PID lane diverged"
+    );
 }
 
 #[test]
 fn pid_six_dof_arm_is_identical_in_process_and_over_shm() {
-    let base = tempdir();
     let common = [
         "--arm",
         "paper-6dof",
@@ -407,35 +425,7 @@ fn pid_six_dof_arm_is_identical_in_process_and_over_shm() {
         "6",
         "--iterations",
         "1",
-        "--quiet",
     ];
-    let inproc = base.path().join("inproc");
-    let mut args = vec![
-        "run",
-        "--transport",
-        "inproc",
-        "--out",
-        inproc.to_str().unwrap(),
-    ];
-    args.extend_from_slice(&common);
-    let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
-    assert!(done.output.status.success(), "{}", done.stderr());
-    let id = run_id("pid-6dof");
-    let shm = base.path().join("shm");
-    let mut args = vec![
-        "run",
-        "--lanes",
-        "4",
-        "--run-id",
-        &id,
-        "--out",
-        shm.to_str().unwrap(),
-    ];
-    args.extend_from_slice(&common);
-    let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
-    assert!(done.output.status.success(), "{}", done.stderr());
-    let (a, b) = (deterministic_part(&inproc), deterministic_part(&shm));
-    assert_eq!(a, b);
-    assert_eq!(a.1["params"].as_array().map(|p| p.len()), Some(18));
-    assert_no_leftovers(&id);
+    let (_, best) = identical_across_transports("pid-6", &common, &["--lanes", "4"]);
+    assert_eq!(best["params"].as_array().map(|p| p.len()), Some(18));
 }

@@ -1,6 +1,6 @@
 //! A worker's controller process: serve a [`ControllerNode`] over iceoryx2.
 
-use super::plant_side::recv;
+use super::plant_side::{await_episode, recv};
 use super::ports::{self, send_in_place, Pub};
 use super::wait::{termination_requested, wait_for};
 use super::{peer_state, PeerState, ServeOptions};
@@ -8,10 +8,10 @@ use crate::error::ExchangeError;
 use crate::exchange::{ControllerNode, Reference};
 use crate::names::Channel;
 use crate::wire::{
-    Command, EpisodeResult, EpisodeSpec, Hello, ParamsHeader, PlantStatus, ReferenceHeader, Role,
+    EpisodeResult, EpisodeSpec, Hello, ParamsHeader, PlantStatus, ReferenceHeader, Role,
     StateBatch, TorqueBatch, WorkerStatus, MAX_LANES,
 };
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// Serves `controller` as the controller of `opts.worker` until a shutdown command, a
 /// termination signal, or (with `exit_with_parent`) the parent's death.
@@ -57,31 +57,10 @@ pub fn serve_controller<C: ControllerNode>(
     let mut values: Vec<f64> = Vec::new();
     let mut header = ParamsHeader::default();
     loop {
-        let far = Instant::now() + Duration::from_secs(3600);
-        let got = wait_for(
-            &wake_me,
-            opts.wait,
-            far,
-            || recv(&episodes, "episode spec"),
-            || {
-                if interrupted()
-                    || (opts.exit_with_parent && std::os::unix::process::parent_id() != parent)
-                {
-                    return Err(ExchangeError::Interrupted);
-                }
-                Ok(())
-            },
-        );
-        let spec = match got {
-            Ok(Some(spec)) => spec,
-            Ok(None) => continue,
-            Err(ExchangeError::Interrupted) => return Ok(()),
-            Err(e) => return Err(e),
+        let Some(spec) = await_episode(&node, &wake_me, &episodes, opts, parent)? else {
+            return Ok(());
         };
         let spec: &EpisodeSpec = spec.payload();
-        if spec.command == Command::Shutdown as u32 {
-            return Ok(());
-        }
         // The coordinator sends the reference (once) and the parameters before the spec.
         while let Some(sample) = references
             .receive()

@@ -37,32 +37,11 @@ pub fn serve_plant<P: PlantNode>(plant: &mut P, opts: &ServeOptions) -> Result<(
     tracing::debug!(worker = w.0, dof, "plant serving");
 
     let parent = std::os::unix::process::parent_id();
-    let idle_check = || {
-        if termination_requested(&node)
-            || (opts.exit_with_parent && std::os::unix::process::parent_id() != parent)
-        {
-            return Err(ExchangeError::Interrupted);
-        }
-        Ok(())
-    };
     loop {
-        let far = Instant::now() + Duration::from_secs(3600);
-        let spec = match wait_for(
-            &wake_me,
-            opts.wait,
-            far,
-            || recv(&episodes, "episode spec"),
-            idle_check,
-        ) {
-            Ok(Some(spec)) => spec,
-            Ok(None) => continue,
-            Err(ExchangeError::Interrupted) => return Ok(()),
-            Err(e) => return Err(e),
+        let Some(spec) = await_episode(&node, &wake_me, &episodes, opts, parent)? else {
+            return Ok(());
         };
         let spec: &EpisodeSpec = spec.payload();
-        if spec.command == Command::Shutdown as u32 {
-            return Ok(());
-        }
         let lanes = spec.lanes as usize;
         let refuse = |status: PlantStatus| publish_state(&states, spec, 0, dof, status, |_, _| {});
         if spec.dof as usize != dof {
@@ -140,6 +119,43 @@ pub fn serve_plant<P: PlantNode>(plant: &mut P, opts: &ServeOptions) -> Result<(
 }
 
 type Sample<T> = iceoryx2::sample::Sample<iceoryx2::prelude::ipc::Service, T, ()>;
+
+/// Waits, idle, for the next episode to run. `Ok(None)`: stop serving (a shutdown command,
+/// a termination signal, or, with `exit_with_parent`, the parent `parent` is gone).
+pub(crate) fn await_episode(
+    node: &iceoryx2::node::Node<iceoryx2::prelude::ipc::Service>,
+    wake_me: &iceoryx2::port::listener::Listener<iceoryx2::prelude::ipc::Service>,
+    episodes: &ports::Sub<EpisodeSpec>,
+    opts: &ServeOptions,
+    parent: u32,
+) -> Result<Option<Sample<EpisodeSpec>>, ExchangeError> {
+    let idle_check = || {
+        if termination_requested(node)
+            || (opts.exit_with_parent && std::os::unix::process::parent_id() != parent)
+        {
+            return Err(ExchangeError::Interrupted);
+        }
+        Ok(())
+    };
+    loop {
+        let far = Instant::now() + Duration::from_secs(3600);
+        match wait_for(
+            wake_me,
+            opts.wait,
+            far,
+            || recv(episodes, "episode spec"),
+            idle_check,
+        ) {
+            Ok(Some(spec)) if spec.payload().command == Command::Shutdown as u32 => {
+                return Ok(None)
+            }
+            Ok(Some(spec)) => return Ok(Some(spec)),
+            Ok(None) => continue,
+            Err(ExchangeError::Interrupted) => return Ok(None),
+            Err(e) => return Err(e),
+        }
+    }
+}
 
 pub(crate) fn recv<T: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend>(
     sub: &ports::Sub<T>,
