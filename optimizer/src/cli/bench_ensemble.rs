@@ -73,16 +73,46 @@ struct Report {
     rounds: usize,
     cores: usize,
     rows: Vec<Row>,
-    /// Per lane-step cost at W = 1: plant and controller timed alone, exchange the rest of
-    /// the ensemble's time.
+    /// Per lane-step cost at W = 1: plant and controller timed alone; exchange = ensemble
+    /// minus in-process time.
     split: Vec<Split>,
     best_workers: usize,
     best_lanes: usize,
     best_ratio: f64,
     /// Ensemble evals/s at W = 2 over W = 1, at the best B.
     scaling_2w: Option<f64>,
-    /// The same for the in-process transport: what this machine's cores give at all.
+    /// The same for the in-process transport.
     inproc_scaling_2w: Option<f64>,
+    /// Two threads of a pure arithmetic loop over one: what this machine's cores give at
+    /// all (a VM's two vCPUs may share a physical core).
+    machine_scaling_2w: f64,
+}
+
+/// Two threads of an arithmetic loop against one (best of 3), measured now.
+fn machine_scaling() -> f64 {
+    fn spin(n: u64) -> u64 {
+        let mut x = 1u64;
+        for i in 0..n {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(i);
+        }
+        x
+    }
+    let n = 100_000_000;
+    let mut best = 0.0f64;
+    for _ in 0..3 {
+        let t = Instant::now();
+        std::hint::black_box(spin(std::hint::black_box(n)));
+        let one = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let handles: Vec<_> = (0..2)
+            .map(|_| std::thread::spawn(move || spin(std::hint::black_box(n))))
+            .collect();
+        for h in handles {
+            std::hint::black_box(h.join().unwrap_or(0));
+        }
+        best = best.max(2.0 * one / t.elapsed().as_secs_f64());
+    }
+    best
 }
 
 /// Times the in-process transport and the ensemble on the same points, `rounds` times
@@ -133,11 +163,13 @@ fn time_pair(
     Ok((best(&ti), best(&ts), identical))
 }
 
-/// Plant-alone and controller-alone cost per lane-step (us) for `lanes` lanes.
+/// Plant-alone and controller-alone cost per lane-step (us) for `lanes` lanes, the best
+/// of `rounds` episodes.
 fn split_costs(
     config: &RunConfig,
     points: &[Vec<f64>],
     lanes: usize,
+    rounds: usize,
 ) -> anyhow::Result<(f64, f64)> {
     let arm = study_arm(config)?;
     let dof = arm.dof();
@@ -173,28 +205,39 @@ fn split_costs(
         controller: ControllerKind::Pid as u32,
         layout: 0,
     };
-    controller
-        .begin(&spec, &header, &values, &reference)
-        .map_err(|s| anyhow::anyhow!("controller refused: {s:?}"))?;
-    plant
-        .set_lanes(lanes)
-        .map_err(|s| anyhow::anyhow!("plant refused: {s:?}"))?;
     let n = lanes * dof;
     let (mut q, mut qd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let mut plant_s = 0.0;
-    let mut controller_s = 0.0;
-    for k in 0..steps {
-        plant.read_state(&mut q, &mut qd);
-        let t0 = Instant::now();
-        controller.step(k, &q, &qd, &mut tau);
-        let t1 = Instant::now();
-        plant.step(&tau, config.study.dt);
-        let t2 = Instant::now();
-        controller_s += (t1 - t0).as_secs_f64();
-        plant_s += (t2 - t1).as_secs_f64();
+    let (mut best_plant, mut best_controller) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..rounds.max(1) {
+        controller
+            .begin(&spec, &header, &values, &reference)
+            .map_err(|s| anyhow::anyhow!("controller refused: {s:?}"))?;
+        plant
+            .set_lanes(lanes)
+            .map_err(|s| anyhow::anyhow!("plant refused: {s:?}"))?;
+        for l in 0..lanes {
+            plant.reset_lane(l, reference.q(0), reference.qd(0));
+        }
+        let mut plant_s = 0.0;
+        let mut controller_s = 0.0;
+        for k in 0..steps {
+            plant.read_state(&mut q, &mut qd);
+            let t0 = Instant::now();
+            controller.step(k, &q, &qd, &mut tau);
+            let t1 = Instant::now();
+            plant.step(&tau, config.study.dt);
+            let t2 = Instant::now();
+            controller_s += (t1 - t0).as_secs_f64();
+            plant_s += (t2 - t1).as_secs_f64();
+        }
+        best_plant = best_plant.min(plant_s);
+        best_controller = best_controller.min(controller_s);
     }
     let lane_steps = (lanes * steps) as f64;
-    Ok((plant_s / lane_steps * 1e6, controller_s / lane_steps * 1e6))
+    Ok((
+        best_plant / lane_steps * 1e6,
+        best_controller / lane_steps * 1e6,
+    ))
 }
 
 /// Runs the benchmark and prints the table (or JSON).
@@ -249,13 +292,13 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
     }
     let mut split = Vec::new();
     for &b in &args.lanes {
-        let (plant_us, controller_us) = split_costs(&base, &points, b)?;
-        let shm = rows
+        let (plant_us, controller_us) = split_costs(&base, &points, b, args.rounds)?;
+        // The exchange is what the ensemble costs beyond the same work in-process, both
+        // timed interleaved at W = 1.
+        let exchange_us = rows
             .iter()
             .find(|r| r.workers == 1 && r.lanes == b)
-            .map(|r| r.shm_us_per_lane_step);
-        let exchange_us = shm
-            .map(|s| (s - plant_us - controller_us).max(0.0))
+            .map(|r| r.shm_us_per_lane_step - r.inproc_us_per_lane_step)
             .unwrap_or(f64::NAN);
         split.push(Split {
             lanes: b,
@@ -288,6 +331,7 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
         best_ratio: best.ratio,
         scaling_2w,
         inproc_scaling_2w,
+        machine_scaling_2w: machine_scaling(),
         rows,
         split,
     };
@@ -316,7 +360,7 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
             r.identical
         );
     }
-    println!("cost per lane-step at W=1 (us): plant / controller / exchange");
+    println!("cost per lane-step at W=1 (us): plant / controller (each alone) / exchange (ensemble - in-process)");
     for s in &report.split {
         println!(
             "  B={:<3} {:>8.3} {:>8.3} {:>8.3}",
@@ -329,8 +373,8 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
     );
     if let (Some(s), Some(i)) = (report.scaling_2w, report.inproc_scaling_2w) {
         println!(
-            "2 workers / 1 worker at B={}: {:.3} (target >= 1.9; in-process threads on this machine: {:.3})",
-            report.best_lanes, s, i
+            "2 workers / 1 worker at B={}: {:.3} (target >= 1.9; in-process threads: {:.3}; this machine's two cores on pure arithmetic: {:.3})",
+            report.best_lanes, s, i, report.machine_scaling_2w
         );
     }
     Ok(())
