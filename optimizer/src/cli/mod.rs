@@ -24,7 +24,11 @@ pub mod worker;
 /// cosim: tune fuzzy-PID controllers of robot arms with particle swarms, every fitness
 /// evaluation a closed-loop physics simulation over shared memory.
 #[derive(Debug, Parser)]
-#[command(name = "cosim", version, about, long_about = None)]
+#[command(
+    name = "cosim",
+    version,
+    about = "cosim: tune the (fuzzy) PID controllers of robot arms with particle swarms; every evaluation is a closed-loop rapier3d simulation, plant and controller exchanging states over iceoryx2 shared memory"
+)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]
