@@ -429,3 +429,59 @@ fn pid_six_dof_arm_is_identical_in_process_and_over_shm() {
     let (_, best) = identical_across_transports("pid-6", &common, &["--lanes", "4"]);
     assert_eq!(best["params"].as_array().map(|p| p.len()), Some(18));
 }
+
+#[test]
+fn a_plant_that_crashes_is_restarted_and_its_particles_rerun_with_identical_results() {
+    let dir = tempdir();
+    let marker = dir.path().join("crashed");
+    let plant = format!(
+        "{} --mode crash-once --marker {}",
+        bin("fault_plant").display(),
+        marker.display()
+    );
+    let common = ["--population", "12", "--iterations", "3"];
+    let base = tempdir();
+    let inproc = base.path().join("inproc");
+    let mut args = vec![
+        "run",
+        "--transport",
+        "inproc",
+        "--quiet",
+        "--out",
+        inproc.to_str().unwrap(),
+    ];
+    args.extend_from_slice(&common);
+    let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{}", done.stderr());
+
+    let id = run_id("crash-once");
+    let out = base.path().join("shm");
+    let mut args = vec![
+        "run",
+        "--quiet",
+        "--workers",
+        "2",
+        "--lanes",
+        "4",
+        "--plant-cmd",
+        &plant,
+        "--run-id",
+        &id,
+    ];
+    args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+    args.extend_from_slice(&common);
+    let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{}", done.stderr());
+    assert!(
+        marker.exists(),
+        "the plant never crashed: the test tested nothing"
+    );
+    assert!(done.stderr().contains("restarting it"), "{}", done.stderr());
+    assert_eq!(
+        deterministic_part(&inproc),
+        deterministic_part(&out),
+        "a re-run episode gave other numbers"
+    );
+    assert_no_leftovers(&id);
+    assert_no_processes(&id);
+}

@@ -230,6 +230,10 @@ pub struct EnsembleConfig {
     /// Run id naming the run's services and shared-memory files; default: generated,
     /// unique on this host.
     pub run_id: Option<String>,
+    /// How often a worker whose process died, fell silent or sent malformed samples is
+    /// restarted (its episode re-run on the fresh processes) before the run fails.
+    /// Default 2.
+    pub restarts: u32,
 }
 
 impl Default for EnsembleConfig {
@@ -243,6 +247,7 @@ impl Default for EnsembleConfig {
             startup_timeout_ms: 10000,
             pin_cores: true,
             run_id: None,
+            restarts: 2,
         }
     }
 }

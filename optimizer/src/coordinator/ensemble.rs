@@ -11,6 +11,7 @@ use cosim_bus::inproc::InprocWorker;
 use cosim_bus::shm::{self, ShmWorker};
 use cosim_bus::{
     EpisodeResult, EpisodeSpec, Exchange, ExchangeError, Params, Reference, RunNamespace, WorkerId,
+    WorkerStatus,
 };
 use cosim_controller::TrackingController;
 use cosim_plant::model::ArmModel;
@@ -236,6 +237,86 @@ fn inproc_worker(
     }
 }
 
+/// Episodes of a retried job get ids in their own range, so a late result of the failed
+/// attempt can never be taken for the retry's.
+const RETRY_EPISODE_STRIDE: u64 = 1 << 40;
+
+/// How worker `w`'s processes are started and checked.
+struct Bringup<'a> {
+    w: u32,
+    setup: &'a EnsembleSetup,
+    ns: &'a RunNamespace,
+    plant: Launch,
+    controller: Launch,
+    core: Option<usize>,
+}
+
+impl Bringup<'_> {
+    /// Starts the plant and controller into `procs`, waits for their hellos, checks the
+    /// plant's DOF and hands over the reference.
+    fn start(&self, worker: &mut ShmWorker, procs: &Mutex<Vec<Proc>>) -> Result<(), String> {
+        let cfg = &self.setup.config;
+        let id = WorkerId(self.w);
+        let step_timeout = Duration::from_millis(cfg.step_timeout_ms);
+        for (launch, role) in [(&self.plant, "plant"), (&self.controller, "controller")] {
+            let p = Proc::start(launch, role, self.ns, id, step_timeout, self.core)?;
+            if let Ok(mut v) = procs.lock() {
+                v.push(p);
+            }
+        }
+        let checked = (|| -> Result<(), String> {
+            let timeout = Duration::from_millis(cfg.startup_timeout_ms);
+            let info = worker.await_hellos(timeout).map_err(|e| match e {
+                ExchangeError::Timeout { .. } => format!(
+                    "{e} within {timeout:?}; is the plant command right (`{}`)? it must serve the run named by $COSIM_RUN and worker $COSIM_WORKER",
+                    self.plant.describe()
+                ),
+                other => other.to_string(),
+            })?;
+            let dof = self.setup.arm.dof() as u32;
+            if info.plant.dof != dof {
+                return Err(format!(
+                    "its plant `{}` ({}) has {} joints but the study's arm `{}` has {dof}; start a plant for this arm, or choose the arm the plant simulates",
+                    self.plant.describe(),
+                    info.plant.name(),
+                    info.plant.dof,
+                    self.setup.arm.name
+                ));
+            }
+            worker
+                .set_reference(&self.setup.reference)
+                .map_err(|e| e.to_string())
+        })();
+        // A process that already exited explains itself best.
+        checked.map_err(|msg| {
+            procs
+                .lock()
+                .ok()
+                .and_then(|mut v| v.iter_mut().find_map(|p| p.exited()))
+                .unwrap_or(msg)
+        })
+    }
+}
+
+/// Whether an episode's outcome means the worker's processes must be replaced: one died,
+/// fell silent or sent malformed samples. (Wrong DOF, bad parameters and the like would
+/// fail again and are reported instead.)
+fn needs_restart(result: &Result<Box<EpisodeResult>, ExchangeError>) -> bool {
+    match result {
+        Err(ExchangeError::Interrupted) => false,
+        Err(
+            ExchangeError::PeerDead { .. }
+            | ExchangeError::Timeout { .. }
+            | ExchangeError::OutOfStep { .. },
+        ) => true,
+        Err(_) => false,
+        Ok(r) => matches!(
+            WorkerStatus::from_wire(r.status),
+            Some(WorkerStatus::PlantDead | WorkerStatus::PlantTimeout | WorkerStatus::BadState)
+        ),
+    }
+}
+
 fn shm_worker(
     w: u32,
     setup: &EnsembleSetup,
@@ -245,8 +326,7 @@ fn shm_worker(
     results: Sender<JobResult>,
 ) {
     let cfg = &setup.config;
-    let id = WorkerId(w);
-    let mut worker = match ShmWorker::create(ns, id, setup.max_param_values) {
+    let mut worker = match ShmWorker::create(ns, WorkerId(w), setup.max_param_values) {
         Ok(x) => x,
         Err(e) => {
             let _ = ready.send((
@@ -256,36 +336,26 @@ fn shm_worker(
             return;
         }
     };
-    let core = cfg
-        .pin_cores
-        .then(|| worker_core(w as usize, available_cores()));
-    let step_timeout = Duration::from_millis(cfg.step_timeout_ms);
-    let plant_launch = match &cfg.plant_cmd {
-        Some(line) => Launch::Shell(line.clone()),
-        None => Launch::SelfExe(vec![
-            "plant".into(),
-            "--arm".into(),
-            setup.arm_name.clone(),
-            "--substeps".into(),
-            setup.substeps.to_string(),
-        ]),
+    let bringup = Bringup {
+        w,
+        setup,
+        ns,
+        plant: match &cfg.plant_cmd {
+            Some(line) => Launch::Shell(line.clone()),
+            None => Launch::SelfExe(vec![
+                "plant".into(),
+                "--arm".into(),
+                setup.arm_name.clone(),
+                "--substeps".into(),
+                setup.substeps.to_string(),
+            ]),
+        },
+        controller: Launch::SelfExe(vec!["controller".into()]),
+        core: cfg
+            .pin_cores
+            .then(|| worker_core(w as usize, available_cores())),
     };
-    let controller_launch = Launch::SelfExe(vec!["controller".into()]);
     let procs: Arc<Mutex<Vec<Proc>>> = Arc::new(Mutex::new(Vec::new()));
-    for (launch, role) in [(&plant_launch, "plant"), (&controller_launch, "controller")] {
-        match Proc::start(launch, role, ns, id, step_timeout, core) {
-            Ok(p) => {
-                if let Ok(mut v) = procs.lock() {
-                    v.push(p);
-                }
-            }
-            Err(e) => {
-                let _ = ready.send((w, Err(e)));
-                stop_all(&procs, Duration::ZERO);
-                return;
-            }
-        }
-    }
     let watched = Arc::clone(&procs);
     worker.set_watchdog(Box::new(move || {
         if interrupted() {
@@ -300,48 +370,46 @@ fn shm_worker(
         }
         Ok(())
     }));
-    let started = (|| -> Result<(), String> {
-        let timeout = Duration::from_millis(cfg.startup_timeout_ms);
-        let info = worker.await_hellos(timeout).map_err(|e| match e {
-            ExchangeError::Timeout { .. } => format!(
-                "{e} within {timeout:?}; is the plant command right (`{}`)? it must serve the run named by $COSIM_RUN and worker $COSIM_WORKER",
-                plant_launch.describe()
-            ),
-            ExchangeError::ProtocolMismatch { .. } => e.to_string(),
-            other => other.to_string(),
-        })?;
-        let dof = setup.arm.dof() as u32;
-        if info.plant.dof != dof {
-            return Err(format!(
-                "its plant `{}` ({}) has {} joints but the study's arm `{}` has {dof}; start a plant for this arm, or choose the arm the plant simulates",
-                plant_launch.describe(),
-                info.plant.name(),
-                info.plant.dof,
-                setup.arm.name
-            ));
-        }
-        worker
-            .set_reference(&setup.reference)
-            .map_err(|e| e.to_string())
-    })();
-    if let Err(msg) = started {
-        // A process that already exited explains itself best.
-        let msg = procs
-            .lock()
-            .ok()
-            .and_then(|mut v| v.iter_mut().find_map(|p| p.exited()))
-            .unwrap_or(msg);
+    if let Err(msg) = bringup.start(&mut worker, &procs) {
         let _ = ready.send((w, Err(msg)));
         let _ = worker.shutdown();
         stop_all(&procs, Duration::from_millis(500));
         return;
     }
     let _ = ready.send((w, Ok(())));
-    while let Some((i, job)) = next_job(&jobs) {
-        let result = worker.run_episode(&job.spec, &job.params);
+    let mut restarts = 0u32;
+    'jobs: while let Some((i, mut job)) = next_job(&jobs) {
+        let mut result = worker.run_episode(&job.spec, &job.params);
+        // Determinism makes a re-run on fresh processes give the same numbers.
+        while needs_restart(&result) && restarts < cfg.restarts && !interrupted() {
+            restarts += 1;
+            let why = match &result {
+                Err(e) => e.to_string(),
+                Ok(r) => format!(
+                    "episode status {:?} at step {}",
+                    WorkerStatus::from_wire(r.status),
+                    r.fail_step
+                ),
+            };
+            tracing::warn!(
+                worker = w,
+                restart = restarts,
+                of = cfg.restarts,
+                "worker failed ({why}); restarting its processes and re-running its episode"
+            );
+            eprintln!("warning: worker {w} failed ({why}); restarting it ({restarts} of {}) and re-running its episode", cfg.restarts);
+            stop_all(&procs, Duration::ZERO);
+            if let Err(msg) = bringup.start(&mut worker, &procs) {
+                result = Err(ExchangeError::Invalid(format!("restart failed: {msg}")));
+                break;
+            }
+            job.spec.episode += RETRY_EPISODE_STRIDE;
+            job.params.header.episode = job.spec.episode;
+            result = worker.run_episode(&job.spec, &job.params);
+        }
         let failed = result.is_err();
         if results.send((i, w, result)).is_err() || failed {
-            break;
+            break 'jobs;
         }
     }
     let _ = worker.shutdown();

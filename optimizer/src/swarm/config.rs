@@ -152,6 +152,33 @@ impl Default for DynamicConfig {
     }
 }
 
+/// Archive-guided mutation (two objectives only; see
+/// [`ArchiveMutation`](crate::swarm::strategies::archive_mutation::ArchiveMutation)):
+/// from the fraction `start` of the budget, a particle is, with probability
+/// `probability`, sent to a polynomially mutated copy of an archive leader instead of
+/// taking a velocity step. Not in the paper; never used with one objective.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ArchiveMutationConfig {
+    /// Per-particle probability once active; 0 turns it off. Default 0.2.
+    pub probability: f64,
+    /// Distribution index of the polynomial mutation. Default 20.
+    pub eta: f64,
+    /// Fraction of the budget (evaluations or iterations, whichever is further) from
+    /// which it is active, in [0, 1]. Default 0.5.
+    pub start: f64,
+}
+
+impl Default for ArchiveMutationConfig {
+    fn default() -> Self {
+        Self {
+            probability: 0.2,
+            eta: 20.0,
+            start: 0.5,
+        }
+    }
+}
+
 /// Everything a swarm run needs besides the problem and the seed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -206,6 +233,8 @@ pub struct SwarmConfig {
     pub dead_zone: DeadZoneConfig,
     /// Dynamic-population and adaptive parameters (DP-DZIA-PSO).
     pub dynamic: DynamicConfig,
+    /// Archive-guided mutation late in the run (two objectives, all three algorithms).
+    pub archive_mutation: ArchiveMutationConfig,
 }
 
 impl Default for SwarmConfig {
@@ -227,6 +256,7 @@ impl Default for SwarmConfig {
             scalarization: Scalarization::NormalisedSum,
             dead_zone: DeadZoneConfig::default(),
             dynamic: DynamicConfig::default(),
+            archive_mutation: ArchiveMutationConfig::default(),
         }
     }
 }
@@ -366,6 +396,15 @@ impl SwarmConfig {
         check_range("dynamic.k1", dy.k1, 0.0, 3.5)?;
         check_range("dynamic.k2", dy.k2, 0.0, 3.5)?;
         check_range("dynamic.c_min", dy.c_min, 0.0, 3.5)?;
+        let am = &self.archive_mutation;
+        check_range("archive_mutation.probability", am.probability, 0.0, 1.0)?;
+        if !(am.eta.is_finite() && am.eta >= 0.0) {
+            return err(
+                "archive_mutation.eta",
+                format!("must be >= 0, got {}", am.eta),
+            );
+        }
+        check_range("archive_mutation.start", am.start, 0.0, 1.0)?;
         Ok(())
     }
 }

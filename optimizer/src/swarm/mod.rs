@@ -47,7 +47,9 @@ pub mod strategies;
 
 pub use archive::{crowding_distances, dominates, Archive};
 pub use checkpoint::{Checkpoint, CHECKPOINT_FORMAT};
-pub use config::{Algorithm, ConfigError, DeadZoneConfig, DynamicConfig, SwarmConfig};
+pub use config::{
+    Algorithm, ArchiveMutationConfig, ConfigError, DeadZoneConfig, DynamicConfig, SwarmConfig,
+};
 pub use error::SwarmError;
 pub use evaluator::{EvaluatedBatch, Evaluator};
 pub use executor::{Executor, Outcome, TerminationReason};

@@ -13,7 +13,9 @@
 //! 4. **Move**: fresh particles stay where they were put; caught particles are
 //!    re-initialised (Eq. 19-21) and excluded from the zone (Eq. 22-23); every other
 //!    particle picks a leader, gets its inertia (constant or Eq. 25) and learning factors
-//!    (constant or Eq. 26), takes a clamped velocity step, then maybe turbulence.
+//!    (constant or Eq. 26), takes a clamped velocity step, then maybe turbulence. With two
+//!    objectives and late in the run, a particle may instead be sent to a mutated copy
+//!    of an archive leader (archive-guided mutation, `strategies/archive_mutation.rs`).
 //! 5. **Evaluate** all positions as one batch (truncated to the remaining budget; the
 //!    particles left out keep their previous position, fresh ones left out are dropped).
 //! 6. **Update** personal bests, the archive, and the H1/H2 test (Eq. 17-18) of this
@@ -118,6 +120,20 @@ impl Swarm {
             ese,
             evolution: state.evolution,
         }
+    }
+
+    /// Fraction of the budget reached at the start of iteration `k`: the larger of
+    /// evaluations used / `max_evals` and `k / iterations` (only the limits that are set).
+    fn progress(&self, state: &SwarmState, k: usize) -> f64 {
+        let by_evals = self
+            .config
+            .max_evals
+            .map_or(0.0, |m| state.evaluations as f64 / m as f64);
+        let by_iters = self
+            .config
+            .iterations
+            .map_or(0.0, |it| k as f64 / it.max(1) as f64);
+        by_evals.max(by_iters).min(1.0)
     }
 
     /// Step 1: ESE and population control.
@@ -296,6 +312,7 @@ impl Solver for Swarm {
         }
 
         // 4. Move.
+        let progress = self.progress(&state, k);
         let vmax = st.velocity.limits(&state.archive, &state.bounds);
         let mut new_x = Vec::with_capacity(n);
         let mut new_v = Vec::with_capacity(n);
@@ -326,6 +343,14 @@ impl Solver for Swarm {
                     new_x.push(x);
                     new_v.push(vec![0.0; p.velocity.len()]);
                     continue;
+                }
+                if let Some(am) = st.archive_mutation.as_ref().filter(|a| a.active(progress)) {
+                    if am.fires(rng) {
+                        let base = st.leader.select(archive, &crowding, rng);
+                        new_x.push(am.mutate(rng, &base.params, bounds));
+                        new_v.push(vec![0.0; p.velocity.len()]);
+                        continue;
+                    }
                 }
                 let leader = st.leader.select(archive, &crowding, rng);
                 let w = st.inertia.weight(f_cur[i], f_min, f_ave);

@@ -1,6 +1,7 @@
 //! Strategy hooks of the one swarm core, one rule per file. The three algorithms differ
 //! only in which of these [`Strategies`] holds (built by [`Strategies::from_config`]).
 
+pub mod archive_mutation;
 pub mod dead_zone;
 pub mod inertia;
 pub mod leader;
@@ -9,6 +10,7 @@ pub mod population;
 pub mod turbulence;
 pub mod velocity;
 
+use self::archive_mutation::ArchiveMutation;
 use self::dead_zone::DeadZone;
 use self::inertia::InertiaSchedule;
 use self::leader::LeaderSelection;
@@ -35,6 +37,8 @@ pub struct Strategies {
     pub dead_zone: Option<DeadZone>,
     /// ESE and population control (Eq. 24), if on.
     pub population: Option<DynamicPopulation>,
+    /// Archive-guided mutation late in the run (two objectives only), if on.
+    pub archive_mutation: Option<ArchiveMutation>,
 }
 
 impl Strategies {
@@ -88,6 +92,12 @@ impl Strategies {
                 converged_below: dy.converged_below,
                 jumping_out_above: dy.jumping_out_above,
             }),
+            archive_mutation: (n_objectives > 1 && config.archive_mutation.probability > 0.0)
+                .then(|| ArchiveMutation {
+                    probability: config.archive_mutation.probability,
+                    eta: config.archive_mutation.eta,
+                    start: config.archive_mutation.start,
+                }),
         }
     }
 }
