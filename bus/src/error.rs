@@ -21,6 +21,9 @@ pub enum ExchangeError {
         /// Who died.
         peer: String,
     },
+    /// A peer process exited; the message says which and how (exit status, last words).
+    #[error("{0}")]
+    ProcessExited(String),
     /// A sample belongs to another episode or step than expected.
     #[error("{what}: expected episode {expected_episode} step {expected_step}, got episode {episode} step {step}")]
     OutOfStep {

@@ -306,6 +306,7 @@ fn needs_restart(result: &Result<Box<EpisodeResult>, ExchangeError>) -> bool {
         Err(ExchangeError::Interrupted) => false,
         Err(
             ExchangeError::PeerDead { .. }
+            | ExchangeError::ProcessExited(_)
             | ExchangeError::Timeout { .. }
             | ExchangeError::OutOfStep { .. },
         ) => true,
@@ -364,7 +365,7 @@ fn shm_worker(
         if let Ok(mut v) = watched.lock() {
             for p in v.iter_mut() {
                 if let Some(msg) = p.exited() {
-                    return Err(ExchangeError::PeerDead { peer: msg });
+                    return Err(ExchangeError::ProcessExited(msg));
                 }
             }
         }

@@ -101,3 +101,43 @@ mod tests {
         assert!(!off.active(1.0));
     }
 }
+
+#[cfg(test)]
+mod diag_tmp {
+    use crate::problems::{Zdt, ZdtKind};
+    use crate::swarm::*;
+    #[test]
+    #[ignore]
+    fn diag() {
+        let path = std::env::var("DIAG_CFG").ok();
+        let mut c: SwarmConfig = match path {
+            Some(p) => toml::from_str(&std::fs::read_to_string(p).unwrap()).unwrap(),
+            None => SwarmConfig::default(),
+        };
+        c.iterations = None;
+        c.max_evals = Some(25_000);
+        for seed in 0..3 {
+            let o = Executor::new(c.clone(), seed)
+                .run(&mut Zdt::new(ZdtKind::Zdt3, 30))
+                .unwrap();
+            let mut gs: Vec<f64> = o
+                .front
+                .iter()
+                .map(|s| 1.0 + 9.0 * s.params[1..].iter().sum::<f64>() / 29.0)
+                .collect();
+            gs.sort_by(f64::total_cmp);
+            let n = gs.len();
+            let mut x1: Vec<f64> = o.front.iter().map(|s| s.params[0]).collect();
+            x1.sort_by(f64::total_cmp);
+            let maxd = o
+                .front
+                .iter()
+                .map(|s| s.params[1..].iter().cloned().fold(0.0, f64::max))
+                .fold(0.0, f64::max);
+            println!(
+                "seed {seed} n {n} g min {:.4} q25 {:.4} med {:.4} q75 {:.4} max {:.4} maxvar {:.4} x1 {:.3}..{:.3}",
+                gs[0], gs[n / 4], gs[n / 2], gs[3 * n / 4], gs[n - 1], maxd, x1[0], x1[n - 1]
+            );
+        }
+    }
+}

@@ -92,12 +92,13 @@ impl Strategies {
                 converged_below: dy.converged_below,
                 jumping_out_above: dy.jumping_out_above,
             }),
-            archive_mutation: (n_objectives > 1 && config.archive_mutation.probability > 0.0)
-                .then(|| ArchiveMutation {
+            archive_mutation: (n_objectives > 1 && config.archive_mutation.probability > 0.0).then(
+                || ArchiveMutation {
                     probability: config.archive_mutation.probability,
                     eta: config.archive_mutation.eta,
                     start: config.archive_mutation.start,
-                }),
+                },
+            ),
         }
     }
 }
