@@ -458,3 +458,40 @@ mod figures {
         }
     }
 }
+
+/// The built-in reference paths (§3.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BuiltinPath {
+    /// The tool on [`CircleSpec::paper_default`] (6-joint arms).
+    Cartesian,
+    /// The joint-space ramp of [`RampSpec::paper_default`].
+    Ramp,
+}
+
+/// A built-in path for `chain`, the tool moving at `tool_speed` (m/s) for `duration` (s),
+/// sampled every `dt` (s).
+pub fn builtin(
+    chain: &Chain,
+    path: BuiltinPath,
+    tool_speed: f64,
+    duration: f64,
+    dt: f64,
+) -> Result<Trajectory, TrajectoryError> {
+    match path {
+        BuiltinPath::Cartesian => {
+            let spec = CircleSpec {
+                speed: tool_speed,
+                duration,
+                ..CircleSpec::paper_default()
+            };
+            if spec.home.len() != chain.dof() {
+                return Err(TrajectoryError::BadSpec(format!(
+                    "the built-in Cartesian path is defined for 6 joints; the model has {}: use the ramp",
+                    chain.dof()
+                )));
+            }
+            cartesian_circle(chain, &spec, dt)
+        }
+        BuiltinPath::Ramp => ramp(&RampSpec::paper_default(chain, tool_speed, duration), dt),
+    }
+}

@@ -6,7 +6,7 @@
 use anyhow::Context;
 use cosim_plant::kinematics::{Chain, Frame, IkError, IkOptions, IkSolver};
 use cosim_plant::model::ArmModel;
-use cosim_plant::trajectory::{self, CircleSpec, RampSpec};
+use cosim_plant::trajectory;
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -194,21 +194,11 @@ pub fn run_trajectory(args: TrajectoryArgs) -> anyhow::Result<()> {
     let model = load_model(args.model.as_deref())?;
     let chain = Chain::new(&model)?;
     let speed = args.speed_mm_s * 1e-3;
-    let traj = match args.kind {
-        TrajectoryKind::Cartesian => {
-            let mut spec = CircleSpec::paper_default();
-            if spec.home.len() != chain.dof() {
-                anyhow::bail!("the built-in Cartesian path is defined for 6 joints; the model has {}: use --kind ramp", chain.dof());
-            }
-            spec.speed = speed;
-            spec.duration = args.duration;
-            trajectory::cartesian_circle(&chain, &spec, args.dt)?
-        }
-        TrajectoryKind::Ramp => trajectory::ramp(
-            &RampSpec::paper_default(&chain, speed, args.duration),
-            args.dt,
-        )?,
+    let path = match args.kind {
+        TrajectoryKind::Cartesian => trajectory::BuiltinPath::Cartesian,
+        TrajectoryKind::Ramp => trajectory::BuiltinPath::Ramp,
     };
+    let traj = trajectory::builtin(&chain, path, speed, args.duration, args.dt)?;
     let file = std::fs::File::create(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     traj.write_csv(std::io::BufWriter::new(file))

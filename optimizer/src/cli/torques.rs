@@ -17,7 +17,7 @@ use cosim_plant::dynamics::{InverseDynamics, RneaOptions};
 use cosim_plant::kinematics::Chain;
 use cosim_plant::model::ArmModel;
 use cosim_plant::torque_sizing::{self, DriveRecord, JointStats, Motor, PdGains};
-use cosim_plant::trajectory::{self, CircleSpec, RampSpec, Trajectory};
+use cosim_plant::trajectory::{self, Trajectory};
 use cosim_plant::{RapierArm, RapierOptions};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -74,21 +74,17 @@ struct JointLine {
 fn reference(model: &ArmModel, args: &TorquesArgs) -> anyhow::Result<Trajectory> {
     let chain = Chain::new(model)?;
     let speed = args.speed_mm_s * 1e-3;
-    Ok(match args.kind {
-        TrajectoryKind::Cartesian => {
-            let mut spec = CircleSpec::paper_default();
-            if spec.home.len() != chain.dof() {
-                anyhow::bail!("the built-in Cartesian path is defined for 6 joints; the model has {}: use --kind ramp", chain.dof());
-            }
-            spec.speed = speed;
-            spec.duration = args.duration;
-            trajectory::cartesian_circle(&chain, &spec, args.dt)?
-        }
-        TrajectoryKind::Ramp => trajectory::ramp(
-            &RampSpec::paper_default(&chain, speed, args.duration),
-            args.dt,
-        )?,
-    })
+    let path = match args.kind {
+        TrajectoryKind::Cartesian => trajectory::BuiltinPath::Cartesian,
+        TrajectoryKind::Ramp => trajectory::BuiltinPath::Ramp,
+    };
+    Ok(trajectory::builtin(
+        &chain,
+        path,
+        speed,
+        args.duration,
+        args.dt,
+    )?)
 }
 
 /// Runs `cosim torques`.

@@ -4,7 +4,7 @@ use super::config::{ReferenceKind, StudyConfig};
 use cosim_bus::Reference;
 use cosim_plant::kinematics::Chain;
 use cosim_plant::model::ArmModel;
-use cosim_plant::trajectory::{cartesian_circle, ramp, CircleSpec, RampSpec, Trajectory};
+use cosim_plant::trajectory::{builtin, BuiltinPath, Trajectory};
 
 /// Minimum-jerk position and velocity of a move by `a` over `tm`, at time `t`.
 fn quintic(a: f64, tm: f64, t: f64) -> (f64, f64) {
@@ -42,26 +42,15 @@ pub fn build_reference(study: &StudyConfig, arm: &ArmModel, tag: u64) -> Result<
         })
     };
     let speed = study.reference.speed_mm_s / 1000.0;
-    match study.reference.kind {
-        ReferenceKind::Quintic => Ok(quintic_reference(study, dof, tag)),
-        ReferenceKind::Cartesian => {
-            let chain = Chain::new(arm).map_err(|e| e.to_string())?;
-            let spec = CircleSpec {
-                speed,
-                duration: study.duration,
-                ..CircleSpec::paper_default()
-            };
-            let t = cartesian_circle(&chain, &spec, study.dt)
-                .map_err(|e| format!("study.reference (cartesian): {e}"))?;
-            from_trajectory(t)
-        }
-        ReferenceKind::Ramp => {
-            let chain = Chain::new(arm).map_err(|e| e.to_string())?;
-            let spec = RampSpec::paper_default(&chain, speed, study.duration);
-            let t = ramp(&spec, study.dt).map_err(|e| format!("study.reference (ramp): {e}"))?;
-            from_trajectory(t)
-        }
-    }
+    let path = match study.reference.kind {
+        ReferenceKind::Quintic => return Ok(quintic_reference(study, dof, tag)),
+        ReferenceKind::Cartesian => BuiltinPath::Cartesian,
+        ReferenceKind::Ramp => BuiltinPath::Ramp,
+    };
+    let chain = Chain::new(arm).map_err(|e| e.to_string())?;
+    let t = builtin(&chain, path, speed, study.duration, study.dt)
+        .map_err(|e| format!("study.reference: {e}"))?;
+    from_trajectory(t)
 }
 
 fn quintic_reference(study: &StudyConfig, dof: usize, tag: u64) -> Reference {
