@@ -5,17 +5,23 @@
 //! 100 iterations, inertia 0.6, maximum speed 0.08 of each variable's range, mutation
 //! (turbulence) probability 0.07, for all three algorithms.
 //!
-//! Three multi-objective readings are defaults too (each documented where it is
+//! Six multi-objective readings are defaults too (each documented where it is
 //! implemented, each switchable back; none changes a one-objective run):
 //! `velocity_leader_spread = 0.5` (the speed limit grows with the leaders' extent above
-//! Table 5's 0.08; `0` restores the fixed limit), `pbest_swap = 1` (SMPSO's
-//! personal-best rule; `0.5` was the earlier coin) and `archive_size = 200` (Table 5's
-//! population; `100` before). Table 5 strictly, for two objectives:
-//! `velocity_leader_spread = 0`, `pbest_swap = 0.5`, `archive_size = 100`.
+//! the floor; `0` restores the fixed limit), `pbest_swap = 1` (SMPSO's personal-best
+//! rule; `0.5` was the earlier coin), `archive_size = 200` (Table 5's population; `100`
+//! before), `velocity_clamp_multi = 0.5` (speed-limit floor with two objectives, SMPSO's
+//! half range; Table 5's 0.08 stays for one objective), `dynamic.c_min_multi = 2.5` (Eq. 26
+//! floor with two objectives; 1 for one objective) and `archive_mutation` (40 % of the
+//! moves are DE/rand/1/bin perturbations of archive leaders; off with one objective).
+//! Table 5 strictly, for two objectives: `velocity_leader_spread = 0`, `pbest_swap = 0.5`,
+//! `archive_size = 100`, `velocity_clamp_multi = 0.08`, `dynamic.c_min_multi = 1`,
+//! `archive_mutation.probability = 0`.
 
 use serde::{Deserialize, Serialize};
 
 use super::scalar::Scalarization;
+use super::strategies::archive_mutation::ArchiveOperator;
 
 /// Which of the three swarms to run; all are configurations of one core
 /// ([`crate::swarm::Swarm`]), not separate loops.
@@ -133,6 +139,13 @@ pub struct DynamicConfig {
     /// [`LearningFactors::Adaptive`](crate::swarm::strategies::learning::LearningFactors)).
     /// Default 1.0.
     pub c_min: f64,
+    /// Floor of the Eq. 26 learning factors with two objectives (a reading), used there
+    /// instead of `c_min`. Default 2.5. With the archive-normalised scalar fitness the
+    /// relative differences of Eq. 26 are small, so with `k1 = k2 = 2` this floor is what
+    /// the factors are: `c1 = c2 = 2.5` (a strong pull that, without Table 5's small
+    /// speed limit, lets particles overshoot their leaders; 1.0 and 2.0 were worse on
+    /// ZDT3). `1.0` restores the single-objective floor.
+    pub c_min_multi: f64,
 }
 
 impl Default for DynamicConfig {
@@ -148,6 +161,7 @@ impl Default for DynamicConfig {
             k1: 2.0,
             k2: 2.0,
             c_min: 1.0,
+            c_min_multi: 2.5,
         }
     }
 }
@@ -155,26 +169,36 @@ impl Default for DynamicConfig {
 /// Archive-guided mutation (two objectives only; see
 /// [`ArchiveMutation`](crate::swarm::strategies::archive_mutation::ArchiveMutation)):
 /// from the fraction `start` of the budget, a particle is, with probability
-/// `probability`, sent to a polynomially mutated copy of an archive leader instead of
-/// taking a velocity step. Not in the paper; never used with one objective.
+/// `probability`, sent to a perturbed copy of an archive leader instead of taking a
+/// velocity step. Not in the paper; never used with one objective.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ArchiveMutationConfig {
-    /// Per-particle probability once active; 0 turns it off. Default 0.2.
+    /// Per-particle probability once active; 0 turns it off. Default 0.4.
     pub probability: f64,
-    /// Distribution index of the polynomial mutation. Default 20.
-    pub eta: f64,
     /// Fraction of the budget (evaluations or iterations, whichever is further) from
-    /// which it is active, in [0, 1]. Default 0.5.
+    /// which it is active, in [0, 1]. Default 0 (the whole run; 0.5 was worse on ZDT3).
     pub start: f64,
+    /// The perturbation: `differential` (DE/rand/1/bin around the leader, default) or
+    /// `polynomial`.
+    pub operator: ArchiveOperator,
+    /// DE crossover rate `CR`, in [0, 1]. Default 0.3.
+    pub crossover: f64,
+    /// DE scale factor `F`, in [0, 2]. Default 0.3.
+    pub scale: f64,
+    /// Distribution index of the polynomial operator. Default 20.
+    pub eta: f64,
 }
 
 impl Default for ArchiveMutationConfig {
     fn default() -> Self {
         Self {
-            probability: 0.2,
+            probability: 0.4,
+            start: 0.0,
+            operator: ArchiveOperator::Differential,
+            crossover: 0.3,
+            scale: 0.3,
             eta: 20.0,
-            start: 0.5,
         }
     }
 }
@@ -209,6 +233,11 @@ pub struct SwarmConfig {
     /// variable. 0 = Table 5's fixed limit. With one objective the archive is one point,
     /// so the limit is Table 5's. Default 0.5.
     pub velocity_leader_spread: f64,
+    /// Two objectives: the speed-limit floor as a fraction of each variable's range,
+    /// used there instead of `velocity_clamp` (a reading; SMPSO limits speeds to half the
+    /// range). Default 0.5. With one objective `velocity_clamp` (Table 5's 0.08) applies
+    /// unchanged. `0.08` restores Table 5 for two objectives.
+    pub velocity_clamp_multi: f64,
     /// Probability that a particle is hit by turbulence (polynomial mutation) in an
     /// iteration. Default 0.07 (Table 5).
     pub mutation_probability: f64,
@@ -233,7 +262,7 @@ pub struct SwarmConfig {
     pub dead_zone: DeadZoneConfig,
     /// Dynamic-population and adaptive parameters (DP-DZIA-PSO).
     pub dynamic: DynamicConfig,
-    /// Archive-guided mutation late in the run (two objectives, all three algorithms).
+    /// Archive-guided mutation (two objectives, all three algorithms).
     pub archive_mutation: ArchiveMutationConfig,
 }
 
@@ -249,6 +278,7 @@ impl Default for SwarmConfig {
             c2: 1.5,
             velocity_clamp: 0.08,
             velocity_leader_spread: 0.5,
+            velocity_clamp_multi: 0.5,
             mutation_probability: 0.07,
             mutation_eta: 5.0,
             archive_size: 200,
@@ -318,6 +348,15 @@ impl SwarmConfig {
             return err(
                 "velocity_clamp",
                 format!("must be in (0, 1], got {}", self.velocity_clamp),
+            );
+        }
+        if !(self.velocity_clamp_multi.is_finite()
+            && self.velocity_clamp_multi > 0.0
+            && self.velocity_clamp_multi <= 1.0)
+        {
+            return err(
+                "velocity_clamp_multi",
+                format!("must be in (0, 1], got {}", self.velocity_clamp_multi),
             );
         }
         check_range(
@@ -396,15 +435,18 @@ impl SwarmConfig {
         check_range("dynamic.k1", dy.k1, 0.0, 3.5)?;
         check_range("dynamic.k2", dy.k2, 0.0, 3.5)?;
         check_range("dynamic.c_min", dy.c_min, 0.0, 3.5)?;
+        check_range("dynamic.c_min_multi", dy.c_min_multi, 0.0, 3.5)?;
         let am = &self.archive_mutation;
         check_range("archive_mutation.probability", am.probability, 0.0, 1.0)?;
+        check_range("archive_mutation.start", am.start, 0.0, 1.0)?;
+        check_range("archive_mutation.crossover", am.crossover, 0.0, 1.0)?;
+        check_range("archive_mutation.scale", am.scale, 0.0, 2.0)?;
         if !(am.eta.is_finite() && am.eta >= 0.0) {
             return err(
                 "archive_mutation.eta",
                 format!("must be >= 0, got {}", am.eta),
             );
         }
-        check_range("archive_mutation.start", am.start, 0.0, 1.0)?;
         Ok(())
     }
 }

@@ -57,6 +57,7 @@ pub use observer::{IterationReport, Observer};
 pub use scalar::{Scalarization, Scalarizer};
 pub use solver::{Solver, Swarm};
 pub use state::{Evolution, IterationRecord, Particle, ParticleId, Solution, SwarmState};
+pub use strategies::archive_mutation::ArchiveOperator;
 pub use strategies::population::EvolutionaryState;
 
 #[cfg(test)]

@@ -14,8 +14,8 @@
 //!    re-initialised (Eq. 19-21) and excluded from the zone (Eq. 22-23); every other
 //!    particle picks a leader, gets its inertia (constant or Eq. 25) and learning factors
 //!    (constant or Eq. 26), takes a clamped velocity step, then maybe turbulence. With two
-//!    objectives and late in the run, a particle may instead be sent to a mutated copy
-//!    of an archive leader (archive-guided mutation, `strategies/archive_mutation.rs`).
+//!    objectives a particle may instead be sent to a perturbed copy of an archive leader
+//!    (archive-guided mutation, `strategies/archive_mutation.rs`).
 //! 5. **Evaluate** all positions as one batch (truncated to the remaining budget; the
 //!    particles left out keep their previous position, fresh ones left out are dropped).
 //! 6. **Update** personal bests, the archive, and the H1/H2 test (Eq. 17-18) of this
@@ -347,7 +347,7 @@ impl Solver for Swarm {
                 if let Some(am) = st.archive_mutation.as_ref().filter(|a| a.active(progress)) {
                     if am.fires(rng) {
                         let base = st.leader.select(archive, &crowding, rng);
-                        new_x.push(am.mutate(rng, &base.params, bounds));
+                        new_x.push(am.perturb(rng, &base.params, archive.members(), bounds));
                         new_v.push(vec![0.0; p.velocity.len()]);
                         continue;
                     }

@@ -1,44 +1,69 @@
-//! Archive-guided mutation (a multi-objective reading, not in the paper): late in the run
-//! some particles, instead of taking a velocity step, are sent to a polynomially mutated
-//! copy of an archive member.
+//! Archive-guided mutation (a multi-objective reading, not in the paper): some particles,
+//! instead of taking a velocity step, are sent to a perturbed copy of an archive member.
 //!
 //! With two objectives the velocity rule spreads the swarm along the front well (the
-//! archive covers every piece of a disconnected front) but converges slowly in the
+//! archive covers every piece of a disconnected front) but refines it slowly in the
 //! variables on which the whole front agrees: the archive sits a little above the front.
-//! A PSO step cannot refine a leader in place, because a particle only passes near its
-//! leader on the way between its personal best and the leader. A small polynomial
-//! mutation (distribution index `eta`, default 20, each variable with probability `1/D`,
-//! at least one) of a leader is a local search around the archive: a copy that improves
-//! any variable the front agrees on dominates its parent and replaces it; a copy that
-//! moves along the front fills a gap. It is the mutation NSGA-II and SMPSO use, applied
-//! to the leaders rather than to the particles.
+//! A PSO step never refines a leader in place, because a particle only passes near its
+//! leader on its way between its personal best and the leader. A small perturbation of a
+//! leader is a local search around the archive: a copy that improves a variable the
+//! front agrees on dominates its parent and replaces it; a copy that moves along the
+//! front fills a gap. The archive itself does the selection.
+//!
+//! Operators ([`ArchiveOperator`]):
+//!
+//! * `differential` (default): DE/rand/1/bin around the leader,
+//!   `x_d = clamp(l_d + F (b_d - c_d))` for each variable with probability `CR` (at least
+//!   one), `b` and `c` two archive members drawn uniformly; the step shrinks by itself in
+//!   the variables where the archive has converged and stays wide along the front.
+//! * `polynomial`: Deb's bounded polynomial mutation (index `eta`) of each variable with
+//!   probability `1/D` (at least one), as NSGA-II and SMPSO mutate.
 //!
 //! Schedule: from the fraction `start` of the budget (evaluations or iterations,
-//! whichever is further), each particle that would take a velocity step is instead
-//! mutated-from-a-leader with probability `probability`; its velocity is zeroed. The
-//! base leader is drawn by the same crowding tournament as the social leaders, so the
-//! sparse parts and the ends of every front piece are refined first. The budget and the
-//! number of particles are unchanged (the copy is the particle's next position).
+//! whichever is further), each particle that would take a velocity step is instead sent
+//! to a perturbed leader with probability `probability`; its velocity is zeroed. The
+//! leader is drawn by the same crowding tournament as the social leaders, so the sparse
+//! parts and the ends of every front piece are refined first. The budget and the number
+//! of particles are unchanged (the copy is the particle's next position).
 //!
 //! With one objective this strategy is never built (the archive is one point, and the
 //! single-objective runs stay exactly as before); `probability = 0` turns it off for two
 //! objectives too.
 
 use rand::Rng;
+use serde::{Deserialize, Serialize};
 
 use super::turbulence::polynomial;
 use crate::problem::Bound;
+use crate::swarm::state::Solution;
 
-/// Archive-guided polynomial mutation.
+/// How the copy of a leader is perturbed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ArchiveOperator {
+    /// DE/rand/1/bin around the leader with two archive members' difference.
+    #[default]
+    Differential,
+    /// Polynomial mutation of the leader.
+    Polynomial,
+}
+
+/// Archive-guided mutation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ArchiveMutation {
-    /// Per-particle probability, once active, of a mutated leader instead of a velocity
-    /// step.
+    /// Per-particle probability, once active, of a perturbed leader instead of a
+    /// velocity step.
     pub probability: f64,
-    /// Distribution index of the polynomial mutation.
-    pub eta: f64,
     /// Fraction of the budget from which it is active, in [0, 1].
     pub start: f64,
+    /// The perturbation.
+    pub operator: ArchiveOperator,
+    /// DE crossover rate `CR` (differential).
+    pub crossover: f64,
+    /// DE scale factor `F` (differential).
+    pub scale: f64,
+    /// Distribution index (polynomial).
+    pub eta: f64,
 }
 
 impl ArchiveMutation {
@@ -47,24 +72,48 @@ impl ArchiveMutation {
         self.probability > 0.0 && progress >= self.start
     }
 
-    /// One draw: whether this particle is mutated from a leader.
+    /// One draw: whether this particle is sent to a perturbed leader.
     pub fn fires<R: Rng>(&self, rng: &mut R) -> bool {
         rng.random::<f64>() < self.probability
     }
 
-    /// A mutated copy of `leader`: each variable with probability `1/D`, at least one.
-    pub fn mutate<R: Rng>(&self, rng: &mut R, leader: &[f64], bounds: &[Bound]) -> Vec<f64> {
+    /// A perturbed copy of `leader`; `archive` supplies the DE difference (with fewer
+    /// than three members the polynomial mutation is used).
+    pub fn perturb<R: Rng>(
+        &self,
+        rng: &mut R,
+        leader: &[f64],
+        archive: &[Solution],
+        bounds: &[Bound],
+    ) -> Vec<f64> {
         let mut x = leader.to_vec();
         let n = x.len();
         if n == 0 {
             return x;
         }
+        let differential = self.operator == ArchiveOperator::Differential && archive.len() >= 3;
+        let (b, c) = if differential {
+            let b = &archive[rng.random_range(0..archive.len())].params;
+            let c = &archive[rng.random_range(0..archive.len())].params;
+            (Some(b), Some(c))
+        } else {
+            (None, None)
+        };
+        let rate = if differential {
+            self.crossover
+        } else {
+            1.0 / n as f64
+        };
         let forced = rng.random_range(0..n);
         for d in 0..n {
-            let hit = rng.random::<f64>() < 1.0 / n as f64;
-            if hit || d == forced {
-                x[d] = polynomial(rng, x[d], bounds[d], self.eta);
+            let hit = rng.random::<f64>() < rate;
+            if !(hit || d == forced) {
+                continue;
             }
+            x[d] = match (b, c) {
+                (Some(b), Some(c)) => bounds[d].clamp(leader[d] + self.scale * (b[d] - c[d])),
+                _ => polynomial(rng, x[d], bounds[d], self.eta),
+            };
         }
         x
     }
@@ -76,68 +125,43 @@ mod tests {
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
+    fn sol(x: f64) -> Solution {
+        Solution {
+            params: vec![x; 10],
+            objectives: vec![x, 1.0 - x],
+        }
+    }
+
     #[test]
-    fn mutates_near_the_leader_inside_the_bounds() {
-        let m = ArchiveMutation {
-            probability: 1.0,
-            eta: 20.0,
-            start: 0.5,
-        };
-        assert!(!m.active(0.49) && m.active(0.5));
+    fn perturbs_near_the_leader_inside_the_bounds() {
         let b = vec![Bound::new(0.0, 1.0); 10];
         let leader = vec![0.5; 10];
+        let archive = vec![sol(0.4), sol(0.5), sol(0.6)];
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        for _ in 0..100 {
-            let x = m.mutate(&mut rng, &leader, &b);
-            let changed = x.iter().filter(|v| **v != 0.5).count();
-            assert!(changed >= 1);
-            assert!(x.iter().all(|v| (0.0..=1.0).contains(v)));
-            assert!(x.iter().all(|v| (v - 0.5).abs() < 0.5));
-        }
-        let off = ArchiveMutation {
-            probability: 0.0,
-            ..m
-        };
-        assert!(!off.active(1.0));
-    }
-}
-
-#[cfg(test)]
-mod diag_tmp {
-    use crate::problems::{Zdt, ZdtKind};
-    use crate::swarm::*;
-    #[test]
-    #[ignore]
-    fn diag() {
-        let path = std::env::var("DIAG_CFG").ok();
-        let mut c: SwarmConfig = match path {
-            Some(p) => toml::from_str(&std::fs::read_to_string(p).unwrap()).unwrap(),
-            None => SwarmConfig::default(),
-        };
-        c.iterations = None;
-        c.max_evals = Some(25_000);
-        for seed in 0..3 {
-            let o = Executor::new(c.clone(), seed)
-                .run(&mut Zdt::new(ZdtKind::Zdt3, 30))
-                .unwrap();
-            let mut gs: Vec<f64> = o
-                .front
-                .iter()
-                .map(|s| 1.0 + 9.0 * s.params[1..].iter().sum::<f64>() / 29.0)
-                .collect();
-            gs.sort_by(f64::total_cmp);
-            let n = gs.len();
-            let mut x1: Vec<f64> = o.front.iter().map(|s| s.params[0]).collect();
-            x1.sort_by(f64::total_cmp);
-            let maxd = o
-                .front
-                .iter()
-                .map(|s| s.params[1..].iter().cloned().fold(0.0, f64::max))
-                .fold(0.0, f64::max);
-            println!(
-                "seed {seed} n {n} g min {:.4} q25 {:.4} med {:.4} q75 {:.4} max {:.4} maxvar {:.4} x1 {:.3}..{:.3}",
-                gs[0], gs[n / 4], gs[n / 2], gs[3 * n / 4], gs[n - 1], maxd, x1[0], x1[n - 1]
-            );
+        for operator in [ArchiveOperator::Differential, ArchiveOperator::Polynomial] {
+            let m = ArchiveMutation {
+                probability: 1.0,
+                start: 0.5,
+                operator,
+                crossover: 0.3,
+                scale: 0.3,
+                eta: 20.0,
+            };
+            assert!(!m.active(0.49) && m.active(0.5));
+            for _ in 0..100 {
+                let x = m.perturb(&mut rng, &leader, &archive, &b);
+                assert!(x.iter().all(|v| (0.0..=1.0).contains(v)));
+                assert!(x.iter().all(|v| (v - 0.5).abs() < 0.5));
+                if operator == ArchiveOperator::Differential {
+                    // |F (b - c)| <= 0.3 * 0.2.
+                    assert!(x.iter().all(|v| (v - 0.5).abs() <= 0.06 + 1e-12));
+                }
+            }
+            let off = ArchiveMutation {
+                probability: 0.0,
+                ..m
+            };
+            assert!(!off.active(1.0));
         }
     }
 }

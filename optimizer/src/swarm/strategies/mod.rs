@@ -37,7 +37,7 @@ pub struct Strategies {
     pub dead_zone: Option<DeadZone>,
     /// ESE and population control (Eq. 24), if on.
     pub population: Option<DynamicPopulation>,
-    /// Archive-guided mutation late in the run (two objectives only), if on.
+    /// Archive-guided mutation (two objectives only), if on.
     pub archive_mutation: Option<ArchiveMutation>,
 }
 
@@ -46,9 +46,16 @@ impl Strategies {
     pub fn from_config(config: &SwarmConfig, n_objectives: usize) -> Self {
         let alg = config.algorithm;
         let dy = &config.dynamic;
+        // Two-objective readings (`velocity_clamp_multi`, `c_min_multi`, the archive
+        // mutation); a one-objective run is built exactly as before.
+        let multi = n_objectives > 1;
         Self {
             velocity: VelocityRule {
-                clamp: config.velocity_clamp,
+                clamp: if multi {
+                    config.velocity_clamp_multi
+                } else {
+                    config.velocity_clamp
+                },
                 leader_spread: config.velocity_leader_spread,
             },
             inertia: if alg.is_dynamic() {
@@ -63,7 +70,7 @@ impl Strategies {
                 LearningFactors::Adaptive {
                     k1: dy.k1,
                     k2: dy.k2,
-                    c_min: dy.c_min,
+                    c_min: if multi { dy.c_min_multi } else { dy.c_min },
                 }
             } else {
                 LearningFactors::Constant {
@@ -92,13 +99,17 @@ impl Strategies {
                 converged_below: dy.converged_below,
                 jumping_out_above: dy.jumping_out_above,
             }),
-            archive_mutation: (n_objectives > 1 && config.archive_mutation.probability > 0.0).then(
-                || ArchiveMutation {
-                    probability: config.archive_mutation.probability,
-                    eta: config.archive_mutation.eta,
-                    start: config.archive_mutation.start,
-                },
-            ),
+            archive_mutation: (multi && config.archive_mutation.probability > 0.0).then(|| {
+                let am = &config.archive_mutation;
+                ArchiveMutation {
+                    probability: am.probability,
+                    start: am.start,
+                    operator: am.operator,
+                    crossover: am.crossover,
+                    scale: am.scale,
+                    eta: am.eta,
+                }
+            }),
         }
     }
 }
@@ -116,4 +127,31 @@ pub fn unit_distance(a: &[f64], b: &[f64], bounds: &[crate::problem::Bound]) -> 
         })
         .sum();
     (s / a.len().max(1) as f64).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::swarm::config::Algorithm;
+
+    #[test]
+    fn two_objective_readings_leave_one_objective_hooks_alone() {
+        for alg in Algorithm::ALL {
+            let base = SwarmConfig::for_algorithm(alg);
+            let mut other = base.clone();
+            other.velocity_clamp_multi = 0.9;
+            other.dynamic.c_min_multi = 0.0;
+            other.archive_mutation.probability = 0.0;
+            let one = Strategies::from_config(&base, 1);
+            assert_eq!(one, Strategies::from_config(&other, 1), "{alg}");
+            assert_eq!(one.velocity.clamp, 0.08);
+            assert!(one.archive_mutation.is_none());
+            let two = Strategies::from_config(&base, 2);
+            assert_eq!(two.velocity.clamp, 0.5);
+            assert!(two.archive_mutation.is_some());
+            assert!(Strategies::from_config(&other, 2)
+                .archive_mutation
+                .is_none());
+        }
+    }
 }
