@@ -384,32 +384,29 @@ const FUZZY: &[&str] = &[
     "1",
 ];
 
-#[test]
-fn fuzzy_pid_single_joint_is_identical_in_process_and_over_shm() {
-    let mut common = vec!["--arm", "single-joint", "--reference", "quintic"];
+/// A fuzzy-PID study of `arm` tracking `reference`: identical over both transports, and
+/// no lane diverged.
+fn fuzzy_identical(name: &str, arm: &str, reference: &str) {
+    let mut common = vec!["--arm", arm, "--reference", reference];
     common.extend_from_slice(FUZZY);
     let (evals, _) =
-        identical_across_transports("fuzzy-1", &common, &["--workers", "2", "--lanes", "3"]);
+        identical_across_transports(name, &common, &["--workers", "2", "--lanes", "3"]);
     let evals = evals.as_array().expect("evaluations");
     assert_eq!(evals.len(), 16);
     assert!(
         evals.iter().all(|e| e["status"] == "ok"),
-        "a fuzzy-PID lane diverged"
+        "a fuzzy-PID lane of {arm} diverged"
     );
 }
 
 #[test]
+fn fuzzy_pid_single_joint_is_identical_in_process_and_over_shm() {
+    fuzzy_identical("fuzzy-1", "single-joint", "quintic");
+}
+
+#[test]
 fn fuzzy_pid_six_dof_arm_is_identical_in_process_and_over_shm() {
-    let mut common = vec!["--arm", "paper-6dof", "--reference", "cartesian"];
-    common.extend_from_slice(FUZZY);
-    let (evals, _) =
-        identical_across_transports("fuzzy-6", &common, &["--workers", "2", "--lanes", "3"]);
-    let evals = evals.as_array().expect("evaluations");
-    assert_eq!(evals.len(), 16);
-    assert!(
-        evals.iter().all(|e| e["status"] == "ok"),
-        "a fuzzy-PID lane diverged"
-    );
+    fuzzy_identical("fuzzy-6", "paper-6dof", "cartesian");
 }
 
 #[test]
