@@ -1,4 +1,4 @@
-//! Per-lane objectives, accumulated every control step (NOTES item 11).
+//! Per-lane objectives, accumulated every control step (docs/paper.md, reading 11).
 //!
 //! With `e_kj = q_ref,j(t_k) - q_j(t_k)` and `u_kj` the torque held over `[t_k, t_k+1)`,
 //! for k = 0..N-1 (left Riemann sums, the torque's own interval):

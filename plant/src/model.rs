@@ -448,7 +448,7 @@ pub const PAPER_6DOF_TORQUE_LIMIT: [f64; 6] = [20.0, 20.0, 10.0, 2.0, 2.0, 2.0];
 pub const PAPER_6DOF_SPEED_LIMIT: [f64; 6] = [3.0, 3.0, 3.0, 6.0, 6.0, 6.0];
 
 impl ArmModel {
-    /// The paper's 6-DOF arm (§2.1, Table 1), as read in NOTES items 1-2: modified D-H
+    /// The paper's 6-DOF arm (§2.1, Table 1), as read in docs/paper.md, readings 1-2: modified D-H
     /// `alpha_{i-1} = 0, -90, 0, -90, +90, -90` deg, `a_{i-1} = 0, 60, 300, 100, 0, 0` mm,
     /// `d_i = 0, 0, 0, 350, 0, 0` mm, no theta offsets, tool 85 mm along z6, joint ranges
     /// from Table 1 (±180, -160..45, ±80, ±180, ±90, ±270 deg).

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 /// A worker's plant and controller are pinned to one core, so a poller that yields hands
 /// the core straight to its peer: polling costs the peer little, and a lock-step whose
 /// waits end while polling needs no wake-up syscall. Blocking costs ~8 us per hand-off on
-/// one core and ~60 us across cores (see `shared/notes/ipc-facts.md`).
+/// one core and ~60 us across cores (measured on a 2-core VM with iceoryx2 0.10).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WaitPolicy {
     /// Poll (with `yield_now`) this long before blocking. Default 1 ms: longer than a

@@ -16,7 +16,7 @@
 //!   edge 3, its peak.
 //!
 //! Table 2 is read with rows = e and columns = ec; its cell PB/PM "NB/PB/PB/" is read
-//! NB/PB/PB (NOTES.md item 5).
+//! NB/PB/PB (docs/paper.md, reading 5).
 
 use super::fis::{Fis, FisError, Rule, Term, Variable};
 use super::membership::MembershipFn;

@@ -407,7 +407,7 @@ fn default_fis_reproduces_the_paper_layout() {
             sigma: 0.5
         }
     );
-    // Row e = PB, column ec = PM: NB/PB/PB (NOTES.md item 5).
+    // Row e = PB, column ec = PM: NB/PB/PB (docs/paper.md, reading 5).
     let r = &fis.rules()[6 * 7 + 5];
     assert_eq!(r.antecedents, vec![Some(6), Some(5)]);
     assert_eq!(r.consequents, vec![Some(0), Some(6), Some(6)]);

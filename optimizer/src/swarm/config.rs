@@ -1,7 +1,7 @@
 //! The swarm description: which algorithm, and every number it uses.
 //!
 //! A [`SwarmConfig`] is immutable for the whole run (it is saved in each checkpoint). Its
-//! [`Default`] is Table 5 of the paper as read in `NOTES.md` item 10: population 200,
+//! [`Default`] is Table 5 of the paper as read in docs/paper.md, reading 10: population 200,
 //! 100 iterations, inertia 0.6, maximum speed 0.08 of each variable's range, mutation
 //! (turbulence) probability 0.07, for all three algorithms.
 //!
@@ -92,7 +92,7 @@ pub struct DeadZoneConfig {
     /// Default 0.01 (tuned on ZDT1-2 and Rastrigin; 0.05 hurt both).
     pub radius: f64,
     /// Iterations a personal best must have gone without improving before its particle
-    /// can be caught in a dead zone ("stops improving", NOTES item 6). Default 10.
+    /// can be caught in a dead zone ("stops improving", docs/paper.md, reading 6). Default 10.
     pub patience: usize,
     /// `K^max` of Eq. 20: the dead-zone count at which the re-initialisation range stops
     /// shrinking; must be > 1. Default 5.
@@ -255,7 +255,7 @@ pub struct SwarmConfig {
     /// dominated; the coin of 0.5 used before kept stale bests and cost 0.01-0.02 of
     /// hypervolume on ZDT1-3). Not used with one objective.
     pub pbest_swap: f64,
-    /// Two-objective scalar fitness of Eq. 15-18 and 25-26 (NOTES item 9; see
+    /// Two-objective scalar fitness of Eq. 15-18 and 25-26 (docs/paper.md, reading 9; see
     /// [`Scalarizer`](crate::swarm::Scalarizer)). Default `normalised-sum`.
     pub scalarization: Scalarization,
     /// Dead-zone parameters (DZIA-PSO, DP-DZIA-PSO).

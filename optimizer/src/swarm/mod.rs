@@ -3,7 +3,7 @@
 //! Brief overview (argmin's split of problem, solver, state and executor):
 //!
 //! * [`SwarmConfig`] — the immutable description: [`Algorithm`] plus every number
-//!   (defaults: Table 5 as read in NOTES item 10), checked by [`SwarmConfig::validate`].
+//!   (defaults: Table 5 as read in docs/paper.md, reading 10), checked by [`SwarmConfig::validate`].
 //! * [`SwarmState`] — plain serde data: particles, archive, counters, history and the
 //!   run's one random generator (`ChaCha8Rng`).
 //! * [`Swarm`] — the one [`Solver`]: `init`, `next_iter`, `terminate`; the algorithm

@@ -1,7 +1,7 @@
 //! The scalar fitness that Eq. 15-18 and Eq. 25-26 need, as a function of the archive.
 //!
 //! * One objective: the objective itself (the archive holds just the global best).
-//! * Two objectives (NOTES item 9), both in objectives normalised by the archive's
+//! * Two objectives (docs/paper.md, reading 9), both in objectives normalised by the archive's
 //!   extents (`z^min`, `z^max` the per-objective minimum and maximum over the archive
 //!   members; a span below 1e-12 counts as 1), lower is better as for one objective:
 //!   * [`Scalarization::FrontDistance`] (default): the additive epsilon indicator of the

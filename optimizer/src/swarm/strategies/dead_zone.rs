@@ -1,6 +1,6 @@
 //! The dead-zone strategy of DZIA-PSO (Eq. 15-23).
 //!
-//! How the equations are read (NOTES items 6-8), in the order the core applies them:
+//! How the equations are read (docs/paper.md, readings 6-8), in the order the core applies them:
 //!
 //! 1. **Swarm test, Eq. 15-18.** Fitness is minimised, so "max" reads "best". At the end
 //!    of each iteration `F_best` (Eq. 15) is the best personal-best scalar fitness and
@@ -29,7 +29,7 @@
 //! 5. **Exclusion, Eq. 22-23.** If the restarted particle still lies within `d_r` of the
 //!    dead-zone centre `P_j`, it is pushed radially out of the zone. Eq. 23 as printed,
 //!    `X / (1 - sharing)`, scales the coordinates about the origin and blows up as the
-//!    particles coincide (NOTES item 8); we read it relative to the centre:
+//!    particles coincide (docs/paper.md, reading 8); we read it relative to the centre:
 //!    `X_new = P_j + (X - P_j) / (1 - sharing(d))` with `sharing(d) = 1 - d/d_r`
 //!    (Eq. 22), which puts the particle on the zone's rim at distance `d_r`. At `d = 0` a
 //!    random direction is used. The result is clamped to the bounds.

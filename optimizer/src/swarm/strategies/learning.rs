@@ -1,6 +1,6 @@
 //! Learning factors: constant `c1`, `c2` (PSO, DZIA-PSO) or adaptive, Eq. 26.
 
-/// Smallest denominator magnitude in Eq. 26 (NOTES item 9: guard the divisions).
+/// Smallest denominator magnitude in Eq. 26 (docs/paper.md, reading 9: guard the divisions).
 pub const EQ26_EPS: f64 = 1e-12;
 
 /// How `c1`, `c2` are chosen per particle.

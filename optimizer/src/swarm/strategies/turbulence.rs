@@ -1,4 +1,4 @@
-//! Turbulence (Table 5 "mutation probability", NOTES item 10): with probability
+//! Turbulence (Table 5 "mutation probability", docs/paper.md, reading 10): with probability
 //! `probability` per particle and iteration, the particle's new position is perturbed by
 //! polynomial mutation (Deb & Goyal, distribution index `eta`), each coordinate with
 //! probability `1/D` (at least one coordinate always mutates), staying inside the bounds.

@@ -1,5 +1,5 @@
 //! The velocity update of PSO with a per-variable speed limit (Table 5 "maximum speed",
-//! read as a fraction of each variable's range, NOTES item 10):
+//! read as a fraction of each variable's range, docs/paper.md, reading 10):
 //!
 //! `v_d <- w v_d + c1 r1 (p_d - x_d) + c2 r2 (g_d - x_d)`, `|v_d| <= vmax_d`,
 //! `x_d <- x_d + v_d`, with `r1, r2 ~ U[0, 1)` drawn per coordinate.
