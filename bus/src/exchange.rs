@@ -125,12 +125,7 @@ pub trait Exchange {
 /// Checks an episode request before it is sent anywhere.
 pub fn validate_request(spec: &EpisodeSpec, params: &Params) -> Result<(), ExchangeError> {
     let lanes = spec.lanes as usize;
-    if lanes == 0 || lanes > crate::MAX_LANES {
-        return Err(ExchangeError::Invalid(format!(
-            "episode has {lanes} lanes; 1 to {} are allowed",
-            crate::MAX_LANES
-        )));
-    }
+    crate::check_lane_count(lanes).map_err(|e| ExchangeError::Invalid(e.to_string()))?;
     if spec.dof == 0 || spec.dof as usize > crate::MAX_DOF {
         return Err(ExchangeError::Invalid(format!(
             "episode has {} joints; 1 to {} are allowed",
@@ -160,11 +155,10 @@ pub fn validate_request(spec: &EpisodeSpec, params: &Params) -> Result<(), Excha
     Ok(())
 }
 
-/// A zero-filled wire value on the heap (wire types are large).
-pub fn zeroed_box<T: crate::wire::Pod>() -> Box<T> {
-    // SAFETY: `Pod` types are plain integers and floats, for which all-zero bytes are a
-    // valid value.
-    unsafe { Box::<T>::new_zeroed().assume_init() }
+/// A zero-filled wire value on the heap (wire types are large: up to 66 KB). It is
+/// allocated zeroed, never built on the stack.
+pub fn zeroed_box<T: bytemuck::Zeroable>() -> Box<T> {
+    bytemuck::zeroed_box()
 }
 
 /// A result for an episode that failed as a whole.

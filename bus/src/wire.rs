@@ -8,16 +8,33 @@
 //! Layout rules (so that C, C++ and Python `ctypes` can mirror them): fixed-size arrays
 //! only, no pointers, 8-byte fields first, 4-byte fields in pairs, no implicit padding.
 //! Every bit pattern of every field is a valid value (integers and `f64` only), which is
-//! what lets a writer fill only the used part of an array in place.
+//! what lets a writer fill only the used part of an array in place: every type derives
+//! bytemuck's [`Pod`] and [`Zeroable`], whose derive refuses, at compile time, a field that
+//! is not plain data and any implicit padding.
 //!
 //! Lane-major packing: lane `l`, joint `j` of a `lanes x dof` batch sits at `l * dof + j`.
 
+use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the wire protocol; part of every type name.
 pub const PROTOCOL_VERSION: u32 = 1;
 /// Largest number of lanes one worker's sample carries.
 pub const MAX_LANES: usize = 256;
+/// A lane count that one sample cannot carry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0} lanes asked for; one worker's sample carries 1 to {MAX_LANES} lanes")]
+pub struct LaneCountError(pub usize);
+
+/// Checks a lane count against what one sample carries (1 to [`MAX_LANES`]): the one
+/// place that rule lives, for the wire's receivers, plants, configs and the CLI alike.
+pub const fn check_lane_count(lanes: usize) -> Result<usize, LaneCountError> {
+    if lanes >= 1 && lanes <= MAX_LANES {
+        Ok(lanes)
+    } else {
+        Err(LaneCountError(lanes))
+    }
+}
 /// Largest number of joints a plant may have.
 pub const MAX_DOF: usize = 16;
 /// Capacity of a lanes x dof array.
@@ -49,7 +66,7 @@ impl Role {
 }
 
 /// Announcement a worker process sends to the coordinator once all its ports exist.
-#[derive(Clone, Copy, Debug, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
 #[type_name("cosim.v1.Hello")]
 pub struct Hello {
@@ -105,7 +122,7 @@ pub enum Command {
 }
 
 /// Coordinator -> plant and controller: one episode of `lanes` lanes.
-#[derive(Clone, Copy, Debug, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
 #[type_name("cosim.v1.EpisodeSpec")]
 pub struct EpisodeSpec {
@@ -132,7 +149,7 @@ pub struct EpisodeSpec {
 }
 
 /// Plant -> controller: the state of every lane after `step` control steps.
-#[derive(Clone, Copy, Debug, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
 #[type_name("cosim.v1.StateBatch")]
 pub struct StateBatch {
@@ -157,7 +174,7 @@ pub struct StateBatch {
 }
 
 /// Controller -> plant: the torques to hold over `[t_step, t_step+1)`.
-#[derive(Clone, Copy, Debug, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
 #[type_name("cosim.v1.TorqueBatch")]
 pub struct TorqueBatch {
@@ -175,7 +192,7 @@ pub struct TorqueBatch {
 
 /// Header of the coordinator -> controller parameter sample; the payload is a `[f64]` of
 /// `lanes * n_params` values, lane-major.
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
 #[type_name("cosim.v1.ParamsHeader")]
 pub struct ParamsHeader {
@@ -194,7 +211,7 @@ pub struct ParamsHeader {
 /// Header of the reference trajectory sample; the payload is a `[f64]` of
 /// `(steps + 1) * dof * 2` values: for each sample k, `q_ref[k][0..dof]` then
 /// `qd_ref[k][0..dof]`.
-#[derive(Clone, Copy, Debug, Default, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, Default, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
 #[type_name("cosim.v1.ReferenceHeader")]
 pub struct ReferenceHeader {
@@ -209,7 +226,7 @@ pub struct ReferenceHeader {
 }
 
 /// Controller -> coordinator: the outcome of one episode.
-#[derive(Clone, Copy, Debug, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
 #[type_name("cosim.v1.EpisodeResult")]
 pub struct EpisodeResult {
@@ -350,10 +367,40 @@ mod tests {
         );
     }
 
+    /// The iceoryx2 type name of `T`, and the name it must have: `cosim.v<PROTOCOL_VERSION>.`
+    /// followed by the Rust type's own name.
+    fn names<T: ZeroCopySend>() -> (&'static str, String) {
+        // SAFETY: `type_name` only returns the string given to the derive.
+        let wire = unsafe { <T as ZeroCopySend>::type_name() };
+        let rust = std::any::type_name::<T>()
+            .rsplit("::")
+            .next()
+            .unwrap_or_default();
+        (wire, format!("cosim.v{PROTOCOL_VERSION}.{rust}"))
+    }
+
+    /// The version lives in [`PROTOCOL_VERSION`] and, because the derive takes only a
+    /// literal, in each `#[type_name]`: this keeps every one of them in step with it.
     #[test]
-    fn type_names_carry_the_protocol_version() {
-        let name = unsafe { <StateBatch as ZeroCopySend>::type_name() };
-        assert!(name.contains(&format!("v{PROTOCOL_VERSION}")), "{name}");
+    fn every_type_name_carries_the_protocol_version() {
+        let all = [
+            names::<Hello>(),
+            names::<EpisodeSpec>(),
+            names::<StateBatch>(),
+            names::<TorqueBatch>(),
+            names::<ParamsHeader>(),
+            names::<ReferenceHeader>(),
+            names::<EpisodeResult>(),
+        ];
+        for (wire, expected) in all {
+            assert_eq!(wire, expected);
+        }
+    }
+
+    #[test]
+    fn zeroed_values_are_all_zero() {
+        let r = crate::zeroed_box::<EpisodeResult>();
+        assert!(bytemuck::bytes_of(&*r).iter().all(|&b| b == 0));
     }
 
     #[test]
@@ -363,18 +410,3 @@ mod tests {
         assert_eq!(Hello::new(Role::Plant, 0, 1, &long).name().len(), NAME_LEN);
     }
 }
-
-/// Plain old data: `#[repr(C)]`, integers and floats only, so every bit pattern (and in
-/// particular all-zero bytes) is a valid value.
-///
-/// # Safety
-/// Implement only for types that satisfy the above.
-pub unsafe trait Pod: Copy + 'static {}
-// SAFETY: all listed types hold only u32/u64/f64/u8 fields and arrays of them.
-unsafe impl Pod for Hello {}
-unsafe impl Pod for EpisodeSpec {}
-unsafe impl Pod for StateBatch {}
-unsafe impl Pod for TorqueBatch {}
-unsafe impl Pod for ParamsHeader {}
-unsafe impl Pod for ReferenceHeader {}
-unsafe impl Pod for EpisodeResult {}

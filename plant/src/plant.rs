@@ -1,7 +1,7 @@
 //! The `Plant` trait: what a physics model of an arm must do to be driven lane by lane,
 //! and its adapter to the exchange's [`PlantNode`].
 
-use cosim_bus::{EpisodeSpec, PlantNode, PlantStatus, MAX_LANES};
+use cosim_bus::{check_lane_count, EpisodeSpec, PlantNode, PlantStatus};
 
 /// A simulated arm holding several independent lanes (one particle's episode each).
 ///
@@ -12,7 +12,7 @@ pub trait Plant {
     fn dof(&self) -> usize;
     /// A short name for logs and the hello message.
     fn name(&self) -> String;
-    /// Makes room for exactly `lanes` lanes (1..=[`MAX_LANES`]).
+    /// Makes room for exactly `lanes` lanes (1..=[`cosim_bus::MAX_LANES`]).
     fn set_lanes(&mut self, lanes: usize) -> Result<(), PlantStatus>;
     /// Puts lane `lane` at joint positions `q0` and velocities `qd0` (each `dof` long),
     /// exactly: the lane's history is forgotten.
@@ -56,7 +56,7 @@ impl<P: Plant> PlantNode for PlantAdapter<P> {
         if spec.dof as usize != dof {
             return Err(PlantStatus::DofMismatch);
         }
-        if lanes == 0 || lanes > MAX_LANES {
+        if check_lane_count(lanes).is_err() {
             return Err(PlantStatus::BadLanes);
         }
         let finite = spec.q0[..lanes * dof]

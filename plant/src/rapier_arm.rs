@@ -20,7 +20,7 @@
 
 use crate::model::ArmModel;
 use crate::plant::Plant;
-use cosim_bus::{PlantStatus, MAX_LANES};
+use cosim_bus::{check_lane_count, PlantStatus};
 use rapier3d_f64::prelude::*;
 
 /// Options of a [`RapierArm`].
@@ -276,7 +276,7 @@ impl Plant for RapierArm {
     }
 
     fn set_lanes(&mut self, lanes: usize) -> Result<(), PlantStatus> {
-        if lanes == 0 || lanes > MAX_LANES {
+        if check_lane_count(lanes).is_err() {
             return Err(PlantStatus::BadLanes);
         }
         if lanes != self.lanes.len() {

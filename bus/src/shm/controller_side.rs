@@ -8,8 +8,8 @@ use crate::error::ExchangeError;
 use crate::exchange::{ControllerNode, Reference};
 use crate::names::Channel;
 use crate::wire::{
-    EpisodeResult, EpisodeSpec, Hello, ParamsHeader, PlantStatus, ReferenceHeader, Role,
-    StateBatch, TorqueBatch, WorkerStatus, MAX_LANES,
+    check_lane_count, EpisodeResult, EpisodeSpec, Hello, ParamsHeader, PlantStatus,
+    ReferenceHeader, Role, StateBatch, TorqueBatch, WorkerStatus,
 };
 use std::time::Instant;
 
@@ -163,8 +163,7 @@ fn run_episode<C: ControllerNode>(
 ) -> Outcome {
     let lanes = spec.lanes as usize;
     let dof = spec.dof as usize;
-    if lanes == 0
-        || lanes > MAX_LANES
+    if check_lane_count(lanes).is_err()
         || header.lanes != spec.lanes
         || values.len() != lanes * header.n_params as usize
     {

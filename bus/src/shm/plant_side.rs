@@ -7,7 +7,7 @@ use crate::error::ExchangeError;
 use crate::exchange::PlantNode;
 use crate::names::Channel;
 use crate::wire::{
-    Command, EpisodeSpec, Hello, PlantStatus, Role, StateBatch, TorqueBatch, MAX_LANES,
+    check_lane_count, Command, EpisodeSpec, Hello, PlantStatus, Role, StateBatch, TorqueBatch,
 };
 use std::time::{Duration, Instant};
 
@@ -49,7 +49,7 @@ pub fn serve_plant<P: PlantNode>(plant: &mut P, opts: &ServeOptions) -> Result<(
             ports::notify(&wake_controller, "state")?;
             continue;
         }
-        if lanes == 0 || lanes > MAX_LANES {
+        if check_lane_count(lanes).is_err() {
             refuse(PlantStatus::BadLanes)?;
             ports::notify(&wake_controller, "state")?;
             continue;

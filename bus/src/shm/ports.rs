@@ -153,8 +153,8 @@ pub(crate) fn subscriber<T: Debug + ZeroCopySend + 'static>(
 ///
 /// `fill` may leave parts of large arrays untouched: the shared-memory chunk's bytes are
 /// always initialised (zero-filled by the OS when the segment was created, or holding an
-/// earlier value of `T`), and every bit pattern of a [`Pod`](crate::wire::Pod) type is valid.
-pub(crate) fn send_in_place<T: Debug + ZeroCopySend + crate::wire::Pod>(
+/// earlier value of `T`), and every bit pattern of a [`bytemuck::Pod`] type is valid.
+pub(crate) fn send_in_place<T: Debug + ZeroCopySend + bytemuck::Pod>(
     publisher: &Pub<T>,
     what: &str,
     fill: impl FnOnce(&mut T),

@@ -4,11 +4,12 @@
 //! lane-step split into plant, controller and exchange.
 
 use crate::coordinator::{
-    ensemble_setup, interrupt, study_arm, study_bounds, ArmStudy, Ensemble, RunConfig, Transport,
+    ensemble_setup, episode_spec, interrupt, study_arm, study_bounds, ArmStudy, Ensemble,
+    RunConfig, Transport,
 };
 use anyhow::Context;
 use clap::Args;
-use cosim_bus::{zeroed_box, Command, ControllerNode, ParamsHeader};
+use cosim_bus::{ControllerNode, ParamsHeader};
 use cosim_controller::{ControllerKind, TrackingController};
 use cosim_plant::{Plant, RapierArm, RapierOptions};
 use rand::{Rng, SeedableRng};
@@ -183,17 +184,7 @@ fn split_costs(
         },
     )?;
     let mut controller = TrackingController::new();
-    let mut spec = zeroed_box::<cosim_bus::EpisodeSpec>();
-    spec.episode = 1;
-    spec.reference = reference.tag;
-    spec.dt = config.study.dt;
-    spec.command = Command::Run as u32;
-    spec.lanes = lanes as u32;
-    spec.dof = dof as u32;
-    spec.steps = steps as u32;
-    for (j, joint) in arm.joints.iter().enumerate() {
-        spec.torque_limit[j] = joint.torque_limit;
-    }
+    let spec = episode_spec(config, &arm, &reference, 1, lanes);
     let n_params = setup.max_param_values / config.ensemble.lanes.max(1);
     let values: Vec<f64> = (0..lanes)
         .flat_map(|l| points[l % points.len()].clone())

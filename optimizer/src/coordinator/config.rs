@@ -334,7 +334,7 @@ impl RunConfig {
                 format!("must be 1 to 64, got {}", e.workers),
             ));
         }
-        if e.lanes == 0 || e.lanes > cosim_bus::MAX_LANES {
+        if cosim_bus::check_lane_count(e.lanes).is_err() {
             return Err(bad(
                 "ensemble.lanes",
                 format!("must be 1 to {}, got {}", cosim_bus::MAX_LANES, e.lanes),

@@ -128,6 +128,35 @@ pub fn ensemble_setup(
     Ok((setup, reference))
 }
 
+/// The spec of episode `episode` of a study: `lanes` lanes of `arm` under `config`'s
+/// control period and length, each lane starting on the reference's first sample. The one
+/// place an episode of a study is described (the study and the ensemble benchmark use it).
+pub fn episode_spec(
+    config: &RunConfig,
+    arm: &ArmModel,
+    reference: &Reference,
+    episode: u64,
+    lanes: usize,
+) -> Box<cosim_bus::EpisodeSpec> {
+    let dof = arm.dof();
+    let mut spec = zeroed_box::<cosim_bus::EpisodeSpec>();
+    spec.episode = episode;
+    spec.reference = reference.tag;
+    spec.dt = config.study.dt;
+    spec.command = Command::Run as u32;
+    spec.lanes = lanes as u32;
+    spec.dof = dof as u32;
+    spec.steps = config.study.steps() as u32;
+    for (limit, joint) in spec.torque_limit.iter_mut().zip(&arm.joints) {
+        *limit = joint.torque_limit;
+    }
+    for l in 0..lanes {
+        spec.q0[l * dof..(l + 1) * dof].copy_from_slice(reference.q(0));
+        spec.qd0[l * dof..(l + 1) * dof].copy_from_slice(reference.qd(0));
+    }
+    spec
+}
+
 impl<'e> ArmStudy<'e> {
     /// A study of `config` tracking `reference`, evaluated on `ensemble`.
     pub fn new(
@@ -154,28 +183,17 @@ impl<'e> ArmStudy<'e> {
         points: &[Vec<f64>],
     ) -> Result<Vec<(Objectives, EvalStatus)>, CoordinatorError> {
         let lanes = self.config.ensemble.lanes;
-        let dof = self.arm.dof();
-        let steps = self.config.study.steps();
         let n_params = self.bounds.len();
         let mut jobs = Vec::new();
         for chunk in points.chunks(lanes) {
-            let mut spec = zeroed_box::<cosim_bus::EpisodeSpec>();
-            spec.episode = self.next_episode;
+            let spec = episode_spec(
+                &self.config,
+                &self.arm,
+                &self.reference,
+                self.next_episode,
+                chunk.len(),
+            );
             self.next_episode += 1;
-            spec.reference = REFERENCE_TAG;
-            spec.dt = self.config.study.dt;
-            spec.command = Command::Run as u32;
-            spec.lanes = chunk.len() as u32;
-            spec.dof = dof as u32;
-            spec.steps = steps as u32;
-            for (j, joint) in self.arm.joints.iter().enumerate() {
-                spec.torque_limit[j] = joint.torque_limit;
-            }
-            // Every lane starts on the reference.
-            for l in 0..chunk.len() {
-                spec.q0[l * dof..(l + 1) * dof].copy_from_slice(self.reference.q(0));
-                spec.qd0[l * dof..(l + 1) * dof].copy_from_slice(self.reference.qd(0));
-            }
             let (controller, layout) = controller_code(&self.config);
             let header = ParamsHeader {
                 episode: spec.episode,
