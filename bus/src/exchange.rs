@@ -78,7 +78,7 @@ impl Reference {
                 got: self.data.len(),
             });
         }
-        if !self.data.iter().all(|v| v.is_finite()) || !(self.dt > 0.0) {
+        if !self.data.iter().all(|v| v.is_finite()) || !self.dt.is_finite() || self.dt <= 0.0 {
             return Err(ExchangeError::Invalid(
                 "reference holds a non-finite value or dt <= 0".into(),
             ));

@@ -1,6 +1,7 @@
 //! The lock-step over iceoryx2 (plant and controller on threads of this test process,
 //! each with its own node) gives bit-identical results to the in-process transport, and
 //! a silent plant is reported as such.
+#![allow(clippy::unwrap_used)] // a test that cannot unwrap has failed, with its message
 
 use cosim_bus::inproc::InprocWorker;
 use cosim_bus::shm::{self, ServeOptions, ShmWorker, WaitPolicy};
@@ -34,9 +35,9 @@ impl PlantNode for Integrator {
         qd.copy_from_slice(&self.qd);
     }
     fn advance(&mut self, tau: &[f64]) -> Result<(), PlantStatus> {
-        for i in 0..self.q.len() {
-            self.qd[i] += tau[i] * self.dt;
-            self.q[i] += self.qd[i] * self.dt;
+        for ((q, qd), tau) in self.q.iter_mut().zip(&mut self.qd).zip(tau) {
+            *qd += tau * self.dt;
+            *q += *qd * self.dt;
         }
         Ok(())
     }

@@ -1,6 +1,7 @@
 //! End-to-end tests of the ensemble: real `cosim` processes, real plant and controller
 //! processes, real iceoryx2 shared memory. Each test has its own run id and directory and
 //! checks that nothing of its run (processes, iceoryx2 files) is left afterwards.
+#![allow(clippy::unwrap_used)] // a test that cannot unwrap has failed, with its message
 
 use cosim_tests::*;
 use std::time::Duration;

@@ -68,26 +68,22 @@ impl ShmWorker {
         let w = worker;
         // Services the coordinator does not use itself are created here so that they exist
         // with our settings before any worker opens them; their factories are kept alive.
-        let mut keep: Vec<Box<dyn std::any::Any>> = Vec::new();
-        keep.push(Box::new(ports::pubsub::<crate::wire::StateBatch>(
-            &node,
-            ns,
-            w,
-            Channel::State,
-        )?));
-        keep.push(Box::new(ports::pubsub::<crate::wire::TorqueBatch>(
-            &node,
-            ns,
-            w,
-            Channel::Torque,
-        )?));
-        keep.push(Box::new(ports::event(&node, ns, w, Channel::WakePlant)?));
-        keep.push(Box::new(ports::event(
-            &node,
-            ns,
-            w,
-            Channel::WakeController,
-        )?));
+        let keep: Vec<Box<dyn std::any::Any>> = vec![
+            Box::new(ports::pubsub::<crate::wire::StateBatch>(
+                &node,
+                ns,
+                w,
+                Channel::State,
+            )?),
+            Box::new(ports::pubsub::<crate::wire::TorqueBatch>(
+                &node,
+                ns,
+                w,
+                Channel::Torque,
+            )?),
+            Box::new(ports::event(&node, ns, w, Channel::WakePlant)?),
+            Box::new(ports::event(&node, ns, w, Channel::WakeController)?),
+        ];
         let episodes = ports::publisher::<EpisodeSpec>(&node, ns, w, Channel::Episode)?;
         let params_name = ns.service(w, Channel::Params);
         let params = ports::slice_service::<ParamsHeader>(&node, &params_name, 0)?
