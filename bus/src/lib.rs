@@ -15,6 +15,7 @@
 mod error;
 mod exchange;
 pub mod inproc;
+pub mod logging;
 mod names;
 pub mod shm;
 mod wire;

@@ -153,6 +153,7 @@ struct Cli {
 }
 
 fn main() -> ExitCode {
+    cosim_bus::logging::init();
     let cli = Cli::parse();
     if cli.axes == 0 || cli.axes > cosim_bus::MAX_DOF || cli.substeps == 0 {
         eprintln!(

@@ -4,6 +4,7 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    cosim_bus::logging::init();
     let cli = cosim_optimizer::cli::Cli::parse();
     match cosim_optimizer::cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,

@@ -12,12 +12,7 @@ struct Cli {
 }
 
 fn main() -> ExitCode {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .try_init();
+    cosim_bus::logging::init();
     let cli = Cli::parse();
     match cosim_controller::cli::run(&cli.args) {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,12 +3,10 @@
 
 /// Runs a plant process.
 pub fn run_plant(args: cosim_plant::cli::PlantArgs) -> anyhow::Result<()> {
-    cosim_plant::cli::init_logging();
     cosim_plant::cli::run(&args)
 }
 
 /// Runs a controller process.
 pub fn run_controller(args: cosim_controller::cli::ControllerArgs) -> anyhow::Result<()> {
-    cosim_plant::cli::init_logging();
     cosim_controller::cli::run(&args)
 }

@@ -12,7 +12,7 @@ struct Cli {
 }
 
 fn main() -> ExitCode {
-    cosim_plant::cli::init_logging();
+    cosim_bus::logging::init();
     let cli = Cli::parse();
     match cosim_plant::cli::run(&cli.args) {
         Ok(()) => ExitCode::SUCCESS,
