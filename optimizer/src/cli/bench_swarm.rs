@@ -6,7 +6,7 @@
 //! (0.870 / 0.536 / 0.725). Sphere, Rastrigin, Rosenbrock, Ackley (30-D, 100 000
 //! evaluations): best value; Rastrigin's target is a DP-DZIA-PSO median below 15. Runs
 //! use `SwarmConfig::default()` (Table 5 plus the documented multi-objective readings,
-//! see `swarm::SwarmConfig`), or the `--config` TOML file, with the budget as the only
+//! see `cosim_swarm::SwarmConfig`), or the `--config` TOML file, with the budget as the only
 //! limit. Seeds run in
 //! parallel on std threads; the results do not depend on the thread count.
 
@@ -17,8 +17,8 @@ use anyhow::Context;
 use serde::Serialize;
 
 use super::optimize::run_problem;
-use crate::problems::NAMES;
-use crate::swarm::{Algorithm, SwarmConfig};
+use cosim_swarm::problems::NAMES;
+use cosim_swarm::{Algorithm, SwarmConfig};
 
 /// Arguments of `cosim bench swarm`.
 #[derive(Debug, Clone, clap::Args)]
@@ -30,7 +30,9 @@ pub struct BenchSwarmArgs {
     #[arg(long, value_delimiter = ',')]
     pub problems: Option<Vec<String>>,
     /// Algorithms to run, comma-separated (default: all three).
-    #[arg(long, value_delimiter = ',')]
+    // Parsed with `FromStr` (not as a `ValueEnum`) so the help and the error for an
+    // unknown name stay what they always were.
+    #[arg(long, value_delimiter = ',', value_parser = <Algorithm as std::str::FromStr>::from_str)]
     pub algorithms: Option<Vec<Algorithm>>,
     /// Override the evaluation budget of every problem.
     #[arg(long)]

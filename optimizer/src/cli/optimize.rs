@@ -15,9 +15,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
-use crate::metrics;
-use crate::problems::{self, TestProblem};
-use crate::swarm::{Algorithm, Executor, IterationReport, Outcome, SwarmConfig};
+use cosim_swarm::metrics;
+use cosim_swarm::problems::{self, TestProblem};
+use cosim_swarm::{Algorithm, Executor, IterationReport, Outcome, SwarmConfig};
 
 /// Reference point of the reported hypervolume (after normalisation).
 pub const HV_REFERENCE: [f64; 2] = [1.1, 1.1];
@@ -28,14 +28,16 @@ pub const FRONT_SAMPLES: usize = 10_000;
 /// Arguments of `cosim optimize`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct OptimizeArgs {
-    /// Test problem: sphere, rastrigin, rosenbrock, ackley, zdt1, zdt2, zdt3.
-    #[arg(long)]
+    /// Test problem: one of [`problems::NAMES`].
+    #[arg(long, help = format!("Test problem: {}", problems::NAMES.join(", ")))]
     pub problem: String,
     /// Number of decision variables (default 30).
     #[arg(long)]
     pub dim: Option<usize>,
     /// Swarm: pso, dzia-pso or dp-dzia-pso.
-    #[arg(long, default_value = "dp-dzia-pso")]
+    // Parsed with `FromStr` (not as a `ValueEnum`) so the help and the error for an
+    // unknown name stay what they always were.
+    #[arg(long, default_value = "dp-dzia-pso", value_parser = <Algorithm as std::str::FromStr>::from_str)]
     pub algorithm: Algorithm,
     /// Evaluation budget (counted exactly).
     #[arg(long)]
@@ -96,7 +98,7 @@ pub fn front_normalisation(p: &dyn TestProblem) -> Option<(Vec<[f64; 2]>, [f64; 
     Some((front, ideal, nadir))
 }
 
-fn points_of(front: &[crate::swarm::Solution]) -> Vec<[f64; 2]> {
+fn points_of(front: &[cosim_swarm::Solution]) -> Vec<[f64; 2]> {
     front
         .iter()
         .map(|s| [s.objectives[0], s.objectives[1]])

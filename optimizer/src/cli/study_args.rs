@@ -2,9 +2,9 @@
 //! overrides of single fields, then validation.
 
 use crate::coordinator::{ControllerChoice, ObjectiveChoice, ReferenceKind, RunConfig, Transport};
-use crate::swarm::Algorithm;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
+use cosim_swarm::Algorithm;
 use std::path::PathBuf;
 
 /// `--transport`.
@@ -14,17 +14,6 @@ pub enum TransportArg {
     Shm,
     /// Plant and controller on one thread per worker.
     Inproc,
-}
-
-/// `--algorithm`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum AlgorithmArg {
-    /// Plain PSO.
-    Pso,
-    /// PSO with the dead-zone strategy.
-    DziaPso,
-    /// DZIA-PSO with a dynamic population and adaptive parameters.
-    DpDziaPso,
 }
 
 /// `--objectives`.
@@ -89,7 +78,7 @@ pub struct StudyArgs {
     pub run_id: Option<String>,
     /// Swarm algorithm.
     #[arg(long, value_enum)]
-    pub algorithm: Option<AlgorithmArg>,
+    pub algorithm: Option<Algorithm>,
     /// Initial swarm population.
     #[arg(long)]
     pub population: Option<usize>,
@@ -159,11 +148,7 @@ impl StudyArgs {
             c.seed = s;
         }
         if let Some(a) = self.algorithm {
-            c.swarm.algorithm = match a {
-                AlgorithmArg::Pso => Algorithm::Pso,
-                AlgorithmArg::DziaPso => Algorithm::DziaPso,
-                AlgorithmArg::DpDziaPso => Algorithm::DpDziaPso,
-            };
+            c.swarm.algorithm = a;
         }
         if let Some(p) = self.population {
             c.swarm.population = p;

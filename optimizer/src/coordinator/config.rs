@@ -1,7 +1,7 @@
 //! The run configuration: every default in one TOML-(de)serialisable tree, validated at
 //! the edge (`cosim run --config FILE`; `cosim config` prints the defaults).
 
-use crate::swarm::SwarmConfig;
+use cosim_swarm::SwarmConfig;
 use serde::{Deserialize, Serialize};
 
 /// Everything a study needs. Same config and seed: the same result file.
@@ -21,7 +21,7 @@ pub struct RunConfig {
 impl Default for RunConfig {
     fn default() -> Self {
         let swarm = SwarmConfig {
-            algorithm: crate::swarm::Algorithm::Pso,
+            algorithm: cosim_swarm::Algorithm::Pso,
             population: 24,
             iterations: Some(12),
             ..SwarmConfig::default()

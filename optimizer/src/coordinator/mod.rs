@@ -2,7 +2,7 @@
 //!
 //! - [`RunConfig`]: every default, TOML, validated.
 //! - [`Ensemble`]: W workers (process pairs over iceoryx2, or in-process), fed episodes.
-//! - [`ArmStudy`]: the closed loop as a [`crate::problem::Problem`].
+//! - [`ArmStudy`]: the closed loop as a [`cosim_swarm::problem::Problem`].
 //! - [`run_study`]: config in, [`RunResult`] (`result.json`) out.
 
 mod config;

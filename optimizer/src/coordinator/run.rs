@@ -4,8 +4,8 @@ use super::config::RunConfig;
 use super::ensemble::Ensemble;
 use super::error::CoordinatorError;
 use super::study::{ensemble_setup, study_arm, ArmStudy, EvaluationRecord, Objectives};
-use crate::problem::EvalStatus;
-use crate::swarm::{Executor, IterationReport, TerminationReason};
+use cosim_swarm::problem::EvalStatus;
+use cosim_swarm::{Executor, IterationReport, TerminationReason};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 

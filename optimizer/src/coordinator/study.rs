@@ -5,13 +5,13 @@ use super::config::{ControllerChoice, ObjectiveChoice, RunConfig};
 use super::ensemble::{Ensemble, EnsembleSetup, Job};
 use super::error::CoordinatorError;
 use super::reference::build_reference;
-use crate::problem::{Batch, Bound, EvalStatus, Evaluation, Problem, ProblemError};
 use cosim_bus::{
     zeroed_box, Command, EpisodeResult, LaneStatus, Params, ParamsHeader, Reference, WorkerStatus,
 };
 use cosim_controller::objectives::N_OBJECTIVES;
 use cosim_controller::ControllerKind;
 use cosim_plant::model::ArmModel;
+use cosim_swarm::problem::{Batch, Bound, EvalStatus, Evaluation, Problem, ProblemError};
 use serde::{Deserialize, Serialize};
 
 /// Tag of the study's reference trajectory.

@@ -132,7 +132,7 @@ pub fn unit_distance(a: &[f64], b: &[f64], bounds: &[crate::problem::Bound]) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::swarm::config::Algorithm;
+    use crate::config::Algorithm;
 
     #[test]
     fn two_objective_readings_leave_one_objective_hooks_alone() {

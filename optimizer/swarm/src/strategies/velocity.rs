@@ -27,8 +27,8 @@
 
 use rand::Rng;
 
+use crate::archive::Archive;
 use crate::problem::Bound;
-use crate::swarm::archive::Archive;
 
 /// Velocity update, clamp and bound handling.
 #[derive(Clone, Debug, PartialEq)]
@@ -106,7 +106,7 @@ impl VelocityRule {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::swarm::state::Solution;
+    use crate::state::Solution;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 

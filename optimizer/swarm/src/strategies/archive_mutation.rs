@@ -35,7 +35,7 @@ use serde::{Deserialize, Serialize};
 
 use super::turbulence::polynomial;
 use crate::problem::Bound;
-use crate::swarm::state::Solution;
+use crate::state::Solution;
 
 /// How the copy of a leader is perturbed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]

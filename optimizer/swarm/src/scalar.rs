@@ -122,7 +122,7 @@ impl Scalarizer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::swarm::state::Solution;
+    use crate::state::Solution;
 
     fn archive() -> Archive {
         let mut a = Archive::new(10);

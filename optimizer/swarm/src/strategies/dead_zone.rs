@@ -7,7 +7,7 @@
 //!    `F_mean` (Eq. 16) their mean over the particles that had a personal best before the
 //!    iteration; `H1` (Eq. 17) = `F_best` strictly improved, `H2` (Eq. 18) = `F_mean`
 //!    strictly improved. Both old and new personal bests are scored with the *same*
-//!    (current) [`Scalarizer`](crate::swarm::Scalarizer). If `H1 && H2` the swarm evolves
+//!    (current) [`Scalarizer`](crate::Scalarizer). If `H1 && H2` the swarm evolves
 //!    normally and no dead zone acts in the next iteration.
 //! 2. **Who is in a dead zone.** Every personal best `P_j` is the centre of a potential
 //!    dead zone of radius `d_r` (RMS distance in the unit box, see
@@ -38,7 +38,7 @@ use rand::Rng;
 
 use super::unit_distance;
 use crate::problem::Bound;
-use crate::swarm::state::{Evolution, Particle};
+use crate::state::{Evolution, Particle};
 
 /// Dead-zone parameters (see the module doc for the rules).
 #[derive(Clone, Debug, PartialEq)]
@@ -171,7 +171,7 @@ pub fn reflect(x: f64, b: Bound) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::swarm::state::{ParticleId, Solution};
+    use crate::state::{ParticleId, Solution};
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 

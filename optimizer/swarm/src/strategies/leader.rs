@@ -2,8 +2,8 @@
 
 use rand::Rng;
 
-use crate::swarm::archive::Archive;
-use crate::swarm::state::Solution;
+use crate::archive::Archive;
+use crate::state::Solution;
 
 /// How a particle's leader is chosen.
 #[derive(Clone, Debug, PartialEq)]
