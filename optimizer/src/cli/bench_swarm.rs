@@ -52,6 +52,10 @@ pub struct BenchSwarmArgs {
     pub json: bool,
 }
 
+/// What one run contributes to the table: the main metric (hypervolume or best value),
+/// the IGD (two objectives) and the final population.
+type RunFigures = (f64, Option<f64>, usize);
+
 /// Budget and target of one benchmark problem.
 fn spec(name: &str) -> (usize, Option<f64>) {
     match name {
@@ -147,7 +151,7 @@ pub fn run(args: BenchSwarmArgs) -> anyhow::Result<()> {
             }
         }
     }
-    let results: Mutex<Vec<Option<anyhow::Result<(f64, Option<f64>, usize)>>>> =
+    let results: Mutex<Vec<Option<anyhow::Result<RunFigures>>>> =
         Mutex::new((0..jobs.len()).map(|_| None).collect());
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);

@@ -91,8 +91,11 @@ pub struct ProblemRun {
     pub history: Vec<HistoryLine>,
 }
 
+/// An analytic Pareto front sampled at [`FRONT_SAMPLES`] points, its ideal and its nadir.
+pub type FrontNormalisation = (Vec<[f64; 2]>, [f64; 2], [f64; 2]);
+
 /// The front's ideal and nadir points, from the analytic front.
-pub fn front_normalisation(p: &dyn TestProblem) -> Option<(Vec<[f64; 2]>, [f64; 2], [f64; 2])> {
+pub fn front_normalisation(p: &dyn TestProblem) -> Option<FrontNormalisation> {
     let front = p.pareto_front(FRONT_SAMPLES)?;
     let (ideal, nadir) = metrics::ideal_nadir(&front);
     Some((front, ideal, nadir))

@@ -294,7 +294,7 @@ impl RunConfig {
                 format!("must be in (0, 0.1] s, got {}", s.dt),
             ));
         }
-        if !(s.duration > 0.0) || s.steps() == 0 || s.steps() > 10_000_000 {
+        if s.duration.is_nan() || s.duration <= 0.0 || s.steps() == 0 || s.steps() > 10_000_000 {
             return Err(bad(
                 "study.duration",
                 format!("must give 1 to 10^7 steps of dt, got {}", s.duration),
@@ -316,7 +316,7 @@ impl RunConfig {
                 "must be in (0, 10000) mm/s",
             ));
         }
-        if !(s.reference.move_time > 0.0) {
+        if s.reference.move_time.is_nan() || s.reference.move_time <= 0.0 {
             return Err(bad("study.reference.move_time", "must be > 0 s"));
         }
         for (name, b) in [("kp", s.gains.kp), ("ki", s.gains.ki), ("kd", s.gains.kd)] {
@@ -355,6 +355,7 @@ impl RunConfig {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 

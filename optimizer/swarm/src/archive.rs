@@ -34,19 +34,20 @@ pub fn crowding_distances(points: &[&[f64]]) -> Vec<f64> {
     }
     let m = points[0].len();
     let mut order: Vec<usize> = (0..n).collect();
-    for k in 0..m {
-        order.sort_by(|&a, &b| points[a][k].total_cmp(&points[b][k]).then(a.cmp(&b)));
-        let lo = points[order[0]][k];
-        let hi = points[order[n - 1]][k];
+    // One objective at a time: `f[i]` is that objective of point `i`.
+    for f in (0..m).map(|k| points.iter().map(|p| p[k]).collect::<Vec<f64>>()) {
+        order.sort_by(|&a, &b| f[a].total_cmp(&f[b]).then(a.cmp(&b)));
+        let lo = f[order[0]];
+        let hi = f[order[n - 1]];
         d[order[0]] = f64::INFINITY;
         d[order[n - 1]] = f64::INFINITY;
         let span = hi - lo;
         if span <= 0.0 {
             continue;
         }
-        for w in 1..n - 1 {
-            let i = order[w];
-            d[i] += (points[order[w + 1]][k] - points[order[w - 1]][k]) / span;
+        // Each interior point in sorted order, with its two neighbours.
+        for w in order.windows(3) {
+            d[w[1]] += (f[w[2]] - f[w[0]]) / span;
         }
     }
     d
@@ -146,6 +147,7 @@ impl Archive {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};

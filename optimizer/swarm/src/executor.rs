@@ -136,7 +136,7 @@ impl<'o> Executor<'o> {
     fn save(&mut self, state: &SwarmState, force: bool) -> Result<(), SwarmError> {
         let it = state.iteration.unwrap_or(0);
         if let Some(sink) = &mut self.checkpoint {
-            if force || it % self.checkpoint_every == 0 {
+            if force || it.is_multiple_of(self.checkpoint_every) {
                 sink(&Checkpoint {
                     format: CHECKPOINT_FORMAT,
                     config: self.config.clone(),

@@ -142,4 +142,5 @@ pub use strategies::archive_mutation::ArchiveOperator;
 pub use strategies::population::EvolutionaryState;
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests;

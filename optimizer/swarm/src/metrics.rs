@@ -82,6 +82,7 @@ pub fn igd(points: &[[f64; 2]], reference_front: &[[f64; 2]]) -> f64 {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 

@@ -120,6 +120,7 @@ impl Scalarizer {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use crate::state::Solution;

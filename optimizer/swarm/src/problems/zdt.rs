@@ -120,6 +120,7 @@ impl TestProblem for Zdt {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 

@@ -169,6 +169,7 @@ pub fn reflect(x: f64, b: Bound) -> f64 {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use crate::state::{ParticleId, Solution};

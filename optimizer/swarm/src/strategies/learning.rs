@@ -57,6 +57,7 @@ fn rel(f: f64, reference: f64) -> f64 {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 

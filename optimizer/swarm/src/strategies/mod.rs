@@ -87,12 +87,12 @@ impl Strategies {
                 probability: config.mutation_probability,
                 eta: config.mutation_eta,
             },
-            dead_zone: alg.has_dead_zone().then(|| DeadZone {
+            dead_zone: alg.has_dead_zone().then_some(DeadZone {
                 radius: config.dead_zone.radius,
                 patience: config.dead_zone.patience,
                 max_zones: config.dead_zone.max_zones,
             }),
-            population: alg.is_dynamic().then(|| DynamicPopulation {
+            population: alg.is_dynamic().then_some(DynamicPopulation {
                 min: dy.min_population,
                 max: dy.max_population,
                 step: dy.step,
@@ -130,6 +130,7 @@ pub fn unit_distance(a: &[f64], b: &[f64], bounds: &[crate::problem::Bound]) -> 
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use crate::config::Algorithm;

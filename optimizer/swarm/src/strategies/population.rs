@@ -76,7 +76,8 @@ impl DynamicPopulation {
     pub fn classify(&self, d: &[f64], g: usize) -> EvolutionaryState {
         let lo = d.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = d.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        if !(hi > lo) {
+        // No spread (or a NaN distance): nothing to classify.
+        if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
             return EvolutionaryState::Neutral;
         }
         let f = (d[g] - lo) / (hi - lo);
@@ -111,6 +112,7 @@ impl DynamicPopulation {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use rand::SeedableRng;

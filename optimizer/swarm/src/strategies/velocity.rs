@@ -104,6 +104,7 @@ impl VelocityRule {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use crate::state::Solution;
