@@ -11,7 +11,7 @@
 //!    normally and no dead zone acts in the next iteration.
 //! 2. **Who is in a dead zone.** Every personal best `P_j` is the centre of a potential
 //!    dead zone of radius `d_r` (RMS distance in the unit box, see
-//!    [`unit_distance`](super::unit_distance)). When the swarm does not evolve normally,
+//!    [`unit_distance`]). When the swarm does not evolve normally,
 //!    particle `i` is caught if its personal best has not improved for `patience`
 //!    iterations and its position lies strictly inside the dead zone of a particle `j`
 //!    with a strictly better personal best (the nearest such `j`, lowest index on ties).
