@@ -120,9 +120,10 @@ impl Scalarizer {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
-    use crate::swarm::state::Solution;
+    use crate::state::Solution;
 
     fn archive() -> Archive {
         let mut a = Archive::new(10);

@@ -7,11 +7,11 @@
 //!    `F_mean` (Eq. 16) their mean over the particles that had a personal best before the
 //!    iteration; `H1` (Eq. 17) = `F_best` strictly improved, `H2` (Eq. 18) = `F_mean`
 //!    strictly improved. Both old and new personal bests are scored with the *same*
-//!    (current) [`Scalarizer`](crate::swarm::Scalarizer). If `H1 && H2` the swarm evolves
+//!    (current) [`Scalarizer`](crate::Scalarizer). If `H1 && H2` the swarm evolves
 //!    normally and no dead zone acts in the next iteration.
 //! 2. **Who is in a dead zone.** Every personal best `P_j` is the centre of a potential
 //!    dead zone of radius `d_r` (RMS distance in the unit box, see
-//!    [`unit_distance`](super::unit_distance)). When the swarm does not evolve normally,
+//!    [`unit_distance`]). When the swarm does not evolve normally,
 //!    particle `i` is caught if its personal best has not improved for `patience`
 //!    iterations and its position lies strictly inside the dead zone of a particle `j`
 //!    with a strictly better personal best (the nearest such `j`, lowest index on ties).
@@ -38,7 +38,7 @@ use rand::Rng;
 
 use super::unit_distance;
 use crate::problem::Bound;
-use crate::swarm::state::{Evolution, Particle};
+use crate::state::{Evolution, Particle};
 
 /// Dead-zone parameters (see the module doc for the rules).
 #[derive(Clone, Debug, PartialEq)]
@@ -169,9 +169,10 @@ pub fn reflect(x: f64, b: Bound) -> f64 {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
-    use crate::swarm::state::{ParticleId, Solution};
+    use crate::state::{ParticleId, Solution};
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 

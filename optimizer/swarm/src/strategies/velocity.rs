@@ -27,8 +27,8 @@
 
 use rand::Rng;
 
+use crate::archive::Archive;
 use crate::problem::Bound;
-use crate::swarm::archive::Archive;
 
 /// Velocity update, clamp and bound handling.
 #[derive(Clone, Debug, PartialEq)]
@@ -104,9 +104,10 @@ impl VelocityRule {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
-    use crate::swarm::state::Solution;
+    use crate::state::Solution;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 

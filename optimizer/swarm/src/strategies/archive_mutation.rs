@@ -35,7 +35,7 @@ use serde::{Deserialize, Serialize};
 
 use super::turbulence::polynomial;
 use crate::problem::Bound;
-use crate::swarm::state::Solution;
+use crate::state::Solution;
 
 /// How the copy of a leader is perturbed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -120,6 +120,7 @@ impl ArchiveMutation {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use rand::SeedableRng;
