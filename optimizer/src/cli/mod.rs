@@ -4,21 +4,18 @@
 //! a `run` function returning `anyhow::Result<()>`.
 
 use clap::{Parser, Subcommand};
+use cosim_plant::cli::{bench_ik, bench_plant, kinematics, torques};
 
 // -- subcommand modules (one line each; keep this list sorted) --
 pub mod bench_ensemble;
 pub mod bench_fuzzy;
-pub mod bench_ik;
-pub mod bench_plant;
 pub mod bench_swarm;
 pub mod config;
 pub mod eval;
 pub mod fuzzy;
-pub mod kinematics;
 pub mod optimize;
 pub mod run;
 pub mod study_args;
-pub mod torques;
 pub mod worker;
 
 /// cosim: tune fuzzy-PID controllers of robot arms with particle swarms, every fitness

@@ -179,7 +179,7 @@ pub struct StudyConfig {
 impl Default for StudyConfig {
     fn default() -> Self {
         Self {
-            arm: "single-joint".into(),
+            arm: cosim_plant::model::BuiltinArm::SingleJoint.name().into(),
             controller: ControllerChoice::Pid,
             objectives: ObjectiveChoice::Itae,
             dt: 0.001,

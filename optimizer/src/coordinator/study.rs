@@ -59,7 +59,11 @@ pub struct ArmStudy<'e> {
 
 /// The arm a study simulates.
 pub fn study_arm(config: &RunConfig) -> Result<ArmModel, CoordinatorError> {
-    cosim_plant::cli::builtin_arm(&config.study.arm)
+    config
+        .study
+        .arm
+        .parse::<cosim_plant::model::BuiltinArm>()
+        .map(cosim_plant::model::BuiltinArm::model)
         .map_err(|e| CoordinatorError::Other(format!("study.arm: {e}")))
 }
 

@@ -2,8 +2,9 @@
 //! gives reachable poses; each is solved from the mid-range pose; success rate and solve
 //! times are reported.
 
+use super::kinematics::{load_model, model_help};
+use crate::kinematics::{Chain, IkMode, IkOptions, IkSolver};
 use anyhow::Context;
-use cosim_plant::kinematics::{Chain, IkMode, IkOptions, IkSolver};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
@@ -12,8 +13,8 @@ use std::time::{Duration, Instant};
 /// Arguments of `cosim bench ik`.
 #[derive(Debug, clap::Args)]
 pub struct BenchIkArgs {
-    /// Robot model file (TOML, or URDF if it ends in .urdf); default: the built-in paper-6dof.
-    #[arg(long)]
+    /// Robot model file (TOML, or URDF if it ends in .urdf); default: [`DEFAULT_ARM`](super::kinematics::DEFAULT_ARM).
+    #[arg(long, help = model_help())]
     pub model: Option<PathBuf>,
     /// Number of random poses.
     #[arg(long, default_value_t = 10_000)]
@@ -73,7 +74,7 @@ pub fn run(args: BenchIkArgs) -> anyhow::Result<()> {
     {
         anyhow::bail!("--timeout-ms, --pos-tol and --rot-tol must be positive numbers");
     }
-    let model = super::kinematics::load_model(args.model.as_deref())?;
+    let model = load_model(args.model.as_deref())?;
     let chain = Chain::new(&model).with_context(|| format!("model {}", model.name))?;
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
     let targets: Vec<_> = (0..args.poses)
@@ -116,11 +117,9 @@ pub fn run(args: BenchIkArgs) -> anyhow::Result<()> {
                 ok += 1;
                 iterations += s.iterations;
                 restarts += u64::from(s.restarts);
-                by_newton += usize::from(s.found_by == cosim_plant::kinematics::IkSearch::Newton);
+                by_newton += usize::from(s.found_by == crate::kinematics::IkSearch::Newton);
             }
-            Err(cosim_plant::kinematics::IkError::Timeout { iterations: it, .. }) => {
-                iterations += it
-            }
+            Err(crate::kinematics::IkError::Timeout { iterations: it, .. }) => iterations += it,
             Err(_) => {}
         }
     }

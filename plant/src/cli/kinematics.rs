@@ -3,36 +3,46 @@
 //! `fk` and `ik` read JSON lines on stdin and write one JSON line per input line; lengths
 //! on the wire are millimetres, angles radians.
 
+use crate::kinematics::{Chain, Frame, IkError, IkOptions, IkSolver};
+use crate::model::{ArmModel, BuiltinArm};
+use crate::trajectory;
 use anyhow::Context;
-use cosim_plant::kinematics::{Chain, Frame, IkError, IkOptions, IkSolver};
-use cosim_plant::model::ArmModel;
-use cosim_plant::trajectory;
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+/// The arm the plant commands use when no `--model` is given.
+pub const DEFAULT_ARM: BuiltinArm = BuiltinArm::Paper6Dof;
+
+/// The help text of the plant commands' `--model` flag.
+pub fn model_help() -> String {
+    format!(
+        "Robot model file (TOML, or URDF if it ends in .urdf); default: the built-in {DEFAULT_ARM}"
+    )
+}
+
 /// The model named by `--model` (TOML, or URDF if the name ends in `.urdf`), or the
-/// built-in paper-6dof arm.
+/// built-in [`DEFAULT_ARM`].
 pub fn load_model(path: Option<&Path>) -> anyhow::Result<ArmModel> {
     match path {
-        None => Ok(ArmModel::paper_6dof()),
-        Some(p) => Ok(cosim_plant::model_file::load_model(p)?),
+        None => Ok(DEFAULT_ARM.model()),
+        Some(p) => Ok(crate::model_file::load_model(p)?),
     }
 }
 
 /// Arguments of `cosim fk`.
 #[derive(Debug, clap::Args)]
 pub struct FkArgs {
-    /// Robot model file (TOML, or URDF if it ends in .urdf); default: the built-in paper-6dof.
-    #[arg(long)]
+    /// Robot model file (TOML, or URDF if it ends in .urdf); default: [`DEFAULT_ARM`].
+    #[arg(long, help = model_help())]
     pub model: Option<PathBuf>,
 }
 
 /// Arguments of `cosim ik`.
 #[derive(Debug, clap::Args)]
 pub struct IkArgs {
-    /// Robot model file (TOML, or URDF if it ends in .urdf); default: the built-in paper-6dof.
-    #[arg(long)]
+    /// Robot model file (TOML, or URDF if it ends in .urdf); default: [`DEFAULT_ARM`].
+    #[arg(long, help = model_help())]
     pub model: Option<PathBuf>,
     /// Position tolerance (mm).
     #[arg(long, default_value_t = 1e-3)]
@@ -60,8 +70,8 @@ pub enum TrajectoryKind {
 /// Arguments of `cosim trajectory`.
 #[derive(Debug, clap::Args)]
 pub struct TrajectoryArgs {
-    /// Robot model file (TOML, or URDF if it ends in .urdf); default: the built-in paper-6dof.
-    #[arg(long)]
+    /// Robot model file (TOML, or URDF if it ends in .urdf); default: [`DEFAULT_ARM`].
+    #[arg(long, help = model_help())]
     pub model: Option<PathBuf>,
     /// Which trajectory.
     #[arg(long, value_enum, default_value_t = TrajectoryKind::Cartesian)]

@@ -10,16 +10,17 @@
 //! Each round times a block of plant steps, then a block of bare steps;
 //! the medians over rounds are reported, and the ratio is the median of per-round ratios.
 
+use super::kinematics::{load_model, model_help};
+use crate::{Plant, RapierArm, RapierOptions};
 use anyhow::Context;
-use cosim_plant::{Plant, RapierArm, RapierOptions};
 use std::path::PathBuf;
 use std::time::Instant;
 
 /// Arguments of `cosim bench plant`.
 #[derive(Debug, clap::Args)]
 pub struct BenchPlantArgs {
-    /// Robot model file (TOML, or URDF if it ends in .urdf); default: the built-in paper-6dof.
-    #[arg(long)]
+    /// Robot model file (TOML, or URDF if it ends in .urdf); default: [`DEFAULT_ARM`](super::kinematics::DEFAULT_ARM).
+    #[arg(long, help = model_help())]
     pub model: Option<PathBuf>,
     /// Lane counts to measure, comma-separated; the first is the headline figure.
     #[arg(long, value_delimiter = ',', default_values_t = vec![64usize, 1])]
@@ -67,7 +68,7 @@ const PATTERN: usize = 256;
 
 /// A precomputed torque pattern, `PATTERN` rows of `lanes * dof` (so that no controller
 /// work is timed): smooth, different per lane and joint, a tenth of each torque limit.
-fn pattern(model: &cosim_plant::model::ArmModel, lanes: usize) -> Vec<f64> {
+fn pattern(model: &crate::model::ArmModel, lanes: usize) -> Vec<f64> {
     let dof = model.dof();
     let mut out = Vec::with_capacity(PATTERN * lanes * dof);
     for k in 0..PATTERN {
@@ -84,7 +85,7 @@ fn pattern(model: &cosim_plant::model::ArmModel, lanes: usize) -> Vec<f64> {
 }
 
 fn measure(
-    model: &cosim_plant::model::ArmModel,
+    model: &crate::model::ArmModel,
     options: RapierOptions,
     lanes: usize,
     args: &BenchPlantArgs,
@@ -171,7 +172,7 @@ pub fn run(args: BenchPlantArgs) -> anyhow::Result<()> {
     if !(args.dt > 0.0 && args.dt.is_finite()) || args.rounds == 0 || args.lane_steps == 0 {
         anyhow::bail!("--dt, --rounds and --lane-steps must be positive");
     }
-    let model = super::kinematics::load_model(args.model.as_deref())?;
+    let model = load_model(args.model.as_deref())?;
     let options = RapierOptions {
         joint_limits: !args.no_limits,
         ..RapierOptions::default()

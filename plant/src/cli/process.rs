@@ -1,6 +1,6 @@
 //! The command line of a plant process (`cosim-plant`, and `cosim plant`).
 
-use crate::model::ArmModel;
+use crate::model::BuiltinArm;
 use crate::{serve, RapierArm, RapierOptions};
 use anyhow::Context;
 use clap::Args;
@@ -9,9 +9,14 @@ use clap::Args;
 /// `cosim run` sets (`COSIM_RUN`, `COSIM_WORKER`) unless given here.
 #[derive(Debug, Clone, Args)]
 pub struct PlantArgs {
-    /// Built-in arm to simulate: single-joint or paper-6dof.
-    #[arg(long, default_value = "single-joint")]
-    pub arm: String,
+    /// Built-in arm to simulate (see [`BuiltinArm`]).
+    #[arg(
+        long,
+        default_value_t = BuiltinArm::SingleJoint,
+        hide_possible_values = true,
+        help = format!("Built-in arm to simulate: {}", BuiltinArm::joined(" or "))
+    )]
+    pub arm: BuiltinArm,
     /// Physics steps per control period.
     #[arg(long, default_value_t = 1)]
     pub substeps: u32,
@@ -26,20 +31,11 @@ pub struct PlantArgs {
     pub worker: Option<u32>,
 }
 
-/// The built-in arm called `name`.
-pub fn builtin_arm(name: &str) -> anyhow::Result<ArmModel> {
-    match name {
-        "single-joint" => Ok(ArmModel::single_joint()),
-        "paper-6dof" => Ok(ArmModel::paper_6dof()),
-        other => anyhow::bail!("unknown arm {other:?}; built-in arms: single-joint, paper-6dof"),
-    }
-}
-
 /// Serves the arm the arguments name until shut down.
 pub fn run(args: &PlantArgs) -> anyhow::Result<()> {
     let opts = cosim_bus::shm::ServeOptions::from_env_or(args.run.as_deref(), args.worker)?;
     anyhow::ensure!(args.substeps >= 1, "--substeps must be at least 1");
-    let model = builtin_arm(&args.arm)?;
+    let model = args.arm.model();
     let options = RapierOptions {
         substeps: args.substeps,
         joint_limits: !args.no_joint_limits,

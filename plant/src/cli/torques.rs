@@ -11,22 +11,21 @@
 //! smallest adequate motor per joint is picked (rated >= safety x RMS, peak >= safety x
 //! peak, speed >= safety x peak speed, on the larger of the RNEA and plant figures).
 
-use super::kinematics::{load_model, TrajectoryKind};
+use super::kinematics::{load_model, model_help, TrajectoryKind};
+use crate::dynamics::{InverseDynamics, RneaOptions};
+use crate::kinematics::Chain;
+use crate::model::ArmModel;
+use crate::torque_sizing::{self, DriveRecord, JointStats, Motor, PdGains};
+use crate::trajectory::{self, Trajectory};
+use crate::{RapierArm, RapierOptions};
 use anyhow::Context;
-use cosim_plant::dynamics::{InverseDynamics, RneaOptions};
-use cosim_plant::kinematics::Chain;
-use cosim_plant::model::ArmModel;
-use cosim_plant::torque_sizing::{self, DriveRecord, JointStats, Motor, PdGains};
-use cosim_plant::trajectory::{self, Trajectory};
-use cosim_plant::{RapierArm, RapierOptions};
-use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `cosim torques`.
 #[derive(Debug, clap::Args)]
 pub struct TorquesArgs {
-    /// Robot model file (TOML, or URDF if it ends in .urdf); default: the built-in paper-6dof.
-    #[arg(long)]
+    /// Robot model file (TOML, or URDF if it ends in .urdf); default: [`DEFAULT_ARM`](super::kinematics::DEFAULT_ARM).
+    #[arg(long, help = model_help())]
     pub model: Option<PathBuf>,
     /// Which reference trajectory.
     #[arg(long, value_enum, default_value_t = TrajectoryKind::Cartesian)]
@@ -266,9 +265,13 @@ fn write_curves(
     Ok(())
 }
 
-/// Draws a panel per joint (RNEA and plant torque against time). Returns whether text
-/// (titles, axis labels) was drawn: with no usable system font the plot is drawn without
-/// it and a warning says so.
+// -- the figure ----------------------------------------------------------------------
+// All plotting of `cosim torques` is in `plot` (plotters directly), so that the figure can
+// move to shared figure code as a whole.
+
+/// The figure `torques.png`: draws a panel per joint (RNEA and plant torque against time).
+/// Returns whether text (titles, axis labels) was drawn: with no usable system font the
+/// plot is drawn without it and a warning says so.
 fn plot(
     path: &Path,
     model: &ArmModel,
@@ -276,6 +279,87 @@ fn plot(
     ff: &[f64],
     rec: &DriveRecord,
 ) -> anyhow::Result<bool> {
+    use plotters::prelude::*;
+
+    fn draw(
+        path: &Path,
+        model: &ArmModel,
+        traj: &Trajectory,
+        ff: &[f64],
+        rec: &DriveRecord,
+        text: bool,
+    ) -> Result<(), String> {
+        let err = |e: &dyn std::fmt::Display| e.to_string();
+        let n = traj.dof;
+        let cols = if n > 1 { 2 } else { 1 };
+        let rows = n.div_ceil(cols);
+        let root = BitMapBackend::new(path, (1200, 300 * rows as u32 + if text { 40 } else { 0 }))
+            .into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let root = if text {
+            root.titled(
+                &format!(
+                    "{}: joint torques along the reference (blue RNEA, red plant)",
+                    model.name
+                ),
+                ("sans-serif", 24),
+            )
+            .map_err(|e| err(&e))?
+        } else {
+            root
+        };
+        let t_end = traj.steps() as f64 * traj.dt;
+        for (j, area) in root.split_evenly((rows, cols)).iter().enumerate().take(n) {
+            let series = |src: &[f64]| -> Vec<(f64, f64)> {
+                (0..=traj.steps())
+                    .map(|k| (k as f64 * traj.dt, src[k * n + j]))
+                    .collect()
+            };
+            let a = series(ff);
+            let b = series(&rec.tau);
+            let (lo, hi) = a
+                .iter()
+                .chain(&b)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    (lo.min(p.1), hi.max(p.1))
+                });
+            let pad = ((hi - lo) * 0.05).max(1e-6);
+            let mut builder = ChartBuilder::on(area);
+            builder.margin(10);
+            if text {
+                builder
+                    .caption(
+                        format!("joint {} ({})", j + 1, model.joints[j].name),
+                        ("sans-serif", 18),
+                    )
+                    .x_label_area_size(35)
+                    .y_label_area_size(60);
+            } else {
+                builder.x_label_area_size(0).y_label_area_size(0);
+            }
+            let mut chart = builder
+                .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))
+                .map_err(|e| err(&e))?;
+            let mut mesh = chart.configure_mesh();
+            if text {
+                mesh.x_desc("t (s)")
+                    .y_desc("torque (N m)")
+                    .label_style(("sans-serif", 14));
+            } else {
+                mesh.disable_x_axis().disable_y_axis();
+            }
+            mesh.draw().map_err(|e| err(&e))?;
+            chart
+                .draw_series(LineSeries::new(a, BLUE.stroke_width(2)))
+                .map_err(|e| err(&e))?;
+            chart
+                .draw_series(LineSeries::new(b, RED.stroke_width(1)))
+                .map_err(|e| err(&e))?;
+        }
+        root.present().map_err(|e| err(&e))?;
+        Ok(())
+    }
+
     match draw(path, model, traj, ff, rec, true) {
         Ok(()) => Ok(true),
         Err(first) => {
@@ -286,83 +370,4 @@ fn plot(
             Ok(false)
         }
     }
-}
-
-fn draw(
-    path: &Path,
-    model: &ArmModel,
-    traj: &Trajectory,
-    ff: &[f64],
-    rec: &DriveRecord,
-    text: bool,
-) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Display| e.to_string();
-    let n = traj.dof;
-    let cols = if n > 1 { 2 } else { 1 };
-    let rows = n.div_ceil(cols);
-    let root = BitMapBackend::new(path, (1200, 300 * rows as u32 + if text { 40 } else { 0 }))
-        .into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let root = if text {
-        root.titled(
-            &format!(
-                "{}: joint torques along the reference (blue RNEA, red plant)",
-                model.name
-            ),
-            ("sans-serif", 24),
-        )
-        .map_err(|e| err(&e))?
-    } else {
-        root
-    };
-    let t_end = traj.steps() as f64 * traj.dt;
-    for (j, area) in root.split_evenly((rows, cols)).iter().enumerate().take(n) {
-        let series = |src: &[f64]| -> Vec<(f64, f64)> {
-            (0..=traj.steps())
-                .map(|k| (k as f64 * traj.dt, src[k * n + j]))
-                .collect()
-        };
-        let a = series(ff);
-        let b = series(&rec.tau);
-        let (lo, hi) = a
-            .iter()
-            .chain(&b)
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                (lo.min(p.1), hi.max(p.1))
-            });
-        let pad = ((hi - lo) * 0.05).max(1e-6);
-        let mut builder = ChartBuilder::on(area);
-        builder.margin(10);
-        if text {
-            builder
-                .caption(
-                    format!("joint {} ({})", j + 1, model.joints[j].name),
-                    ("sans-serif", 18),
-                )
-                .x_label_area_size(35)
-                .y_label_area_size(60);
-        } else {
-            builder.x_label_area_size(0).y_label_area_size(0);
-        }
-        let mut chart = builder
-            .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))
-            .map_err(|e| err(&e))?;
-        let mut mesh = chart.configure_mesh();
-        if text {
-            mesh.x_desc("t (s)")
-                .y_desc("torque (N m)")
-                .label_style(("sans-serif", 14));
-        } else {
-            mesh.disable_x_axis().disable_y_axis();
-        }
-        mesh.draw().map_err(|e| err(&e))?;
-        chart
-            .draw_series(LineSeries::new(a, BLUE.stroke_width(2)))
-            .map_err(|e| err(&e))?;
-        chart
-            .draw_series(LineSeries::new(b, RED.stroke_width(1)))
-            .map_err(|e| err(&e))?;
-    }
-    root.present().map_err(|e| err(&e))?;
-    Ok(())
 }

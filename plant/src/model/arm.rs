@@ -1,0 +1,175 @@
+//! The model types: a serial arm ([`ArmModel`]) of revolute joints ([`Joint`]), each placed
+//! by a modified D-H row ([`DhRow`]), and the check that makes a model usable
+//! ([`ArmModel::validate`], [`ModelError`]).
+
+use super::{LinkGeometry, LinkInertia};
+use serde::{Deserialize, Serialize};
+
+/// One modified (Craig) D-H row: the transform from frame `i-1` to frame `i`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DhRow {
+    /// `alpha_{i-1}`: twist about x_{i-1} (rad).
+    pub alpha: f64,
+    /// `a_{i-1}`: distance along x_{i-1} (m).
+    pub a: f64,
+    /// `d_i`: offset along z_i (m).
+    pub d: f64,
+    /// Constant added to the joint angle: `theta_i = q_i + theta_offset` (rad).
+    pub theta_offset: f64,
+}
+
+/// One revolute joint and the link it moves.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Joint {
+    /// Name, for reports and files.
+    pub name: String,
+    /// Where the joint sits relative to the previous frame.
+    pub dh: DhRow,
+    /// Allowed range of `q_i` (rad), `range[0] < range[1]`.
+    pub range: [f64; 2],
+    /// Viscous joint damping (N·m·s/rad), >= 0.
+    pub damping: f64,
+    /// Armature: reflected motor inertia added on the joint axis (kg·m²), >= 0.
+    pub armature: f64,
+    /// Largest torque the drive delivers (N·m), > 0.
+    pub torque_limit: f64,
+    /// Largest joint speed (rad/s), > 0.
+    pub speed_limit: f64,
+    /// The link this joint moves.
+    pub link: LinkInertia,
+    /// Simple solid shapes the link is made of, in the link frame, if known. When present,
+    /// [`LinkGeometry::inertia`] gives `link` exactly (the built-in models are made this way);
+    /// plants may use the shapes as colliders or visuals. Default: `None`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub geometry: Option<LinkGeometry>,
+}
+
+/// A serial chain of revolute joints from a fixed base to a tool.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ArmModel {
+    /// Name, for reports and files.
+    pub name: String,
+    /// Joints from the base outwards.
+    pub joints: Vec<Joint>,
+    /// Tool frame in the last link's frame: translation (m) along the last frame's axes.
+    pub tool: [f64; 3],
+    /// Tool frame orientation in the last link's frame, as URDF roll-pitch-yaw (rad):
+    /// `R = Rz(yaw) · Ry(pitch) · Rx(roll)`, applied after the translation `tool`.
+    /// Default `[0, 0, 0]` (tool axes parallel to the last link frame's).
+    #[serde(default)]
+    pub tool_rpy: [f64; 3],
+}
+
+/// Why a model is not usable.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    /// A field is out of its allowed range.
+    #[error("`ArmModel` {model}: joint {joint} ({name}): {what}")]
+    BadJoint {
+        /// Model name.
+        model: String,
+        /// Joint index (0-based).
+        joint: usize,
+        /// Joint name.
+        name: String,
+        /// What is wrong and what is allowed.
+        what: String,
+    },
+    /// The model has no joints, or more than the wire protocol carries.
+    #[error("`ArmModel` {model}: {what}")]
+    BadShape {
+        /// Model name.
+        model: String,
+        /// What is wrong.
+        what: String,
+    },
+}
+
+impl ArmModel {
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Checks every field; returns the first problem found.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if self.joints.is_empty() || self.joints.len() > cosim_bus::MAX_DOF {
+            return Err(ModelError::BadShape {
+                model: self.name.clone(),
+                what: format!(
+                    "has {} joints; 1 to {} are supported",
+                    self.joints.len(),
+                    cosim_bus::MAX_DOF
+                ),
+            });
+        }
+        for (i, j) in self.joints.iter().enumerate() {
+            let bad = |what: String| ModelError::BadJoint {
+                model: self.name.clone(),
+                joint: i,
+                name: j.name.clone(),
+                what,
+            };
+            let finite = [
+                j.dh.alpha,
+                j.dh.a,
+                j.dh.d,
+                j.dh.theta_offset,
+                j.range[0],
+                j.range[1],
+            ]
+            .iter()
+            .chain(j.link.com.iter())
+            .chain(j.link.inertia.iter())
+            .all(|v| v.is_finite());
+            if !finite {
+                return Err(bad("has a non-finite number".into()));
+            }
+            if !(j.range[0] < j.range[1]) {
+                return Err(bad(format!(
+                    "range [{}, {}] must have min < max",
+                    j.range[0], j.range[1]
+                )));
+            }
+            if !(j.damping >= 0.0) || !(j.armature >= 0.0) {
+                return Err(bad("damping and armature must be >= 0".into()));
+            }
+            if !(j.torque_limit > 0.0) || !(j.speed_limit > 0.0) {
+                return Err(bad("torque_limit and speed_limit must be > 0".into()));
+            }
+            if let Some(g) = &j.geometry {
+                g.check().map_err(bad)?;
+            }
+            let [ixx, iyy, izz, ..] = j.link.inertia;
+            if !(j.link.mass > 0.0) || !(ixx > 0.0 && iyy > 0.0 && izz > 0.0) {
+                return Err(bad("link mass and principal inertias must be > 0".into()));
+            }
+        }
+        if !self
+            .tool
+            .iter()
+            .chain(self.tool_rpy.iter())
+            .all(|v| v.is_finite())
+        {
+            return Err(ModelError::BadShape {
+                model: self.name.clone(),
+                what: "tool has a non-finite number".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn validate_names_the_bad_field() {
+        let mut m = ArmModel::single_joint();
+        m.joints[0].range = [1.0, -1.0];
+        let err = m.validate().unwrap_err().to_string();
+        assert!(err.contains("joint 0") && err.contains("range"), "{err}");
+    }
+}
