@@ -1,35 +1,10 @@
-//! URDF import and export of serial revolute chains (read with the `urdf-rs` crate).
-//!
-//! # Import
-//!
-//! The chain runs from the root link (the one no joint has as child) to the tip link
-//! ([`UrdfImport::tip_link`], or the only leaf). Revolute and continuous joints become the
-//! model's joints; fixed joints are folded in (their child links' inertials merge into the
-//! moving body; those after the last revolute joint form the tool frame); any other joint
-//! type is an error.
-//!
-//! D-H extraction: with every joint at 0, each joint axis is a line in the root frame. The
-//! modified D-H frame `i` gets `z_i` along axis `i` (the URDF axis direction, so `q` keeps its
-//! sign), `x_i` along the common normal from axis `i` to axis `i+1` (for parallel axes, the
-//! one through the previous normal's foot, so `d_i = 0`; for the last joint, `x_n` is the
-//! tool's x projected, so the tool has the least rotation), and its origin at the normal's
-//! foot. `T_{i-1,i}` is then checked to be of the form `Rot_x(α) Trans_x(a) Rot_z(θ) Trans_z(d)`
-//! to 1e-9; the zero position sets `theta_offset`. A chain is not D-H expressible only when
-//! the root frame does not fit joint 1 (x_0 must meet axis 1 at right angles): then
-//! [`UrdfError::NotDhExpressible`] is returned (put a fixed joint's transform into the root
-//! link, e.g. re-root at a link whose frame lies on axis 1). Inertials are re-expressed in
-//! the D-H frames exactly.
-//!
-//! Limits: `<limit lower upper effort velocity>` give range, torque and speed limits
-//! (continuous joints get ±π); `<dynamics damping>` the damping. URDF has no armature:
-//! cosim reads and writes an extra `armature` attribute on `<dynamics>` (ignored by other
-//! tools), else [`UrdfImport::default_armature`].
+//! URDF import: a serial revolute chain of a URDF as an [`ArmModel`], its joints' frames as
+//! modified D-H rows (the method is in the [`crate::urdf`] module doc).
 
 use crate::kinematics::Frame;
 use crate::model::{ArmModel, DhRow, Joint, LinkInertia, ModelError};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::HashMap;
-use std::fmt::Write as _;
 
 /// Options of [`from_urdf_str`].
 #[derive(Clone, Debug, PartialEq)]
@@ -118,37 +93,6 @@ fn inertial_in(link: &urdf_rs::Link, link_pose: &Frame, frame: &Frame) -> Option
             t[(1, 2)],
         ],
     })
-}
-
-/// `armature="…"` attributes of `<dynamics>` inside each `<joint name="…">`.
-fn scan_armature(text: &str) -> HashMap<String, f64> {
-    let mut out = HashMap::new();
-    let attr = |tag: &str, key: &str| -> Option<String> {
-        let pat = format!("{key}=");
-        let at = tag.find(&pat)? + pat.len();
-        let quote = tag[at..].chars().next()?;
-        let rest = &tag[at + 1..];
-        Some(rest[..rest.find(quote)?].to_string())
-    };
-    let mut rest = text;
-    while let Some(start) = rest.find("<joint") {
-        rest = &rest[start + 6..];
-        let Some(tag_end) = rest.find('>') else { break };
-        let open = &rest[..tag_end];
-        let body_end = if open.ends_with('/') {
-            0
-        } else {
-            rest.find("</joint>").unwrap_or(rest.len())
-        };
-        let body = &rest[..body_end];
-        if let (Some(name), Some(d)) = (attr(open, "name"), body.find("<dynamics")) {
-            let dyn_tag = &body[d..body[d..].find('>').map_or(body.len(), |e| d + e)];
-            if let Some(v) = attr(dyn_tag, "armature").and_then(|v| v.trim().parse::<f64>().ok()) {
-                out.insert(name, v);
-            }
-        }
-    }
-    out
 }
 
 /// Common normal between lines `(p1, z1)` and `(p2, z2)`: the foot on line 1, and the unit
@@ -265,7 +209,7 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
         at = j.parent.link.as_str();
     }
     path.reverse();
-    let armature = scan_armature(text);
+    let armature = super::armature::armatures(text)?;
 
     // Walk at q = 0: link poses, joint axes, and which body each link belongs to.
     struct Axis<'a> {
@@ -427,205 +371,4 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
     };
     model.validate()?;
     Ok(model)
-}
-
-fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
-/// The URDF text of `model`: link `i`'s frame is D-H frame `i`, every joint axis is its
-/// z, the tool is a fixed joint to a link `tool0`; armature goes in `<dynamics armature>`.
-pub fn to_urdf_string(model: &ArmModel) -> String {
-    let mut s = String::new();
-    let v3 = |v: [f64; 3]| format!("{} {} {}", v[0], v[1], v[2]);
-    let _ = writeln!(s, "<?xml version=\"1.0\"?>\n<!-- cosim arm model {}: modified D-H frames as link frames; SI units -->", xml_escape(&model.name));
-    let _ = writeln!(
-        s,
-        "<robot name=\"{}\">\n  <link name=\"base_link\"/>",
-        xml_escape(&model.name)
-    );
-    let mut parent = "base_link".to_string();
-    for (i, j) in model.joints.iter().enumerate() {
-        let child = format!("link{}", i + 1);
-        let (sa, ca) = j.dh.alpha.sin_cos();
-        let origin = Frame::from_xyz_rpy([0.0; 3], [j.dh.alpha, 0.0, 0.0]).compose(
-            &Frame::from_xyz_rpy([0.0; 3], [0.0, 0.0, j.dh.theta_offset]),
-        );
-        let xyz = [j.dh.a, -sa * j.dh.d, ca * j.dh.d];
-        let [ixx, iyy, izz, ixy, ixz, iyz] = j.link.inertia;
-        let _ = write!(
-            s,
-            "  <joint name=\"{name}\" type=\"revolute\">\n    <origin xyz=\"{xyz}\" rpy=\"{rpy}\"/>\n    <parent link=\"{parent}\"/>\n    <child link=\"{child}\"/>\n    <axis xyz=\"0 0 1\"/>\n    <limit lower=\"{lo}\" upper=\"{hi}\" effort=\"{eff}\" velocity=\"{vel}\"/>\n    <dynamics damping=\"{damp}\" friction=\"0\" armature=\"{arm}\"/>\n  </joint>\n  <link name=\"{child}\">\n    <inertial>\n      <origin xyz=\"{com}\" rpy=\"0 0 0\"/>\n      <mass value=\"{mass}\"/>\n      <inertia ixx=\"{ixx}\" ixy=\"{ixy}\" ixz=\"{ixz}\" iyy=\"{iyy}\" iyz=\"{iyz}\" izz=\"{izz}\"/>\n    </inertial>\n  </link>\n",
-            name = xml_escape(&j.name),
-            xyz = v3(xyz),
-            rpy = v3(origin.rpy()),
-            lo = j.range[0],
-            hi = j.range[1],
-            eff = j.torque_limit,
-            vel = j.speed_limit,
-            damp = j.damping,
-            arm = j.armature,
-            com = v3(j.link.com),
-            mass = j.link.mass,
-        );
-        parent = child;
-    }
-    let _ = write!(
-        s,
-        "  <joint name=\"tool\" type=\"fixed\">\n    <origin xyz=\"{}\" rpy=\"{}\"/>\n    <parent link=\"{parent}\"/>\n    <child link=\"tool0\"/>\n  </joint>\n  <link name=\"tool0\"/>\n</robot>\n",
-        v3(model.tool),
-        v3(model.tool_rpy)
-    );
-    s
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::dynamics::{InverseDynamics, RneaOptions};
-    use crate::kinematics::Chain;
-    use rand::{Rng, SeedableRng};
-
-    fn same_kinematics_and_inertia(a: &ArmModel, b: &ArmModel) {
-        let (ca, cb) = (Chain::new(a).unwrap(), Chain::new(b).unwrap());
-        let (ia, ib) = (
-            InverseDynamics::new(a, RneaOptions::default()).unwrap(),
-            InverseDynamics::new(b, RneaOptions::default()).unwrap(),
-        );
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        for _ in 0..20 {
-            let q: Vec<f64> = (0..a.dof()).map(|_| rng.random_range(-3.0..3.0)).collect();
-            let (fa, fb) = (ca.fk_frame(&q), cb.fk_frame(&q));
-            assert!(
-                (fa.pos - fb.pos).amax() < 1e-9 && (fa.rot - fb.rot).amax() < 1e-9,
-                "fk differs at {q:?}"
-            );
-            let (ma, mb) = (ia.mass_matrix(&q).unwrap(), ib.mass_matrix(&q).unwrap());
-            assert!(
-                ma.iter().zip(&mb).all(|(x, y)| (x - y).abs() < 1e-9),
-                "mass matrix differs at {q:?}"
-            );
-            let qd: Vec<f64> = (0..a.dof()).map(|_| rng.random_range(-2.0..2.0)).collect();
-            let (mut ta, mut tb) = (vec![0.0; a.dof()], vec![0.0; a.dof()]);
-            ia.torques(&q, &qd, &q, &mut ta).unwrap();
-            ib.torques(&q, &qd, &q, &mut tb).unwrap();
-            assert!(
-                ta.iter().zip(&tb).all(|(x, y)| (x - y).abs() < 1e-9),
-                "torques differ"
-            );
-        }
-        for (ja, jb) in a.joints.iter().zip(&b.joints) {
-            assert!((ja.link.mass - jb.link.mass).abs() < 1e-9);
-            assert!(
-                (ja.range[0] - jb.range[0]).abs() < 1e-12
-                    && (ja.range[1] - jb.range[1]).abs() < 1e-12
-            );
-            assert_eq!(
-                (ja.damping, ja.armature, ja.torque_limit, ja.speed_limit),
-                (jb.damping, jb.armature, jb.torque_limit, jb.speed_limit)
-            );
-        }
-    }
-
-    #[test]
-    fn built_in_model_round_trips_through_urdf() {
-        for m in [ArmModel::paper_6dof(), ArmModel::single_joint()] {
-            let text = to_urdf_string(&m);
-            let back = from_urdf_str(&text, &UrdfImport::default()).unwrap();
-            same_kinematics_and_inertia(&m, &back);
-            // The D-H rows come back as they were.
-            for (ja, jb) in m.joints.iter().zip(&back.joints) {
-                let (x, y) = (ja.dh, jb.dh);
-                assert!(
-                    (x.alpha - y.alpha).abs() < 1e-9
-                        && (x.a - y.a).abs() < 1e-9
-                        && (x.d - y.d).abs() < 1e-9,
-                    "{x:?} vs {y:?}"
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn a_ros_style_urdf_with_offsets_and_fixed_links_imports() {
-        // z-up base, joint 1 at 0.1 m height, a shoulder offset along y, a fixed flange.
-        let urdf = r#"<robot name="two">
-          <link name="base"/>
-          <link name="l1"><inertial><origin xyz="0 0 0.05"/><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
-          <link name="l2"><inertial><origin xyz="0.2 0 0"/><mass value="2"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
-          <link name="flange"><inertial><mass value="0.5"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
-          <joint name="j1" type="revolute"><origin xyz="0 0 0.1"/><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="10" velocity="2"/><dynamics damping="0.3"/></joint>
-          <joint name="j2" type="revolute"><origin xyz="0 0.05 0.2" rpy="1.5707963267948966 0 0"/><parent link="l1"/><child link="l2"/><axis xyz="0 0 -1"/><limit lower="-2" upper="2" effort="5" velocity="2"/></joint>
-          <joint name="fl" type="fixed"><origin xyz="0.4 0 0" rpy="0 0.3 0"/><parent link="l2"/><child link="flange"/></joint>
-        </robot>"#;
-        let m = from_urdf_str(
-            urdf,
-            &UrdfImport {
-                default_armature: 0.01,
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        assert_eq!(m.dof(), 2);
-        assert_eq!(m.joints[0].damping, 0.3);
-        assert_eq!(m.joints[1].armature, 0.01);
-        assert!(
-            (m.joints[1].link.mass - 2.5).abs() < 1e-12,
-            "flange merged into link 2"
-        );
-        // FK agrees with composing the URDF transforms directly.
-        let c = Chain::new(&m).unwrap();
-        for q in [[0.0, 0.0], [0.7, -1.1], [-2.0, 1.5]] {
-            let f = Frame::from_xyz_rpy([0.0, 0.0, 0.1], [0.0; 3])
-                .compose(&Frame::from_xyz_rpy([0.0; 3], [0.0, 0.0, q[0]]))
-                .compose(&Frame::from_xyz_rpy(
-                    [0.0, 0.05, 0.2],
-                    [std::f64::consts::FRAC_PI_2, 0.0, 0.0],
-                ))
-                .compose(&Frame::from_xyz_rpy([0.0; 3], [0.0, 0.0, -q[1]]))
-                .compose(&Frame::from_xyz_rpy([0.4, 0.0, 0.0], [0.0, 0.3, 0.0]));
-            let g = c.fk_frame(&q);
-            assert!(
-                (f.pos - g.pos).amax() < 1e-12 && (f.rot - g.rot).amax() < 1e-12,
-                "{q:?}: {} vs {}",
-                f.pos,
-                g.pos
-            );
-        }
-        // Re-export and import: same again.
-        let back = from_urdf_str(&to_urdf_string(&m), &UrdfImport::default()).unwrap();
-        same_kinematics_and_inertia(&m, &back);
-    }
-
-    #[test]
-    fn bad_urdfs_are_typed_errors() {
-        let prismatic = r#"<robot name="p"><link name="a"/><link name="b"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
-          <joint name="slide" type="prismatic"><parent link="a"/><child link="b"/><axis xyz="1 0 0"/><limit lower="0" upper="1" effort="1" velocity="1"/></joint></robot>"#;
-        assert!(matches!(
-            from_urdf_str(prismatic, &UrdfImport::default()),
-            Err(UrdfError::UnsupportedJoint { .. })
-        ));
-        // Joint 1's axis along base x but offset in y: base x never meets it.
-        let skew = prismatic.replace("prismatic", "revolute").replace(
-            "<axis xyz=\"1 0 0\"/>",
-            "<axis xyz=\"1 0 0\"/><origin xyz=\"0 0.2 0.3\"/>",
-        );
-        let err = from_urdf_str(&skew, &UrdfImport::default()).unwrap_err();
-        assert!(matches!(err, UrdfError::NotDhExpressible { .. }), "{err}");
-        let no_effort = prismatic
-            .replace("prismatic", "revolute")
-            .replace("effort=\"1\"", "effort=\"0\"")
-            .replace("<axis xyz=\"1 0 0\"/>", "<axis xyz=\"0 0 1\"/>");
-        let err = from_urdf_str(&no_effort, &UrdfImport::default())
-            .unwrap_err()
-            .to_string();
-        assert!(err.contains("slide") && err.contains("effort"), "{err}");
-        assert!(matches!(
-            from_urdf_str("<robot", &UrdfImport::default()),
-            Err(UrdfError::Parse(_))
-        ));
-    }
 }
