@@ -233,6 +233,7 @@ impl InverseDynamics {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use crate::model::{DhRow, Joint, LinkInertia};

@@ -386,6 +386,7 @@ pub fn load_model(path: &Path) -> Result<ArmModel, ModelFileError> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 

@@ -63,7 +63,7 @@ impl<P: Plant> PlantNode for PlantAdapter<P> {
             .iter()
             .chain(&spec.qd0[..lanes * dof])
             .all(|v| v.is_finite());
-        if !finite || !(spec.dt > 0.0 && spec.dt.is_finite()) {
+        if !(finite && spec.dt > 0.0 && spec.dt.is_finite()) {
             return Err(PlantStatus::Internal);
         }
         self.plant.set_lanes(lanes)?;

@@ -301,6 +301,7 @@ pub fn ramp(spec: &RampSpec, dt: f64) -> Result<Trajectory, TrajectoryError> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use crate::dynamics::{InverseDynamics, RneaOptions};
@@ -397,6 +398,7 @@ mod tests {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod figures {
     use super::*;
     use crate::model::ArmModel;

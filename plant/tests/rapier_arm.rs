@@ -1,4 +1,5 @@
 //! The rapier arm plant: physics against closed forms, lane independence, exact reset.
+#![allow(clippy::unwrap_used)]
 
 use cosim_plant::model::ArmModel;
 use cosim_plant::{Plant, RapierArm, RapierOptions};
@@ -85,7 +86,7 @@ fn lanes_are_bit_identical_whatever_their_number_and_position() {
     for l in 0..7 {
         many.reset_lane(l, &[if l == 3 { 0.3 } else { -0.1 * l as f64 }], &[0.0]);
     }
-    let (qm, qdm) = run(&mut many, 7, |k, l| tau(k, l), 500);
+    let (qm, qdm) = run(&mut many, 7, tau, 500);
     assert_eq!(qa[0].to_bits(), qm[3].to_bits());
     assert_eq!(qda[0].to_bits(), qdm[3].to_bits());
 }

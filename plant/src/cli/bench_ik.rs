@@ -68,9 +68,10 @@ pub fn run(args: BenchIkArgs) -> anyhow::Result<()> {
     if args.poses == 0 {
         anyhow::bail!("--poses must be at least 1");
     }
-    if !(args.timeout_ms > 0.0 && args.timeout_ms.is_finite())
-        || !(args.pos_tol > 0.0)
-        || !(args.rot_tol > 0.0)
+    if !(args.timeout_ms > 0.0
+        && args.timeout_ms.is_finite()
+        && args.pos_tol > 0.0
+        && args.rot_tol > 0.0)
     {
         anyhow::bail!("--timeout-ms, --pos-tol and --rot-tol must be positive numbers");
     }

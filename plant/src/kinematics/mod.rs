@@ -15,4 +15,5 @@ pub use frame::{pose_error, rotation_log, Frame};
 pub use ik::{IkError, IkMode, IkOptions, IkSearch, IkSolution, IkSolver};
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests;

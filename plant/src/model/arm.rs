@@ -125,23 +125,24 @@ impl ArmModel {
             if !finite {
                 return Err(bad("has a non-finite number".into()));
             }
-            if !(j.range[0] < j.range[1]) {
+            // Both ends are finite (checked above): `>=` is exactly "not min < max".
+            if j.range[0] >= j.range[1] {
                 return Err(bad(format!(
                     "range [{}, {}] must have min < max",
                     j.range[0], j.range[1]
                 )));
             }
-            if !(j.damping >= 0.0) || !(j.armature >= 0.0) {
+            if !(j.damping >= 0.0 && j.armature >= 0.0) {
                 return Err(bad("damping and armature must be >= 0".into()));
             }
-            if !(j.torque_limit > 0.0) || !(j.speed_limit > 0.0) {
+            if !(j.torque_limit > 0.0 && j.speed_limit > 0.0) {
                 return Err(bad("torque_limit and speed_limit must be > 0".into()));
             }
             if let Some(g) = &j.geometry {
                 g.check().map_err(bad)?;
             }
             let [ixx, iyy, izz, ..] = j.link.inertia;
-            if !(j.link.mass > 0.0) || !(ixx > 0.0 && iyy > 0.0 && izz > 0.0) {
+            if !(j.link.mass > 0.0 && ixx > 0.0 && iyy > 0.0 && izz > 0.0) {
                 return Err(bad("link mass and principal inertias must be > 0".into()));
             }
         }

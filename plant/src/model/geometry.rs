@@ -215,13 +215,13 @@ impl LinkInertia {
     /// weighs nothing.
     pub fn combine(parts: &[LinkInertia]) -> Option<LinkInertia> {
         let mass: f64 = parts.iter().map(|p| p.mass).sum();
-        if parts.is_empty() || !(mass > 0.0) {
+        if parts.is_empty() || mass.is_nan() || mass <= 0.0 {
             return None;
         }
         let mut com = [0.0; 3];
         for p in parts {
-            for k in 0..3 {
-                com[k] += p.mass * p.com[k] / mass;
+            for (c, pc) in com.iter_mut().zip(p.com) {
+                *c += p.mass * pc / mass;
             }
         }
         let mut inertia = [0.0; 6];

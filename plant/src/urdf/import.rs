@@ -70,7 +70,7 @@ fn frame_of(pose: &urdf_rs::Pose) -> Frame {
 /// `link_pose`, the link frame's pose). `None` for a massless link.
 fn inertial_in(link: &urdf_rs::Link, link_pose: &Frame, frame: &Frame) -> Option<LinkInertia> {
     let inl = &link.inertial;
-    if !(inl.mass.value > 0.0) {
+    if inl.mass.value.is_nan() || inl.mass.value <= 0.0 {
         return None;
     }
     let i = &inl.inertia;
@@ -226,7 +226,7 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
         match j.joint_type {
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
                 let axis = Vector3::from(j.axis.xyz.0);
-                if !(axis.norm() > 1e-12) {
+                if axis.norm().is_nan() || axis.norm() <= 1e-12 {
                     return Err(UrdfError::BadJoint {
                         joint: j.name.clone(),
                         what: "axis is zero".into(),
@@ -325,10 +325,10 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
         } else {
             [j.limit.lower, j.limit.upper]
         };
-        if !(j.limit.effort > 0.0) {
+        if j.limit.effort.is_nan() || j.limit.effort <= 0.0 {
             return Err(bad("needs <limit effort> > 0 (the torque limit)"));
         }
-        if !(j.limit.velocity > 0.0) {
+        if j.limit.velocity.is_nan() || j.limit.velocity <= 0.0 {
             return Err(bad("needs <limit velocity> > 0 (the speed limit)"));
         }
         let parts: Vec<LinkInertia> = body_links[k]

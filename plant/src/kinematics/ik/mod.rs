@@ -251,7 +251,7 @@ impl IkSolver {
     /// Whether the step budget is spent, or (read every [`CLOCK_EVERY`] rounds) the time.
     fn out_of_budget(&self, steps: usize, round: usize, start: Instant) -> bool {
         steps >= self.options.max_steps
-            || (round % CLOCK_EVERY == 0 && start.elapsed() >= self.options.timeout)
+            || (round.is_multiple_of(CLOCK_EVERY) && start.elapsed() >= self.options.timeout)
     }
 
     fn run_interleaved(

@@ -88,9 +88,9 @@ impl Newton {
         let y: Vector6<f64> = u * uty;
         let mut dq = [0.0; MAX_JOINTS];
         let mut largest = 0.0f64;
-        for i in 0..n {
-            dq[i] = ev.cols[i].dot(&y);
-            largest = largest.max(dq[i].abs());
+        for (d, col) in dq.iter_mut().zip(&ev.cols).take(n) {
+            *d = col.dot(&y);
+            largest = largest.max(d.abs());
         }
         let scale = if largest > MAX_STEP {
             MAX_STEP / largest
@@ -98,8 +98,8 @@ impl Newton {
             1.0
         };
         let before = self.q;
-        for i in 0..n {
-            self.q[i] += scale * dq[i];
+        for (q, d) in self.q.iter_mut().zip(&dq).take(n) {
+            *q += scale * d;
         }
         p.clamp(&mut self.q);
         // Pinned against limits with nowhere to go: a limit-induced local minimum.
