@@ -1,0 +1,374 @@
+//! URDF import: a serial revolute chain of a URDF as an [`ArmModel`], its joints' frames as
+//! modified D-H rows (the method is in the [`crate::urdf`] module doc).
+
+use crate::kinematics::Frame;
+use crate::model::{ArmModel, DhRow, Joint, LinkInertia, ModelError};
+use nalgebra::{Matrix3, Vector3};
+use std::collections::HashMap;
+
+/// Options of [`from_urdf_str`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct UrdfImport {
+    /// Armature (kg·m²) of joints without an `armature` attribute. Default 0.
+    pub default_armature: f64,
+    /// The chain's last link; default: the only leaf link.
+    pub tip_link: Option<String>,
+}
+
+impl Default for UrdfImport {
+    fn default() -> Self {
+        Self {
+            default_armature: 0.0,
+            tip_link: None,
+        }
+    }
+}
+
+/// Why a URDF could not become an [`ArmModel`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum UrdfError {
+    /// The XML is not valid URDF.
+    #[error("not valid URDF: {0}")]
+    Parse(String),
+    /// The links do not form one chain from a root to a tip.
+    #[error("no serial chain: {0}")]
+    NoChain(String),
+    /// A joint type other than revolute, continuous or fixed.
+    #[error("joint `{joint}` is {kind}: only revolute, continuous and fixed joints are supported")]
+    UnsupportedJoint {
+        /// Joint name.
+        joint: String,
+        /// Its type.
+        kind: String,
+    },
+    /// A joint's frame cannot be written as a modified D-H row.
+    #[error("joint `{joint}` is not D-H expressible: {what}")]
+    NotDhExpressible {
+        /// Joint name.
+        joint: String,
+        /// Why.
+        what: String,
+    },
+    /// A joint lacks a limit or an attribute is out of range.
+    #[error("joint `{joint}`: {what}")]
+    BadJoint {
+        /// Joint name.
+        joint: String,
+        /// What is wrong.
+        what: String,
+    },
+    /// The converted model failed validation.
+    #[error(transparent)]
+    Invalid(#[from] ModelError),
+}
+
+fn frame_of(pose: &urdf_rs::Pose) -> Frame {
+    Frame::from_xyz_rpy(pose.xyz.0, pose.rpy.0)
+}
+
+/// Inertial of a URDF link expressed in `frame` (a frame given in the same coordinates as
+/// `link_pose`, the link frame's pose). `None` for a massless link.
+fn inertial_in(link: &urdf_rs::Link, link_pose: &Frame, frame: &Frame) -> Option<LinkInertia> {
+    let inl = &link.inertial;
+    if inl.mass.value.is_nan() || inl.mass.value <= 0.0 {
+        return None;
+    }
+    let i = &inl.inertia;
+    let tensor = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    );
+    let g = frame
+        .inverse()
+        .compose(&link_pose.compose(&frame_of(&inl.origin)));
+    let t = g.rot * tensor * g.rot.transpose();
+    Some(LinkInertia {
+        mass: inl.mass.value,
+        com: [g.pos.x, g.pos.y, g.pos.z],
+        inertia: [
+            t[(0, 0)],
+            t[(1, 1)],
+            t[(2, 2)],
+            t[(0, 1)],
+            t[(0, 2)],
+            t[(1, 2)],
+        ],
+    })
+}
+
+/// Common normal between lines `(p1, z1)` and `(p2, z2)`: the foot on line 1, and the unit
+/// direction towards line 2 (`None` if the lines coincide or are parallel at zero distance).
+/// For intersecting axes the direction is `±(z1 × z2)`, the sign that best matches `hint`.
+fn common_normal(
+    p1: &Vector3<f64>,
+    z1: &Vector3<f64>,
+    p2: &Vector3<f64>,
+    z2: &Vector3<f64>,
+    hint: &Vector3<f64>,
+) -> (Option<Vector3<f64>>, Option<Vector3<f64>>) {
+    let n = z1.cross(z2);
+    let w = p2 - p1;
+    if n.norm() < 1e-9 {
+        // Parallel: no unique foot; direction is the perpendicular part of w.
+        let perp = w - z1 * w.dot(z1);
+        return (None, (perp.norm() > 1e-12).then(|| perp.normalize()));
+    }
+    // Closest points p1 + s z1 and p2 + t z2.
+    let (b, d, e) = (z1.dot(z2), z1.dot(&w), z2.dot(&w));
+    let denom = 1.0 - b * b;
+    let s = (d - b * e) / denom;
+    let t = (b * d - e) / denom;
+    let f1 = p1 + z1 * s;
+    let f2 = p2 + z2 * t;
+    let gap = f2 - f1;
+    let dir = if gap.norm() > 1e-12 {
+        gap.normalize()
+    } else if n.dot(hint) < 0.0 {
+        -n.normalize()
+    } else {
+        n.normalize()
+    };
+    (Some(f1), Some(dir))
+}
+
+/// Extracts `(α, a, θ, d)` with `T = Rot_x(α) Trans_x(a) Rot_z(θ) Trans_z(d)`, or the residual.
+fn dh_of(t: &Frame) -> Result<(f64, f64, f64, f64), String> {
+    let r = &t.rot;
+    let alpha = (-r[(1, 2)]).atan2(r[(2, 2)]);
+    let theta = (-r[(0, 1)]).atan2(r[(0, 0)]);
+    let (sa, ca) = alpha.sin_cos();
+    let a = t.pos.x;
+    let d = -sa * t.pos.y + ca * t.pos.z;
+    let rebuilt = Frame::from_xyz_rpy([0.0; 3], [alpha, 0.0, 0.0])
+        .compose(&Frame {
+            rot: Matrix3::identity(),
+            pos: Vector3::new(a, 0.0, 0.0),
+        })
+        .compose(&Frame::from_xyz_rpy([0.0; 3], [0.0, 0.0, theta]))
+        .compose(&Frame {
+            rot: Matrix3::identity(),
+            pos: Vector3::new(0.0, 0.0, d),
+        });
+    let res = (rebuilt.rot - t.rot)
+        .amax()
+        .max((rebuilt.pos - t.pos).amax());
+    if res > 1e-9 {
+        return Err(format!("the joint axis is not met at right angles by the previous frame's x axis (residual {res:.3e})"));
+    }
+    Ok((alpha, a, theta, d))
+}
+
+/// Converts a URDF serial revolute chain into an [`ArmModel`] (see the module doc).
+pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfError> {
+    let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfError::Parse(e.to_string()))?;
+    let links: HashMap<&str, &urdf_rs::Link> =
+        robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
+    let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot
+        .joints
+        .iter()
+        .map(|j| (j.child.link.as_str(), j))
+        .collect();
+    let has_child: std::collections::HashSet<&str> = robot
+        .joints
+        .iter()
+        .map(|j| j.parent.link.as_str())
+        .collect();
+    let tip = match &options.tip_link {
+        Some(t) => {
+            if !links.contains_key(t.as_str()) {
+                return Err(UrdfError::NoChain(format!("tip link `{t}` does not exist")));
+            }
+            t.clone()
+        }
+        None => {
+            let leaves: Vec<&str> = robot
+                .links
+                .iter()
+                .map(|l| l.name.as_str())
+                .filter(|n| !has_child.contains(n))
+                .collect();
+            match leaves.as_slice() {
+                [one] => one.to_string(),
+                [] => return Err(UrdfError::NoChain("no leaf link".into())),
+                many => {
+                    return Err(UrdfError::NoChain(format!(
+                        "several leaf links ({}); name the tip",
+                        many.join(", ")
+                    )))
+                }
+            }
+        }
+    };
+    // Path root → tip.
+    let mut path: Vec<&urdf_rs::Joint> = Vec::new();
+    let mut at = tip.as_str();
+    while let Some(j) = parent_joint.get(at) {
+        if path.len() > robot.joints.len() {
+            return Err(UrdfError::NoChain("the joints form a loop".into()));
+        }
+        path.push(j);
+        at = j.parent.link.as_str();
+    }
+    path.reverse();
+    let armature = super::armature::armatures(text)?;
+
+    // Walk at q = 0: link poses, joint axes, and which body each link belongs to.
+    struct Axis<'a> {
+        joint: &'a urdf_rs::Joint,
+        frame: Frame,
+        z: Vector3<f64>,
+    }
+    let mut axes: Vec<Axis> = Vec::new();
+    let mut body_links: Vec<Vec<(&urdf_rs::Link, Frame)>> = Vec::new();
+    let mut pose = Frame::identity();
+    for j in &path {
+        pose = pose.compose(&frame_of(&j.origin));
+        let child = links.get(j.child.link.as_str()).copied();
+        match j.joint_type {
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+                let axis = Vector3::from(j.axis.xyz.0);
+                if axis.norm().is_nan() || axis.norm() <= 1e-12 {
+                    return Err(UrdfError::BadJoint {
+                        joint: j.name.clone(),
+                        what: "axis is zero".into(),
+                    });
+                }
+                axes.push(Axis {
+                    joint: j,
+                    frame: pose,
+                    z: pose.rot * axis.normalize(),
+                });
+                body_links.push(Vec::new());
+            }
+            urdf_rs::JointType::Fixed => {}
+            ref other => {
+                return Err(UrdfError::UnsupportedJoint {
+                    joint: j.name.clone(),
+                    kind: format!("{other:?}").to_lowercase(),
+                })
+            }
+        }
+        if let (Some(body), Some(l)) = (body_links.last_mut(), child) {
+            body.push((l, pose));
+        }
+    }
+    if axes.is_empty() {
+        return Err(UrdfError::NoChain(format!(
+            "no revolute joint between the root and `{tip}`"
+        )));
+    }
+    let tip_pose = pose;
+    let n = axes.len();
+
+    // D-H frames.
+    let mut frames: Vec<Frame> = Vec::with_capacity(n);
+    let mut prev = Frame::identity();
+    for k in 0..n {
+        let z = axes[k].z;
+        let p = axes[k].frame.pos;
+        // Where the previous x axis meets this axis (or comes closest).
+        let prev_x = prev.rot.column(0).into_owned();
+        let link_x = axes[k].frame.rot.column(0).into_owned();
+        let hit = match common_normal(&p, &z, &prev.pos, &prev_x, &link_x) {
+            (Some(f), _) => f,
+            (None, _) => p + z * z.dot(&(prev.pos - p)),
+        };
+        let (origin, x) = if k + 1 < n {
+            let (foot, dir) =
+                common_normal(&p, &z, &axes[k + 1].frame.pos, &axes[k + 1].z, &link_x);
+            let origin = foot.unwrap_or(hit);
+            let x = dir.unwrap_or_else(|| {
+                let xp = prev_x - z * prev_x.dot(&z);
+                if xp.norm() > 1e-9 {
+                    xp.normalize()
+                } else {
+                    z.cross(&Vector3::x())
+                        .try_normalize(1e-9)
+                        .unwrap_or_else(|| z.cross(&Vector3::y()).normalize())
+                }
+            });
+            (origin, x)
+        } else {
+            let tool_x = tip_pose.rot.column(0).into_owned();
+            let cand = [tool_x, prev_x, Vector3::x(), Vector3::y()];
+            let x = cand
+                .iter()
+                .map(|c| c - z * c.dot(&z))
+                .find(|c| c.norm() > 1e-6)
+                .map_or_else(Vector3::x, |c| c.normalize());
+            (hit, x)
+        };
+        let y = z.cross(&x);
+        let f = Frame {
+            rot: Matrix3::from_columns(&[x, y, z]),
+            pos: origin,
+        };
+        frames.push(f);
+        prev = f;
+    }
+
+    let mut joints = Vec::with_capacity(n);
+    let mut prev = Frame::identity();
+    for (k, ax) in axes.iter().enumerate() {
+        let j = ax.joint;
+        let t = prev.inverse().compose(&frames[k]);
+        let (alpha, a, theta, d) = dh_of(&t).map_err(|what| UrdfError::NotDhExpressible {
+            joint: j.name.clone(),
+            what,
+        })?;
+        // URDF q = 0 is at frame angle `theta`.
+        let bad = |what: &str| UrdfError::BadJoint {
+            joint: j.name.clone(),
+            what: what.into(),
+        };
+        let range = if j.joint_type == urdf_rs::JointType::Continuous {
+            [-std::f64::consts::PI, std::f64::consts::PI]
+        } else {
+            [j.limit.lower, j.limit.upper]
+        };
+        if j.limit.effort.is_nan() || j.limit.effort <= 0.0 {
+            return Err(bad("needs <limit effort> > 0 (the torque limit)"));
+        }
+        if j.limit.velocity.is_nan() || j.limit.velocity <= 0.0 {
+            return Err(bad("needs <limit velocity> > 0 (the speed limit)"));
+        }
+        let parts: Vec<LinkInertia> = body_links[k]
+            .iter()
+            .filter_map(|(l, pose)| inertial_in(l, pose, &frames[k]))
+            .collect();
+        let link = LinkInertia::combine(&parts)
+            .ok_or_else(|| bad("its child link has no mass: add an <inertial>"))?;
+        joints.push(Joint {
+            name: j.name.clone(),
+            dh: DhRow {
+                alpha,
+                a,
+                d,
+                theta_offset: theta,
+            },
+            range,
+            damping: j.dynamics.as_ref().map_or(0.0, |d| d.damping),
+            armature: armature
+                .get(&j.name)
+                .copied()
+                .unwrap_or(options.default_armature),
+            torque_limit: j.limit.effort,
+            speed_limit: j.limit.velocity,
+            link,
+            geometry: None,
+        });
+        prev = frames[k];
+    }
+    let tool = frames[n - 1].inverse().compose(&tip_pose);
+    let model = ArmModel {
+        name: if robot.name.is_empty() {
+            "urdf".into()
+        } else {
+            robot.name.clone()
+        },
+        joints,
+        tool: [tool.pos.x, tool.pos.y, tool.pos.z],
+        tool_rpy: tool.rpy(),
+    };
+    model.validate()?;
+    Ok(model)
+}
