@@ -162,7 +162,7 @@ pub fn run(args: BenchPlantArgs) -> anyhow::Result<()> {
         || args
             .lanes
             .iter()
-            .any(|&l| l == 0 || l > cosim_bus::MAX_LANES)
+            .any(|&l| cosim_bus::check_lane_count(l).is_err())
     {
         anyhow::bail!(
             "--lanes must list lane counts in 1..={}",

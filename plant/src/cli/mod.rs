@@ -11,4 +11,4 @@ pub mod kinematics;
 pub mod process;
 pub mod torques;
 
-pub use process::{init_logging, run, PlantArgs};
+pub use process::{run, PlantArgs};

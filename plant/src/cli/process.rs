@@ -44,13 +44,3 @@ pub fn run(args: &PlantArgs) -> anyhow::Result<()> {
     serve(plant, &opts).context("serving the plant")?;
     Ok(())
 }
-
-/// Logs to stderr, filtered by `RUST_LOG` (default: warnings).
-pub fn init_logging() {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .try_init();
-}
