@@ -104,7 +104,7 @@ impl ControllerNode for TrackingController {
             self.reference = Some(reference.clone());
         }
         self.torque_limit = spec.torque_limit[..self.dof].to_vec();
-        if self.torque_limit.iter().any(|u| !(*u > 0.0)) {
+        if self.torque_limit.iter().any(|u| u.is_nan() || *u <= 0.0) {
             return Err(WorkerStatus::BadParams);
         }
         match ControllerKind::from_wire(params.controller) {
@@ -194,6 +194,7 @@ impl ControllerNode for TrackingController {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use crate::objectives::PENALTY;
@@ -214,7 +215,7 @@ mod tests {
             dt: 1e-3,
             steps: 10,
             dof: 1,
-            data: vec![1.0, 0.0].repeat(11),
+            data: [1.0, 0.0].repeat(11),
         };
         let header = ParamsHeader {
             episode: 1,

@@ -7,13 +7,11 @@ use clap::{Parser, Subcommand};
 
 // -- subcommand modules (one line each; keep this list sorted) --
 pub mod bench_ensemble;
-pub mod bench_fuzzy;
 pub mod bench_ik;
 pub mod bench_plant;
 pub mod bench_swarm;
 pub mod config;
 pub mod eval;
-pub mod fuzzy;
 pub mod kinematics;
 pub mod optimize;
 pub mod run;
@@ -61,7 +59,7 @@ pub enum Command {
     Torques(torques::TorquesArgs),
     /// Fuzzy inference: evaluate a FIS, draw its control surfaces, export an optimised one.
     #[command(subcommand)]
-    Fuzzy(fuzzy::FuzzyCommand),
+    Fuzzy(cosim_controller::cli::fuzzy::FuzzyCommand),
     /// Run one swarm on one test problem; write its front and history.
     Optimize(optimize::OptimizeArgs),
 }
@@ -86,7 +84,7 @@ pub enum BenchWhat {
     /// The rapier arm plant against a bare rapier step of the same world (us per lane-step).
     Plant(bench_plant::BenchPlantArgs),
     /// Fuzzy inference: ns per inference (default FIS) and per 6-DOF fuzzy-PID step.
-    Fuzzy(bench_fuzzy::BenchFuzzyArgs),
+    Fuzzy(cosim_controller::cli::bench_fuzzy::BenchFuzzyArgs),
     /// IK: random reachable poses solved from the mid-range pose (success rate, mean and
     /// median time).
     Ik(bench_ik::BenchIkArgs),
@@ -104,7 +102,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             Some(BenchWhat::Ensemble(a)) => bench_ensemble::run(a),
             Some(BenchWhat::Plant(a)) => bench_plant::run(a),
             Some(BenchWhat::Ik(a)) => bench_ik::run(a),
-            Some(BenchWhat::Fuzzy(a)) => bench_fuzzy::run(a),
+            Some(BenchWhat::Fuzzy(a)) => cosim_controller::cli::bench_fuzzy::run(a),
             Some(BenchWhat::Swarm(a)) => bench_swarm::run(a),
         },
         Command::Config(args) => config::run(args),
@@ -116,7 +114,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Ik(args) => kinematics::run_ik(args),
         Command::Trajectory(args) => kinematics::run_trajectory(args),
         Command::Torques(args) => torques::run(args),
-        Command::Fuzzy(cmd) => fuzzy::run(cmd),
+        Command::Fuzzy(cmd) => cosim_controller::cli::fuzzy::run(cmd),
         Command::Optimize(args) => optimize::run(args),
     }
 }

@@ -1,4 +1,4 @@
-//! The command line of a controller process (`cosim-controller`, and `cosim controller`).
+//! The arguments of a controller process (`cosim-controller`, and `cosim controller`).
 
 use anyhow::Context;
 use clap::Args;

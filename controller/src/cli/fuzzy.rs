@@ -1,9 +1,9 @@
 //! `cosim fuzzy`: evaluate a FIS, draw its control surfaces, export an optimised one.
 
+use crate::fuzzy::{default_fis, load_fis, save_fis, Fis, SevenTermFis, TERM_NAMES};
+use crate::params::{FuzzyPidDesign, ParamsFile};
 use anyhow::{bail, Context, Result};
 use clap::Subcommand;
-use cosim_controller::fuzzy::{default_fis, load_fis, save_fis, Fis, SevenTermFis, TERM_NAMES};
-use cosim_controller::params::{FuzzyPidDesign, ParamsFile};
 use plotters::prelude::*;
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};

@@ -1,10 +1,10 @@
 //! `cosim bench fuzzy`: the cost of one fuzzy inference and of one 6-DOF fuzzy-PID step.
 
+use crate::fuzzy::default_fis;
+use crate::params::FuzzyPidDesign;
+use crate::pid::PidGains;
 use anyhow::Result;
 use clap::Args;
-use cosim_controller::fuzzy::default_fis;
-use cosim_controller::params::FuzzyPidDesign;
-use cosim_controller::pid::PidGains;
 use std::hint::black_box;
 use std::time::Instant;
 
