@@ -3,7 +3,7 @@
 
 use crate::fuzzy_pid::FuzzyPid;
 use crate::kind::{layout_from_flags, ControllerKind};
-use crate::objectives::{Accumulator, N_OBJECTIVES};
+use crate::objectives::{Accumulator, COUNT};
 use crate::pid::{pid_step, PidGains, PidState};
 use cosim_bus::{
     ControllerNode, EpisodeResult, EpisodeSpec, LaneStatus, ParamsHeader, Reference, WorkerStatus,
@@ -180,15 +180,14 @@ impl ControllerNode for TrackingController {
     }
 
     fn write_result(&self, result: &mut EpisodeResult) {
-        result.n_objectives = N_OBJECTIVES as u32;
+        result.n_objectives = COUNT as u32;
         for (l, acc) in self.acc.iter().enumerate() {
             result.lane_status[l] = if acc.diverged {
                 LaneStatus::Diverged
             } else {
                 LaneStatus::Ok
             } as u32;
-            result.objectives[l * N_OBJECTIVES..(l + 1) * N_OBJECTIVES]
-                .copy_from_slice(&acc.values());
+            acc.values().write_to(result, l);
         }
     }
 }
@@ -197,7 +196,7 @@ impl ControllerNode for TrackingController {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
-    use crate::objectives::PENALTY;
+    use crate::objectives::{Objective, PENALTY};
     use cosim_bus::{zeroed_box, Command, ControllerNode};
 
     fn setup(lanes: usize) -> (TrackingController, Box<EpisodeResult>) {
@@ -246,11 +245,11 @@ mod tests {
         c.write_result(&mut result);
         assert_eq!(result.lane_status[0], LaneStatus::Diverged as u32);
         assert_eq!(result.lane_status[1], LaneStatus::Ok as u32);
-        assert_eq!(result.objectives[..N_OBJECTIVES], [PENALTY; N_OBJECTIVES]);
+        assert_eq!(result.objectives[..COUNT], [PENALTY; COUNT]);
         // Lane 1: |e| = 1 for 10 steps: ITAE = sum_k k dt * 1 * dt, effort = 10 * 5 * dt.
         let itae: f64 = (0..10).map(|k| k as f64 * 1e-3 * 1e-3).sum();
-        assert!((result.objectives[N_OBJECTIVES] - itae).abs() < 1e-15);
-        assert!((result.objectives[N_OBJECTIVES + 1] - 0.05).abs() < 1e-12);
+        assert!((result.objectives[COUNT + Objective::Itae.index()] - itae).abs() < 1e-15);
+        assert!((result.objectives[COUNT + Objective::Effort.index()] - 0.05).abs() < 1e-12);
     }
 
     #[test]

@@ -2,9 +2,11 @@
 //!
 //! A brief overview:
 //! - [`pid`]: the PID law of Eq. 13 with anti-windup and saturation.
-//! - [`objectives`]: ITAE, effort and the two norms, accumulated per lane.
+//! - [`objectives`]: the one definition of the objectives ([`objectives::Objective`]: ITAE,
+//!   effort and the two norms), accumulated per lane.
 //! - [`TrackingController`]: the controller half of a worker (a law per joint per lane).
 //! - [`serve`]: runs it as a worker's controller process.
+//! - [`cli`]: the controller process, `cosim fuzzy` and `cosim bench fuzzy`.
 pub mod cli;
 mod controller_node;
 pub mod kind;

@@ -9,6 +9,7 @@ use crate::coordinator::{
 use anyhow::Context;
 use clap::Args;
 use cosim_bus::{zeroed_box, Command, ControllerNode, ParamsHeader};
+use cosim_controller::objectives::Objective;
 use cosim_controller::{ControllerKind, TrackingController};
 use cosim_plant::{Plant, RapierArm, RapierOptions};
 use rand::{Rng, SeedableRng};
@@ -29,7 +30,7 @@ pub struct BenchEnsembleArgs {
     pub arm: String,
     /// Reference trajectory (paper-6dof: cartesian or ramp).
     #[arg(long, value_enum, default_value = "quintic")]
-    pub reference: super::study_args::ReferenceArg,
+    pub reference: crate::coordinator::ReferenceKind,
     /// Worker counts to measure.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub workers: Vec<usize>,
@@ -150,10 +151,9 @@ fn time_pair(
         let start = Instant::now();
         let b = study_s.evaluate_points(points)?;
         ts.push(start.elapsed().as_secs_f64());
-        identical &= a
-            .iter()
-            .zip(&b)
-            .all(|(x, y)| x.0.itae.to_bits() == y.0.itae.to_bits() && x.1 == y.1);
+        identical &= a.iter().zip(&b).all(|(x, y)| {
+            x.0[Objective::Itae].to_bits() == y.0[Objective::Itae].to_bits() && x.1 == y.1
+        });
     }
     drop(study_s);
     drop(study_i);
@@ -246,11 +246,7 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
     let mut base = RunConfig::default();
     base.study.duration = args.duration;
     base.study.arm = args.arm.clone();
-    base.study.reference.kind = match args.reference {
-        super::study_args::ReferenceArg::Quintic => crate::coordinator::ReferenceKind::Quintic,
-        super::study_args::ReferenceArg::Cartesian => crate::coordinator::ReferenceKind::Cartesian,
-        super::study_args::ReferenceArg::Ramp => crate::coordinator::ReferenceKind::Ramp,
-    };
+    base.study.reference.kind = args.reference;
     base.validate()?;
     let arm = study_arm(&base)?;
     let bounds = study_bounds(&base, arm.dof());

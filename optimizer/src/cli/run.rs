@@ -3,6 +3,7 @@
 use super::study_args::StudyArgs;
 use crate::coordinator::{interrupt, run_study, write_result, CoordinatorError};
 use clap::Args;
+use cosim_controller::objectives::Objective;
 use std::path::PathBuf;
 
 /// `cosim run` arguments.
@@ -56,8 +57,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     };
     println!(
         "best: params {params}  ITAE {:.6}  effort {:.4}  ({} evaluations in {:.2} s, {:.0} evals/s)",
-        b.objectives.itae,
-        b.objectives.effort,
+        b.objectives[Objective::Itae],
+        b.objectives[Objective::Effort],
         result.evaluations.len(),
         result.run.seconds,
         result.run.evals_per_second

@@ -7,15 +7,6 @@ use anyhow::Context;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
-/// `--transport`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum TransportArg {
-    /// Worker processes over iceoryx2 shared memory.
-    Shm,
-    /// Plant and controller on one thread per worker.
-    Inproc,
-}
-
 /// `--algorithm`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum AlgorithmArg {
@@ -25,35 +16,6 @@ pub enum AlgorithmArg {
     DziaPso,
     /// DZIA-PSO with a dynamic population and adaptive parameters.
     DpDziaPso,
-}
-
-/// `--objectives`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ObjectivesArg {
-    /// ITAE only.
-    Itae,
-    /// ITAE and effort (Pareto front).
-    ItaeEffort,
-}
-
-/// `--controller`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ControllerArg {
-    /// PID per joint.
-    Pid,
-    /// Fuzzy PID per joint.
-    FuzzyPid,
-}
-
-/// `--reference`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ReferenceArg {
-    /// Minimum-jerk move per joint.
-    Quintic,
-    /// The tool on the built-in Cartesian circle (6-joint arms).
-    Cartesian,
-    /// The joint-space ramp to cruise speed (§3.1).
-    Ramp,
 }
 
 /// How a study is configured from the command line.
@@ -70,7 +32,7 @@ pub struct StudyArgs {
     pub lanes: Option<usize>,
     /// How episodes reach the plants.
     #[arg(long, value_enum)]
-    pub transport: Option<TransportArg>,
+    pub transport: Option<Transport>,
     /// Seed of the swarm.
     #[arg(long)]
     pub seed: Option<u64>,
@@ -98,16 +60,16 @@ pub struct StudyArgs {
     pub iterations: Option<usize>,
     /// Objectives to minimise.
     #[arg(long, value_enum)]
-    pub objectives: Option<ObjectivesArg>,
+    pub objectives: Option<ObjectiveChoice>,
     /// Built-in arm: single-joint or paper-6dof.
     #[arg(long)]
     pub arm: Option<String>,
     /// Controller to tune.
     #[arg(long, value_enum)]
-    pub controller: Option<ControllerArg>,
+    pub controller: Option<ControllerChoice>,
     /// Reference trajectory.
     #[arg(long, value_enum)]
-    pub reference: Option<ReferenceArg>,
+    pub reference: Option<ReferenceKind>,
     /// Episode length in seconds.
     #[arg(long)]
     pub duration: Option<f64>,
@@ -133,10 +95,7 @@ impl StudyArgs {
             e.lanes = b;
         }
         if let Some(t) = self.transport {
-            e.transport = match t {
-                TransportArg::Shm => Transport::Shm,
-                TransportArg::Inproc => Transport::Inproc,
-            };
+            e.transport = t;
         }
         if let Some(cmd) = &self.plant_cmd {
             e.plant_cmd = Some(cmd.clone());
@@ -172,26 +131,16 @@ impl StudyArgs {
             c.swarm.iterations = Some(i);
         }
         if let Some(o) = self.objectives {
-            c.study.objectives = match o {
-                ObjectivesArg::Itae => ObjectiveChoice::Itae,
-                ObjectivesArg::ItaeEffort => ObjectiveChoice::ItaeEffort,
-            };
+            c.study.objectives = o;
         }
         if let Some(arm) = &self.arm {
             c.study.arm = arm.clone();
         }
         if let Some(ctrl) = self.controller {
-            c.study.controller = match ctrl {
-                ControllerArg::Pid => ControllerChoice::Pid,
-                ControllerArg::FuzzyPid => ControllerChoice::FuzzyPid,
-            };
+            c.study.controller = ctrl;
         }
         if let Some(r) = self.reference {
-            c.study.reference.kind = match r {
-                ReferenceArg::Quintic => ReferenceKind::Quintic,
-                ReferenceArg::Cartesian => ReferenceKind::Cartesian,
-                ReferenceArg::Ramp => ReferenceKind::Ramp,
-            };
+            c.study.reference.kind = r;
         }
         if let Some(d) = self.duration {
             c.study.duration = d;

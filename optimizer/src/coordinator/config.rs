@@ -2,6 +2,7 @@
 //! the edge (`cosim run --config FILE`; `cosim config` prints the defaults).
 
 use crate::swarm::SwarmConfig;
+use cosim_controller::objectives::Objective;
 use serde::{Deserialize, Serialize};
 
 /// Everything a study needs. Same config and seed: the same result file.
@@ -35,14 +36,19 @@ impl Default for RunConfig {
     }
 }
 
-/// Which controller the swarm tunes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// Which controller the swarm tunes (also `--controller`: each variant's first line is
+/// its help).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum ControllerChoice {
-    /// PID per joint; the decision vector is `[kp, ki, kd]` per joint.
+    /// PID per joint.
+    ///
+    /// The decision vector is `[kp, ki, kd]` per joint.
     Pid,
-    /// Fuzzy PID per joint (§2.3.2); the decision vector is the fuzzy-PID layout of the
-    /// groups in `study.fuzzy` (see `cosim_controller::params`).
+    /// Fuzzy PID per joint.
+    ///
+    /// The fuzzy PID of §2.3.2; the decision vector is the fuzzy-PID layout of the groups
+    /// in `study.fuzzy` (see `cosim_controller::params`).
     FuzzyPid,
 }
 
@@ -71,37 +77,54 @@ impl Default for FuzzyStudyConfig {
     }
 }
 
-/// Shape of the reference trajectory.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// Shape of the reference trajectory (also `--reference`: each variant's first line is
+/// its help).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum ReferenceKind {
+    /// Minimum-jerk move per joint.
+    ///
     /// Per joint, a minimum-jerk move from rest at 0 by `amplitude` over `move_time`,
     /// then hold.
     Quintic,
-    /// The tool on the built-in Cartesian circle at `speed_mm_s`, through IK (6-joint arms;
-    /// see `cosim_plant::trajectory`).
+    /// The tool on the built-in Cartesian circle (6-joint arms).
+    ///
+    /// The circle is run at `speed_mm_s`, through IK (see `cosim_plant::trajectory`).
     Cartesian,
-    /// The joint-space ramp-to-cruise of §3.1.
+    /// The joint-space ramp to cruise speed (§3.1).
+    ///
+    /// The joint-space ramp-to-cruise of §3.1, at `speed_mm_s`.
     Ramp,
 }
 
-/// What the swarm minimises.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// What the swarm minimises: which of the objectives every evaluation reports
+/// (`cosim_controller::objectives::Objective`) it sees, in order (also `--objectives`:
+/// each variant's first line is its help).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum ObjectiveChoice {
-    /// ITAE of the joint error, summed over joints (one objective).
+    /// ITAE only.
+    ///
+    /// The ITAE of the joint error, summed over joints (one objective).
     Itae,
-    /// ITAE and the integral of |torque| (two objectives, a Pareto front).
+    /// ITAE and effort (Pareto front).
+    ///
+    /// The ITAE and the integral of |torque| (two objectives, a Pareto front).
     ItaeEffort,
 }
 
 impl ObjectiveChoice {
+    /// The objectives the swarm minimises, in the order it sees them.
+    pub fn minimised(self) -> &'static [Objective] {
+        match self {
+            Self::Itae => &[Objective::Itae],
+            Self::ItaeEffort => &[Objective::Itae, Objective::Effort],
+        }
+    }
+
     /// Number of objectives the swarm sees.
     pub fn count(self) -> usize {
-        match self {
-            Self::Itae => 1,
-            Self::ItaeEffort => 2,
-        }
+        self.minimised().len()
     }
 }
 
@@ -199,13 +222,18 @@ impl StudyConfig {
     }
 }
 
-/// How episodes reach plants.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// How episodes reach plants (also `--transport`: each variant's first line is its help).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Transport {
-    /// Plant and controller processes per worker, over iceoryx2 shared memory.
+    /// Worker processes over iceoryx2 shared memory.
+    ///
+    /// A plant and a controller process per worker, exchanging states and torques over
+    /// iceoryx2 shared memory.
     Shm,
-    /// Plant and controller called in turn on one thread per worker.
+    /// Plant and controller on one thread per worker.
+    ///
+    /// The plant and the controller are called in turn on the worker's thread.
     Inproc,
 }
 
@@ -294,7 +322,7 @@ impl RunConfig {
                 format!("must be in (0, 0.1] s, got {}", s.dt),
             ));
         }
-        if !(s.duration > 0.0) || s.steps() == 0 || s.steps() > 10_000_000 {
+        if s.duration.is_nan() || s.duration <= 0.0 || s.steps() == 0 || s.steps() > 10_000_000 {
             return Err(bad(
                 "study.duration",
                 format!("must give 1 to 10^7 steps of dt, got {}", s.duration),
@@ -316,7 +344,7 @@ impl RunConfig {
                 "must be in (0, 10000) mm/s",
             ));
         }
-        if !(s.reference.move_time > 0.0) {
+        if s.reference.move_time.is_nan() || s.reference.move_time <= 0.0 {
             return Err(bad("study.reference.move_time", "must be > 0 s"));
         }
         for (name, b) in [("kp", s.gains.kp), ("ki", s.gains.ki), ("kd", s.gains.kd)] {
@@ -355,6 +383,7 @@ impl RunConfig {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 

@@ -1,7 +1,7 @@
 //! A study as a [`Problem`]: each point is a controller's parameters, each evaluation a
 //! full closed-loop episode lane on the ensemble.
 
-use super::config::{ControllerChoice, ObjectiveChoice, RunConfig};
+use super::config::{ControllerChoice, RunConfig};
 use super::ensemble::{Ensemble, EnsembleSetup, Job};
 use super::error::CoordinatorError;
 use super::reference::build_reference;
@@ -9,7 +9,7 @@ use crate::problem::{Batch, Bound, EvalStatus, Evaluation, Problem, ProblemError
 use cosim_bus::{
     zeroed_box, Command, EpisodeResult, LaneStatus, Params, ParamsHeader, Reference, WorkerStatus,
 };
-use cosim_controller::objectives::N_OBJECTIVES;
+use cosim_controller::objectives::{ObjectiveValues, COUNT};
 use cosim_controller::ControllerKind;
 use cosim_plant::model::ArmModel;
 use serde::{Deserialize, Serialize};
@@ -17,18 +17,9 @@ use serde::{Deserialize, Serialize};
 /// Tag of the study's reference trajectory.
 const REFERENCE_TAG: u64 = 1;
 
-/// The four values every evaluation reports (see `cosim_controller::objectives`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Objectives {
-    /// ITAE of the joint error summed over joints (rad·s²).
-    pub itae: f64,
-    /// Integral of |torque| summed over joints (N·m·s).
-    pub effort: f64,
-    /// Joint-angle deviation norm (rad).
-    pub error_norm: f64,
-    /// Controller output norm (N·m).
-    pub torque_norm: f64,
-}
+/// The values every evaluation reports, one per `cosim_controller::objectives::Objective`
+/// (in `result.json` an object keyed by the objectives' names).
+pub type Objectives = ObjectiveValues;
 
 /// One evaluation, as written to `result.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -148,7 +139,7 @@ impl<'e> ArmStudy<'e> {
         }
     }
 
-    /// Evaluates `points` (all four values each), `lanes` per episode.
+    /// Evaluates `points` (every objective's value each), `lanes` per episode.
     pub fn evaluate_points(
         &mut self,
         points: &[Vec<f64>],
@@ -195,13 +186,14 @@ impl<'e> ArmStudy<'e> {
         for r in &results {
             check_episode(r, &self.arm)?;
             for l in 0..r.lanes as usize {
-                let v = &r.objectives[l * N_OBJECTIVES..(l + 1) * N_OBJECTIVES];
-                let objectives = Objectives {
-                    itae: v[0],
-                    effort: v[1],
-                    error_norm: v[2],
-                    torque_norm: v[3],
-                };
+                let objectives = ObjectiveValues::from_result(r, l).ok_or_else(|| {
+                    CoordinatorError::Other(format!(
+                        "episode {} reports {} lanes, more than a result holds ({}); is the controller a cosim controller of this version?",
+                        r.episode,
+                        r.lanes,
+                        cosim_bus::MAX_LANES
+                    ))
+                })?;
                 let status = match LaneStatus::from_wire(r.lane_status[l]) {
                     Some(LaneStatus::Ok) => EvalStatus::Ok,
                     _ => EvalStatus::Diverged,
@@ -216,7 +208,7 @@ impl<'e> ArmStudy<'e> {
 /// Turns a failed episode into an error that says what happened and what to do.
 fn check_episode(r: &EpisodeResult, arm: &ArmModel) -> Result<(), CoordinatorError> {
     let status = WorkerStatus::from_wire(r.status);
-    if status == Some(WorkerStatus::Ok) && r.n_objectives as usize == N_OBJECTIVES {
+    if status == Some(WorkerStatus::Ok) && r.n_objectives as usize == COUNT {
         return Ok(());
     }
     let message = match status {
@@ -235,7 +227,7 @@ fn check_episode(r: &EpisodeResult, arm: &ArmModel) -> Result<(), CoordinatorErr
         Some(WorkerStatus::PlantRefused) => format!("the plant refused the episode at step {} (plant status {})", r.fail_step, r.detail),
         Some(WorkerStatus::BadParams) => "the controller could not build a controller from the parameters".into(),
         Some(WorkerStatus::NoReference) => "the controller has no matching reference trajectory".into(),
-        Some(WorkerStatus::Ok) => format!("the result carries {} objectives, expected {N_OBJECTIVES}", r.n_objectives),
+        Some(WorkerStatus::Ok) => format!("the result carries {} objectives, expected {COUNT}", r.n_objectives),
         None => format!("unknown episode status {}", r.status),
     };
     Err(CoordinatorError::Other(message))
@@ -267,10 +259,14 @@ impl Problem for ArmStudy<'_> {
                 objectives,
                 status,
             });
-            let values = match self.config.study.objectives {
-                ObjectiveChoice::Itae => vec![objectives.itae],
-                ObjectiveChoice::ItaeEffort => vec![objectives.itae, objectives.effort],
-            };
+            let values = self
+                .config
+                .study
+                .objectives
+                .minimised()
+                .iter()
+                .map(|&o| objectives[o])
+                .collect();
             out.push(Evaluation {
                 objectives: values,
                 status,
