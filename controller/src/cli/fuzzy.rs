@@ -4,7 +4,7 @@ use crate::fuzzy::{default_fis, load_fis, save_fis, Fis, SevenTermFis, TERM_NAME
 use crate::params::{FuzzyPidDesign, ParamsFile};
 use anyhow::{bail, Context, Result};
 use clap::Subcommand;
-use plotters::prelude::*;
+use cosim_figures::{draw_heat_map, save_png, HeatMap, Style};
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 
@@ -120,28 +120,6 @@ pub fn eval_lines(fis: &Fis, input: impl BufRead, out: &mut impl Write) -> Resul
     Ok(())
 }
 
-/// A viridis-like colour map on `[0, 1]`.
-fn colour(t: f64) -> RGBColor {
-    const STOPS: [(u8, u8, u8); 6] = [
-        (68, 1, 84),
-        (65, 68, 135),
-        (42, 120, 142),
-        (34, 168, 132),
-        (122, 209, 81),
-        (253, 231, 37),
-    ];
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    } * (STOPS.len() - 1) as f64;
-    let i = (t.floor() as usize).min(STOPS.len() - 2);
-    let f = t - i as f64;
-    let lerp = |a: u8, b: u8| (a as f64 + f * (b as f64 - a as f64)).round() as u8;
-    let (a, b) = (STOPS[i], STOPS[i + 1]);
-    RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
-}
-
 fn surface(fis: &Fis, dir: &Path, points: usize) -> Result<()> {
     if fis.inputs().len() != 2 {
         bail!(
@@ -182,98 +160,24 @@ fn surface(fis: &Fis, dir: &Path, points: usize) -> Result<()> {
         }
     }
     w.flush()?;
+    let style = Style::default().with_size(760, 620);
     for (o, var) in fis.outputs().iter().enumerate() {
         let path = dir.join(format!("{}.png", var.name));
-        draw_heat_map(
-            &path,
-            &var.name,
-            &u.name,
-            &v.name,
-            &xs,
-            &ys,
-            &grid[o],
-            (var.min, var.max),
-        )
-        .with_context(|| format!("could not draw {}", path.display()))?;
+        let map = HeatMap {
+            caption: format!("{}({}, {})", var.name, u.name, v.name),
+            x_desc: u.name.clone(),
+            y_desc: v.name.clone(),
+            z_desc: var.name.clone(),
+            xs: xs.clone(),
+            ys: ys.clone(),
+            z: std::mem::take(&mut grid[o]),
+            range: (var.min, var.max),
+        };
+        save_png(&path, style.size, |area| draw_heat_map(area, &map, &style))
+            .with_context(|| format!("could not draw {}", path.display()))?;
         println!("wrote {}", path.display());
     }
     println!("wrote {}", csv_path.display());
-    Ok(())
-}
-
-#[allow(clippy::too_many_arguments)]
-fn draw_heat_map(
-    path: &Path,
-    title: &str,
-    xname: &str,
-    yname: &str,
-    xs: &[f64],
-    ys: &[f64],
-    z: &[f64],
-    range: (f64, f64),
-) -> Result<()> {
-    let err = |e: &dyn std::fmt::Display| anyhow::anyhow!("{e}");
-    let root = BitMapBackend::new(path, (760, 620)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let (main, bar) = root.split_horizontally(640);
-    let (x0, x1) = (xs[0], xs[xs.len() - 1]);
-    let (y0, y1) = (ys[0], ys[ys.len() - 1]);
-    let mut chart = ChartBuilder::on(&main)
-        .caption(format!("{title}({xname}, {yname})"), ("sans-serif", 26))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(55)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| err(&e))?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc(xname)
-        .y_desc(yname)
-        .label_style(("sans-serif", 16))
-        .draw()
-        .map_err(|e| err(&e))?;
-    let (lo, hi) = range;
-    let norm = |v: f64| (v - lo) / (hi - lo);
-    let n = xs.len();
-    let dx = (x1 - x0) / (n - 1) as f64;
-    let dy = (y1 - y0) / (ys.len() - 1) as f64;
-    chart
-        .draw_series(ys.iter().enumerate().flat_map(|(j, &y)| {
-            xs.iter().enumerate().map(move |(i, &x)| {
-                let c = colour(norm(z[j * n + i]));
-                Rectangle::new(
-                    [
-                        ((x - dx / 2.0).max(x0), (y - dy / 2.0).max(y0)),
-                        ((x + dx / 2.0).min(x1), (y + dy / 2.0).min(y1)),
-                    ],
-                    c.filled(),
-                )
-            })
-        }))
-        .map_err(|e| err(&e))?;
-    let mut cb = ChartBuilder::on(&bar)
-        .margin_top(50)
-        .margin_bottom(57)
-        .margin_right(10)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..1.0, lo..hi)
-        .map_err(|e| err(&e))?;
-    cb.configure_mesh()
-        .disable_mesh()
-        .disable_x_axis()
-        .y_desc(title)
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(|e| err(&e))?;
-    let steps = 200;
-    cb.draw_series((0..steps).map(|k| {
-        let a = lo + (hi - lo) * k as f64 / steps as f64;
-        let b = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
-        Rectangle::new([(0.0, a), (1.0, b)], colour(norm(0.5 * (a + b))).filled())
-    }))
-    .map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))?;
     Ok(())
 }
 

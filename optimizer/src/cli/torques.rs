@@ -297,6 +297,8 @@ fn draw(
     text: bool,
 ) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Display| e.to_string();
+    // "sans-serif" is the font cosim-figures embeds (no system font is looked up).
+    cosim_figures::register_fonts().map_err(|e| err(&e))?;
     let n = traj.dof;
     let cols = if n > 1 { 2 } else { 1 };
     let rows = n.div_ceil(cols);
