@@ -145,7 +145,7 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
     write_curves(&csv_path, &traj, &ff, &closed)
         .with_context(|| format!("writing {}", csv_path.display()))?;
     let png_path = args.out.join("torques.png");
-    let labelled = plot(&png_path, &model, &traj, &ff, &closed)?;
+    plot(&png_path, &model, &traj, &ff, &closed)?;
     let summary = serde_json::json!({
         "model": model.name,
         "kind": format!("{:?}", args.kind).to_lowercase(),
@@ -156,7 +156,7 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
         "max_deviation_rad": closed.max_deviation.iter().copied().fold(0.0, f64::max),
         "open_loop_deviation_rad": open.max_deviation.iter().copied().fold(0.0, f64::max),
         "joints": lines,
-        "files": { "csv": csv_path, "png": png_path, "png_labelled": labelled },
+        "files": { "csv": csv_path, "png": png_path },
     });
     let summary_path = args.out.join("summary.json");
     std::fs::write(
@@ -266,108 +266,61 @@ fn write_curves(
 }
 
 // -- the figure ----------------------------------------------------------------------
-// All plotting of `cosim torques` is in `plot` (plotters directly), so that the figure can
-// move to shared figure code as a whole.
 
-/// The figure `torques.png`: draws a panel per joint (RNEA and plant torque against time).
-/// Returns whether text (titles, axis labels) was drawn: with no usable system font the
-/// plot is drawn without it and a warning says so.
+/// The figure `torques.png`: a panel per joint, the RNEA torque and the plant's closed-loop
+/// torque against time. Drawn by `cosim-figures` with its embedded font.
 fn plot(
     path: &Path,
     model: &ArmModel,
     traj: &Trajectory,
     ff: &[f64],
     rec: &DriveRecord,
-) -> anyhow::Result<bool> {
-    use plotters::prelude::*;
+) -> anyhow::Result<()> {
+    use cosim_figures::plotters::prelude::{IntoFont, RGBColor, BLUE, RED};
+    use cosim_figures::{draw_line_chart, save_png, FigureError, LineChart, Series, Style};
 
-    fn draw(
-        path: &Path,
-        model: &ArmModel,
-        traj: &Trajectory,
-        ff: &[f64],
-        rec: &DriveRecord,
-        text: bool,
-    ) -> Result<(), String> {
-        let err = |e: &dyn std::fmt::Display| e.to_string();
-        let n = traj.dof;
-        let cols = if n > 1 { 2 } else { 1 };
-        let rows = n.div_ceil(cols);
-        let root = BitMapBackend::new(path, (1200, 300 * rows as u32 + if text { 40 } else { 0 }))
-            .into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(&e))?;
-        let root = if text {
-            root.titled(
-                &format!(
-                    "{}: joint torques along the reference (blue RNEA, red plant)",
-                    model.name
-                ),
-                ("sans-serif", 24),
-            )
-            .map_err(|e| err(&e))?
-        } else {
-            root
-        };
-        let t_end = traj.steps() as f64 * traj.dt;
+    let n = traj.dof;
+    let cols = if n > 1 { 2 } else { 1 };
+    let rows = n.div_ceil(cols);
+    let style = Style {
+        caption: 18,
+        tick: 14,
+        label: 14,
+        margin: 10,
+        x_label_area: 35,
+        y_label_area: 60,
+        ..Style::default()
+    };
+    let size = (1200, 300 * rows as u32 + 40);
+    let t_end = traj.steps() as f64 * traj.dt;
+    let title = format!("{}: joint torques along the reference", model.name);
+    save_png(path, size, |root| {
+        let root = root
+            .titled(&title, (cosim_figures::FAMILY, 24).into_font())
+            .map_err(FigureError::draw)?;
         for (j, area) in root.split_evenly((rows, cols)).iter().enumerate().take(n) {
             let series = |src: &[f64]| -> Vec<(f64, f64)> {
                 (0..=traj.steps())
                     .map(|k| (k as f64 * traj.dt, src[k * n + j]))
                     .collect()
             };
-            let a = series(ff);
-            let b = series(&rec.tau);
-            let (lo, hi) = a
-                .iter()
-                .chain(&b)
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                    (lo.min(p.1), hi.max(p.1))
-                });
-            let pad = ((hi - lo) * 0.05).max(1e-6);
-            let mut builder = ChartBuilder::on(area);
-            builder.margin(10);
-            if text {
-                builder
-                    .caption(
-                        format!("joint {} ({})", j + 1, model.joints[j].name),
-                        ("sans-serif", 18),
-                    )
-                    .x_label_area_size(35)
-                    .y_label_area_size(60);
-            } else {
-                builder.x_label_area_size(0).y_label_area_size(0);
-            }
-            let mut chart = builder
-                .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))
-                .map_err(|e| err(&e))?;
-            let mut mesh = chart.configure_mesh();
-            if text {
-                mesh.x_desc("t (s)")
-                    .y_desc("torque (N m)")
-                    .label_style(("sans-serif", 14));
-            } else {
-                mesh.disable_x_axis().disable_y_axis();
-            }
-            mesh.draw().map_err(|e| err(&e))?;
-            chart
-                .draw_series(LineSeries::new(a, BLUE.stroke_width(2)))
-                .map_err(|e| err(&e))?;
-            chart
-                .draw_series(LineSeries::new(b, RED.stroke_width(1)))
-                .map_err(|e| err(&e))?;
+            let colour = |c: &RGBColor| RGBColor(c.0, c.1, c.2);
+            let chart = LineChart {
+                caption: format!("joint {} ({})", j + 1, model.joints[j].name),
+                x_desc: "t (s)".into(),
+                y_desc: "torque (N m)".into(),
+                series: vec![
+                    Series::new("RNEA", series(ff))
+                        .colour(colour(&BLUE))
+                        .width(2),
+                    Series::new("plant", series(&rec.tau)).colour(colour(&RED)),
+                ],
+                x_range: Some((0.0, t_end)),
+                y_range: None,
+            };
+            draw_line_chart(area, &chart, &style)?;
         }
-        root.present().map_err(|e| err(&e))?;
         Ok(())
-    }
-
-    match draw(path, model, traj, ff, rec, true) {
-        Ok(()) => Ok(true),
-        Err(first) => {
-            draw(path, model, traj, ff, rec, false).map_err(|e| {
-                anyhow::anyhow!("drawing {}: {e} (with text: {first})", path.display())
-            })?;
-            eprintln!("warning: {}: no usable font ({first}); drawn without text (install a TrueType font, e.g. the Debian package fonts-dejavu-core)", path.display());
-            Ok(false)
-        }
-    }
+    })
+    .with_context(|| format!("drawing {}", path.display()))
 }
