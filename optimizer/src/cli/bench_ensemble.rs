@@ -12,6 +12,7 @@ use clap::Args;
 use cosim_bus::{ControllerNode, ParamsHeader};
 use cosim_controller::objectives::Objective;
 use cosim_controller::{ControllerKind, TrackingController};
+use cosim_plant::model::BuiltinArm;
 use cosim_plant::{Plant, RapierArm, RapierOptions};
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
@@ -26,9 +27,14 @@ pub struct BenchEnsembleArgs {
     /// Episode length (s).
     #[arg(long, default_value_t = 2.0)]
     pub duration: f64,
-    /// Built-in arm: single-joint or paper-6dof.
-    #[arg(long, default_value = "single-joint")]
-    pub arm: String,
+    /// Built-in arm (see [`BuiltinArm`]).
+    #[arg(
+        long,
+        default_value_t = BuiltinArm::SingleJoint,
+        hide_possible_values = true,
+        help = format!("Built-in arm: {}", BuiltinArm::joined(" or "))
+    )]
+    pub arm: BuiltinArm,
     /// Reference trajectory (paper-6dof: cartesian or ramp).
     #[arg(long, value_enum, default_value = "quintic")]
     pub reference: crate::coordinator::ReferenceKind,
@@ -236,7 +242,7 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
     interrupt::install_handler();
     let mut base = RunConfig::default();
     base.study.duration = args.duration;
-    base.study.arm = args.arm.clone();
+    base.study.arm = args.arm;
     base.study.reference.kind = args.reference;
     base.validate()?;
     let arm = study_arm(&base)?;

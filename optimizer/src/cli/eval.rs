@@ -89,7 +89,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     let (setup, reference) = ensemble_setup(&config, &arm)?;
     let mut ensemble = Ensemble::start(&setup)?;
     let mut study = ArmStudy::new(&config, arm, reference, &mut ensemble);
-    let results = study.evaluate_points(&[params.clone()])?;
+    let results = study.evaluate_points(std::slice::from_ref(&params))?;
     drop(study);
     ensemble.close();
     let (objectives, status) = results.first().copied().context("no result")?;

@@ -4,6 +4,7 @@
 use crate::coordinator::{ControllerChoice, ObjectiveChoice, ReferenceKind, RunConfig, Transport};
 use anyhow::Context;
 use clap::Args;
+use cosim_plant::model::BuiltinArm;
 use cosim_swarm::Algorithm;
 use std::path::PathBuf;
 
@@ -50,9 +51,13 @@ pub struct StudyArgs {
     /// Objectives to minimise.
     #[arg(long, value_enum)]
     pub objectives: Option<ObjectiveChoice>,
-    /// Built-in arm: single-joint or paper-6dof.
-    #[arg(long)]
-    pub arm: Option<String>,
+    /// Built-in arm (see [`BuiltinArm`]).
+    #[arg(
+        long,
+        hide_possible_values = true,
+        help = format!("Built-in arm: {}", BuiltinArm::joined(" or "))
+    )]
+    pub arm: Option<BuiltinArm>,
     /// Controller to tune.
     #[arg(long, value_enum)]
     pub controller: Option<ControllerChoice>,
@@ -118,8 +123,8 @@ impl StudyArgs {
         if let Some(o) = self.objectives {
             c.study.objectives = o;
         }
-        if let Some(arm) = &self.arm {
-            c.study.arm = arm.clone();
+        if let Some(arm) = self.arm {
+            c.study.arm = arm;
         }
         if let Some(ctrl) = self.controller {
             c.study.controller = ctrl;

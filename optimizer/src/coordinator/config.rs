@@ -2,6 +2,7 @@
 //! the edge (`cosim run --config FILE`; `cosim config` prints the defaults).
 
 use cosim_controller::objectives::Objective;
+use cosim_plant::model::BuiltinArm;
 use cosim_swarm::SwarmConfig;
 use serde::{Deserialize, Serialize};
 
@@ -180,7 +181,7 @@ impl Default for ReferenceConfig {
 #[serde(default, deny_unknown_fields)]
 pub struct StudyConfig {
     /// Built-in arm. Default "single-joint".
-    pub arm: String,
+    pub arm: BuiltinArm,
     /// Controller tuned. Default pid.
     pub controller: ControllerChoice,
     /// Objectives minimised. Default itae.
@@ -202,7 +203,7 @@ pub struct StudyConfig {
 impl Default for StudyConfig {
     fn default() -> Self {
         Self {
-            arm: cosim_plant::model::BuiltinArm::SingleJoint.name().into(),
+            arm: BuiltinArm::SingleJoint,
             controller: ControllerChoice::Pid,
             objectives: ObjectiveChoice::Itae,
             dt: 0.001,

@@ -50,12 +50,7 @@ pub struct ArmStudy<'e> {
 
 /// The arm a study simulates.
 pub fn study_arm(config: &RunConfig) -> Result<ArmModel, CoordinatorError> {
-    config
-        .study
-        .arm
-        .parse::<cosim_plant::model::BuiltinArm>()
-        .map(cosim_plant::model::BuiltinArm::model)
-        .map_err(|e| CoordinatorError::Other(format!("study.arm: {e}")))
+    Ok(config.study.arm.model())
 }
 
 /// The fuzzy-PID layout of a study.
@@ -115,7 +110,7 @@ pub fn ensemble_setup(
     let setup = EnsembleSetup {
         config: config.ensemble.clone(),
         arm: arm.clone(),
-        arm_name: config.study.arm.clone(),
+        arm_name: config.study.arm.name().into(),
         substeps: config.study.substeps,
         reference: reference.clone(),
         max_param_values: config.ensemble.lanes * n_params,
