@@ -1,10 +1,18 @@
 //! cosim-plant: robot models, kinematics, dynamics and rapier3d plants.
 //!
 //! A brief overview:
-//! - [`model::ArmModel`]: a serial arm (modified D-H rows, limits, inertias).
+//! - [`model::ArmModel`]: a serial arm (modified D-H rows, limits, inertias, armature);
+//!   [`model::BuiltinArm`] names the built-in arms (`single-joint`, `paper-6dof`), the one
+//!   list every flag and config reads. Arms load and save as TOML ([`model_file`]) and URDF
+//!   ([`urdf`]).
+//! - [`kinematics::Chain`]: forward kinematics and the Jacobian; [`kinematics::ik`] the
+//!   inverse kinematics. [`dynamics`]: RNEA inverse dynamics and the mass matrix.
+//!   [`trajectory`]: the reference trajectories; [`torque_sizing`]: motor sizing.
 //! - [`Plant`]: what a lane-batched physics model must do; [`RapierArm`] is the rapier3d
 //!   implementation for any [`model::ArmModel`].
 //! - [`serve`]: runs any [`Plant`] as a worker's plant process.
+//! - [`cli`]: the plant's commands (the plant process, `cosim fk|ik|trajectory|torques`,
+//!   `cosim bench plant|ik`).
 pub mod cli;
 pub mod dynamics;
 pub mod kinematics;

@@ -7,7 +7,7 @@
 //!   [`Exchange`](crate::Exchange).
 //! - [`cleanup_run`] removes whatever files a run left behind.
 //!
-//! Waiting ([`wait`]): a short poll with `yield_now` (cheap when plant and controller
+//! Waiting ([`WaitPolicy`]): a short poll with `yield_now` (cheap when plant and controller
 //! share a core), then a blocking event wait in slices with a deadline. On a deadline the
 //! peer's liveness is checked with `Node::list` and a typed error returned.
 

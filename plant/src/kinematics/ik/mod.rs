@@ -1,7 +1,7 @@
 //! Inverse kinematics in the manner of TRAC-IK (§2.2.2): two searches on one target, a
 //! Newton-Raphson iteration on the SVD pseudo-inverse with joint-limit clamping and random
-//! restarts ([`newton`]), and a bound-constrained Levenberg-Marquardt optimisation
-//! ([`lm`]), run together within a time budget until either meets the tolerances.
+//! restarts (`newton.rs`), and a bound-constrained Levenberg-Marquardt optimisation
+//! (`lm.rs`), run together within a time budget until either meets the tolerances.
 //!
 //! [`IkMode::Interleaved`] (default) alternates one step of each in the calling thread;
 //! [`IkMode::Concurrent`] runs them on two threads and takes the first success (as TRAC-IK
