@@ -16,9 +16,9 @@ use std::sync::Mutex;
 use anyhow::Context;
 use serde::Serialize;
 
-use super::optimize::run_problem;
+use super::optimize::{run_problem, swarm_config};
 use cosim_swarm::problems::NAMES;
-use cosim_swarm::{Algorithm, SwarmConfig};
+use cosim_swarm::Algorithm;
 
 /// Arguments of `cosim bench swarm`.
 #[derive(Debug, Clone, clap::Args)]
@@ -134,15 +134,7 @@ pub fn run(args: BenchSwarmArgs) -> anyhow::Result<()> {
     if args.seeds == 0 {
         anyhow::bail!("--seeds must be >= 1");
     }
-    let base = match &args.config {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read swarm config {}", p.display()))?;
-            toml::from_str::<SwarmConfig>(&text)
-                .with_context(|| format!("{} is not a valid SwarmConfig", p.display()))?
-        }
-        None => SwarmConfig::default(),
-    };
+    let base = swarm_config(args.config.as_deref())?;
     let mut jobs = Vec::new();
     for (pi, p) in problems.iter().enumerate() {
         for (ai, a) in algorithms.iter().enumerate() {

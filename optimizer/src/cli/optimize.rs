@@ -249,9 +249,10 @@ fn write_outputs(dir: &Path, run: &ProblemRun) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Runs `cosim optimize`.
-pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
-    let mut config = match &args.config {
+/// The `SwarmConfig` of the TOML file at `path` (a `--config` flag), or the defaults
+/// without one. Not validated: the caller overrides fields first.
+pub fn swarm_config(path: Option<&Path>) -> anyhow::Result<SwarmConfig> {
+    Ok(match path {
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("cannot read swarm config {}", p.display()))?;
@@ -259,7 +260,12 @@ pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("{} is not a valid SwarmConfig", p.display()))?
         }
         None => SwarmConfig::default(),
-    };
+    })
+}
+
+/// Runs `cosim optimize`.
+pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
+    let mut config = swarm_config(args.config.as_deref())?;
     config.algorithm = args.algorithm;
     config.max_evals = Some(args.evals);
     config.iterations = None;

@@ -163,6 +163,27 @@ impl<'o> Executor<'o> {
         }
     }
 
+    /// Takes the result of one solver step (`init` or `next_iter`): a new state replaces
+    /// `state` and is observed and checkpointed; an interruption keeps the last complete
+    /// `state` and ends the run (`Some(Interrupted)`); any other error is passed on.
+    fn accept<P: Problem + ?Sized>(
+        &mut self,
+        eval: &Evaluator<'_, P>,
+        state: &mut SwarmState,
+        step: Result<SwarmState, SwarmError>,
+    ) -> Result<Option<TerminationReason>, SwarmError> {
+        match step {
+            Ok(s) => {
+                *state = s;
+                self.observe(eval, state);
+                self.save(state, false)?;
+                Ok(None)
+            }
+            Err(SwarmError::Interrupted) => Ok(Some(TerminationReason::Interrupted)),
+            Err(e) => Err(e),
+        }
+    }
+
     /// Runs to termination on `problem` (for a resumed run: the same problem).
     pub fn run<P: Problem + ?Sized>(mut self, problem: &mut P) -> Result<Outcome, SwarmError> {
         self.config.validate()?;
@@ -213,15 +234,8 @@ impl<'o> Executor<'o> {
         };
         let mut termination = None;
         if fresh {
-            match solver.init(&mut eval, state.clone()) {
-                Ok(s) => {
-                    state = s;
-                    self.observe(&eval, &state);
-                    self.save(&state, false)?;
-                }
-                Err(SwarmError::Interrupted) => termination = Some(TerminationReason::Interrupted),
-                Err(e) => return Err(e),
-            }
+            let step = solver.init(&mut eval, state.clone());
+            termination = self.accept(&eval, &mut state, step)?;
         }
         let termination = loop {
             if let Some(t) = termination {
@@ -231,15 +245,8 @@ impl<'o> Executor<'o> {
                 self.save(&state, true)?;
                 break t;
             }
-            match solver.next_iter(&mut eval, state.clone()) {
-                Ok(s) => {
-                    state = s;
-                    self.observe(&eval, &state);
-                    self.save(&state, false)?;
-                }
-                Err(SwarmError::Interrupted) => termination = Some(TerminationReason::Interrupted),
-                Err(e) => return Err(e),
-            }
+            let step = solver.next_iter(&mut eval, state.clone());
+            termination = self.accept(&eval, &mut state, step)?;
         };
         let started = state.iteration.is_some();
         let sc = Scalarizer::from_archive(&state.archive, n_obj);

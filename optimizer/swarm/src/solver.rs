@@ -136,37 +136,24 @@ impl Swarm {
         by_evals.max(by_iters).min(1.0)
     }
 
+    /// The configured scalarisation against the archive as it is now.
+    fn scalarizer(&self, state: &SwarmState) -> Scalarizer {
+        Scalarizer::with(
+            &state.archive,
+            state.n_objectives,
+            self.config.scalarization,
+        )
+    }
+
     /// Step 1: ESE and population control.
     fn control_population(&self, state: &mut SwarmState) -> Option<EvolutionaryState> {
         let dp = self.strategies.population.as_ref()?;
         if state.particles.len() < 2 {
             return None;
         }
-        let sc = Scalarizer::with(
-            &state.archive,
-            state.n_objectives,
-            self.config.scalarization,
-        );
-        let pf: Vec<f64> = state
-            .particles
-            .iter()
-            .map(|p| {
-                p.best
-                    .as_ref()
-                    .map_or(f64::INFINITY, |b| sc.fitness(&b.objectives))
-            })
-            .collect();
-        let cf: Vec<f64> = state
-            .particles
-            .iter()
-            .map(|p| {
-                if p.is_fresh() {
-                    f64::INFINITY
-                } else {
-                    sc.fitness(&p.objectives)
-                }
-            })
-            .collect();
+        let sc = self.scalarizer(state);
+        let pf = best_fitness(&sc, &state.particles);
+        let cf = current_fitness(&sc, &state.particles, f64::INFINITY);
         let g = argmin(&pf);
         let c = argmin(&cf);
         let pos: Vec<&[f64]> = state
@@ -205,6 +192,35 @@ impl Swarm {
     }
 }
 
+/// The scalar fitness of each particle's current position; `fresh` stands for a particle
+/// that has no evaluated position yet.
+fn current_fitness(sc: &Scalarizer, particles: &[Particle], fresh: f64) -> Vec<f64> {
+    particles
+        .iter()
+        .map(|p| {
+            if p.is_fresh() {
+                fresh
+            } else {
+                sc.fitness(&p.objectives)
+            }
+        })
+        .collect()
+}
+
+/// The scalar fitness of each particle's personal best; infinite for a particle without
+/// one.
+fn best_fitness(sc: &Scalarizer, particles: &[Particle]) -> Vec<f64> {
+    particles
+        .iter()
+        .map(|p| {
+            p.best
+                .as_ref()
+                .map_or(f64::INFINITY, |b| sc.fitness(&b.objectives))
+        })
+        .collect()
+}
+
+/// Index of the smallest value (the first of equals; 0 for an empty slice).
 fn argmin(v: &[f64]) -> usize {
     let mut b = 0;
     for i in 1..v.len() {
@@ -268,32 +284,10 @@ impl Solver for Swarm {
         let ese = self.control_population(&mut state);
 
         // 2. Fitness.
-        let sc = Scalarizer::with(
-            &state.archive,
-            state.n_objectives,
-            self.config.scalarization,
-        );
+        let sc = self.scalarizer(&state);
         let n = state.particles.len();
-        let f_cur: Vec<f64> = state
-            .particles
-            .iter()
-            .map(|p| {
-                if p.is_fresh() {
-                    f64::NAN
-                } else {
-                    sc.fitness(&p.objectives)
-                }
-            })
-            .collect();
-        let f_pb: Vec<f64> = state
-            .particles
-            .iter()
-            .map(|p| {
-                p.best
-                    .as_ref()
-                    .map_or(f64::INFINITY, |b| sc.fitness(&b.objectives))
-            })
-            .collect();
+        let f_cur = current_fitness(&sc, &state.particles, f64::NAN);
+        let f_pb = best_fitness(&sc, &state.particles);
         let live: Vec<f64> = f_cur.iter().copied().filter(|f| !f.is_nan()).collect();
         let f_min = live.iter().copied().fold(f64::INFINITY, f64::min);
         let f_ave = live.iter().sum::<f64>() / live.len().max(1) as f64;
@@ -437,11 +431,7 @@ impl Solver for Swarm {
         }
 
         // H1/H2 of Eq. 17-18, old and new personal bests scored alike.
-        let sc = Scalarizer::with(
-            &state.archive,
-            state.n_objectives,
-            self.config.scalarization,
-        );
+        let sc = self.scalarizer(&state);
         let (mut ob, mut nb, mut om, mut nm, mut cnt) =
             (f64::INFINITY, f64::INFINITY, 0.0, 0.0, 0usize);
         for (p, old) in state.particles.iter().zip(&old_best) {

@@ -9,7 +9,7 @@ mod zdt;
 pub use single::{Ackley, Rastrigin, Rosenbrock, Sphere};
 pub use zdt::{Zdt, ZdtKind};
 
-use crate::problem::Problem;
+use crate::problem::{Batch, Evaluation, Problem};
 
 /// A [`Problem`] with a name and known optimum, for benchmarks.
 pub trait TestProblem: Problem + Send {
@@ -27,6 +27,16 @@ pub trait TestProblem: Problem + Send {
         let _ = n;
         None
     }
+}
+
+/// Scores every point of `batch` with the closed-form `objectives` of a test problem
+/// (which never fails): the `evaluate` of every problem here.
+fn score_each(batch: &Batch<'_>, objectives: impl Fn(&[f64]) -> Vec<f64>) -> Vec<Evaluation> {
+    batch
+        .points
+        .iter()
+        .map(|x| Evaluation::ok(objectives(x)))
+        .collect()
 }
 
 /// One entry of the catalogue [`by_name`] reads: name, smallest dimension, constructor.

@@ -3,7 +3,7 @@
 
 use std::f64::consts::PI;
 
-use super::TestProblem;
+use super::{score_each, TestProblem};
 use crate::problem::{Batch, Bound, Evaluation, Problem, ProblemError};
 
 macro_rules! single_problem {
@@ -37,11 +37,7 @@ macro_rules! single_problem {
                 1
             }
             fn evaluate(&mut self, batch: &Batch<'_>) -> Result<Vec<Evaluation>, ProblemError> {
-                Ok(batch
-                    .points
-                    .iter()
-                    .map(|x| Evaluation::ok(vec![Self::value(x)]))
-                    .collect())
+                Ok(score_each(batch, |x| vec![Self::value(x)]))
             }
         }
 

@@ -9,7 +9,7 @@
 
 use std::f64::consts::PI;
 
-use super::TestProblem;
+use super::{score_each, TestProblem};
 use crate::problem::{Batch, Bound, Evaluation, Problem, ProblemError};
 
 /// Which ZDT problem.
@@ -44,25 +44,20 @@ impl Zdt {
         let f1 = x[0];
         let n = x.len();
         let g = 1.0 + 9.0 * x[1..].iter().sum::<f64>() / (n - 1) as f64;
-        let r = f1 / g;
-        let h = match kind {
-            ZdtKind::Zdt1 => 1.0 - r.sqrt(),
-            ZdtKind::Zdt2 => 1.0 - r * r,
-            ZdtKind::Zdt3 => 1.0 - r.sqrt() - r * (10.0 * PI * f1).sin(),
-        };
-        [f1, g * h]
+        [f1, g * Self::h(kind, f1, f1 / g)]
     }
 
     /// The front's second objective at `f1` on `g = 1`.
     fn front_f2(&self, f1: f64) -> f64 {
-        Self::value_g1(self.kind, f1)
+        Self::h(self.kind, f1, f1)
     }
 
-    fn value_g1(kind: ZdtKind, f1: f64) -> f64 {
+    /// The shape function `h` of `kind` at `f1`, with `r = f1 / g`.
+    fn h(kind: ZdtKind, f1: f64, r: f64) -> f64 {
         match kind {
-            ZdtKind::Zdt1 => 1.0 - f1.sqrt(),
-            ZdtKind::Zdt2 => 1.0 - f1 * f1,
-            ZdtKind::Zdt3 => 1.0 - f1.sqrt() - f1 * (10.0 * PI * f1).sin(),
+            ZdtKind::Zdt1 => 1.0 - r.sqrt(),
+            ZdtKind::Zdt2 => 1.0 - r * r,
+            ZdtKind::Zdt3 => 1.0 - r.sqrt() - r * (10.0 * PI * f1).sin(),
         }
     }
 }
@@ -75,11 +70,7 @@ impl Problem for Zdt {
         2
     }
     fn evaluate(&mut self, batch: &Batch<'_>) -> Result<Vec<Evaluation>, ProblemError> {
-        Ok(batch
-            .points
-            .iter()
-            .map(|x| Evaluation::ok(Self::value(self.kind, x).to_vec()))
-            .collect())
+        Ok(score_each(batch, |x| Self::value(self.kind, x).to_vec()))
     }
 }
 

@@ -34,6 +34,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use super::turbulence::polynomial;
+use crate::config::ArchiveMutationConfig;
 use crate::problem::Bound;
 use crate::state::Solution;
 
@@ -48,33 +49,28 @@ pub enum ArchiveOperator {
     Polynomial,
 }
 
-/// Archive-guided mutation.
+/// Archive-guided mutation: the hook of an [`ArchiveMutationConfig`], whose fields
+/// (probability, start, operator, `CR`, `F`, `eta`) it acts on as they are configured.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ArchiveMutation {
-    /// Per-particle probability, once active, of a perturbed leader instead of a
-    /// velocity step.
-    pub probability: f64,
-    /// Fraction of the budget from which it is active, in [0, 1].
-    pub start: f64,
-    /// The perturbation.
-    pub operator: ArchiveOperator,
-    /// DE crossover rate `CR` (differential).
-    pub crossover: f64,
-    /// DE scale factor `F` (differential).
-    pub scale: f64,
-    /// Distribution index (polynomial).
-    pub eta: f64,
+    /// The schedule and the perturbation.
+    pub config: ArchiveMutationConfig,
 }
 
 impl ArchiveMutation {
+    /// The hook of `config`.
+    pub fn new(config: ArchiveMutationConfig) -> Self {
+        Self { config }
+    }
+
     /// Whether it acts at `progress` (fraction of the budget used, in [0, 1]).
     pub fn active(&self, progress: f64) -> bool {
-        self.probability > 0.0 && progress >= self.start
+        self.config.probability > 0.0 && progress >= self.config.start
     }
 
     /// One draw: whether this particle is sent to a perturbed leader.
     pub fn fires<R: Rng>(&self, rng: &mut R) -> bool {
-        rng.random::<f64>() < self.probability
+        rng.random::<f64>() < self.config.probability
     }
 
     /// A perturbed copy of `leader`; `archive` supplies the DE difference (with fewer
@@ -91,7 +87,8 @@ impl ArchiveMutation {
         if n == 0 {
             return x;
         }
-        let differential = self.operator == ArchiveOperator::Differential && archive.len() >= 3;
+        let differential =
+            self.config.operator == ArchiveOperator::Differential && archive.len() >= 3;
         let (b, c) = if differential {
             let b = &archive[rng.random_range(0..archive.len())].params;
             let c = &archive[rng.random_range(0..archive.len())].params;
@@ -100,7 +97,7 @@ impl ArchiveMutation {
             (None, None)
         };
         let rate = if differential {
-            self.crossover
+            self.config.crossover
         } else {
             1.0 / n as f64
         };
@@ -111,8 +108,10 @@ impl ArchiveMutation {
                 continue;
             }
             x[d] = match (b, c) {
-                (Some(b), Some(c)) => bounds[d].clamp(leader[d] + self.scale * (b[d] - c[d])),
-                _ => polynomial(rng, x[d], bounds[d], self.eta),
+                (Some(b), Some(c)) => {
+                    bounds[d].clamp(leader[d] + self.config.scale * (b[d] - c[d]))
+                }
+                _ => polynomial(rng, x[d], bounds[d], self.config.eta),
             };
         }
         x
@@ -140,14 +139,14 @@ mod tests {
         let archive = vec![sol(0.4), sol(0.5), sol(0.6)];
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         for operator in [ArchiveOperator::Differential, ArchiveOperator::Polynomial] {
-            let m = ArchiveMutation {
+            let m = ArchiveMutation::new(ArchiveMutationConfig {
                 probability: 1.0,
                 start: 0.5,
                 operator,
                 crossover: 0.3,
                 scale: 0.3,
                 eta: 20.0,
-            };
+            });
             assert!(!m.active(0.49) && m.active(0.5));
             for _ in 0..100 {
                 let x = m.perturb(&mut rng, &leader, &archive, &b);
@@ -158,10 +157,10 @@ mod tests {
                     assert!(x.iter().all(|v| (v - 0.5).abs() <= 0.06 + 1e-12));
                 }
             }
-            let off = ArchiveMutation {
+            let off = ArchiveMutation::new(ArchiveMutationConfig {
                 probability: 0.0,
-                ..m
-            };
+                ..m.config
+            });
             assert!(!off.active(1.0));
         }
     }

@@ -99,17 +99,8 @@ impl Strategies {
                 converged_below: dy.converged_below,
                 jumping_out_above: dy.jumping_out_above,
             }),
-            archive_mutation: (multi && config.archive_mutation.probability > 0.0).then(|| {
-                let am = &config.archive_mutation;
-                ArchiveMutation {
-                    probability: am.probability,
-                    start: am.start,
-                    operator: am.operator,
-                    crossover: am.crossover,
-                    scale: am.scale,
-                    eta: am.eta,
-                }
-            }),
+            archive_mutation: (multi && config.archive_mutation.probability > 0.0)
+                .then(|| ArchiveMutation::new(config.archive_mutation.clone())),
         }
     }
 }
