@@ -17,9 +17,18 @@ fn err(field: &'static str, reason: String) -> Result<(), ConfigError> {
     Err(ConfigError { field, reason })
 }
 
+/// `v` must be finite and in the closed interval [`lo`, `hi`].
 fn check_range(field: &'static str, v: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
     if !(v.is_finite() && v >= lo && v <= hi) {
         return err(field, format!("must be in [{lo}, {hi}], got {v}"));
+    }
+    Ok(())
+}
+
+/// `v` must be a positive fraction, in (0, 1].
+fn check_fraction(field: &'static str, v: f64) -> Result<(), ConfigError> {
+    if !(v.is_finite() && v > 0.0 && v <= 1.0) {
+        return err(field, format!("must be in (0, 1], got {v}"));
     }
     Ok(())
 }
@@ -45,24 +54,8 @@ impl SwarmConfig {
         check_range("inertia", self.inertia, 0.0, 2.0)?;
         check_range("c1", self.c1, 0.0, 10.0)?;
         check_range("c2", self.c2, 0.0, 10.0)?;
-        if !(self.velocity_clamp.is_finite()
-            && self.velocity_clamp > 0.0
-            && self.velocity_clamp <= 1.0)
-        {
-            return err(
-                "velocity_clamp",
-                format!("must be in (0, 1], got {}", self.velocity_clamp),
-            );
-        }
-        if !(self.velocity_clamp_multi.is_finite()
-            && self.velocity_clamp_multi > 0.0
-            && self.velocity_clamp_multi <= 1.0)
-        {
-            return err(
-                "velocity_clamp_multi",
-                format!("must be in (0, 1], got {}", self.velocity_clamp_multi),
-            );
-        }
+        check_fraction("velocity_clamp", self.velocity_clamp)?;
+        check_fraction("velocity_clamp_multi", self.velocity_clamp_multi)?;
         check_range(
             "velocity_leader_spread",
             self.velocity_leader_spread,
@@ -84,12 +77,7 @@ impl SwarmConfig {
             );
         }
         let dz = &self.dead_zone;
-        if !(dz.radius.is_finite() && dz.radius > 0.0 && dz.radius <= 1.0) {
-            return err(
-                "dead_zone.radius",
-                format!("must be in (0, 1], got {}", dz.radius),
-            );
-        }
+        check_fraction("dead_zone.radius", dz.radius)?;
         if dz.max_zones < 2 {
             return err(
                 "dead_zone.max_zones",
