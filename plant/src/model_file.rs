@@ -147,74 +147,12 @@ struct FileLink {
 #[serde(deny_unknown_fields)]
 struct FileGeometry {
     density: f64,
-    shape: Vec<FileShape>,
-}
-
-#[derive(Debug, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-enum FileShape {
-    Rod {
-        from: [f64; 3],
-        to: [f64; 3],
-        radius: f64,
-    },
-    Sphere {
-        center: [f64; 3],
-        radius: f64,
-    },
-    Cuboid {
-        center: [f64; 3],
-        half_extents: [f64; 3],
-    },
+    /// In mm.
+    shape: Vec<Shape>,
 }
 
 fn scale3(v: [f64; 3], k: f64) -> [f64; 3] {
     [v[0] * k, v[1] * k, v[2] * k]
-}
-
-impl FileShape {
-    fn to_model(&self) -> Shape {
-        match *self {
-            FileShape::Rod { from, to, radius } => Shape::Rod {
-                from: scale3(from, MM),
-                to: scale3(to, MM),
-                radius: radius * MM,
-            },
-            FileShape::Sphere { center, radius } => Shape::Sphere {
-                center: scale3(center, MM),
-                radius: radius * MM,
-            },
-            FileShape::Cuboid {
-                center,
-                half_extents,
-            } => Shape::Cuboid {
-                center: scale3(center, MM),
-                half_extents: scale3(half_extents, MM),
-            },
-        }
-    }
-
-    fn from_model(s: &Shape) -> Self {
-        let k = 1.0 / MM;
-        match *s {
-            Shape::Rod { from, to, radius } => FileShape::Rod {
-                from: scale3(from, k),
-                to: scale3(to, k),
-                radius: radius * k,
-            },
-            Shape::Sphere { center, radius } => FileShape::Sphere {
-                center: scale3(center, k),
-                radius: radius * k,
-            },
-            Shape::Cuboid {
-                center,
-                half_extents,
-            } => FileShape::Cuboid {
-                center: scale3(center, k),
-                half_extents: scale3(half_extents, k),
-            },
-        }
-    }
 }
 
 /// Parses a TOML model (see the module doc for the format); `path` only labels errors.
@@ -233,7 +171,7 @@ pub fn from_toml_str(text: &str, path: &Path) -> Result<ArmModel, ModelFileError
         };
         let geometry = j.geometry.as_ref().map(|g| LinkGeometry {
             density: g.density,
-            shapes: g.shape.iter().map(FileShape::to_model).collect(),
+            shapes: g.shape.iter().map(|s| s.scaled(MM)).collect(),
         });
         if let Some(g) = &geometry {
             g.check().map_err(|w| field(&format!("`geometry`: {w}")))?;
@@ -311,7 +249,7 @@ pub fn to_toml_string(model: &ArmModel) -> String {
             .map(|j| {
                 let geometry = j.geometry.as_ref().map(|g| FileGeometry {
                     density: g.density,
-                    shape: g.shapes.iter().map(FileShape::from_model).collect(),
+                    shape: g.shapes.iter().map(|s| s.scaled(1.0 / MM)).collect(),
                 });
                 let need_link = j
                     .geometry
@@ -470,6 +408,10 @@ mod tests {
                        damping = 0.0\narmature = 0.0\ntorque_limit = 1.0\nspeed_limit = 1.0\n";
         let err = from_toml_str(no_link, p()).unwrap_err().to_string();
         assert!(err.contains("geometry") && err.contains("joint 0"), "{err}");
+        let six = to_toml_string(&ArmModel::paper_6dof());
+        let bad_shape = six.replacen("half_extents = ", "colour = 1\nhalf_extents = ", 1);
+        let err = from_toml_str(&bad_shape, p()).unwrap_err().to_string();
+        assert!(err.contains("unknown field `colour`"), "{err}");
     }
 
     #[test]

@@ -38,8 +38,11 @@ impl LinkInertia {
 }
 
 /// One solid, uniform-density shape in a link frame (coordinates in m).
+///
+/// Its serde form, `kind = "rod" | "sphere" | "cuboid"` and the fields, unknown fields
+/// rejected, is also what model files write (in mm, through [`Shape::scaled`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Shape {
     /// A solid circular cylinder (rod) whose axis runs from `from` to `to`.
     Rod {
@@ -67,6 +70,30 @@ pub enum Shape {
 }
 
 impl Shape {
+    /// The same shape with every length (ends, centre, radius, half extents) multiplied by
+    /// `k`: a change of length unit, e.g. `k = 1e-3` from mm to m.
+    pub fn scaled(&self, k: f64) -> Shape {
+        let scale3 = |v: [f64; 3]| [v[0] * k, v[1] * k, v[2] * k];
+        match *self {
+            Shape::Rod { from, to, radius } => Shape::Rod {
+                from: scale3(from),
+                to: scale3(to),
+                radius: radius * k,
+            },
+            Shape::Sphere { center, radius } => Shape::Sphere {
+                center: scale3(center),
+                radius: radius * k,
+            },
+            Shape::Cuboid {
+                center,
+                half_extents,
+            } => Shape::Cuboid {
+                center: scale3(center),
+                half_extents: scale3(half_extents),
+            },
+        }
+    }
+
     /// Volume (m³).
     pub fn volume(&self) -> f64 {
         use std::f64::consts::PI;
