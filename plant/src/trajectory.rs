@@ -461,12 +461,15 @@ mod figures {
     }
 }
 
-/// The built-in reference paths (§3.1).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The built-in reference paths (§3.1); also the `--kind` of `cosim trajectory` and
+/// `cosim torques` (the `help` is what their `--help` says of each).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum BuiltinPath {
     /// The tool on [`CircleSpec::paper_default`] (6-joint arms).
+    #[value(help = "The tool round a circle at 180 mm/s, fixed orientation, by IK")]
     Cartesian,
     /// The joint-space ramp of [`RampSpec::paper_default`].
+    #[value(help = "Every joint ramps to a cruise speed and holds it (§3.1)")]
     Ramp,
 }
 

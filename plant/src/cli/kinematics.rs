@@ -5,7 +5,7 @@
 
 use crate::kinematics::{Chain, Frame, IkError, IkOptions, IkSolver};
 use crate::model::{ArmModel, BuiltinArm};
-use crate::trajectory;
+use crate::trajectory::{self, BuiltinPath};
 use anyhow::Context;
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
@@ -58,15 +58,6 @@ pub struct IkArgs {
     pub seed: u64,
 }
 
-/// Which reference trajectory.
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-pub enum TrajectoryKind {
-    /// The tool round a circle at 180 mm/s, fixed orientation, by IK.
-    Cartesian,
-    /// Every joint ramps to a cruise speed and holds it (§3.1).
-    Ramp,
-}
-
 /// Arguments of `cosim trajectory`.
 #[derive(Debug, clap::Args)]
 pub struct TrajectoryArgs {
@@ -74,8 +65,8 @@ pub struct TrajectoryArgs {
     #[arg(long, help = model_help())]
     pub model: Option<PathBuf>,
     /// Which trajectory.
-    #[arg(long, value_enum, default_value_t = TrajectoryKind::Cartesian)]
-    pub kind: TrajectoryKind,
+    #[arg(long, value_enum, default_value_t = BuiltinPath::Cartesian)]
+    pub kind: BuiltinPath,
     /// Sample period (s).
     #[arg(long, default_value_t = 0.001)]
     pub dt: f64,
@@ -105,10 +96,13 @@ struct IkLine {
     seed: Option<Vec<f64>>,
 }
 
-/// Runs `cosim fk`.
-pub fn run_fk(args: FkArgs) -> anyhow::Result<()> {
-    let model = load_model(args.model.as_deref())?;
-    let chain = Chain::new(&model)?;
+/// Answers JSON lines on stdin, one JSON line on stdout each: blank lines are skipped, a
+/// line that does not parse as a `T` stops with "line N: expected {expected}", and
+/// `answer` gets the line's number (from 1) and what it holds.
+fn answer_json_lines<T: serde::de::DeserializeOwned>(
+    expected: &str,
+    mut answer: impl FnMut(usize, T) -> anyhow::Result<serde_json::Value>,
+) -> anyhow::Result<()> {
     let stdin = std::io::stdin();
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     for (i, line) in stdin.lock().lines().enumerate() {
@@ -117,8 +111,21 @@ pub fn run_fk(args: FkArgs) -> anyhow::Result<()> {
             continue;
         }
         let no = i + 1;
-        let req: FkLine = serde_json::from_str(&line)
-            .with_context(|| format!("line {no}: expected {{\"q\": [{} numbers]}}", chain.dof()))?;
+        let req: T = serde_json::from_str(&line)
+            .with_context(|| format!("line {no}: expected {expected}"))?;
+        let reply = answer(no, req)?;
+        writeln!(out, "{reply}")?;
+    }
+    out.flush()?;
+    Ok(())
+}
+
+/// Runs `cosim fk`.
+pub fn run_fk(args: FkArgs) -> anyhow::Result<()> {
+    let model = load_model(args.model.as_deref())?;
+    let chain = Chain::new(&model)?;
+    let expected = format!("{{\"q\": [{} numbers]}}", chain.dof());
+    answer_json_lines(&expected, |no, req: FkLine| {
         if req.q.len() != chain.dof() || !req.q.iter().all(|v| v.is_finite()) {
             anyhow::bail!(
                 "line {no}: `q` must hold {} finite numbers (rad), got {}",
@@ -127,14 +134,8 @@ pub fn run_fk(args: FkArgs) -> anyhow::Result<()> {
             );
         }
         let f = chain.fk_frame(&req.q);
-        writeln!(
-            out,
-            "{}",
-            serde_json::json!({ "q": req.q, "T": f.to_rows(1e3) })
-        )?;
-    }
-    out.flush()?;
-    Ok(())
+        Ok(serde_json::json!({ "q": req.q, "T": f.to_rows(1e3) }))
+    })
 }
 
 /// Runs `cosim ik`.
@@ -156,23 +157,18 @@ pub fn run_ik(args: IkArgs) -> anyhow::Result<()> {
         ..IkOptions::default()
     };
     let ik = IkSolver::new(chain.clone(), options);
-    let stdin = std::io::stdin();
-    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
-    for (i, line) in stdin.lock().lines().enumerate() {
-        let line = line.context("reading stdin")?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let no = i + 1;
-        let req: IkLine = serde_json::from_str(&line)
-            .with_context(|| format!("line {no}: expected {{\"T\": [[4 numbers] x 4] (mm), \"seed\": [optional {} numbers]}}", chain.dof()))?;
+    let expected = format!(
+        "{{\"T\": [[4 numbers] x 4] (mm), \"seed\": [optional {} numbers]}}",
+        chain.dof()
+    );
+    answer_json_lines(&expected, |no, req: IkLine| {
         let target = Frame::from_rows(&req.t, 1e-3)
             .with_context(|| format!("line {no}: `T` is not a rigid transform (rotation block orthonormal, last row 0 0 0 1)"))?;
         let seed = req.seed.unwrap_or_else(|| chain.mid_range());
         let start = Instant::now();
         let result = ik.solve_frame(&target, &seed);
         let micros = start.elapsed().as_micros() as u64;
-        let reply = match result {
+        Ok(match result {
             Ok(s) => serde_json::json!({
                 "q": s.q, "ok": true, "pos_err_mm": s.pos_err * 1e3, "rot_err_rad": s.rot_err,
                 "iterations": s.iterations, "micros": micros,
@@ -192,11 +188,8 @@ pub fn run_ik(args: IkArgs) -> anyhow::Result<()> {
                 "iterations": 0, "micros": micros, "error": "unreachable",
             }),
             Err(e @ IkError::BadInput { .. }) => anyhow::bail!("line {no}: {e}"),
-        };
-        writeln!(out, "{reply}")?;
-    }
-    out.flush()?;
-    Ok(())
+        })
+    })
 }
 
 /// Runs `cosim trajectory`.
@@ -204,11 +197,7 @@ pub fn run_trajectory(args: TrajectoryArgs) -> anyhow::Result<()> {
     let model = load_model(args.model.as_deref())?;
     let chain = Chain::new(&model)?;
     let speed = args.speed_mm_s * 1e-3;
-    let path = match args.kind {
-        TrajectoryKind::Cartesian => trajectory::BuiltinPath::Cartesian,
-        TrajectoryKind::Ramp => trajectory::BuiltinPath::Ramp,
-    };
-    let traj = trajectory::builtin(&chain, path, speed, args.duration, args.dt)?;
+    let traj = trajectory::builtin(&chain, args.kind, speed, args.duration, args.dt)?;
     let file = std::fs::File::create(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     traj.write_csv(std::io::BufWriter::new(file))

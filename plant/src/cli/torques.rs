@@ -11,12 +11,12 @@
 //! smallest adequate motor per joint is picked (rated >= safety x RMS, peak >= safety x
 //! peak, speed >= safety x peak speed, on the larger of the RNEA and plant figures).
 
-use super::kinematics::{load_model, model_help, TrajectoryKind};
+use super::kinematics::{load_model, model_help};
 use crate::dynamics::{InverseDynamics, RneaOptions};
 use crate::kinematics::Chain;
 use crate::model::ArmModel;
 use crate::torque_sizing::{self, DriveRecord, JointStats, Motor, PdGains};
-use crate::trajectory::{self, Trajectory};
+use crate::trajectory::{self, BuiltinPath, Trajectory};
 use crate::{RapierArm, RapierOptions};
 use anyhow::Context;
 use std::path::{Path, PathBuf};
@@ -28,8 +28,8 @@ pub struct TorquesArgs {
     #[arg(long, help = model_help())]
     pub model: Option<PathBuf>,
     /// Which reference trajectory.
-    #[arg(long, value_enum, default_value_t = TrajectoryKind::Cartesian)]
-    pub kind: TrajectoryKind,
+    #[arg(long, value_enum, default_value_t = BuiltinPath::Cartesian)]
+    pub kind: BuiltinPath,
     /// Motor list (CSV: name,rated_torque_nm,peak_torque_nm,speed_rpm; see examples/motors.csv).
     #[arg(long)]
     pub motors: Option<PathBuf>,
@@ -73,13 +73,9 @@ struct JointLine {
 fn reference(model: &ArmModel, args: &TorquesArgs) -> anyhow::Result<Trajectory> {
     let chain = Chain::new(model)?;
     let speed = args.speed_mm_s * 1e-3;
-    let path = match args.kind {
-        TrajectoryKind::Cartesian => trajectory::BuiltinPath::Cartesian,
-        TrajectoryKind::Ramp => trajectory::BuiltinPath::Ramp,
-    };
     Ok(trajectory::builtin(
         &chain,
-        path,
+        args.kind,
         speed,
         args.duration,
         args.dt,
