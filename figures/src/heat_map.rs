@@ -2,7 +2,7 @@
 //! (fuzzy control surfaces).
 
 use crate::style::Style;
-use crate::{register_fonts, FigureError};
+use crate::{frame, register_fonts, FigureError};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
@@ -80,22 +80,8 @@ pub fn draw_heat_map<DB: DrawingBackend>(
     let (xs, ys) = (&map.xs, &map.ys);
     let (x0, x1) = (xs[0], xs[xs.len() - 1]);
     let (y0, y1) = (ys[0], ys[ys.len() - 1]);
-    let mut chart = ChartBuilder::on(&main)
-        .caption(&map.caption, style.caption_font())
-        .margin(style.margin)
-        .x_label_area_size(style.x_label_area)
-        .y_label_area_size(style.y_label_area)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(FigureError::draw)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc(&map.x_desc)
-        .y_desc(&map.y_desc)
-        .label_style(style.tick_font())
-        .axis_desc_style(style.label_font())
-        .draw()
-        .map_err(FigureError::draw)?;
+    let mut chart = frame::chart_on(&main, Some(&map.caption), ((x0, x1), (y0, y1)), style)?;
+    frame::draw_axes(&mut chart, &map.x_desc, &map.y_desc, false, style)?;
     let n = xs.len();
     let dx = (x1 - x0) / (n - 1) as f64;
     let dy = (y1 - y0) / (ys.len() - 1) as f64;

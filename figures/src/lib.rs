@@ -5,6 +5,8 @@
 //! - [`font`]: the embedded font (DejaVu Sans, `fonts/` with its license), registered once
 //!   as plotters' `sans-serif`.
 //! - [`style`]: sizes, margins and text sizes shared by every figure.
+//! - `frame` (crate-private): what every chart shares: its ranges, coordinate system in the
+//!   style's margins, caption, axes and legend.
 //! - [`line`](mod@line): several named series over a shared x axis (time series, tracking errors).
 //! - [`scatter`]: points of one or more named sets (Pareto fronts).
 //! - [`heat_map`]: a value over a grid of two inputs, with a colour bar (viridis).
@@ -17,6 +19,7 @@
 
 pub mod error;
 pub mod font;
+mod frame;
 pub mod heat_map;
 pub mod line;
 pub mod output;

@@ -1,8 +1,8 @@
 //! Line charts: several named series over a shared x axis (torques against time,
 //! tracking errors, convergence histories).
 
-use crate::style::{padded_range, Style};
-use crate::{register_fonts, FigureError};
+use crate::style::Style;
+use crate::{frame, register_fonts, FigureError};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -76,39 +76,16 @@ pub fn draw_line_chart<DB: DrawingBackend>(
     style: &Style,
 ) -> Result<(), FigureError> {
     register_fonts()?;
-    let all = || chart.series.iter().flat_map(|s| s.points.iter());
-    let no_data = || {
-        FigureError::Data(format!(
-            "line chart `{}` has no finite point",
-            chart.caption
-        ))
-    };
-    let x = match chart.x_range {
-        Some(r) => r,
-        None => padded_range(all().map(|p| p.0)).ok_or_else(no_data)?,
-    };
-    let y = match chart.y_range {
-        Some(r) => r,
-        None => padded_range(all().map(|p| p.1)).ok_or_else(no_data)?,
-    };
-    let mut builder = ChartBuilder::on(area);
-    builder
-        .margin(style.margin)
-        .x_label_area_size(style.x_label_area)
-        .y_label_area_size(style.y_label_area);
-    if !chart.caption.is_empty() {
-        builder.caption(&chart.caption, style.caption_font());
-    }
-    let mut ctx = builder
-        .build_cartesian_2d(x.0..x.1, y.0..y.1)
-        .map_err(FigureError::draw)?;
-    ctx.configure_mesh()
-        .x_desc(&chart.x_desc)
-        .y_desc(&chart.y_desc)
-        .label_style(style.tick_font())
-        .axis_desc_style(style.label_font())
-        .draw()
-        .map_err(FigureError::draw)?;
+    let ranges = frame::ranges(
+        &chart.series,
+        chart.x_range,
+        chart.y_range,
+        "line chart",
+        &chart.caption,
+    )?;
+    let caption = (!chart.caption.is_empty()).then_some(chart.caption.as_str());
+    let mut ctx = frame::chart_on(area, caption, ranges, style)?;
+    frame::draw_axes(&mut ctx, &chart.x_desc, &chart.y_desc, true, style)?;
     for (i, s) in chart.series.iter().enumerate() {
         let colour = s.colour_or_pick(i);
         let drawn = ctx
@@ -123,13 +100,5 @@ pub fn draw_line_chart<DB: DrawingBackend>(
             });
         }
     }
-    if chart.series.iter().any(|s| !s.name.is_empty()) {
-        ctx.configure_series_labels()
-            .label_font(style.tick_font())
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(FigureError::draw)?;
-    }
-    Ok(())
+    frame::draw_legend(&mut ctx, &chart.series, style)
 }

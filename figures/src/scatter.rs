@@ -1,8 +1,8 @@
 //! Scatter plots: points of one or more named sets (Pareto fronts, evaluations).
 
 use crate::line::Series;
-use crate::style::{padded_range, Style};
-use crate::{register_fonts, FigureError};
+use crate::style::Style;
+use crate::{frame, register_fonts, FigureError};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -26,28 +26,10 @@ pub fn draw_scatter<DB: DrawingBackend>(
     style: &Style,
 ) -> Result<(), FigureError> {
     register_fonts()?;
-    let all = || plot.sets.iter().flat_map(|s| s.points.iter());
-    let no_data = || FigureError::Data(format!("scatter `{}` has no finite point", plot.caption));
-    let x = padded_range(all().map(|p| p.0)).ok_or_else(no_data)?;
-    let y = padded_range(all().map(|p| p.1)).ok_or_else(no_data)?;
-    let mut builder = ChartBuilder::on(area);
-    builder
-        .margin(style.margin)
-        .x_label_area_size(style.x_label_area)
-        .y_label_area_size(style.y_label_area);
-    if !plot.caption.is_empty() {
-        builder.caption(&plot.caption, style.caption_font());
-    }
-    let mut ctx = builder
-        .build_cartesian_2d(x.0..x.1, y.0..y.1)
-        .map_err(FigureError::draw)?;
-    ctx.configure_mesh()
-        .x_desc(&plot.x_desc)
-        .y_desc(&plot.y_desc)
-        .label_style(style.tick_font())
-        .axis_desc_style(style.label_font())
-        .draw()
-        .map_err(FigureError::draw)?;
+    let ranges = frame::ranges(&plot.sets, None, None, "scatter", &plot.caption)?;
+    let caption = (!plot.caption.is_empty()).then_some(plot.caption.as_str());
+    let mut ctx = frame::chart_on(area, caption, ranges, style)?;
+    frame::draw_axes(&mut ctx, &plot.x_desc, &plot.y_desc, true, style)?;
     for (i, s) in plot.sets.iter().enumerate() {
         let colour = s.colour_or_pick(i);
         let r = s.width.max(1) + 1;
@@ -60,13 +42,5 @@ pub fn draw_scatter<DB: DrawingBackend>(
                 .legend(move |(x, y)| Circle::new((x + 10, y), r, colour.filled()));
         }
     }
-    if plot.sets.iter().any(|s| !s.name.is_empty()) {
-        ctx.configure_series_labels()
-            .label_font(style.tick_font())
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(FigureError::draw)?;
-    }
-    Ok(())
+    frame::draw_legend(&mut ctx, &plot.sets, style)
 }
