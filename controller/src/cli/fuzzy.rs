@@ -244,33 +244,34 @@ fn placement_table(f: &SevenTermFis) -> String {
 
 /// Tables 7-9 layout: rows ec, columns e, cells dKp/dKi/dKd (and the weights the same way).
 fn rule_table(f: &SevenTermFis) -> String {
-    let mut s =
-        String::from("Rules dKp/dKi/dKd (Tables 7-9 layout: rows ec, columns e)\n  ec\\e  ");
-    for t in TERM_NAMES {
-        s += &format!("{t:<10}");
-    }
-    s += "\n";
-    for (j, ec) in TERM_NAMES.iter().enumerate() {
-        s += &format!("  {ec:<6}");
-        for i in 0..7 {
+    let mut s = term_grid(
+        "Rules dKp/dKi/dKd (Tables 7-9 layout: rows ec, columns e)",
+        |i, j| {
             let c = f.table[i][j];
-            let cell = format!(
+            format!(
                 "{}/{}/{}",
                 TERM_NAMES[c[0] as usize], TERM_NAMES[c[1] as usize], TERM_NAMES[c[2] as usize]
-            );
-            s += &format!("{cell:<10}");
-        }
-        s += "\n";
-    }
-    s += "Rule weights (rows ec, columns e)\n  ec\\e  ";
+            )
+        },
+    );
+    s += &term_grid("Rule weights (rows ec, columns e)", |i, j| {
+        format!("{:.4}", f.weights[i][j])
+    });
+    s
+}
+
+/// A grid over the seven terms under `title`: a header row of the e terms, then a row per
+/// ec term `j`, each cell `cell(i, j)` for the e term `i`, in columns of 10 characters.
+fn term_grid(title: &str, cell: impl Fn(usize, usize) -> String) -> String {
+    let mut s = format!("{title}\n  ec\\e  ");
     for t in TERM_NAMES {
         s += &format!("{t:<10}");
     }
     s += "\n";
     for (j, ec) in TERM_NAMES.iter().enumerate() {
         s += &format!("  {ec:<6}");
-        for i in 0..7 {
-            s += &format!("{:<10.4}", f.weights[i][j]);
+        for i in 0..TERM_NAMES.len() {
+            s += &format!("{:<10}", cell(i, j));
         }
         s += "\n";
     }
