@@ -2,7 +2,7 @@
 
 use super::plant_side::{await_episode, recv};
 use super::ports::{self, send_in_place, Pub};
-use super::wait::{termination_requested, wait_for};
+use super::wait::{check_termination, wait_for};
 use super::{peer_state, PeerState, ServeOptions};
 use crate::error::ExchangeError;
 use crate::exchange::{ControllerNode, Reference};
@@ -52,7 +52,7 @@ pub fn serve_controller<C: ControllerNode>(
     ports::notify(&wake_coordinator, "hello")?;
 
     let parent = std::os::unix::process::parent_id();
-    let interrupted = || termination_requested(&node);
+    let interrupt_check = || check_termination(&node);
     let mut reference: Option<Reference> = None;
     let mut values: Vec<f64> = Vec::new();
     let mut header = ParamsHeader::default();
@@ -104,7 +104,7 @@ pub fn serve_controller<C: ControllerNode>(
                     &torques,
                     &wake_me,
                     &wake_plant,
-                    &interrupted,
+                    &interrupt_check,
                 ),
             }
         };
@@ -159,7 +159,7 @@ fn run_episode<C: ControllerNode>(
     torques: &Pub<TorqueBatch>,
     wake_me: &iceoryx2::port::listener::Listener<iceoryx2::prelude::ipc::Service>,
     wake_plant: &iceoryx2::port::notifier::Notifier<iceoryx2::prelude::ipc::Service>,
-    interrupted: &dyn Fn() -> bool,
+    interrupt_check: &dyn Fn() -> Result<(), ExchangeError>,
 ) -> Outcome {
     let lanes = spec.lanes as usize;
     let dof = spec.dof as usize;
@@ -183,12 +183,7 @@ fn run_episode<C: ControllerNode>(
                 other => return Ok(other),
             }
         };
-        let got = wait_for(wake_me, opts.wait, deadline, poll, || {
-            if interrupted() {
-                return Err(ExchangeError::Interrupted);
-            }
-            Ok(())
-        });
+        let got = wait_for(wake_me, opts.wait, deadline, poll, interrupt_check);
         let state = match got {
             Ok(Some(s)) => s,
             Ok(None) => {

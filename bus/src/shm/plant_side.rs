@@ -1,7 +1,7 @@
 //! A worker's plant process: serve a [`PlantNode`] over iceoryx2.
 
 use super::ports::{self, send_in_place, Pub};
-use super::wait::{termination_requested, wait_for};
+use super::wait::{check_termination, wait_for};
 use super::ServeOptions;
 use crate::error::ExchangeError;
 use crate::exchange::PlantNode;
@@ -71,12 +71,7 @@ pub fn serve_plant<P: PlantNode>(plant: &mut P, opts: &ServeOptions) -> Result<(
                 opts.wait,
                 deadline,
                 || recv(&torques, "torque"),
-                || {
-                    if termination_requested(&node) {
-                        return Err(ExchangeError::Interrupted);
-                    }
-                    Ok(())
-                },
+                || check_termination(&node),
             );
             let torque = match got {
                 Ok(Some(t)) => t,
@@ -130,9 +125,8 @@ pub(crate) fn await_episode(
     parent: u32,
 ) -> Result<Option<Sample<EpisodeSpec>>, ExchangeError> {
     let idle_check = || {
-        if termination_requested(node)
-            || (opts.exit_with_parent && std::os::unix::process::parent_id() != parent)
-        {
+        check_termination(node)?;
+        if opts.exit_with_parent && std::os::unix::process::parent_id() != parent {
             return Err(ExchangeError::Interrupted);
         }
         Ok(())

@@ -70,9 +70,13 @@ pub(crate) fn wait_for<T>(
     }
 }
 
-/// Whether this process was asked to terminate (SIGINT/SIGTERM via iceoryx2's handler).
-pub(crate) fn termination_requested<S: iceoryx2::service::Service>(
+/// The check a worker's waits make between blocking slices: [`ExchangeError::Interrupted`]
+/// once this process was asked to terminate (SIGINT/SIGTERM via iceoryx2's handler).
+pub(crate) fn check_termination<S: iceoryx2::service::Service>(
     node: &iceoryx2::node::Node<S>,
-) -> bool {
-    node.wait(Duration::ZERO).is_err()
+) -> Result<(), ExchangeError> {
+    if node.wait(Duration::ZERO).is_err() {
+        return Err(ExchangeError::Interrupted);
+    }
+    Ok(())
 }
