@@ -17,6 +17,10 @@ pub struct Scatter {
     pub y_desc: String,
     /// The point sets.
     pub sets: Vec<Series>,
+    /// x range; default: the data's (padded). Points outside the ranges are not drawn.
+    pub x_range: Option<(f64, f64)>,
+    /// y range; default: the data's (padded).
+    pub y_range: Option<(f64, f64)>,
 }
 
 /// Draws `plot` on `area`.
@@ -28,8 +32,15 @@ pub fn draw_scatter<DB: DrawingBackend>(
     register_fonts()?;
     let all = || plot.sets.iter().flat_map(|s| s.points.iter());
     let no_data = || FigureError::Data(format!("scatter `{}` has no finite point", plot.caption));
-    let x = padded_range(all().map(|p| p.0)).ok_or_else(no_data)?;
-    let y = padded_range(all().map(|p| p.1)).ok_or_else(no_data)?;
+    let x = match plot.x_range {
+        Some(r) => r,
+        None => padded_range(all().map(|p| p.0)).ok_or_else(no_data)?,
+    };
+    let y = match plot.y_range {
+        Some(r) => r,
+        None => padded_range(all().map(|p| p.1)).ok_or_else(no_data)?,
+    };
+    let inside = |p: &(f64, f64)| p.0 >= x.0 && p.0 <= x.1 && p.1 >= y.0 && p.1 <= y.1;
     let mut builder = ChartBuilder::on(area);
     builder
         .margin(style.margin)
@@ -52,7 +63,12 @@ pub fn draw_scatter<DB: DrawingBackend>(
         let colour = s.colour_or_pick(i);
         let r = s.width.max(1) + 1;
         let drawn = ctx
-            .draw_series(s.points.iter().map(|&p| Circle::new(p, r, colour.filled())))
+            .draw_series(
+                s.points
+                    .iter()
+                    .filter(|p| inside(p))
+                    .map(|&p| Circle::new(p, r, colour.filled())),
+            )
             .map_err(FigureError::draw)?;
         if !s.name.is_empty() {
             drawn

@@ -65,6 +65,7 @@ fn every_chart_kind_writes_a_png() {
             "front",
             vec![(0.1, 3.0), (0.2, 2.0), (0.4, 1.0)],
         )],
+        ..Scatter::default()
     };
     save_png(&scatter, SIZE, |a| draw_scatter(a, &plot, &style)).unwrap();
     let heat = dir.path().join("heat.png");

@@ -26,5 +26,9 @@
 //!   `cosim_controller::cli`: fuzzy eval/surface/export and the fuzzy benchmark); this
 //!   crate holds `run`, `eval`, `config`, `optimize`, the ensemble and swarm benchmarks and
 //!   the dispatch.
+//! * [`report`]: what a run writes beside `result.json` (the CSV files, points A/B/C
+//!   replayed with their traces, the paper's tables and figures, `report.md`); `cosim
+//!   report DIR` rebuilds it from the files.
 pub mod cli;
 pub mod coordinator;
+pub mod report;

@@ -12,6 +12,7 @@ pub mod bench_swarm;
 pub mod config;
 pub mod eval;
 pub mod optimize;
+pub mod report;
 pub mod run;
 pub mod study_args;
 pub mod worker;
@@ -44,6 +45,8 @@ pub enum Command {
     Eval(eval::EvalArgs),
     /// A worker's plant process (started by `cosim run`).
     Plant(cosim_plant::cli::PlantArgs),
+    /// Rebuild a run's figures and report.md from the files in its output directory.
+    Report(report::ReportArgs),
     /// Run a study: tune the controller with the swarm, every evaluation a closed loop.
     Run(run::RunArgs),
     /// Forward kinematics: JSON lines {"q": [...]} in, {"q", "T" (mm)} out.
@@ -106,6 +109,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Controller(args) => worker::run_controller(args),
         Command::Eval(args) => eval::run(args),
         Command::Plant(args) => worker::run_plant(args),
+        Command::Report(args) => report::run(args),
         Command::Run(args) => run::run(args),
         Command::Fk(args) => kinematics::run_fk(args),
         Command::Ik(args) => kinematics::run_ik(args),

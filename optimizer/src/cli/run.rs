@@ -49,6 +49,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         other => other?,
     };
     let path = write_result(&result, &args.out)?;
+    let report = crate::report::write_run_report(&result, &args.out)?;
     let b = &result.best;
     let params = if b.params.len() <= 9 {
         format!("{:?}", b.params)
@@ -64,5 +65,6 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         result.run.evals_per_second
     );
     println!("wrote {}", path.display());
+    println!("report: {}", report.display());
     Ok(())
 }

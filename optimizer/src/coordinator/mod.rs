@@ -23,6 +23,6 @@ pub use error::CoordinatorError;
 pub use reference::build_reference;
 pub use run::{run_study, write_result, Best, RunInfo, RunResult};
 pub use study::{
-    ensemble_setup, episode_spec, fuzzy_layout, study_arm, study_bounds, ArmStudy,
+    controller_code, ensemble_setup, episode_spec, fuzzy_layout, study_arm, study_bounds, ArmStudy,
     EvaluationRecord, Objectives,
 };

@@ -86,7 +86,7 @@ pub fn study_bounds(config: &RunConfig, dof: usize) -> Vec<Bound> {
 }
 
 /// The wire header fields `(controller, layout)` of a study.
-fn controller_code(config: &RunConfig) -> (u32, u32) {
+pub fn controller_code(config: &RunConfig) -> (u32, u32) {
     match config.study.controller {
         ControllerChoice::Pid => (ControllerKind::Pid as u32, 0),
         ControllerChoice::FuzzyPid => {
