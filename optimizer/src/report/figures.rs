@@ -53,6 +53,53 @@ fn style(width: u32, height: u32) -> Style {
     }
 }
 
+type Area<'a> = cosim_figures::output::BitmapArea<'a>;
+
+/// Height of the legend strip above the charts (pixels).
+const LEGEND: u32 = 44;
+
+/// Draws a one-line legend centred in `area`: per entry a line (or a dot) in its colour
+/// and its name. One legend per figure, outside the charts, so it never hides a curve.
+fn legend_strip(
+    area: &Area<'_>,
+    entries: &[(String, RGBColor)],
+    dots: bool,
+) -> Result<(), cosim_figures::FigureError> {
+    let font = (cosim_figures::FAMILY, 18).into_font();
+    let widths: Vec<i32> = entries
+        .iter()
+        .map(|(name, _)| {
+            area.estimate_text_size(name, &TextStyle::from(font.clone()))
+                .map_or(8 * name.len() as i32, |s| s.0 as i32)
+        })
+        .collect();
+    let total: i32 = widths.iter().map(|w| w + 30 + 28).sum::<i32>() - 28;
+    let (w, h) = area.dim_in_pixel();
+    let mut x = (w as i32 - total).max(0) / 2;
+    let y = h as i32 / 2;
+    for ((name, colour), tw) in entries.iter().zip(widths) {
+        if dots {
+            area.draw(&Circle::new((x + 12, y), 6, colour.filled()))
+                .map_err(cosim_figures::FigureError::draw)?;
+        } else {
+            area.draw(&PathElement::new(
+                [(x, y), (x + 24, y)],
+                colour.stroke_width(3),
+            ))
+            .map_err(cosim_figures::FigureError::draw)?;
+        }
+        area.draw(&Text::new(name.clone(), (x + 30, y - 9), font.clone()))
+            .map_err(cosim_figures::FigureError::draw)?;
+        x += 30 + tw + 28;
+    }
+    Ok(())
+}
+
+/// The legend entries of A, B, C.
+fn abc_entries(points: &[Chosen]) -> Vec<(String, RGBColor)> {
+    points.iter().map(|c| (label(c), colour(c.role))).collect()
+}
+
 /// `[lo, hi]` padded by 5 %, or around `lo` when the span is zero.
 fn padded(lo: f64, hi: f64) -> (f64, f64) {
     let pad = ((hi - lo) * 0.05).max(lo.abs() * 0.05).max(1e-12);
@@ -102,18 +149,16 @@ pub fn front(path: &Path, result: &RunResult, points: &[Chosen; 3]) -> anyhow::R
         .map(|p| p.1)
         .fold(quantile90(evals.iter().map(|p| p.1).collect()), f64::max);
     let mut sets = vec![
-        Series::new("evaluations", evals)
+        Series::new("", evals)
             .colour(RGBColor(190, 190, 190))
             .width(1),
-        Series::new("front", front)
-            .colour(RGBColor(60, 60, 60))
-            .width(2),
+        Series::new("", front).colour(RGBColor(60, 60, 60)).width(2),
     ];
     // C first, A last: where points coincide (one objective) A's marker is drawn on top
     // of the larger B and C, so every letter stays visible.
     for c in points.iter().rev() {
         sets.push(
-            Series::new(label(c), vec![xy(&c.point.objectives)])
+            Series::new("", vec![xy(&c.point.objectives)])
                 .colour(colour(c.role))
                 .width(match c.role {
                     Role::A => 4,
@@ -130,8 +175,17 @@ pub fn front(path: &Path, result: &RunResult, points: &[Chosen; 3]) -> anyhow::R
         x_range: Some(padded(lo_x, hi_x)),
         y_range: Some(padded(lo_y, hi_y)),
     };
-    let style = style(900, 650);
-    save(path, style.size, |a| draw_scatter(a, &plot, &style))
+    let mut entries = vec![
+        ("evaluations".to_string(), RGBColor(190, 190, 190)),
+        ("front".to_string(), RGBColor(60, 60, 60)),
+    ];
+    entries.extend(abc_entries(points));
+    let style = style(1000, 700);
+    save(path, style.size, |root| {
+        let (top, chart) = root.split_vertically(LEGEND);
+        legend_strip(&top, &entries, true)?;
+        draw_scatter(&chart, &plot, &style)
+    })
 }
 
 /// Figs. 10 and 11: one panel per joint, A, B and C over time; `value` picks the
@@ -147,12 +201,19 @@ pub fn joint_panels(
     let dof = traces.first().map_or(1, |(_, t)| t.dof);
     let cols = if dof == 1 { 1 } else { 2 };
     let rows = dof.div_ceil(cols);
-    let size = (if cols == 1 { 900 } else { 1400 }, 80 + 330 * rows as u32);
+    let size = (
+        if cols == 1 { 900 } else { 1400 },
+        60 + LEGEND + 330 * rows as u32,
+    );
     let style = style(size.0, size.1);
+    let chosen: Vec<Chosen> = traces.iter().map(|(c, _)| c.clone()).collect();
     save(path, size, |root| {
         let root = root
+            .margin(10, 0, 0, 0)
             .titled(title, (cosim_figures::FAMILY, 28).into_font())
             .map_err(cosim_figures::FigureError::draw)?;
+        let (top, root) = root.split_vertically(LEGEND);
+        legend_strip(&top, &abc_entries(&chosen), false)?;
         for (j, area) in root.split_evenly((rows, cols)).iter().enumerate().take(dof) {
             let series = traces
                 .iter()
@@ -162,7 +223,7 @@ pub fn joint_panels(
                         .into_iter()
                         .map(|(x, y)| (x, y * scale))
                         .collect();
-                    Series::new(label(c), points)
+                    Series::new("", points)
                         .colour(colour(c.role))
                         .width(match c.role {
                             Role::A => 3,
@@ -190,7 +251,7 @@ pub fn deviation(path: &Path, traces: &[(Chosen, Trace)]) -> anyhow::Result<()> 
         .iter()
         .map(|(c, t)| {
             let points = t.t.iter().copied().zip(t.dev.iter().copied()).collect();
-            Series::new(label(c), points)
+            Series::new("", points)
                 .colour(colour(c.role))
                 .width(match c.role {
                     Role::A => 3,
@@ -206,8 +267,13 @@ pub fn deviation(path: &Path, traces: &[(Chosen, Trace)]) -> anyhow::Result<()> 
         series,
         ..LineChart::default()
     };
-    let style = style(900, 600);
-    save(path, style.size, |a| draw_line_chart(a, &chart, &style))
+    let style = style(900, 600 + LEGEND);
+    let chosen: Vec<Chosen> = traces.iter().map(|(c, _)| c.clone()).collect();
+    save(path, style.size, |root| {
+        let (top, area) = root.split_vertically(LEGEND);
+        legend_strip(&top, &abc_entries(&chosen), false)?;
+        draw_line_chart(&area, &chart, &style)
+    })
 }
 
 /// The convergence curve: for two objectives the hypervolume of the non-dominated set of

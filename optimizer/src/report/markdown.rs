@@ -139,7 +139,7 @@ pub fn render(
     s += "Written by `cosim run` beside `result.json`; `cosim report DIR` rebuilds this file and the figures from the files in DIR.\n\n";
     s += "## What was run\n\n";
     s += &what_was_run(result, dof, n_params);
-    s += "\nThe full effective config is `result.json`'s `config` (`cosim run --config` reads it back as TOML via `cosim config`).\n";
+    s += "\nThe full effective config is `result.json`'s `config`.\n";
 
     s += "\n## Points A, B, C\n\n";
     if two {

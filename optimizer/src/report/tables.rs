@@ -59,7 +59,7 @@ pub fn table10(points: &[Chosen; 3]) -> String {
     }
     s += "\n";
     for o in Objective::ALL {
-        let _ = writeln!(s, "- `{}`: {}", o.name(), o.doc());
+        let _ = writeln!(s, "- `{}`: {}", o.name(), o.doc().trim());
     }
     s
 }
