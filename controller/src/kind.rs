@@ -21,7 +21,7 @@ impl ControllerKind {
     }
 }
 
-use crate::params::{FuzzyPidLayout, ParamGroups};
+use crate::params::{FuzzyPidLayout, ParamBounds, ParamGroups};
 
 const FLAG_SCALES: u32 = 1;
 const FLAG_WEIGHTS: u32 = 1 << 1;
@@ -31,8 +31,9 @@ const FLAG_BASE_GAINS: u32 = 1 << 4;
 const FLAG_PER_JOINT_SCALES: u32 = 1 << 5;
 
 /// The fuzzy-PID layout as the `layout` flags of [`cosim_bus::ParamsHeader`]: which groups
-/// are free and whether scale factors are per joint. The layout's bounds and fixed values
-/// are the defaults of [`FuzzyPidLayout::new`] on both sides.
+/// are free and whether scale factors are per joint. The fixed values are the defaults of
+/// [`FuzzyPidLayout::new`] on both sides; the search bounds are the optimiser's alone
+/// (the layout of [`layout_from_flags`] decodes with [`ParamBounds::VALID`]).
 pub fn layout_flags(groups: ParamGroups, shared_scales: bool) -> u32 {
     let mut f = 0;
     for (on, bit) in [
@@ -50,7 +51,10 @@ pub fn layout_flags(groups: ParamGroups, shared_scales: bool) -> u32 {
     f
 }
 
-/// The layout for `dof` joints named by `flags` (see [`layout_flags`]).
+/// The layout for `dof` joints named by `flags` (see [`layout_flags`]), as a controller
+/// decodes wire parameters with: bounds [`ParamBounds::VALID`], so the values the
+/// optimiser sends are the values used (no clamping into search bounds the two sides
+/// might not share).
 pub fn layout_from_flags(dof: usize, flags: u32) -> FuzzyPidLayout {
     let groups = ParamGroups {
         scales: flags & FLAG_SCALES != 0,
@@ -59,7 +63,9 @@ pub fn layout_from_flags(dof: usize, flags: u32) -> FuzzyPidLayout {
         consequents: flags & FLAG_CONSEQUENTS != 0,
         base_gains: flags & FLAG_BASE_GAINS != 0,
     };
-    FuzzyPidLayout::new(dof, groups).with_shared_scales(flags & FLAG_PER_JOINT_SCALES == 0)
+    FuzzyPidLayout::new(dof, groups)
+        .with_shared_scales(flags & FLAG_PER_JOINT_SCALES == 0)
+        .with_bounds(ParamBounds::VALID)
 }
 
 #[cfg(test)]

@@ -15,6 +15,18 @@ pub struct ParamBounds {
     pub base_gains: [[f64; 2]; 3],
 }
 
+impl ParamBounds {
+    /// The widest bounds that still give a valid controller (gains and scale factors
+    /// `>= 0`, domains `> 0`, all finite): what a controller process decodes wire
+    /// parameters with. The search bounds are the optimiser's; the values it sends are
+    /// the values used, so decoding must not clamp them into bounds of its own.
+    pub const VALID: ParamBounds = ParamBounds {
+        scales: [[0.0, f64::MAX]; 5],
+        domain: [f64::MIN_POSITIVE, f64::MAX],
+        base_gains: [[0.0, f64::MAX]; 3],
+    };
+}
+
 impl Default for ParamBounds {
     fn default() -> Self {
         ParamBounds {

@@ -1,5 +1,6 @@
-//! Flags shared by `cosim run`, `cosim eval` and `cosim bench`: a config file, then
-//! overrides of single fields, then validation.
+//! Flags shared by `cosim run`, `cosim eval` and `cosim config`: a preset, a config file
+//! layered on it, then overrides of single fields, then validation (the order is
+//! documented in `coordinator::preset`).
 
 use crate::coordinator::{ControllerChoice, ObjectiveChoice, ReferenceKind, RunConfig, Transport};
 use anyhow::Context;
@@ -11,7 +12,12 @@ use std::path::PathBuf;
 /// How a study is configured from the command line.
 #[derive(Debug, Clone, Args)]
 pub struct StudyArgs {
-    /// TOML config file (print the defaults with `cosim config`).
+    /// Preset study the config starts from: quick (the default), paper or single-joint
+    /// (print one with `cosim config --preset NAME`).
+    #[arg(long, value_name = "NAME")]
+    pub preset: Option<String>,
+    /// TOML config file, layered on the preset: keys it sets override the preset's,
+    /// flags override both (print the effective config with `cosim config`).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// Number of workers (plant + controller pairs).
@@ -72,15 +78,31 @@ pub struct StudyArgs {
 impl StudyArgs {
     /// The effective, validated config.
     pub fn to_config(&self) -> anyhow::Result<RunConfig> {
-        let mut c = match &self.config {
-            Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .with_context(|| format!("reading config {}", path.display()))?;
-                RunConfig::from_toml(&text)
-                    .with_context(|| format!("in config {}", path.display()))?
-            }
-            None => RunConfig::default(),
+        let file = match &self.config {
+            Some(path) => Some((
+                path.display().to_string(),
+                std::fs::read_to_string(path)
+                    .with_context(|| format!("reading config {}", path.display()))?,
+            )),
+            None => None,
         };
+        let c = crate::coordinator::preset::layered_config(
+            self.preset.as_deref(),
+            file.as_ref().map(|(p, t)| (p.as_str(), t.as_str())),
+        );
+        let c = match (&self.config, c) {
+            (Some(path), Err(e)) if e.field.contains(&path.display().to_string()) => {
+                return Err(e).with_context(|| format!("in config {}", path.display()))
+            }
+            (_, c) => c?,
+        };
+        self.apply(c)
+    }
+
+    /// `base` with these flags applied (not the preset or config file), bounds resolved
+    /// and validated.
+    pub fn apply(&self, base: RunConfig) -> anyhow::Result<RunConfig> {
+        let mut c = base;
         let e = &mut c.ensemble;
         if let Some(w) = self.workers {
             e.workers = w;
@@ -136,6 +158,12 @@ impl StudyArgs {
             c.study.duration = d;
         }
         c.validate()?;
+        let arm = c.study.arm.model();
+        c.study.bounds = c
+            .study
+            .bounds
+            .resolved(&arm, c.study.dt)
+            .map_err(|(field, reason)| anyhow::anyhow!("config: {field}: {reason}"))?;
         Ok(c)
     }
 }

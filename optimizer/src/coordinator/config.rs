@@ -1,6 +1,7 @@
 //! The run configuration: every default in one TOML-(de)serialisable tree, validated at
 //! the edge (`cosim run --config FILE`; `cosim config` prints the defaults).
 
+use super::bounds::BoundsConfig;
 use cosim_controller::objectives::Objective;
 use cosim_plant::model::BuiltinArm;
 use cosim_swarm::SwarmConfig;
@@ -129,28 +130,6 @@ impl ObjectiveChoice {
     }
 }
 
-/// Bounds of the PID gains, the same for every joint.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct GainBounds {
-    /// `kp` range (N·m/rad). Default [0, 200].
-    pub kp: [f64; 2],
-    /// `ki` range (N·m/(rad·s)). Default [0, 100].
-    pub ki: [f64; 2],
-    /// `kd` range (N·m·s/rad). Default [0, 20].
-    pub kd: [f64; 2],
-}
-
-impl Default for GainBounds {
-    fn default() -> Self {
-        Self {
-            kp: [0.0, 200.0],
-            ki: [0.0, 100.0],
-            kd: [0.0, 20.0],
-        }
-    }
-}
-
 /// The reference the joints track.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -194,8 +173,10 @@ pub struct StudyConfig {
     pub substeps: u32,
     /// The reference trajectory.
     pub reference: ReferenceConfig,
-    /// PID gain bounds.
-    pub gains: GainBounds,
+    /// Search bounds (`[study.bounds]`): PID gains, fuzzy base gains, scale factors and
+    /// domains. Default: derived from the arm (see `bounds`' module docs); `cosim config`
+    /// prints the effective values.
+    pub bounds: BoundsConfig,
     /// The fuzzy PID's free groups (controller = fuzzy-pid).
     pub fuzzy: FuzzyStudyConfig,
 }
@@ -210,7 +191,7 @@ impl Default for StudyConfig {
             duration: 2.0,
             substeps: 1,
             reference: ReferenceConfig::default(),
-            gains: GainBounds::default(),
+            bounds: BoundsConfig::default(),
             fuzzy: FuzzyStudyConfig::default(),
         }
     }
@@ -244,9 +225,13 @@ pub enum Transport {
 pub struct EnsembleConfig {
     /// Transport. Default shm.
     pub transport: Transport,
-    /// Number of workers. Default 1.
+    /// Number of workers. Default: the cores this process may run on (its CPU affinity
+    /// mask), at most 64.
     pub workers: usize,
-    /// Lanes per worker episode (particles simulated together). Default 16.
+    /// Most lanes per worker episode (particles simulated together). A batch is split
+    /// into episodes of at most this many lanes, and into no fewer episodes than there
+    /// are workers (so every worker gets work). Default 64 (the best or near-best
+    /// throughput in `cosim bench` on both built-in arms).
     pub lanes: usize,
     /// Command started as each worker's plant instead of the built-in one (shm only).
     pub plant_cmd: Option<String>,
@@ -254,7 +239,8 @@ pub struct EnsembleConfig {
     pub step_timeout_ms: u64,
     /// Longest wait for worker processes to announce themselves (ms). Default 10000.
     pub startup_timeout_ms: u64,
-    /// Pin worker w's plant and controller together to core w mod cores. Default true.
+    /// Pin worker w's plant and controller together to core `w mod n` of the n cores of
+    /// this process's affinity mask. Default true.
     pub pin_cores: bool,
     /// Run id naming the run's services and shared-memory files; default: generated,
     /// unique on this host.
@@ -269,8 +255,8 @@ impl Default for EnsembleConfig {
     fn default() -> Self {
         Self {
             transport: Transport::Shm,
-            workers: 1,
-            lanes: 16,
+            workers: super::process::affinity_cores().len().clamp(1, 64),
+            lanes: 64,
             plant_cmd: None,
             step_timeout_ms: 5000,
             startup_timeout_ms: 10000,
@@ -308,7 +294,7 @@ impl RunConfig {
 
     /// The config as TOML.
     pub fn to_toml(&self) -> String {
-        toml::to_string_pretty(self).unwrap_or_default()
+        toml::to_string(self).unwrap_or_default()
     }
 
     /// Checks every field.
@@ -348,13 +334,41 @@ impl RunConfig {
         if s.reference.move_time.is_nan() || s.reference.move_time <= 0.0 {
             return Err(bad("study.reference.move_time", "must be > 0 s"));
         }
-        for (name, b) in [("kp", s.gains.kp), ("ki", s.gains.ki), ("kd", s.gains.kd)] {
+        let bounds = s
+            .bounds
+            .effective(&s.arm.model(), s.dt)
+            .map_err(|(field, reason): (String, String)| bad(&field, reason))?;
+        let ranges = bounds
+            .gains
+            .iter()
+            .enumerate()
+            .flat_map(|(j, g)| {
+                ["kp", "ki", "kd"]
+                    .into_iter()
+                    .zip(g)
+                    .map(move |(n, r)| (format!("study.bounds.{n}[{j}]"), *r))
+            })
+            .chain(
+                ["ke", "kec", "kup", "kui", "kud"]
+                    .into_iter()
+                    .zip(bounds.scales)
+                    .map(|(n, r)| (format!("study.bounds.scales ({n})"), r)),
+            )
+            .chain(std::iter::once((
+                "study.bounds.domain".to_string(),
+                bounds.domain,
+            )));
+        for (field, b) in ranges {
+            let field: String = field;
             if !(b[0] >= 0.0 && b[1] > b[0] && b[1].is_finite()) {
                 return Err(bad(
-                    &format!("study.gains.{name}"),
-                    format!("must be [lo, hi] with 0 <= lo < hi, got {b:?}"),
+                    &field,
+                    format!("must be [lo, hi] with 0 <= lo < hi, finite, got {b:?}"),
                 ));
             }
+        }
+        if bounds.domain[0] <= 0.0 {
+            return Err(bad("study.bounds.domain", "the lower bound must be > 0"));
         }
         let e = &self.ensemble;
         if e.workers == 0 || e.workers > 64 {

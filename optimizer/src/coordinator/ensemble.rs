@@ -6,7 +6,7 @@
 use super::config::{EnsembleConfig, Transport};
 use super::error::CoordinatorError;
 use super::interrupt::interrupted;
-use super::process::{available_cores, Launch, Proc};
+use super::process::{affinity_cores, Launch, Proc};
 use cosim_bus::inproc::InprocWorker;
 use cosim_bus::shm::{self, ShmWorker};
 use cosim_bus::{
@@ -354,7 +354,8 @@ fn shm_worker(
         controller: Launch::SelfExe(vec!["controller".into()]),
         core: cfg
             .pin_cores
-            .then(|| worker_core(w as usize, available_cores())),
+            .then(|| worker_core(w as usize, &affinity_cores()))
+            .flatten(),
     };
     let procs: Arc<Mutex<Vec<Proc>>> = Arc::new(Mutex::new(Vec::new()));
     let watched = Arc::clone(&procs);
@@ -418,12 +419,14 @@ fn shm_worker(
     drop(worker);
 }
 
-/// The core for worker `w`'s plant and controller: both on one core, `w mod cores`. A
+/// The core for worker `w`'s plant and controller: both on one core, the `w mod n`-th of
+/// the `n` cores this process may use (its affinity mask, so a run under `taskset` or a
+/// cgroup cpuset pins inside it, not to cores it may not use). A
 /// poller that yields then hands the core straight to its peer, and no pair waits for a
 /// core another pair holds. (Giving the two sides a core each measured 3x slower here:
 /// a poller on a core shared with any other work waits out that work's time slice.)
-fn worker_core(w: usize, cores: usize) -> usize {
-    w % cores.max(1)
+fn worker_core(w: usize, cores: &[usize]) -> Option<usize> {
+    (!cores.is_empty()).then(|| cores[w % cores.len()])
 }
 
 fn stop_all(procs: &Mutex<Vec<Proc>>, grace: Duration) {

@@ -1,22 +1,26 @@
 //! The coordinator: runs a study's evaluations on an ensemble of workers.
 //!
-//! - [`RunConfig`]: every default, TOML, validated.
+//! - [`RunConfig`]: every default, TOML, validated; [`preset`]: the presets and how a
+//!   run's config is layered; [`BoundsConfig`]: the search bounds, derived from the arm.
 //! - [`Ensemble`]: W workers (process pairs over iceoryx2, or in-process), fed episodes.
 //! - [`ArmStudy`]: the closed loop as a [`cosim_swarm::problem::Problem`].
 //! - [`run_study`]: config in, [`RunResult`] (`result.json`) out.
 
+pub mod bounds;
 mod config;
 mod ensemble;
 mod error;
 pub mod interrupt;
-mod process;
+pub mod preset;
+pub mod process;
 mod reference;
 mod run;
 mod study;
 
+pub use bounds::{derived_bounds, BoundsConfig, StudyBounds};
 pub use config::{
-    ControllerChoice, EnsembleConfig, FuzzyStudyConfig, GainBounds, ObjectiveChoice,
-    ReferenceConfig, ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport,
+    ControllerChoice, EnsembleConfig, FuzzyStudyConfig, ObjectiveChoice, ReferenceConfig,
+    ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport,
 };
 pub use ensemble::{Ensemble, EnsembleSetup, Job};
 pub use error::CoordinatorError;

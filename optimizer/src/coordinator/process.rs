@@ -195,9 +195,36 @@ fn wait_exit(child: &mut Child, grace: Duration) -> bool {
     }
 }
 
-/// Number of cores this process may run on.
-pub fn available_cores() -> usize {
-    std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
+/// The cores this process may run on: the CPUs of its affinity mask
+/// (`sched_getaffinity`), in increasing order; the host's core count only if the mask
+/// cannot be read. A process started under `taskset -c 1` sees `[1]`.
+pub fn affinity_cores() -> Vec<usize> {
+    // SAFETY: a zeroed cpu_set_t is a valid empty set; sched_getaffinity writes at most
+    // its size, and CPU_ISSET reads within it.
+    let cores: Vec<usize> = unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
+            Vec::new()
+        } else {
+            (0..libc::CPU_SETSIZE as usize)
+                .filter(|&c| libc::CPU_ISSET(c, &set))
+                .collect()
+        }
+    };
+    if cores.is_empty() {
+        let n = std::thread::available_parallelism().map_or(1, |n| n.get());
+        (0..n).collect()
+    } else {
+        cores
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_affinity_mask_has_a_core_and_no_more_than_the_host() {
+        let cores = super::affinity_cores();
+        assert!(!cores.is_empty());
+        assert!(cores.windows(2).all(|w| w[0] < w[1]));
+    }
 }

@@ -62,25 +62,44 @@ pub fn fuzzy_layout(config: &RunConfig, dof: usize) -> cosim_controller::FuzzyPi
     )
 }
 
-/// The decision space of a study: PID gains per joint, or the fuzzy-PID layout.
+/// The decision space of a study: PID gains per joint, or the fuzzy-PID layout, within
+/// `study.bounds` (given or derived from the arm; see [`super::bounds`]).
 pub fn study_bounds(config: &RunConfig, dof: usize) -> Vec<Bound> {
-    let g = &config.study.gains;
+    let arm = config.study.arm.model();
+    // `validate` refuses bounds that do not fit the arm; derived ones always do.
+    let b = config
+        .study
+        .bounds
+        .effective(&arm, config.study.dt)
+        .unwrap_or_else(|_| super::bounds::derived_bounds(&arm, config.study.dt));
+    let joint = |j: usize| b.gains[j.min(b.gains.len().saturating_sub(1))];
     match config.study.controller {
         ControllerChoice::Pid => (0..dof)
-            .flat_map(|_| {
-                [
-                    Bound::new(g.kp[0], g.kp[1]),
-                    Bound::new(g.ki[0], g.ki[1]),
-                    Bound::new(g.kd[0], g.kd[1]),
-                ]
-            })
+            .flat_map(|j| joint(j).map(|[lo, hi]| Bound::new(lo, hi)))
             .collect(),
         ControllerChoice::FuzzyPid => {
-            let (lo, hi) = fuzzy_layout(config, dof).bounds();
-            lo.into_iter()
+            let layout = fuzzy_layout(config, dof).with_bounds(cosim_controller::ParamBounds {
+                scales: b.scales,
+                domain: b.domain,
+                base_gains: joint(0),
+            });
+            let (lo, hi) = layout.bounds();
+            let mut bounds: Vec<Bound> = lo
+                .into_iter()
                 .zip(hi)
                 .map(|(l, h)| Bound::new(l, h))
-                .collect()
+                .collect();
+            // The base gains are the layout's last group (`cosim_controller::params`):
+            // per joint `Kp0, Ki0, Kd0`, each joint its own ranges.
+            if layout.groups.base_gains {
+                let first = bounds.len() - 3 * dof;
+                for (j, chunk) in bounds[first..].chunks_exact_mut(3).enumerate() {
+                    for (slot, [lo, hi]) in chunk.iter_mut().zip(joint(j)) {
+                        *slot = Bound::new(lo, hi);
+                    }
+                }
+            }
+            bounds
         }
     }
 }
@@ -172,7 +191,16 @@ impl<'e> ArmStudy<'e> {
         &mut self,
         points: &[Vec<f64>],
     ) -> Result<Vec<(Objectives, EvalStatus)>, CoordinatorError> {
-        let lanes = self.config.ensemble.lanes;
+        // At most `lanes` per episode, and no fewer episodes than workers, so that a batch
+        // smaller than workers x lanes still keeps every worker busy. The results do not
+        // depend on how a batch is split.
+        let workers = self.config.ensemble.workers.max(1);
+        let lanes = self
+            .config
+            .ensemble
+            .lanes
+            .min(points.len().div_ceil(workers))
+            .max(1);
         let n_params = self.bounds.len();
         let mut jobs = Vec::new();
         for chunk in points.chunks(lanes) {

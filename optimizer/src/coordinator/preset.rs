@@ -1,0 +1,159 @@
+//! The presets (`--preset NAME`): config files committed under `optimizer/presets/`,
+//! embedded in the binary, and the layering of a run's config.
+//!
+//! A run's config is built in layers, each overriding the one before, key by key:
+//! 1. the built-in defaults ([`RunConfig::default`]);
+//! 2. the preset (default [`DEFAULT_PRESET`]);
+//! 3. the `--config FILE`, *layered on* the preset: a key the file does not set keeps the
+//!    preset's value (a file printed by `cosim config` sets every key, so it replaces it);
+//! 4. the command-line flags.
+//!
+//! Tables merge; any other value (a number, a string, a list) replaces the one below.
+
+use super::config::{RunConfig, RunConfigError};
+
+/// The preset `cosim run` runs when none is given.
+pub const DEFAULT_PRESET: &str = "quick";
+
+/// Every preset: name, one-line description, TOML text.
+pub const PRESETS: [(&str, &str, &str); 3] = [
+    (
+        "quick",
+        "the paper's study, small: 6-DOF arm, fuzzy PID, ITAE + effort, DP-DZIA-PSO (about 3 min on 2 cores)",
+        include_str!("../../presets/quick.toml"),
+    ),
+    (
+        "paper",
+        "the paper's study at Table 5's scale: population 200, 100 iterations, 10 s episodes",
+        include_str!("../../presets/paper.toml"),
+    ),
+    (
+        "single-joint",
+        "the small single-joint study: PID, ITAE, PSO, 24 particles x 12 iterations (seconds)",
+        include_str!("../../presets/single-joint.toml"),
+    ),
+];
+
+/// The names of the presets, joined by `sep`.
+pub fn preset_names(sep: &str) -> String {
+    PRESETS.map(|p| p.0).join(sep)
+}
+
+/// The TOML text of preset `name`, or an error listing the presets.
+pub fn preset_text(name: &str) -> Result<&'static str, RunConfigError> {
+    PRESETS
+        .iter()
+        .find(|p| p.0 == name)
+        .map(|p| p.2)
+        .ok_or_else(|| RunConfigError {
+            field: "--preset".into(),
+            reason: format!(
+                "there is no preset `{name}`; the presets are: {}",
+                PRESETS
+                    .iter()
+                    .map(|p| format!("{} ({})", p.0, p.1))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ),
+        })
+}
+
+fn parse_table(text: &str, what: &str) -> Result<toml::Table, RunConfigError> {
+    let table: toml::Table = toml::from_str(text).map_err(|e| RunConfigError {
+        field: what.into(),
+        reason: e.to_string(),
+    })?;
+    // Unknown keys and ill-typed values are named against this layer alone.
+    toml::Value::Table(table.clone())
+        .try_into::<RunConfig>()
+        .map_err(|e| RunConfigError {
+            field: what.into(),
+            reason: e.to_string(),
+        })?;
+    Ok(table)
+}
+
+/// Merges `over` into `base`: tables key by key, anything else replaced.
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(key, v);
+            }
+        }
+    }
+}
+
+/// The config of `preset` (default [`DEFAULT_PRESET`]) with the TOML `file` (name,
+/// text) layered on it; not yet validated (flags come next).
+pub fn layered_config(
+    preset: Option<&str>,
+    file: Option<(&str, &str)>,
+) -> Result<RunConfig, RunConfigError> {
+    let name = preset.unwrap_or(DEFAULT_PRESET);
+    let mut table = parse_table(preset_text(name)?, &format!("(preset {name})"))?;
+    if let Some((path, text)) = file {
+        merge(&mut table, parse_table(text, &format!("({path})"))?);
+    }
+    toml::Value::Table(table)
+        .try_into::<RunConfig>()
+        .map_err(|e| RunConfigError {
+            field: "(config)".into(),
+            reason: e.to_string(),
+        })
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::coordinator::{ControllerChoice, ObjectiveChoice};
+    use cosim_plant::model::BuiltinArm;
+    use cosim_swarm::Algorithm;
+
+    #[test]
+    fn every_preset_is_a_valid_config() {
+        for (name, _, _) in PRESETS {
+            let c = layered_config(Some(name), None).unwrap();
+            c.validate()
+                .unwrap_or_else(|e| panic!("preset {name}: {e}"));
+        }
+    }
+
+    #[test]
+    fn presets_say_what_the_issue_asks() {
+        let quick = layered_config(None, None).unwrap();
+        assert_eq!(quick.study.arm, BuiltinArm::Paper6Dof);
+        assert_eq!(quick.study.controller, ControllerChoice::FuzzyPid);
+        assert_eq!(quick.study.objectives, ObjectiveChoice::ItaeEffort);
+        assert_eq!(quick.swarm.algorithm, Algorithm::DpDziaPso);
+        let paper = layered_config(Some("paper"), None).unwrap();
+        assert_eq!(paper.swarm.population, 200);
+        assert_eq!(paper.swarm.iterations, Some(100));
+        assert_eq!(paper.study.steps(), 10_000);
+        assert_eq!(paper.study.dt, 0.001);
+        let single = layered_config(Some("single-joint"), None).unwrap();
+        let today = RunConfig::default();
+        assert_eq!((single.study, single.swarm), (today.study, today.swarm));
+    }
+
+    #[test]
+    fn a_config_file_layers_on_the_preset_and_unknown_names_list_the_presets() {
+        let c =
+            layered_config(Some("paper"), Some(("f.toml", "[swarm]\niterations = 3\n"))).unwrap();
+        assert_eq!(c.swarm.iterations, Some(3));
+        assert_eq!(c.swarm.population, 200);
+        assert_eq!(c.study.duration, 10.0);
+        let err = layered_config(Some("fast"), None).unwrap_err();
+        assert!(
+            err.reason.contains("quick") && err.reason.contains("single-joint"),
+            "{err}"
+        );
+        let err = layered_config(None, Some(("f.toml", "[study]\nbogus = 1\n"))).unwrap_err();
+        assert!(
+            err.field.contains("f.toml") && err.reason.contains("bogus"),
+            "{err}"
+        );
+    }
+}
