@@ -1,7 +1,13 @@
 //! `cosim eval`: evaluate given controller parameters once and print the objectives.
+//!
+//! With `--params-file DIR/result.json` it evaluates that run's best controller under
+//! that run's study (the `config` inside the file, flags on top): the objectives it
+//! prints are the `best.objectives` of the file.
 
 use super::study_args::StudyArgs;
-use crate::coordinator::{ensemble_setup, interrupt, study_arm, study_bounds, ArmStudy, Ensemble};
+use crate::coordinator::{
+    ensemble_setup, interrupt, study_arm, study_bounds, ArmStudy, Ensemble, RunConfig,
+};
 use anyhow::Context;
 use clap::Args;
 use std::path::PathBuf;
@@ -20,12 +26,15 @@ pub struct EvalArgs {
         conflicts_with = "params_file"
     )]
     params: Option<Vec<f64>>,
-    /// JSON file with `{"params": [...]}`, or a result.json (its `best` is evaluated).
+    /// JSON file with `{"params": [...]}`, or a result.json: its `best` is evaluated
+    /// under its own study (its `config`; flags override it, `--preset` and `--config`
+    /// do not apply).
     #[arg(long, value_name = "FILE")]
     params_file: Option<PathBuf>,
 }
 
-fn params_from_file(path: &PathBuf) -> anyhow::Result<Vec<f64>> {
+/// The parameters in the file, and the run config if it is a result.json.
+fn params_from_file(path: &PathBuf) -> anyhow::Result<(Vec<f64>, Option<RunConfig>)> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let v: serde_json::Value =
@@ -39,25 +48,47 @@ fn params_from_file(path: &PathBuf) -> anyhow::Result<Vec<f64>> {
             path.display()
         );
     };
-    items
+    let params = items
         .iter()
         .enumerate()
         .map(|(i, x)| {
             x.as_f64()
                 .with_context(|| format!("{}: params[{i}] is not a number", path.display()))
         })
-        .collect()
+        .collect::<anyhow::Result<Vec<f64>>>()?;
+    let config = match v.get("config") {
+        Some(c) => Some(
+            serde_json::from_value::<RunConfig>(c.clone()).with_context(|| {
+                format!(
+                    "{}: its `config` is not a run config of this cosim version",
+                    path.display()
+                )
+            })?,
+        ),
+        None => None,
+    };
+    Ok((params, config))
 }
 
 /// Evaluates the parameters and prints one JSON object.
 pub fn run(args: EvalArgs) -> anyhow::Result<()> {
-    let mut config = args.study.to_config()?;
-    config.ensemble.workers = 1;
-    let params = match (&args.params, &args.params_file) {
-        (Some(p), _) => p.clone(),
-        (None, Some(path)) => params_from_file(path)?,
+    let (params, config) = match (&args.params, &args.params_file) {
+        (Some(p), _) => (p.clone(), args.study.to_config()?),
+        (None, Some(path)) => match params_from_file(path)? {
+            (p, Some(run)) => {
+                anyhow::ensure!(
+                    args.study.preset.is_none() && args.study.config.is_none(),
+                    "{} is a result.json: it is evaluated under its own study; drop --preset and --config (flags still apply)",
+                    path.display()
+                );
+                (p, args.study.apply(run)?)
+            }
+            (p, None) => (p, args.study.to_config()?),
+        },
         (None, None) => anyhow::bail!("give --params p1,p2,... or --params-file FILE"),
     };
+    let mut config = config;
+    config.ensemble.workers = 1;
     let arm = study_arm(&config)?;
     let bounds = study_bounds(&config, arm.dof());
     let layout = match config.study.controller {

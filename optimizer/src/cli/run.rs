@@ -1,10 +1,16 @@
-//! `cosim run`: a study on built-in defaults, or on a config file and flags.
+//! `cosim run`: a study on a preset (default: quick), a config file and flags; says what
+//! it runs, shows its progress, and says where the result is.
 
 use super::study_args::StudyArgs;
-use crate::coordinator::{interrupt, run_study, write_result, CoordinatorError};
+use crate::coordinator::{
+    interrupt, preset::DEFAULT_PRESET, run_study, write_result, CoordinatorError, RunConfig,
+};
 use clap::Args;
 use cosim_controller::objectives::Objective;
+use cosim_swarm::IterationReport;
+use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::time::{Duration, Instant};
 
 /// `cosim run` arguments.
 #[derive(Debug, Clone, Args)]
@@ -14,34 +20,172 @@ pub struct RunArgs {
     /// Directory for result.json.
     #[arg(long, default_value = "out", value_name = "DIR")]
     out: PathBuf,
-    /// No progress bar.
+    /// No progress bar, no progress lines, no summary on stderr.
     #[arg(long, short = 'q')]
     quiet: bool,
+}
+
+/// The number of evaluations of a run: exact for a fixed population, an upper bound
+/// (`population + iterations x max_population`) when the population is dynamic.
+/// `(count, exact)`.
+pub fn planned_evaluations(config: &RunConfig) -> (u64, bool) {
+    let s = &config.swarm;
+    let iterations = s.iterations.unwrap_or(0) as u64;
+    if s.algorithm.is_dynamic() {
+        (
+            s.population as u64 + iterations * s.dynamic.max_population as u64,
+            false,
+        )
+    } else {
+        (s.population as u64 * (iterations + 1), true)
+    }
+}
+
+/// What a run runs, in one paragraph (stderr at the start of `cosim run`).
+pub fn describe(config: &RunConfig, preset: &str) -> String {
+    let s = &config.study;
+    let e = &config.ensemble;
+    let (evals, exact) = planned_evaluations(config);
+    let count = if exact {
+        format!("{evals} evaluations")
+    } else {
+        format!("at most {evals} evaluations (the population is dynamic)")
+    };
+    let transport = match e.transport {
+        crate::coordinator::Transport::Shm => "shared memory",
+        crate::coordinator::Transport::Inproc => "in-process",
+    };
+    format!(
+        "cosim run: preset {preset}: arm {}, controller {}, objectives {}, algorithm {}\n  population {}, {} iterations, episodes of {} s at dt {} s ({} steps), {} workers x {} lanes ({transport})\n  {count}",
+        s.arm.name(),
+        enum_name(&s.controller),
+        enum_name(&s.objectives),
+        enum_name(&config.swarm.algorithm),
+        config.swarm.population,
+        config.swarm.iterations.unwrap_or(0),
+        s.duration,
+        s.dt,
+        s.steps(),
+        e.workers,
+        e.lanes,
+    )
+}
+
+/// The config-file spelling of an enum value (`fuzzy-pid`).
+fn enum_name<T: serde::Serialize>(v: &T) -> String {
+    serde_json::to_value(v)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_owned))
+        .unwrap_or_default()
+}
+
+/// Progress on stderr: a bar on a terminal, a line every few seconds (and at the last
+/// iteration) otherwise, nothing when quiet.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    lines: bool,
+    total: u64,
+    exact: bool,
+    iterations: usize,
+    started: Instant,
+    last_line: Option<Instant>,
+}
+
+const LINE_EVERY: Duration = Duration::from_secs(5);
+
+impl Progress {
+    fn new(config: &RunConfig, quiet: bool) -> Self {
+        let (total, exact) = planned_evaluations(config);
+        let terminal = std::io::stderr().is_terminal();
+        let bar = (!quiet && terminal).then(|| {
+            let bar = indicatif::ProgressBar::new(total);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{elapsed_precise} [{bar:30}] {pos}/{len} evals, {per_sec}, ETA {eta}  {msg}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                .progress_chars("=> "),
+            );
+            bar
+        });
+        Self {
+            bar,
+            lines: !quiet && !terminal,
+            total,
+            exact,
+            iterations: config.swarm.iterations.unwrap_or(0),
+            started: Instant::now(),
+            last_line: None,
+        }
+    }
+
+    fn update(&mut self, r: &IterationReport<'_>) {
+        let done = r.record.evaluations as u64;
+        let best: Vec<String> = r.record.best.iter().map(|v| format!("{v:.4}")).collect();
+        let status = if r.record.best.len() > 1 {
+            format!(
+                "archive {}, best {}",
+                r.record.archive_size,
+                best.join(" / ")
+            )
+        } else {
+            format!("best {}", best.join(" / "))
+        };
+        let message = format!(
+            "iteration {}/{}, population {}, {status}",
+            r.iteration, self.iterations, r.record.population
+        );
+        if let Some(bar) = &self.bar {
+            // A dynamic population may end below its upper bound, or (never) above it.
+            if done > bar.length().unwrap_or(0) {
+                bar.set_length(done);
+            }
+            bar.set_position(done);
+            bar.set_message(message);
+        } else if self.lines {
+            let now = Instant::now();
+            let due = self
+                .last_line
+                .is_none_or(|t| now.duration_since(t) >= LINE_EVERY);
+            if due || r.iteration >= self.iterations {
+                self.last_line = Some(now);
+                let secs = self.started.elapsed().as_secs_f64();
+                eprintln!(
+                    "[{secs:>7.1} s] {done}/{}{} evals, {:.1} evals/s, {message}",
+                    if done > self.total { done } else { self.total },
+                    if self.exact || r.iteration >= self.iterations {
+                        ""
+                    } else {
+                        " (at most)"
+                    },
+                    done as f64 / secs.max(1e-9),
+                );
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
 }
 
 /// Runs the study and writes `DIR/result.json`.
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let config = args.study.to_config()?;
+    let preset = args.study.preset.as_deref().unwrap_or(DEFAULT_PRESET);
+    if !args.quiet {
+        let mut text = describe(&config, preset);
+        if args.study.config.is_some() || args.study.has_overrides() {
+            text.push_str(" (the preset with your config file and flags on top)");
+        }
+        eprintln!("{text}");
+    }
     interrupt::install_handler();
-    let iterations = config.swarm.iterations.unwrap_or(0) as u64 + 1;
-    let bar = if args.quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::new(iterations)
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{elapsed:>4} [{bar:30}] iteration {pos}/{len} {msg}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    let result = run_study(&config, |r| {
-        bar.set_position(r.iteration as u64 + 1);
-        let best: Vec<String> = r.record.best.iter().map(|v| format!("{v:.6}")).collect();
-        bar.set_message(format!("best {}", best.join(" / ")));
-    });
-    bar.finish_and_clear();
+    let mut progress = Progress::new(&config, args.quiet);
+    let result = run_study(&config, |r| progress.update(r));
+    progress.finish();
     let result = match result {
         Err(CoordinatorError::Interrupted) => anyhow::bail!(
             "interrupted: every worker process was stopped and its shared memory removed"
@@ -64,5 +208,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         result.run.evals_per_second
     );
     println!("wrote {}", path.display());
+    if !args.quiet {
+        eprintln!(
+            "cosim run: done; the result (config, best, front, every evaluation) is in {}",
+            path.display()
+        );
+    }
     Ok(())
 }

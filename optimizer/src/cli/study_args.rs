@@ -10,7 +10,7 @@ use cosim_swarm::Algorithm;
 use std::path::PathBuf;
 
 /// How a study is configured from the command line.
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Clone, Default, Args)]
 pub struct StudyArgs {
     /// Preset study the config starts from: quick (the default), paper or single-joint
     /// (print one with `cosim config --preset NAME`).
@@ -97,6 +97,16 @@ impl StudyArgs {
             (_, c) => c?,
         };
         self.apply(c)
+    }
+
+    /// Whether any flag overrides a config value (beyond `--preset` and `--config`).
+    pub fn has_overrides(&self) -> bool {
+        let bare = StudyArgs {
+            preset: self.preset.clone(),
+            config: self.config.clone(),
+            ..StudyArgs::default()
+        };
+        format!("{self:?}") != format!("{bare:?}")
     }
 
     /// `base` with these flags applied (not the preset or config file), bounds resolved
