@@ -57,3 +57,118 @@ fn bad_flags_and_files_are_refused_with_the_field_named() {
     let out = cosim(&["run", "--transport", "inproc", "--plant-cmd", "x"]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("needs --transport shm"));
 }
+
+#[test]
+fn presets_print_and_an_unknown_one_lists_them() {
+    for (name, arm) in [
+        ("quick", "paper-6dof"),
+        ("paper", "paper-6dof"),
+        ("single-joint", "single-joint"),
+    ] {
+        let out = cosim(&["config", "--preset", name]);
+        assert!(out.status.success(), "{name}");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            text.contains(&format!("arm = \"{arm}\"")),
+            "{name}:\n{text}"
+        );
+        assert!(
+            text.contains("[study.bounds]"),
+            "{name}: bounds not printed"
+        );
+    }
+    let paper =
+        String::from_utf8_lossy(&cosim(&["config", "--preset", "paper"]).stdout).into_owned();
+    for line in [
+        "population = 200",
+        "iterations = 100",
+        "duration = 10.0",
+        "dt = 0.001",
+    ] {
+        assert!(paper.contains(line), "paper preset lacks {line}:\n{paper}");
+    }
+    let out = cosim(&["run", "--preset", "fast"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("no preset `fast`") && err.contains("quick") && err.contains("single-joint"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_config_file_layers_on_the_preset_and_flags_override_both() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("c.toml");
+    std::fs::write(&path, "[swarm]\niterations = 7\npopulation = 60\n").unwrap();
+    let out = cosim(&[
+        "config",
+        "--preset",
+        "paper",
+        "--config",
+        path.to_str().unwrap(),
+        "--population",
+        "70",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    // iterations from the file, population from the flag, duration from the preset.
+    for line in ["iterations = 7", "population = 70", "duration = 10.0"] {
+        assert!(text.contains(line), "missing {line}:\n{text}");
+    }
+}
+
+#[test]
+fn eval_of_a_result_file_finds_the_objectives_of_its_best() {
+    // A tiny fuzzy-PID study of the 6-DOF arm (in-process), then `eval --params-file
+    // result.json`: the run's own study, so the same objectives as its `best`.
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    let run = cosim(&[
+        "run",
+        "--preset",
+        "quick",
+        "--transport",
+        "inproc",
+        "--duration",
+        "0.2",
+        "--population",
+        "12",
+        "--iterations",
+        "1",
+        "--quiet",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let result = out_dir.join("result.json");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&result).unwrap()).unwrap();
+    let eval = cosim(&["eval", "--params-file", result.to_str().unwrap()]);
+    assert!(
+        eval.status.success(),
+        "{}",
+        String::from_utf8_lossy(&eval.stderr)
+    );
+    let got: serde_json::Value = serde_json::from_slice(&eval.stdout).unwrap();
+    assert_eq!(got["objectives"], v["best"]["objectives"]);
+    assert_eq!(got["params"], v["best"]["params"]);
+    // A result file brings its own study: a preset on top is refused in words.
+    let clash = cosim(&[
+        "eval",
+        "--params-file",
+        result.to_str().unwrap(),
+        "--preset",
+        "paper",
+    ]);
+    assert!(!clash.status.success());
+    assert!(String::from_utf8_lossy(&clash.stderr).contains("its own study"));
+}

@@ -6,51 +6,125 @@
 use cosim_tests::*;
 use std::time::Duration;
 
-const SMALL: &[&str] = &["--population", "12", "--iterations", "3", "--quiet"];
+/// The single-joint PID study, small: 12 particles x (1 + 3) iterations = 48 evaluations.
+const SMALL: &[&str] = &[
+    "--preset",
+    "single-joint",
+    "--population",
+    "12",
+    "--iterations",
+    "3",
+    "--quiet",
+];
 
 fn tempdir() -> tempfile::TempDir {
     tempfile::tempdir().expect("tempdir")
 }
 
 #[test]
-fn run_with_no_arguments_completes_on_defaults() {
+fn run_with_no_arguments_runs_the_quick_preset() {
+    // Running the quick preset takes minutes (release build); here its config is checked,
+    // and the next test runs a shrunk quick study end to end.
     let dir = tempdir();
-    let done = run_with_deadline(cosim(dir.path(), &["run"]), Duration::from_secs(120));
-    assert!(
-        done.output.status.success(),
-        "cosim run failed:\n{}",
-        done.stderr()
+    let default = run_with_deadline(cosim(dir.path(), &["config"]), Duration::from_secs(30));
+    let quick = run_with_deadline(
+        cosim(dir.path(), &["config", "--preset", "quick"]),
+        Duration::from_secs(30),
     );
-    let text =
-        std::fs::read_to_string(dir.path().join("out/result.json")).expect("out/result.json");
-    let v: serde_json::Value = serde_json::from_str(&text).expect("json");
-    assert_eq!(v["config"]["study"]["arm"], "single-joint");
-    assert_eq!(v["config"]["ensemble"]["transport"], "shm");
-    let evals = v["evaluations"].as_array().expect("evaluations");
-    let population = v["config"]["swarm"]["population"]
-        .as_u64()
-        .expect("population") as usize;
+    assert!(default.output.status.success(), "{}", default.stderr());
+    assert_eq!(default.stdout(), quick.stdout());
+    let text = default.stdout();
+    for line in [
+        "arm = \"paper-6dof\"",
+        "controller = \"fuzzy-pid\"",
+        "objectives = \"itae-effort\"",
+        "algorithm = \"dp-dzia-pso\"",
+        "kind = \"cartesian\"",
+        "speed_mm_s = 180.0",
+        "transport = \"shm\"",
+    ] {
+        assert!(
+            text.contains(line),
+            "the default config lacks `{line}`:\n{text}"
+        );
+    }
+}
+
+#[test]
+fn a_shrunk_quick_study_runs_end_to_end_and_matches_in_process() {
+    // The quick preset (6-DOF arm, fuzzy PID, ITAE + effort, DP-DZIA-PSO), shrunk: a
+    // 0.3 s episode, 12 particles, 2 iterations; over shm on 2 workers x 5 lanes and
+    // in-process. Evaluations, best and front agree exactly.
+    let base = tempdir();
+    let common = [
+        "--preset",
+        "quick",
+        "--duration",
+        "0.3",
+        "--population",
+        "12",
+        "--iterations",
+        "2",
+    ];
+    let inproc = base.path().join("inproc");
+    let mut args = vec!["run", "--transport", "inproc", "--quiet", "--out"];
+    let inproc_s = inproc.to_string_lossy().into_owned();
+    args.push(&inproc_s);
+    args.extend_from_slice(&common);
+    let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(300));
+    assert!(done.output.status.success(), "{}", done.stderr());
+
+    let id = run_id("quick-shm");
+    let out = base.path().join("shm");
+    let out_s = out.to_string_lossy().into_owned();
+    let mut args = vec![
+        "run",
+        "--workers",
+        "2",
+        "--lanes",
+        "5",
+        "--run-id",
+        &id,
+        "--out",
+        &out_s,
+    ];
+    args.extend_from_slice(&common);
+    let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(300));
+    assert!(done.output.status.success(), "{}", done.stderr());
+    // Not quiet: it said what it ran and where the result is.
+    let said = done.stderr();
+    for part in [
+        "preset quick",
+        "paper-6dof",
+        "fuzzy-pid",
+        "dp-dzia-pso",
+        "2 workers x 5 lanes",
+        "at most",
+        "result.json",
+    ] {
+        assert!(said.contains(part), "stderr lacks `{part}`:\n{said}");
+    }
+    let read = |dir: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap()
+    };
+    let (a, b) = (read(&inproc), read(&out));
+    for key in ["evaluations", "best", "front"] {
+        assert_eq!(a[key], b[key], "{key} differs between transports");
+    }
+    assert_eq!(b["config"]["study"]["arm"], "paper-6dof");
+    assert_eq!(b["config"]["study"]["objectives"], "itae-effort");
+    let front = b["front"].as_array().unwrap();
+    assert!(!front.is_empty(), "a two-objective run has a front");
+    let evals = b["evaluations"].as_array().unwrap();
     assert!(
-        evals.len() >= population,
-        "only {} evaluations",
+        evals.len() >= 12 && evals.len() <= 12 + 2 * 48,
+        "{}",
         evals.len()
     );
-    for key in ["iteration", "particle", "params", "objectives", "status"] {
-        assert!(evals[0].get(key).is_some(), "evaluation record lacks {key}");
-    }
-    let best_itae = v["best"]["objectives"]["itae"].as_f64().expect("best itae");
-    let min_itae = evals
-        .iter()
-        .filter_map(|e| e["objectives"]["itae"].as_f64())
-        .fold(f64::INFINITY, f64::min);
-    assert_eq!(
-        best_itae, min_itae,
-        "best must be the lowest ITAE evaluated"
-    );
-    assert_eq!(v["best"]["params"].as_array().map(|p| p.len()), Some(3));
-    // The run id was generated from the coordinator's pid; nothing of it may remain.
-    let stdout = done.stdout();
-    assert!(stdout.contains("wrote"), "{stdout}");
+    // 6 joints: the all-groups fuzzy layout is 221 + 3 x 6 values.
+    assert_eq!(b["best"]["params"].as_array().map(|p| p.len()), Some(239));
+    assert_no_leftovers(&id);
+    assert_no_processes(&id);
 }
 
 #[test]
@@ -251,6 +325,8 @@ fn ctrl_c_stops_every_process_and_removes_shared_memory() {
         dir.path(),
         &[
             "run",
+            "--preset",
+            "single-joint",
             "--run-id",
             &id,
             "--iterations",
@@ -299,7 +375,18 @@ fn eval_prints_objectives_and_rejects_bad_parameters() {
     let dir = tempdir();
     let id = run_id("eval");
     let done = run_with_deadline(
-        cosim(dir.path(), &["eval", "--params", "50,5,2", "--run-id", &id]),
+        cosim(
+            dir.path(),
+            &[
+                "eval",
+                "--preset",
+                "single-joint",
+                "--params",
+                "50,5,2",
+                "--run-id",
+                &id,
+            ],
+        ),
         Duration::from_secs(60),
     );
     assert!(done.output.status.success(), "{}", done.stderr());
@@ -309,7 +396,10 @@ fn eval_prints_objectives_and_rejects_bad_parameters() {
     assert_no_leftovers(&id);
 
     let bad = run_with_deadline(
-        cosim(dir.path(), &["eval", "--params", "1,2"]),
+        cosim(
+            dir.path(),
+            &["eval", "--preset", "single-joint", "--params", "1,2"],
+        ),
         Duration::from_secs(30),
     );
     assert!(!bad.output.status.success());
@@ -319,7 +409,10 @@ fn eval_prints_objectives_and_rejects_bad_parameters() {
         bad.stderr()
     );
     let nan = run_with_deadline(
-        cosim(dir.path(), &["eval", "--params", "1,NaN,2"]),
+        cosim(
+            dir.path(),
+            &["eval", "--preset", "single-joint", "--params", "1,NaN,2"],
+        ),
         Duration::from_secs(30),
     );
     assert!(!nan.output.status.success());
@@ -375,6 +468,8 @@ fn identical_across_transports(
 }
 
 const FUZZY: &[&str] = &[
+    "--preset",
+    "single-joint",
     "--controller",
     "fuzzy-pid",
     "--duration",
@@ -413,6 +508,8 @@ fn fuzzy_pid_six_dof_arm_is_identical_in_process_and_over_shm() {
 #[test]
 fn pid_six_dof_arm_is_identical_in_process_and_over_shm() {
     let common = [
+        "--preset",
+        "single-joint",
         "--arm",
         "paper-6dof",
         "--reference",
@@ -437,7 +534,14 @@ fn a_plant_that_crashes_is_restarted_and_its_particles_rerun_with_identical_resu
         bin("fault_plant").display(),
         marker.display()
     );
-    let common = ["--population", "12", "--iterations", "3"];
+    let common = [
+        "--preset",
+        "single-joint",
+        "--population",
+        "12",
+        "--iterations",
+        "3",
+    ];
     let base = tempdir();
     let inproc = base.path().join("inproc");
     let mut args = vec![

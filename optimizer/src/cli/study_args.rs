@@ -96,7 +96,19 @@ impl StudyArgs {
             }
             (_, c) => c?,
         };
-        self.apply(c)
+        let preset = self
+            .preset
+            .as_deref()
+            .unwrap_or(crate::coordinator::preset::DEFAULT_PRESET);
+        match &self.config {
+            Some(path) => self.apply(c).with_context(|| {
+                format!(
+                    "in config {} (layered on preset {preset}, flags on top)",
+                    path.display()
+                )
+            }),
+            None => self.apply(c),
+        }
     }
 
     /// Whether any flag overrides a config value (beyond `--preset` and `--config`).
