@@ -4,7 +4,7 @@
 //! Rust plant needs. Start it in a study with
 //!
 //! ```text
-//! cosim run --plant-cmd "target/release/examples/dc_motor_plant"
+//! cosim run --preset single-joint --plant-cmd "target/release/examples/dc_motor_plant"
 //! ```
 //!
 //! Model per axis (SI units), driven by a commanded joint torque `u`:

@@ -204,7 +204,15 @@ fn a_substitute_plant_runs_a_study() {
     let rapier = run_with_deadline(
         cosim(
             dir.path(),
-            &["eval", "--params", "50,5,2", "--transport", "inproc"],
+            &[
+                "eval",
+                "--preset",
+                "single-joint",
+                "--params",
+                "50,5,2",
+                "--transport",
+                "inproc",
+            ],
         ),
         Duration::from_secs(60),
     );
@@ -213,6 +221,8 @@ fn a_substitute_plant_runs_a_study() {
             dir.path(),
             &[
                 "eval",
+                "--preset",
+                "single-joint",
                 "--params",
                 "50,5,2",
                 "--plant-cmd",
