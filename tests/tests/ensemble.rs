@@ -249,7 +249,9 @@ fn a_substitute_plant_runs_a_study() {
 fn failing_run(name: &str, extra: &[&str], within: Duration) -> String {
     let dir = tempdir();
     let id = run_id(name);
-    let mut args = vec!["run", "--run-id", &id];
+    // One worker: the messages name worker 0 (the default is one worker per core, and
+    // which worker fails first would be a race).
+    let mut args = vec!["run", "--run-id", &id, "--workers", "1"];
     args.extend_from_slice(extra);
     args.extend_from_slice(SMALL);
     let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(60));
