@@ -27,6 +27,8 @@ fn single_joint_run(dir: &Path) {
     let out = dir.to_str().unwrap();
     cosim(&[
         "run",
+        "--preset",
+        "single-joint",
         "--population",
         "8",
         "--iterations",
