@@ -153,9 +153,19 @@ pub fn assert_no_processes(id: &str) {
     }
 }
 
-/// The `evaluations` and `best` of a result.json.
-pub fn deterministic_part(dir: &Path) -> (serde_json::Value, serde_json::Value) {
+/// The `evaluations`, `best` and `front` of a result.json: what the same config and seed
+/// must reproduce exactly whatever the transport, workers or lanes.
+pub fn deterministic_part(dir: &Path) -> (serde_json::Value, serde_json::Value, serde_json::Value) {
     let text = std::fs::read_to_string(dir.join("result.json")).expect("result.json");
     let v: serde_json::Value = serde_json::from_str(&text).expect("json");
-    (v["evaluations"].clone(), v["best"].clone())
+    assert!(
+        v["front"].is_array(),
+        "{}: result.json has no front",
+        dir.display()
+    );
+    (
+        v["evaluations"].clone(),
+        v["best"].clone(),
+        v["front"].clone(),
+    )
 }

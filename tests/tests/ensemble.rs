@@ -97,6 +97,7 @@ fn same_seed_gives_identical_evaluations_over_every_transport_and_batching() {
         let got = deterministic_part(&out);
         assert_eq!(got.0, reference.0, "evaluations differ at W={w} B={b}");
         assert_eq!(got.1, reference.1, "best differs at W={w} B={b}");
+        assert_eq!(got.2, reference.2, "front differs at W={w} B={b}");
         assert_no_leftovers(&id);
         assert_no_processes(&id);
     }
@@ -121,7 +122,7 @@ fn a_substitute_plant_runs_a_study() {
     args.extend_from_slice(SMALL);
     let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(120));
     assert!(done.output.status.success(), "{}", done.stderr());
-    let (evals, best) = deterministic_part(&dir.path().join("out"));
+    let (evals, best, _) = deterministic_part(&dir.path().join("out"));
     assert_eq!(evals.as_array().map(|a| a.len()), Some(48));
     assert!(best["objectives"]["itae"]
         .as_f64()
@@ -158,6 +159,38 @@ fn a_substitute_plant_runs_a_study() {
     assert_ne!(rapier.stdout(), dc.stdout());
     assert_no_leftovers(&id);
     assert_no_processes(&id);
+}
+
+#[test]
+fn a_plant_command_is_shell_syntax_and_its_exit_status_is_reported() {
+    // `--plant-cmd` runs `sh -c "CMD"`: a `cd` first and a variable assignment work.
+    let dir = tempdir();
+    let id = run_id("plant-cmd-shell");
+    let plant = example("dc_motor_plant");
+    let line = format!(
+        "cd {} && COSIM_UNUSED=1 ./{}",
+        plant.parent().unwrap().display(),
+        plant.file_name().unwrap().to_string_lossy()
+    );
+    let mut args = vec!["run", "--plant-cmd", &line, "--run-id", &id];
+    args.extend_from_slice(SMALL);
+    let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{line}: {}", done.stderr());
+    let (evals, _, _) = deterministic_part(&dir.path().join("out"));
+    assert_eq!(evals.as_array().map(|a| a.len()), Some(48));
+    assert_no_leftovers(&id);
+    assert_no_processes(&id);
+
+    // A command that fails is reported with its own exit status and words.
+    let err = failing_run(
+        "plant-cmd-exit",
+        &["--plant-cmd", "echo no plant here >&2; exit 3"],
+        Duration::from_secs(15),
+    );
+    assert!(
+        err.contains("exit status: 3") && err.contains("no plant here"),
+        "{err}"
+    );
 }
 
 /// Runs a study that must fail; returns its stderr after checking the exit, the time
@@ -368,10 +401,12 @@ fn identical_across_transports(
         done.stderr()
     );
     let (a, b) = (deterministic_part(&inproc), deterministic_part(&out));
-    assert_eq!(a, b, "{name}: evaluations differ between transports");
+    assert_eq!(a.0, b.0, "{name}: evaluations differ between transports");
+    assert_eq!(a.1, b.1, "{name}: best differs between transports");
+    assert_eq!(a.2, b.2, "{name}: front differs between transports");
     assert_no_leftovers(&id);
     assert_no_processes(&id);
-    a
+    (a.0, a.1)
 }
 
 const FUZZY: &[&str] = &[
@@ -482,4 +517,86 @@ fn a_plant_that_crashes_is_restarted_and_its_particles_rerun_with_identical_resu
     );
     assert_no_leftovers(&id);
     assert_no_processes(&id);
+}
+
+#[test]
+fn two_objective_runs_give_identical_best_front_and_evaluations_over_every_transport_and_batching()
+{
+    let common = [
+        "--arm",
+        "single-joint",
+        "--controller",
+        "fuzzy-pid",
+        "--reference",
+        "quintic",
+        "--objectives",
+        "itae-effort",
+        "--algorithm",
+        "dzia-pso",
+        "--duration",
+        "0.5",
+        "--population",
+        "16",
+        "--iterations",
+        "4",
+        "--quiet",
+    ];
+    let base = tempdir();
+    let inproc = base.path().join("inproc");
+    let mut args = vec![
+        "run",
+        "--transport",
+        "inproc",
+        "--out",
+        inproc.to_str().unwrap(),
+    ];
+    args.extend_from_slice(&common);
+    let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{}", done.stderr());
+    let reference = deterministic_part(&inproc);
+    assert_eq!(reference.0.as_array().map(|a| a.len()), Some(80));
+    let front = reference.2.as_array().expect("front");
+    assert!(
+        front.len() >= 2,
+        "a front of {} point(s) tests too little",
+        front.len()
+    );
+    for p in front {
+        assert!(
+            p["objectives"]["effort"].is_f64(),
+            "front point without effort: {p}"
+        );
+    }
+
+    for (w, b) in [(1, 1), (2, 8), (3, 5)] {
+        let id = run_id(&format!("det2-{w}-{b}"));
+        let out = base.path().join(format!("shm-{w}-{b}"));
+        let (ws, bs) = (w.to_string(), b.to_string());
+        let mut args = vec![
+            "run",
+            "--transport",
+            "shm",
+            "--workers",
+            &ws,
+            "--lanes",
+            &bs,
+            "--run-id",
+            &id,
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(&common);
+        let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(180));
+        assert!(
+            done.output.status.success(),
+            "W={w} B={b}:\n{}",
+            done.stderr()
+        );
+        let got = deterministic_part(&out);
+        assert_eq!(got.0, reference.0, "evaluations differ at W={w} B={b}");
+        assert_eq!(got.1, reference.1, "best differs at W={w} B={b}");
+        assert_eq!(got.2, reference.2, "front differs at W={w} B={b}");
+        assert_no_leftovers(&id);
+        assert_no_processes(&id);
+    }
 }

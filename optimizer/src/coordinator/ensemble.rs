@@ -6,7 +6,7 @@
 use super::config::{EnsembleConfig, Transport};
 use super::error::CoordinatorError;
 use super::interrupt::interrupted;
-use super::process::{available_cores, Launch, Proc};
+use super::process::{available_cores, Launch, Proc, ENV_SUBSTEPS};
 use cosim_bus::inproc::InprocWorker;
 use cosim_bus::shm::{self, ShmWorker};
 use cosim_bus::{
@@ -259,7 +259,16 @@ impl Bringup<'_> {
         let id = WorkerId(self.w);
         let step_timeout = Duration::from_millis(cfg.step_timeout_ms);
         for (launch, role) in [(&self.plant, "plant"), (&self.controller, "controller")] {
-            let p = Proc::start(launch, role, self.ns, id, step_timeout, self.core)?;
+            let substeps = [(ENV_SUBSTEPS, self.setup.substeps.to_string())];
+            let p = Proc::start(
+                launch,
+                role,
+                self.ns,
+                id,
+                step_timeout,
+                self.core,
+                &substeps,
+            )?;
             if let Ok(mut v) = procs.lock() {
                 v.push(p);
             }

@@ -7,12 +7,24 @@ use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+/// Environment variable holding the coordinator's process id, set for every worker process:
+/// a plant started through a shell (whose parent may be that shell) exits once this process
+/// is gone.
+pub const ENV_COORDINATOR_PID: &str = "COSIM_COORDINATOR_PID";
+/// Environment variable holding `study.substeps` for a `--plant-cmd` plant (the built-in
+/// plant gets `--substeps`): physics steps per control period, which the episode spec does
+/// not carry.
+pub const ENV_SUBSTEPS: &str = "COSIM_SUBSTEPS";
+
 /// How to start one kind of worker process.
 #[derive(Clone, Debug)]
 pub enum Launch {
     /// This executable with these arguments (`cosim plant ...`, `cosim controller`).
     SelfExe(Vec<String>),
-    /// A user command line, run by `sh -c "exec ..."` (so the process is the command).
+    /// A user command line, run by `sh -c "CMD"` in a process group of its own: shell
+    /// syntax works (`cd dir && python plant.py`, `VAR=x python plant.py`), the shell's
+    /// exit status is the command's, and stopping the process signals the whole group, so
+    /// a command the shell did not `exec` is stopped too.
     Shell(String),
 }
 
@@ -26,7 +38,10 @@ impl Launch {
             }
             Launch::Shell(line) => {
                 let mut c = Command::new("sh");
-                c.arg("-c").arg(format!("exec {line}"));
+                c.arg("-c").arg(line);
+                // Its own process group, so that `stop` reaches the command even when the
+                // shell forks it instead of exec'ing it.
+                c.process_group(0);
                 Ok(c)
             }
         }
@@ -48,12 +63,16 @@ pub struct Proc {
     /// What was started.
     pub what: String,
     child: Child,
+    /// The child leads a process group of its own (a [`Launch::Shell`] command): signals go
+    /// to the whole group.
+    group: bool,
     stderr: Arc<Mutex<String>>,
     reader: Option<std::thread::JoinHandle<()>>,
 }
 
 impl Proc {
-    /// Starts `launch` as `role` of `worker`, optionally pinned to `core`.
+    /// Starts `launch` as `role` of `worker`, optionally pinned to `core`, with `env` added
+    /// to the environment cosim sets for every worker process.
     pub fn start(
         launch: &Launch,
         role: &'static str,
@@ -61,6 +80,7 @@ impl Proc {
         worker: WorkerId,
         step_timeout: Duration,
         core: Option<usize>,
+        env: &[(&str, String)],
     ) -> Result<Self, String> {
         let mut cmd = launch
             .command()
@@ -75,6 +95,8 @@ impl Proc {
                 "IOX2_LOG_LEVEL",
                 std::env::var("IOX2_LOG_LEVEL").unwrap_or_else(|_| "Error".into()),
             )
+            .env(ENV_COORDINATOR_PID, std::process::id().to_string())
+            .envs(env.iter().map(|(k, v)| (*k, v.as_str())))
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped());
@@ -117,6 +139,7 @@ impl Proc {
         Ok(Self {
             role,
             what: launch.describe(),
+            group: matches!(launch, Launch::Shell(_)),
             child,
             stderr,
             reader,
@@ -160,22 +183,43 @@ impl Proc {
         if wait_exit(&mut self.child, grace) {
             return;
         }
-        // SAFETY: plain kill(2) on our own child's pid.
-        unsafe {
-            libc::kill(self.child.id() as libc::pid_t, libc::SIGTERM);
-        }
+        self.signal(libc::SIGTERM);
         if wait_exit(&mut self.child, Duration::from_secs(2)) {
+            // The shell is gone; give what it started the same grace, then kill the rest.
+            if self.group {
+                let deadline = Instant::now() + Duration::from_secs(2);
+                while self.group_alive() && Instant::now() < deadline {
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                self.signal(libc::SIGKILL);
+            }
             return;
         }
-        let _ = self.child.kill();
+        self.signal(libc::SIGKILL);
         let _ = self.child.wait();
+    }
+
+    /// Sends `sig` to the child, or to its whole process group.
+    fn signal(&self, sig: libc::c_int) {
+        let pid = self.child.id() as libc::pid_t;
+        // SAFETY: plain kill(2) on our own child's pid, or on the process group it leads
+        // (its pgid is its pid: `process_group(0)`).
+        unsafe {
+            libc::kill(if self.group { -pid } else { pid }, sig);
+        }
+    }
+
+    /// Whether any process of the child's group is still alive (always false without one).
+    fn group_alive(&self) -> bool {
+        // SAFETY: kill(2) with signal 0 only checks for existence.
+        self.group && unsafe { libc::kill(-(self.child.id() as libc::pid_t), 0) } == 0
     }
 }
 
 impl Drop for Proc {
     fn drop(&mut self) {
-        if matches!(self.child.try_wait(), Ok(None)) {
-            let _ = self.child.kill();
+        if matches!(self.child.try_wait(), Ok(None)) || self.group_alive() {
+            self.signal(libc::SIGKILL);
         }
         let _ = self.child.wait();
         if let Some(r) = self.reader.take() {
