@@ -32,13 +32,20 @@ pub enum FuzzyCommand {
         #[arg(long, default_value_t = 121)]
         points: usize,
     },
-    /// Turn an optimised parameter vector (`{"params": [...], "layout": {...}}`) into a
-    /// FIS file and print its placement (Table 6) and rule table (Tables 7-9 layout).
+    /// Turn a tuned fuzzy PID into a FIS file and print its scale factors, base gains,
+    /// placement (Table 6) and rule table (Tables 7-9 layout). Reads a run's `result.json`
+    /// (its best, or with `--front N` point N of its front, decoded with the run's fuzzy
+    /// layout), or a parameter file `{"params": [...], "layout": {...}}`.
     Export {
-        /// The parameter file (JSON).
+        /// A run's `result.json`, or a parameter file (JSON).
         #[arg(long)]
         params: PathBuf,
-        /// Where to write the FIS (TOML); default: beside the params file, `.fis.toml`.
+        /// With a `result.json`: export point N (from 0) of the run's front instead of its
+        /// best.
+        #[arg(long, value_name = "N")]
+        front: Option<usize>,
+        /// Where to write the FIS (TOML); default: beside the input, `.fis.toml` (with a
+        /// front point, `.front<N>.fis.toml`).
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -57,7 +64,7 @@ pub fn run(cmd: FuzzyCommand) -> Result<()> {
             let fis = fis_from(fis.as_deref())?;
             surface(&fis, &out, points)
         }
-        FuzzyCommand::Export { params, out } => export(&params, out.as_deref()),
+        FuzzyCommand::Export { params, front, out } => export(&params, front, out.as_deref()),
     }
 }
 
@@ -181,15 +188,27 @@ fn surface(fis: &Fis, dir: &Path, points: usize) -> Result<()> {
     Ok(())
 }
 
-fn export(params: &Path, out: Option<&Path>) -> Result<()> {
+fn export(params: &Path, front: Option<usize>, out: Option<&Path>) -> Result<()> {
     let text = std::fs::read_to_string(params)
         .with_context(|| format!("could not read {}", params.display()))?;
-    let file: ParamsFile = serde_json::from_str(&text).with_context(|| {
-        format!(
-            "{}: expected {{\"params\": [...], \"layout\": {{...}}}}",
-            params.display()
-        )
-    })?;
+    let value: serde_json::Value = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not valid JSON", params.display()))?;
+    let file = if is_run_result(&value) {
+        params_of_run(&value, front).with_context(|| params.display().to_string())?
+    } else {
+        if front.is_some() {
+            bail!(
+                "{}: --front needs a run's result.json (with `config` and `front`), not a parameter file",
+                params.display()
+            );
+        }
+        serde_json::from_value::<ParamsFile>(value).with_context(|| {
+            format!(
+                "{}: expected a run's result.json or {{\"params\": [...], \"layout\": {{...}}}}",
+                params.display()
+            )
+        })?
+    };
     let layout = file
         .layout()
         .with_context(|| params.display().to_string())?;
@@ -197,9 +216,10 @@ fn export(params: &Path, out: Option<&Path>) -> Result<()> {
         .decode_design(&file.params)
         .with_context(|| params.display().to_string())?;
     let fis = design.fis.build().context("the decoded FIS is invalid")?;
-    let out = match out {
-        Some(p) => p.to_path_buf(),
-        None => params.with_extension("fis.toml"),
+    let out = match (out, front) {
+        (Some(p), _) => p.to_path_buf(),
+        (None, Some(n)) => params.with_extension(format!("front{n}.fis.toml")),
+        (None, None) => params.with_extension("fis.toml"),
     };
     save_fis(&fis, &out)?;
     // write! rather than print!: a closed pipe (`| head`) is an error, not a panic.
@@ -207,6 +227,69 @@ fn export(params: &Path, out: Option<&Path>) -> Result<()> {
     write!(stdout, "{}", report(&design))?;
     writeln!(stdout, "wrote {}", out.display())?;
     Ok(())
+}
+
+/// Whether `v` is a run's `result.json` (it has the run's `config` and its `best`).
+fn is_run_result(v: &serde_json::Value) -> bool {
+    v.get("config").is_some_and(|c| c.is_object()) && v.get("best").is_some()
+}
+
+/// The parameter vector and layout of a run's `result.json`: its best (or point `front` of
+/// its front) with the fuzzy layout of the run's study, `config.study.fuzzy`.
+///
+/// Only the fields needed are read (`config.study.controller`, `config.study.fuzzy.groups`,
+/// `config.study.fuzzy.shared_scales`, `best.params` / `front[N].params`), so this crate
+/// need not know the optimiser's config types. The number of joints is the smallest whose
+/// layout has as many entries as the vector: when no free group is per joint (shared scale
+/// factors, fixed base gains) every joint count fits, and they all decode to the same FIS.
+pub fn params_of_run(result: &serde_json::Value, front: Option<usize>) -> Result<ParamsFile> {
+    let study = &result["config"]["study"];
+    match study["controller"].as_str() {
+        Some("fuzzy-pid") => {}
+        Some(other) => bail!(
+            "this run tuned a `{other}` controller; fuzzy export needs a run with --controller fuzzy-pid"
+        ),
+        None => bail!("config.study.controller is missing: is this a result.json of `cosim run`?"),
+    }
+    let fuzzy = &study["fuzzy"];
+    let groups: crate::ParamGroups = serde_json::from_value(fuzzy["groups"].clone())
+        .context("config.study.fuzzy.groups is missing or malformed")?;
+    let shared_scales = fuzzy["shared_scales"]
+        .as_bool()
+        .context("config.study.fuzzy.shared_scales is missing or not true/false")?;
+    let (point, what) = match front {
+        None => (&result["best"], "best".to_owned()),
+        Some(n) => {
+            let points = result["front"]
+                .as_array()
+                .context("this result.json has no `front`")?;
+            let Some(p) = points.get(n) else {
+                bail!(
+                    "--front {n}: the run's front has {} point(s), numbered 0 to {}",
+                    points.len(),
+                    points.len().saturating_sub(1)
+                );
+            };
+            (p, format!("front[{n}]"))
+        }
+    };
+    let params: Vec<f64> = serde_json::from_value(point["params"].clone())
+        .with_context(|| format!("{what}.params is missing or not a list of numbers"))?;
+    let flags = crate::kind::layout_flags(groups, shared_scales);
+    let layout = (1..=cosim_bus::MAX_DOF)
+        .map(|dof| crate::kind::layout_from_flags(dof, flags))
+        .find(|l| l.len() == params.len())
+        .with_context(|| {
+            format!(
+                "{what}.params has {} values, which no fuzzy-PID layout of this run's groups has (1 to {} joints)",
+                params.len(),
+                cosim_bus::MAX_DOF
+            )
+        })?;
+    Ok(ParamsFile {
+        layout: Some(layout),
+        params,
+    })
 }
 
 /// The design as text: scale factors, base gains, Table 6 placement, Tables 7-9 rules.

@@ -26,7 +26,7 @@ impl ParamsFile {
         } else {
             Err(ParamsError::BadLayout(format!(
                 "no `layout` given and {n} parameters is not 221 + 3 dof (the all-groups layout); \
-                 add the `layout` object written by the optimiser"
+                 give a `layout` object, or export from the run's result.json, which carries it"
             )))
         }
     }
