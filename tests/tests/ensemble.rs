@@ -7,6 +7,19 @@ use cosim_tests::*;
 use std::time::Duration;
 
 const SMALL: &[&str] = &["--population", "12", "--iterations", "3", "--quiet"];
+/// The single-joint PID study, named flag by flag (not left to the defaults).
+const SINGLE_JOINT_PID: &[&str] = &[
+    "--arm",
+    "single-joint",
+    "--controller",
+    "pid",
+    "--reference",
+    "quintic",
+    "--objectives",
+    "itae",
+    "--algorithm",
+    "pso",
+];
 
 fn tempdir() -> tempfile::TempDir {
     tempfile::tempdir().expect("tempdir")
@@ -173,6 +186,7 @@ fn a_plant_command_is_shell_syntax_and_its_exit_status_is_reported() {
         plant.file_name().unwrap().to_string_lossy()
     );
     let mut args = vec!["run", "--plant-cmd", &line, "--run-id", &id];
+    args.extend_from_slice(SINGLE_JOINT_PID);
     args.extend_from_slice(SMALL);
     let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(120));
     assert!(done.output.status.success(), "{line}: {}", done.stderr());
@@ -184,7 +198,12 @@ fn a_plant_command_is_shell_syntax_and_its_exit_status_is_reported() {
     // A command that fails is reported with its own exit status and words.
     let err = failing_run(
         "plant-cmd-exit",
-        &["--plant-cmd", "echo no plant here >&2; exit 3"],
+        &[
+            "--plant-cmd",
+            "echo no plant here >&2; exit 3",
+            "--arm",
+            "single-joint",
+        ],
         Duration::from_secs(15),
     );
     assert!(
@@ -599,4 +618,50 @@ fn two_objective_runs_give_identical_best_front_and_evaluations_over_every_trans
         assert_no_leftovers(&id);
         assert_no_processes(&id);
     }
+}
+
+#[test]
+fn a_plant_behind_a_shell_exits_when_the_coordinator_is_killed() {
+    // `cd DIR && ./plant` keeps the shell as the plant's parent, so the plant's parent
+    // check cannot see the coordinator go; COSIM_COORDINATOR_PID does.
+    let dir = tempdir();
+    let id = run_id("shell-orphan");
+    let plant = example("dc_motor_plant");
+    let line = format!(
+        "cd {} && ./{}",
+        plant.parent().unwrap().display(),
+        plant.file_name().unwrap().to_string_lossy()
+    );
+    let mut args = vec![
+        "run",
+        "--plant-cmd",
+        &line,
+        "--run-id",
+        &id,
+        "--iterations",
+        "100000",
+        "--quiet",
+    ];
+    args.extend_from_slice(SINGLE_JOINT_PID);
+    let mut cmd = cosim(dir.path(), &args);
+    cmd.env("IOX2_LOG_LEVEL", "Error")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null());
+    let mut child = cmd.spawn().expect("spawn cosim");
+    // The shell, the plant and the controller.
+    let needle = format!("COSIM_RUN={id}");
+    let deadline = std::time::Instant::now() + Duration::from_secs(30);
+    while processes_mentioning(&needle).len() < 3 {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "worker processes never appeared"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_no_processes(&id);
+    let ns = cosim_bus::RunNamespace::new(&id).unwrap();
+    cosim_bus::shm::cleanup_run(&ns);
+    assert_no_leftovers(&id);
 }

@@ -109,6 +109,8 @@ fn fuzzy_export_refuses_a_plain_pid_run_in_words() {
         "single-joint",
         "--controller",
         "pid",
+        "--reference",
+        "quintic",
         "--objectives",
         "itae",
         "--algorithm",

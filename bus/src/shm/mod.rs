@@ -21,7 +21,7 @@ mod wait;
 pub use controller_side::serve_controller;
 pub use coordinator_side::ShmWorker;
 pub use liveness::{cleanup_run, cleanup_stale_runs, leftover_files, peer_state, PeerState};
-pub use plant_side::serve_plant;
+pub use plant_side::{serve_plant, ENV_COORDINATOR_PID};
 pub use wait::WaitPolicy;
 
 use std::time::Duration;
@@ -38,7 +38,8 @@ pub struct ServeOptions {
     pub step_timeout: Duration,
     /// How long to poll before blocking.
     pub wait: WaitPolicy,
-    /// Exit when the parent process goes away (set for processes the coordinator starts).
+    /// Exit when the parent process, or the coordinator named by [`ENV_COORDINATOR_PID`],
+    /// goes away (set for processes the coordinator starts).
     pub exit_with_parent: bool,
 }
 

@@ -115,8 +115,19 @@ pub fn serve_plant<P: PlantNode>(plant: &mut P, opts: &ServeOptions) -> Result<(
 
 type Sample<T> = iceoryx2::sample::Sample<iceoryx2::prelude::ipc::Service, T, ()>;
 
+/// Environment variable with the coordinator's process id, which `cosim run` sets for its
+/// worker processes: a process started through a shell may have the shell as its parent,
+/// so the parent check alone would miss the coordinator's death.
+pub const ENV_COORDINATOR_PID: &str = "COSIM_COORDINATOR_PID";
+
+/// Whether process `pid` exists (Linux: its `/proc` entry).
+fn process_exists(pid: u32) -> bool {
+    std::path::Path::new(&format!("/proc/{pid}")).exists()
+}
+
 /// Waits, idle, for the next episode to run. `Ok(None)`: stop serving (a shutdown command,
-/// a termination signal, or, with `exit_with_parent`, the parent `parent` is gone).
+/// a termination signal, or, with `exit_with_parent`, the parent `parent` or the
+/// coordinator named by [`ENV_COORDINATOR_PID`] is gone).
 pub(crate) fn await_episode(
     node: &iceoryx2::node::Node<iceoryx2::prelude::ipc::Service>,
     wake_me: &iceoryx2::port::listener::Listener<iceoryx2::prelude::ipc::Service>,
@@ -124,9 +135,15 @@ pub(crate) fn await_episode(
     opts: &ServeOptions,
     parent: u32,
 ) -> Result<Option<Sample<EpisodeSpec>>, ExchangeError> {
+    let coordinator = std::env::var(ENV_COORDINATOR_PID)
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok());
     let idle_check = || {
         check_termination(node)?;
-        if opts.exit_with_parent && std::os::unix::process::parent_id() != parent {
+        if opts.exit_with_parent
+            && (std::os::unix::process::parent_id() != parent
+                || coordinator.is_some_and(|pid| !process_exists(pid)))
+        {
             return Err(ExchangeError::Interrupted);
         }
         Ok(())

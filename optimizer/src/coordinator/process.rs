@@ -1,5 +1,6 @@
 //! Worker processes: start a plant and a controller for a worker, watch them, stop them.
 
+use cosim_bus::shm::ENV_COORDINATOR_PID;
 use cosim_bus::{RunNamespace, WorkerId, ENV_RUN, ENV_WORKER};
 use std::io::Read;
 use std::os::unix::process::CommandExt;
@@ -7,10 +8,6 @@ use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-/// Environment variable holding the coordinator's process id, set for every worker process:
-/// a plant started through a shell (whose parent may be that shell) exits once this process
-/// is gone.
-pub const ENV_COORDINATOR_PID: &str = "COSIM_COORDINATOR_PID";
 /// Environment variable holding `study.substeps` for a `--plant-cmd` plant (the built-in
 /// plant gets `--substeps`): physics steps per control period, which the episode spec does
 /// not carry.
