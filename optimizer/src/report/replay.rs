@@ -1,6 +1,6 @@
 //! Replays one controller of a study with full traces: the study's own episode (the same
 //! spec, reference, rapier plant and controller code, in-process), with the controller
-//! wrapped in a [`Recorder`] that notes what passes through it each step. Nothing on the
+//! wrapped in a `Recorder` that notes what passes through it each step. Nothing on the
 //! hot path changes: the recorder calls the real controller and only copies its inputs and
 //! outputs.
 //!
