@@ -172,3 +172,49 @@ fn eval_of_a_result_file_finds_the_objectives_of_its_best() {
     assert!(!clash.status.success());
     assert!(String::from_utf8_lossy(&clash.stderr).contains("its own study"));
 }
+
+#[test]
+fn bench_study_prints_one_json_object_with_the_figures() {
+    let out = Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args([
+            "bench",
+            "study",
+            "--duration",
+            "0.05",
+            "--particles",
+            "2",
+            "--workers",
+            "1",
+            "--lanes",
+            "2",
+            "--rounds",
+            "1",
+            "--json",
+        ])
+        .env("IOX2_LOG_LEVEL", "Error")
+        .output()
+        .expect("run cosim");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "ratio",
+        "shm_evals_per_s",
+        "inproc_evals_per_s",
+        "paper_preset_minutes",
+    ] {
+        let x = v[key].as_f64().unwrap_or_else(|| panic!("no {key} in {v}"));
+        assert!(x.is_finite() && x > 0.0, "{key} = {x}");
+    }
+    assert_eq!(v["identical"], true);
+    assert_eq!(v["steps"], 50);
+    assert_eq!(v["controller"], "fuzzy-pid");
+    // The paper preset: population 200 x (1 + 100 iterations).
+    assert_eq!(v["paper_preset_evaluations"], 20200);
+    let bad = cosim(&["bench", "study", "--preset", "fast"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("paper"));
+}

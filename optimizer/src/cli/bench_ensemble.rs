@@ -4,14 +4,14 @@
 //! lane-step split into plant, controller and exchange.
 
 use crate::coordinator::{
-    ensemble_setup, episode_spec, interrupt, study_arm, study_bounds, ArmStudy, Ensemble,
-    RunConfig, Transport,
+    controller_code, ensemble_setup, episode_spec, interrupt, study_arm, study_bounds, ArmStudy,
+    Ensemble, RunConfig, Transport,
 };
 use anyhow::Context;
 use clap::Args;
 use cosim_bus::{ControllerNode, ParamsHeader};
 use cosim_controller::objectives::Objective;
-use cosim_controller::{ControllerKind, TrackingController};
+use cosim_controller::TrackingController;
 use cosim_plant::model::BuiltinArm;
 use cosim_plant::{Plant, RapierArm, RapierOptions};
 use rand::{Rng, SeedableRng};
@@ -123,11 +123,25 @@ fn machine_scaling() -> f64 {
     best
 }
 
+/// `n` points drawn uniformly (fixed seed) from the decision space of `config`'s study.
+pub(crate) fn random_points(config: &RunConfig, dof: usize, n: usize) -> Vec<Vec<f64>> {
+    let bounds = study_bounds(config, dof);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    (0..n)
+        .map(|_| {
+            bounds
+                .iter()
+                .map(|b| rng.random_range(b.lo..=b.hi))
+                .collect()
+        })
+        .collect()
+}
+
 /// Times the in-process transport and the ensemble on the same points, `rounds` times
 /// each, interleaved (so both see the same machine load); returns the best (least) seconds
 /// of each, the usual estimate of a cost on a machine with noisy neighbours, and whether
-/// their results were bit-identical.
-fn time_pair(
+/// their results were bit-identical. `cosim bench study` uses it too.
+pub(crate) fn time_pair(
     config: &RunConfig,
     points: &[Vec<f64>],
     rounds: usize,
@@ -171,8 +185,8 @@ fn time_pair(
 }
 
 /// Plant-alone and controller-alone cost per lane-step (us) for `lanes` lanes, the best
-/// of `rounds` episodes.
-fn split_costs(
+/// of `rounds` episodes, under `config`'s controller (PID or fuzzy PID).
+pub(crate) fn split_costs(
     config: &RunConfig,
     points: &[Vec<f64>],
     lanes: usize,
@@ -195,12 +209,13 @@ fn split_costs(
     let values: Vec<f64> = (0..lanes)
         .flat_map(|l| points[l % points.len()].clone())
         .collect();
+    let (controller_kind, layout) = controller_code(config);
     let header = ParamsHeader {
         episode: 1,
         lanes: lanes as u32,
         n_params: n_params as u32,
-        controller: ControllerKind::Pid as u32,
-        layout: 0,
+        controller: controller_kind,
+        layout,
     };
     let n = lanes * dof;
     let (mut q, mut qd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
@@ -246,16 +261,7 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
     base.study.reference.kind = args.reference;
     base.validate()?;
     let arm = study_arm(&base)?;
-    let bounds = study_bounds(&base, arm.dof());
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-    let points: Vec<Vec<f64>> = (0..args.particles)
-        .map(|_| {
-            bounds
-                .iter()
-                .map(|b| rng.random_range(b.lo..=b.hi))
-                .collect()
-        })
-        .collect();
+    let points = random_points(&base, arm.dof(), args.particles);
     let steps = base.study.steps();
     let mut rows = Vec::new();
     for &w in &args.workers {

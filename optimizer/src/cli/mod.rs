@@ -8,6 +8,7 @@ use cosim_plant::cli::{bench_ik, bench_plant, kinematics, torques};
 
 // -- subcommand modules (one line each; keep this list sorted) --
 pub mod bench_ensemble;
+pub mod bench_study;
 pub mod bench_swarm;
 pub mod config;
 pub mod eval;
@@ -35,7 +36,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     // -- subcommand variants (one each; keep this list sorted) --
-    /// Benchmarks: the ensemble against in-process (default), or `bench swarm|fuzzy|ik|plant`.
+    /// Benchmarks: the ensemble against in-process (default), or `bench study|swarm|fuzzy|ik|plant`.
     Bench(BenchArgs),
     /// Print the effective config (defaults, a --config file and flags) as TOML.
     Config(config::ConfigArgs),
@@ -88,6 +89,9 @@ pub enum BenchWhat {
     /// IK: random reachable poses solved from the mid-range pose (success rate, mean and
     /// median time).
     Ik(bench_ik::BenchIkArgs),
+    /// The study's episode (preset paper: 6-DOF fuzzy PID, 10 s at 1 kHz) in-process and
+    /// over the ensemble; the projected wall time of `cosim run --preset paper`.
+    Study(bench_study::BenchStudyArgs),
     /// Swarms: PSO, DZIA-PSO, DP-DZIA-PSO on ZDT1-3 and four single-objective problems,
     /// medians over seeds.
     Swarm(bench_swarm::BenchSwarmArgs),
@@ -103,6 +107,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             Some(BenchWhat::Plant(a)) => bench_plant::run(a),
             Some(BenchWhat::Ik(a)) => bench_ik::run(a),
             Some(BenchWhat::Fuzzy(a)) => cosim_controller::cli::bench_fuzzy::run(a),
+            Some(BenchWhat::Study(a)) => bench_study::run(a),
             Some(BenchWhat::Swarm(a)) => bench_swarm::run(a),
         },
         Command::Config(args) => config::run(args),
