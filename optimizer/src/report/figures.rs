@@ -24,6 +24,18 @@ pub const DEVIATION: &str = "fig12_cartesian_deviation.png";
 /// Convergence.
 pub const CONVERGENCE: &str = "convergence.png";
 
+/// A curve of point `role` (unnamed: the figure's legend strip names the roles), in its
+/// colour and with A drawn widest, so that overlapping curves stay visible.
+fn role_series(role: Role, points: Vec<(f64, f64)>) -> Series {
+    Series::new("", points)
+        .colour(colour(role))
+        .width(match role {
+            Role::A => 3,
+            Role::B => 2,
+            Role::C => 1,
+        })
+}
+
 /// A's, B's and C's colour in every figure.
 pub fn colour(role: Role) -> RGBColor {
     match role {
@@ -223,13 +235,7 @@ pub fn joint_panels(
                         .into_iter()
                         .map(|(x, y)| (x, y * scale))
                         .collect();
-                    Series::new("", points)
-                        .colour(colour(c.role))
-                        .width(match c.role {
-                            Role::A => 3,
-                            Role::B => 2,
-                            Role::C => 1,
-                        })
+                    role_series(c.role, points)
                 })
                 .collect();
             let chart = LineChart {
@@ -251,13 +257,7 @@ pub fn deviation(path: &Path, traces: &[(Chosen, Trace)]) -> anyhow::Result<()> 
         .iter()
         .map(|(c, t)| {
             let points = t.t.iter().copied().zip(t.dev.iter().copied()).collect();
-            Series::new("", points)
-                .colour(colour(c.role))
-                .width(match c.role {
-                    Role::A => 3,
-                    Role::B => 2,
-                    Role::C => 1,
-                })
+            role_series(c.role, points)
         })
         .collect();
     let chart = LineChart {
