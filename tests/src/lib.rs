@@ -169,3 +169,17 @@ pub fn deterministic_part(dir: &Path) -> (serde_json::Value, serde_json::Value, 
         v["front"].clone(),
     )
 }
+
+/// The single-joint PID study, named flag by flag (not left to the defaults).
+pub const SINGLE_JOINT_PID: &[&str] = &[
+    "--arm",
+    "single-joint",
+    "--controller",
+    "pid",
+    "--reference",
+    "quintic",
+    "--objectives",
+    "itae",
+    "--algorithm",
+    "pso",
+];

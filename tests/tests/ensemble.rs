@@ -16,19 +16,6 @@ const SMALL: &[&str] = &[
     "3",
     "--quiet",
 ];
-/// The single-joint PID study, named flag by flag (not left to the defaults).
-const SINGLE_JOINT_PID: &[&str] = &[
-    "--arm",
-    "single-joint",
-    "--controller",
-    "pid",
-    "--reference",
-    "quintic",
-    "--objectives",
-    "itae",
-    "--algorithm",
-    "pso",
-];
 
 fn tempdir() -> tempfile::TempDir {
     tempfile::tempdir().expect("tempdir")

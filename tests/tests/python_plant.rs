@@ -36,17 +36,8 @@ fn plant_dir() -> PathBuf {
         .join("examples/python_plant")
 }
 
+/// The size of the study, after [`SINGLE_JOINT_PID`].
 const STUDY: &[&str] = &[
-    "--arm",
-    "single-joint",
-    "--controller",
-    "pid",
-    "--reference",
-    "quintic",
-    "--objectives",
-    "itae",
-    "--algorithm",
-    "pso",
     "--duration",
     "0.5",
     "--population",
@@ -77,6 +68,7 @@ fn the_python_plant_runs_a_study_and_matches_the_built_in_arm() {
         "--out",
         out.to_str().unwrap(),
     ];
+    args.extend_from_slice(SINGLE_JOINT_PID);
     args.extend_from_slice(STUDY);
     let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(300));
     assert!(
@@ -95,6 +87,7 @@ fn the_python_plant_runs_a_study_and_matches_the_built_in_arm() {
         "--out",
         rust.to_str().unwrap(),
     ];
+    args.extend_from_slice(SINGLE_JOINT_PID);
     args.extend_from_slice(STUDY);
     let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
     assert!(done.output.status.success(), "{}", done.stderr());
