@@ -32,6 +32,10 @@ struct Piece {
 enum Kind {
     /// Term `down` falls 1 -> 0 and term `up` rises 0 -> 1 across the interval.
     Pair { down: u16, up: u16 },
+    /// One term alone, `H = min(alpha[slot], v0 + s t)` (the partial end intervals of a
+    /// tuned partition, between its outermost vertex and the universe's edge). `slot` is
+    /// the term, or its chain position when the plan is a chain.
+    Single { slot: u16, v0: f64, s: f64 },
     /// Pieces `start..end` of the plan's piece list.
     General { start: u32, end: u32 },
 }
@@ -232,6 +236,11 @@ impl OutputPlan {
             let mine = &pieces[start..];
             let kind = match mine {
                 [] => continue,
+                [p] => Kind::Single {
+                    slot: p.term,
+                    v0: p.v0,
+                    s: p.s,
+                },
                 [p, q] if p.v0 == 1.0 && p.s == -1.0 && q.v0 == 0.0 && q.s == 1.0 => Kind::Pair {
                     down: p.term,
                     up: q.term,
@@ -245,7 +254,7 @@ impl OutputPlan {
                     end: pieces.len() as u32,
                 },
             };
-            if matches!(kind, Kind::Pair { .. }) {
+            if !matches!(kind, Kind::General { .. }) {
                 pieces.truncate(start);
             }
             intervals.push(Interval { x0, w, kind });
@@ -266,12 +275,28 @@ impl OutputPlan {
             pair_down.push(0);
             pair_up.push(0);
         }
-        let chain_order = chain_order(&intervals, var.terms.len());
+        // Single intervals add on their own, so a chain is judged on the pairs alone.
+        let pairs: Vec<Interval> = intervals
+            .iter()
+            .filter(|iv| matches!(iv.kind, Kind::Pair { .. }))
+            .copied()
+            .collect();
+        let chain_order = chain_order(&intervals, &pairs, var.terms.len());
         let chain = chain_order
             .as_ref()
-            .map(|_| Chain::new(&intervals, var.terms.len()));
+            .map(|_| Chain::new(&pairs, var.terms.len()));
+        intervals.retain(|iv| !matches!(iv.kind, Kind::Pair { .. }));
+        if let Some(order) = &chain_order {
+            // A chain's clip levels come in chain order: address singles by position.
+            for iv in &mut intervals {
+                if let Kind::Single { slot, .. } = &mut iv.kind {
+                    if let Some(p) = order.iter().position(|&t| t as u16 == *slot) {
+                        *slot = p as u16;
+                    }
+                }
+            }
+        }
         let order = chain_order.unwrap_or_else(|| (0..var.terms.len() as u8).collect());
-        intervals.retain(|iv| matches!(iv.kind, Kind::General { .. }));
         OutputPlan {
             chain,
             order,
@@ -309,7 +334,11 @@ impl OutputPlan {
     #[inline]
     pub(crate) fn centroid_ordered(&self, alpha: &[f64; ALPHA_LEN]) -> f64 {
         let (area, moment) = match &self.chain {
-            Some(ch) => ch.area_moment(alpha),
+            Some(ch) => {
+                let (a, m) = ch.area_moment(alpha);
+                let (sa, sm) = self.rest_area_moment(alpha);
+                (a + sa, m + sm)
+            }
             None => self.area_moment(alpha),
         };
         if area > 0.0 {
@@ -350,11 +379,19 @@ impl OutputPlan {
                 moment2[l] += w[l] * (x0[l] * at + w[l] * mt);
             }
         }
-        let mut area = area2[0] + area2[1];
-        let mut moment = moment2[0] + moment2[1];
+        let (ra, rm) = self.rest_area_moment(alpha);
+        ((area2[0] + area2[1]) + ra, (moment2[0] + moment2[1]) + rm)
+    }
+
+    /// `(∫H dx, ∫x H dx)` over the intervals that are not in the pair arrays or the chain
+    /// (singles and general ones).
+    #[inline]
+    fn rest_area_moment(&self, alpha: &[f64; ALPHA_LEN]) -> (f64, f64) {
+        let (mut area, mut moment) = (0.0, 0.0);
         for iv in &self.intervals {
             let (at, mt) = match iv.kind {
                 Kind::Pair { down, up } => pair(alpha[down as usize], alpha[up as usize]),
+                Kind::Single { slot, v0, s } => single(alpha[slot as usize], v0, s),
                 Kind::General { start, end } => {
                     general(&self.pieces[start as usize..end as usize], &alpha[..])
                 }
@@ -369,9 +406,17 @@ impl OutputPlan {
 
 /// The chain order of the terms if the intervals (all of the output's, in order) form a
 /// chain (see [`Chain`]).
-fn chain_order(intervals: &[Interval], n_terms: usize) -> Option<Vec<u8>> {
+///
+/// `pairs` are the pair intervals of `intervals`; every other interval must be a single.
+fn chain_order(intervals: &[Interval], pairs: &[Interval], n_terms: usize) -> Option<Vec<u8>> {
+    if intervals
+        .iter()
+        .any(|iv| matches!(iv.kind, Kind::General { .. }))
+    {
+        return None;
+    }
     let mut order: Vec<u8> = Vec::new();
-    for iv in intervals {
+    for iv in pairs {
         let Kind::Pair { down, up } = iv.kind else {
             return None;
         };
@@ -412,8 +457,33 @@ fn pair(a: f64, b: f64) -> (f64, f64) {
     (area, moment)
 }
 
-/// Most candidate bend points of one general interval.
-const MAX_CANDIDATES: usize = 2 + MAX_TERMS + 3 * MAX_TERMS * (MAX_TERMS - 1) / 2;
+/// `(∫H dt, ∫t H dt)` on `[0, 1]` for one clipped line, `H = min(a, v0 + s t)`, with
+/// `a` and the line's values in `[0, 1]`.
+///
+/// For a rising line the line is below `a` up to `t* = clamp((a - v0) / s, 0, 1)` and `a`
+/// after it: `∫H = v0 t* + s t*²/2 + a (1 - t*)`, `∫t H = v0 t*²/2 + s t*³/3 + a (1 - t*²)/2`.
+/// A falling line is the rising one mirrored (`t -> 1 - t`): the same area, and moment
+/// `area - (mirrored moment)`.
+#[inline]
+fn single(a: f64, v0: f64, s: f64) -> (f64, f64) {
+    if s == 0.0 {
+        let h = if a < v0 { a } else { v0 };
+        return (h, 0.5 * h);
+    }
+    let (u0, slope) = if s > 0.0 { (v0, s) } else { (v0 + s, -s) };
+    let t = ((a - u0) / slope).clamp(0.0, 1.0);
+    let area = u0 * t + 0.5 * slope * t * t + a * (1.0 - t);
+    let m = t * t * (0.5 * u0 + slope * t / 3.0) + 0.5 * a * (1.0 - t * t);
+    if s > 0.0 {
+        (area, m)
+    } else {
+        (area, area - m)
+    }
+}
+
+/// Room for the candidate bend points of a general interval of up to six active lines
+/// (`2 + m + 3 m (m - 1) / 2`); more lines take a heap buffer.
+const STACK_CANDIDATES: usize = 56;
 
 /// `(∫H dt, ∫t H dt)` on `[0, 1]` for `H = max_k min(alpha_k, v0_k + s_k t)`.
 fn general(pieces: &[Piece], alpha: &[f64]) -> (f64, f64) {
@@ -431,7 +501,15 @@ fn general(pieces: &[Piece], alpha: &[f64]) -> (f64, f64) {
     if m == 0 {
         return (0.0, 0.0);
     }
-    let mut cand = [0.0f64; MAX_CANDIDATES];
+    let need = 2 + m + 3 * m * (m - 1) / 2;
+    let mut stack = [0.0f64; STACK_CANDIDATES];
+    let mut heap = Vec::new();
+    let cand: &mut [f64] = if need <= STACK_CANDIDATES {
+        &mut stack
+    } else {
+        heap.resize(need, 0.0);
+        &mut heap
+    };
     cand[0] = 0.0;
     cand[1] = 1.0;
     let mut n = 2;
@@ -516,6 +594,50 @@ mod tests {
                 assert!((cm - pm).abs() < 1e-13, "moment {alpha:?}: {cm} vs {pm}");
             }
         }
+    }
+
+    /// The single-line closed form against the general envelope, rising, falling, flat.
+    #[test]
+    fn single_closed_form_matches_general_envelope() {
+        let lines = [
+            (0.0, 1.0),
+            (1.0, -1.0),
+            (0.3, 0.7),
+            (1.0, -0.45),
+            (0.2, 0.1),
+            (0.6, 0.0),
+            (0.55, -0.55),
+        ];
+        let levels = [0.0, 1e-20, 0.1, 0.25, 0.3, 0.5, 0.6, 0.75, 1.0, 0.3333];
+        for &(v0, s) in &lines {
+            let pieces = [Piece { term: 0, v0, s }];
+            for &a in &levels {
+                let (sa, sm) = single(a, v0, s);
+                let (ga, gm) = general(&pieces, &[a]);
+                assert!((sa - ga).abs() < 1e-15, "area a={a} v0={v0} s={s}: {sa} vs {ga}");
+                assert!((sm - gm).abs() < 1e-15, "moment a={a} v0={v0} s={s}: {sm} vs {gm}");
+            }
+        }
+    }
+
+    /// A tuned placement (outer vertex inside the universe) leaves one term alone at each
+    /// end: still a chain, with two single intervals.
+    #[test]
+    fn tuned_placement_is_a_chain_with_single_ends() {
+        use crate::fuzzy::{Placement, SevenTermFis};
+        let mut design = SevenTermFis::default();
+        design.outputs[0] = Placement {
+            domain: 5.0,
+            x: [0.7, 1.9, 3.6],
+        };
+        let fis = design.build().expect("valid");
+        let plan = OutputPlan::new(&fis.outputs()[0]);
+        assert!(plan.chain.is_some());
+        assert_eq!(plan.intervals.len(), 2);
+        assert!(plan
+            .intervals
+            .iter()
+            .all(|iv| matches!(iv.kind, Kind::Single { .. })));
     }
 
     /// The pair closed form against the general envelope on a grid of clip levels.

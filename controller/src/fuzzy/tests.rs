@@ -288,6 +288,63 @@ fn random_fis_matches_sampled_centroid() {
     }
 }
 
+/// The paper's FIS family as the optimiser tunes it (random placements with the outer
+/// vertex inside the universe, random weights and consequents) against the sampled
+/// centroid: the chain-with-single-ends form of `centroid.rs` on the fast path.
+#[test]
+fn tuned_seven_term_fis_matches_sampled_centroid() {
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let placement = |rng: &mut ChaCha8Rng| {
+        let domain = rng.random_range(0.5..10.0);
+        let mut u: [f64; 3] = std::array::from_fn(|_| rng.random_range(0.05..1.0));
+        u.sort_by(f64::total_cmp);
+        let x = [domain * u[0] * 0.9, domain * u[1] * 0.95, domain * u[2]];
+        Placement { domain, x }
+    };
+    for case in 0..40 {
+        let mut design = SevenTermFis::default();
+        for p in design.inputs.iter_mut().chain(design.outputs.iter_mut()) {
+            *p = placement(&mut rng);
+        }
+        for row in design.weights.iter_mut() {
+            for w in row.iter_mut() {
+                *w = rng.random_range(0.0..1.0);
+            }
+        }
+        for row in design.table.iter_mut() {
+            for cell in row.iter_mut() {
+                for t in cell.iter_mut() {
+                    *t = rng.random_range(0..7);
+                }
+            }
+        }
+        let Ok(fis) = design.build() else {
+            continue; // vertices too close after the random draw
+        };
+        let engine = fis.compile();
+        assert!(engine.uses_fast_path());
+        for _ in 0..6 {
+            let x: Vec<f64> = fis
+                .inputs()
+                .iter()
+                .map(|v| rng.random_range(v.min - 1.0..v.max + 1.0))
+                .collect();
+            let mut got = vec![0.0; 3];
+            engine.infer(&x, &mut got);
+            let want = reference(&fis, &x);
+            for o in 0..3 {
+                assert!(
+                    (got[o] - want[o]).abs() < 1e-6 * fis.outputs()[o].max,
+                    "case {case} x={x:?} output {o}: exact {} vs sampled {}\n{}",
+                    got[o],
+                    want[o],
+                    to_toml(&fis)
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn nothing_fires_gives_the_midpoint_and_never_nan() {
     let tri = |a, b, c| MembershipFn::Triangular { a, b, c };
