@@ -1,6 +1,6 @@
 //! `cosim bench fuzzy`: the cost of one fuzzy inference and of one 6-DOF fuzzy-PID step.
 
-use crate::fuzzy::default_fis;
+use crate::fuzzy::{default_fis, Placement, SevenTermFis};
 use crate::params::FuzzyPidDesign;
 use crate::pid::PidGains;
 use anyhow::Result;
@@ -67,6 +67,35 @@ fn time_ns(rounds: usize, seconds: f64, mut f: impl FnMut(usize)) -> (f64, f64) 
     (samples[samples.len() / 2], samples[0])
 }
 
+/// A FIS as the optimiser leaves it: uneven placements with the outer vertex inside the
+/// universe, uneven weights, a reshuffled rule table.
+fn tuned_fis() -> Result<crate::fuzzy::Fis> {
+    let mut d = SevenTermFis::default();
+    let places = [
+        (5.0, [0.7, 1.9, 3.6]),
+        (4.0, [0.4, 1.5, 3.1]),
+        (6.0, [1.1, 2.0, 4.4]),
+        (2.5, [0.3, 0.9, 1.7]),
+        (8.0, [2.0, 3.5, 6.5]),
+    ];
+    for (p, (domain, x)) in d.inputs.iter_mut().chain(d.outputs.iter_mut()).zip(places) {
+        *p = Placement { domain, x };
+    }
+    for (i, row) in d.weights.iter_mut().enumerate() {
+        for (j, w) in row.iter_mut().enumerate() {
+            *w = 0.3 + 0.7 * (((i * 7 + j) * 37 % 11) as f64 / 10.0);
+        }
+    }
+    for (i, row) in d.table.iter_mut().enumerate() {
+        for (j, cell) in row.iter_mut().enumerate() {
+            for (o, t) in cell.iter_mut().enumerate() {
+                *t = ((i * 3 + j * 5 + o * 2 + usize::from(*t)) % 7) as u8;
+            }
+        }
+    }
+    Ok(d.build()?)
+}
+
 /// Runs the benchmark.
 pub fn run(args: BenchFuzzyArgs) -> Result<()> {
     const N: usize = 4096;
@@ -75,6 +104,11 @@ pub fn run(args: BenchFuzzyArgs) -> Result<()> {
     let (ns_inf, ns_inf_min) = time_ns(args.rounds, args.seconds, |i| {
         let (e, ec) = xs[i % N];
         black_box(engine.infer_array::<2, 3>([black_box(e), black_box(ec)]));
+    });
+    let tuned = tuned_fis()?.compile();
+    let (ns_tuned, ns_tuned_min) = time_ns(args.rounds, args.seconds, |i| {
+        let (e, ec) = xs[i % N];
+        black_box(tuned.infer_array::<2, 3>([black_box(1.5 * e), black_box(1.5 * ec)]));
     });
     let design = FuzzyPidDesign::with_base_gains(vec![
         PidGains {
@@ -112,6 +146,8 @@ pub fn run(args: BenchFuzzyArgs) -> Result<()> {
                 "ns_per_inference": ns_inf,
                 "ns_per_controller_step": ns_step,
                 "ns_per_inference_min": ns_inf_min,
+                "ns_per_tuned_inference": ns_tuned,
+                "ns_per_tuned_inference_min": ns_tuned_min,
                 "ns_per_controller_step_min": ns_step_min,
                 "dof": 6,
                 "fis": "default (paper §2.3.2, Table 2)",
@@ -120,6 +156,7 @@ pub fn run(args: BenchFuzzyArgs) -> Result<()> {
         );
     } else {
         println!("fuzzy inference (e, ec -> dKp, dKi, dKd), default FIS: {ns_inf:.1} ns (median; min {ns_inf_min:.1})");
+        println!("fuzzy inference, a tuned FIS (as a study's):      {ns_tuned:.1} ns (median; min {ns_tuned_min:.1})");
         println!("6-DOF fuzzy-PID controller step:                      {ns_step:.1} ns (median; min {ns_step_min:.1})");
     }
     Ok(())

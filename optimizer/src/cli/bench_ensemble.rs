@@ -97,7 +97,7 @@ struct Report {
 }
 
 /// Two threads of an arithmetic loop against one (best of 3), measured now.
-fn machine_scaling() -> f64 {
+pub(crate) fn machine_scaling() -> f64 {
     fn spin(n: u64) -> u64 {
         let mut x = 1u64;
         for i in 0..n {

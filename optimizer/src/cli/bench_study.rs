@@ -6,7 +6,7 @@
 //!
 //! The timing machinery is `cosim bench ensemble`'s ([`super::bench_ensemble`]).
 
-use super::bench_ensemble::{random_points, split_costs, time_pair};
+use super::bench_ensemble::{machine_scaling, random_points, split_costs, time_pair};
 use super::run::planned_evaluations;
 use super::study_args::StudyArgs;
 use crate::coordinator::{interrupt, preset, study_arm};
@@ -25,7 +25,8 @@ pub struct BenchStudyArgs {
     /// measures faster, and the projection scales by the number of steps.
     #[arg(long)]
     pub duration: Option<f64>,
-    /// Particles per timed batch (default: 2 x lanes x workers).
+    /// Particles per timed batch (default: the preset's population, one iteration's batch,
+    /// split over the workers as a run splits it).
     #[arg(long)]
     pub particles: Option<usize>,
     /// Workers (default: the preset's, the cores this process may run on).
@@ -80,6 +81,9 @@ struct Report {
     paper_preset_minutes: f64,
     /// The same for `paper_preset_evaluations_max`.
     paper_preset_minutes_max: f64,
+    /// Two threads of a pure arithmetic loop over one, measured in this run: 2.0 when the
+    /// two vCPUs are two real cores (a VM's may share one).
+    machine_scaling_2w: f64,
 }
 
 /// Runs the benchmark and prints the figures (or JSON).
@@ -95,7 +99,7 @@ pub fn run(args: BenchStudyArgs) -> anyhow::Result<()> {
     .to_config()?;
     let arm = study_arm(&config)?;
     let (workers, lanes) = (config.ensemble.workers, config.ensemble.lanes);
-    let particles = args.particles.unwrap_or(2 * lanes * workers);
+    let particles = args.particles.unwrap_or(config.swarm.population);
     if particles == 0 {
         anyhow::bail!("--particles must be at least 1");
     }
@@ -156,6 +160,7 @@ pub fn run(args: BenchStudyArgs) -> anyhow::Result<()> {
         paper_preset_steps: paper_steps,
         paper_preset_minutes: minutes(nominal),
         paper_preset_minutes_max: minutes(max),
+        machine_scaling_2w: machine_scaling(),
     };
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
@@ -185,6 +190,10 @@ pub fn run(args: BenchStudyArgs) -> anyhow::Result<()> {
         r.paper_preset_minutes,
         r.paper_preset_evaluations_max,
         r.paper_preset_minutes_max
+    );
+    println!(
+        "  this machine's two cores on pure arithmetic, measured now: {:.3} x one core (2.0 = two real cores)",
+        r.machine_scaling_2w
     );
     Ok(())
 }

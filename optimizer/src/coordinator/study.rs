@@ -191,16 +191,16 @@ impl<'e> ArmStudy<'e> {
         &mut self,
         points: &[Vec<f64>],
     ) -> Result<Vec<(Objectives, EvalStatus)>, CoordinatorError> {
-        // At most `lanes` per episode, and no fewer episodes than workers, so that a batch
-        // smaller than workers x lanes still keeps every worker busy. The results do not
-        // depend on how a batch is split.
-        let workers = self.config.ensemble.workers.max(1);
-        let lanes = self
-            .config
-            .ensemble
-            .lanes
-            .min(points.len().div_ceil(workers))
-            .max(1);
+        // At most `lanes` per episode, in rounds of one episode per worker, the points
+        // spread evenly over the episodes: 200 points on 2 workers x 64 lanes are four
+        // episodes of 50 (two rounds, every worker busy in both), not 64, 64, 64 and 8
+        // (one worker idle most of the second round). The results do not depend on how a
+        // batch is split.
+        let lanes = balanced_lanes(
+            points.len(),
+            self.config.ensemble.workers,
+            self.config.ensemble.lanes,
+        );
         let n_params = self.bounds.len();
         let mut jobs = Vec::new();
         for chunk in points.chunks(lanes) {
@@ -248,6 +248,16 @@ impl<'e> ArmStudy<'e> {
         }
         Ok(out)
     }
+}
+
+/// Lanes per episode for a batch of `points` on `workers` workers of at most `max_lanes`
+/// lanes each: the fewest rounds of one episode per worker that hold the batch, the
+/// points spread evenly over their episodes (so every worker has the same load in every
+/// round, give or take one lane).
+pub fn balanced_lanes(points: usize, workers: usize, max_lanes: usize) -> usize {
+    let (workers, max_lanes) = (workers.max(1), max_lanes.max(1));
+    let rounds = points.div_ceil(workers * max_lanes).max(1);
+    points.div_ceil(rounds * workers).clamp(1, max_lanes)
 }
 
 /// Turns a failed episode into an error that says what happened and what to do.
@@ -318,5 +328,34 @@ impl Problem for ArmStudy<'_> {
             });
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::balanced_lanes;
+
+    #[test]
+    fn batches_are_spread_evenly_over_rounds_of_workers() {
+        assert_eq!(balanced_lanes(200, 2, 64), 50); // 4 episodes, not 64+64+64+8
+        assert_eq!(balanced_lanes(256, 2, 64), 64);
+        assert_eq!(balanced_lanes(129, 2, 64), 33); // 33+33+33+30
+        assert_eq!(balanced_lanes(10, 2, 64), 5);
+        assert_eq!(balanced_lanes(1, 4, 64), 1);
+        assert_eq!(balanced_lanes(0, 2, 64), 1);
+        assert_eq!(balanced_lanes(300, 1, 1), 1);
+        for points in 1..400 {
+            for workers in 1..4 {
+                let lanes = balanced_lanes(points, workers, 64);
+                let episodes = points.div_ceil(lanes);
+                assert!(lanes <= 64);
+                // Never more rounds than the fewest possible.
+                assert_eq!(
+                    episodes.div_ceil(workers),
+                    points.div_ceil(workers * 64),
+                    "{points} points on {workers} workers"
+                );
+            }
+        }
     }
 }
