@@ -89,6 +89,8 @@ struct Progress {
     iterations: usize,
     started: Instant,
     last_line: Option<Instant>,
+    /// The names of the minimised objectives, in the swarm's order.
+    objectives: Vec<&'static str>,
 }
 
 const LINE_EVERY: Duration = Duration::from_secs(5);
@@ -101,7 +103,7 @@ impl Progress {
             let bar = indicatif::ProgressBar::new(total);
             bar.set_style(
                 indicatif::ProgressStyle::with_template(
-                    "{elapsed_precise} [{bar:30}] {pos}/{len} evals, {per_sec}, ETA {eta}  {msg}",
+                    "{elapsed_precise} [{bar:30}] {pos}/{len} evals, ETA {eta}  {msg}",
                 )
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
                 .progress_chars("=> "),
@@ -116,20 +118,31 @@ impl Progress {
             iterations: config.swarm.iterations.unwrap_or(0),
             started: Instant::now(),
             last_line: None,
+            objectives: config
+                .study
+                .objectives
+                .minimised()
+                .iter()
+                .map(|o| o.name())
+                .collect(),
         }
     }
 
     fn update(&mut self, r: &IterationReport<'_>) {
         let done = r.record.evaluations as u64;
-        let best: Vec<String> = r.record.best.iter().map(|v| format!("{v:.4}")).collect();
+        // Per objective, the least value found so far (with two objectives, each from its
+        // own end of the front).
+        let least: Vec<String> = r
+            .record
+            .best
+            .iter()
+            .zip(&self.objectives)
+            .map(|(v, name)| format!("least {name} {v:.4}"))
+            .collect();
         let status = if r.record.best.len() > 1 {
-            format!(
-                "archive {}, best {}",
-                r.record.archive_size,
-                best.join(" / ")
-            )
+            format!("archive {}, {}", r.record.archive_size, least.join(", "))
         } else {
-            format!("best {}", best.join(" / "))
+            least.join(", ")
         };
         let message = format!(
             "iteration {}/{}, population {}, {status}",
@@ -141,7 +154,8 @@ impl Progress {
                 bar.set_length(done);
             }
             bar.set_position(done);
-            bar.set_message(message);
+            let rate = done as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+            bar.set_message(format!("{rate:.1} evals/s, {message}"));
         } else if self.lines {
             let now = Instant::now();
             let due = self
@@ -200,8 +214,25 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     } else {
         format!("({} values, see result.json)", b.params.len())
     };
+    let what = if result.front.len() > 1 {
+        let span = |o: Objective| {
+            let v = result.front.iter().map(|p| p.objectives[o]);
+            let lo = v.clone().fold(f64::INFINITY, f64::min);
+            let hi = v.fold(f64::NEG_INFINITY, f64::max);
+            format!("{lo:.4}-{hi:.4}")
+        };
+        println!(
+            "front: {} points, ITAE {}, effort {}",
+            result.front.len(),
+            span(Objective::Itae),
+            span(Objective::Effort)
+        );
+        "best (the knee, B)"
+    } else {
+        "best"
+    };
     println!(
-        "best: params {params}  ITAE {:.6}  effort {:.4}  ({} evaluations in {:.2} s, {:.0} evals/s)",
+        "{what}: params {params}  ITAE {:.6}  effort {:.4}  ({} evaluations in {:.2} s, {:.0} evals/s)",
         b.objectives[Objective::Itae],
         b.objectives[Objective::Effort],
         result.evaluations.len(),

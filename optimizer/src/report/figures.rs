@@ -127,8 +127,23 @@ fn quantile90(mut v: Vec<f64>) -> f64 {
     v[(v.len() - 1) * 9 / 10]
 }
 
-/// Fig. 9: every finite evaluation, the front and A, B, C in the ITAE-effort plane. The
-/// axes span the front and the better 90 % of the evaluations on each axis.
+/// A close-up range around `lo..hi`: padded by 8 % of the span alone (not of the values,
+/// so a front that spans 0.02 % of its effort still fills the panel), or by 1 % of the
+/// value when the span is zero.
+fn close_up(lo: f64, hi: f64) -> (f64, f64) {
+    let span = hi - lo;
+    let pad = if span > 0.0 {
+        span * 0.08
+    } else {
+        (lo.abs() * 0.01).max(1e-12)
+    };
+    (lo - pad, hi + pad)
+}
+
+/// Fig. 9 in two panels, in the ITAE-effort plane: on the left every finite evaluation,
+/// the front and A, B, C, the axes spanning the front and the better 90 % of the
+/// evaluations on each axis; on the right the same close up, the axes spanning the front
+/// and A, B, C alone (a front is often far narrower than the cloud of evaluations).
 pub fn front(path: &Path, result: &RunResult, points: &[Chosen; 3]) -> anyhow::Result<()> {
     let xy = |o: &cosim_controller::objectives::ObjectiveValues| {
         (o[Objective::Itae], o[Objective::Effort])
@@ -142,24 +157,23 @@ pub fn front(path: &Path, result: &RunResult, points: &[Chosen; 3]) -> anyhow::R
         .collect();
     let front: Vec<(f64, f64)> = result.front.iter().map(|b| xy(&b.objectives)).collect();
     let marked: Vec<(f64, f64)> = points.iter().map(|c| xy(&c.point.objectives)).collect();
-    let ends = front.iter().chain(&marked);
-    let lo_x = ends
-        .clone()
-        .chain(&evals)
-        .map(|p| p.0)
-        .fold(f64::INFINITY, f64::min);
-    let lo_y = ends
-        .clone()
-        .chain(&evals)
-        .map(|p| p.1)
-        .fold(f64::INFINITY, f64::min);
-    let hi_x = ends
-        .clone()
-        .map(|p| p.0)
-        .fold(quantile90(evals.iter().map(|p| p.0).collect()), f64::max);
-    let hi_y = ends
-        .map(|p| p.1)
-        .fold(quantile90(evals.iter().map(|p| p.1).collect()), f64::max);
+    let ends: Vec<(f64, f64)> = front.iter().chain(&marked).copied().collect();
+    let min = |v: &mut dyn Iterator<Item = f64>| v.fold(f64::INFINITY, f64::min);
+    let max = |v: &mut dyn Iterator<Item = f64>| v.fold(f64::NEG_INFINITY, f64::max);
+    let lo_x = min(&mut ends.iter().chain(&evals).map(|p| p.0));
+    let lo_y = min(&mut ends.iter().chain(&evals).map(|p| p.1));
+    let hi_x = max(&mut ends.iter().map(|p| p.0))
+        .max(quantile90(evals.iter().map(|p| p.0).collect()));
+    let hi_y = max(&mut ends.iter().map(|p| p.1))
+        .max(quantile90(evals.iter().map(|p| p.1).collect()));
+    let near_x = close_up(
+        min(&mut ends.iter().map(|p| p.0)),
+        max(&mut ends.iter().map(|p| p.0)),
+    );
+    let near_y = close_up(
+        min(&mut ends.iter().map(|p| p.1)),
+        max(&mut ends.iter().map(|p| p.1)),
+    );
     let mut sets = vec![
         Series::new("", evals)
             .colour(RGBColor(190, 190, 190))
@@ -179,24 +193,32 @@ pub fn front(path: &Path, result: &RunResult, points: &[Chosen; 3]) -> anyhow::R
                 }),
         );
     }
-    let plot = Scatter {
-        caption: "Front of the run, with A, B, C".into(),
+    let all = Scatter {
+        caption: "Every evaluation".into(),
         x_desc: "ITAE (rad s^2)".into(),
         y_desc: "effort (N m s)".into(),
         sets,
         x_range: Some(padded(lo_x, hi_x)),
         y_range: Some(padded(lo_y, hi_y)),
     };
+    let near = Scatter {
+        caption: "The front, close up".into(),
+        x_range: Some(near_x),
+        y_range: Some(near_y),
+        ..all.clone()
+    };
     let mut entries = vec![
         ("evaluations".to_string(), RGBColor(190, 190, 190)),
         ("front".to_string(), RGBColor(60, 60, 60)),
     ];
     entries.extend(abc_entries(points));
-    let style = style(1000, 700);
+    let style = style(1500, 650);
     save(path, style.size, |root| {
         let (top, chart) = root.split_vertically(LEGEND);
         legend_strip(&top, &entries, true)?;
-        draw_scatter(&chart, &plot, &style)
+        let (left, right) = chart.split_horizontally(style.size.0 / 2);
+        draw_scatter(&left, &all, &style)?;
+        draw_scatter(&right, &near, &style)
     })
 }
 
