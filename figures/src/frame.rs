@@ -68,16 +68,59 @@ pub(crate) fn draw_axes<DB: DrawingBackend>(
     grid: bool,
     style: &Style,
 ) -> Result<(), FigureError> {
+    let (xs, ys) = (chart.x_range(), chart.y_range());
+    let (x_fmt, y_fmt) = (
+        move |v: &f64| tick_label(*v, xs.end - xs.start),
+        move |v: &f64| tick_label(*v, ys.end - ys.start),
+    );
     let mut mesh = chart.configure_mesh();
     if !grid {
         mesh.disable_mesh();
     }
-    mesh.x_desc(x_desc)
+    mesh.x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
+        .x_desc(x_desc)
         .y_desc(y_desc)
         .label_style(style.tick_font())
         .axis_desc_style(style.label_font())
         .draw()
         .map_err(FigureError::draw)
+}
+
+/// A tick label for `v` on an axis spanning `span`: one decimal more than the tick step
+/// (about a tenth of the span) needs, trailing zeros and a lone point removed, and no
+/// negative zero ("200", "0.25", "17.8525", not "200.0" or "-0.0").
+fn tick_label(v: f64, span: f64) -> String {
+    let step = (span.abs() / 10.0).max(f64::MIN_POSITIVE);
+    let decimals = (1.0 - step.log10().floor()).clamp(0.0, 15.0) as usize;
+    let text = format!("{v:.decimals$}");
+    let text = if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        &text
+    };
+    if text == "-0" {
+        "0".into()
+    } else {
+        text.into()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick_label;
+
+    #[test]
+    fn tick_labels_show_the_step_and_nothing_more() {
+        assert_eq!(tick_label(200.0, 1200.0), "200");
+        assert_eq!(tick_label(0.25, 1.2), "0.25");
+        assert_eq!(tick_label(0.2, 1.2), "0.2");
+        assert_eq!(tick_label(17.8525, 0.0035), "17.8525");
+        assert_eq!(tick_label(0.0052, 0.0008), "0.0052");
+        assert_eq!(tick_label(-0.000_000_1, 1.0), "0");
+        assert_eq!(tick_label(3.0, 6.0), "3");
+        assert_eq!(tick_label(-1.5, 4.0), "-1.5");
+    }
 }
 
 /// Draws the legend of `chart` (the labels its series were drawn with) when any of

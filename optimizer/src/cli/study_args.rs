@@ -48,7 +48,9 @@ pub struct StudyArgs {
     /// Swarm algorithm.
     #[arg(long, value_enum)]
     pub algorithm: Option<Algorithm>,
-    /// Initial swarm population.
+    /// Initial swarm population. Outside the config's dynamic range
+    /// (`[swarm.dynamic]` min_population..=max_population) the range moves to N/2..=2N,
+    /// the quick preset's rule.
     #[arg(long)]
     pub population: Option<usize>,
     /// Swarm iterations after the initial population.
@@ -160,6 +162,11 @@ impl StudyArgs {
         }
         if let Some(p) = self.population {
             c.swarm.population = p;
+            let d = &mut c.swarm.dynamic;
+            if p < d.min_population || p > d.max_population {
+                d.min_population = (p / 2).max(1);
+                d.max_population = p.saturating_mul(2);
+            }
         }
         if let Some(i) = self.iterations {
             c.swarm.iterations = Some(i);

@@ -106,7 +106,7 @@ impl SwarmConfig {
             return err(
                 "population",
                 format!(
-                    "must lie in dynamic.min_population..=dynamic.max_population ({}..={}), got {}",
+                    "must lie in dynamic.min_population..=dynamic.max_population ({}..={}), got {}; choose a population in that range or widen the range",
                     dy.min_population, dy.max_population, self.population
                 ),
             );
