@@ -106,23 +106,6 @@ fn tick_label(v: f64, span: f64) -> String {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::tick_label;
-
-    #[test]
-    fn tick_labels_show_the_step_and_nothing_more() {
-        assert_eq!(tick_label(200.0, 1200.0), "200");
-        assert_eq!(tick_label(0.25, 1.2), "0.25");
-        assert_eq!(tick_label(0.2, 1.2), "0.2");
-        assert_eq!(tick_label(17.8525, 0.0035), "17.8525");
-        assert_eq!(tick_label(0.0052, 0.0008), "0.0052");
-        assert_eq!(tick_label(-0.000_000_1, 1.0), "0");
-        assert_eq!(tick_label(3.0, 6.0), "3");
-        assert_eq!(tick_label(-1.5, 4.0), "-1.5");
-    }
-}
-
 /// Draws the legend of `chart` (the labels its series were drawn with) when any of
 /// `series` has a name.
 pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a>(
@@ -140,4 +123,21 @@ pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a>(
             .map_err(FigureError::draw)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick_label;
+
+    #[test]
+    fn tick_labels_show_the_step_and_nothing_more() {
+        assert_eq!(tick_label(200.0, 1200.0), "200");
+        assert_eq!(tick_label(0.25, 1.2), "0.25");
+        assert_eq!(tick_label(0.2, 1.2), "0.2");
+        assert_eq!(tick_label(17.8525, 0.0035), "17.8525");
+        assert_eq!(tick_label(0.0052, 0.0008), "0.0052");
+        assert_eq!(tick_label(-0.000_000_1, 1.0), "0");
+        assert_eq!(tick_label(3.0, 6.0), "3");
+        assert_eq!(tick_label(-1.5, 4.0), "-1.5");
+    }
 }
