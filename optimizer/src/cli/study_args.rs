@@ -48,6 +48,11 @@ pub struct StudyArgs {
     /// Swarm algorithm.
     #[arg(long, value_enum)]
     pub algorithm: Option<Algorithm>,
+    /// Readings of the paper the swarm takes: `tuned` (default; each mechanism scaled to
+    /// act within the run) or `paper` (Table 5 and the equations as printed, nothing
+    /// else).
+    #[arg(long, value_enum)]
+    pub readings: Option<cosim_swarm::Readings>,
     /// Initial swarm population. Outside the config's dynamic range
     /// (`[swarm.dynamic]` min_population..=max_population) the range moves to N/2..=2N,
     /// the quick preset's rule.
@@ -159,6 +164,9 @@ impl StudyArgs {
         }
         if let Some(a) = self.algorithm {
             c.swarm.algorithm = a;
+        }
+        if let Some(r) = self.readings {
+            c.swarm.readings = r;
         }
         if let Some(p) = self.population {
             c.swarm.population = p;

@@ -5,7 +5,7 @@ use super::ensemble::Ensemble;
 use super::error::CoordinatorError;
 use super::study::{ensemble_setup, study_arm, ArmStudy, EvaluationRecord, Objectives};
 use cosim_swarm::problem::EvalStatus;
-use cosim_swarm::{Executor, IterationReport, TerminationReason};
+use cosim_swarm::{Executor, IterationReport, Mechanisms, TerminationReason};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -43,6 +43,10 @@ pub struct RunResult {
     pub front: Vec<Best>,
     /// Every evaluation, in order.
     pub evaluations: Vec<EvaluationRecord>,
+    /// How often each mechanism of the swarm acted (dead zone, population, Eq. 25-26
+    /// factors, archive mutation).
+    #[serde(default)]
+    pub mechanisms: Mechanisms,
     /// Timing and termination.
     pub run: RunInfo,
 }
@@ -95,6 +99,7 @@ pub fn run_study(
         best,
         front,
         evaluations: records,
+        mechanisms: Mechanisms::of(&outcome.history),
         run: RunInfo {
             seconds,
             evals_per_second: n as f64 / seconds.max(1e-9),

@@ -17,6 +17,56 @@ fn serde_name<T: serde::Serialize>(v: &T) -> String {
     }
 }
 
+/// The mechanism counts of the run, one row each, and the readings it took.
+fn mechanisms(result: &RunResult) -> String {
+    let m = &result.mechanisms;
+    let range = |r: Option<[f64; 2]>| match r {
+        Some([lo, hi]) => format!("{}-{}", num(lo), num(hi)),
+        None => "none".into(),
+    };
+    let sw = &result.config.swarm;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Readings: `{}` (`--readings`; docs/paper.md, reading 15, says what each reads).\n",
+        sw.readings.name()
+    );
+    s += "| mechanism | what it did |\n|---|---|\n";
+    let first = m
+        .first_dead_zone_iteration
+        .map_or(String::new(), |i| format!(", first at iteration {i}"));
+    let rows = [
+        (
+            "dead zone (Eq. 15-23)",
+            format!(
+                "{} particles re-initialised in {} iterations{first}; the swarm did not evolve normally (H1 and H2 not both met) in {} iterations; radius {}",
+                m.dead_zone_resets,
+                m.dead_zone_iterations,
+                m.abnormal_iterations,
+                range(m.dead_zone_radius)
+            ),
+        ),
+        (
+            "dynamic population (Eq. 24)",
+            format!(
+                "{} converged and {} jumping-out classifications; the population changed in {} iterations, within {}-{}",
+                m.ese_converged, m.ese_jumping_out, m.population_changes, m.population[0], m.population[1]
+            ),
+        ),
+        ("inertia w (Eq. 25 for DP-DZIA-PSO)", range(m.inertia)),
+        ("learning factor c1 (Eq. 26 for DP-DZIA-PSO)", range(m.c1)),
+        ("learning factor c2", range(m.c2)),
+        (
+            "archive-guided mutation (not in the paper)",
+            format!("{} particles moved", m.archive_mutations),
+        ),
+    ];
+    for (what, did) in rows {
+        let _ = writeln!(s, "| {what} | {did} |");
+    }
+    s
+}
+
 fn what_was_run(result: &RunResult, dof: usize, n_params: usize) -> String {
     let c = &result.config;
     let s = &c.study;
@@ -166,10 +216,12 @@ pub fn render(
     s += "\n## Tables 7-9: rule tables\n\n";
     s += &tables::tables7_9(&result.config, dof, points)?;
 
+    s += "\n## What the swarm did\n\n";
+    s += &mechanisms(result);
     s += "\n## Figures\n\n";
     let (curve, y_desc) = figures::convergence_curve(result);
     let last = curve.last().map_or("none".into(), |p| num(p.1));
-    let _ = writeln!(s, "Fig. 9 analogue: every finite evaluation (grey), the final front (dark) and A, B, C in the ITAE-effort plane; the axes span the front and the better 90 % of the evaluations on each axis.\n\n![front]({})\n", figures::FRONT);
+    let _ = writeln!(s, "Fig. 9 analogue: on the left every finite evaluation (grey), the final front (dark) and A, B, C in the ITAE-effort plane, the axes spanning the front and the better 90 % of the evaluations on each axis; on the right the same close up, the axes spanning the front and A, B, C.\n\n![front]({})\n", figures::FRONT);
     if traces.is_some() {
         let _ = writeln!(s, "Fig. 10 analogue: tracking error `q_ref - q` per joint (mrad).\n\n![tracking error]({})\n", figures::ERROR);
         let _ = writeln!(s, "Fig. 11 analogue: joint torque per joint (N·m), as the controller sent it (clamped to the joint's limit).\n\n![torque]({})\n", figures::TORQUE);

@@ -117,6 +117,7 @@ mod config;
 mod error;
 mod evaluator;
 mod executor;
+pub mod mechanisms;
 pub mod metrics;
 mod observer;
 pub mod problem;
@@ -129,11 +130,13 @@ pub mod strategies;
 pub use archive::{crowding_distances, dominates, Archive};
 pub use checkpoint::{Checkpoint, CHECKPOINT_FORMAT};
 pub use config::{
-    Algorithm, ArchiveMutationConfig, ConfigError, DeadZoneConfig, DynamicConfig, SwarmConfig,
+    Algorithm, ArchiveMutationConfig, ConfigError, DeadZoneConfig, DynamicConfig, Readings,
+    SwarmConfig,
 };
 pub use error::SwarmError;
 pub use evaluator::{EvaluatedBatch, Evaluator};
 pub use executor::{Executor, Outcome, TerminationReason};
+pub use mechanisms::Mechanisms;
 pub use observer::{IterationReport, Observer};
 pub use scalar::{Scalarization, Scalarizer};
 pub use solver::{Solver, Swarm};

@@ -115,6 +115,11 @@ impl Swarm {
             population: state.particles.len(),
             best,
             archive_size: state.archive.len(),
+            archive_mutations: 0,
+            inertia: None,
+            c1: None,
+            c2: None,
+            dead_zone_radius: None,
             dead_zone_resets: resets,
             dead_zones: state.dead_zones,
             ese,
@@ -189,6 +194,30 @@ impl Swarm {
             EvolutionaryState::Neutral => {}
         }
         Some(ese)
+    }
+}
+
+/// What the mechanisms did in one iteration's move step (for the record).
+#[derive(Default)]
+struct Acts {
+    archive_mutations: usize,
+    w: Option<[f64; 2]>,
+    c1: Option<[f64; 2]>,
+    c2: Option<[f64; 2]>,
+}
+
+impl Acts {
+    /// Notes one velocity step's inertia and learning factors.
+    fn note(&mut self, w: f64, (c1, c2): (f64, f64)) {
+        let widen = |r: &mut Option<[f64; 2]>, v: f64| {
+            *r = Some(match *r {
+                None => [v, v],
+                Some([lo, hi]) => [lo.min(v), hi.max(v)],
+            });
+        };
+        widen(&mut self.w, w);
+        widen(&mut self.c1, c1);
+        widen(&mut self.c2, c2);
     }
 }
 
@@ -293,8 +322,12 @@ impl Solver for Swarm {
         let f_ave = live.iter().sum::<f64>() / live.len().max(1) as f64;
         let crowding = state.archive.crowding();
 
-        // 3. Dead zone.
-        let caught = match &st.dead_zone {
+        // 3. Dead zone (its radius this iteration, for the catch and the exclusion).
+        let dead_zone = st
+            .dead_zone
+            .as_ref()
+            .map(|dz| dz.for_swarm(&state.particles, &state.bounds));
+        let caught = match &dead_zone {
             Some(dz) => dz.caught(&state.particles, &f_pb, state.evolution, &state.bounds),
             None => vec![None; n],
         };
@@ -310,6 +343,7 @@ impl Solver for Swarm {
         let vmax = st.velocity.limits(&state.archive, &state.bounds);
         let mut new_x = Vec::with_capacity(n);
         let mut new_v = Vec::with_capacity(n);
+        let mut acts = Acts::default();
         {
             let SwarmState {
                 particles,
@@ -329,7 +363,7 @@ impl Solver for Swarm {
                     new_v.push(p.velocity.clone());
                     continue;
                 };
-                if let (Some(j), Some(dz), Some(range)) = (caught[i], &st.dead_zone, &range) {
+                if let (Some(j), Some(dz), Some(range)) = (caught[i], &dead_zone, &range) {
                     let mut x = dz.reset(rng, &pb.params, range, bounds);
                     if let Some(centre) = &particles[j].best {
                         dz.exclude(rng, &mut x, &centre.params, bounds);
@@ -340,6 +374,7 @@ impl Solver for Swarm {
                 }
                 if let Some(am) = st.archive_mutation.as_ref().filter(|a| a.active(progress)) {
                     if am.fires(rng) {
+                        acts.archive_mutations += 1;
                         let base = st.leader.select(archive, &crowding, rng);
                         new_x.push(am.perturb(rng, &base.params, archive.members(), bounds));
                         new_v.push(vec![0.0; p.velocity.len()]);
@@ -351,6 +386,7 @@ impl Solver for Swarm {
                 let cs = st
                     .learning
                     .factors(f_cur[i], f_pb[i], sc.fitness(&leader.objectives));
+                acts.note(w, cs);
                 let mut x = p.position.clone();
                 let mut v = p.velocity.clone();
                 st.velocity.step(
@@ -445,9 +481,13 @@ impl Solver for Swarm {
             nm += fnew;
             cnt += 1;
         }
+        let improved = |new: f64, old: f64| match &st.dead_zone {
+            Some(dz) => dz.improved(new, old),
+            None => new < old,
+        };
         state.evolution = (cnt > 0).then_some(Evolution {
-            h1: nb < ob,
-            h2: nm < om,
+            h1: improved(nb, ob),
+            h2: improved(nm, om),
         });
 
         // Fresh particles the budget left unevaluated never joined.
@@ -461,7 +501,12 @@ impl Solver for Swarm {
         }
 
         state.iteration = Some(k);
-        let rec = Self::record(&state, m, resets, ese);
+        let mut rec = Self::record(&state, m, resets, ese);
+        rec.archive_mutations = acts.archive_mutations;
+        rec.inertia = acts.w;
+        rec.c1 = acts.c1;
+        rec.c2 = acts.c2;
+        rec.dead_zone_radius = dead_zone.as_ref().map(|dz| dz.radius);
         state.history.push(rec);
         Ok(state)
     }

@@ -82,6 +82,21 @@ pub struct IterationRecord {
     pub best: Vec<f64>,
     /// Archive size after the iteration.
     pub archive_size: usize,
+    /// Particles moved by the archive-guided mutation this iteration.
+    #[serde(default)]
+    pub archive_mutations: usize,
+    /// Least and greatest inertia of this iteration's velocity steps (none: no step).
+    #[serde(default)]
+    pub inertia: Option<[f64; 2]>,
+    /// Least and greatest cognitive factor `c1` of this iteration's velocity steps.
+    #[serde(default)]
+    pub c1: Option<[f64; 2]>,
+    /// Least and greatest social factor `c2` of this iteration's velocity steps.
+    #[serde(default)]
+    pub c2: Option<[f64; 2]>,
+    /// The dead-zone radius in use this iteration (DZIA-PSO, DP-DZIA-PSO).
+    #[serde(default)]
+    pub dead_zone_radius: Option<f64>,
     /// Particles re-initialised by the dead zone this iteration.
     pub dead_zone_resets: usize,
     /// Dead-zone count `K` of Eq. 20 after the iteration.

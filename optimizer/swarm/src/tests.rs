@@ -3,6 +3,7 @@
 use super::*;
 use crate::problem::{Batch, Bound, Evaluation, Problem, ProblemError};
 use crate::problems::{Rastrigin, Sphere, Zdt, ZdtKind};
+use crate::{Mechanisms, Readings};
 
 fn small(algorithm: Algorithm, evals: usize) -> SwarmConfig {
     let mut c = SwarmConfig {
@@ -262,4 +263,71 @@ fn dp_dzia_pso_changes_its_population_and_fires_dead_zones() {
         .history
         .iter()
         .all(|h| h.dead_zone_resets == 0 && h.population == 20));
+}
+
+/// Under the tuned readings with the default dead-zone and ESE settings (nothing set by
+/// hand), every mechanism acts in a short run, on one objective and on two: DZIA-PSO's
+/// evaluations differ from PSO's for the same seed, DP-DZIA-PSO's population and its
+/// Eq. 25-26 factors move, and the records say so.
+#[test]
+fn each_mechanism_acts_at_the_tuned_defaults() {
+    let evals_of = |out: &Outcome| out.history.iter().map(|h| h.best.clone()).collect::<Vec<_>>();
+    for two in [false, true] {
+        let run = |alg: Algorithm| {
+            let cfg = SwarmConfig {
+                algorithm: alg,
+                population: 30,
+                iterations: Some(20),
+                ..SwarmConfig::default()
+            };
+            let mut cfg = cfg;
+            cfg.dynamic.min_population = 15;
+            cfg.dynamic.max_population = 60;
+            cfg.dynamic.step = 4;
+            if two {
+                Executor::new(cfg, 3).run(&mut Zdt::new(ZdtKind::Zdt1, 12)).unwrap()
+            } else {
+                Executor::new(cfg, 3).run(&mut Rastrigin::new(12)).unwrap()
+            }
+        };
+        let (pso, dz, dp) = (run(Algorithm::Pso), run(Algorithm::DziaPso), run(Algorithm::DpDziaPso));
+        let (mp, mz, md) = (
+            Mechanisms::of(&pso.history),
+            Mechanisms::of(&dz.history),
+            Mechanisms::of(&dp.history),
+        );
+        assert_eq!(mp.dead_zone_resets, 0);
+        assert!(mz.dead_zone_resets > 0, "two={two}: DZIA-PSO's dead zone never acted: {mz:?}");
+        assert_ne!(evals_of(&pso), evals_of(&dz), "two={two}: DZIA-PSO ran as PSO");
+        assert!(md.population_changes > 0, "two={two}: population never changed: {md:?}");
+        assert!(md.ese_converged + md.ese_jumping_out > 0);
+        let spread = |r: Option<[f64; 2]>| r.map_or(0.0, |[lo, hi]| hi - lo);
+        assert!(spread(md.inertia) > 0.0, "two={two}: Eq. 25 constant: {md:?}");
+        assert!(spread(md.c1) > 0.0 && spread(md.c2) > 0.0, "two={two}: Eq. 26 constant: {md:?}");
+        assert_eq!(spread(mp.inertia), 0.0);
+        assert_eq!(mp.population, [30, 30]);
+    }
+}
+
+/// The paper's readings replace exactly the non-paper fields.
+#[test]
+fn paper_readings_are_the_printed_equations() {
+    let tuned = SwarmConfig::default();
+    let paper = SwarmConfig {
+        readings: Readings::Paper,
+        ..SwarmConfig::default()
+    };
+    assert_eq!(tuned.effective(), tuned);
+    let e = paper.effective();
+    assert_eq!(e.dead_zone.improve_tol, 0.0);
+    assert_eq!(e.dynamic.converged_below, 0.0);
+    assert_eq!(e.dynamic.jumping_out_above, 1.0);
+    assert_eq!(e.dynamic.c_min_multi, 0.0);
+    assert_eq!(e.velocity_clamp_multi, 0.08);
+    assert_eq!(e.archive_mutation.probability, 0.0);
+    assert_eq!(e.population, 200);
+    assert_eq!(e.mutation_probability, 0.07);
+    let two = crate::strategies::Strategies::from_config(&paper, 2);
+    assert!(two.archive_mutation.is_none());
+    assert_eq!(two.velocity.clamp, 0.08);
 }

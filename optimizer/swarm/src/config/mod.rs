@@ -30,5 +30,5 @@ mod validate;
 
 pub use algorithm::Algorithm;
 pub use sections::{ArchiveMutationConfig, DeadZoneConfig, DynamicConfig};
-pub use swarm_config::SwarmConfig;
+pub use swarm_config::{Readings, SwarmConfig};
 pub use validate::ConfigError;

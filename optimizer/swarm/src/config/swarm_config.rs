@@ -68,6 +68,39 @@ pub struct SwarmConfig {
     pub dynamic: DynamicConfig,
     /// Archive-guided mutation (two objectives, all three algorithms).
     pub archive_mutation: ArchiveMutationConfig,
+    /// Which readings of the paper: `tuned` (default, every field as set) or `paper`
+    /// (Table 5 and the literal equations: the fields named in [`Readings::Paper`] are
+    /// replaced by the paper's values; see [`SwarmConfig::effective`]).
+    pub readings: Readings,
+}
+
+/// Which readings of the paper a run takes.
+///
+/// With the `clap` feature this is a `clap::ValueEnum`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "kebab-case")]
+pub enum Readings {
+    /// The defaults we defend: each mechanism scaled to act within the run
+    /// (dead-zone tests, patience and radius; the ESE thresholds), and the documented
+    /// two-objective strategies (archive mutation, speed floor, Eq. 26 floor).
+    #[default]
+    Tuned,
+    /// Table 5 and the equations as printed, nothing else: strict H1/H2 tests, fixed
+    /// patience and radius, the strict ESE test (0 and 1), Eq. 26 without a floor,
+    /// Table 5's speed limit for every objective count, no archive mutation, no
+    /// leader-spread speed limit, a personal best replaced only when dominated.
+    Paper,
+}
+
+impl Readings {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Readings::Tuned => "tuned",
+            Readings::Paper => "paper",
+        }
+    }
 }
 
 impl Default for SwarmConfig {
@@ -91,11 +124,49 @@ impl Default for SwarmConfig {
             dead_zone: DeadZoneConfig::default(),
             dynamic: DynamicConfig::default(),
             archive_mutation: ArchiveMutationConfig::default(),
+            readings: Readings::Tuned,
         }
     }
 }
 
 impl SwarmConfig {
+    /// The config the swarm runs: itself under the tuned readings; under the paper's,
+    /// with every non-paper field set to the paper's value (the strict tests
+    /// `dead_zone.improve_tol = 0`, `dynamic.converged_below = 0`,
+    /// `dynamic.jumping_out_above = 1`; no scaling, `dead_zone.patience_fraction = 0`,
+    /// `dead_zone.radius_spread = 0`; Eq. 26 as printed, `dynamic.c_min = c_min_multi =
+    /// 0`, `dynamic.k_multi = 0` (`k1`, `k2` for every objective count); Table 5's speed limit, `velocity_clamp_multi = velocity_clamp`,
+    /// `velocity_leader_spread = 0`; `archive_mutation.probability = 0`; `pbest_swap =
+    /// 0`).
+    pub fn effective(&self) -> SwarmConfig {
+        let mut c = self.clone();
+        if c.readings == Readings::Paper {
+            c.dead_zone.improve_tol = 0.0;
+            c.dead_zone.patience_fraction = 0.0;
+            c.dead_zone.radius_spread = 0.0;
+            c.dynamic.converged_below = 0.0;
+            c.dynamic.jumping_out_above = 1.0;
+            c.dynamic.c_min = 0.0;
+            c.dynamic.c_min_multi = 0.0;
+            c.dynamic.k_multi = 0.0;
+            c.velocity_clamp_multi = c.velocity_clamp;
+            c.velocity_leader_spread = 0.0;
+            c.archive_mutation.probability = 0.0;
+            c.pbest_swap = 0.0;
+        }
+        c
+    }
+
+    /// Iterations the run plans after the initial population: `iterations`, or the
+    /// evaluation budget over the population when only that is set (`None` if neither).
+    pub fn planned_iterations(&self) -> Option<usize> {
+        match (self.iterations, self.max_evals) {
+            (Some(i), _) => Some(i),
+            (None, Some(e)) => Some(e.saturating_sub(self.population) / self.population.max(1)),
+            (None, None) => None,
+        }
+    }
+
     /// The default configuration with another algorithm.
     pub fn for_algorithm(algorithm: Algorithm) -> Self {
         Self {

@@ -78,6 +78,9 @@ impl SwarmConfig {
         }
         let dz = &self.dead_zone;
         check_fraction("dead_zone.radius", dz.radius)?;
+        check_range("dead_zone.improve_tol", dz.improve_tol, 0.0, 0.999)?;
+        check_range("dead_zone.patience_fraction", dz.patience_fraction, 0.0, 1.0)?;
+        check_range("dead_zone.radius_spread", dz.radius_spread, 0.0, 1.0)?;
         if dz.max_zones < 2 {
             return err(
                 "dead_zone.max_zones",
@@ -122,6 +125,7 @@ impl SwarmConfig {
                 ),
             );
         }
+        check_range("dynamic.k_multi", dy.k_multi, 0.0, 3.5)?;
         check_range("dynamic.w_min", dy.w_min, 0.0, 2.0)?;
         check_range("dynamic.w_max", dy.w_max, dy.w_min, 2.0)?;
         check_range("dynamic.k1", dy.k1, 0.0, 3.5)?;

@@ -49,6 +49,10 @@ pub struct DeadZone {
     pub patience: usize,
     /// `K^max`.
     pub max_zones: usize,
+    /// Relative improvement H1/H2 need (0: the strict test).
+    pub improve_tol: f64,
+    /// The radius is at least this fraction of the swarm's mean distance (0: fixed).
+    pub radius_spread: f64,
 }
 
 impl DeadZone {
@@ -86,6 +90,26 @@ impl DeadZone {
             out[i] = nearest.map(|(_, j)| j);
         }
         out
+    }
+
+    /// This iteration's dead zone: the radius `radius`, or under the tuned readings at
+    /// least `radius_spread` times the swarm's mean distance between positions (Eq. 24's
+    /// `d_i`, averaged), for both the catch (rule 2) and the exclusion (rule 5).
+    pub fn for_swarm(&self, particles: &[Particle], bounds: &[Bound]) -> DeadZone {
+        let mut dz = self.clone();
+        if self.radius_spread > 0.0 && particles.len() >= 2 {
+            let pos: Vec<&[f64]> = particles.iter().map(|p| p.position.as_slice()).collect();
+            let d = super::population::mean_distances(&pos, bounds);
+            let mean = d.iter().sum::<f64>() / d.len() as f64;
+            dz.radius = self.radius.max(self.radius_spread * mean);
+        }
+        dz
+    }
+
+    /// H1 or H2 (Eq. 17-18): whether `new` improves on `old` by more than the relative
+    /// tolerance (strictly, with none).
+    pub fn improved(&self, new: f64, old: f64) -> bool {
+        new < old - self.improve_tol * old.abs()
     }
 
     /// Eq. 20 as read (rule 4): the re-initialisation range per variable after `k` dead
@@ -192,6 +216,8 @@ mod tests {
 
     fn dz() -> DeadZone {
         DeadZone {
+            improve_tol: 0.0,
+            radius_spread: 0.0,
             radius: 0.1,
             patience: 3,
             max_zones: 5,

@@ -43,7 +43,11 @@ pub struct Strategies {
 
 impl Strategies {
     /// PSO, DZIA-PSO or DP-DZIA-PSO as `config.algorithm` says.
+    ///
+    /// The hooks are built from [`SwarmConfig::effective`]: under the paper's readings the
+    /// non-paper fields are the paper's values whatever the config says.
     pub fn from_config(config: &SwarmConfig, n_objectives: usize) -> Self {
+        let config = &config.effective();
         let alg = config.algorithm;
         let dy = &config.dynamic;
         // Two-objective readings (`velocity_clamp_multi`, `c_min_multi`, the archive
@@ -67,9 +71,14 @@ impl Strategies {
                 InertiaSchedule::Constant(config.inertia)
             },
             learning: if alg.is_dynamic() {
+                let (k1, k2) = if multi && dy.k_multi > 0.0 {
+                    (dy.k_multi, dy.k_multi)
+                } else {
+                    (dy.k1, dy.k2)
+                };
                 LearningFactors::Adaptive {
-                    k1: dy.k1,
-                    k2: dy.k2,
+                    k1,
+                    k2,
                     c_min: if multi { dy.c_min_multi } else { dy.c_min },
                 }
             } else {
@@ -87,10 +96,22 @@ impl Strategies {
                 probability: config.mutation_probability,
                 eta: config.mutation_eta,
             },
-            dead_zone: alg.has_dead_zone().then_some(DeadZone {
-                radius: config.dead_zone.radius,
-                patience: config.dead_zone.patience,
-                max_zones: config.dead_zone.max_zones,
+            dead_zone: alg.has_dead_zone().then(|| {
+                let dz = &config.dead_zone;
+                let patience = match config.planned_iterations() {
+                    Some(it) if dz.patience_fraction > 0.0 => {
+                        let scaled = (dz.patience_fraction * it as f64).ceil() as usize;
+                        dz.patience.min(scaled.max(2))
+                    }
+                    _ => dz.patience,
+                };
+                DeadZone {
+                    radius: dz.radius,
+                    patience,
+                    max_zones: dz.max_zones,
+                    improve_tol: dz.improve_tol,
+                    radius_spread: dz.radius_spread,
+                }
             }),
             population: alg.is_dynamic().then_some(DynamicPopulation {
                 min: dy.min_population,
