@@ -30,5 +30,6 @@
 //!   replayed with their traces, the paper's tables and figures, `report.md`); `cosim
 //!   report DIR` rebuilds it from the files.
 pub mod cli;
+pub mod compare;
 pub mod coordinator;
 pub mod report;

@@ -3,23 +3,15 @@
 //! DP-DZIA-PSO's population and Eq. 25-26 factors move; `result.json` and the report say
 //! how often. Under the paper's readings the strategies that are not in the paper are off.
 
-use std::process::Command;
+mod common;
 
 /// Runs `cosim run` in-process with `args` and returns `result.json`.
 fn run(dir: &std::path::Path, name: &str, args: &[&str]) -> serde_json::Value {
     let out_dir = dir.join(name);
-    let out = Command::new(env!("CARGO_BIN_EXE_cosim"))
-        .args(["run", "--transport", "inproc", "--quiet", "--out"])
-        .arg(&out_dir)
-        .args(args)
-        .env("IOX2_LOG_LEVEL", "Error")
-        .output()
-        .expect("run cosim");
-    assert!(
-        out.status.success(),
-        "{name}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out_arg = out_dir.to_string_lossy().into_owned();
+    let mut all = vec!["run", "--transport", "inproc", "--quiet", "--out", &out_arg];
+    all.extend_from_slice(args);
+    common::cosim_ok(&all);
     let text = std::fs::read_to_string(out_dir.join("result.json")).expect("result.json");
     let report = std::fs::read_to_string(out_dir.join("report.md")).expect("report.md");
     assert!(report.contains("## What the swarm did"), "{name}: no mechanisms section");

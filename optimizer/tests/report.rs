@@ -10,17 +10,10 @@ use cosim_optimizer::report::tables::num;
 use std::path::Path;
 use std::process::Command;
 
+mod common;
+
 fn cosim(args: &[&str]) {
-    let out = Command::new(env!("CARGO_BIN_EXE_cosim"))
-        .args(args)
-        .env("IOX2_LOG_LEVEL", "Error")
-        .output()
-        .expect("run cosim");
-    assert!(
-        out.status.success(),
-        "cosim {args:?} failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::cosim_ok(args);
 }
 
 fn single_joint_run(dir: &Path) {

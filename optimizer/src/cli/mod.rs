@@ -10,6 +10,7 @@ use cosim_plant::cli::{bench_ik, bench_plant, kinematics, torques};
 pub mod bench_ensemble;
 pub mod bench_study;
 pub mod bench_swarm;
+pub mod compare;
 pub mod config;
 pub mod eval;
 pub mod optimize;
@@ -38,6 +39,9 @@ pub enum Command {
     // -- subcommand variants (one each; keep this list sorted) --
     /// Benchmarks: the ensemble against in-process (default), or `bench study|swarm|fuzzy|ik|plant`.
     Bench(BenchArgs),
+    /// Compare PSO, DZIA-PSO and DP-DZIA-PSO on one study: same seeds, same budget,
+    /// hypervolume, rank tests, a verdict on the paper's claim.
+    Compare(compare::CompareArgs),
     /// Print the effective config (defaults, a --config file and flags) as TOML.
     Config(config::ConfigArgs),
     /// A worker's controller process (started by `cosim run`).
@@ -110,6 +114,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             Some(BenchWhat::Study(a)) => bench_study::run(a),
             Some(BenchWhat::Swarm(a)) => bench_swarm::run(a),
         },
+        Command::Compare(args) => compare::run(args),
         Command::Config(args) => config::run(args),
         Command::Controller(args) => worker::run_controller(args),
         Command::Eval(args) => eval::run(args),

@@ -49,7 +49,7 @@ fn label(c: &Chosen) -> String {
     format!("{} ({})", c.role.letter(), c.role.meaning())
 }
 
-fn save(
+pub(crate) fn save(
     path: &Path,
     size: (u32, u32),
     draw: impl FnOnce(&cosim_figures::output::BitmapArea<'_>) -> Result<(), cosim_figures::FigureError>,
@@ -58,7 +58,7 @@ fn save(
 }
 
 /// The report's style at `width` x `height`, with room for long tick labels.
-fn style(width: u32, height: u32) -> Style {
+pub(crate) fn style(width: u32, height: u32) -> Style {
     Style {
         y_label_area: 85,
         ..Style::default().with_size(width, height)
@@ -68,11 +68,11 @@ fn style(width: u32, height: u32) -> Style {
 type Area<'a> = cosim_figures::output::BitmapArea<'a>;
 
 /// Height of the legend strip above the charts (pixels).
-const LEGEND: u32 = 44;
+pub(crate) const LEGEND: u32 = 44;
 
 /// Draws a one-line legend centred in `area`: per entry a line (or a dot) in its colour
 /// and its name. One legend per figure, outside the charts, so it never hides a curve.
-fn legend_strip(
+pub(crate) fn legend_strip(
     area: &Area<'_>,
     entries: &[(String, RGBColor)],
     dots: bool,

@@ -1,0 +1,64 @@
+//! `cosim compare` runs the three swarms on one study with the same seeds and budget,
+//! keeps every run, and resumes: run again (all runs kept, or one of them lost, as after
+//! a kill) it writes the same comparison byte for byte.
+
+mod common;
+
+#[test]
+fn compare_resumes_with_identical_results() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("cmp");
+    let out_s = out.to_string_lossy().into_owned();
+    let args = [
+        "compare", "--preset", "quick", "--duration", "0.05", "--seeds", "1..2", "--evals",
+        "60", "--transport", "inproc", "--quiet", "--out", &out_s,
+    ];
+    let first = common::cosim_ok(&args);
+    let json = std::fs::read_to_string(out.join("compare.json")).expect("compare.json");
+    let v: serde_json::Value = serde_json::from_str(&json).expect("parses");
+    assert_eq!(v["runs"].as_array().map(Vec::len), Some(6));
+    for r in v["runs"].as_array().expect("runs") {
+        assert_eq!(r["evaluations"], 60, "every run spends the same budget: {r}");
+        let hv = r["hypervolume"].as_f64().expect("hypervolume");
+        assert!(hv > 0.0 && hv <= 1.21, "{hv}");
+    }
+    assert_eq!(v["tests"].as_array().map(Vec::len), Some(3));
+    let verdict = String::from_utf8_lossy(&first.stdout).into_owned();
+    assert!(verdict.contains("The paper's claim"), "{verdict}");
+    for f in ["compare.md", "compare_fronts.png", "compare_hypervolume.png"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    // Run again: nothing is re-run, and the numbers are the same.
+    common::cosim_ok(&args);
+    let again = std::fs::read_to_string(out.join("compare.json")).expect("compare.json");
+    let strip = |s: &str| {
+        let mut v: serde_json::Value = serde_json::from_str(s).expect("parses");
+        for r in v["runs"].as_array_mut().expect("runs") {
+            r["seconds"] = serde_json::Value::Null; // 0 when read back
+        }
+        v
+    };
+    assert_eq!(strip(&json), strip(&again));
+    // Lose one run (a kill before it was written): it is run again, identically.
+    std::fs::remove_dir_all(out.join("dzia-pso-seed2")).expect("remove");
+    common::cosim_ok(&args);
+    let resumed = std::fs::read_to_string(out.join("compare.json")).expect("compare.json");
+    assert_eq!(strip(&json), strip(&resumed));
+}
+
+#[test]
+fn compare_refuses_bad_seeds_and_one_objective_in_words() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args(["compare", "--seeds", "5..1"])
+        .output()
+        .expect("run cosim");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--seeds: expected A..B"), "{err}");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args(["compare", "--objectives", "itae", "--evals", "4"])
+        .output()
+        .expect("run cosim");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("needs two objectives"));
+}
