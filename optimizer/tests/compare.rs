@@ -10,22 +10,41 @@ fn compare_resumes_with_identical_results() {
     let out = dir.path().join("cmp");
     let out_s = out.to_string_lossy().into_owned();
     let args = [
-        "compare", "--preset", "quick", "--duration", "0.05", "--seeds", "1..2", "--evals",
-        "60", "--transport", "inproc", "--quiet", "--out", &out_s,
+        "compare",
+        "--preset",
+        "quick",
+        "--duration",
+        "0.05",
+        "--seeds",
+        "1..2",
+        "--evals",
+        "60",
+        "--transport",
+        "inproc",
+        "--quiet",
+        "--out",
+        &out_s,
     ];
     let first = common::cosim_ok(&args);
     let json = std::fs::read_to_string(out.join("compare.json")).expect("compare.json");
     let v: serde_json::Value = serde_json::from_str(&json).expect("parses");
     assert_eq!(v["runs"].as_array().map(Vec::len), Some(6));
     for r in v["runs"].as_array().expect("runs") {
-        assert_eq!(r["evaluations"], 60, "every run spends the same budget: {r}");
+        assert_eq!(
+            r["evaluations"], 60,
+            "every run spends the same budget: {r}"
+        );
         let hv = r["hypervolume"].as_f64().expect("hypervolume");
         assert!(hv > 0.0 && hv <= 1.21, "{hv}");
     }
     assert_eq!(v["tests"].as_array().map(Vec::len), Some(3));
     let verdict = String::from_utf8_lossy(&first.stdout).into_owned();
     assert!(verdict.contains("The paper's claim"), "{verdict}");
-    for f in ["compare.md", "compare_fronts.png", "compare_hypervolume.png"] {
+    for f in [
+        "compare.md",
+        "compare_fronts.png",
+        "compare_hypervolume.png",
+    ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     // Run again: nothing is re-run, and the numbers are the same.

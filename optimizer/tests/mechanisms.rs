@@ -14,7 +14,10 @@ fn run(dir: &std::path::Path, name: &str, args: &[&str]) -> serde_json::Value {
     common::cosim_ok(&all);
     let text = std::fs::read_to_string(out_dir.join("result.json")).expect("result.json");
     let report = std::fs::read_to_string(out_dir.join("report.md")).expect("report.md");
-    assert!(report.contains("## What the swarm did"), "{name}: no mechanisms section");
+    assert!(
+        report.contains("## What the swarm did"),
+        "{name}: no mechanisms section"
+    );
     serde_json::from_str(&text).expect("result.json parses")
 }
 
@@ -48,13 +51,20 @@ fn each_acts(preset: &str, shrink: &[&str]) {
         mz["dead_zone_resets"].as_u64().unwrap_or(0) > 0,
         "{preset}: DZIA-PSO's dead zone never acted: {mz}"
     );
-    assert_ne!(objectives(&pso), objectives(&dz), "{preset}: DZIA-PSO ran as PSO");
+    assert_ne!(
+        objectives(&pso),
+        objectives(&dz),
+        "{preset}: DZIA-PSO ran as PSO"
+    );
     assert!(
         md["population_changes"].as_u64().unwrap_or(0) > 0,
         "{preset}: DP-DZIA-PSO's population never changed: {md}"
     );
     for key in ["inertia", "c1", "c2"] {
-        assert!(spread(md, key) > 0.0, "{preset}: DP-DZIA-PSO's {key} is constant: {md}");
+        assert!(
+            spread(md, key) > 0.0,
+            "{preset}: DP-DZIA-PSO's {key} is constant: {md}"
+        );
         assert_eq!(spread(mp, key), 0.0, "{preset}: PSO's {key} varies: {mp}");
     }
 }
@@ -76,7 +86,16 @@ fn paper_readings_turn_the_other_strategies_off() {
     let v = run(
         dir.path(),
         "paper",
-        &["--preset", "quick", "--duration", "0.1", "--readings", "paper", "--iterations", "8"],
+        &[
+            "--preset",
+            "quick",
+            "--duration",
+            "0.1",
+            "--readings",
+            "paper",
+            "--iterations",
+            "8",
+        ],
     );
     assert_eq!(v["config"]["swarm"]["readings"], "paper");
     let m = &v["mechanisms"];

@@ -614,8 +614,14 @@ mod tests {
             for &a in &levels {
                 let (sa, sm) = single(a, v0, s);
                 let (ga, gm) = general(&pieces, &[a]);
-                assert!((sa - ga).abs() < 1e-15, "area a={a} v0={v0} s={s}: {sa} vs {ga}");
-                assert!((sm - gm).abs() < 1e-15, "moment a={a} v0={v0} s={s}: {sm} vs {gm}");
+                assert!(
+                    (sa - ga).abs() < 1e-15,
+                    "area a={a} v0={v0} s={s}: {sa} vs {ga}"
+                );
+                assert!(
+                    (sm - gm).abs() < 1e-15,
+                    "moment a={a} v0={v0} s={s}: {sm} vs {gm}"
+                );
             }
         }
     }

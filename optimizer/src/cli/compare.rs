@@ -87,7 +87,10 @@ pub const HYPERVOLUME: &str = "compare_hypervolume.png";
 
 fn figures(dir: &Path, c: &Comparison, results: &[RunResult]) -> anyhow::Result<()> {
     let algs: Vec<Algorithm> = c.algorithms.iter().map(|a| a.algorithm).collect();
-    let entries: Vec<(String, RGBColor)> = algs.iter().map(|&a| (a.name().to_string(), colour(a))).collect();
+    let entries: Vec<(String, RGBColor)> = algs
+        .iter()
+        .map(|&a| (a.name().to_string(), colour(a)))
+        .collect();
     let mut fronts = Vec::new();
     let mut curves = Vec::new();
     for r in results {
@@ -95,12 +98,21 @@ fn figures(dir: &Path, c: &Comparison, results: &[RunResult]) -> anyhow::Result<
         let pts: Vec<(f64, f64)> = r
             .front
             .iter()
-            .map(|b| (b.objectives[Objective::Itae], b.objectives[Objective::Effort]))
+            .map(|b| {
+                (
+                    b.objectives[Objective::Itae],
+                    b.objectives[Objective::Effort],
+                )
+            })
             .filter(|p| p.0.is_finite() && p.1.is_finite())
             .collect();
         fronts.push(Series::new("", pts).colour(colour(a)).width(3));
         let step = (c.evals / 100).max(1);
-        curves.push(Series::new("", hypervolume_curve(r, c.ideal, c.nadir, step)).colour(colour(a)).width(2));
+        curves.push(
+            Series::new("", hypervolume_curve(r, c.ideal, c.nadir, step))
+                .colour(colour(a))
+                .width(2),
+        );
     }
     let pad = |lo: f64, hi: f64| {
         let p = ((hi - lo) * 0.06).max(1e-12);
@@ -182,7 +194,11 @@ fn markdown(c: &Comparison) -> String {
             t.b.name(),
             t.test.u,
             t.test.p,
-            if t.test.exact { "exact" } else { "normal approximation" }
+            if t.test.exact {
+                "exact"
+            } else {
+                "normal approximation"
+            }
         );
     }
     s += "\nStrategies outside the paper that were on: ";
@@ -219,19 +235,27 @@ fn markdown(c: &Comparison) -> String {
 pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     let base = args.study.to_config()?;
     let seeds = parse_seeds(&args.seeds)?;
-    let algorithms = args.algorithms.clone().unwrap_or_else(|| Algorithm::ALL.to_vec());
-    let evals = args.evals.unwrap_or_else(|| {
-        base.swarm.population * (1 + base.swarm.iterations.unwrap_or(0))
-    });
+    let algorithms = args
+        .algorithms
+        .clone()
+        .unwrap_or_else(|| Algorithm::ALL.to_vec());
+    let evals = args
+        .evals
+        .unwrap_or_else(|| base.swarm.population * (1 + base.swarm.iterations.unwrap_or(0)));
     if evals == 0 {
         anyhow::bail!("--evals must be at least 1");
     }
     interrupt::install_handler();
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     if !args.quiet {
         eprintln!(
             "cosim compare: {} x {} seeds, {} evaluations each, readings {}, into {}",
-            algorithms.iter().map(|a| a.name()).collect::<Vec<_>>().join(", "),
+            algorithms
+                .iter()
+                .map(|a| a.name())
+                .collect::<Vec<_>>()
+                .join(", "),
             seeds.len(),
             evals,
             base.swarm.readings.name(),

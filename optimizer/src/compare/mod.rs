@@ -133,7 +133,12 @@ fn one_run(config: &RunConfig, dir: &Path) -> anyhow::Result<(RunResult, bool)> 
 fn front_points(r: &RunResult) -> Vec<[f64; 2]> {
     r.front
         .iter()
-        .map(|b| [b.objectives[Objective::Itae], b.objectives[Objective::Effort]])
+        .map(|b| {
+            [
+                b.objectives[Objective::Itae],
+                b.objectives[Objective::Effort],
+            ]
+        })
         .filter(|p| p[0].is_finite() && p[1].is_finite())
         .collect()
 }
@@ -152,18 +157,29 @@ fn normalised(p: [f64; 2], ideal: [f64; 2], nadir: [f64; 2]) -> [f64; 2] {
 
 /// Hypervolume of the non-dominated evaluations so far, at every `step` evaluations and at
 /// the end, under the comparison's normalisation.
-pub fn hypervolume_curve(r: &RunResult, ideal: [f64; 2], nadir: [f64; 2], step: usize) -> Vec<(f64, f64)> {
+pub fn hypervolume_curve(
+    r: &RunResult,
+    ideal: [f64; 2],
+    nadir: [f64; 2],
+    step: usize,
+) -> Vec<(f64, f64)> {
     let mut kept: Vec<[f64; 2]> = Vec::new();
     let mut out = Vec::new();
     let n = r.evaluations.len();
     for (i, e) in r.evaluations.iter().enumerate() {
         if e.status == EvalStatus::Ok {
             let p = normalised(
-                [e.objectives[Objective::Itae], e.objectives[Objective::Effort]],
+                [
+                    e.objectives[Objective::Itae],
+                    e.objectives[Objective::Effort],
+                ],
                 ideal,
                 nadir,
             );
-            if p[0].is_finite() && p[1].is_finite() && !kept.iter().any(|q| q[0] <= p[0] && q[1] <= p[1]) {
+            if p[0].is_finite()
+                && p[1].is_finite()
+                && !kept.iter().any(|q| q[0] <= p[0] && q[1] <= p[1])
+            {
                 kept.retain(|q| !(p[0] <= q[0] && p[1] <= q[1]));
                 kept.push(p);
             }
@@ -204,7 +220,10 @@ pub fn non_paper_strategies(config: &RunConfig) -> Vec<String> {
             s.pbest_swap
         ));
     }
-    if s.dead_zone.improve_tol > 0.0 || s.dead_zone.patience_fraction > 0.0 || s.dead_zone.radius_spread > 0.0 {
+    if s.dead_zone.improve_tol > 0.0
+        || s.dead_zone.patience_fraction > 0.0
+        || s.dead_zone.radius_spread > 0.0
+    {
         v.push("dead-zone tests scaled to the run and the swarm (DZIA-PSO, DP-DZIA-PSO)".into());
     }
     if s.dynamic.c_min_multi > 0.0 || s.dynamic.k_multi > 0.0 {
@@ -234,7 +253,8 @@ pub fn compare(
     for &a in algorithms {
         for &s in seeds {
             let cfg = run_config(base, a, s, evals);
-            cfg.validate().with_context(|| format!("{} seed {s}", a.name()))?;
+            cfg.validate()
+                .with_context(|| format!("{} seed {s}", a.name()))?;
             let d = run_dir(dir, a, s);
             let (r, fresh) = one_run(&cfg, &d).with_context(|| format!("{} seed {s}", a.name()))?;
             progress(&format!(
@@ -278,13 +298,16 @@ pub fn compare(
             }
         })
         .collect();
-    let per = |a: Algorithm| -> Vec<&RunSummary> { runs.iter().filter(|r| r.algorithm == a).collect() };
+    let per =
+        |a: Algorithm| -> Vec<&RunSummary> { runs.iter().filter(|r| r.algorithm == a).collect() };
     let algorithms_summary: Vec<AlgorithmSummary> = algorithms
         .iter()
         .map(|&a| {
             let rs = per(a);
             let hv: Vec<f64> = rs.iter().map(|r| r.hypervolume).collect();
-            let med = |f: &dyn Fn(&RunSummary) -> f64| median(&rs.iter().map(|r| f(r)).collect::<Vec<_>>());
+            let med = |f: &dyn Fn(&RunSummary) -> f64| {
+                median(&rs.iter().map(|r| f(r)).collect::<Vec<_>>())
+            };
             AlgorithmSummary {
                 algorithm: a,
                 median: median(&hv),
@@ -343,7 +366,11 @@ pub fn verdict(algs: &[AlgorithmSummary], tests: &[PairTest]) -> String {
         return "the claim needs all three algorithms".into();
     };
     let step = |hi: &AlgorithmSummary, lo: &AlgorithmSummary, strict: bool| {
-        let ok = if strict { hi.median > lo.median } else { hi.median >= lo.median };
+        let ok = if strict {
+            hi.median > lo.median
+        } else {
+            hi.median >= lo.median
+        };
         let pv = p(hi.algorithm, lo.algorithm).unwrap_or(f64::NAN);
         (ok, pv)
     };

@@ -162,10 +162,10 @@ pub fn front(path: &Path, result: &RunResult, points: &[Chosen; 3]) -> anyhow::R
     let max = |v: &mut dyn Iterator<Item = f64>| v.fold(f64::NEG_INFINITY, f64::max);
     let lo_x = min(&mut ends.iter().chain(&evals).map(|p| p.0));
     let lo_y = min(&mut ends.iter().chain(&evals).map(|p| p.1));
-    let hi_x = max(&mut ends.iter().map(|p| p.0))
-        .max(quantile90(evals.iter().map(|p| p.0).collect()));
-    let hi_y = max(&mut ends.iter().map(|p| p.1))
-        .max(quantile90(evals.iter().map(|p| p.1).collect()));
+    let hi_x =
+        max(&mut ends.iter().map(|p| p.0)).max(quantile90(evals.iter().map(|p| p.0).collect()));
+    let hi_y =
+        max(&mut ends.iter().map(|p| p.1)).max(quantile90(evals.iter().map(|p| p.1).collect()));
     let near_x = close_up(
         min(&mut ends.iter().map(|p| p.0)),
         max(&mut ends.iter().map(|p| p.0)),

@@ -75,7 +75,10 @@ impl Mechanisms {
                 m.population_changes += 1;
             }
             last_population = Some(r.population);
-            m.population = [m.population[0].min(r.population), m.population[1].max(r.population)];
+            m.population = [
+                m.population[0].min(r.population),
+                m.population[1].max(r.population),
+            ];
             widen(&mut m.inertia, r.inertia);
             widen(&mut m.c1, r.c1);
             widen(&mut m.c2, r.c2);

@@ -271,7 +271,12 @@ fn dp_dzia_pso_changes_its_population_and_fires_dead_zones() {
 /// Eq. 25-26 factors move, and the records say so.
 #[test]
 fn each_mechanism_acts_at_the_tuned_defaults() {
-    let evals_of = |out: &Outcome| out.history.iter().map(|h| h.best.clone()).collect::<Vec<_>>();
+    let evals_of = |out: &Outcome| {
+        out.history
+            .iter()
+            .map(|h| h.best.clone())
+            .collect::<Vec<_>>()
+    };
     for two in [false, true] {
         let run = |alg: Algorithm| {
             let cfg = SwarmConfig {
@@ -285,25 +290,47 @@ fn each_mechanism_acts_at_the_tuned_defaults() {
             cfg.dynamic.max_population = 60;
             cfg.dynamic.step = 4;
             if two {
-                Executor::new(cfg, 3).run(&mut Zdt::new(ZdtKind::Zdt1, 12)).unwrap()
+                Executor::new(cfg, 3)
+                    .run(&mut Zdt::new(ZdtKind::Zdt1, 12))
+                    .unwrap()
             } else {
                 Executor::new(cfg, 3).run(&mut Rastrigin::new(12)).unwrap()
             }
         };
-        let (pso, dz, dp) = (run(Algorithm::Pso), run(Algorithm::DziaPso), run(Algorithm::DpDziaPso));
+        let (pso, dz, dp) = (
+            run(Algorithm::Pso),
+            run(Algorithm::DziaPso),
+            run(Algorithm::DpDziaPso),
+        );
         let (mp, mz, md) = (
             Mechanisms::of(&pso.history),
             Mechanisms::of(&dz.history),
             Mechanisms::of(&dp.history),
         );
         assert_eq!(mp.dead_zone_resets, 0);
-        assert!(mz.dead_zone_resets > 0, "two={two}: DZIA-PSO's dead zone never acted: {mz:?}");
-        assert_ne!(evals_of(&pso), evals_of(&dz), "two={two}: DZIA-PSO ran as PSO");
-        assert!(md.population_changes > 0, "two={two}: population never changed: {md:?}");
+        assert!(
+            mz.dead_zone_resets > 0,
+            "two={two}: DZIA-PSO's dead zone never acted: {mz:?}"
+        );
+        assert_ne!(
+            evals_of(&pso),
+            evals_of(&dz),
+            "two={two}: DZIA-PSO ran as PSO"
+        );
+        assert!(
+            md.population_changes > 0,
+            "two={two}: population never changed: {md:?}"
+        );
         assert!(md.ese_converged + md.ese_jumping_out > 0);
         let spread = |r: Option<[f64; 2]>| r.map_or(0.0, |[lo, hi]| hi - lo);
-        assert!(spread(md.inertia) > 0.0, "two={two}: Eq. 25 constant: {md:?}");
-        assert!(spread(md.c1) > 0.0 && spread(md.c2) > 0.0, "two={two}: Eq. 26 constant: {md:?}");
+        assert!(
+            spread(md.inertia) > 0.0,
+            "two={two}: Eq. 25 constant: {md:?}"
+        );
+        assert!(
+            spread(md.c1) > 0.0 && spread(md.c2) > 0.0,
+            "two={two}: Eq. 26 constant: {md:?}"
+        );
         assert_eq!(spread(mp.inertia), 0.0);
         assert_eq!(mp.population, [30, 30]);
     }

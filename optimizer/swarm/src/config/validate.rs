@@ -79,7 +79,12 @@ impl SwarmConfig {
         let dz = &self.dead_zone;
         check_fraction("dead_zone.radius", dz.radius)?;
         check_range("dead_zone.improve_tol", dz.improve_tol, 0.0, 0.999)?;
-        check_range("dead_zone.patience_fraction", dz.patience_fraction, 0.0, 1.0)?;
+        check_range(
+            "dead_zone.patience_fraction",
+            dz.patience_fraction,
+            0.0,
+            1.0,
+        )?;
         check_range("dead_zone.radius_spread", dz.radius_spread, 0.0, 1.0)?;
         if dz.max_zones < 2 {
             return err(
