@@ -13,7 +13,7 @@ pub mod stats;
 use crate::coordinator::{run_study, write_result, RunConfig, RunResult};
 use anyhow::Context;
 use cosim_controller::objectives::Objective;
-use cosim_swarm::metrics::hypervolume_2d;
+use cosim_swarm::metrics::{hypervolume_2d, insert_nondominated};
 use cosim_swarm::problem::EvalStatus;
 use cosim_swarm::{Algorithm, Mechanisms};
 use serde::{Deserialize, Serialize};
@@ -176,12 +176,8 @@ pub fn hypervolume_curve(
                 ideal,
                 nadir,
             );
-            if p[0].is_finite()
-                && p[1].is_finite()
-                && !kept.iter().any(|q| q[0] <= p[0] && q[1] <= p[1])
-            {
-                kept.retain(|q| !(p[0] <= q[0] && p[1] <= q[1]));
-                kept.push(p);
+            if p[0].is_finite() && p[1].is_finite() {
+                insert_nondominated(&mut kept, p);
             }
         }
         if (i + 1) % step.max(1) == 0 || i + 1 == n {

@@ -9,7 +9,7 @@ use anyhow::Context;
 use cosim_controller::objectives::Objective;
 use cosim_figures::plotters::prelude::*;
 use cosim_figures::{draw_line_chart, draw_scatter, save_png, LineChart, Scatter, Series, Style};
-use cosim_swarm::metrics::hypervolume_2d;
+use cosim_swarm::metrics::{hypervolume_2d, insert_nondominated};
 use cosim_swarm::problem::EvalStatus;
 use std::path::Path;
 
@@ -340,10 +340,7 @@ pub fn convergence_curve(result: &RunResult) -> (Vec<(f64, f64)>, &'static str) 
             );
             best = best.min(f1);
             let p = [(f1 - lo[0]) / span(0), (f2 - lo[1]) / span(1)];
-            if !kept.iter().any(|q| q[0] <= p[0] && q[1] <= p[1]) {
-                kept.retain(|q| !(p[0] <= q[0] && p[1] <= q[1]));
-                kept.push(p);
-            }
+            insert_nondominated(&mut kept, p);
         }
         let last_of_iteration = evals
             .get(n + 1)

@@ -22,6 +22,18 @@ pub fn hypervolume_2d(points: &[[f64; 2]], reference: [f64; 2]) -> f64 {
     hv
 }
 
+/// Adds `p` to the non-dominated set `set` (two minimised objectives) unless a member
+/// weakly dominates it, removing the members it dominates; returns whether it was added.
+/// Feeding every point of a run in turn keeps the run's front so far.
+pub fn insert_nondominated(set: &mut Vec<[f64; 2]>, p: [f64; 2]) -> bool {
+    if set.iter().any(|q| q[0] <= p[0] && q[1] <= p[1]) {
+        return false;
+    }
+    set.retain(|q| !(p[0] <= q[0] && p[1] <= q[1]));
+    set.push(p);
+    true
+}
+
 /// `points` mapped by `(f - ideal) / (nadir - ideal)` per objective (a zero span counts
 /// as 1).
 pub fn normalize(points: &[[f64; 2]], ideal: [f64; 2], nadir: [f64; 2]) -> Vec<[f64; 2]> {
