@@ -71,7 +71,11 @@ pub struct Swarm {
 
 impl Swarm {
     /// The swarm of `config` (validated by the caller) for `n_objectives`.
+    ///
+    /// The swarm runs [`SwarmConfig::effective`]: under the paper's readings every field
+    /// outside the paper (here and in the hooks) takes the paper's value.
     pub fn new(config: SwarmConfig, n_objectives: usize) -> Self {
+        let config = config.effective();
         let strategies = Strategies::from_config(&config, n_objectives);
         Self { config, strategies }
     }
