@@ -265,25 +265,36 @@ fn random_fis_matches_sampled_centroid() {
     let mut rng = ChaCha8Rng::seed_from_u64(4);
     for case in 0..60 {
         let fis = random_fis(&mut rng);
-        let engine = fis.compile();
-        for _ in 0..6 {
-            let x: Vec<f64> = fis
-                .inputs()
-                .iter()
-                .map(|v| rng.random_range(v.min - 1.0..v.max + 1.0))
-                .collect();
-            let mut got = vec![0.0; fis.outputs().len()];
-            engine.infer(&x, &mut got);
-            let want = reference(&fis, &x);
-            for o in 0..got.len() {
-                assert!(
-                    (got[o] - want[o]).abs() < 1e-6,
-                    "case {case} x={x:?} output {o}: exact {} vs sampled {}\n{}",
-                    got[o],
-                    want[o],
-                    to_toml(&fis)
-                );
-            }
+        matches_reference_at_random_inputs(&fis, &mut rng, case, |_| 1e-6);
+    }
+}
+
+/// Six random inputs (each up to 1 beyond its universe): the engine's outputs equal the
+/// sampled reference within `tol(output)`.
+fn matches_reference_at_random_inputs(
+    fis: &Fis,
+    rng: &mut ChaCha8Rng,
+    case: usize,
+    tol: impl Fn(usize) -> f64,
+) {
+    let engine = fis.compile();
+    for _ in 0..6 {
+        let x: Vec<f64> = fis
+            .inputs()
+            .iter()
+            .map(|v| rng.random_range(v.min - 1.0..v.max + 1.0))
+            .collect();
+        let mut got = vec![0.0; fis.outputs().len()];
+        engine.infer(&x, &mut got);
+        let want = reference(fis, &x);
+        for o in 0..got.len() {
+            assert!(
+                (got[o] - want[o]).abs() < tol(o),
+                "case {case} x={x:?} output {o}: exact {} vs sampled {}\n{}",
+                got[o],
+                want[o],
+                to_toml(fis)
+            );
         }
     }
 }
@@ -321,27 +332,9 @@ fn tuned_seven_term_fis_matches_sampled_centroid() {
         let Ok(fis) = design.build() else {
             continue; // vertices too close after the random draw
         };
-        let engine = fis.compile();
-        assert!(engine.uses_fast_path());
-        for _ in 0..6 {
-            let x: Vec<f64> = fis
-                .inputs()
-                .iter()
-                .map(|v| rng.random_range(v.min - 1.0..v.max + 1.0))
-                .collect();
-            let mut got = vec![0.0; 3];
-            engine.infer(&x, &mut got);
-            let want = reference(&fis, &x);
-            for o in 0..3 {
-                assert!(
-                    (got[o] - want[o]).abs() < 1e-6 * fis.outputs()[o].max,
-                    "case {case} x={x:?} output {o}: exact {} vs sampled {}\n{}",
-                    got[o],
-                    want[o],
-                    to_toml(&fis)
-                );
-            }
-        }
+        assert!(fis.compile().uses_fast_path());
+        let scale: Vec<f64> = fis.outputs().iter().map(|v| v.max).collect();
+        matches_reference_at_random_inputs(&fis, &mut rng, case, |o| 1e-6 * scale[o]);
     }
 }
 
