@@ -3,7 +3,8 @@
 
 use super::study_args::StudyArgs;
 use crate::coordinator::{
-    interrupt, preset::DEFAULT_PRESET, run_study, write_result, CoordinatorError, RunConfig,
+    interrupt, preset::DEFAULT_PRESET, run_study_in, CoordinatorError, OpenMode, RunConfig, RunDir,
+    Start,
 };
 use clap::Args;
 use cosim_controller::objectives::Objective;
@@ -17,9 +18,20 @@ use std::time::{Duration, Instant};
 pub struct RunArgs {
     #[command(flatten)]
     study: StudyArgs,
-    /// Directory for result.json.
+    /// Directory for result.json, the report and, while the run lasts, its checkpoint.
+    /// A directory that holds another run's result or checkpoint is refused.
     #[arg(long, default_value = "out", value_name = "DIR")]
     out: PathBuf,
+    /// Replace what `--out` holds (another run's result or an unfinished run's
+    /// checkpoint).
+    #[arg(long, conflicts_with = "resume")]
+    force: bool,
+    /// Continue the run whose `--out` directory is DIR from its checkpoint (written after
+    /// every iteration), with the study, swarm and seed it started with; ensemble flags
+    /// (--workers, --lanes, --transport, ...) may differ. The result is the one the run
+    /// would have given uninterrupted.
+    #[arg(long, value_name = "DIR", conflicts_with = "out")]
+    resume: Option<PathBuf>,
     /// No progress bar, no progress lines, no summary on stderr.
     #[arg(long, short = 'q')]
     quiet: bool,
@@ -185,29 +197,70 @@ impl Progress {
     }
 }
 
-/// Runs the study and writes `DIR/result.json`.
+/// Runs the study (or resumes it) and writes `DIR/result.json`.
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
-    let config = args.study.to_config()?;
+    let (dir, start, config) = match &args.resume {
+        Some(path) => {
+            let study_flags = args.study.study_flags();
+            if !study_flags.is_empty() {
+                anyhow::bail!(
+                    "--resume continues a run with the study, swarm and seed it started with; leave out {} (only ensemble flags such as --workers, --lanes and --transport may change)",
+                    study_flags.join(", ")
+                );
+            }
+            let dir = RunDir::open(path, OpenMode::Resume)?;
+            let mut config = dir.journal().run_record()?.config;
+            args.study.apply_ensemble(&mut config)?;
+            (dir, Start::Resume(config.clone()), config)
+        }
+        None => {
+            let config = args.study.to_config()?;
+            let mode = if args.force {
+                OpenMode::Replace
+            } else {
+                OpenMode::New
+            };
+            let dir = RunDir::open(&args.out, mode)?;
+            (dir, Start::New(config.clone()), config)
+        }
+    };
+    let out = dir.path().to_path_buf();
     let preset = args.study.preset.as_deref().unwrap_or(DEFAULT_PRESET);
     if !args.quiet {
-        let mut text = describe(&config, preset);
-        if args.study.config.is_some() || args.study.has_overrides() {
+        let mut text = match &start {
+            Start::Resume(_) => format!(
+                "cosim run: resuming {} from its checkpoint\n{}",
+                out.display(),
+                describe(&config, "of the run")
+            ),
+            Start::New(_) => describe(&config, preset),
+        };
+        if matches!(start, Start::New(_))
+            && (args.study.config.is_some() || args.study.has_overrides())
+        {
             text.push_str(" (the preset with your config file and flags on top)");
         }
         eprintln!("{text}");
     }
     interrupt::install_handler();
     let mut progress = Progress::new(&config, args.quiet);
-    let result = run_study(&config, |r| progress.update(r));
+    let result = run_study_in(&dir, start, |r| progress.update(r));
     progress.finish();
+    let resume = format!("cosim run --resume {}", shell_word(&out));
     let result = match result {
         Err(CoordinatorError::Interrupted) => anyhow::bail!(
-            "interrupted: every worker process was stopped and its shared memory removed"
+            "interrupted: every worker process was stopped and its shared memory removed; the run is checkpointed up to its last complete iteration: continue it with `{resume}`"
         ),
+        Err(e) if dir.journal().run_record().is_ok() => {
+            return Err(anyhow::Error::new(e).context(format!(
+                "the run stopped; its checkpoint is kept: once the cause is fixed, continue it with `{resume}`"
+            )))
+        }
         other => other?,
     };
-    let path = write_result(&result, &args.out)?;
-    let report = crate::report::write_run_report(&result, &args.out)?;
+    let path = dir.write_result(&crate::coordinator::result_json(&result)?)?;
+    dir.remove_checkpoint()?;
+    let report = crate::report::write_run_report(&result, &out)?;
     let b = &result.best;
     let params = if b.params.len() <= 9 {
         format!("{:?}", b.params)
@@ -249,4 +302,17 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// `path` as one shell word (quoted when it needs to be), for a command to copy.
+fn shell_word(path: &std::path::Path) -> String {
+    let s = path.display().to_string();
+    if !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "/._-+=:,@".contains(c))
+    {
+        s
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
 }

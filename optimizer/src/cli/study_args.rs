@@ -138,10 +138,30 @@ impl StudyArgs {
         format!("{self:?}") != format!("{bare:?}")
     }
 
-    /// `base` with these flags applied (not the preset or config file), bounds resolved
-    /// and validated.
-    pub fn apply(&self, base: RunConfig) -> anyhow::Result<RunConfig> {
-        let mut c = base;
+    /// The flags that change the study, the swarm or the seed (everything but the
+    /// ensemble's), by their spelling: what a resumed run may not change.
+    pub fn study_flags(&self) -> Vec<&'static str> {
+        let given = [
+            ("--preset", self.preset.is_some()),
+            ("--config", self.config.is_some()),
+            ("--seed", self.seed.is_some()),
+            ("--algorithm", self.algorithm.is_some()),
+            ("--readings", self.readings.is_some()),
+            ("--population", self.population.is_some()),
+            ("--iterations", self.iterations.is_some()),
+            ("--objectives", self.objectives.is_some()),
+            ("--arm", self.arm.is_some()),
+            ("--model", self.model.is_some()),
+            ("--controller", self.controller.is_some()),
+            ("--reference", self.reference.is_some()),
+            ("--duration", self.duration.is_some()),
+        ];
+        given.iter().filter(|g| g.1).map(|g| g.0).collect()
+    }
+
+    /// Applies the ensemble's flags (workers, lanes, transport, plant command, timeouts,
+    /// run id) to `c`.
+    pub fn apply_ensemble(&self, c: &mut RunConfig) -> anyhow::Result<()> {
         let e = &mut c.ensemble;
         if let Some(w) = self.workers {
             e.workers = w;
@@ -169,6 +189,14 @@ impl StudyArgs {
                 "--plant-cmd needs --transport shm: an in-process run has no plant processes"
             );
         }
+        Ok(())
+    }
+
+    /// `base` with these flags applied (not the preset or config file), bounds resolved
+    /// and validated.
+    pub fn apply(&self, base: RunConfig) -> anyhow::Result<RunConfig> {
+        let mut c = base;
+        self.apply_ensemble(&mut c)?;
         if let Some(s) = self.seed {
             c.seed = s;
         }

@@ -4,9 +4,12 @@
 //!   run's config is layered; [`BoundsConfig`]: the search bounds, derived from the arm.
 //! - [`Ensemble`]: W workers (process pairs over iceoryx2, or in-process), fed episodes.
 //! - [`ArmStudy`]: the closed loop as a [`cosim_swarm::problem::Problem`].
-//! - [`run_study`]: config in, [`RunResult`] (`result.json`) out.
+//! - [`run_study`]: config in, [`RunResult`] (`result.json`) out; [`run_study_in`]: the
+//!   same in a [`RunDir`], checkpointed after every iteration and resumable
+//!   ([`checkpoint`]).
 
 pub mod bounds;
+pub mod checkpoint;
 mod config;
 mod ensemble;
 mod error;
@@ -18,6 +21,7 @@ mod run;
 mod study;
 
 pub use bounds::{derived_bounds, BoundsConfig, StudyBounds};
+pub use checkpoint::{OpenMode, RunDir};
 pub use config::{
     ControllerChoice, EnsembleConfig, FuzzyStudyConfig, ObjectiveChoice, ReferenceConfig,
     ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport,
@@ -25,7 +29,9 @@ pub use config::{
 pub use ensemble::{Ensemble, EnsembleSetup, Job};
 pub use error::CoordinatorError;
 pub use reference::build_reference;
-pub use run::{run_study, write_result, Best, RunInfo, RunResult};
+pub use run::{
+    result_json, run_study, run_study_in, write_result, Best, RunInfo, RunResult, Start,
+};
 pub use study::{
     controller_code, ensemble_setup, episode_spec, fuzzy_layout, study_arm, study_bounds, ArmStudy,
     EvaluationRecord, Objectives,

@@ -1,11 +1,14 @@
 //! `run_study`: start the ensemble, run the swarm on the study, write `result.json`.
 
+use super::checkpoint::{write_atomic, Journal, Resumed, RunDir};
 use super::config::RunConfig;
 use super::ensemble::Ensemble;
 use super::error::CoordinatorError;
 use super::study::{ensemble_setup, study_arm, ArmStudy, EvaluationRecord, Objectives};
 use cosim_swarm::problem::EvalStatus;
-use cosim_swarm::{Executor, IterationReport, Mechanisms, TerminationReason};
+use cosim_swarm::{
+    Checkpoint, Executor, IterationReport, Mechanisms, SwarmError, TerminationReason,
+};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -51,28 +54,112 @@ pub struct RunResult {
     pub run: RunInfo,
 }
 
-/// Runs the study `config`; `progress` sees every iteration.
+/// Runs the study `config`; `progress` sees every iteration. Nothing is written: see
+/// [`run_study_in`] for a run with a checkpoint.
 pub fn run_study(
     config: &RunConfig,
-    mut progress: impl FnMut(&IterationReport<'_>),
+    progress: impl FnMut(&IterationReport<'_>),
 ) -> Result<RunResult, CoordinatorError> {
     config.validate()?;
     let arm = study_arm(config)?;
+    run_core(config, arm, None, None, progress)
+}
+
+/// How [`run_study_in`] starts.
+#[derive(Clone, Debug)]
+pub enum Start {
+    /// A new run of this config.
+    New(RunConfig),
+    /// The checkpoint in the directory, continued with this config: the one the run
+    /// started with ([`Journal::run_record`]), its `ensemble` table free to differ.
+    Resume(RunConfig),
+}
+
+/// Runs a study in `dir`, checkpointing after every iteration (the records of each batch
+/// and the swarm's state, see [`super::checkpoint`]), so that [`Start::Resume`] continues
+/// a run killed at any moment and ends with the `best`, `front` and `evaluations` of an
+/// uninterrupted run. The checkpoint stays in `dir` until [`RunDir::write_result`].
+pub fn run_study_in(
+    dir: &RunDir,
+    start: Start,
+    progress: impl FnMut(&IterationReport<'_>),
+) -> Result<RunResult, CoordinatorError> {
+    let journal = dir.journal();
+    match start {
+        Start::New(config) => {
+            config.validate()?;
+            let arm = study_arm(&config)?;
+            journal.start(&config, &arm)?;
+            run_core(&config, arm, Some(journal), None, progress)
+        }
+        Start::Resume(config) => {
+            config.validate()?;
+            let record = journal.run_record()?;
+            if record.config.study != config.study
+                || record.config.swarm != config.swarm
+                || record.config.seed != config.seed
+            {
+                return Err(CoordinatorError::Other(
+                    "a resumed run keeps the study, swarm and seed it started with; only the ensemble (workers, lanes, transport, plant command, timeouts) may change".into(),
+                ));
+            }
+            let resumed = journal.load()?;
+            run_core(&config, record.arm, Some(journal), Some(resumed), progress)
+        }
+    }
+}
+
+fn run_core(
+    config: &RunConfig,
+    arm: cosim_plant::model::ArmModel,
+    journal: Option<Journal>,
+    resumed: Option<Resumed>,
+    mut progress: impl FnMut(&IterationReport<'_>),
+) -> Result<RunResult, CoordinatorError> {
     let (setup, reference) = ensemble_setup(config, &arm)?;
     let mut ensemble = Ensemble::start(&setup)?;
     let started = std::time::Instant::now();
     let mut study = ArmStudy::new(config, arm, reference, &mut ensemble);
-    let outcome = Executor::new(config.swarm.clone(), config.seed)
+    let (state, before) = match resumed {
+        Some(Resumed {
+            state: Some(state),
+            records,
+        }) => {
+            study.records = records;
+            (Some(state.swarm), state.seconds)
+        }
+        _ => (None, 0.0),
+    };
+    let executor = match state {
+        Some(swarm) => Executor::resume(swarm),
+        None => Executor::new(config.swarm.clone(), config.seed),
+    };
+    let executor = match journal {
+        Some(journal) => {
+            study = study.with_journal(journal.clone());
+            executor.checkpoint_with(move |c: &Checkpoint| {
+                journal
+                    .write_state(before + started.elapsed().as_secs_f64(), c)
+                    .map_err(|e| SwarmError::CheckpointIo {
+                        path: "checkpoint/state.json".into(),
+                        source: std::io::Error::other(e.to_string()),
+                    })
+            })
+        }
+        None => executor,
+    };
+    let outcome = executor
         .observer(|r: &IterationReport<'_>| progress(r))
         .run(&mut study)
-        .map_err(|e| CoordinatorError::Other(e.to_string()))?;
+        .map_err(|e| CoordinatorError::Other(e.to_string()));
     let records = std::mem::take(&mut study.records);
     drop(study);
     ensemble.close();
+    let outcome = outcome?;
     if outcome.termination == TerminationReason::Interrupted {
         return Err(CoordinatorError::Interrupted);
     }
-    let seconds = started.elapsed().as_secs_f64();
+    let seconds = before + started.elapsed().as_secs_f64();
     let find = |params: &[f64]| -> Option<Best> {
         records
             .iter()
@@ -109,7 +196,7 @@ pub fn run_study(
     })
 }
 
-/// Writes `result` as `dir/result.json` (creating `dir`).
+/// Writes `result` as `dir/result.json` (creating `dir`), atomically.
 pub fn write_result(
     result: &RunResult,
     dir: &Path,
@@ -120,8 +207,13 @@ pub fn write_result(
     };
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     let path = dir.join("result.json");
+    write_atomic(&path, &result_json(result)?)?;
+    Ok(path)
+}
+
+/// `result.json`'s text.
+pub fn result_json(result: &RunResult) -> Result<Vec<u8>, CoordinatorError> {
     let json =
         serde_json::to_string_pretty(result).map_err(|e| CoordinatorError::Other(e.to_string()))?;
-    std::fs::write(&path, json + "\n").map_err(|e| io(&path, e))?;
-    Ok(path)
+    Ok((json + "\n").into_bytes())
 }

@@ -1,6 +1,7 @@
 //! A study as a [`Problem`]: each point is a controller's parameters, each evaluation a
 //! full closed-loop episode lane on the ensemble.
 
+use super::checkpoint::Journal;
 use super::config::{ControllerChoice, RunConfig};
 use super::ensemble::{Ensemble, EnsembleSetup, Job};
 use super::error::CoordinatorError;
@@ -46,6 +47,8 @@ pub struct ArmStudy<'e> {
     next_episode: u64,
     /// Every evaluation so far, in order.
     pub records: Vec<EvaluationRecord>,
+    /// Where each batch's records are written as it completes (a run with a checkpoint).
+    journal: Option<Journal>,
 }
 
 /// The arm a study simulates.
@@ -195,7 +198,15 @@ impl<'e> ArmStudy<'e> {
             ensemble,
             next_episode: 1,
             records: Vec::new(),
+            journal: None,
         }
+    }
+
+    /// Writes the records of every batch to `journal` as the batch completes, before the
+    /// swarm's state that counts them (see [`super::checkpoint`]).
+    pub fn with_journal(mut self, journal: Journal) -> Self {
+        self.journal = Some(journal);
+        self
     }
 
     /// Evaluates `points` (every objective's value each), `lanes` per episode.
@@ -315,6 +326,8 @@ impl Problem for ArmStudy<'_> {
             Err(CoordinatorError::Interrupted) => return Err(ProblemError::Interrupted),
             Err(e) => return Err(ProblemError::Failed(Box::new(e))),
         };
+        super::checkpoint::fault_point("evaluated");
+        let first = self.records.len();
         let mut out = Vec::with_capacity(results.len());
         for (particle, ((objectives, status), params)) in
             results.into_iter().zip(batch.points).enumerate()
@@ -338,6 +351,11 @@ impl Problem for ArmStudy<'_> {
                 objectives: values,
                 status,
             });
+        }
+        if let Some(journal) = &self.journal {
+            journal
+                .write_batch(first, &self.records[first..])
+                .map_err(|e| ProblemError::Failed(Box::new(e)))?;
         }
         Ok(out)
     }
