@@ -127,6 +127,12 @@ impl RunNamespace {
         format!("cosim_{}_", self.run)
     }
 
+    /// iceoryx2's root directory for this run's node and service records (the files of
+    /// the run in it carry [`RunNamespace::file_prefix`]).
+    pub fn root_dir(&self) -> std::path::PathBuf {
+        std::path::PathBuf::from(self.iox_config().global.root_path().to_string())
+    }
+
     /// Node name of a role of a worker: `cosim-plant-w0`.
     pub fn node_name(&self, role: &str, worker: WorkerId) -> String {
         format!("cosim-{role}-w{}", worker.0)

@@ -16,6 +16,7 @@ pub mod eval;
 pub mod optimize;
 pub mod report;
 pub mod run;
+pub mod stress;
 pub mod study_args;
 pub mod worker;
 
@@ -54,6 +55,9 @@ pub enum Command {
     Report(report::ReportArgs),
     /// Run a study: tune the controller with the swarm, every evaluation a closed loop.
     Run(run::RunArgs),
+    /// Kill plant and controller processes (SIGKILL) while episodes run; check that no
+    /// episode is lost, duplicated or changed and that nothing is left behind.
+    Stress(stress::StressArgs),
     /// Forward kinematics: JSON lines {"q": [...]} in, {"q", "T" (mm)} out.
     Fk(kinematics::FkArgs),
     /// Inverse kinematics: JSON lines {"T" (mm), "seed"} in, {"q", "ok", ...} out.
@@ -121,6 +125,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Plant(args) => worker::run_plant(args),
         Command::Report(args) => report::run(args),
         Command::Run(args) => run::run(args),
+        Command::Stress(args) => stress::run(args),
         Command::Fk(args) => kinematics::run_fk(args),
         Command::Ik(args) => kinematics::run_ik(args),
         Command::Trajectory(args) => kinematics::run_trajectory(args),

@@ -49,6 +49,21 @@ pub struct EnsembleSetup {
 
 type JobResult = (usize, u32, Result<Box<EpisodeResult>, ExchangeError>);
 
+/// A worker's processes as they are now (shm transport).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct WorkerProcesses {
+    /// The plant's process id (the shell's, for a `--plant-cmd`).
+    pub plant: Option<u32>,
+    /// The controller's process id.
+    pub controller: Option<u32>,
+    /// How often the pair was brought up (1 + restarts), counted once both are ready.
+    pub starts: u32,
+}
+
+/// Every worker's [`WorkerProcesses`], updated by the worker as it (re)starts them and
+/// readable from any thread while the ensemble runs (`cosim stress` kills from it).
+pub type ProcessTable = Arc<Mutex<Vec<WorkerProcesses>>>;
+
 /// Running workers; see the module docs. Dropping it stops every process it started and
 /// removes the run's shared memory.
 pub struct Ensemble {
@@ -57,6 +72,7 @@ pub struct Ensemble {
     threads: Vec<JoinHandle<()>>,
     namespace: Option<RunNamespace>,
     workers: usize,
+    processes: ProcessTable,
 }
 
 impl Ensemble {
@@ -82,25 +98,31 @@ impl Ensemble {
             }),
             Transport::Inproc => None,
         };
+        let processes: ProcessTable = Arc::new(Mutex::new(vec![
+            WorkerProcesses::default();
+            setup.config.workers
+        ]));
         let mut ensemble = Self {
             jobs: Some(job_tx),
             results: res_rx,
             threads: Vec::new(),
             namespace: namespace.clone(),
             workers: setup.config.workers,
+            processes: Arc::clone(&processes),
         };
         for w in 0..setup.config.workers as u32 {
-            let (setup, job_rx, res_tx, ready_tx, ns) = (
+            let (setup, job_rx, res_tx, ready_tx, ns, table) = (
                 setup.clone(),
                 Arc::clone(&job_rx),
                 res_tx.clone(),
                 ready_tx.clone(),
                 namespace.clone(),
+                Arc::clone(&processes),
             );
             let handle = std::thread::Builder::new()
                 .name(format!("worker-{w}"))
                 .spawn(move || match ns {
-                    Some(ns) => shm_worker(w, &setup, &ns, ready_tx, job_rx, res_tx),
+                    Some(ns) => shm_worker(w, &setup, &ns, ready_tx, job_rx, res_tx, &table),
                     None => inproc_worker(w, &setup, ready_tx, job_rx, res_tx),
                 })
                 .map_err(|e| {
@@ -135,6 +157,11 @@ impl Ensemble {
     /// Number of workers.
     pub fn workers(&self) -> usize {
         self.workers
+    }
+
+    /// The workers' processes, live (empty entries for the in-process transport).
+    pub fn processes(&self) -> ProcessTable {
+        Arc::clone(&self.processes)
     }
 
     /// Runs every job; returns their results in job order.
@@ -252,9 +279,37 @@ struct Bringup<'a> {
 }
 
 impl Bringup<'_> {
+    /// [`Bringup::bring_up`], then the new processes entered in `table`.
+    fn start(
+        &self,
+        worker: &mut ShmWorker,
+        procs: &Mutex<Vec<Proc>>,
+        table: &ProcessTable,
+    ) -> Result<(), String> {
+        self.bring_up(worker, procs)?;
+        let pid = |role: &str| {
+            procs
+                .lock()
+                .ok()
+                .and_then(|v| v.iter().find(|p| p.role == role).map(Proc::pid))
+        };
+        let (plant, controller) = (pid("plant"), pid("controller"));
+        if let Some(entry) = table
+            .lock()
+            .ok()
+            .as_mut()
+            .and_then(|t| t.get_mut(self.w as usize))
+        {
+            entry.plant = plant;
+            entry.controller = controller;
+            entry.starts += 1;
+        }
+        Ok(())
+    }
+
     /// Starts the plant and controller into `procs`, waits for their hellos, checks the
     /// plant's DOF and hands over the reference.
-    fn start(&self, worker: &mut ShmWorker, procs: &Mutex<Vec<Proc>>) -> Result<(), String> {
+    fn bring_up(&self, worker: &mut ShmWorker, procs: &Mutex<Vec<Proc>>) -> Result<(), String> {
         let cfg = &self.setup.config;
         let id = WorkerId(self.w);
         let step_timeout = Duration::from_millis(cfg.step_timeout_ms);
@@ -334,6 +389,7 @@ fn shm_worker(
     ready: Sender<(u32, Result<(), String>)>,
     jobs: Arc<Mutex<Receiver<(usize, Job)>>>,
     results: Sender<JobResult>,
+    table: &ProcessTable,
 ) {
     let cfg = &setup.config;
     let mut worker = match ShmWorker::create(ns, WorkerId(w), setup.max_param_values) {
@@ -381,7 +437,7 @@ fn shm_worker(
         }
         Ok(())
     }));
-    if let Err(msg) = bringup.start(&mut worker, &procs) {
+    if let Err(msg) = bringup.start(&mut worker, &procs, table) {
         let _ = ready.send((w, Err(msg)));
         let _ = worker.shutdown();
         stop_all(&procs, Duration::from_millis(500));
@@ -410,7 +466,7 @@ fn shm_worker(
             );
             eprintln!("warning: worker {w} failed ({why}); restarting it ({restarts} of {}) and re-running its episode", cfg.restarts);
             stop_all(&procs, Duration::ZERO);
-            if let Err(msg) = bringup.start(&mut worker, &procs) {
+            if let Err(msg) = bringup.start(&mut worker, &procs, table) {
                 result = Err(ExchangeError::Invalid(format!("restart failed: {msg}")));
                 break;
             }

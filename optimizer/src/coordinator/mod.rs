@@ -26,7 +26,7 @@ pub use config::{
     ControllerChoice, EnsembleConfig, FuzzyStudyConfig, ObjectiveChoice, ReferenceConfig,
     ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport,
 };
-pub use ensemble::{Ensemble, EnsembleSetup, Job};
+pub use ensemble::{Ensemble, EnsembleSetup, Job, ProcessTable, WorkerProcesses};
 pub use error::CoordinatorError;
 pub use reference::build_reference;
 pub use run::{

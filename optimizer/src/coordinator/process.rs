@@ -68,6 +68,11 @@ pub struct Proc {
 }
 
 impl Proc {
+    /// The process id (of the shell, for a [`Launch::Shell`] command).
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
     /// Starts `launch` as `role` of `worker`, optionally pinned to `core`, with `env` added
     /// to the environment cosim sets for every worker process.
     pub fn start(
