@@ -274,3 +274,46 @@ fn out_holding_another_run_is_refused_unless_forced() {
     assert!(bad.stderr().contains("is a file"), "{}", bad.stderr());
     assert_eq!(std::fs::read_to_string(&file).expect("kept"), "keep me");
 }
+
+#[test]
+fn a_second_run_into_a_directory_in_use_is_refused() {
+    let base = tempdir();
+    let out = base.path().join("busy");
+    let out_s = out.to_string_lossy().into_owned();
+    // A long run holds the directory...
+    let mut cmd = cosim(
+        base.path(),
+        &study_run(&out_s, &["--transport", "inproc", "--iterations", "100000"]),
+    );
+    cmd.env("IOX2_LOG_LEVEL", "Error")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null());
+    let mut first = cmd.spawn().expect("spawn cosim");
+    let state = out.join("checkpoint").join("state.json");
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while !state.exists() {
+        assert!(
+            Instant::now() < deadline,
+            "the first run never checkpointed"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // ...so a second one, even with --force, is refused and harms nothing.
+    let second = run(
+        base.path(),
+        &study_run(&out_s, &["--transport", "inproc", "--force"]),
+        None,
+    );
+    // SAFETY: kill(2) on the child this test started.
+    unsafe {
+        libc::kill(first.id() as libc::pid_t, libc::SIGKILL);
+    }
+    let _ = first.wait();
+    assert!(!second.output.status.success());
+    assert!(
+        second.stderr().contains("is in use by another cosim run"),
+        "{}",
+        second.stderr()
+    );
+    assert!(state.exists(), "the first run's checkpoint was harmed");
+}
