@@ -34,6 +34,72 @@ pub fn error_line(err: &(dyn std::error::Error + 'static)) -> String {
     line
 }
 
+/// Whether `err` or one of its causes is a broken pipe: the reader of our output went
+/// away (`cosim eval ... | head`).
+pub fn is_broken_pipe(err: &(dyn std::error::Error + 'static)) -> bool {
+    let mut cause = Some(err);
+    while let Some(c) = cause {
+        if c.downcast_ref::<std::io::Error>()
+            .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+        {
+            return true;
+        }
+        cause = c.source();
+    }
+    false
+}
+
+/// The panic of `println!` (and `print!`) when stdout is a closed pipe.
+fn is_stdout_pipe_panic(message: &str) -> bool {
+    message.starts_with("failed printing to stdout") && message.contains("Broken pipe")
+}
+
+/// Runs a binary's `body` and turns its outcome into the exit status every cosim binary
+/// gives: 0 on success; 2 with `<name>: error: <error line>` on stderr on failure
+/// (`name` is the binary's, or empty); and, as ripgrep does, a quiet 0 when stdout was
+/// closed by its reader (`cosim eval ... | head`), whether the closed pipe came back as
+/// an error or as the panic of a `println!`.
+///
+/// Calls [`init`] first. The body runs under `catch_unwind`, so that the destructors of
+/// what it holds (child processes, shared memory) run on the way out; any other panic
+/// keeps its usual message and exit status 101.
+pub fn main<E>(name: &str, body: impl FnOnce() -> Result<(), E>) -> std::process::ExitCode
+where
+    E: AsRef<dyn std::error::Error + 'static>,
+{
+    init();
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !info.payload_as_str().is_some_and(is_stdout_pipe_panic) {
+            default_hook(info);
+        }
+    }));
+    let prefix = if name.is_empty() {
+        String::new()
+    } else {
+        format!("{name}: ")
+    };
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(body)) {
+        Ok(Ok(())) => std::process::ExitCode::SUCCESS,
+        Ok(Err(err)) if is_broken_pipe(err.as_ref()) => std::process::ExitCode::SUCCESS,
+        Ok(Err(err)) => {
+            eprintln!("{prefix}error: {}", error_line(err.as_ref()));
+            std::process::ExitCode::from(2)
+        }
+        Err(panic) => {
+            let message = panic
+                .downcast_ref::<String>()
+                .map(String::as_str)
+                .or_else(|| panic.downcast_ref::<&str>().copied());
+            if message.is_some_and(is_stdout_pipe_panic) {
+                std::process::ExitCode::SUCCESS
+            } else {
+                std::process::ExitCode::from(101)
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #[derive(Debug, thiserror::Error)]
@@ -53,5 +119,17 @@ mod tests {
             super::error_line(chained.as_ref()),
             "reading the model: model.urdf: no such file"
         );
+    }
+
+    #[test]
+    fn a_broken_pipe_is_found_among_the_causes() {
+        let pipe = std::io::Error::from(std::io::ErrorKind::BrokenPipe);
+        let chained = anyhow::Error::new(pipe).context("writing stdout");
+        assert!(super::is_broken_pipe(chained.as_ref()));
+        let other = anyhow::Error::new(std::io::Error::other("disk full"));
+        assert!(!super::is_broken_pipe(other.as_ref()));
+        assert!(super::is_stdout_pipe_panic(
+            "failed printing to stdout: Broken pipe (os error 32)"
+        ));
     }
 }

@@ -12,16 +12,7 @@ struct Cli {
 }
 
 fn main() -> ExitCode {
-    cosim_bus::logging::init();
-    let cli = Cli::parse();
-    match cosim_controller::cli::run(&cli.args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!(
-                "cosim-controller: error: {}",
-                cosim_bus::logging::error_line(e.as_ref())
-            );
-            ExitCode::from(2)
-        }
-    }
+    cosim_bus::logging::main("cosim-controller", || {
+        cosim_controller::cli::run(&Cli::parse().args)
+    })
 }

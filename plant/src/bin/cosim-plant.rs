@@ -12,16 +12,5 @@ struct Cli {
 }
 
 fn main() -> ExitCode {
-    cosim_bus::logging::init();
-    let cli = Cli::parse();
-    match cosim_plant::cli::run(&cli.args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!(
-                "cosim-plant: error: {}",
-                cosim_bus::logging::error_line(e.as_ref())
-            );
-            ExitCode::from(2)
-        }
-    }
+    cosim_bus::logging::main("cosim-plant", || cosim_plant::cli::run(&Cli::parse().args))
 }
