@@ -10,6 +10,7 @@
 //! so accelerations stay finite.
 
 use crate::kinematics::{Chain, Frame, IkError, IkOptions, IkSolver};
+use cosim_bus::args::show;
 use nalgebra::{Matrix6xX, Vector3, Vector6};
 use std::f64::consts::PI;
 
@@ -212,6 +213,24 @@ impl CircleSpec {
     }
 }
 
+/// The most steps (samples - 1) a trajectory may have: 10^7, as many as a study's episode.
+pub const MAX_STEPS: usize = 10_000_000;
+
+/// The number of steps of `duration` sampled every `dt`, at most [`MAX_STEPS`] (checked
+/// before anything is allocated).
+fn step_count(duration: f64, dt: f64) -> Result<usize, TrajectoryError> {
+    let steps = (duration / dt).round();
+    if !(steps.is_finite() && steps >= 1.0 && steps <= MAX_STEPS as f64) {
+        return Err(TrajectoryError::BadSpec(format!(
+            "a duration of {} s sampled every {} s is {} steps; it must be 1 to {MAX_STEPS}: shorten the duration or lengthen the period",
+            show(duration),
+            show(dt),
+            show(steps)
+        )));
+    }
+    Ok(steps as usize)
+}
+
 /// The tool path of `spec` converted to joint space at period `dt` (see the module doc).
 pub fn cartesian_circle(
     chain: &Chain,
@@ -247,7 +266,7 @@ pub fn cartesian_circle(
     let w = normal.cross(&u);
     let home = chain.fk_frame(&spec.home);
     let centre = home.pos;
-    let steps = (spec.duration / dt).round() as usize;
+    let steps = step_count(spec.duration, dt)?;
     // A step budget, not a clock: the reference must not depend on the machine's load.
     // The numeric solver, as the studies so far were computed with (the closed form
     // would move every reference in its last digits).
@@ -363,7 +382,7 @@ pub fn ramp(spec: &RampSpec, dt: f64) -> Result<Trajectory, TrajectoryError> {
             "dt and duration must be > 0, duration > dt".into(),
         ));
     }
-    let steps = (spec.duration / dt).round() as usize;
+    let steps = step_count(spec.duration, dt)?;
     let mut q = Vec::with_capacity((steps + 1) * n);
     let mut qd = Vec::with_capacity((steps + 1) * n);
     for k in 0..=steps {

@@ -15,10 +15,10 @@ pub struct BenchFuzzyArgs {
     #[arg(long)]
     pub json: bool,
     /// Timed rounds; the median is reported.
-    #[arg(long, default_value_t = 7)]
+    #[arg(long, default_value_t = 7, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10_000))]
     pub rounds: usize,
     /// Seconds per round (approximately).
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = 0.2, value_parser = cosim_bus::args::positive)]
     pub seconds: f64,
 }
 

@@ -28,8 +28,8 @@ pub enum FuzzyCommand {
         /// Output directory (created if missing).
         #[arg(long)]
         out: PathBuf,
-        /// Grid points per input.
-        #[arg(long, default_value_t = 121)]
+        /// Grid points per input (2 to 1001).
+        #[arg(long, default_value_t = 121, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(2..=1001))]
         points: usize,
     },
     /// Turn a tuned fuzzy PID into a FIS file and print its scale factors, base gains,

@@ -22,10 +22,10 @@ use std::time::Instant;
 #[derive(Debug, Clone, Args)]
 pub struct BenchEnsembleArgs {
     /// Particles evaluated per configuration.
-    #[arg(long, default_value_t = 128)]
+    #[arg(long, default_value_t = 128, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100_000))]
     pub particles: usize,
     /// Episode length (s).
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, value_parser = cosim_bus::args::positive)]
     pub duration: f64,
     /// Built-in arm (see [`BuiltinArm`]).
     #[arg(
@@ -39,14 +39,14 @@ pub struct BenchEnsembleArgs {
     #[arg(long, value_enum, default_value = "quintic")]
     pub reference: crate::coordinator::ReferenceKind,
     /// Worker counts to measure.
-    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    #[arg(long, value_delimiter = ',', default_value = "1,2", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=64))]
     pub workers: Vec<usize>,
     /// Lane counts to measure.
-    #[arg(long, value_delimiter = ',', default_value = "1,16,64")]
+    #[arg(long, value_delimiter = ',', default_value = "1,16,64", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=cosim_bus::MAX_LANES as u64))]
     pub lanes: Vec<usize>,
     /// Timed rounds per configuration (in-process and ensemble interleaved; the best of
     /// each is reported).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
     pub rounds: usize,
     /// Print one JSON object instead of a table.
     #[arg(long)]

@@ -23,20 +23,20 @@ pub struct BenchStudyArgs {
     pub preset: String,
     /// Episode length in seconds (default: the preset's, 10 s for paper); a shorter one
     /// measures faster, and the projection scales by the number of steps.
-    #[arg(long)]
+    #[arg(long, value_parser = cosim_bus::args::positive)]
     pub duration: Option<f64>,
     /// Particles per timed batch (default: the preset's population, one iteration's batch,
     /// split over the workers as a run splits it).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100_000))]
     pub particles: Option<usize>,
     /// Workers (default: the preset's, the cores this process may run on).
-    #[arg(long, short = 'w', value_name = "W")]
+    #[arg(long, short = 'w', value_name = "W", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=64))]
     pub workers: Option<usize>,
     /// Lanes per worker episode (default: the preset's).
-    #[arg(long, short = 'b', value_name = "B")]
+    #[arg(long, short = 'b', value_name = "B", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=cosim_bus::MAX_LANES as u64))]
     pub lanes: Option<usize>,
     /// Timed rounds (in-process and ensemble interleaved; the best of each is reported).
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
     pub rounds: usize,
     /// Print one JSON object instead of text.
     #[arg(long)]

@@ -24,7 +24,7 @@ use cosim_swarm::Algorithm;
 #[derive(Debug, Clone, clap::Args)]
 pub struct BenchSwarmArgs {
     /// Seeds per (problem, algorithm): 0..N.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = clap::builder::RangedU64ValueParser::<u64>::new().range(1..=10_000))]
     pub seeds: u64,
     /// Problems to run, comma-separated (default: all seven).
     #[arg(long, value_delimiter = ',')]
@@ -35,17 +35,17 @@ pub struct BenchSwarmArgs {
     #[arg(long, value_delimiter = ',', value_parser = <Algorithm as std::str::FromStr>::from_str)]
     pub algorithms: Option<Vec<Algorithm>>,
     /// Override the evaluation budget of every problem.
-    #[arg(long)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1_000_000_000))]
     pub evals: Option<usize>,
     /// Override the initial population (default 200).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(2..=100_000))]
     pub population: Option<usize>,
     /// Optional TOML file with a `SwarmConfig` used as the base of every run instead of
     /// the defaults (its algorithm and budget are overridden per run).
     #[arg(long)]
     pub config: Option<std::path::PathBuf>,
     /// Worker threads.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1024))]
     pub threads: usize,
     /// Print one JSON object instead of the table.
     #[arg(long)]

@@ -27,7 +27,7 @@ pub struct CompareArgs {
     pub seeds: String,
     /// Evaluations per run (default: the study's population x (1 + iterations), what
     /// PSO spends in `cosim run`).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1_000_000_000))]
     pub evals: Option<usize>,
     /// Algorithms, comma-separated (default all three).
     #[arg(long, value_delimiter = ',')]

@@ -32,7 +32,7 @@ pub struct OptimizeArgs {
     #[arg(long, help = format!("Test problem: {}", problems::NAMES.join(", ")))]
     pub problem: String,
     /// Number of decision variables (default 30).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10_000))]
     pub dim: Option<usize>,
     /// Swarm: pso, dzia-pso or dp-dzia-pso.
     // Parsed with `FromStr` (not as a `ValueEnum`) so the help and the error for an
@@ -40,7 +40,7 @@ pub struct OptimizeArgs {
     #[arg(long, default_value = "dp-dzia-pso", value_parser = <Algorithm as std::str::FromStr>::from_str)]
     pub algorithm: Algorithm,
     /// Evaluation budget (counted exactly).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1_000_000_000))]
     pub evals: usize,
     /// Seed of the run's random generator.
     #[arg(long, default_value_t = 0)]
@@ -53,7 +53,7 @@ pub struct OptimizeArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Initial population (overrides the config; default 200).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(2..=100_000))]
     pub population: Option<usize>,
 }
 

@@ -17,22 +17,22 @@ pub struct BenchIkArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Number of random poses.
-    #[arg(long, default_value_t = 10_000)]
+    #[arg(long, default_value_t = 10_000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10_000_000))]
     pub poses: usize,
     /// Seed of the pose generator (and of the solver's restarts).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Position tolerance (m).
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(long, default_value_t = 1e-6, value_parser = cosim_bus::args::positive)]
     pub pos_tol: f64,
     /// Rotation tolerance (rad).
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(long, default_value_t = 1e-6, value_parser = cosim_bus::args::positive)]
     pub rot_tol: f64,
     /// Budget of search steps per solve.
-    #[arg(long, value_name = "N", default_value_t = crate::kinematics::DEFAULT_MAX_STEPS)]
+    #[arg(long, value_name = "N", default_value_t = crate::kinematics::DEFAULT_MAX_STEPS, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1_000_000_000))]
     pub max_steps: usize,
     /// An optional wall-clock cap per solve (ms), on top of --max-steps.
-    #[arg(long, value_name = "MS")]
+    #[arg(long, value_name = "MS", value_parser = cosim_bus::args::positive)]
     pub timeout_ms: Option<f64>,
     /// How the two searches share the budget.
     #[arg(long, value_enum, default_value_t = ModeArg::Interleaved)]

@@ -22,16 +22,16 @@ pub struct BenchPlantArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Lane counts to measure, comma-separated; the first is the headline figure.
-    #[arg(long, value_delimiter = ',', default_values_t = vec![64usize, 1])]
+    #[arg(long, value_delimiter = ',', default_values_t = vec![64usize, 1], value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=cosim_bus::MAX_LANES as u64))]
     pub lanes: Vec<usize>,
     /// Timed rounds per lane count (each: one plant block, one bare block); medians reported.
-    #[arg(long, default_value_t = 31)]
+    #[arg(long, default_value_t = 31, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10_000))]
     pub rounds: usize,
     /// Lane-steps per block (divided by the lane count to give world steps, at least 10).
-    #[arg(long, default_value_t = 12_800)]
+    #[arg(long, default_value_t = 12_800, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100_000_000))]
     pub lane_steps: usize,
     /// Control period (s).
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, default_value_t = 1e-3, value_parser = cosim_bus::args::positive)]
     pub dt: f64,
     /// Measure with the model's joint limits off.
     #[arg(long)]

@@ -79,17 +79,17 @@ pub struct IkArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Position tolerance (mm).
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, default_value_t = 1e-3, value_parser = cosim_bus::args::positive)]
     pub pos_tol_mm: f64,
     /// Rotation tolerance (rad).
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(long, default_value_t = 1e-6, value_parser = cosim_bus::args::positive)]
     pub rot_tol: f64,
     /// Budget of search steps per pose: the answer is the same on an idle or a busy machine.
-    #[arg(long, value_name = "N", default_value_t = crate::kinematics::DEFAULT_MAX_STEPS)]
+    #[arg(long, value_name = "N", default_value_t = crate::kinematics::DEFAULT_MAX_STEPS, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1_000_000_000))]
     pub max_steps: usize,
     /// An optional wall-clock cap per pose (ms), on top of --max-steps. With one, a hard
     /// pose may fail on a busy machine and succeed on an idle one.
-    #[arg(long, value_name = "MS")]
+    #[arg(long, value_name = "MS", value_parser = cosim_bus::args::positive)]
     pub timeout_ms: Option<f64>,
     /// Seed of the restart RNG.
     #[arg(long, default_value_t = 0)]
@@ -113,10 +113,13 @@ pub(crate) fn ik_budget(
     }
     let cap = match timeout_ms {
         None => None,
-        Some(ms) if ms > 0.0 && ms.is_finite() => Some(Duration::from_secs_f64(ms * 1e-3)),
-        Some(ms) => {
-            anyhow::bail!("--timeout-ms must be a positive number of milliseconds, got {ms}")
-        }
+        Some(ms) => match Duration::try_from_secs_f64(ms * 1e-3) {
+            Ok(cap) if ms > 0.0 => Some(cap),
+            _ => anyhow::bail!(
+                "--timeout-ms {} is too long: give at most 10^15 milliseconds, or leave it out (--max-steps bounds the search)",
+                cosim_bus::args::show(ms)
+            ),
+        },
     };
     Ok((max_steps, cap))
 }
@@ -131,13 +134,13 @@ pub struct TrajectoryArgs {
     #[arg(long, value_enum, default_value_t = BuiltinPath::Cartesian)]
     pub kind: BuiltinPath,
     /// Sample period (s).
-    #[arg(long, default_value_t = 0.001)]
+    #[arg(long, default_value_t = 0.001, value_parser = cosim_bus::args::positive)]
     pub dt: f64,
-    /// Duration (s).
-    #[arg(long, default_value_t = 10.0)]
+    /// Duration (s); at most 10^7 samples of --dt.
+    #[arg(long, default_value_t = 10.0, value_parser = cosim_bus::args::positive)]
     pub duration: f64,
     /// Tool speed (mm/s).
-    #[arg(long, default_value_t = 180.0)]
+    #[arg(long, default_value_t = 180.0, value_parser = cosim_bus::args::positive)]
     pub speed_mm_s: f64,
     /// Output CSV (columns t, q1..qn, qd1..qdn; s, rad, rad/s).
     #[arg(long)]

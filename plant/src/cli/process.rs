@@ -22,7 +22,7 @@ pub struct PlantArgs {
     #[arg(long, value_name = "JSON", conflicts_with = "arm")]
     pub model_json: Option<String>,
     /// Physics steps per control period.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(1..=100))]
     pub substeps: u32,
     /// Do not enforce joint ranges.
     #[arg(long)]
