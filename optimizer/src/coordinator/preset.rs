@@ -58,19 +58,23 @@ pub fn preset_text(name: &str) -> Result<&'static str, RunConfigError> {
         })
 }
 
-fn parse_table(text: &str, what: &str) -> Result<toml::Table, RunConfigError> {
-    let table: toml::Table = toml::from_str(text).map_err(|e| RunConfigError {
+/// `over` (TOML text, named `what` in errors) merged into `base`; unknown keys and
+/// ill-typed values are named against this layer.
+fn layer(base: &mut toml::Table, text: &str, what: &str) -> Result<(), RunConfigError> {
+    let over: toml::Table = toml::from_str(text).map_err(|e| RunConfigError {
         field: what.into(),
         reason: e.to_string(),
     })?;
-    // Unknown keys and ill-typed values are named against this layer alone.
-    toml::Value::Table(table.clone())
+    let mut merged = base.clone();
+    merge(&mut merged, over);
+    toml::Value::Table(merged.clone())
         .try_into::<RunConfig>()
         .map_err(|e| RunConfigError {
             field: what.into(),
             reason: e.to_string(),
         })?;
-    Ok(table)
+    *base = merged;
+    Ok(())
 }
 
 /// Merges `over` into `base`: tables key by key, anything else replaced.
@@ -92,9 +96,17 @@ pub fn layered_config(
     file: Option<(&str, &str)>,
 ) -> Result<RunConfig, RunConfigError> {
     let name = preset.unwrap_or(DEFAULT_PRESET);
-    let mut table = parse_table(preset_text(name)?, &format!("(preset {name})"))?;
+    // Layer 1 as a table too: a table a layer names is merged key by key into the
+    // defaults, so a key it leaves out keeps the value below it, never the serde default of
+    // the table's own type (`[swarm]` alone would otherwise bring the swarm library's
+    // algorithm, population and iterations back).
+    let mut table = match toml::Value::try_from(RunConfig::default()) {
+        Ok(toml::Value::Table(t)) => t,
+        _ => toml::Table::new(),
+    };
+    layer(&mut table, preset_text(name)?, &format!("(preset {name})"))?;
     if let Some((path, text)) = file {
-        merge(&mut table, parse_table(text, &format!("({path})"))?);
+        layer(&mut table, text, &format!("({path})"))?;
     }
     toml::Value::Table(table)
         .try_into::<RunConfig>()
@@ -159,5 +171,59 @@ mod tests {
             err.field.contains("f.toml") && err.reason.contains("bogus"),
             "{err}"
         );
+    }
+
+    /// Every leaf key of `table`, as (dotted path, value).
+    fn leaves(table: &toml::Table, prefix: &str, out: &mut Vec<(String, toml::Value)>) {
+        for (k, v) in table {
+            let path = format!("{prefix}{k}");
+            match v {
+                toml::Value::Table(t) => leaves(t, &format!("{path}."), out),
+                v => out.push((path, v.clone())),
+            }
+        }
+    }
+
+    /// A file holding `path = value` alone, in its table.
+    fn file_with(path: &str, value: &toml::Value) -> String {
+        let mut parts: Vec<&str> = path.split('.').collect();
+        let key = parts.pop().unwrap();
+        let mut leaf = toml::Table::new();
+        leaf.insert(key.into(), value.clone());
+        let mut t = leaf;
+        while let Some(p) = parts.pop() {
+            let mut outer = toml::Table::new();
+            outer.insert(p.into(), toml::Value::Table(t));
+            t = outer;
+        }
+        toml::to_string(&t).unwrap()
+    }
+
+    #[test]
+    fn a_key_left_out_of_a_table_keeps_the_presets_value_in_every_table() {
+        for (name, _, _) in PRESETS {
+            let preset = layered_config(Some(name), None).unwrap();
+            let printed = toml::Table::try_from(&preset).unwrap();
+            let mut keys = Vec::new();
+            leaves(&printed, "", &mut keys);
+            assert!(keys.len() > 50, "{name}: {} keys", keys.len());
+            for (path, value) in keys {
+                // The file sets one key of one table to the value the preset has: the
+                // result must be the preset, whatever table the key is in.
+                let text = file_with(&path, &value);
+                let c = layered_config(Some(name), Some(("f.toml", &text)))
+                    .unwrap_or_else(|e| panic!("{name}, {path}: {e}"));
+                assert_eq!(c, preset, "preset {name}, a file setting only {path}");
+            }
+        }
+        // The case that was reported: `[swarm]` with `iterations = 0` alone.
+        for (name, _, _) in PRESETS {
+            let preset = layered_config(Some(name), None).unwrap();
+            let c =
+                layered_config(Some(name), Some(("f.toml", "[swarm]\niterations = 0\n"))).unwrap();
+            assert_eq!(c.swarm.iterations, Some(0));
+            assert_eq!(c.swarm.algorithm, preset.swarm.algorithm, "{name}");
+            assert_eq!(c.swarm.population, preset.swarm.population, "{name}");
+        }
     }
 }
