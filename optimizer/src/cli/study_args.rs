@@ -21,10 +21,10 @@ pub struct StudyArgs {
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// Number of workers (plant + controller pairs).
-    #[arg(long, short = 'w', value_name = "W")]
+    #[arg(long, short = 'w', value_name = "W", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=64))]
     pub workers: Option<usize>,
     /// Lanes per worker episode (particles simulated together, 1-256).
-    #[arg(long, short = 'b', value_name = "B")]
+    #[arg(long, short = 'b', value_name = "B", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=cosim_bus::MAX_LANES as u64))]
     pub lanes: Option<usize>,
     /// How episodes reach the plants.
     #[arg(long, value_enum)]
@@ -37,10 +37,10 @@ pub struct StudyArgs {
     #[arg(long, value_name = "CMD")]
     pub plant_cmd: Option<String>,
     /// Longest silence of a plant or controller within an episode, in milliseconds.
-    #[arg(long, value_name = "MS")]
+    #[arg(long, value_name = "MS", value_parser = clap::builder::RangedU64ValueParser::<u64>::new().range(1..=86_400_000))]
     pub step_timeout: Option<u64>,
     /// Longest wait for worker processes to start, in milliseconds.
-    #[arg(long, value_name = "MS")]
+    #[arg(long, value_name = "MS", value_parser = clap::builder::RangedU64ValueParser::<u64>::new().range(1..=86_400_000))]
     pub startup_timeout: Option<u64>,
     /// Run id naming the run's shared-memory services and files (default: generated).
     #[arg(long, value_name = "ID")]
@@ -56,10 +56,10 @@ pub struct StudyArgs {
     /// Initial swarm population. Outside the config's dynamic range
     /// (`[swarm.dynamic]` min_population..=max_population) the range moves to N/2..=2N,
     /// the quick preset's rule.
-    #[arg(long)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(2..=crate::coordinator::MAX_POPULATION as u64))]
     pub population: Option<usize>,
     /// Swarm iterations after the initial population.
-    #[arg(long)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=crate::coordinator::MAX_ITERATIONS as u64))]
     pub iterations: Option<usize>,
     /// Objectives to minimise.
     #[arg(long, value_enum)]
@@ -88,7 +88,7 @@ pub struct StudyArgs {
     #[arg(long, value_enum)]
     pub reference: Option<ReferenceKind>,
     /// Episode length in seconds.
-    #[arg(long)]
+    #[arg(long, value_parser = cosim_bus::args::positive)]
     pub duration: Option<f64>,
 }
 
@@ -96,11 +96,17 @@ impl StudyArgs {
     /// The effective, validated config.
     pub fn to_config(&self) -> anyhow::Result<RunConfig> {
         let file = match &self.config {
-            Some(path) => Some((
-                path.display().to_string(),
-                std::fs::read_to_string(path)
-                    .with_context(|| format!("reading config {}", path.display()))?,
-            )),
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("could not read config file {}", path.display()))?;
+                if toml::from_str::<toml::Table>(&text).is_ok_and(|t| t.is_empty()) {
+                    anyhow::bail!(
+                        "config file {} sets nothing (it is empty or only comments): give the keys to change (`cosim config` prints them all), or leave out --config",
+                        path.display()
+                    );
+                }
+                Some((path.display().to_string(), text))
+            }
             None => None,
         };
         let c = crate::coordinator::preset::layered_config(
@@ -109,7 +115,7 @@ impl StudyArgs {
         );
         let c = match (&self.config, c) {
             (Some(path), Err(e)) if e.field.contains(&path.display().to_string()) => {
-                return Err(e).with_context(|| format!("in config {}", path.display()))
+                anyhow::bail!("config file {}: {}", path.display(), e.reason)
             }
             (_, c) => c?,
         };

@@ -328,6 +328,12 @@ impl Default for EnsembleConfig {
     }
 }
 
+/// The largest swarm population (and dynamic range) a study accepts.
+pub const MAX_POPULATION: usize = 100_000;
+
+/// The most swarm iterations a study accepts.
+pub const MAX_ITERATIONS: usize = 1_000_000;
+
 /// A config value out of range.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("config: {field}: {reason}")]
@@ -343,6 +349,63 @@ fn bad(field: &str, reason: impl Into<String>) -> RunConfigError {
         field: field.into(),
         reason: reason.into(),
     }
+}
+
+/// The reference's per-joint lists against the arm: `amplitude` holds one value (every
+/// joint) or one per joint, and a quintic move by it stays within each joint's range (it
+/// starts at 0); `home_deg` holds one angle per joint.
+fn check_reference_against_arm(
+    s: &StudyConfig,
+    arm: &cosim_plant::model::ArmModel,
+) -> Result<(), RunConfigError> {
+    let dof = arm.dof();
+    let r = &s.reference;
+    if r.amplitude.len() != 1 && r.amplitude.len() != dof {
+        return Err(bad(
+            "study.reference.amplitude",
+            format!(
+                "has {} values and the arm {dof} joint{}: give one value (for every joint) or {dof}",
+                r.amplitude.len(),
+                if dof == 1 { "" } else { "s" }
+            ),
+        ));
+    }
+    if let Some(h) = &r.home_deg {
+        if h.len() != dof {
+            return Err(bad(
+                "study.reference.home_deg",
+                format!(
+                    "has {} angles and the arm {dof} joints: give one per joint (deg)",
+                    h.len()
+                ),
+            ));
+        }
+    }
+    if r.kind != ReferenceKind::Quintic {
+        return Ok(());
+    }
+    for (j, joint) in arm.joints.iter().enumerate() {
+        let a = r
+            .amplitude
+            .get(j)
+            .or(r.amplitude.last())
+            .copied()
+            .unwrap_or(0.0);
+        let [lo, hi] = joint.range;
+        if a < lo || a > hi {
+            return Err(bad(
+                &format!("study.reference.amplitude[{j}]"),
+                format!(
+                    "a move by {} rad from 0 leaves joint `{}`'s range [{lo:.4}, {hi:.4}] rad ([{:.1}, {:.1}] deg): give a move within it",
+                    cosim_bus::args::show(a),
+                    joint.name,
+                    lo.to_degrees(),
+                    hi.to_degrees()
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl RunConfig {
@@ -363,6 +426,25 @@ impl RunConfig {
         self.swarm
             .validate()
             .map_err(|e| bad(&format!("swarm.{}", e.field), e.reason))?;
+        let sw = &self.swarm;
+        if sw.population > MAX_POPULATION || sw.dynamic.max_population > MAX_POPULATION {
+            return Err(bad(
+                "swarm.population",
+                format!(
+                    "population {} (dynamic range up to {}) is more than a study runs: at most {MAX_POPULATION}",
+                    sw.population, sw.dynamic.max_population
+                ),
+            ));
+        }
+        if sw.iterations.is_some_and(|i| i > MAX_ITERATIONS) {
+            return Err(bad(
+                "swarm.iterations",
+                format!(
+                    "must be 0 to {MAX_ITERATIONS}, got {:?}",
+                    sw.iterations.unwrap_or(0)
+                ),
+            ));
+        }
         let s = &self.study;
         if !(s.dt > 0.0 && s.dt <= 0.1) {
             return Err(bad(
@@ -392,8 +474,14 @@ impl RunConfig {
                 "must be in (0, 10000) mm/s",
             ));
         }
-        if s.reference.move_time.is_nan() || s.reference.move_time <= 0.0 {
-            return Err(bad("study.reference.move_time", "must be > 0 s"));
+        if !(s.reference.move_time.is_finite() && s.reference.move_time > 0.0) {
+            return Err(bad(
+                "study.reference.move_time",
+                format!(
+                    "must be a finite number of seconds > 0, got {}",
+                    s.reference.move_time
+                ),
+            ));
         }
         if let Some(r) = s.reference.radius_mm {
             if !(r.is_finite() && r > 0.0) {
@@ -418,6 +506,7 @@ impl RunConfig {
             ));
         }
         let arm = s.arm_model().map_err(|e| bad("study.model", e))?;
+        check_reference_against_arm(s, &arm)?;
         let bounds = s
             .bounds
             .effective(&arm, s.dt)
@@ -447,7 +536,12 @@ impl RunConfig {
             if !(b[0] >= 0.0 && b[1] > b[0] && b[1].is_finite()) {
                 return Err(bad(
                     &field,
-                    format!("must be [lo, hi] with 0 <= lo < hi, finite, got {b:?}"),
+                    format!(
+                        "must be [lo, hi] with 0 <= lo < hi, both finite, got [{}, {}]{}",
+                        b[0],
+                        b[1],
+                        if b[0] > b[1] { ": swap the two" } else { "" }
+                    ),
                 ));
             }
         }

@@ -20,7 +20,8 @@ mod study;
 pub use bounds::{derived_bounds, BoundsConfig, StudyBounds};
 pub use config::{
     ControllerChoice, EnsembleConfig, FuzzyStudyConfig, ObjectiveChoice, ReferenceConfig,
-    ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport,
+    ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport, MAX_ITERATIONS,
+    MAX_POPULATION,
 };
 pub use ensemble::{Ensemble, EnsembleSetup, Job};
 pub use error::CoordinatorError;
