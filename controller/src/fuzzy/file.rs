@@ -186,9 +186,16 @@ pub fn parse_fis(text: &str) -> Result<Fis, FisFileError> {
                     format!("must be [min, max] with min < max, got [{min}, {max}]"),
                 ));
             }
-            let mut terms = Vec::new();
+            let mut terms: Vec<Term> = Vec::new();
             for t in &vs.terms {
                 let ts = t.get_ref();
+                if terms.iter().any(|u| u.name == ts.name) {
+                    return Err(invalid(
+                        t.span(),
+                        format!("{kind} \"{}\", term \"{}\"", vs.name, ts.name),
+                        "a second term of this name: every term of a variable needs its own name (rules refer to terms by name)".into(),
+                    ));
+                }
                 let field = format!("{kind} \"{}\", term \"{}\", params", vs.name, ts.name);
                 let p = &ts.params;
                 let mf = match (ts.shape, p.len()) {
@@ -244,6 +251,9 @@ pub fn parse_fis(text: &str) -> Result<Fis, FisFileError> {
         }
     }
     let [inputs, outputs] = vars;
+    if doc.rules.is_empty() {
+        return Err(FisFileError::Fis(FisError::NoRules));
+    }
     let mut rules = Vec::new();
     for (r, spec) in doc.rules.iter().enumerate() {
         let rs = spec.get_ref();
@@ -401,6 +411,7 @@ pub fn load_fis(path: &Path) -> Result<Fis, FisFileError> {
             message,
         },
         FisFileError::Syntax(m) => FisFileError::Syntax(format!("{}: {m}", path.display())),
+        FisFileError::Fis(e) => FisFileError::Syntax(format!("{}: {e}", path.display())),
         other => other,
     })
 }

@@ -149,6 +149,10 @@ pub enum FisError {
         /// Rule index (0-based).
         rule: usize,
     },
+    /// No rule at all: every output would sit at its universe's midpoint whatever the
+    /// inputs.
+    #[error("the FIS has no rules, so every output would be constant (its universe's midpoint); add rules (`rules = [{{ if = {{ e = \"NB\" }}, then = {{ dKp = \"PB\" }} }}]`)")]
+    NoRules,
     /// A rule weight outside `[0, 1]`.
     #[error("rule {rule}: weight must be in [0, 1], got {weight}")]
     RuleWeight {
@@ -229,6 +233,9 @@ impl Fis {
                     });
                 }
             }
+        }
+        if rules.is_empty() {
+            return Err(FisError::NoRules);
         }
         for (r, rule) in rules.iter().enumerate() {
             for (what, refs, vars) in [
