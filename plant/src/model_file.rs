@@ -225,6 +225,20 @@ pub fn from_toml_str(text: &str, path: &Path) -> Result<ArmModel, ModelFileError
                 ))
             }
         };
+        // Checked here, in the file's own units (deg, deg/s), not after conversion.
+        let [lo, hi] = j.range;
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(field(&format!(
+                "`range` [{lo}, {hi}] (deg) must be [min, max] with min < max, both finite{}",
+                if lo > hi { ": swap the two" } else { "" }
+            )));
+        }
+        if !(j.speed_limit.is_finite() && j.speed_limit >= 0.0) {
+            return Err(field(&format!(
+                "`speed_limit` {} (deg/s) must be a number >= 0 (0: unknown)",
+                j.speed_limit
+            )));
+        }
         joints.push(Joint {
             name: j.name.clone(),
             placement,

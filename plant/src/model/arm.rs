@@ -122,7 +122,7 @@ pub struct ArmModel {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelError {
     /// A field is out of its allowed range.
-    #[error("`ArmModel` {model}: joint {joint} ({name}): {what}")]
+    #[error("arm `{model}`: joint {joint} ({name}): {what}")]
     BadJoint {
         /// Model name.
         model: String,
@@ -134,7 +134,7 @@ pub enum ModelError {
         what: String,
     },
     /// The model has no joints, or more than the wire protocol carries.
-    #[error("`ArmModel` {model}: {what}")]
+    #[error("arm `{model}`: {what}")]
     BadShape {
         /// Model name.
         model: String,

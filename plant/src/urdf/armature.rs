@@ -17,7 +17,7 @@ pub(super) fn armatures(text: &str) -> Result<HashMap<String, f64>, UrdfError> {
     let mut path: Vec<Vec<u8>> = Vec::new();
     let mut joint: Option<String> = None;
     loop {
-        let event = reader.read_event().map_err(|e| bad_xml(&reader, e))?;
+        let event = reader.read_event().map_err(|e| bad_xml(text, &reader, e))?;
         let (element, empty) = match &event {
             Event::Start(e) => (e, false),
             Event::Empty(e) => (e, true),
@@ -33,9 +33,11 @@ pub(super) fn armatures(text: &str) -> Result<HashMap<String, f64>, UrdfError> {
         let tag = element.local_name().as_ref().to_vec();
         let depth = path.len();
         if depth == 1 && path[0] == b"robot" && tag == b"joint" {
-            joint = attribute(&reader, element, b"name")?;
+            joint = attribute(text, &reader, element, b"name")?;
         } else if depth == 2 && tag == b"dynamics" {
-            if let (Some(name), Some(value)) = (&joint, attribute(&reader, element, b"armature")?) {
+            if let (Some(name), Some(value)) =
+                (&joint, attribute(text, &reader, element, b"armature")?)
+            {
                 if let Ok(v) = value.trim().parse::<f64>() {
                     out.insert(name.clone(), v);
                 }
@@ -54,27 +56,66 @@ pub(super) fn armatures(text: &str) -> Result<HashMap<String, f64>, UrdfError> {
 
 /// The unescaped value of attribute `key` of `element`, if present.
 fn attribute(
+    text: &str,
     reader: &Reader<&[u8]>,
     element: &BytesStart<'_>,
     key: &[u8],
 ) -> Result<Option<String>, UrdfError> {
     for attr in element.attributes() {
-        let attr = attr.map_err(|e| bad_xml(reader, e))?;
+        let attr = attr.map_err(|e| bad_xml(text, reader, e))?;
         if attr.key.local_name().as_ref() == key {
             let value = attr
                 .decode_and_unescape_value(reader.decoder())
-                .map_err(|e| bad_xml(reader, e))?;
+                .map_err(|e| bad_xml(text, reader, e))?;
             return Ok(Some(value.into_owned()));
         }
     }
     Ok(None)
 }
 
-fn bad_xml(reader: &Reader<&[u8]>, e: impl std::fmt::Display) -> UrdfError {
-    UrdfError::Parse(format!(
-        "XML error near byte {}: {e}",
-        reader.buffer_position()
-    ))
+fn bad_xml(text: &str, reader: &Reader<&[u8]>, e: impl std::fmt::Display) -> UrdfError {
+    let offset = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
+    let before = text.get(..offset.min(text.len())).unwrap_or(text);
+    let line = before.matches('\n').count() + 1;
+    let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+    UrdfError::Parse(format!("line {line}, column {column}: malformed XML: {e}"))
+}
+
+/// Checks that `text` is well-formed XML with a `<robot>` root element, naming the line
+/// of the first fault (the URDF parser's own messages carry no position).
+pub(super) fn check_xml(text: &str) -> Result<(), UrdfError> {
+    let mut reader = Reader::from_str(text);
+    let mut root: Option<Vec<u8>> = None;
+    let mut depth = 0usize;
+    loop {
+        match reader.read_event().map_err(|e| bad_xml(text, &reader, e))? {
+            Event::Start(e) => {
+                root.get_or_insert_with(|| e.local_name().as_ref().to_vec());
+                depth += 1;
+            }
+            Event::Empty(e) => {
+                root.get_or_insert_with(|| e.local_name().as_ref().to_vec());
+            }
+            Event::End(_) => depth = depth.saturating_sub(1),
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    match root {
+        None => Err(UrdfError::Parse(
+            "the file holds no XML element: a URDF is one <robot name=\"...\"> element holding <link> and <joint> elements".into(),
+        )),
+        Some(_) if depth > 0 => Err(bad_xml(
+            text,
+            &reader,
+            "the file ends inside an element (a closing tag is missing)",
+        )),
+        Some(r) if r != b"robot" => Err(UrdfError::Parse(format!(
+            "the root element is <{}>, not <robot>",
+            String::from_utf8_lossy(&r)
+        ))),
+        Some(_) => Ok(()),
+    }
 }
 
 #[cfg(test)]

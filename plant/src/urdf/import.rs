@@ -168,6 +168,7 @@ fn dh_of(t: &Frame) -> Result<(f64, f64, f64, f64), String> {
 
 /// Converts a URDF serial revolute chain into an [`ArmModel`] (see the module doc).
 pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfError> {
+    super::armature::check_xml(text)?;
     let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfError::Parse(e.to_string()))?;
     let links: HashMap<&str, &urdf_rs::Link> =
         robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
@@ -197,7 +198,9 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
                 .collect();
             match leaves.as_slice() {
                 [one] => one.to_string(),
-                [] => return Err(UrdfError::NoChain("no leaf link".into())),
+                [] => return Err(UrdfError::NoChain(
+                    "no leaf link: every link is the parent of a joint, so the joints form a loop (a URDF is a tree); or give the tip with --tip LINK".into(),
+                )),
                 many => {
                     return Err(UrdfError::NoChain(format!(
                         "several leaf links ({}): choose the tip link with --tip LINK (ROS-Industrial arms: --tip tool0)",
