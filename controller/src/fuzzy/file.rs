@@ -54,7 +54,7 @@ pub enum FisFileError {
     #[error("{0}")]
     Syntax(String),
     /// A field has a value the FIS cannot use.
-    #[error("line {line}: {field}: {message}")]
+    #[error("{field} (line {line}): {message}")]
     Invalid {
         /// 1-based line number.
         line: usize,
