@@ -41,6 +41,9 @@ pub struct CompareArgs {
     pub quiet: bool,
 }
 
+/// The most seeds `--seeds` may give.
+pub const MAX_SEEDS: usize = 1000;
+
 /// Parses `A..B` or `a,b,c`.
 pub fn parse_seeds(text: &str) -> anyhow::Result<Vec<u64>> {
     let bad = || {
@@ -51,8 +54,14 @@ pub fn parse_seeds(text: &str) -> anyhow::Result<Vec<u64>> {
             a.trim().parse().map_err(|_| bad())?,
             b.trim().parse().map_err(|_| bad())?,
         );
-        if a > b || b - a >= 1000 {
+        if a > b {
             return Err(bad());
+        }
+        if b - a >= MAX_SEEDS as u64 {
+            anyhow::bail!(
+                "--seeds {text} is {} seeds; a comparison takes at most {MAX_SEEDS}",
+                (b - a).saturating_add(1)
+            );
         }
         (a..=b).collect()
     } else {
@@ -60,6 +69,12 @@ pub fn parse_seeds(text: &str) -> anyhow::Result<Vec<u64>> {
             .map(|s| s.trim().parse().map_err(|_| bad()))
             .collect::<Result<_, _>>()?
     };
+    if seeds.len() > MAX_SEEDS {
+        anyhow::bail!(
+            "--seeds lists {} seeds; a comparison takes at most {MAX_SEEDS}",
+            seeds.len()
+        );
+    }
     if seeds.is_empty() {
         return Err(bad());
     }

@@ -111,8 +111,10 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         );
         if *p < b.lo || *p > b.hi {
             eprintln!(
-                "note: parameter {i} = {p} lies outside the search bounds [{}, {}]",
-                b.lo, b.hi
+                "note: parameter {i} = {} lies outside the search bounds [{}, {}]",
+                cosim_bus::args::show(*p),
+                cosim_bus::args::show(b.lo),
+                cosim_bus::args::show(b.hi)
             );
         }
     }
