@@ -37,10 +37,10 @@ pub struct StudyArgs {
     #[arg(long, value_name = "CMD")]
     pub plant_cmd: Option<String>,
     /// Longest silence of a plant or controller within an episode, in milliseconds.
-    #[arg(long, value_name = "MS", value_parser = clap::builder::RangedU64ValueParser::<u64>::new().range(1..=86_400_000))]
+    #[arg(long, value_name = "MS", value_parser = clap::builder::RangedU64ValueParser::<u64>::new().range(1..=crate::coordinator::MAX_TIMEOUT_MS))]
     pub step_timeout: Option<u64>,
     /// Longest wait for worker processes to start, in milliseconds.
-    #[arg(long, value_name = "MS", value_parser = clap::builder::RangedU64ValueParser::<u64>::new().range(1..=86_400_000))]
+    #[arg(long, value_name = "MS", value_parser = clap::builder::RangedU64ValueParser::<u64>::new().range(1..=crate::coordinator::MAX_TIMEOUT_MS))]
     pub startup_timeout: Option<u64>,
     /// Run id naming the run's shared-memory services and files (default: generated).
     #[arg(long, value_name = "ID")]

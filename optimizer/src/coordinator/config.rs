@@ -334,6 +334,12 @@ pub const MAX_POPULATION: usize = 100_000;
 /// The most swarm iterations a study accepts.
 pub const MAX_ITERATIONS: usize = 1_000_000;
 
+/// The longest timeout a config may give (ms): a day.
+pub const MAX_TIMEOUT_MS: u64 = 86_400_000;
+
+/// The most restarts of a worker a config may allow.
+pub const MAX_RESTARTS: u32 = 100;
+
 /// A config value out of range.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("config: {field}: {reason}")]
@@ -434,6 +440,12 @@ impl RunConfig {
                     "population {} (dynamic range up to {}) is more than a study runs: at most {MAX_POPULATION}",
                     sw.population, sw.dynamic.max_population
                 ),
+            ));
+        }
+        if sw.archive_size > MAX_POPULATION {
+            return Err(bad(
+                "swarm.archive_size",
+                format!("must be 1 to {MAX_POPULATION}, got {}", sw.archive_size),
             ));
         }
         if sw.iterations.is_some_and(|i| i > MAX_ITERATIONS) {
@@ -561,8 +573,22 @@ impl RunConfig {
                 format!("must be 1 to {}, got {}", cosim_bus::MAX_LANES, e.lanes),
             ));
         }
-        if e.step_timeout_ms == 0 || e.startup_timeout_ms == 0 {
-            return Err(bad("ensemble", "timeouts must be > 0 ms"));
+        for (field, ms) in [
+            ("ensemble.step_timeout_ms", e.step_timeout_ms),
+            ("ensemble.startup_timeout_ms", e.startup_timeout_ms),
+        ] {
+            if ms == 0 || ms > MAX_TIMEOUT_MS {
+                return Err(bad(
+                    field,
+                    format!("must be 1 to {MAX_TIMEOUT_MS} ms (a day), got {ms}"),
+                ));
+            }
+        }
+        if e.restarts > MAX_RESTARTS {
+            return Err(bad(
+                "ensemble.restarts",
+                format!("must be 0 to {MAX_RESTARTS}, got {}", e.restarts),
+            ));
         }
         if let Some(id) = &e.run_id {
             cosim_bus::RunNamespace::new(id)

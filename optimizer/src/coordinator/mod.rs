@@ -21,7 +21,7 @@ pub use bounds::{derived_bounds, BoundsConfig, StudyBounds};
 pub use config::{
     ControllerChoice, EnsembleConfig, FuzzyStudyConfig, ObjectiveChoice, ReferenceConfig,
     ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport, MAX_ITERATIONS,
-    MAX_POPULATION,
+    MAX_POPULATION, MAX_RESTARTS, MAX_TIMEOUT_MS,
 };
 pub use ensemble::{Ensemble, EnsembleSetup, Job};
 pub use error::CoordinatorError;
