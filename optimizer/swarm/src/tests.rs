@@ -178,7 +178,7 @@ fn invalid_config_is_reported_by_run() {
     let err = Executor::new(c, 0).run(&mut Sphere::new(2)).unwrap_err();
     assert_eq!(
         err.to_string(),
-        "`SwarmConfig`: population must be >= 2, got 1"
+        "swarm config: population must be >= 2, got 1"
     );
 }
 

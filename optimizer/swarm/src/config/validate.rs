@@ -5,7 +5,7 @@ use super::SwarmConfig;
 
 /// A [`SwarmConfig`] field out of range.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("`SwarmConfig`: {field} {reason}")]
+#[error("swarm config: {field} {reason}")]
 pub struct ConfigError {
     /// The offending field, dotted for nested ones (`dead_zone.radius`).
     pub field: &'static str,
@@ -166,7 +166,7 @@ mod tests {
         let e = c.validate().unwrap_err();
         assert_eq!(
             e.to_string(),
-            "`SwarmConfig`: population must be >= 2, got 1"
+            "swarm config: population must be >= 2, got 1"
         );
     }
 
