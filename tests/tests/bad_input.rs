@@ -286,6 +286,21 @@ fn table() -> Vec<Case> {
             "[study.reference]\nmove_time = inf\n",
             "study.reference.move_time: must be a finite number of seconds > 0, got inf"
         ),
+        config_file!(
+            "config home_deg of 1 joint on a 6-joint arm",
+            "[study.reference]\nhome_deg = [0.0]\n",
+            "study.reference.home_deg: has 1 angles and the arm 6 joints"
+        ),
+        config_file!(
+            "config home_deg outside the joint range",
+            "[study.reference]\nhome_deg = [1e300, 0, 0, 0, 0, 0]\n",
+            "1e300 deg is outside joint `joint1`'s range [-180.0, 180.0] deg"
+        ),
+        config_file!(
+            "config radius absurd",
+            "[study.reference]\nradius_mm = 1e300\n",
+            "study.reference.radius_mm: must be a positive number of mm, at most 10000, got 1e300"
+        ),
         case(
             "amplitude [1, 2, 3] on a 1-joint arm",
             &["config", "--config", "c.toml"],

@@ -387,6 +387,23 @@ fn check_reference_against_arm(
             ));
         }
     }
+    if let (Some(h), ReferenceKind::Cartesian) = (&r.home_deg, r.kind) {
+        for ((j, joint), deg) in arm.joints.iter().enumerate().zip(h) {
+            let [lo, hi] = joint.range;
+            if !(lo..=hi).contains(&deg.to_radians()) {
+                return Err(bad(
+                    &format!("study.reference.home_deg[{j}]"),
+                    format!(
+                        "{} deg is outside joint `{}`'s range [{:.1}, {:.1}] deg: give a home pose within the joint ranges",
+                        cosim_bus::args::show(*deg),
+                        joint.name,
+                        lo.to_degrees(),
+                        hi.to_degrees()
+                    ),
+                ));
+            }
+        }
+    }
     if r.kind != ReferenceKind::Quintic {
         return Ok(());
     }
@@ -496,10 +513,13 @@ impl RunConfig {
             ));
         }
         if let Some(r) = s.reference.radius_mm {
-            if !(r.is_finite() && r > 0.0) {
+            if !(r.is_finite() && r > 0.0 && r <= 10_000.0) {
                 return Err(bad(
                     "study.reference.radius_mm",
-                    "must be a positive number of mm",
+                    format!(
+                        "must be a positive number of mm, at most 10000, got {}",
+                        cosim_bus::args::show(r)
+                    ),
                 ));
             }
         }
