@@ -37,7 +37,8 @@ fn config_prints_every_default_as_toml_that_loads_back() {
 fn bad_flags_and_files_are_refused_with_the_field_named() {
     let out = cosim(&["config", "--lanes", "0"]);
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("ensemble.lanes"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--lanes") && err.contains("1..=256"), "{err}");
 
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bad.toml");
