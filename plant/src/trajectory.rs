@@ -244,15 +244,39 @@ pub fn cartesian_circle(
             spec.home.len()
         )));
     }
-    if !(dt > 0.0
-        && spec.duration > dt
-        && spec.radius > 0.0
-        && spec.speed > 0.0
-        && spec.accel_time >= 0.0)
-    {
-        return Err(TrajectoryError::BadSpec(
-            "dt, duration, radius and speed must be > 0, duration > dt".into(),
+    let mut wrong = Vec::new();
+    if !(dt > 0.0 && dt.is_finite()) {
+        wrong.push(format!("the period dt = {} s must be > 0", show(dt)));
+    }
+    if spec.duration.is_nan() || spec.duration <= dt {
+        wrong.push(format!(
+            "the duration {} s must be longer than dt",
+            show(spec.duration)
         ));
+    }
+    if !(spec.radius > 0.0 && spec.radius.is_finite()) {
+        wrong.push(format!(
+            "the radius {} m must be > 0 (the built-in circle's is a fifth of the arm's reach, at most 100 mm: an arm whose tool point does not move has none; use the ramp)",
+            show(spec.radius)
+        ));
+    }
+    if !(spec.speed > 0.0 && spec.speed.is_finite()) {
+        wrong.push(format!(
+            "the tool speed {} m/s must be > 0",
+            show(spec.speed)
+        ));
+    }
+    if spec.accel_time.is_nan() || spec.accel_time < 0.0 {
+        wrong.push(format!(
+            "the acceleration time {} s must be >= 0",
+            show(spec.accel_time)
+        ));
+    }
+    if !wrong.is_empty() {
+        return Err(TrajectoryError::BadSpec(format!(
+            "the circle cannot be drawn: {}",
+            wrong.join("; ")
+        )));
     }
     let normal = Vector3::from(spec.normal);
     let Some(normal) = normal.try_normalize(1e-12) else {
@@ -378,9 +402,11 @@ pub fn ramp(spec: &RampSpec, dt: f64) -> Result<Trajectory, TrajectoryError> {
         )));
     }
     if !(dt > 0.0 && spec.duration > dt && spec.accel_time >= 0.0) {
-        return Err(TrajectoryError::BadSpec(
-            "dt and duration must be > 0, duration > dt".into(),
-        ));
+        return Err(TrajectoryError::BadSpec(format!(
+            "the ramp cannot be sampled: dt = {} s and the duration {} s must be > 0, the duration longer than dt",
+            show(dt),
+            show(spec.duration)
+        )));
     }
     let steps = step_count(spec.duration, dt)?;
     let mut q = Vec::with_capacity((steps + 1) * n);

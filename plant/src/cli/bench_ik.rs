@@ -173,7 +173,7 @@ pub fn run(args: BenchIkArgs) -> anyhow::Result<()> {
     }
     let (max_steps, timeout) = super::kinematics::ik_budget(args.max_steps, args.timeout_ms)?;
     let model = args.model.load()?;
-    let chain = Chain::new(&model).with_context(|| format!("model {}", model.name))?;
+    let chain = Chain::new(&model).with_context(|| args.model.label())?;
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
     let targets: Vec<Frame> = (0..args.poses)
         .map(|_| {

@@ -178,10 +178,7 @@ pub fn run(args: BenchPlantArgs) -> anyhow::Result<()> {
     };
     let mut all = Vec::new();
     for &lanes in &args.lanes {
-        all.push(
-            measure(&model, options, lanes, &args)
-                .with_context(|| format!("model {}", model.name))?,
-        );
+        all.push(measure(&model, options, lanes, &args).with_context(|| args.model.label())?);
     }
     let head = &all[0];
     if args.json {

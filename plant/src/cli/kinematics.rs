@@ -38,6 +38,13 @@ pub struct ModelArgs {
 }
 
 impl ModelArgs {
+    /// The model's file, or the built-in arm's name: what an error names.
+    pub fn label(&self) -> String {
+        self.model
+            .as_ref()
+            .map_or_else(|| DEFAULT_ARM.to_string(), |p| p.display().to_string())
+    }
+
     /// The model (see [`load_model`]), with the URDF's tip and base links.
     pub fn load(&self) -> anyhow::Result<ArmModel> {
         match &self.model {
