@@ -450,14 +450,16 @@ impl RunConfig {
             .validate()
             .map_err(|e| bad(&format!("swarm.{}", e.field), e.reason))?;
         let sw = &self.swarm;
-        if sw.population > MAX_POPULATION || sw.dynamic.max_population > MAX_POPULATION {
-            return Err(bad(
-                "swarm.population",
-                format!(
-                    "population {} (dynamic range up to {}) is more than a study runs: at most {MAX_POPULATION}",
-                    sw.population, sw.dynamic.max_population
-                ),
-            ));
+        for (field, n) in [
+            ("swarm.population", sw.population),
+            ("swarm.dynamic.max_population", sw.dynamic.max_population),
+        ] {
+            if n > MAX_POPULATION {
+                return Err(bad(
+                    field,
+                    format!("{n} is more particles than a study runs: at most {MAX_POPULATION}"),
+                ));
+            }
         }
         if sw.archive_size > MAX_POPULATION {
             return Err(bad(
