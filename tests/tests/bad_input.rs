@@ -583,6 +583,23 @@ fn model_cases() -> Vec<(&'static str, &'static str, String, &'static str)> {
             String::new(),
             "the file holds no XML element",
         ),
+        (
+            "URDF mass not a number",
+            "m.urdf",
+            urdf(&[("j1", "revolute", "a", "b")], "</robot>\n").replacen(
+                "value=\"1\"",
+                "value=\"abc\"",
+                1,
+            ),
+            "line 3, column 66: <mass value=\"abc\">: expected finite numbers",
+        ),
+        (
+            "URDF inverted limits (in the file's radians)",
+            "m.urdf",
+            urdf(&[("j1", "revolute", "a", "b")], "</robot>\n")
+                .replace("lower=\"-1\" upper=\"1\"", "lower=\"1\" upper=\"-1\""),
+            "range [1, -1] (rad; a URDF's <limit lower upper>) must have min < max: swap the two",
+        ),
     ]
 }
 

@@ -191,7 +191,16 @@ impl ArmModel {
             if j.range[0] >= j.range[1] {
                 return Err(self.bad(
                     i,
-                    format!("range [{}, {}] must have min < max", j.range[0], j.range[1]),
+                    format!(
+                        "range [{}, {}] (rad; a URDF's <limit lower upper>) must have min < max{}",
+                        j.range[0],
+                        j.range[1],
+                        if j.range[0] > j.range[1] {
+                            ": swap the two"
+                        } else {
+                            ""
+                        }
+                    ),
                 ));
             }
         }

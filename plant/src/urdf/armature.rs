@@ -17,7 +17,9 @@ pub(super) fn armatures(text: &str) -> Result<HashMap<String, f64>, UrdfError> {
     let mut path: Vec<Vec<u8>> = Vec::new();
     let mut joint: Option<String> = None;
     loop {
-        let event = reader.read_event().map_err(|e| bad_xml(text, &reader, e))?;
+        let event = reader
+            .read_event()
+            .map_err(|e| bad_xml(text, &reader, format!("malformed XML: {e}")))?;
         let (element, empty) = match &event {
             Event::Start(e) => (e, false),
             Event::Empty(e) => (e, true),
@@ -62,11 +64,11 @@ fn attribute(
     key: &[u8],
 ) -> Result<Option<String>, UrdfError> {
     for attr in element.attributes() {
-        let attr = attr.map_err(|e| bad_xml(text, reader, e))?;
+        let attr = attr.map_err(|e| bad_xml(text, reader, format!("malformed attribute: {e}")))?;
         if attr.key.local_name().as_ref() == key {
             let value = attr
                 .decode_and_unescape_value(reader.decoder())
-                .map_err(|e| bad_xml(text, reader, e))?;
+                .map_err(|e| bad_xml(text, reader, format!("malformed attribute: {e}")))?;
             return Ok(Some(value.into_owned()));
         }
     }
@@ -78,7 +80,54 @@ fn bad_xml(text: &str, reader: &Reader<&[u8]>, e: impl std::fmt::Display) -> Urd
     let before = text.get(..offset.min(text.len())).unwrap_or(text);
     let line = before.matches('\n').count() + 1;
     let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-    UrdfError::Parse(format!("line {line}, column {column}: malformed XML: {e}"))
+    UrdfError::Parse(format!("line {line}, column {column}: {e}"))
+}
+
+/// The attributes URDF reads as numbers (one, or three for a vector), by element.
+const NUMERIC: [(&[u8], &[&[u8]]); 6] = [
+    (b"mass", &[b"value"]),
+    (b"limit", &[b"lower", b"upper", b"effort", b"velocity"]),
+    (b"dynamics", &[b"damping", b"friction"]),
+    (
+        b"inertia",
+        &[b"ixx", b"ixy", b"ixz", b"iyy", b"iyz", b"izz"],
+    ),
+    (b"origin", &[b"xyz", b"rpy"]),
+    (b"axis", &[b"xyz"]),
+];
+
+/// Every numeric attribute of `element` holds finite numbers (the URDF parser would say
+/// "invalid float literal" with no place).
+fn check_numbers(
+    text: &str,
+    reader: &Reader<&[u8]>,
+    element: &BytesStart<'_>,
+) -> Result<(), UrdfError> {
+    let tag = element.local_name();
+    let Some((_, keys)) = NUMERIC.iter().find(|(t, _)| *t == tag.as_ref()) else {
+        return Ok(());
+    };
+    for key in *keys {
+        let Some(value) = attribute(text, reader, element, key)? else {
+            continue;
+        };
+        let numbers: Vec<Option<f64>> = value
+            .split_whitespace()
+            .map(|t| t.parse::<f64>().ok().filter(|v| v.is_finite()))
+            .collect();
+        if numbers.is_empty() || numbers.iter().any(Option::is_none) {
+            return Err(bad_xml(
+                text,
+                reader,
+                format!(
+                    "<{} {}=\"{value}\">: expected finite numbers",
+                    String::from_utf8_lossy(tag.as_ref()),
+                    String::from_utf8_lossy(key)
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Checks that `text` is well-formed XML with a `<robot>` root element, naming the line
@@ -88,13 +137,18 @@ pub(super) fn check_xml(text: &str) -> Result<(), UrdfError> {
     let mut root: Option<Vec<u8>> = None;
     let mut depth = 0usize;
     loop {
-        match reader.read_event().map_err(|e| bad_xml(text, &reader, e))? {
+        match reader
+            .read_event()
+            .map_err(|e| bad_xml(text, &reader, format!("malformed XML: {e}")))?
+        {
             Event::Start(e) => {
                 root.get_or_insert_with(|| e.local_name().as_ref().to_vec());
+                check_numbers(text, &reader, &e)?;
                 depth += 1;
             }
             Event::Empty(e) => {
                 root.get_or_insert_with(|| e.local_name().as_ref().to_vec());
+                check_numbers(text, &reader, &e)?;
             }
             Event::End(_) => depth = depth.saturating_sub(1),
             Event::Eof => break,
