@@ -419,7 +419,7 @@ fn check_reference_against_arm(
             return Err(bad(
                 &format!("study.reference.amplitude[{j}]"),
                 format!(
-                    "a move by {} rad from 0 leaves joint `{}`'s range [{lo:.4}, {hi:.4}] rad ([{:.1}, {:.1}] deg): give a move within it",
+                    "a move by {} rad from 0 leaves joint `{}`'s range [{lo:.4}, {hi:.4}] rad ([{:.1}, {:.1}] deg): give a move within it (one value per joint if the joints differ)",
                     cosim_bus::args::show(a),
                     joint.name,
                     lo.to_degrees(),
