@@ -65,7 +65,7 @@ fn is_stdout_pipe_panic(message: &str) -> bool {
 /// keeps its usual message and exit status 101.
 pub fn main<E>(name: &str, body: impl FnOnce() -> Result<(), E>) -> std::process::ExitCode
 where
-    E: AsRef<dyn std::error::Error + 'static>,
+    E: AsRef<dyn std::error::Error + Send + Sync + 'static>,
 {
     init();
     let default_hook = std::panic::take_hook();
@@ -81,9 +81,12 @@ where
     };
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(body)) {
         Ok(Ok(())) => std::process::ExitCode::SUCCESS,
-        Ok(Err(err)) if is_broken_pipe(err.as_ref()) => std::process::ExitCode::SUCCESS,
         Ok(Err(err)) => {
-            eprintln!("{prefix}error: {}", error_line(err.as_ref()));
+            let err: &(dyn std::error::Error + 'static) = err.as_ref();
+            if is_broken_pipe(err) {
+                return std::process::ExitCode::SUCCESS;
+            }
+            eprintln!("{prefix}error: {}", error_line(err));
             std::process::ExitCode::from(2)
         }
         Err(panic) => {

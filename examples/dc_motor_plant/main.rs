@@ -153,28 +153,23 @@ struct Cli {
 }
 
 fn main() -> ExitCode {
-    cosim_bus::logging::init();
-    let cli = Cli::parse();
-    if cli.axes == 0 || cli.axes > cosim_bus::MAX_DOF || cli.substeps == 0 {
-        eprintln!(
-            "dc_motor_plant: --axes must be 1 to {} and --substeps at least 1",
-            cosim_bus::MAX_DOF
-        );
-        return ExitCode::from(2);
-    }
-    let plant = DcMotorPlant {
-        axis: Axis::default(),
-        axes: cli.axes,
-        substeps: cli.substeps,
-        state: Vec::new(),
-    };
-    let result = cosim_bus::shm::ServeOptions::from_env_or(cli.run.as_deref(), cli.worker)
-        .and_then(|opts| cosim_plant::serve(plant, &opts));
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("dc_motor_plant: error: {e}");
-            ExitCode::from(2)
+    cosim_bus::logging::main("dc_motor_plant", || {
+        let cli = Cli::parse();
+        if cli.axes == 0 || cli.axes > cosim_bus::MAX_DOF || cli.substeps == 0 {
+            return Err(format!(
+                "--axes must be 1 to {} and --substeps at least 1",
+                cosim_bus::MAX_DOF
+            )
+            .into());
         }
-    }
+        let plant = DcMotorPlant {
+            axis: Axis::default(),
+            axes: cli.axes,
+            substeps: cli.substeps,
+            state: Vec::new(),
+        };
+        cosim_bus::shm::ServeOptions::from_env_or(cli.run.as_deref(), cli.worker)
+            .and_then(|opts| cosim_plant::serve(plant, &opts))
+            .map_err(Box::<dyn std::error::Error + Send + Sync>::from)
+    })
 }
