@@ -429,6 +429,12 @@ fn table() -> Vec<Case> {
             "0 is not in 1..=256",
         ),
         case(
+            "run --duration -1",
+            &["run", "--duration", "-1", "--out", "out"],
+            &[],
+            "-1 is not > 0: give a positive number",
+        ),
+        case(
             "eval --duration=-1",
             &["eval", "--duration=-1", "--params", "1,1,1"],
             &[],

@@ -18,7 +18,7 @@ pub struct BenchFuzzyArgs {
     #[arg(long, default_value_t = 7, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10_000))]
     pub rounds: usize,
     /// Seconds per round (approximately).
-    #[arg(long, default_value_t = 0.2, value_parser = cosim_bus::args::positive)]
+    #[arg(long, default_value_t = 0.2, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub seconds: f64,
 }
 

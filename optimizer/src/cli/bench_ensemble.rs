@@ -25,7 +25,7 @@ pub struct BenchEnsembleArgs {
     #[arg(long, default_value_t = 128, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100_000))]
     pub particles: usize,
     /// Episode length (s).
-    #[arg(long, default_value_t = 2.0, value_parser = cosim_bus::args::positive)]
+    #[arg(long, default_value_t = 2.0, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub duration: f64,
     /// Built-in arm (see [`BuiltinArm`]).
     #[arg(

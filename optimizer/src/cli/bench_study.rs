@@ -23,7 +23,7 @@ pub struct BenchStudyArgs {
     pub preset: String,
     /// Episode length in seconds (default: the preset's, 10 s for paper); a shorter one
     /// measures faster, and the projection scales by the number of steps.
-    #[arg(long, value_parser = cosim_bus::args::positive)]
+    #[arg(long, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Particles per timed batch (default: the preset's population, one iteration's batch,
     /// split over the workers as a run splits it).

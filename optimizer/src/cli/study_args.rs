@@ -88,7 +88,7 @@ pub struct StudyArgs {
     #[arg(long, value_enum)]
     pub reference: Option<ReferenceKind>,
     /// Episode length in seconds.
-    #[arg(long, value_parser = cosim_bus::args::positive)]
+    #[arg(long, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub duration: Option<f64>,
 }
 

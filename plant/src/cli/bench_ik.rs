@@ -23,16 +23,16 @@ pub struct BenchIkArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Position tolerance (m).
-    #[arg(long, default_value_t = 1e-6, value_parser = cosim_bus::args::positive)]
+    #[arg(long, default_value_t = 1e-6, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub pos_tol: f64,
     /// Rotation tolerance (rad).
-    #[arg(long, default_value_t = 1e-6, value_parser = cosim_bus::args::positive)]
+    #[arg(long, default_value_t = 1e-6, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub rot_tol: f64,
     /// Budget of search steps per solve.
     #[arg(long, value_name = "N", default_value_t = crate::kinematics::DEFAULT_MAX_STEPS, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1_000_000_000))]
     pub max_steps: usize,
     /// An optional wall-clock cap per solve (ms), on top of --max-steps.
-    #[arg(long, value_name = "MS", value_parser = cosim_bus::args::positive)]
+    #[arg(long, value_name = "MS", value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub timeout_ms: Option<f64>,
     /// How the two searches share the budget.
     #[arg(long, value_enum, default_value_t = ModeArg::Interleaved)]

@@ -31,7 +31,7 @@ pub struct BenchPlantArgs {
     #[arg(long, default_value_t = 12_800, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100_000_000))]
     pub lane_steps: usize,
     /// Control period (s).
-    #[arg(long, default_value_t = 1e-3, value_parser = cosim_bus::args::positive)]
+    #[arg(long, default_value_t = 1e-3, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub dt: f64,
     /// Measure with the model's joint limits off.
     #[arg(long)]

@@ -86,17 +86,17 @@ pub struct IkArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Position tolerance (mm).
-    #[arg(long, default_value_t = 1e-3, value_parser = cosim_bus::args::positive)]
+    #[arg(long, default_value_t = 1e-3, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub pos_tol_mm: f64,
     /// Rotation tolerance (rad).
-    #[arg(long, default_value_t = 1e-6, value_parser = cosim_bus::args::positive)]
+    #[arg(long, default_value_t = 1e-6, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub rot_tol: f64,
     /// Budget of search steps per pose: the answer is the same on an idle or a busy machine.
     #[arg(long, value_name = "N", default_value_t = crate::kinematics::DEFAULT_MAX_STEPS, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1_000_000_000))]
     pub max_steps: usize,
     /// An optional wall-clock cap per pose (ms), on top of --max-steps. With one, a hard
     /// pose may fail on a busy machine and succeed on an idle one.
-    #[arg(long, value_name = "MS", value_parser = cosim_bus::args::positive)]
+    #[arg(long, value_name = "MS", value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub timeout_ms: Option<f64>,
     /// Seed of the restart RNG.
     #[arg(long, default_value_t = 0)]
@@ -141,13 +141,13 @@ pub struct TrajectoryArgs {
     #[arg(long, value_enum, default_value_t = BuiltinPath::Cartesian)]
     pub kind: BuiltinPath,
     /// Sample period (s).
-    #[arg(long, default_value_t = 0.001, value_parser = cosim_bus::args::positive)]
+    #[arg(long, default_value_t = 0.001, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub dt: f64,
     /// Duration (s); at most 10^7 samples of --dt.
-    #[arg(long, default_value_t = 10.0, value_parser = cosim_bus::args::positive)]
+    #[arg(long, default_value_t = 10.0, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub duration: f64,
     /// Tool speed (mm/s).
-    #[arg(long, default_value_t = 180.0, value_parser = cosim_bus::args::positive)]
+    #[arg(long, default_value_t = 180.0, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub speed_mm_s: f64,
     /// Output CSV (columns t, q1..qn, qd1..qdn; s, rad, rad/s).
     #[arg(long)]

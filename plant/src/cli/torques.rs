@@ -34,22 +34,22 @@ pub struct TorquesArgs {
     #[arg(long)]
     pub motors: Option<PathBuf>,
     /// Sizing factor on torques and speed when picking motors (>= 1).
-    #[arg(long, default_value_t = 1.5, value_parser = cosim_bus::args::positive)]
+    #[arg(long, default_value_t = 1.5, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub safety: f64,
     /// Output directory (created if missing): torques.csv, torques.png, summary.json.
     #[arg(long, default_value = "torques")]
     pub out: PathBuf,
     /// Control period (s).
-    #[arg(long, default_value_t = 0.001, value_parser = cosim_bus::args::positive)]
+    #[arg(long, default_value_t = 0.001, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub dt: f64,
     /// Duration (s); at most 10^7 steps of --dt.
-    #[arg(long, default_value_t = 10.0, value_parser = cosim_bus::args::positive)]
+    #[arg(long, default_value_t = 10.0, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub duration: f64,
     /// Tool speed (mm/s).
-    #[arg(long, default_value_t = 180.0, value_parser = cosim_bus::args::positive)]
+    #[arg(long, default_value_t = 180.0, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub speed_mm_s: f64,
     /// Bandwidth of the tracking PD (rad/s); 0 applies the RNEA torques open-loop.
-    #[arg(long, default_value_t = 10.0, value_parser = cosim_bus::args::non_negative)]
+    #[arg(long, default_value_t = 10.0, value_parser = cosim_bus::args::non_negative, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub pd_omega: f64,
     /// Print the summary as one JSON object instead of a table.
     #[arg(long)]
