@@ -272,6 +272,11 @@ fn table() -> Vec<Case> {
             "swarm.iterations: must be 0 to 1000000"
         ),
         config_file!(
+            "config bounds absurd",
+            "[study.bounds]\nkp = [[0.0, 1e300]]\n",
+            "study.bounds.kp[0]: the upper bound 1e300 is past any arm's need: at most 1e9"
+        ),
+        config_file!(
             "config archive absurd",
             "[swarm]\narchive_size = 1000000000000\n",
             "swarm.archive_size: must be 1 to 100000"

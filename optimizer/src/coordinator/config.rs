@@ -334,6 +334,12 @@ pub const MAX_POPULATION: usize = 100_000;
 /// The most swarm iterations a study accepts.
 pub const MAX_ITERATIONS: usize = 1_000_000;
 
+/// The largest upper bound of a gain or scale factor a config may give.
+pub const MAX_GAIN: f64 = 1e9;
+
+/// The largest upper bound of a membership domain a config may give.
+pub const MAX_DOMAIN: f64 = 1e3;
+
 /// The longest timeout a config may give (ms): a day.
 pub const MAX_TIMEOUT_MS: u64 = 86_400_000;
 
@@ -575,6 +581,21 @@ impl RunConfig {
                         b[0],
                         b[1],
                         if b[0] > b[1] { ": swap the two" } else { "" }
+                    ),
+                ));
+            }
+            let most = if field == "study.bounds.domain" {
+                MAX_DOMAIN
+            } else {
+                MAX_GAIN
+            };
+            if b[1] > most {
+                return Err(bad(
+                    &field,
+                    format!(
+                        "the upper bound {} is past any arm's need: at most {}",
+                        cosim_bus::args::show(b[1]),
+                        cosim_bus::args::show(most)
                     ),
                 ));
             }
