@@ -51,6 +51,8 @@ use std::path::{Path, PathBuf};
 
 const MM: f64 = 1e-3;
 const DEG: f64 = std::f64::consts::PI / 180.0;
+/// The longest length a model file may give (mm): a kilometre.
+const MAX_LENGTH_MM: f64 = 1e6;
 
 /// Why a model file could not be read or written.
 #[derive(Debug, thiserror::Error)]
@@ -233,6 +235,26 @@ pub fn from_toml_str(text: &str, path: &Path) -> Result<ArmModel, ModelFileError
                 if lo > hi { ": swap the two" } else { "" }
             )));
         }
+        if !(j.torque_limit.is_finite() && j.torque_limit >= 0.0) {
+            return Err(field(&format!(
+                "`torque_limit` {} (N*m) must be a number >= 0 (0: unknown)",
+                j.torque_limit
+            )));
+        }
+        let lengths = [j.a, j.d]
+            .into_iter()
+            .flatten()
+            .chain(j.origin_xyz.into_iter().flatten())
+            .chain(j.link.as_ref().map_or([0.0; 3], |l| l.com));
+        for v in lengths {
+            if !(v.is_finite() && v.abs() <= MAX_LENGTH_MM) {
+                return Err(field(&format!(
+                    "a length of {} mm (in `a`, `d`, `origin_xyz` or `link.com`) is not a finite number within {} mm (a kilometre)",
+                    cosim_bus::args::show(v),
+                    cosim_bus::args::show(MAX_LENGTH_MM)
+                )));
+            }
+        }
         if !(j.speed_limit.is_finite() && j.speed_limit >= 0.0) {
             return Err(field(&format!(
                 "`speed_limit` {} (deg/s) must be a number >= 0 (0: unknown)",
@@ -249,6 +271,19 @@ pub fn from_toml_str(text: &str, path: &Path) -> Result<ArmModel, ModelFileError
             speed_limit: j.speed_limit * DEG,
             link,
             geometry,
+        });
+    }
+    if !file
+        .tool
+        .iter()
+        .all(|v| v.is_finite() && v.abs() <= MAX_LENGTH_MM)
+    {
+        return Err(ModelFileError::Toml {
+            path: path.into(),
+            message: format!(
+                "`tool` {:?} (mm) must hold finite numbers within {MAX_LENGTH_MM} mm",
+                file.tool
+            ),
         });
     }
     let model = ArmModel {

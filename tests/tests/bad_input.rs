@@ -545,6 +545,12 @@ fn model_cases() -> Vec<(&'static str, &'static str, String, &'static str)> {
             "`range` [90, -90] (deg) must be [min, max] with min < max, both finite: swap the two",
         ),
         (
+            "model length absurd",
+            "m.toml",
+            one("-90.0, 90.0", "1.0").replace("a = 100.0", "a = 1e300"),
+            "a length of 1e300 mm (in `a`, `d`, `origin_xyz` or `link.com`) is not a finite number within 1e6 mm",
+        ),
+        (
             "model 0 joints",
             "m.toml",
             "name = \"m\"\njoint = []\n".into(),

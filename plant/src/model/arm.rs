@@ -6,6 +6,10 @@
 use super::{LinkGeometry, LinkInertia};
 use serde::{Deserialize, Serialize};
 
+/// The largest number a joint placement may hold (m for lengths, rad for angles): a
+/// kilometre, or some 160 turns.
+pub const MAX_PLACEMENT: f64 = 1e3;
+
 /// One modified (Craig) D-H row: the transform from frame `i-1` to frame `i`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DhRow {
@@ -176,6 +180,20 @@ impl ArmModel {
                     "has a non-finite number in its placement or range".into(),
                 ));
             }
+            if let Some(v) = j
+                .placement
+                .numbers()
+                .iter()
+                .find(|v| v.abs() > MAX_PLACEMENT)
+            {
+                return Err(self.bad(
+                    i,
+                    format!(
+                        "its placement holds {} (m or rad), beyond any arm: at most {MAX_PLACEMENT}",
+                        cosim_bus::args::show(*v)
+                    ),
+                ));
+            }
             // 0 is "unknown" (kinematics needs no limits); a negative limit is a mistake.
             let limit_ok = |v: f64| v.is_finite() && v >= 0.0;
             if !(limit_ok(j.torque_limit) && limit_ok(j.speed_limit)) {
@@ -215,6 +233,15 @@ impl ArmModel {
                 what: "tool has a non-finite number".into(),
             });
         }
+        if let Some(v) = self.tool.iter().find(|v| v.abs() > MAX_PLACEMENT) {
+            return Err(ModelError::BadShape {
+                model: self.name.clone(),
+                what: format!(
+                    "the tool point is {} m from the last joint's frame, beyond any arm: at most {MAX_PLACEMENT}",
+                    cosim_bus::args::show(*v)
+                ),
+            });
+        }
         Ok(())
     }
 
@@ -231,7 +258,19 @@ impl ArmModel {
                 .chain([j.link.mass, j.damping, j.armature].iter())
                 .all(|v| v.is_finite());
             if !finite {
-                return Err(self.bad(i, "has a non-finite number in its link's inertial".into()));
+                return Err(self.bad(
+                    i,
+                    "has a non-finite number in its link's inertial, damping or armature".into(),
+                ));
+            }
+            if let Some(v) = j.link.com.iter().find(|v| v.abs() > MAX_PLACEMENT) {
+                return Err(self.bad(
+                    i,
+                    format!(
+                        "its link's centre of mass is {} m from its frame, beyond any arm: at most {MAX_PLACEMENT}",
+                        cosim_bus::args::show(*v)
+                    ),
+                ));
             }
             if !(j.damping >= 0.0 && j.armature >= 0.0) {
                 return Err(self.bad(i, "damping and armature must be >= 0".into()));
