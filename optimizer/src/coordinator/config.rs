@@ -328,6 +328,24 @@ impl Default for EnsembleConfig {
     }
 }
 
+/// The largest swarm population (and dynamic range) a study accepts.
+pub const MAX_POPULATION: usize = 100_000;
+
+/// The most swarm iterations a study accepts.
+pub const MAX_ITERATIONS: usize = 1_000_000;
+
+/// The largest upper bound of a gain or scale factor a config may give.
+pub const MAX_GAIN: f64 = 1e9;
+
+/// The largest upper bound of a membership domain a config may give.
+pub const MAX_DOMAIN: f64 = 1e3;
+
+/// The longest timeout a config may give (ms): a day.
+pub const MAX_TIMEOUT_MS: u64 = 86_400_000;
+
+/// The most restarts of a worker a config may allow.
+pub const MAX_RESTARTS: u32 = 100;
+
 /// A config value out of range.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("config: {field}: {reason}")]
@@ -343,6 +361,80 @@ fn bad(field: &str, reason: impl Into<String>) -> RunConfigError {
         field: field.into(),
         reason: reason.into(),
     }
+}
+
+/// The reference's per-joint lists against the arm: `amplitude` holds one value (every
+/// joint) or one per joint, and a quintic move by it stays within each joint's range (it
+/// starts at 0); `home_deg` holds one angle per joint.
+fn check_reference_against_arm(
+    s: &StudyConfig,
+    arm: &cosim_plant::model::ArmModel,
+) -> Result<(), RunConfigError> {
+    let dof = arm.dof();
+    let r = &s.reference;
+    if r.amplitude.len() != 1 && r.amplitude.len() != dof {
+        return Err(bad(
+            "study.reference.amplitude",
+            format!(
+                "has {} values and the arm {dof} joint{}: give one value (for every joint) or {dof}",
+                r.amplitude.len(),
+                if dof == 1 { "" } else { "s" }
+            ),
+        ));
+    }
+    if let Some(h) = &r.home_deg {
+        if h.len() != dof {
+            return Err(bad(
+                "study.reference.home_deg",
+                format!(
+                    "has {} angles and the arm {dof} joints: give one per joint (deg)",
+                    h.len()
+                ),
+            ));
+        }
+    }
+    if let (Some(h), ReferenceKind::Cartesian) = (&r.home_deg, r.kind) {
+        for ((j, joint), deg) in arm.joints.iter().enumerate().zip(h) {
+            let [lo, hi] = joint.range;
+            if !(lo..=hi).contains(&deg.to_radians()) {
+                return Err(bad(
+                    &format!("study.reference.home_deg[{j}]"),
+                    format!(
+                        "{} deg is outside joint `{}`'s range [{:.1}, {:.1}] deg: give a home pose within the joint ranges",
+                        cosim_bus::args::show(*deg),
+                        joint.name,
+                        lo.to_degrees(),
+                        hi.to_degrees()
+                    ),
+                ));
+            }
+        }
+    }
+    if r.kind != ReferenceKind::Quintic {
+        return Ok(());
+    }
+    for (j, joint) in arm.joints.iter().enumerate() {
+        let a = r
+            .amplitude
+            .get(j)
+            .or(r.amplitude.last())
+            .copied()
+            .unwrap_or(0.0);
+        let [lo, hi] = joint.range;
+        if a < lo || a > hi {
+            return Err(bad(
+                &format!("study.reference.amplitude[{j}]"),
+                format!(
+                    "a move by {} rad from 0 leaves joint `{}`'s range [{lo:.4}, {hi:.4}] rad ([{:.1}, {:.1}] deg): give a move within it (one value per joint if the joints differ)",
+                    cosim_bus::args::show(a),
+                    joint.name,
+                    lo.to_degrees(),
+                    hi.to_degrees()
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl RunConfig {
@@ -363,6 +455,33 @@ impl RunConfig {
         self.swarm
             .validate()
             .map_err(|e| bad(&format!("swarm.{}", e.field), e.reason))?;
+        let sw = &self.swarm;
+        for (field, n) in [
+            ("swarm.population", sw.population),
+            ("swarm.dynamic.max_population", sw.dynamic.max_population),
+        ] {
+            if n > MAX_POPULATION {
+                return Err(bad(
+                    field,
+                    format!("{n} is more particles than a study runs: at most {MAX_POPULATION}"),
+                ));
+            }
+        }
+        if sw.archive_size > MAX_POPULATION {
+            return Err(bad(
+                "swarm.archive_size",
+                format!("must be 1 to {MAX_POPULATION}, got {}", sw.archive_size),
+            ));
+        }
+        if sw.iterations.is_some_and(|i| i > MAX_ITERATIONS) {
+            return Err(bad(
+                "swarm.iterations",
+                format!(
+                    "must be 0 to {MAX_ITERATIONS}, got {:?}",
+                    sw.iterations.unwrap_or(0)
+                ),
+            ));
+        }
         let s = &self.study;
         if !(s.dt > 0.0 && s.dt <= 0.1) {
             return Err(bad(
@@ -392,14 +511,23 @@ impl RunConfig {
                 "must be in (0, 10000) mm/s",
             ));
         }
-        if s.reference.move_time.is_nan() || s.reference.move_time <= 0.0 {
-            return Err(bad("study.reference.move_time", "must be > 0 s"));
+        if !(s.reference.move_time.is_finite() && s.reference.move_time > 0.0) {
+            return Err(bad(
+                "study.reference.move_time",
+                format!(
+                    "must be a finite number of seconds > 0, got {}",
+                    s.reference.move_time
+                ),
+            ));
         }
         if let Some(r) = s.reference.radius_mm {
-            if !(r.is_finite() && r > 0.0) {
+            if !(r.is_finite() && r > 0.0 && r <= 10_000.0) {
                 return Err(bad(
                     "study.reference.radius_mm",
-                    "must be a positive number of mm",
+                    format!(
+                        "must be a positive number of mm, at most 10000, got {}",
+                        cosim_bus::args::show(r)
+                    ),
                 ));
             }
         }
@@ -418,6 +546,7 @@ impl RunConfig {
             ));
         }
         let arm = s.arm_model().map_err(|e| bad("study.model", e))?;
+        check_reference_against_arm(s, &arm)?;
         let bounds = s
             .bounds
             .effective(&arm, s.dt)
@@ -447,7 +576,27 @@ impl RunConfig {
             if !(b[0] >= 0.0 && b[1] > b[0] && b[1].is_finite()) {
                 return Err(bad(
                     &field,
-                    format!("must be [lo, hi] with 0 <= lo < hi, finite, got {b:?}"),
+                    format!(
+                        "must be [lo, hi] with 0 <= lo < hi, both finite, got [{}, {}]{}",
+                        b[0],
+                        b[1],
+                        if b[0] > b[1] { ": swap the two" } else { "" }
+                    ),
+                ));
+            }
+            let most = if field == "study.bounds.domain" {
+                MAX_DOMAIN
+            } else {
+                MAX_GAIN
+            };
+            if b[1] > most {
+                return Err(bad(
+                    &field,
+                    format!(
+                        "the upper bound {} is past any arm's need: at most {}",
+                        cosim_bus::args::show(b[1]),
+                        cosim_bus::args::show(most)
+                    ),
                 ));
             }
         }
@@ -467,8 +616,22 @@ impl RunConfig {
                 format!("must be 1 to {}, got {}", cosim_bus::MAX_LANES, e.lanes),
             ));
         }
-        if e.step_timeout_ms == 0 || e.startup_timeout_ms == 0 {
-            return Err(bad("ensemble", "timeouts must be > 0 ms"));
+        for (field, ms) in [
+            ("ensemble.step_timeout_ms", e.step_timeout_ms),
+            ("ensemble.startup_timeout_ms", e.startup_timeout_ms),
+        ] {
+            if ms == 0 || ms > MAX_TIMEOUT_MS {
+                return Err(bad(
+                    field,
+                    format!("must be 1 to {MAX_TIMEOUT_MS} ms (a day), got {ms}"),
+                ));
+            }
+        }
+        if e.restarts > MAX_RESTARTS {
+            return Err(bad(
+                "ensemble.restarts",
+                format!("must be 0 to {MAX_RESTARTS}, got {}", e.restarts),
+            ));
         }
         if let Some(id) = &e.run_id {
             cosim_bus::RunNamespace::new(id)

@@ -24,7 +24,8 @@ pub use bounds::{derived_bounds, BoundsConfig, StudyBounds};
 pub use checkpoint::{OpenMode, RunDir};
 pub use config::{
     ControllerChoice, EnsembleConfig, FuzzyStudyConfig, ObjectiveChoice, ReferenceConfig,
-    ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport,
+    ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport, MAX_ITERATIONS,
+    MAX_POPULATION, MAX_RESTARTS, MAX_TIMEOUT_MS,
 };
 pub use ensemble::{Ensemble, EnsembleSetup, Job, ProcessTable, WorkerProcesses};
 pub use error::CoordinatorError;
