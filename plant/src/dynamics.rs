@@ -58,7 +58,7 @@ pub enum DynamicsError {
 /// Where a body's frame sits in its parent's: a D-H row (the arithmetic of the paper's
 /// arms, kept as it was) or any rigid transform `origin` followed by the joint's turn.
 #[derive(Clone, Debug, PartialEq)]
-enum Place {
+pub(crate) enum Place {
     Dh {
         ca: f64,
         sa: f64,
@@ -73,10 +73,30 @@ enum Place {
 }
 
 impl Place {
+    /// The placement of `placement`, with the D-H row's trigonometry done once.
+    pub(crate) fn new(placement: &JointPlacement) -> Self {
+        match *placement {
+            JointPlacement::Dh(r) => Place::Dh {
+                ca: r.alpha.cos(),
+                sa: r.alpha.sin(),
+                a: r.a,
+                d: r.d,
+                offset: r.theta_offset,
+            },
+            JointPlacement::Origin { .. } => {
+                let f = placement.frame();
+                Place::Origin {
+                    rot: f.rot,
+                    pos: f.pos,
+                }
+            }
+        }
+    }
+
     /// `(R, p)`: rotation from the body's frame to its parent's at angle `q`, and the
     /// body's origin in the parent's frame.
     #[inline]
-    fn at(&self, q: f64) -> (Matrix3<f64>, Vector3<f64>) {
+    pub(crate) fn at(&self, q: f64) -> (Matrix3<f64>, Vector3<f64>) {
         match *self {
             Place::Dh {
                 ca,
@@ -124,22 +144,7 @@ impl InverseDynamics {
             .iter()
             .map(|j| {
                 let [ixx, iyy, izz, ixy, ixz, iyz] = j.link.inertia;
-                let place = match j.placement {
-                    JointPlacement::Dh(r) => Place::Dh {
-                        ca: r.alpha.cos(),
-                        sa: r.alpha.sin(),
-                        a: r.a,
-                        d: r.d,
-                        offset: r.theta_offset,
-                    },
-                    JointPlacement::Origin { .. } => {
-                        let f = j.placement.frame();
-                        Place::Origin {
-                            rot: f.rot,
-                            pos: f.pos,
-                        }
-                    }
-                };
+                let place = Place::new(&j.placement);
                 Body {
                     place,
                     mass: j.link.mass,

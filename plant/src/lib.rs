@@ -20,6 +20,7 @@ pub mod model;
 pub mod model_file;
 mod plant;
 mod rapier_arm;
+mod rigid;
 mod serve;
 pub mod torque_sizing;
 pub mod trajectory;
@@ -27,4 +28,5 @@ pub mod urdf;
 
 pub use plant::{Plant, PlantAdapter};
 pub use rapier_arm::{RapierArm, RapierOptions};
+pub use rigid::{RigidArm, RigidOptions};
 pub use serve::serve;

@@ -1,0 +1,413 @@
+//! Tests of the rigid-body plant: its dynamics against the project's RNEA, energy, limits,
+//! lanes, bad input, and agreement with the rapier plant.
+
+#![allow(clippy::unwrap_used)]
+
+use super::*;
+use crate::dynamics::{InverseDynamics, RneaOptions};
+use crate::model::{JointPlacement, LinkInertia};
+use crate::{RapierArm, RapierOptions};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// The paper's arm with its first joints placed by rigid transforms instead of D-H rows
+/// (the `Origin` branch), the link inertias skewed (products of inertia, an off-axis
+/// centre of mass) and an unequal damping.
+fn skewed_arm() -> ArmModel {
+    let mut m = ArmModel::paper_6dof();
+    m.name = "skewed".into();
+    m.joints[0].placement = JointPlacement::Origin {
+        xyz: [0.05, -0.02, 0.1],
+        rpy: [0.1, -0.2, 0.3],
+    };
+    m.joints[2].placement = JointPlacement::Origin {
+        xyz: [0.3, 0.01, 0.02],
+        rpy: [0.4, 0.0, -0.1],
+    };
+    for (i, j) in m.joints.iter_mut().enumerate() {
+        let LinkInertia { mass, com, inertia } = j.link;
+        let k = i as f64 + 1.0;
+        j.link = LinkInertia {
+            mass,
+            com: [com[0] + 0.01 * k, com[1] - 0.005 * k, com[2] + 0.003],
+            inertia: [
+                inertia[0],
+                inertia[1],
+                inertia[2],
+                0.05 * inertia[0].min(inertia[1]),
+                -0.03 * inertia[0].min(inertia[2]),
+                0.02 * inertia[1].min(inertia[2]),
+            ],
+        };
+        j.damping *= 0.5 + 0.2 * k;
+    }
+    m
+}
+
+fn random_state(rng: &mut ChaCha8Rng, m: &ArmModel) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let q = m
+        .joints
+        .iter()
+        .map(|j| rng.random_range(j.range[0]..j.range[1]))
+        .collect();
+    let qd = m
+        .joints
+        .iter()
+        .map(|_| rng.random_range(-3.0..3.0))
+        .collect();
+    let tau = m
+        .joints
+        .iter()
+        .map(|j| rng.random_range(-j.torque_limit..j.torque_limit))
+        .collect();
+    (q, qd, tau)
+}
+
+#[test]
+fn rigid_forward_dynamics_inverts_the_projects_rnea() {
+    let gravity = [0.3, -1.2, -9.81];
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    for model in [
+        ArmModel::paper_6dof(),
+        skewed_arm(),
+        ArmModel::single_joint(),
+    ] {
+        let n = model.dof();
+        let id = InverseDynamics::new(
+            &model,
+            RneaOptions {
+                gravity,
+                ..RneaOptions::default()
+            },
+        )
+        .unwrap();
+        let mut arm = RigidArm::new(
+            model.clone(),
+            RigidOptions {
+                gravity,
+                ..RigidOptions::default()
+            },
+        )
+        .unwrap();
+        let kernel = Kernel::new(&model, gravity);
+        let mut worst = 0.0f64;
+        for _ in 0..200 {
+            let (q, qd, tau) = random_state(&mut rng, &model);
+            let qdd = arm.accelerations(&q, &qd, &tau).unwrap();
+            let mut back = vec![0.0; n];
+            id.torques(&q, &qd, &qdd, &mut back).unwrap();
+            for (a, b) in back.iter().zip(&tau) {
+                worst = worst.max((a - b).abs() / (1.0 + b.abs()));
+            }
+            // CRBA against the RNEA's unit-acceleration columns.
+            let crba = kernel.mass_matrix(&q);
+            let cols = id.mass_matrix(&q).unwrap();
+            for (a, b) in crba.iter().zip(&cols) {
+                assert!((a - b).abs() < 1e-12 * (1.0 + b.abs()), "{a} vs {b}");
+            }
+        }
+        assert!(
+            worst < 1e-10,
+            "{}: tau = M qdd + h off by {worst:e}",
+            model.name
+        );
+    }
+}
+
+/// Total energy over `seconds` of free motion (no damping, no torque, gravity, no
+/// limits) from a fast start: the largest relative drift.
+fn energy_drift(substeps: u32, seconds: f64) -> f64 {
+    let mut model = skewed_arm();
+    for j in &mut model.joints {
+        j.damping = 0.0;
+    }
+    let gravity = [0.0, 0.0, -9.81];
+    let mut arm = RigidArm::new(
+        model.clone(),
+        RigidOptions {
+            substeps,
+            joint_limits: false,
+            gravity,
+        },
+    )
+    .unwrap();
+    let kernel = Kernel::new(&model, gravity);
+    let q0 = [0.2, -0.5, 0.8, 0.1, -0.4, 0.3];
+    let qd0 = [1.5, -1.0, 2.0, -2.5, 3.0, 1.0];
+    arm.reset_lane(0, &q0, &qd0);
+    let e0 = kernel.energy(&q0, &qd0);
+    let (mut q, mut qd) = ([0.0; 6], [0.0; 6]);
+    let mut worst = 0.0f64;
+    let dt = 1e-3;
+    for _ in 0..(seconds / dt).round() as usize {
+        arm.step(&[0.0; 6], dt);
+        arm.read_state(&mut q, &mut qd);
+        worst = worst.max((kernel.energy(&q, &qd) - e0).abs() / e0.abs());
+    }
+    worst
+}
+
+#[test]
+fn rigid_energy_is_conserved_to_rk4_accuracy() {
+    let one = energy_drift(1, 10.0);
+    let two = energy_drift(2, 10.0);
+    eprintln!("energy drift over 10 s: {one:e} at 1 substep, {two:e} at 2");
+    assert!(one < 1e-9, "drift {one:e} over 10 s at 1 ms");
+    // Fourth order: halving the step divides the error by about 16 (at least 8 here).
+    assert!(two < one / 8.0, "drift {one:e} at 1 substep, {two:e} at 2");
+}
+
+#[test]
+fn rigid_joint_limits_hold() {
+    let model = ArmModel::paper_6dof();
+    let n = model.dof();
+    let mut arm = RigidArm::new(model.clone(), RigidOptions::default()).unwrap();
+    arm.set_lanes(2).unwrap();
+    // Lane 0 pushes every joint up at full torque, lane 1 down, from the middle.
+    let mid: Vec<f64> = model
+        .joints
+        .iter()
+        .map(|j| 0.5 * (j.range[0] + j.range[1]))
+        .collect();
+    arm.reset_lane(0, &mid, &vec![0.0; n]);
+    arm.reset_lane(1, &mid, &vec![0.0; n]);
+    let mut tau = vec![0.0; 2 * n];
+    for (i, j) in model.joints.iter().enumerate() {
+        tau[i] = 2.0 * j.torque_limit;
+        tau[n + i] = -2.0 * j.torque_limit;
+    }
+    let (mut q, mut qd) = (vec![0.0; 2 * n], vec![0.0; 2 * n]);
+    for _ in 0..3000 {
+        arm.step(&tau, 1e-3);
+        arm.read_state(&mut q, &mut qd);
+        for l in 0..2 {
+            for (i, j) in model.joints.iter().enumerate() {
+                let v = q[l * n + i];
+                assert!(j.range[0] <= v && v <= j.range[1], "joint {i} at {v}");
+            }
+        }
+    }
+    // And they got there, and stay there at rest.
+    for (i, j) in model.joints.iter().enumerate() {
+        assert_eq!(q[i], j.range[1], "joint {i} did not reach its top");
+        assert_eq!(q[n + i], j.range[0], "joint {i} did not reach its bottom");
+        assert!(qd[i].abs() < 1e-9 && qd[n + i].abs() < 1e-9, "{qd:?}");
+    }
+    // Without limits the same torques leave the range.
+    let mut free = RigidArm::new(
+        model.clone(),
+        RigidOptions {
+            joint_limits: false,
+            ..RigidOptions::default()
+        },
+    )
+    .unwrap();
+    free.reset_lane(0, &mid, &vec![0.0; n]);
+    for _ in 0..3000 {
+        free.step(&tau[..n], 1e-3);
+    }
+    free.read_state(&mut q[..n], &mut qd[..n]);
+    assert!(q[0] > model.joints[0].range[1]);
+}
+
+/// Steps `lanes` lanes of the paper's arm for `steps` periods from the same start, lane
+/// `l` under the torque pattern of `seed_of(l)`; returns the final states, lane-major.
+fn run_lanes(lanes: usize, steps: usize, seed_of: impl Fn(usize) -> u64) -> Vec<f64> {
+    let model = ArmModel::paper_6dof();
+    let n = model.dof();
+    let mut arm = RigidArm::new(model.clone(), RigidOptions::default()).unwrap();
+    arm.set_lanes(lanes).unwrap();
+    for l in 0..lanes {
+        arm.reset_lane(l, &[0.1, -0.3, 0.4, 0.0, 0.5, -0.2], &[0.0; 6]);
+    }
+    let mut rngs: Vec<ChaCha8Rng> = (0..lanes)
+        .map(|l| ChaCha8Rng::seed_from_u64(seed_of(l)))
+        .collect();
+    let mut tau = vec![0.0; lanes * n];
+    for _ in 0..steps {
+        for (l, rng) in rngs.iter_mut().enumerate() {
+            for (i, j) in model.joints.iter().enumerate() {
+                tau[l * n + i] = rng.random_range(-0.5..0.5) * j.torque_limit;
+            }
+        }
+        arm.step(&tau, 1e-3);
+    }
+    let (mut q, mut qd) = (vec![0.0; lanes * n], vec![0.0; lanes * n]);
+    arm.read_state(&mut q, &mut qd);
+    q.extend(qd);
+    q
+}
+
+fn lane(state: &[f64], lanes: usize, l: usize) -> Vec<u64> {
+    let n = 6;
+    let (q, qd) = state.split_at(lanes * n);
+    q[l * n..(l + 1) * n]
+        .iter()
+        .chain(&qd[l * n..(l + 1) * n])
+        .map(|v| v.to_bits())
+        .collect()
+}
+
+#[test]
+fn rigid_lanes_are_independent_and_identical_across_lane_counts() {
+    let alone = run_lanes(1, 500, |_| 7);
+    let many = run_lanes(5, 500, |l| if l == 3 { 7 } else { 100 + l as u64 });
+    let same = run_lanes(5, 500, |l| if l == 2 { 99 } else { 7 });
+    // Lane 3 of five, with the torques of the single lane: the same bits.
+    assert_eq!(lane(&alone, 1, 0), lane(&many, 5, 3));
+    // Every lane with the same input gives the same bits; changing lane 2's torques
+    // leaves every other lane's bits alone and changes lane 2's.
+    for l in [0, 1, 3, 4] {
+        assert_eq!(lane(&same, 5, l), lane(&alone, 1, 0), "lane {l}");
+    }
+    assert_ne!(lane(&same, 5, 2), lane(&alone, 1, 0));
+}
+
+#[test]
+fn rigid_non_finite_torque_flags_the_lane_until_reset() {
+    let model = ArmModel::paper_6dof();
+    let mut arm = RigidArm::new(model, RigidOptions::default()).unwrap();
+    arm.set_lanes(3).unwrap();
+    let mut tau = vec![1.0; 18];
+    tau[6 + 4] = f64::NAN;
+    tau[12] = f64::INFINITY;
+    arm.step(&tau, 1e-3);
+    let (mut q, mut qd) = (vec![0.0; 18], vec![0.0; 18]);
+    arm.read_state(&mut q, &mut qd);
+    assert!(q[..6].iter().chain(&qd[..6]).all(|v| v.is_finite()));
+    assert!(q[6..].iter().chain(&qd[6..]).all(|v| v.is_nan()));
+    // Finite torques do not clear the flag; a reset does.
+    arm.step(&[0.0; 18], 1e-3);
+    arm.read_state(&mut q, &mut qd);
+    assert!(q[6].is_nan());
+    arm.reset_lane(1, &[0.2; 6], &[0.0; 6]);
+    arm.read_state(&mut q, &mut qd);
+    assert_eq!(&q[6..12], &[0.2; 6]);
+    assert!(q[12].is_nan());
+}
+
+/// Joint trajectory (positions after every period) of lane 0 of `plant` from `q0` at rest
+/// under `control(k, q, qd) -> tau`, for `steps` periods of `dt`.
+fn trajectory(
+    plant: &mut dyn Plant,
+    q0: &[f64],
+    steps: usize,
+    dt: f64,
+    mut control: impl FnMut(usize, &[f64], &[f64], &mut [f64]),
+) -> Vec<f64> {
+    let n = plant.dof();
+    plant.set_lanes(1).unwrap();
+    plant.reset_lane(0, q0, &vec![0.0; n]);
+    let (mut q, mut qd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut out = Vec::with_capacity(steps * n);
+    for k in 0..steps {
+        plant.read_state(&mut q, &mut qd);
+        control(k, &q, &qd, &mut tau);
+        plant.step(&tau, dt);
+        plant.read_state(&mut q, &mut qd);
+        out.extend_from_slice(&q);
+    }
+    out
+}
+
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+/// The torque sequence of the agreement tests: smooth, a fifth of each limit, within
+/// the ranges over 0.3 s from the start below.
+fn open_loop(model: &ArmModel) -> impl FnMut(usize, &[f64], &[f64], &mut [f64]) + '_ {
+    move |k, _q, _qd, tau| {
+        let t = k as f64 * 1e-3;
+        for (i, j) in model.joints.iter().enumerate() {
+            tau[i] = 0.2 * j.torque_limit * (7.0 * t + 0.9 * i as f64).sin();
+        }
+    }
+}
+
+/// A PD plus integral controller on a slow joint-space reference.
+fn pid(model: &ArmModel) -> impl FnMut(usize, &[f64], &[f64], &mut [f64]) + '_ {
+    let mut integral = vec![0.0; model.dof()];
+    move |k, q, qd, tau| {
+        let t = k as f64 * 1e-3;
+        for (i, j) in model.joints.iter().enumerate() {
+            let r = 0.3 * (2.0 * t).sin() * if i % 2 == 0 { 1.0 } else { -1.0 };
+            let e = r - q[i];
+            integral[i] += e * 1e-3;
+            let scale = j.torque_limit;
+            tau[i] = scale * (2.0 * e + 0.1 * integral[i] - 0.05 * qd[i]);
+        }
+    }
+}
+
+#[test]
+fn rigid_agrees_with_rapier_as_rapier_converges() {
+    let model = ArmModel::paper_6dof();
+    let q0 = [0.1, -0.3, 0.4, 0.0, 0.5, -0.2];
+    let steps = 300;
+    for (what, make) in [("open loop", 0usize), ("pid", 1usize)] {
+        let run = |plant: &mut dyn Plant| {
+            if make == 0 {
+                trajectory(plant, &q0, steps, 1e-3, open_loop(&model))
+            } else {
+                trajectory(plant, &q0, steps, 1e-3, pid(&model))
+            }
+        };
+        let rigid_at = |substeps| {
+            let mut p = RigidArm::new(
+                model.clone(),
+                RigidOptions {
+                    substeps,
+                    ..RigidOptions::default()
+                },
+            )
+            .unwrap();
+            run(&mut p)
+        };
+        let rigid = rigid_at(1);
+        // The rigid plant is converged at one substep.
+        let self_err = max_diff(&rigid, &rigid_at(8));
+        assert!(
+            self_err < 1e-9,
+            "{what}: rigid 1 vs 8 substeps {self_err:e}"
+        );
+        let rapier_at = |substeps| {
+            let mut r = RapierArm::new(
+                model.clone(),
+                RapierOptions {
+                    substeps,
+                    ..RapierOptions::default()
+                },
+            )
+            .unwrap();
+            run(&mut r)
+        };
+        let runs: Vec<Vec<f64>> = [1u32, 8, 64, 128].map(rapier_at).into();
+        let errs: Vec<f64> = runs.iter().map(|r| max_diff(r, &rigid)).collect();
+        // rapier is first order: Richardson's 2 r(2N) - r(N) cancels its leading error,
+        // which shows where it converges to.
+        let extrapolated: Vec<f64> = runs[3]
+            .iter()
+            .zip(&runs[2])
+            .map(|(fine, coarse)| 2.0 * fine - coarse)
+            .collect();
+        let limit_err = max_diff(&extrapolated, &rigid);
+        eprintln!(
+            "{what}: rapier vs rigid at 1, 8, 64, 128 substeps: {errs:?} rad; extrapolated from 64 and 128: {limit_err:e} rad"
+        );
+        // rapier's first-order error shrinks towards the rigid plant's solution, and its
+        // extrapolated limit is the rigid plant's.
+        assert!(
+            errs[1] < errs[0] / 4.0 && errs[2] < errs[1] / 4.0,
+            "{what}: {errs:?}"
+        );
+        assert!(
+            limit_err < 1e-8,
+            "{what}: extrapolated rapier off by {limit_err:e}"
+        );
+        assert!(errs[2] < 1e-4, "{what}: {errs:?}");
+    }
+}
