@@ -1,5 +1,6 @@
-//! `cosim bench plant`: the cost of the rapier arm plant per lane-step, against a bare
-//! `PhysicsPipeline::step` of the same world, measured interleaved in one process.
+//! `cosim bench plant`: the cost of an arm plant per lane-step (the rapier plant by
+//! default, `--plant-engine rigid` for the rigid-body plant), against a bare rapier
+//! `PhysicsPipeline::step` of the same arm and lanes, measured interleaved in one process.
 //!
 //! A "lane-step" is one control period of one arm. The plant's figure is what a worker pays
 //! per period: [`Plant::step`] (poisoning checks, torque clamping, equal-and-opposite body
@@ -9,9 +10,11 @@
 //! pipeline step alone (one plant step first leaves the same kind of body torques applied).
 //! Each round times a block of plant steps, then a block of bare steps;
 //! the medians over rounds are reported, and the ratio is the median of per-round ratios.
+//! With `--plant-engine rigid` the bare figure is still rapier's, so that the two engines
+//! are compared in one process on the same torques.
 
 use super::kinematics::ModelArgs;
-use crate::{Plant, RapierArm, RapierOptions};
+use crate::{EngineOptions, EnginePlant, Plant, PlantEngine, RapierArm, RapierOptions};
 use anyhow::Context;
 use std::time::Instant;
 
@@ -33,6 +36,12 @@ pub struct BenchPlantArgs {
     /// Control period (s).
     #[arg(long, default_value_t = 1e-3)]
     pub dt: f64,
+    /// The plant measured: rapier (default) or rigid.
+    #[arg(long, value_enum, default_value_t = PlantEngine::Rapier)]
+    pub plant_engine: PlantEngine,
+    /// Physics (rapier) or RK4 (rigid) steps per control period of the measured plant.
+    #[arg(long, default_value_t = 1)]
+    pub substeps: u32,
     /// Measure with the model's joint limits off.
     #[arg(long)]
     pub no_limits: bool,
@@ -85,13 +94,19 @@ fn pattern(model: &crate::model::ArmModel, lanes: usize) -> Vec<f64> {
 
 fn measure(
     model: &crate::model::ArmModel,
-    options: RapierOptions,
+    options: EngineOptions,
     lanes: usize,
     args: &BenchPlantArgs,
 ) -> anyhow::Result<Figures> {
     let dof = model.dof();
-    let mut plant = RapierArm::new(model.clone(), options)?;
-    let mut bare = RapierArm::new(model.clone(), options)?;
+    let mut plant = EnginePlant::new(args.plant_engine, model.clone(), options)?;
+    let mut bare = RapierArm::new(
+        model.clone(),
+        RapierOptions {
+            substeps: 1,
+            joint_limits: options.joint_limits,
+        },
+    )?;
     plant
         .set_lanes(lanes)
         .map_err(|s| anyhow::anyhow!("{lanes} lanes refused: {s:?}"))?;
@@ -104,7 +119,7 @@ fn measure(
         .collect();
     let qd0: Vec<f64> = vec![0.2; dof];
     let torques = pattern(model, lanes);
-    let reset = |arm: &mut RapierArm| {
+    let reset = |arm: &mut dyn Plant| {
         for l in 0..lanes {
             arm.reset_lane(l, &mid, &qd0);
         }
@@ -172,9 +187,10 @@ pub fn run(args: BenchPlantArgs) -> anyhow::Result<()> {
         anyhow::bail!("--dt, --rounds and --lane-steps must be positive");
     }
     let model = args.model.load()?;
-    let options = RapierOptions {
+    anyhow::ensure!(args.substeps >= 1, "--substeps must be at least 1");
+    let options = EngineOptions {
+        substeps: args.substeps,
         joint_limits: !args.no_limits,
-        ..RapierOptions::default()
     };
     let mut all = Vec::new();
     for &lanes in &args.lanes {
@@ -189,6 +205,8 @@ pub fn run(args: BenchPlantArgs) -> anyhow::Result<()> {
             "model": model.name,
             "dof": model.dof(),
             "joint_limits": options.joint_limits,
+            "plant_engine": args.plant_engine,
+            "substeps": options.substeps,
             "lanes": head.lanes,
             "plant_us_per_step": head.plant_us_per_step,
             "rapier_us_per_step": head.rapier_us_per_step,
@@ -198,9 +216,11 @@ pub fn run(args: BenchPlantArgs) -> anyhow::Result<()> {
         println!("{obj}");
     } else {
         println!(
-            "model {} ({} DOF), joint limits {}, {} rounds (medians; min in brackets), us per lane-step",
+            "model {} ({} DOF), {} plant at {} substep(s), joint limits {}, {} rounds (medians; min in brackets), us per lane-step",
             model.name,
             model.dof(),
+            args.plant_engine,
+            options.substeps,
             if options.joint_limits { "on" } else { "off" },
             args.rounds
         );
@@ -221,4 +241,46 @@ pub fn run(args: BenchPlantArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: BenchPlantArgs,
+    }
+
+    fn parse(line: &str) -> BenchPlantArgs {
+        Cli::try_parse_from(std::iter::once("bench").chain(line.split_whitespace()))
+            .unwrap()
+            .args
+    }
+
+    #[test]
+    fn bench_plant_takes_the_engine_and_runs_it() {
+        assert_eq!(parse("").plant_engine, PlantEngine::Rapier);
+        let args = parse("--plant-engine rigid --json --lanes 4 --rounds 1 --lane-steps 40");
+        assert_eq!(args.plant_engine, PlantEngine::Rigid);
+        assert!(Cli::try_parse_from(["bench", "--plant-engine", "mujoco"]).is_err());
+        run(args).unwrap();
+        assert!(run(parse("--plant-engine rigid --substeps 0")).is_err());
+    }
+
+    /// The engines compared in one process, in release:
+    /// `cargo test --release -p cosim-plant --lib bench_plant_engines -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn bench_plant_engines() {
+        for engine in ["rapier", "rigid"] {
+            run(parse(&format!(
+                "--plant-engine {engine} --lanes 64,1 --rounds 15"
+            )))
+            .unwrap();
+        }
+    }
 }

@@ -1,7 +1,7 @@
 //! The command line of a plant process (`cosim-plant`, and `cosim plant`).
 
 use crate::model::BuiltinArm;
-use crate::{serve, RapierArm, RapierOptions};
+use crate::{serve, EngineOptions, EnginePlant, PlantEngine};
 use anyhow::Context;
 use clap::Args;
 
@@ -21,7 +21,11 @@ pub struct PlantArgs {
     /// hands every plant the same arm by content.
     #[arg(long, value_name = "JSON", conflicts_with = "arm")]
     pub model_json: Option<String>,
-    /// Physics steps per control period.
+    /// Physics engine: rapier (the default and the reference) or rigid (reduced
+    /// coordinates, RK4).
+    #[arg(long, value_enum, default_value_t = PlantEngine::Rapier)]
+    pub plant_engine: PlantEngine,
+    /// Physics steps (rapier) or RK4 steps (rigid) per control period.
     #[arg(long, default_value_t = 1)]
     pub substeps: u32,
     /// Do not enforce joint ranges.
@@ -44,11 +48,12 @@ pub fn run(args: &PlantArgs) -> anyhow::Result<()> {
         Some(text) => serde_json::from_str::<crate::model::ArmModel>(text)
             .context("--model-json is not an arm model (the JSON `cosim run` sends)")?,
     };
-    let options = RapierOptions {
+    let options = EngineOptions {
         substeps: args.substeps,
         joint_limits: !args.no_joint_limits,
     };
-    let plant = RapierArm::new(model, options).context("building the rapier plant")?;
+    let plant = EnginePlant::new(args.plant_engine, model, options)
+        .with_context(|| format!("building the {} plant", args.plant_engine))?;
     serve(plant, &opts).context("serving the plant")?;
     Ok(())
 }

@@ -1,0 +1,202 @@
+//! Choosing the plant's physics engine: [`PlantEngine`] names one (`rapier`, the default
+//! and the reference, or `rigid`), [`EnginePlant`] builds and runs either behind the one
+//! [`Plant`] trait, without dynamic dispatch.
+//!
+//! ```
+//! use cosim_plant::{EnginePlant, EngineOptions, Plant, PlantEngine, model::ArmModel};
+//! let engine: PlantEngine = "rigid".parse().unwrap();
+//! let plant = EnginePlant::new(engine, ArmModel::paper_6dof(), EngineOptions::default()).unwrap();
+//! assert_eq!(plant.dof(), 6);
+//! ```
+
+use crate::model::{ArmModel, ModelError};
+use crate::plant::Plant;
+use crate::{RapierArm, RapierOptions, RigidArm, RigidOptions};
+use cosim_bus::PlantStatus;
+use serde::{Deserialize, Serialize};
+
+/// A plant's physics engine.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum PlantEngine {
+    /// rapier3d's multibody ([`RapierArm`]): semi-implicit Euler, first order.
+    #[default]
+    Rapier,
+    /// The reduced-coordinate rigid-body plant ([`RigidArm`]): RK4, fourth order.
+    Rigid,
+}
+
+impl PlantEngine {
+    /// The name flags and files use (`rapier`, `rigid`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PlantEngine::Rapier => "rapier",
+            PlantEngine::Rigid => "rigid",
+        }
+    }
+}
+
+impl std::fmt::Display for PlantEngine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A name that is not an engine.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("unknown plant engine `{0}`: rapier or rigid")]
+pub struct UnknownEngine(pub String);
+
+impl std::str::FromStr for PlantEngine {
+    type Err = UnknownEngine;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "rapier" => Ok(PlantEngine::Rapier),
+            "rigid" => Ok(PlantEngine::Rigid),
+            other => Err(UnknownEngine(other.to_string())),
+        }
+    }
+}
+
+/// What both engines take: steps per control period and whether joint ranges are limits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[must_use]
+pub struct EngineOptions {
+    /// Physics steps (rapier) or RK4 steps (rigid) per control period. Default 1.
+    pub substeps: u32,
+    /// Enforce the model's joint ranges as limits. Default true.
+    pub joint_limits: bool,
+}
+
+impl Default for EngineOptions {
+    fn default() -> Self {
+        Self {
+            substeps: 1,
+            joint_limits: true,
+        }
+    }
+}
+
+/// A plant of either engine.
+#[derive(Debug)]
+#[allow(clippy::large_enum_variant)]
+pub enum EnginePlant {
+    /// rapier3d's multibody.
+    Rapier(RapierArm),
+    /// The reduced-coordinate rigid-body plant.
+    Rigid(RigidArm),
+}
+
+impl EnginePlant {
+    /// A plant of `model` simulated by `engine`; fails if the model (or, for the rigid
+    /// plant, `options.substeps == 0`) is invalid.
+    pub fn new(
+        engine: PlantEngine,
+        model: ArmModel,
+        options: EngineOptions,
+    ) -> Result<Self, ModelError> {
+        Ok(match engine {
+            PlantEngine::Rapier => EnginePlant::Rapier(RapierArm::new(
+                model,
+                RapierOptions {
+                    substeps: options.substeps,
+                    joint_limits: options.joint_limits,
+                },
+            )?),
+            PlantEngine::Rigid => EnginePlant::Rigid(RigidArm::new(
+                model,
+                RigidOptions {
+                    substeps: options.substeps,
+                    joint_limits: options.joint_limits,
+                    ..RigidOptions::default()
+                },
+            )?),
+        })
+    }
+
+    /// The engine.
+    pub fn engine(&self) -> PlantEngine {
+        match self {
+            EnginePlant::Rapier(_) => PlantEngine::Rapier,
+            EnginePlant::Rigid(_) => PlantEngine::Rigid,
+        }
+    }
+}
+
+macro_rules! both {
+    ($self:ident, $p:ident => $e:expr) => {
+        match $self {
+            EnginePlant::Rapier($p) => $e,
+            EnginePlant::Rigid($p) => $e,
+        }
+    };
+}
+
+impl Plant for EnginePlant {
+    fn dof(&self) -> usize {
+        both!(self, p => p.dof())
+    }
+    fn name(&self) -> String {
+        both!(self, p => p.name())
+    }
+    fn set_lanes(&mut self, lanes: usize) -> Result<(), PlantStatus> {
+        both!(self, p => p.set_lanes(lanes))
+    }
+    fn reset_lane(&mut self, lane: usize, q0: &[f64], qd0: &[f64]) {
+        both!(self, p => p.reset_lane(lane, q0, qd0))
+    }
+    fn step(&mut self, tau: &[f64], dt: f64) {
+        both!(self, p => p.step(tau, dt))
+    }
+    fn read_state(&self, q: &mut [f64], qd: &mut [f64]) {
+        both!(self, p => p.read_state(q, qd))
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn engines_parse_print_and_build() {
+        for e in [PlantEngine::Rapier, PlantEngine::Rigid] {
+            assert_eq!(e.as_str().parse::<PlantEngine>().unwrap(), e);
+            let p = EnginePlant::new(e, ArmModel::single_joint(), EngineOptions::default());
+            assert_eq!(p.unwrap().engine(), e);
+        }
+        assert_eq!(PlantEngine::default(), PlantEngine::Rapier);
+        let err = "mujoco".parse::<PlantEngine>().unwrap_err().to_string();
+        assert!(err.contains("rapier or rigid"), "{err}");
+        let zero = EngineOptions {
+            substeps: 0,
+            ..EngineOptions::default()
+        };
+        let err = EnginePlant::new(PlantEngine::Rigid, ArmModel::single_joint(), zero);
+        assert!(err.unwrap_err().to_string().contains("substeps"));
+    }
+
+    #[test]
+    fn rigid_engine_plant_steps_as_the_rigid_arm() {
+        let model = ArmModel::paper_6dof();
+        let mut a =
+            EnginePlant::new(PlantEngine::Rigid, model.clone(), EngineOptions::default()).unwrap();
+        let mut b = RigidArm::new(model, RigidOptions::default()).unwrap();
+        let q0 = [0.1, -0.2, 0.3, 0.0, 0.4, 0.1];
+        a.reset_lane(0, &q0, &[0.0; 6]);
+        b.reset_lane(0, &q0, &[0.0; 6]);
+        for k in 0..50 {
+            let tau = [k as f64 * 0.3, -1.0, 2.0, 0.5, -0.2, 0.1];
+            a.step(&tau, 1e-3);
+            b.step(&tau, 1e-3);
+        }
+        let (mut qa, mut va, mut qb, mut vb) = ([0.0; 6], [0.0; 6], [0.0; 6], [0.0; 6]);
+        a.read_state(&mut qa, &mut va);
+        b.read_state(&mut qb, &mut vb);
+        assert_eq!(qa, qb);
+        assert_eq!(va, vb);
+        assert_ne!(qa, q0);
+    }
+}
