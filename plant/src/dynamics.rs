@@ -93,24 +93,33 @@ impl Place {
         }
     }
 
+    /// The constant added to the joint angle before its rotation (the D-H row's
+    /// `theta_offset`; 0 for a rigid transform).
+    #[inline]
+    pub(crate) fn offset(&self) -> f64 {
+        match *self {
+            Place::Dh { offset, .. } => offset,
+            Place::Origin { .. } => 0.0,
+        }
+    }
+
     /// `(R, p)`: rotation from the body's frame to its parent's at angle `q`, and the
     /// body's origin in the parent's frame.
     #[inline]
     pub(crate) fn at(&self, q: f64) -> (Matrix3<f64>, Vector3<f64>) {
+        let (s, c) = (q + self.offset()).sin_cos();
+        self.at_sin_cos(s, c)
+    }
+
+    /// [`Place::at`] from the sine and cosine of `q + offset`.
+    #[inline]
+    pub(crate) fn at_sin_cos(&self, s: f64, c: f64) -> (Matrix3<f64>, Vector3<f64>) {
         match *self {
-            Place::Dh {
-                ca,
-                sa,
-                a,
-                d,
-                offset,
-            } => {
-                let (s, c) = (q + offset).sin_cos();
+            Place::Dh { ca, sa, a, d, .. } => {
                 let r = Matrix3::new(c, -s, 0.0, s * ca, c * ca, -sa, s * sa, c * sa, ca);
                 (r, Vector3::new(a, -sa * d, ca * d))
             }
             Place::Origin { rot, pos } => {
-                let (s, c) = q.sin_cos();
                 let rz = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
                 (rot * rz, pos)
             }

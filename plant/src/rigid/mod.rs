@@ -93,7 +93,10 @@ pub struct RigidArm {
     poisoned: Vec<bool>,
     torque_limits: Vec<f64>,
     ranges: Vec<[f64; 2]>,
+    /// Each joint's angle offset (see the kernel).
+    offsets: Vec<f64>,
     work: Box<Work>,
+    stages: Box<Stages>,
 }
 
 impl std::fmt::Debug for RigidArm {
@@ -122,6 +125,7 @@ impl RigidArm {
         }
         let kernel = Kernel::new(&model, options.gravity);
         let dof = model.dof();
+        let offsets = kernel.offsets().collect();
         Ok(Self {
             torque_limits: model.joints.iter().map(|j| j.torque_limit).collect(),
             ranges: model.joints.iter().map(|j| j.range).collect(),
@@ -131,7 +135,9 @@ impl RigidArm {
             q: vec![0.0; dof],
             qd: vec![0.0; dof],
             poisoned: vec![false],
+            offsets,
             work: Box::default(),
+            stages: Box::default(),
         })
     }
 
@@ -153,43 +159,108 @@ impl RigidArm {
         if q.len() != n || qd.len() != n || tau.len() != n {
             return None;
         }
+        let sc: Vec<[f64; 2]> = q
+            .iter()
+            .zip(&self.offsets)
+            .map(|(q, o)| {
+                let (s, c) = (q + o).sin_cos();
+                [s, c]
+            })
+            .collect();
         let mut qdd = vec![0.0; n];
         self.kernel
-            .accelerations(q, qd, tau, &mut qdd, &mut self.work)
+            .accelerations(&sc, qd, tau, &mut qdd, &mut self.work)
             .then_some(qdd)
     }
 }
 
-/// One RK4 step of `h` seconds of one lane under the held torques `tau`; false if the
-/// dynamics failed (the state is then unspecified).
+/// `(sin δ, cos δ)` for the small angle steps of an RK4 stage: Taylor series to the
+/// `δ¹¹` and `δ¹²` terms (below 1e-17 relative error for `|δ| <= 0.25`), `sin_cos` beyond.
 #[inline]
-fn rk4(kernel: &Kernel, w: &mut Work, q: &mut [f64], qd: &mut [f64], tau: &[f64], h: f64) -> bool {
+fn small_sin_cos(d: f64) -> (f64, f64) {
+    if d.abs() > 0.25 {
+        return d.sin_cos();
+    }
+    let d2 = d * d;
+    let s = d
+        * (1.0
+            - d2 / 6.0
+                * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0 * (1.0 - d2 / 110.0)))));
+    let c = 1.0
+        - d2 / 2.0
+            * (1.0
+                - d2 / 12.0
+                    * (1.0
+                        - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0 * (1.0 - d2 / 132.0)))));
+    (s, c)
+}
+
+/// The buffers of one RK4 step, kept between steps (no zeroing per step).
+#[derive(Clone, Debug)]
+struct Stages {
+    /// `[sin, cos]` of `q_i + offset_i` at the step's start, and at the current stage.
+    sc0: [[f64; 2]; MAX_JOINTS],
+    sc: [[f64; 2]; MAX_JOINTS],
+    acc: [[f64; MAX_JOINTS]; 4],
+    vel: [[f64; MAX_JOINTS]; 3],
+}
+
+impl Default for Stages {
+    fn default() -> Self {
+        Self {
+            sc0: [[0.0; 2]; MAX_JOINTS],
+            sc: [[0.0; 2]; MAX_JOINTS],
+            acc: [[0.0; MAX_JOINTS]; 4],
+            vel: [[0.0; MAX_JOINTS]; 3],
+        }
+    }
+}
+
+/// One RK4 step of `h` seconds of one lane under the held torques `tau`; false if the
+/// dynamics failed (the state is then unspecified). One `sin_cos` per joint: the stages'
+/// angles differ from the start's by small steps, added by the angle-sum formulas.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn rk4(
+    kernel: &Kernel,
+    w: &mut Work,
+    st: &mut Stages,
+    offsets: &[f64],
+    q: &mut [f64],
+    qd: &mut [f64],
+    tau: &[f64],
+    h: f64,
+) -> bool {
     let n = q.len();
-    let mut a1 = [0.0; MAX_JOINTS];
-    let mut a2 = [0.0; MAX_JOINTS];
-    let mut a3 = [0.0; MAX_JOINTS];
-    let mut a4 = [0.0; MAX_JOINTS];
-    let mut qs = [0.0; MAX_JOINTS];
-    let mut v2 = [0.0; MAX_JOINTS];
-    let mut v3 = [0.0; MAX_JOINTS];
-    let mut v4 = [0.0; MAX_JOINTS];
     let half = 0.5 * h;
-    let mut ok = kernel.accelerations(q, qd, tau, &mut a1[..n], w);
     for i in 0..n {
-        qs[i] = q[i] + half * qd[i];
+        let (s, c) = (q[i] + offsets[i]).sin_cos();
+        st.sc0[i] = [s, c];
+    }
+    let [a1, a2, a3, a4] = &mut st.acc;
+    let [v2, v3, v4] = &mut st.vel;
+    let mut ok = kernel.accelerations(&st.sc0[..n], qd, tau, &mut a1[..n], w);
+    for i in 0..n {
         v2[i] = qd[i] + half * a1[i];
+        let (sd, cd) = small_sin_cos(half * qd[i]);
+        let [s0, c0] = st.sc0[i];
+        st.sc[i] = [s0 * cd + c0 * sd, c0 * cd - s0 * sd];
     }
-    ok &= kernel.accelerations(&qs[..n], &v2[..n], tau, &mut a2[..n], w);
+    ok &= kernel.accelerations(&st.sc[..n], &v2[..n], tau, &mut a2[..n], w);
     for i in 0..n {
-        qs[i] = q[i] + half * v2[i];
         v3[i] = qd[i] + half * a2[i];
+        let (sd, cd) = small_sin_cos(half * v2[i]);
+        let [s0, c0] = st.sc0[i];
+        st.sc[i] = [s0 * cd + c0 * sd, c0 * cd - s0 * sd];
     }
-    ok &= kernel.accelerations(&qs[..n], &v3[..n], tau, &mut a3[..n], w);
+    ok &= kernel.accelerations(&st.sc[..n], &v3[..n], tau, &mut a3[..n], w);
     for i in 0..n {
-        qs[i] = q[i] + h * v3[i];
         v4[i] = qd[i] + h * a3[i];
+        let (sd, cd) = small_sin_cos(h * v3[i]);
+        let [s0, c0] = st.sc0[i];
+        st.sc[i] = [s0 * cd + c0 * sd, c0 * cd - s0 * sd];
     }
-    ok &= kernel.accelerations(&qs[..n], &v4[..n], tau, &mut a4[..n], w);
+    ok &= kernel.accelerations(&st.sc[..n], &v4[..n], tau, &mut a4[..n], w);
     let sixth = h / 6.0;
     for i in 0..n {
         q[i] += sixth * (qd[i] + 2.0 * (v2[i] + v3[i]) + v4[i]);
@@ -322,7 +393,16 @@ impl Plant for RigidArm {
             let (q, qd) = (&mut self.q[r.clone()], &mut self.qd[r]);
             let mut ok = true;
             for _ in 0..substeps {
-                ok &= rk4(&self.kernel, &mut self.work, q, qd, &clamped[..dof], h);
+                ok &= rk4(
+                    &self.kernel,
+                    &mut self.work,
+                    &mut self.stages,
+                    &self.offsets,
+                    q,
+                    qd,
+                    &clamped[..dof],
+                    h,
+                );
                 if self.options.joint_limits {
                     ok &= enforce_limits(&self.kernel, &mut self.work, &self.ranges, q, qd);
                 }

@@ -411,3 +411,15 @@ fn rigid_agrees_with_rapier_as_rapier_converges() {
         assert!(errs[2] < 1e-4, "{what}: {errs:?}");
     }
 }
+
+#[test]
+fn rigid_small_angle_sin_cos_matches_the_library() {
+    let mut worst = 0.0f64;
+    for k in -2000..=2000 {
+        let d = k as f64 * 1.3e-4; // up to ±0.26, past the series' range
+        let (s, c) = super::small_sin_cos(d);
+        let (es, ec) = d.sin_cos();
+        worst = worst.max((s - es).abs()).max((c - ec).abs());
+    }
+    assert!(worst < 4e-16, "{worst:e}");
+}
