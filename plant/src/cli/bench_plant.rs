@@ -272,11 +272,13 @@ mod tests {
     }
 
     /// The engines compared in one process, in release:
-    /// `cargo test --release -p cosim-plant --lib bench_plant_engines -- --ignored --nocapture`.
+    /// `cargo test --release -p cosim-plant --lib bench_plant_engines -- --ignored --nocapture`
+    /// (`BENCH_ENGINES=rigid` for one engine only, e.g. under a profiler).
     #[test]
     #[ignore]
     fn bench_plant_engines() {
-        for engine in ["rapier", "rigid"] {
+        let engines = std::env::var("BENCH_ENGINES").unwrap_or_else(|_| "rapier,rigid".into());
+        for engine in engines.split(',') {
             run(parse(&format!(
                 "--plant-engine {engine} --lanes 64,1 --rounds 15"
             )))

@@ -158,7 +158,7 @@ pub(crate) struct Work {
     moment: [Vector3<f64>; MAX_JOINTS],
     comp_first: [Vector3<f64>; MAX_JOINTS],
     comp_inertia: [Matrix3<f64>; MAX_JOINTS],
-    /// Mass matrix, then (lower triangle) its Cholesky factor.
+    /// The mass matrix's lower triangle, then its Cholesky factor (in place).
     pub(crate) mass: [f64; MAX_JOINTS * MAX_JOINTS],
     /// `1 / L_ii` of the factor (so that a solve multiplies instead of dividing).
     inv_diag: [f64; MAX_JOINTS],
@@ -222,29 +222,42 @@ impl Kernel {
         self.links.len()
     }
 
+    /// The number of joints for code compiled for `N` joints (`N = 0`: any number, read at
+    /// run time). Callers pick `N` equal to [`Kernel::dof`] or 0.
+    #[inline(always)]
+    fn n<const N: usize>(&self) -> usize {
+        if N == 0 {
+            self.dof()
+        } else {
+            debug_assert_eq!(N, self.dof());
+            N
+        }
+    }
+
     /// Fills the frames and the mass matrix `M(q)` (armature included) into `w`.
     fn frames_and_mass(&self, q: &[f64], w: &mut Work) {
         for (i, link) in self.links.iter().enumerate() {
             let (s, c) = (q[i] + link.offset).sin_cos();
             w.sc[i] = [s, c];
         }
-        self.composite_mass(w);
+        self.composite_mass::<0>(w);
     }
 
     /// Composite inertias from the tip down, then `M` column by column (CRBA), from the
     /// frames already in `w`.
     #[inline]
-    fn composite_mass(&self, w: &mut Work) {
-        let n = self.dof();
+    fn composite_mass<const N: usize>(&self, w: &mut Work) {
+        let n = self.n::<N>();
+        let links = &self.links[..n];
         // Composite body i (links i..n) in frame i: mass, first moment, inertia about the
         // origin. Moving a body (m, h, I) from frame i+1 into frame i by (R, p):
         // h' = R h + m p, I' = R I Rᵀ + m S(p) + 2 (p·Rh) 1 − p (Rh)ᵀ − (Rh) pᵀ.
         let last = n - 1;
-        let mut comp_mass = self.links[last].mass;
-        w.comp_first[last] = self.links[last].first;
-        w.comp_inertia[last] = self.links[last].inertia_origin;
+        let mut comp_mass = links[last].mass;
+        w.comp_first[last] = links[last].first;
+        w.comp_inertia[last] = links[last].inertia_origin;
         for i in (0..last).rev() {
-            let (child, sc) = (&self.links[i + 1], w.sc[i + 1]);
+            let (child, sc) = (&links[i + 1], w.sc[i + 1]);
             let p = child.pos;
             let rh = child.fixed.mul(&rz(sc, &w.comp_first[i + 1]));
             let rot_inertia = child
@@ -255,9 +268,9 @@ impl Kernel {
                 + Matrix3::from_diagonal_element(2.0 * p.dot(&rh))
                 - cross
                 - cross.transpose();
-            w.comp_first[i] = self.links[i].first + rh + comp_mass * p;
-            w.comp_inertia[i] = self.links[i].inertia_origin + rot_inertia + shift;
-            comp_mass += self.links[i].mass;
+            w.comp_first[i] = links[i].first + rh + comp_mass * p;
+            w.comp_inertia[i] = links[i].inertia_origin + rot_inertia + shift;
+            comp_mass += links[i].mass;
         }
         // Column j: the force and moment that a unit q̈_j needs on composite body j
         // (f = z × h, n = I z), carried down the chain; M_ij = n_i · z_i.
@@ -265,12 +278,11 @@ impl Kernel {
             let h = w.comp_first[j];
             let mut f = Vector3::new(-h.y, h.x, 0.0);
             let mut m = w.comp_inertia[j].column(2).into_owned();
-            w.mass[j * n + j] = m.z + self.links[j].armature;
+            w.mass[j * n + j] = m.z + links[j].armature;
             for i in (1..=j).rev() {
-                let link = &self.links[i];
+                let link = &links[i];
                 f = link.fixed.mul(&rz(w.sc[i], &f));
                 m = link.fixed.mul(&rz(w.sc[i], &m)) + link.pos.cross(&f);
-                w.mass[(i - 1) * n + j] = m.z;
                 w.mass[j * n + (i - 1)] = m.z;
             }
         }
@@ -279,8 +291,8 @@ impl Kernel {
     /// Cholesky factor of the mass matrix in `w` (lower triangle, in place); false if it is
     /// not positive definite (a non-finite state).
     #[inline]
-    fn factor(&self, w: &mut Work) -> bool {
-        let n = self.dof();
+    fn factor<const N: usize>(&self, w: &mut Work) -> bool {
+        let n = self.n::<N>();
         let a = &mut w.mass;
         for j in 0..n {
             let mut d = a[j * n + j];
@@ -307,8 +319,9 @@ impl Kernel {
 
     /// Solves `M x = b` in place with the factor in `w`.
     #[inline]
-    pub(crate) fn solve(&self, w: &Work, x: &mut [f64]) {
-        let n = self.dof();
+    pub(crate) fn solve<const N: usize>(&self, w: &Work, x: &mut [f64]) {
+        let n = self.n::<N>();
+        let x = &mut x[..n];
         let (a, inv) = (&w.mass, &w.inv_diag);
         for i in 0..n {
             let mut s = x[i];
@@ -336,7 +349,7 @@ impl Kernel {
     /// (see [`Kernel::offsets`]) are `sc`, the rates `qd`, under joint torques `tau`; false
     /// (and `qdd` unspecified) if the mass matrix could not be factored.
     #[inline]
-    pub(crate) fn accelerations(
+    pub(crate) fn accelerations<const N: usize>(
         &self,
         sc: &[[f64; 2]],
         qd: &[f64],
@@ -344,12 +357,14 @@ impl Kernel {
         qdd: &mut [f64],
         w: &mut Work,
     ) -> bool {
-        let n = self.dof();
+        let n = self.n::<N>();
+        let links = &self.links[..n];
+        let (sc, qd, tau, qdd) = (&sc[..n], &qd[..n], &tau[..n], &mut qdd[..n]);
         // Outward: Craig Eq. 6.45-6.50 at q̈ = 0, the base accelerating at −g.
         let mut om = Vector3::zeros();
         let mut omd = Vector3::zeros();
         let mut vd = -self.gravity;
-        for (i, link) in self.links.iter().enumerate() {
+        for (i, link) in links.iter().enumerate() {
             // Rᵀ x = Rz(θ)ᵀ Fᵀ x.
             let (sci, p) = (sc[i], &link.pos);
             let rt = |x: &Vector3<f64>| rzt(sci, &link.fixed.tmul(x));
@@ -370,9 +385,9 @@ impl Kernel {
         let mut f_next = Vector3::zeros();
         let mut n_next = Vector3::zeros();
         for i in (0..n).rev() {
-            let link = &self.links[i];
+            let link = &links[i];
             let (f_out, n_out) = if i + 1 < n {
-                let (child, sc) = (&self.links[i + 1], sc[i + 1]);
+                let (child, sc) = (&links[i + 1], sc[i + 1]);
                 let rf = child.fixed.mul(&rz(sc, &f_next));
                 let rn = child.fixed.mul(&rz(sc, &n_next));
                 (rf, rn + child.pos.cross(&rf))
@@ -385,27 +400,33 @@ impl Kernel {
             f_next = f;
             n_next = nn;
         }
-        self.composite_mass(w);
-        if !self.factor(w) {
+        self.composite_mass::<N>(w);
+        if !self.factor::<N>(w) {
             return false;
         }
-        self.solve(w, qdd);
+        self.solve::<N>(w, qdd);
         true
     }
 
     /// Factors `M(q)` into `w` for [`Kernel::solve`]; false if it is not positive definite.
     pub(crate) fn factor_at(&self, q: &[f64], w: &mut Work) -> bool {
         self.frames_and_mass(q, w);
-        self.factor(w)
+        self.factor::<0>(w)
     }
 
-    /// The mass matrix `M(q)` (armature included), row-major.
+    /// The mass matrix `M(q)` (armature included), row-major, both triangles.
     #[cfg(test)]
     pub(crate) fn mass_matrix(&self, q: &[f64]) -> Vec<f64> {
         let n = self.dof();
         let mut w = Work::default();
         self.frames_and_mass(q, &mut w);
-        w.mass[..n * n].to_vec()
+        let mut m = w.mass[..n * n].to_vec();
+        for i in 0..n {
+            for j in i + 1..n {
+                m[i * n + j] = m[j * n + i];
+            }
+        }
+        m
     }
 
     /// Total energy at `(q, qd)`: kinetic `½ q̇ᵀ M q̇` (armature included) plus the

@@ -97,6 +97,28 @@ pub struct RigidArm {
     offsets: Vec<f64>,
     work: Box<Work>,
     stages: Box<Stages>,
+    /// [`rk4`] compiled for the model's number of joints (unrolled), or for any.
+    rk4: Rk4Fn,
+}
+
+/// The signature of [`rk4`].
+type Rk4Fn =
+    fn(&Kernel, &mut Work, &mut Stages, &[f64], &mut [f64], &mut [f64], &[f64], f64) -> bool;
+
+/// [`rk4`] for `dof` joints: compiled for that number up to 8 (loops unrolled, no bounds
+/// checks), for any number beyond.
+fn rk4_for(dof: usize) -> Rk4Fn {
+    match dof {
+        1 => rk4::<1>,
+        2 => rk4::<2>,
+        3 => rk4::<3>,
+        4 => rk4::<4>,
+        5 => rk4::<5>,
+        6 => rk4::<6>,
+        7 => rk4::<7>,
+        8 => rk4::<8>,
+        _ => rk4::<0>,
+    }
 }
 
 impl std::fmt::Debug for RigidArm {
@@ -138,6 +160,7 @@ impl RigidArm {
             offsets,
             work: Box::default(),
             stages: Box::default(),
+            rk4: rk4_for(dof),
         })
     }
 
@@ -169,7 +192,7 @@ impl RigidArm {
             .collect();
         let mut qdd = vec![0.0; n];
         self.kernel
-            .accelerations(&sc, qd, tau, &mut qdd, &mut self.work)
+            .accelerations::<0>(&sc, qd, tau, &mut qdd, &mut self.work)
             .then_some(qdd)
     }
 }
@@ -221,7 +244,7 @@ impl Default for Stages {
 /// angles differ from the start's by small steps, added by the angle-sum formulas.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-fn rk4(
+fn rk4<const N: usize>(
     kernel: &Kernel,
     w: &mut Work,
     st: &mut Stages,
@@ -231,7 +254,8 @@ fn rk4(
     tau: &[f64],
     h: f64,
 ) -> bool {
-    let n = q.len();
+    let n = if N == 0 { q.len() } else { N };
+    let (q, qd, tau, offsets) = (&mut q[..n], &mut qd[..n], &tau[..n], &offsets[..n]);
     let half = 0.5 * h;
     for i in 0..n {
         let (s, c) = (q[i] + offsets[i]).sin_cos();
@@ -239,28 +263,28 @@ fn rk4(
     }
     let [a1, a2, a3, a4] = &mut st.acc;
     let [v2, v3, v4] = &mut st.vel;
-    let mut ok = kernel.accelerations(&st.sc0[..n], qd, tau, &mut a1[..n], w);
+    let mut ok = kernel.accelerations::<N>(&st.sc0[..n], qd, tau, &mut a1[..n], w);
     for i in 0..n {
         v2[i] = qd[i] + half * a1[i];
         let (sd, cd) = small_sin_cos(half * qd[i]);
         let [s0, c0] = st.sc0[i];
         st.sc[i] = [s0 * cd + c0 * sd, c0 * cd - s0 * sd];
     }
-    ok &= kernel.accelerations(&st.sc[..n], &v2[..n], tau, &mut a2[..n], w);
+    ok &= kernel.accelerations::<N>(&st.sc[..n], &v2[..n], tau, &mut a2[..n], w);
     for i in 0..n {
         v3[i] = qd[i] + half * a2[i];
         let (sd, cd) = small_sin_cos(half * v2[i]);
         let [s0, c0] = st.sc0[i];
         st.sc[i] = [s0 * cd + c0 * sd, c0 * cd - s0 * sd];
     }
-    ok &= kernel.accelerations(&st.sc[..n], &v3[..n], tau, &mut a3[..n], w);
+    ok &= kernel.accelerations::<N>(&st.sc[..n], &v3[..n], tau, &mut a3[..n], w);
     for i in 0..n {
         v4[i] = qd[i] + h * a3[i];
         let (sd, cd) = small_sin_cos(h * v3[i]);
         let [s0, c0] = st.sc0[i];
         st.sc[i] = [s0 * cd + c0 * sd, c0 * cd - s0 * sd];
     }
-    ok &= kernel.accelerations(&st.sc[..n], &v4[..n], tau, &mut a4[..n], w);
+    ok &= kernel.accelerations::<N>(&st.sc[..n], &v4[..n], tau, &mut a4[..n], w);
     let sixth = h / 6.0;
     for i in 0..n {
         q[i] += sixth * (qd[i] + 2.0 * (v2[i] + v3[i]) + v4[i]);
@@ -309,7 +333,7 @@ fn enforce_limits(
     let mut cols = [[0.0; MAX_JOINTS]; MAX_JOINTS];
     for (a, &(i, _)) in active[..count].iter().enumerate() {
         cols[a][i] = 1.0;
-        kernel.solve(w, &mut cols[a][..n]);
+        kernel.solve::<0>(w, &mut cols[a][..n]);
     }
     let mut lambda = [0.0; MAX_JOINTS];
     for _ in 0..LIMIT_SWEEPS {
@@ -393,7 +417,7 @@ impl Plant for RigidArm {
             let (q, qd) = (&mut self.q[r.clone()], &mut self.qd[r]);
             let mut ok = true;
             for _ in 0..substeps {
-                ok &= rk4(
+                ok &= (self.rk4)(
                     &self.kernel,
                     &mut self.work,
                     &mut self.stages,

@@ -423,3 +423,21 @@ fn rigid_small_angle_sin_cos_matches_the_library() {
     }
     assert!(worst < 4e-16, "{worst:e}");
 }
+
+#[test]
+fn rigid_step_compiled_for_six_joints_matches_the_general_one_bit_for_bit() {
+    let model = skewed_arm();
+    let run = |rk4: super::Rk4Fn| {
+        let mut arm = RigidArm::new(model.clone(), RigidOptions::default()).unwrap();
+        arm.rk4 = rk4;
+        arm.reset_lane(0, &[0.1, -0.3, 0.4, 0.0, 0.5, -0.2], &[0.5; 6]);
+        for k in 0..200 {
+            let t = k as f64 * 1e-3;
+            arm.step(&[3.0 * t.sin(), -2.0, 1.0, 0.5 * t, -0.3, 0.2], 1e-3);
+        }
+        let (mut q, mut qd) = ([0.0; 6], [0.0; 6]);
+        arm.read_state(&mut q, &mut qd);
+        q.iter().chain(&qd).map(|v| v.to_bits()).collect::<Vec<_>>()
+    };
+    assert_eq!(run(super::rk4::<6>), run(super::rk4::<0>));
+}
