@@ -3,17 +3,166 @@
 //! damping included), the mass matrix `M` from the composite-rigid-body algorithm in the
 //! same frames, and a Cholesky factorisation. No allocation: every buffer is a fixed array
 //! of [`MAX_JOINTS`] in a [`Work`] the caller owns.
+//!
+//! The kernel is generic over its number type ([`Real`]): `f64` for one lane, [`F2`] for
+//! two lanes at once in one SSE2 register. Every operation of [`F2`] is the same IEEE
+//! operation on each lane, in the same order as the `f64` code, so a lane gets the same
+//! bits either way (a test holds this).
 
 use crate::dynamics::Place;
 use crate::kinematics::MAX_JOINTS;
 use crate::model::ArmModel;
 use nalgebra::{Matrix3, Vector3};
+use std::ops::{Add, AddAssign, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// The number type of the kernel: one lane (`f64`) or several ([`F2`]).
+pub(crate) trait Real:
+    nalgebra::Scalar
+    + Copy
+    + num_traits::Zero
+    + num_traits::One
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign
+{
+    /// Lanes.
+    const LANES: usize;
+    /// Every lane `v`.
+    fn splat(v: f64) -> Self;
+    /// Lane-wise square root.
+    fn sqrt(self) -> Self;
+    /// Lane-wise `1 / x`.
+    fn recip(self) -> Self;
+    /// Every lane finite and positive.
+    fn all_positive(self) -> bool;
+    /// Lane `l`.
+    fn lane(self, l: usize) -> f64;
+    /// Sets lane `l`.
+    fn set_lane(&mut self, l: usize, v: f64);
+}
+
+impl Real for f64 {
+    const LANES: usize = 1;
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn recip(self) -> Self {
+        1.0 / self
+    }
+    #[inline(always)]
+    fn all_positive(self) -> bool {
+        self > 0.0 && self.is_finite()
+    }
+    #[inline(always)]
+    fn lane(self, _: usize) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, _: usize, v: f64) {
+        *self = v;
+    }
+}
+
+/// Two lanes of `f64`, operated on lane by lane (one SSE2 register).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(16))]
+pub(crate) struct F2(pub(crate) [f64; 2]);
+
+macro_rules! f2_op {
+    ($tr:ident, $f:ident, $op:tt, $tra:ident, $fa:ident) => {
+        impl $tr for F2 {
+            type Output = F2;
+            #[inline(always)]
+            fn $f(self, o: F2) -> F2 {
+                F2([self.0[0] $op o.0[0], self.0[1] $op o.0[1]])
+            }
+        }
+        impl $tra for F2 {
+            #[inline(always)]
+            fn $fa(&mut self, o: F2) {
+                *self = *self $op o;
+            }
+        }
+    };
+}
+f2_op!(Add, add, +, AddAssign, add_assign);
+f2_op!(Sub, sub, -, SubAssign, sub_assign);
+f2_op!(Mul, mul, *, MulAssign, mul_assign);
+
+impl Neg for F2 {
+    type Output = F2;
+    #[inline(always)]
+    fn neg(self) -> F2 {
+        F2([-self.0[0], -self.0[1]])
+    }
+}
+
+impl num_traits::Zero for F2 {
+    #[inline(always)]
+    fn zero() -> Self {
+        F2([0.0; 2])
+    }
+    fn is_zero(&self) -> bool {
+        self.0 == [0.0; 2]
+    }
+}
+
+impl num_traits::One for F2 {
+    #[inline(always)]
+    fn one() -> Self {
+        F2([1.0; 2])
+    }
+}
+
+impl Real for F2 {
+    const LANES: usize = 2;
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        F2([v; 2])
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        F2([self.0[0].sqrt(), self.0[1].sqrt()])
+    }
+    #[inline(always)]
+    fn recip(self) -> Self {
+        F2([1.0 / self.0[0], 1.0 / self.0[1]])
+    }
+    #[inline(always)]
+    fn all_positive(self) -> bool {
+        self.0[0].all_positive() && self.0[1].all_positive()
+    }
+    #[inline(always)]
+    fn lane(self, l: usize) -> f64 {
+        self.0[l]
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, l: usize, v: f64) {
+        self.0[l] = v;
+    }
+}
+
+/// A constant of the model as a kernel number.
+#[inline(always)]
+fn k<T: Real>(v: f64) -> T {
+    T::splat(v)
+}
 
 /// The fixed part `F` of a joint's rotation `R(θ) = F · Rz(θ)` (a D-H row's `Rx(α)`, or a
 /// rigid transform's rotation). The twists of most arms (every `α` of the paper's arm)
 /// are 0 or ±90°, which are applied without multiplications.
 #[derive(Clone, Copy, Debug)]
-enum Fixed {
+enum Fixed<T: Real> {
     /// `F = 1`.
     Identity,
     /// `F = Rx(+90°)`: `F v = (x, −z, y)`.
@@ -21,10 +170,10 @@ enum Fixed {
     /// `F = Rx(−90°)`: `F v = (x, z, −y)`.
     RxMinus90,
     /// Any rotation.
-    General(Matrix3<f64>),
+    General(Matrix3<T>),
 }
 
-impl Fixed {
+impl<T: Real> Fixed<T> {
     /// `m` as one of the special cases if every entry is within 1e-15 of it (a cosine of
     /// ±90° is 6e-17 in f64), else as it is.
     fn new(m: &Matrix3<f64>) -> Self {
@@ -36,13 +185,13 @@ impl Fixed {
         } else if near(Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0)) {
             Fixed::RxMinus90
         } else {
-            Fixed::General(*m)
+            Fixed::General(m.map(k))
         }
     }
 
     /// `F v`.
     #[inline(always)]
-    fn mul(&self, v: &Vector3<f64>) -> Vector3<f64> {
+    fn mul(&self, v: &Vector3<T>) -> Vector3<T> {
         match self {
             Fixed::Identity => *v,
             Fixed::RxPlus90 => Vector3::new(v.x, -v.z, v.y),
@@ -53,7 +202,7 @@ impl Fixed {
 
     /// `Fᵀ v`.
     #[inline(always)]
-    fn tmul(&self, v: &Vector3<f64>) -> Vector3<f64> {
+    fn tmul(&self, v: &Vector3<T>) -> Vector3<T> {
         match self {
             Fixed::Identity => *v,
             Fixed::RxPlus90 => Vector3::new(v.x, v.z, -v.y),
@@ -64,53 +213,43 @@ impl Fixed {
 
     /// `F A Fᵀ` for a symmetric `A`.
     #[inline(always)]
-    fn sandwich(&self, a: &Matrix3<f64>) -> Matrix3<f64> {
+    fn sandwich(&self, a: &Matrix3<T>) -> Matrix3<T> {
         // Rx(±90°) swaps rows and columns 1 and 2, negating the row F negates.
         let (a00, a01, a02) = (a[(0, 0)], a[(0, 1)], a[(0, 2)]);
         let (a11, a12, a22) = (a[(1, 1)], a[(1, 2)], a[(2, 2)]);
         match self {
             Fixed::Identity => *a,
-            // F v = (x, −z, y): (F A Fᵀ) = [[a00, −a02, a01], [−a02, a22, −a12], [a01, −a12, a11]].
+            // F v = (x, −z, y): F A Fᵀ = [[a00, −a02, a01], [−a02, a22, −a12], [a01, −a12, a11]].
             Fixed::RxPlus90 => Matrix3::new(a00, -a02, a01, -a02, a22, -a12, a01, -a12, a11),
-            // F v = (x, z, −y): (F A Fᵀ) = [[a00, a02, −a01], [a02, a22, −a12], [−a01, −a12, a11]].
+            // F v = (x, z, −y): F A Fᵀ = [[a00, a02, −a01], [a02, a22, −a12], [−a01, −a12, a11]].
             Fixed::RxMinus90 => Matrix3::new(a00, a02, -a01, a02, a22, -a12, -a01, -a12, a11),
             Fixed::General(m) => m * a * m.transpose(),
         }
-    }
-
-    /// `F A` (for tests).
-    #[cfg(test)]
-    fn mul_matrix(&self, a: &Matrix3<f64>) -> Matrix3<f64> {
-        Matrix3::from_columns(&[
-            self.mul(&a.column(0).into_owned()),
-            self.mul(&a.column(1).into_owned()),
-            self.mul(&a.column(2).into_owned()),
-        ])
     }
 }
 
 /// `Rz(θ) v` from `[sin θ, cos θ]`.
 #[inline(always)]
-fn rz(sc: [f64; 2], v: &Vector3<f64>) -> Vector3<f64> {
+fn rz<T: Real>(sc: [T; 2], v: &Vector3<T>) -> Vector3<T> {
     let [s, c] = sc;
     Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
 }
 
 /// `Rz(θ)ᵀ v`.
 #[inline(always)]
-fn rzt(sc: [f64; 2], v: &Vector3<f64>) -> Vector3<f64> {
+fn rzt<T: Real>(sc: [T; 2], v: &Vector3<T>) -> Vector3<T> {
     let [s, c] = sc;
     Vector3::new(c * v.x + s * v.y, c * v.y - s * v.x, v.z)
 }
 
 /// `Rz(θ) A Rz(θ)ᵀ` for a symmetric `A`.
 #[inline(always)]
-fn rz_sandwich(sc: [f64; 2], a: &Matrix3<f64>) -> Matrix3<f64> {
+fn rz_sandwich<T: Real>(sc: [T; 2], a: &Matrix3<T>) -> Matrix3<T> {
     let [s, c] = sc;
     let (cc, ss, cs) = (c * c, s * s, c * s);
     let (a00, a01, a11) = (a[(0, 0)], a[(0, 1)], a[(1, 1)]);
     let (a02, a12) = (a[(0, 2)], a[(1, 2)]);
-    let two_cs_a01 = 2.0 * cs * a01;
+    let two_cs_a01 = k::<T>(2.0) * cs * a01;
     let b00 = cc * a00 - two_cs_a01 + ss * a11;
     let b11 = ss * a00 + two_cs_a01 + cc * a11;
     let b01 = cs * (a00 - a11) + (cc - ss) * a01;
@@ -119,101 +258,114 @@ fn rz_sandwich(sc: [f64; 2], a: &Matrix3<f64>) -> Matrix3<f64> {
     Matrix3::new(b00, b01, b02, b01, b11, b12, b02, b12, a[(2, 2)])
 }
 
-/// One link as the kernel reads it (frame `i`, Craig's modified D-H frames).
-#[derive(Clone, Debug)]
-struct Link {
-    /// `R(θ) = fixed · Rz(θ)`, with `θ = q + offset`.
-    fixed: Fixed,
-    offset: f64,
-    /// The link frame's origin in the parent's frame.
-    pos: Vector3<f64>,
-    mass: f64,
-    /// Centre of mass in the link frame (m).
-    com: Vector3<f64>,
-    /// First moment `mass · com` (kg m).
-    first: Vector3<f64>,
-    /// Inertia about the centre of mass (kg m²).
-    inertia_com: Matrix3<f64>,
-    /// Inertia about the link frame's origin (kg m²).
-    inertia_origin: Matrix3<f64>,
-    armature: f64,
-    damping: f64,
-}
-
-/// The forward dynamics of one arm (immutable; see the module docs).
-#[derive(Clone, Debug)]
-pub(crate) struct Kernel {
-    links: Vec<Link>,
-    /// Gravitational acceleration in the base frame (m/s²).
-    gravity: Vector3<f64>,
-}
-
-/// Scratch of one evaluation: rotations and origins of every frame, the mass matrix and
-/// its factor, row-major `n × n` in the first `n²` entries.
-#[derive(Clone, Debug)]
-pub(crate) struct Work {
-    /// `[sin, cos]` of every joint's `q + offset`.
-    sc: [[f64; 2]; MAX_JOINTS],
-    force: [Vector3<f64>; MAX_JOINTS],
-    moment: [Vector3<f64>; MAX_JOINTS],
-    comp_first: [Vector3<f64>; MAX_JOINTS],
-    comp_inertia: [Matrix3<f64>; MAX_JOINTS],
-    /// The mass matrix's lower triangle, then its Cholesky factor (in place).
-    pub(crate) mass: [f64; MAX_JOINTS * MAX_JOINTS],
-    /// `1 / L_ii` of the factor (so that a solve multiplies instead of dividing).
-    inv_diag: [f64; MAX_JOINTS],
-}
-
-impl Default for Work {
-    fn default() -> Self {
-        Self {
-            sc: [[0.0; 2]; MAX_JOINTS],
-            force: [Vector3::zeros(); MAX_JOINTS],
-            moment: [Vector3::zeros(); MAX_JOINTS],
-            comp_first: [Vector3::zeros(); MAX_JOINTS],
-            comp_inertia: [Matrix3::zeros(); MAX_JOINTS],
-            mass: [0.0; MAX_JOINTS * MAX_JOINTS],
-            inv_diag: [0.0; MAX_JOINTS],
-        }
-    }
-}
-
 /// `|p|² 1 − p pᵀ`: the inertia of a unit point mass at `p` about the origin.
-#[inline]
 fn point_inertia(p: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::from_diagonal_element(p.norm_squared()) - p * p.transpose()
 }
 
-impl Kernel {
+/// One link as the kernel reads it (frame `i`, Craig's modified D-H frames).
+#[derive(Clone, Debug)]
+struct Link<T: Real> {
+    /// `R(θ) = fixed · Rz(θ)`, with `θ = q + offset`.
+    fixed: Fixed<T>,
+    offset: f64,
+    /// The link frame's origin in the parent's frame.
+    pos: Vector3<T>,
+    mass: T,
+    /// Centre of mass in the link frame (m).
+    com: Vector3<T>,
+    /// Inertia about the centre of mass (kg m²).
+    inertia_com: Matrix3<T>,
+    /// The constant part of composite body `i` in frame `i` (see `composite_mass`): this
+    /// link's first moment `m c` plus `m_c p` of the links beyond (kg m), and its inertia
+    /// about the origin plus `m_c S(p)` of the links beyond (kg m²); `m_c` is the mass of
+    /// links `i+1..n` and `p` the origin of frame `i+1` in frame `i`.
+    first_const: Vector3<T>,
+    inertia_const: Matrix3<T>,
+    armature: T,
+    damping: T,
+}
+
+/// The forward dynamics of one arm (immutable; see the module docs).
+#[derive(Clone, Debug)]
+pub(crate) struct Kernel<T: Real = f64> {
+    links: Vec<Link<T>>,
+    /// Gravitational acceleration in the base frame (m/s²).
+    gravity: Vector3<T>,
+}
+
+/// Scratch of one evaluation: the joints' angles, the links' forces, the composite
+/// bodies, the mass matrix and its factor (row-major `n × n` in the first `n²` entries).
+#[derive(Clone, Debug)]
+pub(crate) struct Work<T: Real = f64> {
+    /// `[sin, cos]` of every joint's `q + offset`.
+    sc: [[T; 2]; MAX_JOINTS],
+    force: [Vector3<T>; MAX_JOINTS],
+    moment: [Vector3<T>; MAX_JOINTS],
+    comp_first: [Vector3<T>; MAX_JOINTS],
+    comp_inertia: [Matrix3<T>; MAX_JOINTS],
+    /// The mass matrix's lower triangle, then its Cholesky factor (in place).
+    mass: [T; MAX_JOINTS * MAX_JOINTS],
+    /// `1 / L_ii` of the factor (so that a solve multiplies instead of dividing).
+    inv_diag: [T; MAX_JOINTS],
+}
+
+impl<T: Real> Default for Work<T> {
+    fn default() -> Self {
+        let z = T::splat(0.0);
+        Self {
+            sc: [[z; 2]; MAX_JOINTS],
+            force: [Vector3::zeros(); MAX_JOINTS],
+            moment: [Vector3::zeros(); MAX_JOINTS],
+            comp_first: [Vector3::zeros(); MAX_JOINTS],
+            comp_inertia: [Matrix3::zeros(); MAX_JOINTS],
+            mass: [z; MAX_JOINTS * MAX_JOINTS],
+            inv_diag: [z; MAX_JOINTS],
+        }
+    }
+}
+
+impl<T: Real> Kernel<T> {
     /// The kernel of `model` (its inertials must be valid: the caller validated them).
     pub(crate) fn new(model: &ArmModel, gravity: [f64; 3]) -> Self {
-        let links = model
+        let n = model.dof();
+        let places: Vec<Place> = model
             .joints
             .iter()
-            .map(|j| {
+            .map(|j| Place::new(&j.placement))
+            .collect();
+        // R(θ) = F Rz(θ): F is R at θ = 0, and p does not depend on θ.
+        let frames: Vec<(Matrix3<f64>, Vector3<f64>)> =
+            places.iter().map(|p| p.at_sin_cos(0.0, 1.0)).collect();
+        let links = (0..n)
+            .map(|i| {
+                let j = &model.joints[i];
                 let [ixx, iyy, izz, ixy, ixz, iyz] = j.link.inertia;
                 let inertia_com = Matrix3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
                 let com = Vector3::from(j.link.com);
-                let place = Place::new(&j.placement);
-                // R(θ) = F Rz(θ): F is R at θ = 0, and p does not depend on θ.
-                let (fixed, pos) = place.at_sin_cos(0.0, 1.0);
+                let mass = j.link.mass;
+                let beyond: f64 = model.joints[i + 1..].iter().map(|j| j.link.mass).sum();
+                let next_pos = frames.get(i + 1).map_or(Vector3::zeros(), |f| f.1);
+                let first_const = mass * com + beyond * next_pos;
+                let inertia_const =
+                    inertia_com + mass * point_inertia(&com) + beyond * point_inertia(&next_pos);
                 Link {
-                    fixed: Fixed::new(&fixed),
-                    offset: place.offset(),
-                    pos,
-                    mass: j.link.mass,
-                    com,
-                    first: j.link.mass * com,
-                    inertia_com,
-                    inertia_origin: inertia_com + j.link.mass * point_inertia(&com),
-                    armature: j.armature,
-                    damping: j.damping,
+                    fixed: Fixed::new(&frames[i].0),
+                    offset: places[i].offset(),
+                    pos: frames[i].1.map(k),
+                    mass: k(mass),
+                    com: com.map(k),
+                    inertia_com: inertia_com.map(k),
+                    first_const: first_const.map(k),
+                    inertia_const: inertia_const.map(k),
+                    armature: k(j.armature),
+                    damping: k(j.damping),
                 }
             })
             .collect();
         Self {
             links,
-            gravity: Vector3::from(gravity),
+            gravity: Vector3::from(gravity).map(k),
         }
     }
 
@@ -234,28 +386,26 @@ impl Kernel {
         }
     }
 
-    /// Fills the frames and the mass matrix `M(q)` (armature included) into `w`.
-    fn frames_and_mass(&self, q: &[f64], w: &mut Work) {
-        for (i, link) in self.links.iter().enumerate() {
-            let (s, c) = (q[i] + link.offset).sin_cos();
-            w.sc[i] = [s, c];
-        }
-        self.composite_mass::<0>(w);
+    /// The constant each joint adds to its angle before its rotation: the kernel reads
+    /// joint angles as `sin` and `cos` of `q_i + offsets_i`.
+    pub(crate) fn offsets(&self) -> impl Iterator<Item = f64> + '_ {
+        self.links.iter().map(|l| l.offset)
     }
 
     /// Composite inertias from the tip down, then `M` column by column (CRBA), from the
-    /// frames already in `w`.
+    /// angles already in `w`.
     #[inline]
-    fn composite_mass<const N: usize>(&self, w: &mut Work) {
+    fn composite_mass<const N: usize>(&self, w: &mut Work<T>) {
         let n = self.n::<N>();
         let links = &self.links[..n];
-        // Composite body i (links i..n) in frame i: mass, first moment, inertia about the
-        // origin. Moving a body (m, h, I) from frame i+1 into frame i by (R, p):
-        // h' = R h + m p, I' = R I Rᵀ + m S(p) + 2 (p·Rh) 1 − p (Rh)ᵀ − (Rh) pᵀ.
+        // Composite body i (links i..n) in frame i: first moment h and inertia I about the
+        // origin. Moving composite i+1 (mass m, h, I) into frame i by (R, p):
+        // h' = R h + m p, I' = R I Rᵀ + m S(p) + 2 (p·Rh) 1 − p (Rh)ᵀ − (Rh) pᵀ; the
+        // `m p` and `m S(p)` terms are constants of the model (in `first_const`,
+        // `inertia_const`).
         let last = n - 1;
-        let mut comp_mass = links[last].mass;
-        w.comp_first[last] = links[last].first;
-        w.comp_inertia[last] = links[last].inertia_origin;
+        w.comp_first[last] = links[last].first_const;
+        w.comp_inertia[last] = links[last].inertia_const;
         for i in (0..last).rev() {
             let (child, sc) = (&links[i + 1], w.sc[i + 1]);
             let p = child.pos;
@@ -264,19 +414,19 @@ impl Kernel {
                 .fixed
                 .sandwich(&rz_sandwich(sc, &w.comp_inertia[i + 1]));
             let cross = p * rh.transpose();
-            let shift = comp_mass * point_inertia(&p)
-                + Matrix3::from_diagonal_element(2.0 * p.dot(&rh))
-                - cross
-                - cross.transpose();
-            w.comp_first[i] = links[i].first + rh + comp_mass * p;
-            w.comp_inertia[i] = links[i].inertia_origin + rot_inertia + shift;
-            comp_mass += links[i].mass;
+            let two_p_rh = k::<T>(2.0) * p.dot(&rh);
+            let mut inertia = links[i].inertia_const + rot_inertia - cross - cross.transpose();
+            inertia[(0, 0)] += two_p_rh;
+            inertia[(1, 1)] += two_p_rh;
+            inertia[(2, 2)] += two_p_rh;
+            w.comp_first[i] = links[i].first_const + rh;
+            w.comp_inertia[i] = inertia;
         }
         // Column j: the force and moment that a unit q̈_j needs on composite body j
         // (f = z × h, n = I z), carried down the chain; M_ij = n_i · z_i.
         for j in 0..n {
             let h = w.comp_first[j];
-            let mut f = Vector3::new(-h.y, h.x, 0.0);
+            let mut f = Vector3::new(-h.y, h.x, T::splat(0.0));
             let mut m = w.comp_inertia[j].column(2).into_owned();
             w.mass[j * n + j] = m.z + links[j].armature;
             for i in (1..=j).rev() {
@@ -289,27 +439,27 @@ impl Kernel {
     }
 
     /// Cholesky factor of the mass matrix in `w` (lower triangle, in place); false if it is
-    /// not positive definite (a non-finite state).
+    /// not positive definite in every lane (a non-finite state).
     #[inline]
-    fn factor<const N: usize>(&self, w: &mut Work) -> bool {
+    fn factor<const N: usize>(&self, w: &mut Work<T>) -> bool {
         let n = self.n::<N>();
         let a = &mut w.mass;
         for j in 0..n {
             let mut d = a[j * n + j];
-            for k in 0..j {
-                d -= a[j * n + k] * a[j * n + k];
+            for kk in 0..j {
+                d -= a[j * n + kk] * a[j * n + kk];
             }
-            if !(d > 0.0 && d.is_finite()) {
+            if !d.all_positive() {
                 return false;
             }
             let d = d.sqrt();
             a[j * n + j] = d;
-            let inv = 1.0 / d;
+            let inv = d.recip();
             w.inv_diag[j] = inv;
             for i in j + 1..n {
                 let mut s = a[i * n + j];
-                for k in 0..j {
-                    s -= a[i * n + k] * a[j * n + k];
+                for kk in 0..j {
+                    s -= a[i * n + kk] * a[j * n + kk];
                 }
                 a[i * n + j] = s * inv;
             }
@@ -319,62 +469,56 @@ impl Kernel {
 
     /// Solves `M x = b` in place with the factor in `w`.
     #[inline]
-    pub(crate) fn solve<const N: usize>(&self, w: &Work, x: &mut [f64]) {
+    pub(crate) fn solve<const N: usize>(&self, w: &Work<T>, x: &mut [T]) {
         let n = self.n::<N>();
         let x = &mut x[..n];
         let (a, inv) = (&w.mass, &w.inv_diag);
         for i in 0..n {
             let mut s = x[i];
-            for k in 0..i {
-                s -= a[i * n + k] * x[k];
+            for kk in 0..i {
+                s -= a[i * n + kk] * x[kk];
             }
             x[i] = s * inv[i];
         }
         for i in (0..n).rev() {
             let mut s = x[i];
-            for k in i + 1..n {
-                s -= a[k * n + i] * x[k];
+            for kk in i + 1..n {
+                s -= a[kk * n + i] * x[kk];
             }
             x[i] = s * inv[i];
         }
     }
 
-    /// The constant each joint adds to its angle before its rotation: the kernel reads
-    /// joint angles as `sin` and `cos` of `q_i + offsets_i`.
-    pub(crate) fn offsets(&self) -> impl Iterator<Item = f64> + '_ {
-        self.links.iter().map(|l| l.offset)
-    }
-
     /// Joint accelerations `qdd` at the joint angles whose `[sin, cos]` of `q_i + offset_i`
     /// (see [`Kernel::offsets`]) are `sc`, the rates `qd`, under joint torques `tau`; false
-    /// (and `qdd` unspecified) if the mass matrix could not be factored.
+    /// (and `qdd` unspecified) if the mass matrix could not be factored in every lane.
     #[inline]
     pub(crate) fn accelerations<const N: usize>(
         &self,
-        sc: &[[f64; 2]],
-        qd: &[f64],
-        tau: &[f64],
-        qdd: &mut [f64],
-        w: &mut Work,
+        sc: &[[T; 2]],
+        qd: &[T],
+        tau: &[T],
+        qdd: &mut [T],
+        w: &mut Work<T>,
     ) -> bool {
         let n = self.n::<N>();
         let links = &self.links[..n];
         let (sc, qd, tau, qdd) = (&sc[..n], &qd[..n], &tau[..n], &mut qdd[..n]);
         // Outward: Craig Eq. 6.45-6.50 at q̈ = 0, the base accelerating at −g.
-        let mut om = Vector3::zeros();
-        let mut omd = Vector3::zeros();
+        let mut om: Vector3<T> = Vector3::zeros();
+        let mut omd: Vector3<T> = Vector3::zeros();
         let mut vd = -self.gravity;
         for (i, link) in links.iter().enumerate() {
             // Rᵀ x = Rz(θ)ᵀ Fᵀ x.
             let (sci, p) = (sc[i], &link.pos);
-            let rt = |x: &Vector3<f64>| rzt(sci, &link.fixed.tmul(x));
+            let rt = |x: &Vector3<T>| rzt(sci, &link.fixed.tmul(x));
             let om_in = rt(&om);
             let om_new = Vector3::new(om_in.x, om_in.y, om_in.z + qd[i]);
             // om_in × (z q̇) = q̇ (om_in.y, −om_in.x, 0).
-            let omd_new = rt(&omd) + qd[i] * Vector3::new(om_in.y, -om_in.x, 0.0);
+            let omd_new = rt(&omd) + Vector3::new(om_in.y, -om_in.x, T::splat(0.0)) * qd[i];
             let vd_new = rt(&(omd.cross(p) + om.cross(&om.cross(p)) + vd));
             let vcd = omd_new.cross(&link.com) + om_new.cross(&om_new.cross(&link.com)) + vd_new;
-            w.force[i] = link.mass * vcd;
+            w.force[i] = vcd * link.mass;
             w.moment[i] = link.inertia_com * omd_new + om_new.cross(&(link.inertia_com * om_new));
             w.sc[i] = sci;
             om = om_new;
@@ -382,8 +526,8 @@ impl Kernel {
             vd = vd_new;
         }
         // Inward: Craig Eq. 6.51-6.53; qdd holds τ − h.
-        let mut f_next = Vector3::zeros();
-        let mut n_next = Vector3::zeros();
+        let mut f_next: Vector3<T> = Vector3::zeros();
+        let mut n_next: Vector3<T> = Vector3::zeros();
         for i in (0..n).rev() {
             let link = &links[i];
             let (f_out, n_out) = if i + 1 < n {
@@ -406,6 +550,17 @@ impl Kernel {
         }
         self.solve::<N>(w, qdd);
         true
+    }
+}
+
+impl Kernel<f64> {
+    /// Fills the angles and the mass matrix `M(q)` (armature included) into `w`.
+    fn frames_and_mass(&self, q: &[f64], w: &mut Work) {
+        for (i, link) in self.links.iter().enumerate() {
+            let (s, c) = (q[i] + link.offset).sin_cos();
+            w.sc[i] = [s, c];
+        }
+        self.composite_mass::<0>(w);
     }
 
     /// Factors `M(q)` into `w` for [`Kernel::solve`]; false if it is not positive definite.
@@ -445,11 +600,13 @@ impl Kernel {
         let mut potential = 0.0;
         for (i, link) in self.links.iter().enumerate() {
             let (s, c) = (q[i] + link.offset).sin_cos();
-            let r = link
-                .fixed
-                .mul_matrix(&Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0));
-            let p = link.pos;
-            pos += rot * p;
+            let rzm = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+            let r = Matrix3::from_columns(&[
+                link.fixed.mul(&rzm.column(0).into_owned()),
+                link.fixed.mul(&rzm.column(1).into_owned()),
+                link.fixed.mul(&rzm.column(2).into_owned()),
+            ]);
+            pos += rot * link.pos;
             rot *= r;
             potential -= link.mass * self.gravity.dot(&(pos + rot * link.com));
         }

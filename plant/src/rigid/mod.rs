@@ -35,9 +35,16 @@
 //! O(dt) at a limit hit, which is where the engines disagree most.
 //!
 //! **Lanes** are stored lane-major and contiguous (`q` and `q̇` of lane `l` at
-//! `l·dof..(l+1)·dof`, what [`Plant::read_state`] writes), each lane integrated on its own
-//! with the same scalar code: a lane's motion depends only on its own inputs, bit for bit,
-//! whatever the lane count.
+//! `l·dof..(l+1)·dof`, what [`Plant::read_state`] writes). They are stepped two at a time:
+//! lanes `2p` and `2p+1` are packed into the two halves of each number (one SSE2 register
+//! of two `f64`) and go through the same generic kernel and RK4 code as a single lane, so
+//! that every multiply and add serves both; the joint-limit pass runs per lane. Each
+//! operation is the same IEEE operation on each half in the same order as the one-lane
+//! code, so a lane gets the same bits alone, paired with any other lane, or stepped one
+//! at a time (a test holds all three): its motion depends only on its own inputs, whatever
+//! the lane count. Measured on the paper's arm at 64 lanes, pairs cost about 0.55 of single
+//! lanes (a wider structure of arrays needs AVX, which the default x86-64 target lacks).
+//! The kernel and RK4 are also compiled for each joint count up to 8 (unrolled loops).
 //!
 //! **Bad input**: a lane given a non-finite torque is flagged, as with rapier: it stops
 //! moving and reads NaN until it is reset. A lane whose state becomes non-finite (or whose
@@ -50,7 +57,7 @@ mod tests;
 use crate::model::{ArmModel, ModelError};
 use crate::plant::Plant;
 use cosim_bus::{check_lane_count, PlantStatus};
-use kernel::{Kernel, Work};
+use kernel::{Kernel, Real, Work, F2};
 
 use crate::kinematics::MAX_JOINTS;
 
@@ -96,29 +103,16 @@ pub struct RigidArm {
     /// Each joint's angle offset (see the kernel).
     offsets: Vec<f64>,
     work: Box<Work>,
-    stages: Box<Stages>,
+    stages: Box<Stages<f64>>,
     /// [`rk4`] compiled for the model's number of joints (unrolled), or for any.
-    rk4: Rk4Fn,
-}
-
-/// The signature of [`rk4`].
-type Rk4Fn =
-    fn(&Kernel, &mut Work, &mut Stages, &[f64], &mut [f64], &mut [f64], &[f64], f64) -> bool;
-
-/// [`rk4`] for `dof` joints: compiled for that number up to 8 (loops unrolled, no bounds
-/// checks), for any number beyond.
-fn rk4_for(dof: usize) -> Rk4Fn {
-    match dof {
-        1 => rk4::<1>,
-        2 => rk4::<2>,
-        3 => rk4::<3>,
-        4 => rk4::<4>,
-        5 => rk4::<5>,
-        6 => rk4::<6>,
-        7 => rk4::<7>,
-        8 => rk4::<8>,
-        _ => rk4::<0>,
-    }
+    rk4: Rk4Fn<f64>,
+    /// The same for two lanes at once.
+    kernel2: Kernel<F2>,
+    work2: Box<Work<F2>>,
+    stages2: Box<Stages<F2>>,
+    rk4_pair: Rk4Fn<F2>,
+    /// Step lanes two at a time (the default); false: one at a time (the same bits).
+    pairs: bool,
 }
 
 impl std::fmt::Debug for RigidArm {
@@ -148,6 +142,7 @@ impl RigidArm {
         let kernel = Kernel::new(&model, options.gravity);
         let dof = model.dof();
         let offsets = kernel.offsets().collect();
+        let kernel2 = Kernel::new(&model, options.gravity);
         Ok(Self {
             torque_limits: model.joints.iter().map(|j| j.torque_limit).collect(),
             ranges: model.joints.iter().map(|j| j.range).collect(),
@@ -161,6 +156,11 @@ impl RigidArm {
             work: Box::default(),
             stages: Box::default(),
             rk4: rk4_for(dof),
+            kernel2,
+            work2: Box::default(),
+            stages2: Box::default(),
+            rk4_pair: rk4_for(dof),
+            pairs: true,
         })
     }
 
@@ -218,79 +218,112 @@ fn small_sin_cos(d: f64) -> (f64, f64) {
     (s, c)
 }
 
-/// The buffers of one RK4 step, kept between steps (no zeroing per step).
-#[derive(Clone, Debug)]
-struct Stages {
-    /// `[sin, cos]` of `q_i + offset_i` at the step's start, and at the current stage.
-    sc0: [[f64; 2]; MAX_JOINTS],
-    sc: [[f64; 2]; MAX_JOINTS],
-    acc: [[f64; MAX_JOINTS]; 4],
-    vel: [[f64; MAX_JOINTS]; 3],
+/// `sin_cos` of every lane of `x` by `f`.
+#[inline(always)]
+fn lanes_sin_cos<T: Real>(x: T, f: fn(f64) -> (f64, f64)) -> [T; 2] {
+    let (mut s, mut c) = (x, x);
+    for l in 0..T::LANES {
+        let (sl, cl) = f(x.lane(l));
+        s.set_lane(l, sl);
+        c.set_lane(l, cl);
+    }
+    [s, c]
 }
 
-impl Default for Stages {
+/// The buffers of one RK4 step, kept between steps (no zeroing per step).
+#[derive(Clone, Debug)]
+struct Stages<T: Real> {
+    /// `[sin, cos]` of `q_i + offset_i` at the step's start, and at the current stage.
+    sc0: [[T; 2]; MAX_JOINTS],
+    sc: [[T; 2]; MAX_JOINTS],
+    acc: [[T; MAX_JOINTS]; 4],
+    vel: [[T; MAX_JOINTS]; 3],
+}
+
+impl<T: Real> Default for Stages<T> {
     fn default() -> Self {
+        let z = T::splat(0.0);
         Self {
-            sc0: [[0.0; 2]; MAX_JOINTS],
-            sc: [[0.0; 2]; MAX_JOINTS],
-            acc: [[0.0; MAX_JOINTS]; 4],
-            vel: [[0.0; MAX_JOINTS]; 3],
+            sc0: [[z; 2]; MAX_JOINTS],
+            sc: [[z; 2]; MAX_JOINTS],
+            acc: [[z; MAX_JOINTS]; 4],
+            vel: [[z; MAX_JOINTS]; 3],
         }
     }
 }
 
-/// One RK4 step of `h` seconds of one lane under the held torques `tau`; false if the
-/// dynamics failed (the state is then unspecified). One `sin_cos` per joint: the stages'
-/// angles differ from the start's by small steps, added by the angle-sum formulas.
+/// One RK4 step of `h` seconds of one lane (or lane pair) under the held torques `tau`;
+/// false if the dynamics failed in a lane (the state is then unspecified). One `sin_cos`
+/// per joint: the stages' angles differ from the start's by small steps, added by the
+/// angle-sum formulas.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-fn rk4<const N: usize>(
-    kernel: &Kernel,
-    w: &mut Work,
-    st: &mut Stages,
+fn rk4<T: Real, const N: usize>(
+    kernel: &Kernel<T>,
+    w: &mut Work<T>,
+    st: &mut Stages<T>,
     offsets: &[f64],
-    q: &mut [f64],
-    qd: &mut [f64],
-    tau: &[f64],
+    q: &mut [T],
+    qd: &mut [T],
+    tau: &[T],
     h: f64,
 ) -> bool {
     let n = if N == 0 { q.len() } else { N };
     let (q, qd, tau, offsets) = (&mut q[..n], &mut qd[..n], &tau[..n], &offsets[..n]);
-    let half = 0.5 * h;
+    let (half, full, two) = (T::splat(0.5 * h), T::splat(h), T::splat(2.0));
     for i in 0..n {
-        let (s, c) = (q[i] + offsets[i]).sin_cos();
-        st.sc0[i] = [s, c];
+        st.sc0[i] = lanes_sin_cos(q[i] + T::splat(offsets[i]), f64::sin_cos);
     }
     let [a1, a2, a3, a4] = &mut st.acc;
     let [v2, v3, v4] = &mut st.vel;
+    // The stage angle q + δ from the start's: sin(a + δ), cos(a + δ) by angle addition.
+    let shift = |sc0: [T; 2], delta: T| {
+        let [sd, cd] = lanes_sin_cos(delta, small_sin_cos);
+        let [s0, c0] = sc0;
+        [s0 * cd + c0 * sd, c0 * cd - s0 * sd]
+    };
     let mut ok = kernel.accelerations::<N>(&st.sc0[..n], qd, tau, &mut a1[..n], w);
     for i in 0..n {
         v2[i] = qd[i] + half * a1[i];
-        let (sd, cd) = small_sin_cos(half * qd[i]);
-        let [s0, c0] = st.sc0[i];
-        st.sc[i] = [s0 * cd + c0 * sd, c0 * cd - s0 * sd];
+        st.sc[i] = shift(st.sc0[i], half * qd[i]);
     }
     ok &= kernel.accelerations::<N>(&st.sc[..n], &v2[..n], tau, &mut a2[..n], w);
     for i in 0..n {
         v3[i] = qd[i] + half * a2[i];
-        let (sd, cd) = small_sin_cos(half * v2[i]);
-        let [s0, c0] = st.sc0[i];
-        st.sc[i] = [s0 * cd + c0 * sd, c0 * cd - s0 * sd];
+        st.sc[i] = shift(st.sc0[i], half * v2[i]);
     }
     ok &= kernel.accelerations::<N>(&st.sc[..n], &v3[..n], tau, &mut a3[..n], w);
     for i in 0..n {
-        v4[i] = qd[i] + h * a3[i];
-        let (sd, cd) = small_sin_cos(h * v3[i]);
-        let [s0, c0] = st.sc0[i];
-        st.sc[i] = [s0 * cd + c0 * sd, c0 * cd - s0 * sd];
+        v4[i] = qd[i] + full * a3[i];
+        st.sc[i] = shift(st.sc0[i], full * v3[i]);
     }
     ok &= kernel.accelerations::<N>(&st.sc[..n], &v4[..n], tau, &mut a4[..n], w);
-    let sixth = h / 6.0;
+    let sixth = T::splat(h / 6.0);
     for i in 0..n {
-        q[i] += sixth * (qd[i] + 2.0 * (v2[i] + v3[i]) + v4[i]);
-        qd[i] += sixth * (a1[i] + 2.0 * (a2[i] + a3[i]) + a4[i]);
+        q[i] += sixth * (qd[i] + two * (v2[i] + v3[i]) + v4[i]);
+        qd[i] += sixth * (a1[i] + two * (a2[i] + a3[i]) + a4[i]);
     }
     ok
+}
+
+/// The signature of [`rk4`].
+type Rk4Fn<T> =
+    fn(&Kernel<T>, &mut Work<T>, &mut Stages<T>, &[f64], &mut [T], &mut [T], &[T], f64) -> bool;
+
+/// [`rk4`] for `dof` joints: compiled for that number up to 8 (loops unrolled, no bounds
+/// checks), for any number beyond.
+fn rk4_for<T: Real>(dof: usize) -> Rk4Fn<T> {
+    match dof {
+        1 => rk4::<T, 1>,
+        2 => rk4::<T, 2>,
+        3 => rk4::<T, 3>,
+        4 => rk4::<T, 4>,
+        5 => rk4::<T, 5>,
+        6 => rk4::<T, 6>,
+        7 => rk4::<T, 7>,
+        8 => rk4::<T, 8>,
+        _ => rk4::<T, 0>,
+    }
 }
 
 /// Puts every joint past its range back on its limit and stops its outward motion by
@@ -396,43 +429,42 @@ impl Plant for RigidArm {
 
     fn step(&mut self, tau: &[f64], dt: f64) {
         let dof = self.dof();
-        let substeps = self.options.substeps.max(1);
-        let h = dt / f64::from(substeps);
-        let mut clamped = [0.0; MAX_JOINTS];
+        let lanes = self.poisoned.len();
+        // Flag the lanes given a missing or non-finite torque.
         for (l, poisoned) in self.poisoned.iter_mut().enumerate() {
-            let r = l * dof..(l + 1) * dof;
-            let Some(t) = tau.get(r.clone()) else {
-                *poisoned = true;
-                continue;
-            };
-            if t.iter().any(|v| !v.is_finite()) {
-                *poisoned = true;
+            match tau.get(l * dof..(l + 1) * dof) {
+                Some(t) if t.iter().all(|v| v.is_finite()) => {}
+                _ => *poisoned = true,
             }
-            if *poisoned {
-                continue;
-            }
-            for (c, (&v, &limit)) in clamped.iter_mut().zip(t.iter().zip(&self.torque_limits)) {
-                *c = v.clamp(-limit, limit);
-            }
-            let (q, qd) = (&mut self.q[r.clone()], &mut self.qd[r]);
-            let mut ok = true;
-            for _ in 0..substeps {
-                ok &= (self.rk4)(
-                    &self.kernel,
-                    &mut self.work,
-                    &mut self.stages,
-                    &self.offsets,
-                    q,
-                    qd,
-                    &clamped[..dof],
-                    h,
-                );
-                if self.options.joint_limits {
-                    ok &= enforce_limits(&self.kernel, &mut self.work, &self.ranges, q, qd);
+        }
+        if !self.pairs {
+            for l in 0..lanes {
+                if !self.poisoned[l] {
+                    self.step_lane(l, tau, dt);
                 }
             }
-            if !(ok && q.iter().chain(qd.iter()).all(|v| v.is_finite())) {
-                *poisoned = true;
+            return;
+        }
+        // Lanes (2p, 2p+1) share the two halves of each number; an odd last lane steps
+        // alone. A pair whose dynamics fail in either lane is redone lane by lane (the
+        // same bits for the lane that did not fail).
+        for first in (0..lanes).step_by(2) {
+            if first + 1 == lanes {
+                if !self.poisoned[first] {
+                    self.step_lane(first, tau, dt);
+                }
+                continue;
+            }
+            let pair = [first, first + 1];
+            if pair.iter().all(|&l| self.poisoned[l]) {
+                continue;
+            }
+            if !self.step_pair(pair, tau, dt) {
+                for l in pair {
+                    if !self.poisoned[l] {
+                        self.step_lane(l, tau, dt);
+                    }
+                }
             }
         }
     }
@@ -450,5 +482,129 @@ impl Plant for RigidArm {
                 qd.copy_from_slice(&self.qd[r]);
             }
         }
+    }
+}
+
+impl RigidArm {
+    /// The held torques of lane `l`, clamped to the joints' limits, into `out`.
+    fn clamped_torques(&self, l: usize, tau: &[f64], out: &mut [f64]) {
+        let dof = self.dof();
+        for ((o, &v), &limit) in out
+            .iter_mut()
+            .zip(&tau[l * dof..(l + 1) * dof])
+            .zip(&self.torque_limits)
+        {
+            *o = v.clamp(-limit, limit);
+        }
+    }
+
+    /// Advances lane `l` (not flagged, torques finite) over `dt` on its own.
+    fn step_lane(&mut self, l: usize, tau: &[f64], dt: f64) {
+        let dof = self.dof();
+        let substeps = self.options.substeps.max(1);
+        let h = dt / f64::from(substeps);
+        let mut clamped = [0.0; MAX_JOINTS];
+        self.clamped_torques(l, tau, &mut clamped[..dof]);
+        let r = l * dof..(l + 1) * dof;
+        let (q, qd) = (&mut self.q[r.clone()], &mut self.qd[r]);
+        let mut ok = true;
+        for _ in 0..substeps {
+            ok &= (self.rk4)(
+                &self.kernel,
+                &mut self.work,
+                &mut self.stages,
+                &self.offsets,
+                q,
+                qd,
+                &clamped[..dof],
+                h,
+            );
+            if self.options.joint_limits {
+                ok &= enforce_limits(&self.kernel, &mut self.work, &self.ranges, q, qd);
+            }
+        }
+        if !(ok && q.iter().chain(qd.iter()).all(|v| v.is_finite())) {
+            self.poisoned[l] = true;
+        }
+    }
+
+    /// Advances the two lanes of `pair` together over `dt`; a flagged lane of the pair is
+    /// computed (on zero torques) but not written. False, and nothing written,
+    /// if the dynamics failed in either lane.
+    fn step_pair(&mut self, pair: [usize; 2], tau: &[f64], dt: f64) -> bool {
+        let dof = self.dof();
+        let substeps = self.options.substeps.max(1);
+        let h = dt / f64::from(substeps);
+        let zero = F2([0.0; 2]);
+        let (mut q, mut qd, mut t) = ([zero; MAX_JOINTS], [zero; MAX_JOINTS], [zero; MAX_JOINTS]);
+        let mut clamped = [0.0; MAX_JOINTS];
+        for (side, &l) in pair.iter().enumerate() {
+            // A flagged lane runs from rest at zero on zero torques (its state may be
+            // non-finite; its result is dropped).
+            if self.poisoned[l] {
+                continue;
+            }
+            self.clamped_torques(l, tau, &mut clamped[..dof]);
+            for i in 0..dof {
+                q[i].0[side] = self.q[l * dof + i];
+                qd[i].0[side] = self.qd[l * dof + i];
+                t[i].0[side] = clamped[i];
+            }
+        }
+        let mut ok = true;
+        for _ in 0..substeps {
+            ok &= (self.rk4_pair)(
+                &self.kernel2,
+                &mut self.work2,
+                &mut self.stages2,
+                &self.offsets,
+                &mut q[..dof],
+                &mut qd[..dof],
+                &t[..dof],
+                h,
+            );
+            if self.options.joint_limits && ok {
+                for side in 0..2 {
+                    let (mut ql, mut vl) = ([0.0; MAX_JOINTS], [0.0; MAX_JOINTS]);
+                    for i in 0..dof {
+                        ql[i] = q[i].0[side];
+                        vl[i] = qd[i].0[side];
+                    }
+                    let (before_q, before_v) = (ql, vl);
+                    ok &= enforce_limits(
+                        &self.kernel,
+                        &mut self.work,
+                        &self.ranges,
+                        &mut ql[..dof],
+                        &mut vl[..dof],
+                    );
+                    if ql != before_q || vl != before_v {
+                        for i in 0..dof {
+                            q[i].0[side] = ql[i];
+                            qd[i].0[side] = vl[i];
+                        }
+                    }
+                }
+            }
+            if !ok {
+                return false;
+            }
+        }
+        for (side, &l) in pair.iter().enumerate() {
+            if self.poisoned[l] {
+                continue;
+            }
+            let mut finite = true;
+            for i in 0..dof {
+                let (a, b) = (q[i].0[side], qd[i].0[side]);
+                finite &= a.is_finite() && b.is_finite();
+                self.q[l * dof + i] = a;
+                self.qd[l * dof + i] = b;
+            }
+            if !finite {
+                self.poisoned[l] = true;
+            }
+        }
+        true
     }
 }

@@ -425,19 +425,86 @@ fn rigid_small_angle_sin_cos_matches_the_library() {
 }
 
 #[test]
-fn rigid_step_compiled_for_six_joints_matches_the_general_one_bit_for_bit() {
+fn rigid_lane_pairs_and_builds_for_six_joints_give_the_bits_of_one_general_lane() {
+    // Every way of stepping: lanes one at a time or in pairs (two lanes per register),
+    // the build for six joints or for any number; two lanes with different inputs and
+    // joint limits hit. All must give the same bits.
     let model = skewed_arm();
-    let run = |rk4: super::Rk4Fn| {
+    let run = |pairs: bool, six: bool| {
         let mut arm = RigidArm::new(model.clone(), RigidOptions::default()).unwrap();
-        arm.rk4 = rk4;
-        arm.reset_lane(0, &[0.1, -0.3, 0.4, 0.0, 0.5, -0.2], &[0.5; 6]);
-        for k in 0..200 {
-            let t = k as f64 * 1e-3;
-            arm.step(&[3.0 * t.sin(), -2.0, 1.0, 0.5 * t, -0.3, 0.2], 1e-3);
+        arm.pairs = pairs;
+        if !six {
+            arm.rk4 = super::rk4::<f64, 0>;
+            arm.rk4_pair = super::rk4::<F2, 0>;
         }
-        let (mut q, mut qd) = ([0.0; 6], [0.0; 6]);
+        arm.set_lanes(3).unwrap();
+        for l in 0..3 {
+            arm.reset_lane(
+                l,
+                &[0.1, -0.3, 0.4, 0.0, 0.5 + 0.1 * l as f64, -0.2],
+                &[0.5; 6],
+            );
+        }
+        let mut tau = vec![0.0; 18];
+        for k in 0..400 {
+            let t = k as f64 * 1e-3;
+            for l in 0..3 {
+                let a = 1.0 + l as f64;
+                tau[l * 6..(l + 1) * 6].copy_from_slice(&[
+                    30.0 * a * t.sin(),
+                    -20.0,
+                    10.0 * a,
+                    5.0 * t,
+                    -3.0,
+                    2.0,
+                ]);
+            }
+            arm.step(&tau, 1e-3);
+        }
+        let (mut q, mut qd) = (vec![0.0; 18], vec![0.0; 18]);
         arm.read_state(&mut q, &mut qd);
         q.iter().chain(&qd).map(|v| v.to_bits()).collect::<Vec<_>>()
     };
-    assert_eq!(run(super::rk4::<6>), run(super::rk4::<0>));
+    let reference = run(false, false);
+    assert_eq!(run(false, true), reference);
+    assert_eq!(run(true, true), reference);
+    assert_eq!(run(true, false), reference);
+}
+
+/// Lanes in pairs against one at a time, interleaved in one process, in release:
+/// `cargo test --release -p cosim-plant --lib rigid_bench_pairs -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn rigid_bench_pairs_against_single_lanes() {
+    let model = ArmModel::paper_6dof();
+    let lanes = 64;
+    let mut tau = vec![0.0; lanes * 6];
+    for (k, t) in tau.iter_mut().enumerate() {
+        *t = 5.0 * ((k as f64) * 0.37).sin();
+    }
+    let time = |pairs: bool| {
+        let mut arm = RigidArm::new(model.clone(), RigidOptions::default()).unwrap();
+        arm.pairs = pairs;
+        arm.set_lanes(lanes).unwrap();
+        for l in 0..lanes {
+            arm.reset_lane(l, &[0.1, -0.3, 0.4, 0.0, 0.5, -0.2], &[0.2; 6]);
+        }
+        let steps = 400;
+        let t = std::time::Instant::now();
+        for _ in 0..steps {
+            arm.step(&tau, 1e-3);
+        }
+        t.elapsed().as_secs_f64() * 1e6 / (steps * lanes) as f64
+    };
+    let (mut single, mut paired) = (Vec::new(), Vec::new());
+    for _ in 0..15 {
+        single.push(time(false));
+        paired.push(time(true));
+    }
+    single.sort_by(f64::total_cmp);
+    paired.sort_by(f64::total_cmp);
+    eprintln!(
+        "us per 6-DOF lane-step at {lanes} lanes (median, min): single {:.3} {:.3}, pairs {:.3} {:.3}",
+        single[7], single[0], paired[7], paired[0]
+    );
 }
