@@ -57,3 +57,30 @@ pub fn run(args: &PlantArgs) -> anyhow::Result<()> {
     serve(plant, &opts).context("serving the plant")?;
     Ok(())
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: PlantArgs,
+    }
+
+    #[test]
+    fn plant_process_takes_the_engine_rapier_by_default() {
+        let parse = |line: &[&str]| {
+            Cli::try_parse_from(std::iter::once("cosim-plant").chain(line.iter().copied()))
+        };
+        assert_eq!(parse(&[]).unwrap().args.plant_engine, PlantEngine::Rapier);
+        let rigid = parse(&["--plant-engine", "rigid", "--substeps", "2"])
+            .unwrap()
+            .args;
+        assert_eq!(rigid.plant_engine, PlantEngine::Rigid);
+        assert_eq!(rigid.substeps, 2);
+        assert!(parse(&["--plant-engine", "mujoco"]).is_err());
+    }
+}

@@ -21,19 +21,26 @@
 //! **Time**: the torque of a control period is held over the whole period (zero-order
 //! hold) and integrated by classical RK4 in [`RigidOptions::substeps`] equal substeps.
 //!
-//! **Joint limits** (the continuous-time model rapier's converges to): a joint limit is a
-//! perfectly inelastic one-sided stop. rapier's multibody solves a limit as a velocity
-//! constraint that becomes active once the joint is past its range and, with its default
-//! joint softness (1 MHz, critically damped), returns the joint to the limit over the next
-//! step with an impulse that only pushes inwards: the joint overshoots by at most one step
-//! of motion and does not bounce. Here, after each substep, every joint past its range is
-//! put back on the limit, and if it still moves outwards an impulse through the mass
-//! matrix (`Δq̇ = M⁻¹ Σ eᵢ λᵢ`, so the other joints feel the stop as they would) brings
-//! its rate to zero; several joints at their limits at once share a small projected
-//! Gauss-Seidel solve of the impulses (exact for one). Joints never leave their ranges.
-//! Both schemes tend to the same inelastic stop as the step shrinks; they differ by
-//! O(dt) at a limit hit, which is where the engines disagree most.
+//! **Joint limits**: a joint limit is a perfectly inelastic one-sided stop. After each
+//! substep, every joint past its range is put back on the limit, and if it still moves
+//! outwards an impulse through the mass matrix (`Δq̇ = M⁻¹ Σ eᵢ λᵢ`, so that the other
+//! joints feel the stop as they would) brings its rate to zero; several joints at their
+//! limits at once share a small projected Gauss-Seidel solve of the impulses (exact for
+//! one). Joints never leave their ranges, and a joint pushed against its limit rests on it.
 //!
+//! rapier's multibody, the reference, solves a limit as a velocity constraint that becomes
+//! active once the joint is past its range, with a bias velocity that returns it to the
+//! limit within a step (joint softness 1 MHz, critically damped: an error reduction of
+//! nearly 1 per step) and an impulse that only pushes inwards. rapier removes that bias
+//! velocity in its stabilisation pass; the rapier plant turns the pass off
+//! (`num_internal_stabilization_iterations = 0`), so the correction velocity stays and
+//! the joint rebounds from the limit by an amount that depends on where in a step it
+//! crossed: measured on the paper's arm driven into two limits, 0.016, 0.004 and 0.030 rad
+//! of rebound at 1, 8 and 128 substeps, not converging. With one stabilisation iteration
+//! (checked by hand, not in the code) rapier stops inelastically and agrees with this
+//! plant to about 5e-6 rad at 128 substeps. This plant models the stop rapier is designed to
+//! give, not the rebound of its settings; the engines agree elsewhere.
+
 //! **Lanes** are stored lane-major and contiguous (`q` and `q̇` of lane `l` at
 //! `l·dof..(l+1)·dof`, what [`Plant::read_state`] writes). They are stepped two at a time:
 //! lanes `2p` and `2p+1` are packed into the two halves of each number (one SSE2 register

@@ -508,3 +508,76 @@ fn rigid_bench_pairs_against_single_lanes() {
         single[7], single[0], paired[7], paired[0]
     );
 }
+
+#[test]
+fn rigid_stops_inelastically_at_a_joint_limit_where_rapier_rebounds() {
+    // Joints 1 and 2 of the paper's arm driven into their top limits, the others held
+    // by a PD. The rigid plant stops there (an inelastic stop); the rapier plant, with
+    // the project's settings (no stabilisation pass), rebounds: its limit impulse keeps
+    // the velocity that the position correction gave (see the module docs).
+    let model = ArmModel::paper_6dof();
+    let mut q0 = [0.0; 6];
+    q0[1] = model.joints[1].range[1] - 0.05;
+    q0[2] = model.joints[2].range[1] - 0.08;
+    let steps = 250;
+    let control = |_k: usize, q: &[f64], qd: &[f64], tau: &mut [f64]| {
+        for (i, j) in model.joints.iter().enumerate() {
+            tau[i] = if i == 1 || i == 2 {
+                0.5 * j.torque_limit
+            } else {
+                j.torque_limit * (0.5 * (q0[i] - q[i]) - 0.02 * qd[i])
+            };
+        }
+    };
+    let rigid_at = |substeps| {
+        let mut p = RigidArm::new(
+            model.clone(),
+            RigidOptions {
+                substeps,
+                ..RigidOptions::default()
+            },
+        )
+        .unwrap();
+        trajectory(&mut p, &q0, steps, 1e-3, control)
+    };
+    let rapier_at = |substeps| {
+        let mut p = RapierArm::new(
+            model.clone(),
+            RapierOptions {
+                substeps,
+                ..RapierOptions::default()
+            },
+        )
+        .unwrap();
+        trajectory(&mut p, &q0, steps, 1e-3, control)
+    };
+    let (rigid, rigid_fine) = (rigid_at(1), rigid_at(64));
+    let top = [model.joints[1].range[1], model.joints[2].range[1]];
+    // Joint 1 reaches its limit near step 83: before it, the engines agree as in free
+    // motion; from then on the rigid plant's joints stay on their limits.
+    let before = 80 * 6;
+    let rapier_fine = rapier_at(128);
+    let free_err = max_diff(&rapier_fine[..before], &rigid_fine[..before]);
+    assert!(free_err < 1e-5, "before the stop: {free_err:e}");
+    let first_hit = (0..steps).find(|&k| rigid[k * 6 + 1] == top[0]).unwrap();
+    for traj in [&rigid, &rigid_fine] {
+        for k in first_hit + 2..steps {
+            assert_eq!(traj[k * 6 + 1], top[0], "step {k}");
+        }
+        assert_eq!(traj[(steps - 1) * 6 + 2], top[1]);
+    }
+    let rigid_err = max_diff(&rigid, &rigid_fine);
+    // rapier's rebound: the deepest return of joint 1 below its limit after the hit.
+    let rebound = |traj: &[f64]| {
+        (first_hit + 10..steps)
+            .map(|k| top[0] - traj[k * 6 + 1])
+            .fold(0.0, f64::max)
+    };
+    let rebounds: Vec<f64> = [1u32, 8, 128].map(|s| rebound(&rapier_at(s))).into();
+    eprintln!(
+        "limit stop from step {first_hit}: rigid at 1 vs 64 substeps {rigid_err:e} rad; before the stop rapier(128) vs rigid {free_err:e} rad; rapier's rebound of joint 1 at 1, 8, 128 substeps: {rebounds:?} rad (rigid: {} rad)",
+        rebound(&rigid)
+    );
+    assert!(rigid_err < 1e-3, "{rigid_err:e}");
+    assert_eq!(rebound(&rigid), 0.0);
+}
