@@ -4,10 +4,10 @@
 //! same frames, and a Cholesky factorisation. No allocation: every buffer is a fixed array
 //! of [`MAX_JOINTS`] in a [`Work`] the caller owns.
 //!
-//! The kernel is generic over its number type ([`Real`]): `f64` for one lane, [`F2`] for
-//! two lanes at once in one SSE2 register. Every operation of [`F2`] is the same IEEE
-//! operation on each lane, in the same order as the `f64` code, so a lane gets the same
-//! bits either way (a test holds this).
+//! The kernel is generic over its number type ([`Real`]): `f64` for one lane, [`Lanes`]
+//! for several at once (two per SSE2 register). Every operation of [`Lanes`] is the same
+//! IEEE operation on each lane, in the same order as the `f64` code, so a lane gets the
+//! same bits either way (a test holds this).
 
 use crate::dynamics::Place;
 use crate::kinematics::MAX_JOINTS;
@@ -15,7 +15,7 @@ use crate::model::ArmModel;
 use nalgebra::{Matrix3, Vector3};
 use std::ops::{Add, AddAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
-/// The number type of the kernel: one lane (`f64`) or several ([`F2`]).
+/// The number type of the kernel: one lane (`f64`) or several ([`Lanes`]).
 pub(crate) trait Real:
     nalgebra::Scalar
     + Copy
@@ -73,74 +73,78 @@ impl Real for f64 {
     }
 }
 
-/// Two lanes of `f64`, operated on lane by lane (one SSE2 register).
+/// `L` lanes of `f64`, operated on lane by lane (`L / 2` SSE2 registers).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(16))]
-pub(crate) struct F2(pub(crate) [f64; 2]);
+pub(crate) struct Lanes<const L: usize>(pub(crate) [f64; L]);
 
-macro_rules! f2_op {
+macro_rules! lanes_op {
     ($tr:ident, $f:ident, $op:tt, $tra:ident, $fa:ident) => {
-        impl $tr for F2 {
-            type Output = F2;
+        impl<const L: usize> $tr for Lanes<L> {
+            type Output = Self;
             #[inline(always)]
-            fn $f(self, o: F2) -> F2 {
-                F2([self.0[0] $op o.0[0], self.0[1] $op o.0[1]])
+            fn $f(self, o: Self) -> Self {
+                let mut out = self;
+                for l in 0..L {
+                    out.0[l] = self.0[l] $op o.0[l];
+                }
+                out
             }
         }
-        impl $tra for F2 {
+        impl<const L: usize> $tra for Lanes<L> {
             #[inline(always)]
-            fn $fa(&mut self, o: F2) {
+            fn $fa(&mut self, o: Self) {
                 *self = *self $op o;
             }
         }
     };
 }
-f2_op!(Add, add, +, AddAssign, add_assign);
-f2_op!(Sub, sub, -, SubAssign, sub_assign);
-f2_op!(Mul, mul, *, MulAssign, mul_assign);
+lanes_op!(Add, add, +, AddAssign, add_assign);
+lanes_op!(Sub, sub, -, SubAssign, sub_assign);
+lanes_op!(Mul, mul, *, MulAssign, mul_assign);
 
-impl Neg for F2 {
-    type Output = F2;
+impl<const L: usize> Neg for Lanes<L> {
+    type Output = Self;
     #[inline(always)]
-    fn neg(self) -> F2 {
-        F2([-self.0[0], -self.0[1]])
+    fn neg(self) -> Self {
+        Lanes(self.0.map(|v| -v))
     }
 }
 
-impl num_traits::Zero for F2 {
+impl<const L: usize> num_traits::Zero for Lanes<L> {
     #[inline(always)]
     fn zero() -> Self {
-        F2([0.0; 2])
+        Lanes([0.0; L])
     }
     fn is_zero(&self) -> bool {
-        self.0 == [0.0; 2]
+        self.0.iter().all(|&v| v == 0.0)
     }
 }
 
-impl num_traits::One for F2 {
+impl<const L: usize> num_traits::One for Lanes<L> {
     #[inline(always)]
     fn one() -> Self {
-        F2([1.0; 2])
+        Lanes([1.0; L])
     }
 }
 
-impl Real for F2 {
-    const LANES: usize = 2;
+impl<const L: usize> Real for Lanes<L> {
+    const LANES: usize = L;
     #[inline(always)]
     fn splat(v: f64) -> Self {
-        F2([v; 2])
+        Lanes([v; L])
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
-        F2([self.0[0].sqrt(), self.0[1].sqrt()])
+        Lanes(self.0.map(f64::sqrt))
     }
     #[inline(always)]
     fn recip(self) -> Self {
-        F2([1.0 / self.0[0], 1.0 / self.0[1]])
+        Lanes(self.0.map(|v| 1.0 / v))
     }
     #[inline(always)]
     fn all_positive(self) -> bool {
-        self.0[0].all_positive() && self.0[1].all_positive()
+        self.0.iter().all(|v| v.all_positive())
     }
     #[inline(always)]
     fn lane(self, l: usize) -> f64 {

@@ -45,13 +45,15 @@
 //! `l·dof..(l+1)·dof`, what [`Plant::read_state`] writes). They are stepped two at a time:
 //! lanes `2p` and `2p+1` are packed into the two halves of each number (one SSE2 register
 //! of two `f64`) and go through the same generic kernel and RK4 code as a single lane, so
-//! that every multiply and add serves both; the joint-limit pass runs per lane. Each
-//! operation is the same IEEE operation on each half in the same order as the one-lane
-//! code, so a lane gets the same bits alone, paired with any other lane, or stepped one
-//! at a time (a test holds all three): its motion depends only on its own inputs, whatever
-//! the lane count. Measured on the paper's arm at 64 lanes, pairs cost about 0.55 of single
-//! lanes (a wider structure of arrays needs AVX, which the default x86-64 target lacks).
-//! The kernel and RK4 are also compiled for each joint count up to 8 (unrolled loops).
+//! that every multiply and add serves both; the joint-limit pass runs per lane, and an odd
+//! last lane steps alone. Each operation is the same IEEE operation on each lane in the
+//! same order as the one-lane code, so a lane gets the same bits alone, in a group with any
+//! other lane, or stepped one at a time (a test holds this): its motion depends only on
+//! its own inputs, whatever the lane count. Measured on the paper's arm at 64 lanes in one
+//! process: 1.24 us per lane-step in pairs, 1.34 in groups of four (two registers per
+//! number), 2.34 one lane at a time; the default x86-64 target has no AVX for wider
+//! registers. The kernel and RK4 are also compiled for each joint count up to 8 (unrolled
+//! loops).
 //!
 //! **Bad input**: a lane given a non-finite torque is flagged, as with rapier: it stops
 //! moving and reads NaN until it is reset. A lane whose state becomes non-finite (or whose
@@ -64,7 +66,12 @@ mod tests;
 use crate::model::{ArmModel, ModelError};
 use crate::plant::Plant;
 use cosim_bus::{check_lane_count, PlantStatus};
-use kernel::{Kernel, Real, Work, F2};
+use kernel::{Kernel, Lanes, Real, Work};
+
+/// Lanes stepped together (see the module docs on lanes: 2 measured faster than 4).
+const GROUP: usize = 2;
+/// The number type of a group of lanes.
+type Group = Lanes<GROUP>;
 
 use crate::kinematics::MAX_JOINTS;
 
@@ -114,11 +121,11 @@ pub struct RigidArm {
     /// [`rk4`] compiled for the model's number of joints (unrolled), or for any.
     rk4: Rk4Fn<f64>,
     /// The same for two lanes at once.
-    kernel2: Kernel<F2>,
-    work2: Box<Work<F2>>,
-    stages2: Box<Stages<F2>>,
-    rk4_pair: Rk4Fn<F2>,
-    /// Step lanes two at a time (the default); false: one at a time (the same bits).
+    kernel2: Kernel<Group>,
+    work2: Box<Work<Group>>,
+    stages2: Box<Stages<Group>>,
+    rk4_pair: Rk4Fn<Group>,
+    /// Step lanes [`GROUP`] at a time (the default); false: one at a time (the same bits).
     pairs: bool,
 }
 
@@ -452,22 +459,26 @@ impl Plant for RigidArm {
             }
             return;
         }
-        // Lanes (2p, 2p+1) share the two halves of each number; an odd last lane steps
-        // alone. A pair whose dynamics fail in either lane is redone lane by lane (the
-        // same bits for the lane that did not fail).
-        for first in (0..lanes).step_by(2) {
-            if first + 1 == lanes {
-                if !self.poisoned[first] {
-                    self.step_lane(first, tau, dt);
-                }
+        // Lanes gl..gl+GROUP share the parts of each number; a short last group is padded
+        // with copies of its first lane (computed, never written), and a lone last lane
+        // steps alone. A group whose dynamics fail in any lane is redone lane by lane (the
+        // same bits for the lanes that did not fail).
+        for first in (0..lanes).step_by(GROUP) {
+            let end = (first + GROUP).min(lanes);
+            let live = (first..end).filter(|&l| !self.poisoned[l]).count();
+            if live == 0 {
                 continue;
             }
-            let pair = [first, first + 1];
-            if pair.iter().all(|&l| self.poisoned[l]) {
+            if end - first == 1 {
+                self.step_lane(first, tau, dt);
                 continue;
             }
-            if !self.step_pair(pair, tau, dt) {
-                for l in pair {
+            let mut group = [first; GROUP];
+            for (g, l) in group.iter_mut().zip(first..end) {
+                *g = l;
+            }
+            if !self.step_group(group, end - first, tau, dt) {
+                for l in first..end {
                     if !self.poisoned[l] {
                         self.step_lane(l, tau, dt);
                     }
@@ -535,19 +546,19 @@ impl RigidArm {
         }
     }
 
-    /// Advances the two lanes of `pair` together over `dt`; a flagged lane of the pair is
-    /// computed (on zero torques) but not written. False, and nothing written,
-    /// if the dynamics failed in either lane.
-    fn step_pair(&mut self, pair: [usize; 2], tau: &[f64], dt: f64) -> bool {
+    /// Advances the lanes of `group` together over `dt`; only the first `real` are
+    /// written (the rest are padding), and a flagged lane is computed from rest on zero
+    /// torques but not written. False, and nothing written, if the dynamics failed in any
+    /// lane.
+    fn step_group(&mut self, group: [usize; GROUP], real: usize, tau: &[f64], dt: f64) -> bool {
         let dof = self.dof();
         let substeps = self.options.substeps.max(1);
         let h = dt / f64::from(substeps);
-        let zero = F2([0.0; 2]);
+        let zero = Group::splat(0.0);
         let (mut q, mut qd, mut t) = ([zero; MAX_JOINTS], [zero; MAX_JOINTS], [zero; MAX_JOINTS]);
         let mut clamped = [0.0; MAX_JOINTS];
-        for (side, &l) in pair.iter().enumerate() {
-            // A flagged lane runs from rest at zero on zero torques (its state may be
-            // non-finite; its result is dropped).
+        for (side, &l) in group.iter().enumerate() {
+            // A flagged lane's state may be non-finite: it runs from rest instead.
             if self.poisoned[l] {
                 continue;
             }
@@ -571,7 +582,7 @@ impl RigidArm {
                 h,
             );
             if self.options.joint_limits && ok {
-                for side in 0..2 {
+                for side in 0..real {
                     let (mut ql, mut vl) = ([0.0; MAX_JOINTS], [0.0; MAX_JOINTS]);
                     for i in 0..dof {
                         ql[i] = q[i].0[side];
@@ -597,7 +608,7 @@ impl RigidArm {
                 return false;
             }
         }
-        for (side, &l) in pair.iter().enumerate() {
+        for (side, &l) in group[..real].iter().enumerate() {
             if self.poisoned[l] {
                 continue;
             }

@@ -435,7 +435,7 @@ fn rigid_lane_pairs_and_builds_for_six_joints_give_the_bits_of_one_general_lane(
         arm.pairs = pairs;
         if !six {
             arm.rk4 = super::rk4::<f64, 0>;
-            arm.rk4_pair = super::rk4::<F2, 0>;
+            arm.rk4_pair = super::rk4::<super::Group, 0>;
         }
         arm.set_lanes(3).unwrap();
         for l in 0..3 {
