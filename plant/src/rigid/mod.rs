@@ -13,10 +13,14 @@
 //! centrifugal, gravity, damping) from the project's recursive Newton-Euler pass at
 //! `q̈ = 0`, the mass matrix from the composite-rigid-body algorithm in the same frames
 //! (its recursion reuses the rotations of the Newton-Euler pass), and a Cholesky solve.
-//! Why not the articulated-body algorithm: for the 6 joints of the paper's arm the
-//! operation counts are alike (Featherstone's tables give ABA about 2 500 flops against
-//! 2 000 for RNEA + CRBA + Cholesky at n = 6), the project's RNEA is already tested against
-//! closed forms and rapier, and `M` is needed anyway for the joint-limit impulses below.
+//! Why not the articulated-body algorithm: at six joints ABA's O(n) advantage is small (by
+//! a rough count of multiplies and adds, both are of the order of 2 000-3 000 flops per
+//! evaluation; ABA was not written here, so this is not measured), the project's RNEA is
+//! already tested against closed forms and rapier, `M` is needed anyway for the
+//! joint-limit impulses below, and the twists of most arms (0 or ±90°) make every frame
+//! rotation of both passes nearly free (`R = Rx(α) Rz(q)`). The crates that exist were
+//! judged not better: `featherstone` 0.1 is f32 throughout on nalgebra 0.33, `phyz-rigid`
+//! brings its own model types on nalgebra 0.33 (the project is on f64 and nalgebra 0.35).
 //!
 //! **Time**: the torque of a control period is held over the whole period (zero-order
 //! hold) and integrated by classical RK4 in [`RigidOptions::substeps`] equal substeps.

@@ -581,3 +581,31 @@ fn rigid_stops_inelastically_at_a_joint_limit_where_rapier_rebounds() {
     assert!(rigid_err < 1e-3, "{rigid_err:e}");
     assert_eq!(rebound(&rigid), 0.0);
 }
+
+#[test]
+fn rigid_lane_whose_state_blows_up_is_flagged_alone() {
+    // Lane 1 of a pair starts at an absurd rate: its dynamics overflow, the pair is redone
+    // lane by lane, lane 1 reads NaN and lane 0 moves exactly as it does alone.
+    let model = ArmModel::paper_6dof();
+    let q0 = [0.1, -0.3, 0.4, 0.0, 0.5, -0.2];
+    let tau = [1.0, -2.0, 0.5, 0.1, 0.0, -0.1];
+    let mut alone = RigidArm::new(model.clone(), RigidOptions::default()).unwrap();
+    alone.reset_lane(0, &q0, &[0.0; 6]);
+    let mut pair = RigidArm::new(model, RigidOptions::default()).unwrap();
+    pair.set_lanes(2).unwrap();
+    pair.reset_lane(0, &q0, &[0.0; 6]);
+    pair.reset_lane(1, &q0, &[1e200; 6]);
+    let both: Vec<f64> = tau.iter().chain(&tau).copied().collect();
+    for _ in 0..20 {
+        alone.step(&tau, 1e-3);
+        pair.step(&both, 1e-3);
+    }
+    let (mut qa, mut va) = (vec![0.0; 6], vec![0.0; 6]);
+    let (mut qp, mut vp) = (vec![0.0; 12], vec![0.0; 12]);
+    alone.read_state(&mut qa, &mut va);
+    pair.read_state(&mut qp, &mut vp);
+    assert!(qp[6..].iter().chain(&vp[6..]).all(|v| v.is_nan()));
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&qp[..6]), bits(&qa));
+    assert_eq!(bits(&vp[..6]), bits(&va));
+}
