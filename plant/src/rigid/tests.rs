@@ -385,7 +385,7 @@ fn rigid_agrees_with_rapier_as_rapier_converges() {
             .unwrap();
             run(&mut r)
         };
-        let runs: Vec<Vec<f64>> = [1u32, 8, 64, 128].map(rapier_at).into();
+        let runs: Vec<Vec<f64>> = [1u32, 8, 64, 128, 512].map(rapier_at).into();
         let errs: Vec<f64> = runs.iter().map(|r| max_diff(r, &rigid)).collect();
         // rapier is first order: Richardson's 2 r(2N) - r(N) cancels its leading error,
         // which shows where it converges to.
@@ -396,12 +396,12 @@ fn rigid_agrees_with_rapier_as_rapier_converges() {
             .collect();
         let limit_err = max_diff(&extrapolated, &rigid);
         eprintln!(
-            "{what}: rapier vs rigid at 1, 8, 64, 128 substeps: {errs:?} rad; extrapolated from 64 and 128: {limit_err:e} rad"
+            "{what}: rapier vs rigid at 1, 8, 64, 128, 512 substeps: {errs:?} rad; extrapolated from 64 and 128: {limit_err:e} rad"
         );
         // rapier's first-order error shrinks towards the rigid plant's solution, and its
         // extrapolated limit is the rigid plant's.
         assert!(
-            errs[1] < errs[0] / 4.0 && errs[2] < errs[1] / 4.0,
+            errs[1] < errs[0] / 4.0 && errs[2] < errs[1] / 4.0 && errs[4] < errs[3] / 3.0,
             "{what}: {errs:?}"
         );
         assert!(
