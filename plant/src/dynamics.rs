@@ -58,7 +58,7 @@ pub enum DynamicsError {
 /// Where a body's frame sits in its parent's: a D-H row (the arithmetic of the paper's
 /// arms, kept as it was) or any rigid transform `origin` followed by the joint's turn.
 #[derive(Clone, Debug, PartialEq)]
-enum Place {
+pub(crate) enum Place {
     Dh {
         ca: f64,
         sa: f64,
@@ -73,24 +73,53 @@ enum Place {
 }
 
 impl Place {
+    /// The placement of `placement`, with the D-H row's trigonometry done once.
+    pub(crate) fn new(placement: &JointPlacement) -> Self {
+        match *placement {
+            JointPlacement::Dh(r) => Place::Dh {
+                ca: r.alpha.cos(),
+                sa: r.alpha.sin(),
+                a: r.a,
+                d: r.d,
+                offset: r.theta_offset,
+            },
+            JointPlacement::Origin { .. } => {
+                let f = placement.frame();
+                Place::Origin {
+                    rot: f.rot,
+                    pos: f.pos,
+                }
+            }
+        }
+    }
+
+    /// The constant added to the joint angle before its rotation (the D-H row's
+    /// `theta_offset`; 0 for a rigid transform).
+    #[inline]
+    pub(crate) fn offset(&self) -> f64 {
+        match *self {
+            Place::Dh { offset, .. } => offset,
+            Place::Origin { .. } => 0.0,
+        }
+    }
+
     /// `(R, p)`: rotation from the body's frame to its parent's at angle `q`, and the
     /// body's origin in the parent's frame.
     #[inline]
-    fn at(&self, q: f64) -> (Matrix3<f64>, Vector3<f64>) {
+    pub(crate) fn at(&self, q: f64) -> (Matrix3<f64>, Vector3<f64>) {
+        let (s, c) = (q + self.offset()).sin_cos();
+        self.at_sin_cos(s, c)
+    }
+
+    /// [`Place::at`] from the sine and cosine of `q + offset`.
+    #[inline]
+    pub(crate) fn at_sin_cos(&self, s: f64, c: f64) -> (Matrix3<f64>, Vector3<f64>) {
         match *self {
-            Place::Dh {
-                ca,
-                sa,
-                a,
-                d,
-                offset,
-            } => {
-                let (s, c) = (q + offset).sin_cos();
+            Place::Dh { ca, sa, a, d, .. } => {
                 let r = Matrix3::new(c, -s, 0.0, s * ca, c * ca, -sa, s * sa, c * sa, ca);
                 (r, Vector3::new(a, -sa * d, ca * d))
             }
             Place::Origin { rot, pos } => {
-                let (s, c) = q.sin_cos();
                 let rz = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
                 (rot * rz, pos)
             }
@@ -124,22 +153,7 @@ impl InverseDynamics {
             .iter()
             .map(|j| {
                 let [ixx, iyy, izz, ixy, ixz, iyz] = j.link.inertia;
-                let place = match j.placement {
-                    JointPlacement::Dh(r) => Place::Dh {
-                        ca: r.alpha.cos(),
-                        sa: r.alpha.sin(),
-                        a: r.a,
-                        d: r.d,
-                        offset: r.theta_offset,
-                    },
-                    JointPlacement::Origin { .. } => {
-                        let f = j.placement.frame();
-                        Place::Origin {
-                            rot: f.rot,
-                            pos: f.pos,
-                        }
-                    }
-                };
+                let place = Place::new(&j.placement);
                 Body {
                     place,
                     mass: j.link.mass,
