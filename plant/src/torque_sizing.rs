@@ -4,8 +4,8 @@
 //!
 //! - [`feedforward`]: RNEA torques along the reference ([`InverseDynamics`], accelerations by
 //!   forward differences of the sampled velocities, the discretisation the plant integrates).
-//! - [`drive`]: those torques applied to a [`RapierArm`] lane, optionally plus a light joint
-//!   PD on the tracking error ([`PdGains::light`]) that stops the open-loop drift; records
+//! - [`drive`]: those torques applied to a plant lane ([`crate::RapierArm`] or
+//!   [`crate::RigidArm`]), optionally plus a light joint PD on the tracking error ([`PdGains::light`]) that stops the open-loop drift; records
 //!   what the plant needed and how far it moved off the reference.
 //! - [`JointStats`]: peak and RMS torque, peak speed of each joint.
 //! - [`Motor`], [`load_motors`], [`pick_motor`]: a motor list (CSV) and the choice.
@@ -13,7 +13,7 @@
 use crate::dynamics::{DynamicsError, InverseDynamics};
 use crate::model::ArmModel;
 use crate::trajectory::Trajectory;
-use crate::{Plant, RapierArm};
+use crate::Plant;
 use std::path::Path;
 
 /// Why driving the arm failed.
@@ -130,7 +130,7 @@ pub struct DriveRecord {
 /// The plant is set to one lane. Torques beyond the model's limits are clamped by the
 /// plant, so the record holds what was asked.
 pub fn drive(
-    arm: &mut RapierArm,
+    arm: &mut impl Plant,
     traj: &Trajectory,
     tau_ff: &[f64],
     gains: Option<&PdGains>,

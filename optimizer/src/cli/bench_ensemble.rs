@@ -13,7 +13,7 @@ use cosim_bus::{ControllerNode, ParamsHeader};
 use cosim_controller::objectives::Objective;
 use cosim_controller::TrackingController;
 use cosim_plant::model::BuiltinArm;
-use cosim_plant::{Plant, RapierArm, RapierOptions};
+use cosim_plant::{EngineOptions, EnginePlant, Plant};
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
 use std::time::Instant;
@@ -200,9 +200,10 @@ pub(crate) fn split_costs(
     let dof = arm.dof();
     let steps = config.study.steps();
     let (setup, reference) = ensemble_setup(config, &arm)?;
-    let mut plant = RapierArm::new(
+    let mut plant = EnginePlant::new(
+        config.study.plant_engine,
         arm.clone(),
-        RapierOptions {
+        EngineOptions {
             substeps: config.study.substeps,
             ..Default::default()
         },

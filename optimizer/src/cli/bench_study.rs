@@ -38,6 +38,9 @@ pub struct BenchStudyArgs {
     /// Timed rounds (in-process and ensemble interleaved; the best of each is reported).
     #[arg(long, default_value_t = 3, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
     pub rounds: usize,
+    /// The plant's physics engine (default: the preset's, rapier).
+    #[arg(long, value_enum)]
+    pub plant_engine: Option<cosim_plant::PlantEngine>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -46,6 +49,7 @@ pub struct BenchStudyArgs {
 #[derive(Debug, Serialize)]
 struct Report {
     preset: String,
+    plant_engine: String,
     arm: String,
     controller: String,
     particles: usize,
@@ -81,6 +85,9 @@ struct Report {
     paper_preset_minutes: f64,
     /// The same for `paper_preset_evaluations_max`.
     paper_preset_minutes_max: f64,
+    /// Core time of one 10 s episode at 1 kHz through the ensemble (ms):
+    /// `shm_us_per_lane_step` x 10 000.
+    episode_ms_per_core_10s: f64,
     /// Two threads of a pure arithmetic loop over one, measured in this run: 2.0 when the
     /// two vCPUs are two real cores (a VM's may share one).
     machine_scaling_2w: f64,
@@ -94,6 +101,7 @@ pub fn run(args: BenchStudyArgs) -> anyhow::Result<()> {
         workers: args.workers,
         lanes: args.lanes,
         duration: args.duration,
+        plant_engine: args.plant_engine,
         ..StudyArgs::default()
     }
     .to_config()?;
@@ -132,6 +140,7 @@ pub fn run(args: BenchStudyArgs) -> anyhow::Result<()> {
 
     let report = Report {
         preset: args.preset.clone(),
+        plant_engine: config.study.plant_engine.to_string(),
         arm: arm.name.clone(),
         controller: serde_json::to_value(config.study.controller)?
             .as_str()
@@ -160,6 +169,7 @@ pub fn run(args: BenchStudyArgs) -> anyhow::Result<()> {
         paper_preset_steps: paper_steps,
         paper_preset_minutes: minutes(nominal),
         paper_preset_minutes_max: minutes(max),
+        episode_ms_per_core_10s: shm_us * 10.0,
         machine_scaling_2w: machine_scaling(),
     };
     if args.json {
@@ -168,8 +178,8 @@ pub fn run(args: BenchStudyArgs) -> anyhow::Result<()> {
     }
     let r = &report;
     println!(
-        "study benchmark: preset {} episode ({} arm, {} controller, {} steps at dt {} s), {} particles, {} workers x {} lanes, {} cores, best of {} rounds",
-        r.preset, r.arm, r.controller, r.steps, r.dt, r.particles, r.workers, r.lanes, r.cores, r.rounds
+        "study benchmark: preset {} episode ({} arm, {} controller, {} plant, {} steps at dt {} s), {} particles, {} workers x {} lanes, {} cores, best of {} rounds",
+        r.preset, r.arm, r.controller, r.plant_engine, r.steps, r.dt, r.particles, r.workers, r.lanes, r.cores, r.rounds
     );
     println!(
         "  in-process {:>8.2} evals/s   ensemble {:>8.2} evals/s (target >= 20 at 10 s episodes)",
@@ -184,7 +194,11 @@ pub fn run(args: BenchStudyArgs) -> anyhow::Result<()> {
         r.inproc_us_per_lane_step, r.shm_us_per_lane_step, r.plant_us, r.controller_us, r.exchange_us
     );
     println!(
-        "  cosim run --preset paper on this machine: {} evaluations of {} steps -> {:.1} min (at most {} with the dynamic population -> {:.1} min; target <= 18 min)",
+        "  one 10 s episode (10 000 steps) through the ensemble: {:.1} ms per core (MuJoCo's C rollout with a fixed-gain PID: about 50)",
+        r.episode_ms_per_core_10s
+    );
+    println!(
+        "  cosim run --preset paper on this machine: {} evaluations of {} steps -> {:.1} min (at most {} with the dynamic population -> {:.1} min; target <= 18 min with rapier, <= 5 with rigid)",
         r.paper_preset_evaluations,
         r.paper_preset_steps,
         r.paper_preset_minutes,

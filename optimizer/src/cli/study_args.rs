@@ -87,6 +87,10 @@ pub struct StudyArgs {
     /// Reference trajectory.
     #[arg(long, value_enum)]
     pub reference: Option<ReferenceKind>,
+    /// The plant's physics engine: rapier (the default and the reference) or rigid
+    /// (reduced-coordinate rigid-body dynamics, RK4; about 8x faster).
+    #[arg(long, value_enum)]
+    pub plant_engine: Option<cosim_plant::PlantEngine>,
     /// Episode length in seconds.
     #[arg(long, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub duration: Option<f64>,
@@ -161,6 +165,7 @@ impl StudyArgs {
             ("--controller", self.controller.is_some()),
             ("--reference", self.reference.is_some()),
             ("--duration", self.duration.is_some()),
+            ("--plant-engine", self.plant_engine.is_some()),
         ];
         given.iter().filter(|g| g.1).map(|g| g.0).collect()
     }
@@ -245,6 +250,9 @@ impl StudyArgs {
         }
         if let Some(d) = self.duration {
             c.study.duration = d;
+        }
+        if let Some(e) = self.plant_engine {
+            c.study.plant_engine = e;
         }
         c.validate()?;
         let arm = c

@@ -194,8 +194,12 @@ pub struct StudyConfig {
     pub dt: f64,
     /// Episode length (s). Default 2.0.
     pub duration: f64,
-    /// Physics steps per control period. Default 1.
+    /// Physics steps per control period (rapier), or RK4 steps (rigid). Default 1.
     pub substeps: u32,
+    /// The plant's physics engine: `rapier` (rapier3d's multibody, semi-implicit; the
+    /// default and the reference) or `rigid` (reduced-coordinate rigid-body dynamics,
+    /// RK4). Default rapier.
+    pub plant_engine: cosim_plant::PlantEngine,
     /// The reference trajectory.
     pub reference: ReferenceConfig,
     /// Search bounds (`[study.bounds]`): PID gains, fuzzy base gains, scale factors and
@@ -218,6 +222,7 @@ impl Default for StudyConfig {
             dt: 0.001,
             duration: 2.0,
             substeps: 1,
+            plant_engine: cosim_plant::PlantEngine::Rapier,
             reference: ReferenceConfig::default(),
             bounds: BoundsConfig::default(),
             fuzzy: FuzzyStudyConfig::default(),

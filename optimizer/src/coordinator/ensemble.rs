@@ -15,7 +15,7 @@ use cosim_bus::{
 };
 use cosim_controller::TrackingController;
 use cosim_plant::model::ArmModel;
-use cosim_plant::{PlantAdapter, RapierArm, RapierOptions};
+use cosim_plant::{EngineOptions, EnginePlant, PlantAdapter, PlantEngine};
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
@@ -41,6 +41,8 @@ pub struct EnsembleSetup {
     pub plant_arm: Vec<String>,
     /// Physics steps per control period.
     pub substeps: u32,
+    /// The plant's physics engine (built-in plants).
+    pub plant_engine: PlantEngine,
     /// The reference trajectory.
     pub reference: Reference,
     /// Largest `lanes * n_params` of one episode.
@@ -235,11 +237,11 @@ fn inproc_worker(
     jobs: Arc<Mutex<Receiver<(usize, Job)>>>,
     results: Sender<JobResult>,
 ) {
-    let options = RapierOptions {
+    let options = EngineOptions {
         substeps: setup.substeps,
         ..Default::default()
     };
-    let plant = match RapierArm::new(setup.arm.clone(), options) {
+    let plant = match EnginePlant::new(setup.plant_engine, setup.arm.clone(), options) {
         Ok(p) => p,
         Err(e) => {
             let _ = ready.send((w, Err(e.to_string())));
@@ -413,6 +415,10 @@ fn shm_worker(
                     .into_iter()
                     .chain(setup.plant_arm.iter().cloned())
                     .chain(["--substeps".into(), setup.substeps.to_string()])
+                    .chain([
+                        "--plant-engine".into(),
+                        setup.plant_engine.as_str().to_string(),
+                    ])
                     .collect(),
             ),
         },

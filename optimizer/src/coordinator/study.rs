@@ -146,6 +146,7 @@ pub fn ensemble_setup(
             ],
         },
         substeps: config.study.substeps,
+        plant_engine: config.study.plant_engine,
         reference: reference.clone(),
         max_param_values: config.ensemble.lanes * n_params,
     };

@@ -21,7 +21,7 @@ use cosim_bus::{
 use cosim_controller::objectives::{Objective, ObjectiveValues};
 use cosim_controller::TrackingController;
 use cosim_plant::kinematics::{Chain, Frame};
-use cosim_plant::{PlantAdapter, RapierArm, RapierOptions};
+use cosim_plant::{EngineOptions, EnginePlant, PlantAdapter};
 
 /// Tag of the replay's reference (any tag: the replay's worker holds only this one).
 const REPLAY_TAG: u64 = 1;
@@ -91,11 +91,12 @@ pub fn replay(config: &RunConfig, params: &[f64]) -> anyhow::Result<(Trace, Obje
     let reference = build_reference(&config.study, &arm, REPLAY_TAG)
         .map_err(|e| anyhow::anyhow!("the study's reference: {e}"))?;
     let chain = Chain::new(&arm).context("the study's arm")?;
-    let options = RapierOptions {
+    let options = EngineOptions {
         substeps: config.study.substeps,
-        ..RapierOptions::default()
+        ..EngineOptions::default()
     };
-    let plant = RapierArm::new(arm.clone(), options).context("building the rapier plant")?;
+    let plant = EnginePlant::new(config.study.plant_engine, arm.clone(), options)
+        .context("building the plant")?;
     let spec = episode_spec(config, &arm, &reference, 1, 1);
     let (controller, layout) = controller_code(config);
     let header = ParamsHeader {

@@ -17,13 +17,16 @@ use crate::kinematics::Chain;
 use crate::model::ArmModel;
 use crate::torque_sizing::{self, DriveRecord, JointStats, Motor, PdGains};
 use crate::trajectory::{self, BuiltinPath, Trajectory};
-use crate::{RapierArm, RapierOptions};
+use crate::{EnginePlant, PlantEngine};
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `cosim torques`.
 #[derive(Debug, clap::Args)]
 pub struct TorquesArgs {
+    /// Physics engine the arm is driven in: rapier (the default) or rigid.
+    #[arg(long, value_enum, default_value_t = PlantEngine::Rapier)]
+    pub plant_engine: PlantEngine,
     /// The robot model: `--model`, `--tip`, `--base`.
     #[command(flatten)]
     pub model: ModelArgs,
@@ -105,7 +108,11 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
     let n = traj.dof;
     let id = InverseDynamics::new(&model, RneaOptions::default())?;
     let ff = torque_sizing::feedforward(&id, &traj)?;
-    let mut arm = RapierArm::new(model.clone(), RapierOptions::default())?;
+    let mut arm = EnginePlant::new(
+        args.plant_engine,
+        model.clone(),
+        crate::EngineOptions::default(),
+    )?;
     let open = torque_sizing::drive(&mut arm, &traj, &ff, None).context("open-loop drive")?;
     let closed = if args.pd_omega > 0.0 {
         let gains = PdGains::light(&id, traj.q_at(0), args.pd_omega)?;
