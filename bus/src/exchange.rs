@@ -70,7 +70,18 @@ pub struct Reference {
 impl Reference {
     /// Checks that `data` has `(steps + 1) * dof * 2` finite values.
     pub fn validate(&self) -> Result<(), ExchangeError> {
-        let want = (self.steps + 1) * self.dof * 2;
+        if self.dof == 0 || self.dof > crate::MAX_DOF {
+            return Err(ExchangeError::Invalid(format!(
+                "reference has {} joints; 1 to {} are allowed",
+                self.dof,
+                crate::MAX_DOF
+            )));
+        }
+        let want = self
+            .steps
+            .checked_add(1)
+            .and_then(|n| n.checked_mul(self.dof * 2))
+            .unwrap_or(usize::MAX);
         if self.data.len() != want {
             return Err(ExchangeError::BadLen {
                 what: "reference samples".into(),
@@ -122,22 +133,31 @@ pub trait Exchange {
     ) -> Result<Box<EpisodeResult>, ExchangeError>;
 }
 
-/// Checks an episode request before it is sent anywhere.
-pub fn validate_request(spec: &EpisodeSpec, params: &Params) -> Result<(), ExchangeError> {
+/// Checks the fields of an episode spec that size or index anything (lanes, joints) or
+/// drive the loop (steps, dt), on whichever side receives it: what is wrong, in words.
+pub fn check_spec(spec: &EpisodeSpec) -> Result<(), String> {
     let lanes = spec.lanes as usize;
-    crate::check_lane_count(lanes).map_err(|e| ExchangeError::Invalid(e.to_string()))?;
+    crate::check_lane_count(lanes).map_err(|e| e.to_string())?;
     if spec.dof == 0 || spec.dof as usize > crate::MAX_DOF {
-        return Err(ExchangeError::Invalid(format!(
+        return Err(format!(
             "episode has {} joints; 1 to {} are allowed",
             spec.dof,
             crate::MAX_DOF
-        )));
-    }
-    if !(spec.dt > 0.0 && spec.dt.is_finite()) || spec.steps == 0 {
-        return Err(ExchangeError::Invalid(
-            "episode needs dt > 0 and at least one step".into(),
         ));
     }
+    if !(spec.dt > 0.0 && spec.dt.is_finite()) || spec.steps == 0 {
+        return Err(format!(
+            "episode needs a finite dt > 0 and at least one step (dt {}, {} steps)",
+            spec.dt, spec.steps
+        ));
+    }
+    Ok(())
+}
+
+/// Checks an episode request before it is sent anywhere.
+pub fn validate_request(spec: &EpisodeSpec, params: &Params) -> Result<(), ExchangeError> {
+    check_spec(spec).map_err(ExchangeError::Invalid)?;
+    let lanes = spec.lanes as usize;
     let h = &params.header;
     if h.episode != spec.episode || h.lanes != spec.lanes {
         return Err(ExchangeError::Invalid(
@@ -151,6 +171,59 @@ pub fn validate_request(spec: &EpisodeSpec, params: &Params) -> Result<(), Excha
             expected: want,
             got: params.values.len(),
         });
+    }
+    Ok(())
+}
+
+/// Checks an episode's result, as received, against the episode that was asked for,
+/// before anything indexes with its counts: same episode and lane count, a known status,
+/// and for a run episode 1 to [`crate::MAX_OBJECTIVES`] objectives, a known status and
+/// finite objectives on every lane. `peer` names the sender in the error.
+pub fn validate_result(
+    spec: &EpisodeSpec,
+    result: &EpisodeResult,
+    peer: &str,
+) -> Result<(), ExchangeError> {
+    let bad = |what: String| ExchangeError::Malformed {
+        peer: peer.to_owned(),
+        what: format!("result of episode {}: {what}", spec.episode),
+    };
+    if result.episode != spec.episode {
+        return Err(bad(format!("it names episode {}", result.episode)));
+    }
+    if result.lanes != spec.lanes {
+        return Err(bad(format!(
+            "{} lanes where {} were asked for",
+            result.lanes, spec.lanes
+        )));
+    }
+    let Some(status) = WorkerStatus::from_wire(result.status) else {
+        return Err(bad(format!("unknown status {}", result.status)));
+    };
+    if status != WorkerStatus::Ok {
+        return Ok(());
+    }
+    let n = result.n_objectives as usize;
+    if n == 0 || n > crate::MAX_OBJECTIVES {
+        return Err(bad(format!(
+            "{n} objectives per lane; 1 to {} are allowed",
+            crate::MAX_OBJECTIVES
+        )));
+    }
+    let lanes = spec.lanes as usize;
+    for l in 0..lanes {
+        if crate::LaneStatus::from_wire(result.lane_status[l]).is_none() {
+            return Err(bad(format!(
+                "lane {l} has unknown status {}",
+                result.lane_status[l]
+            )));
+        }
+        if let Some(v) = result.objectives[l * n..(l + 1) * n]
+            .iter()
+            .find(|v| !v.is_finite())
+        {
+            return Err(bad(format!("lane {l} has a non-finite objective ({v})")));
+        }
     }
     Ok(())
 }
@@ -175,4 +248,104 @@ pub fn failed_result(
     r.fail_step = step;
     r.detail = detail;
     r
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::{LaneStatus, MAX_DOF, MAX_LANES};
+
+    fn spec(lanes: u32, dof: u32) -> Box<EpisodeSpec> {
+        let mut s = zeroed_box::<EpisodeSpec>();
+        s.episode = 7;
+        s.lanes = lanes;
+        s.dof = dof;
+        s.dt = 1e-3;
+        s.steps = 10;
+        s
+    }
+
+    fn ok_result(spec: &EpisodeSpec) -> Box<EpisodeResult> {
+        let mut r = failed_result(spec, WorkerStatus::Ok, 0, 0);
+        r.n_objectives = 2;
+        r
+    }
+
+    #[test]
+    fn specs_out_of_range_are_refused_in_words() {
+        assert!(check_spec(&spec(16, 6)).is_ok());
+        for (lanes, dof) in [
+            (0, 6),
+            (MAX_LANES as u32 + 1, 6),
+            (16, 0),
+            (16, MAX_DOF as u32 + 1),
+        ] {
+            let why = check_spec(&spec(lanes, dof)).unwrap_err();
+            assert!(why.contains("lanes") || why.contains("joints"), "{why}");
+        }
+        let mut s = spec(1, 1);
+        s.dt = f64::NAN;
+        assert!(check_spec(&s).is_err());
+        s.dt = 1e-3;
+        s.steps = 0;
+        assert!(check_spec(&s).is_err());
+    }
+
+    #[test]
+    fn results_that_disagree_with_their_episode_are_refused() {
+        let s = spec(16, 1);
+        assert!(validate_result(&s, &ok_result(&s), "c").is_ok());
+        for lanes in [15, 17, 300, u32::MAX] {
+            let mut r = ok_result(&s);
+            r.lanes = lanes;
+            let e = validate_result(&s, &r, "c").unwrap_err();
+            assert!(matches!(e, ExchangeError::Malformed { .. }), "{e}");
+            assert!(
+                e.to_string().contains("lanes where 16 were asked for"),
+                "{e}"
+            );
+        }
+        let mut r = ok_result(&s);
+        r.episode = 8;
+        assert!(validate_result(&s, &r, "c").is_err());
+        let mut r = ok_result(&s);
+        r.n_objectives = 99;
+        assert!(validate_result(&s, &r, "c").is_err());
+        let mut r = ok_result(&s);
+        r.lane_status[15] = 42;
+        assert!(validate_result(&s, &r, "c").is_err());
+        r.lane_status[15] = LaneStatus::Diverged as u32;
+        r.objectives[2 * 15 + 1] = f64::INFINITY;
+        assert!(validate_result(&s, &r, "c").is_err());
+        // Lanes past the episode's are not looked at.
+        let mut r = ok_result(&s);
+        r.lane_status[16] = 42;
+        r.objectives[2 * 16] = f64::NAN;
+        assert!(validate_result(&s, &r, "c").is_ok());
+        // A failed episode carries no objectives to check.
+        let mut r = failed_result(&s, WorkerStatus::PlantTimeout, 3, 0);
+        r.n_objectives = 99;
+        assert!(validate_result(&s, &r, "c").is_ok());
+        r.status = 99;
+        assert!(validate_result(&s, &r, "c").is_err());
+    }
+
+    #[test]
+    fn a_reference_whose_sizes_overflow_is_refused_not_a_panic() {
+        let r = Reference {
+            tag: 1,
+            dt: 1e-3,
+            steps: usize::MAX,
+            dof: 1,
+            data: vec![0.0; 4],
+        };
+        assert!(r.validate().is_err());
+        let r = Reference {
+            dof: 17,
+            steps: 1,
+            ..r
+        };
+        assert!(r.validate().is_err());
+    }
 }

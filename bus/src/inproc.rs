@@ -97,6 +97,7 @@ impl<P: PlantNode, C: ControllerNode> Exchange for InprocWorker<P, C> {
         self.controller.finish(&self.q, &self.qd);
         let mut result = failed_result(spec, WorkerStatus::Ok, 0, 0);
         self.controller.write_result(&mut result);
+        crate::validate_result(spec, &result, "in-process controller")?;
         Ok(result)
     }
 }

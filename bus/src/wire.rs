@@ -285,6 +285,8 @@ pub enum PlantStatus {
     BadTorque = 3,
     /// The plant failed internally.
     Internal = 4,
+    /// The episode spec was malformed (a field out of range: lanes, joints, steps, dt).
+    BadSpec = 5,
 }
 
 impl PlantStatus {
@@ -296,6 +298,7 @@ impl PlantStatus {
             2 => Some(Self::BadLanes),
             3 => Some(Self::BadTorque),
             4 => Some(Self::Internal),
+            5 => Some(Self::BadSpec),
             _ => None,
         }
     }
@@ -323,6 +326,11 @@ pub enum WorkerStatus {
     /// The plant's number of joints differs from the episode's; [`EpisodeResult::detail`]
     /// holds the plant's.
     DofMismatch = 7,
+    /// The episode spec was malformed (a field out of range: lanes, joints, steps, dt).
+    BadSpec = 8,
+    /// The plant sent no state in time and no iceoryx2 node of the plant's name exists:
+    /// its process died and was cleaned up, or it runs under another node name.
+    PlantAbsent = 9,
 }
 
 impl WorkerStatus {
@@ -337,6 +345,8 @@ impl WorkerStatus {
             5 => Some(Self::BadParams),
             6 => Some(Self::NoReference),
             7 => Some(Self::DofMismatch),
+            8 => Some(Self::BadSpec),
+            9 => Some(Self::PlantAbsent),
             _ => None,
         }
     }

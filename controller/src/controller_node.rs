@@ -91,6 +91,8 @@ impl ControllerNode for TrackingController {
         values: &[f64],
         reference: &Reference,
     ) -> Result<(), WorkerStatus> {
+        // Nothing below indexes with the spec's counts before they are checked.
+        cosim_bus::check_spec(spec).map_err(|_| WorkerStatus::BadSpec)?;
         self.dof = spec.dof as usize;
         self.lanes = spec.lanes as usize;
         self.dt = spec.dt;
@@ -288,6 +290,16 @@ mod tests {
             c.begin(&spec, &wrong, &[1.0, 1.0], &reference),
             Err(WorkerStatus::BadParams)
         );
+        // Counts past the wire's arrays are refused, not indexed with.
+        for (lanes, dof) in [(1, 17), (1, u32::MAX), (257, 1), (0, 1)] {
+            let mut big = spec.clone();
+            big.lanes = lanes;
+            big.dof = dof;
+            assert_eq!(
+                c.begin(&big, &h, &[1.0, 1.0, 1.0], &reference),
+                Err(WorkerStatus::BadSpec)
+            );
+        }
         let unknown = ParamsHeader {
             controller: 99,
             ..h

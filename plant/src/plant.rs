@@ -59,6 +59,10 @@ impl<P: Plant> PlantNode for PlantAdapter<P> {
         if check_lane_count(lanes).is_err() {
             return Err(PlantStatus::BadLanes);
         }
+        // Nothing below indexes the wire's arrays with counts past their size.
+        if dof > cosim_bus::MAX_DOF || cosim_bus::check_spec(spec).is_err() {
+            return Err(PlantStatus::BadSpec);
+        }
         let finite = spec.q0[..lanes * dof]
             .iter()
             .chain(&spec.qd0[..lanes * dof])

@@ -67,13 +67,22 @@ pub fn serve_controller<C: ControllerNode>(
             .map_err(|e| ExchangeError::iox("receive reference", e))?
         {
             let h = *sample.user_header();
-            reference = Some(Reference {
+            let candidate = Reference {
                 tag: h.tag,
                 dt: h.dt,
                 steps: h.steps as usize,
                 dof: h.dof as usize,
                 data: sample.payload().to_vec(),
-            });
+            };
+            // A reference whose header disagrees with its payload is never used: the
+            // episodes that name it fail with `NoReference`.
+            reference = match candidate.validate() {
+                Ok(()) => Some(candidate),
+                Err(e) => {
+                    tracing::warn!(worker = w.0, "reference refused: {e}");
+                    None
+                }
+            };
         }
         let mut have_params = false;
         while let Some(sample) = params
@@ -85,13 +94,17 @@ pub fn serve_controller<C: ControllerNode>(
             values.extend_from_slice(sample.payload());
             have_params = header.episode == spec.episode;
         }
-        let outcome = if !have_params {
+        let outcome = if let Err(why) = crate::check_spec(spec) {
+            tracing::warn!(
+                worker = w.0,
+                episode = spec.episode,
+                "episode refused: {why}"
+            );
+            Outcome::Failed(WorkerStatus::BadSpec, 0, 0)
+        } else if !have_params {
             Outcome::Failed(WorkerStatus::BadParams, 0, 0)
         } else {
-            match reference
-                .as_ref()
-                .filter(|r| r.tag == spec.reference && r.validate().is_ok())
-            {
+            match reference.as_ref().filter(|r| r.tag == spec.reference) {
                 None => Outcome::Failed(WorkerStatus::NoReference, 0, 0),
                 Some(r) => run_episode(
                     controller,
@@ -163,7 +176,9 @@ fn run_episode<C: ControllerNode>(
 ) -> Outcome {
     let lanes = spec.lanes as usize;
     let dof = spec.dof as usize;
+    // `check_spec` passed: lanes and dof are in range, so `lanes * dof` fits every array.
     if check_lane_count(lanes).is_err()
+        || dof > crate::MAX_DOF
         || header.lanes != spec.lanes
         || values.len() != lanes * header.n_params as usize
     {
@@ -190,7 +205,8 @@ fn run_episode<C: ControllerNode>(
                 let plant = ns.node_name("plant", w);
                 let status = match peer_state(ns, &plant) {
                     PeerState::Alive => WorkerStatus::PlantTimeout,
-                    PeerState::Dead | PeerState::Absent => WorkerStatus::PlantDead,
+                    PeerState::Dead => WorkerStatus::PlantDead,
+                    PeerState::Absent => WorkerStatus::PlantAbsent,
                 };
                 return Outcome::Failed(status, k as u32, opts.step_timeout.as_millis() as u32);
             }
@@ -204,7 +220,12 @@ fn run_episode<C: ControllerNode>(
             }
             return Outcome::Failed(WorkerStatus::PlantRefused, k as u32, s.status);
         }
-        if s.episode != spec.episode || s.step != k || s.lanes != spec.lanes || s.dof != spec.dof {
+        if s.episode != spec.episode
+            || s.step != k
+            || s.lanes != spec.lanes
+            || s.dof != spec.dof
+            || !s.t.is_finite()
+        {
             return Outcome::Failed(WorkerStatus::BadState, k as u32, 0);
         }
         if k < spec.steps as u64 {

@@ -5,7 +5,7 @@ use super::ports::{self, send_in_place, Pub, SlicePub, Sub};
 use super::wait::{wait_for, WaitPolicy};
 use super::{peer_state, PeerState};
 use crate::error::ExchangeError;
-use crate::exchange::{validate_request, zeroed_box, Exchange, Params, Reference};
+use crate::exchange::{validate_request, validate_result, zeroed_box, Exchange, Params, Reference};
 use crate::names::{Channel, RunNamespace, WorkerId};
 use crate::wire::{
     Command, EpisodeResult, EpisodeSpec, Hello, ParamsHeader, ReferenceHeader, Role,
@@ -151,14 +151,31 @@ impl ShmWorker {
                 },
             )?;
             let Some(sample) = got else {
-                let missing = match (&plant, &controller) {
-                    (None, None) => "neither the plant nor the controller",
-                    (None, Some(_)) => "the plant",
-                    _ => "the controller",
+                let roles: &[&str] = match (&plant, &controller) {
+                    (None, None) => &["plant", "controller"],
+                    (None, Some(_)) => &["plant"],
+                    _ => &["controller"],
                 };
-                return Err(ExchangeError::Timeout {
-                    peer: format!("{} ({missing} announced itself)", self.worker),
-                    what: "hello".into(),
+                let mut missing = Vec::new();
+                let mut states = Vec::new();
+                for role in roles {
+                    let node = self.ns.node_name(role, self.worker);
+                    missing.push(format!("the {role}"));
+                    states.push(match peer_state(&self.ns, &node) {
+                        PeerState::Alive => format!(
+                            "the {role}'s iceoryx2 node `{node}` is alive, but it sent no hello"
+                        ),
+                        PeerState::Dead => format!(
+                            "the {role}'s iceoryx2 node `{node}` is dead: its process died"
+                        ),
+                        PeerState::Absent => format!(
+                            "no iceoryx2 node `{node}` exists: the {role} never joined this run (is it a cosim worker, serving the run named by $COSIM_RUN as worker $COSIM_WORKER?)"
+                        ),
+                    });
+                }
+                return Err(ExchangeError::NoHello {
+                    missing: format!("{} of {}", missing.join(" and "), self.worker),
+                    state: format!("; {}", states.join("; ")),
                     waited: timeout,
                 });
             };
@@ -168,7 +185,31 @@ impl ShmWorker {
                     service: self.ns.service(self.worker, Channel::Hello),
                 });
             }
-            match Role::from_wire(h.role) {
+            let role = Role::from_wire(h.role);
+            let who = match role {
+                Some(Role::Plant) => self.peer("plant"),
+                _ => self.peer("controller"),
+            };
+            if h.worker != self.worker.0 {
+                return Err(ExchangeError::Malformed {
+                    peer: who,
+                    what: format!(
+                        "hello: it serves worker {}, not {}",
+                        h.worker, self.worker.0
+                    ),
+                });
+            }
+            if role == Some(Role::Plant) && (h.dof == 0 || h.dof as usize > crate::MAX_DOF) {
+                return Err(ExchangeError::Malformed {
+                    peer: who,
+                    what: format!(
+                        "hello: it has {} joints; 1 to {} are allowed",
+                        h.dof,
+                        crate::MAX_DOF
+                    ),
+                });
+            }
+            match role {
                 Some(Role::Plant) => plant = Some(h),
                 Some(Role::Controller) => controller = Some(h),
                 None => {
@@ -291,6 +332,9 @@ impl Exchange for ShmWorker {
         };
         let mut out = zeroed_box::<EpisodeResult>();
         *out = *sample.payload();
+        drop(sample);
+        // Nothing of it is used before its counts are checked against what was sent.
+        validate_result(spec, &out, &self.peer("controller"))?;
         Ok(out)
     }
 }

@@ -30,6 +30,12 @@ pub fn serve_plant<P: PlantNode>(plant: &mut P, opts: &ServeOptions) -> Result<(
     let wake_coordinator = ports::notifier(&node, ns, w, Channel::WakeCoordinator)?;
 
     let dof = plant.dof();
+    if dof == 0 || dof > crate::MAX_DOF {
+        return Err(ExchangeError::Invalid(format!(
+            "the plant has {dof} joints; a cosim plant has 1 to {}",
+            crate::MAX_DOF
+        )));
+    }
     send_in_place(&hello, "hello", |h| {
         *h = Hello::new(Role::Plant, w.0, dof as u32, &plant.name())
     })?;
@@ -51,6 +57,16 @@ pub fn serve_plant<P: PlantNode>(plant: &mut P, opts: &ServeOptions) -> Result<(
         }
         if check_lane_count(lanes).is_err() {
             refuse(PlantStatus::BadLanes)?;
+            ports::notify(&wake_controller, "state")?;
+            continue;
+        }
+        if let Err(why) = crate::check_spec(spec) {
+            tracing::warn!(
+                worker = w.0,
+                episode = spec.episode,
+                "episode refused: {why}"
+            );
+            refuse(PlantStatus::BadSpec)?;
             ports::notify(&wake_controller, "state")?;
             continue;
         }

@@ -306,8 +306,12 @@ pub struct EnsembleConfig {
     /// Run id naming the run's services and shared-memory files; default: generated,
     /// unique on this host.
     pub run_id: Option<String>,
-    /// How often a worker whose process died, fell silent or sent malformed samples is
-    /// restarted (its episode re-run on the fresh processes) before the run fails.
+    /// Re-runs of one episode whose worker died, fell silent or sent malformed samples
+    /// (on freshly started processes each time): a budget per episode, not per run. An
+    /// episode that fails every time is run again one particle at a time, and a particle
+    /// that still fails is recorded as failed, with the reason; the run goes on (unless
+    /// the failure came before the plant's first state, or every particle of a batch
+    /// failed: then the worker, not the particles, is broken and the run fails).
     /// Default 2.
     pub restarts: u32,
 }

@@ -10,8 +10,8 @@ use super::process::{affinity_cores, Launch, Proc, ENV_SUBSTEPS};
 use cosim_bus::inproc::InprocWorker;
 use cosim_bus::shm::{self, ShmWorker};
 use cosim_bus::{
-    EpisodeResult, EpisodeSpec, Exchange, ExchangeError, Params, Reference, RunNamespace, WorkerId,
-    WorkerStatus,
+    failed_result, EpisodeResult, EpisodeSpec, Exchange, ExchangeError, Params, Reference,
+    RunNamespace, WorkerId, WorkerStatus,
 };
 use cosim_controller::TrackingController;
 use cosim_plant::model::ArmModel;
@@ -47,7 +47,31 @@ pub struct EnsembleSetup {
     pub max_param_values: usize,
 }
 
-type JobResult = (usize, u32, Result<Box<EpisodeResult>, ExchangeError>);
+/// What one job came to.
+#[derive(Debug)]
+pub struct JobOutcome {
+    /// The episode's result, checked against its spec (same episode id, lane count, a
+    /// known status). For a lane that failed, its objectives and status are unset.
+    pub result: Box<EpisodeResult>,
+    /// One entry per lane: `Some(reason)` for a lane (particle) whose episode kept failing
+    /// its worker and was given up on after its retries, `None` for a lane that ran.
+    pub failures: Vec<Option<String>>,
+}
+
+impl JobOutcome {
+    fn clean(result: Box<EpisodeResult>) -> Self {
+        let lanes = result.lanes as usize;
+        Self {
+            result,
+            failures: vec![None; lanes],
+        }
+    }
+}
+
+type JobResult = (usize, u32, Result<JobOutcome, ExchangeError>);
+
+/// Per worker: the plant and controller processes it runs now.
+type WorkerProcs = Arc<Mutex<Vec<Proc>>>;
 
 /// Running workers; see the module docs. Dropping it stops every process it started and
 /// removes the run's shared memory.
@@ -57,6 +81,7 @@ pub struct Ensemble {
     threads: Vec<JoinHandle<()>>,
     namespace: Option<RunNamespace>,
     workers: usize,
+    procs: Vec<WorkerProcs>,
 }
 
 impl Ensemble {
@@ -88,19 +113,23 @@ impl Ensemble {
             threads: Vec::new(),
             namespace: namespace.clone(),
             workers: setup.config.workers,
+            procs: (0..setup.config.workers)
+                .map(|_| WorkerProcs::default())
+                .collect(),
         };
         for w in 0..setup.config.workers as u32 {
-            let (setup, job_rx, res_tx, ready_tx, ns) = (
+            let (setup, job_rx, res_tx, ready_tx, ns, procs) = (
                 setup.clone(),
                 Arc::clone(&job_rx),
                 res_tx.clone(),
                 ready_tx.clone(),
                 namespace.clone(),
+                Arc::clone(&ensemble.procs[w as usize]),
             );
             let handle = std::thread::Builder::new()
                 .name(format!("worker-{w}"))
                 .spawn(move || match ns {
-                    Some(ns) => shm_worker(w, &setup, &ns, ready_tx, job_rx, res_tx),
+                    Some(ns) => shm_worker(w, &setup, &ns, ready_tx, job_rx, res_tx, procs),
                     None => inproc_worker(w, &setup, ready_tx, job_rx, res_tx),
                 })
                 .map_err(|e| {
@@ -137,8 +166,27 @@ impl Ensemble {
         self.workers
     }
 
-    /// Runs every job; returns their results in job order.
-    pub fn run(&mut self, jobs: Vec<Job>) -> Result<Vec<Box<EpisodeResult>>, CoordinatorError> {
+    /// The process ids of each worker's processes now, `(plant, controller)` per worker in
+    /// worker order; `None` for a process not running (in-process workers, a worker
+    /// between a failure and its restart). For a `--plant-cmd` plant the id is that of the
+    /// shell that runs the command, which leads the process group the command runs in.
+    /// A process killed from outside (SIGKILL) is noticed and replaced like one that
+    /// crashed; the ids change when a worker is restarted.
+    pub fn worker_pids(&self) -> Vec<(Option<u32>, Option<u32>)> {
+        self.procs
+            .iter()
+            .map(|procs| {
+                let Ok(v) = procs.lock() else {
+                    return (None, None);
+                };
+                let pid = |role: &str| v.iter().find(|p| p.role == role).map(Proc::pid);
+                (pid("plant"), pid("controller"))
+            })
+            .collect()
+    }
+
+    /// Runs every job; returns their outcomes in job order.
+    pub fn run(&mut self, jobs: Vec<Job>) -> Result<Vec<JobOutcome>, CoordinatorError> {
         let n = jobs.len();
         let Some(tx) = &self.jobs else {
             return Err(CoordinatorError::Other("the ensemble is closed".into()));
@@ -148,7 +196,7 @@ impl Ensemble {
                 return Err(CoordinatorError::Other("every worker has stopped".into()));
             }
         }
-        let mut out: Vec<Option<Box<EpisodeResult>>> = (0..n).map(|_| None).collect();
+        let mut out: Vec<Option<JobOutcome>> = (0..n).map(|_| None).collect();
         for _ in 0..n {
             let Ok((i, w, result)) = self.results.recv() else {
                 return Err(CoordinatorError::Other("every worker has stopped".into()));
@@ -189,7 +237,7 @@ impl Drop for Ensemble {
 /// An exchange error as a message that says what to do.
 fn exchange_advice(e: &ExchangeError) -> String {
     match e {
-        ExchangeError::PeerDead { peer } => peer.clone(),
+        ExchangeError::PeerDead { .. } => e.to_string(),
         ExchangeError::Timeout { .. } => {
             format!("{e}; is the process stuck? raise --step-timeout if episodes are long")
         }
@@ -229,7 +277,9 @@ fn inproc_worker(
         let result = if interrupted() {
             Err(ExchangeError::Interrupted)
         } else {
-            worker.run_episode(&job.spec, &job.params)
+            worker
+                .run_episode(&job.spec, &job.params)
+                .map(JobOutcome::clean)
         };
         if results.send((i, w, result)).is_err() {
             break;
@@ -276,8 +326,8 @@ impl Bringup<'_> {
         let checked = (|| -> Result<(), String> {
             let timeout = Duration::from_millis(cfg.startup_timeout_ms);
             let info = worker.await_hellos(timeout).map_err(|e| match e {
-                ExchangeError::Timeout { .. } => format!(
-                    "{e} within {timeout:?}; is the plant command right (`{}`)? it must serve the run named by $COSIM_RUN and worker $COSIM_WORKER",
+                ExchangeError::NoHello { .. } => format!(
+                    "{e}; is the plant command right (`{}`)? raise --startup-timeout if it needs longer to start",
                     self.plant.describe()
                 ),
                 other => other.to_string(),
@@ -317,15 +367,187 @@ fn needs_restart(result: &Result<Box<EpisodeResult>, ExchangeError>) -> bool {
             ExchangeError::PeerDead { .. }
             | ExchangeError::ProcessExited(_)
             | ExchangeError::Timeout { .. }
-            | ExchangeError::OutOfStep { .. },
+            | ExchangeError::OutOfStep { .. }
+            | ExchangeError::Malformed { .. },
         ) => true,
         Err(_) => false,
         Ok(r) => matches!(
             WorkerStatus::from_wire(r.status),
-            Some(WorkerStatus::PlantDead | WorkerStatus::PlantTimeout | WorkerStatus::BadState)
+            Some(
+                WorkerStatus::PlantDead
+                    | WorkerStatus::PlantAbsent
+                    | WorkerStatus::PlantTimeout
+                    | WorkerStatus::BadState
+            )
         ),
     }
 }
+
+/// Whether a failed episode can have failed because of its particles: a failure before
+/// the plant's first state (`fail_step` 0 of a result) happened before any torque was
+/// applied, so it is the worker's, not the parameters'.
+fn may_be_the_particles(result: &Result<Box<EpisodeResult>, ExchangeError>) -> bool {
+    match result {
+        Ok(r) => r.fail_step > 0,
+        Err(_) => true,
+    }
+}
+
+/// A failed attempt in words.
+fn failure_words(result: &Result<Box<EpisodeResult>, ExchangeError>) -> String {
+    match result {
+        Err(e) => exchange_advice(e),
+        Ok(r) => super::study::status_words(r),
+    }
+}
+
+/// A worker's processes and the episodes it runs on them, with a retry budget per
+/// episode.
+struct Runner<'a> {
+    w: u32,
+    worker: ShmWorker,
+    bringup: Bringup<'a>,
+    procs: WorkerProcs,
+    /// Re-runs each episode gets after its first attempt.
+    budget: u32,
+    /// Episode ids handed out for re-runs and one-lane splits so far.
+    fresh_ids: u64,
+}
+
+/// How one episode's attempts ended.
+enum Attempts {
+    /// It ran (its result may still report a failure that is not the worker's).
+    Done(Box<EpisodeResult>),
+    /// It failed its worker on every attempt; the reason, and whether the failure can be
+    /// the particles' (see [`may_be_the_particles`]).
+    GaveUp(String, bool),
+}
+
+impl Runner<'_> {
+    /// A new episode id for a re-run or a split of episode `original`: in its own range,
+    /// so a late result of an earlier attempt can never be taken for it.
+    fn fresh_id(&mut self, original: u64) -> u64 {
+        self.fresh_ids += 1;
+        original + RETRY_EPISODE_STRIDE * self.fresh_ids
+    }
+
+    /// Replaces the worker's processes.
+    fn restart(&mut self) -> Result<(), ExchangeError> {
+        stop_all(&self.procs, Duration::ZERO);
+        self.bringup
+            .start(&mut self.worker, &self.procs)
+            .map_err(|msg| ExchangeError::WorkerFailed(format!("its restart failed: {msg}")))
+    }
+
+    /// Runs `job` (whose spec carries id `job.spec.episode`, shown as episode `shown`), on
+    /// fresh processes after each failure, up to `1 + budget` times.
+    fn attempts(&mut self, job: &mut Job, shown: u64) -> Result<Attempts, ExchangeError> {
+        let tries = self.budget + 1;
+        for attempt in 1..=tries {
+            if attempt > 1 {
+                job.spec.episode = self.fresh_id(shown);
+                job.params.header.episode = job.spec.episode;
+            }
+            // Results and their messages name the episode as the study numbers it.
+            let result = self
+                .worker
+                .run_episode(&job.spec, &job.params)
+                .map(|mut r| {
+                    r.episode = shown;
+                    r
+                });
+            if !needs_restart(&result) {
+                return result.map(Attempts::Done);
+            }
+            if interrupted() {
+                return Err(ExchangeError::Interrupted);
+            }
+            let why = failure_words(&result);
+            tracing::debug!(worker = self.w, episode = shown, attempt, "{why}");
+            // Its processes are in an unknown state: replace them, also after the last
+            // attempt (the next episode needs them).
+            self.restart()?;
+            if attempt == tries {
+                return Ok(Attempts::GaveUp(why, may_be_the_particles(&result)));
+            }
+            eprintln!(
+                "warning: worker {} failed on episode {shown}: {why}; restarting it and re-running the episode (attempt {} of {tries})",
+                self.w,
+                attempt + 1
+            );
+        }
+        Err(ExchangeError::Invalid("no attempt was made".into()))
+    }
+
+    /// Runs `job`; an episode that keeps failing its worker is run again one lane at a
+    /// time, so that only the particles that make it fail are recorded as failed.
+    fn run_job(&mut self, mut job: Job) -> Result<JobOutcome, ExchangeError> {
+        let shown = job.spec.episode;
+        let lanes = job.spec.lanes as usize;
+        let why = match self.attempts(&mut job, shown)? {
+            Attempts::Done(r) => return Ok(JobOutcome::clean(r)),
+            Attempts::GaveUp(why, false) => {
+                return Err(ExchangeError::WorkerFailed(format!(
+                    "episode {shown} failed {} times, before the plant's first state (so not because of its particles): {why}",
+                    self.budget + 1
+                )))
+            }
+            Attempts::GaveUp(why, true) => why,
+        };
+        let tries = self.budget + 1;
+        let mut result = failed_result(&job.spec, WorkerStatus::Ok, 0, 0);
+        result.episode = shown;
+        result.n_objectives = 0;
+        let mut failures = vec![None; lanes];
+        if lanes == 1 {
+            failures[0] = Some(format!("its episode failed {tries} times: {why}"));
+            return Ok(JobOutcome { result, failures });
+        }
+        eprintln!(
+            "warning: episode {shown} failed {tries} times ({why}); running its {lanes} particles one at a time to find those that fail"
+        );
+        let n_params = job.params.header.n_params as usize;
+        let dof = job.spec.dof as usize;
+        for (lane, failure) in failures.iter_mut().enumerate() {
+            let mut one = Job {
+                spec: job.spec.clone(),
+                params: Params {
+                    header: job.params.header,
+                    values: job.params.values[lane * n_params..(lane + 1) * n_params].to_vec(),
+                },
+            };
+            one.spec.episode = self.fresh_id(shown);
+            one.spec.lanes = 1;
+            one.spec.q0.copy_within(lane * dof..(lane + 1) * dof, 0);
+            one.spec.qd0.copy_within(lane * dof..(lane + 1) * dof, 0);
+            one.params.header.episode = one.spec.episode;
+            one.params.header.lanes = 1;
+            match self.attempts(&mut one, shown)? {
+                Attempts::Done(r) => {
+                    if WorkerStatus::from_wire(r.status) != Some(WorkerStatus::Ok) {
+                        // Not the worker's failure (bad parameters, wrong DOF): reported
+                        // as the episode's.
+                        return Ok(JobOutcome::clean(r));
+                    }
+                    let n = r.n_objectives as usize;
+                    result.n_objectives = r.n_objectives;
+                    result.lane_status[lane] = r.lane_status[0];
+                    result.objectives[lane * n..(lane + 1) * n].copy_from_slice(&r.objectives[..n]);
+                }
+                Attempts::GaveUp(why, _) => {
+                    *failure = Some(format!(
+                        "its episode failed {tries} times with its lanes together and {tries} times alone: {why}"
+                    ));
+                }
+            }
+        }
+        Ok(JobOutcome { result, failures })
+    }
+}
+
+/// The shell command (`sh -c`) that starts every worker's controller instead of `cosim
+/// controller`, for tests that need a faulty controller: a hidden hook, not a setting.
+pub const ENV_CONTROLLER_CMD: &str = "COSIM_TEST_CONTROLLER_CMD";
 
 fn shm_worker(
     w: u32,
@@ -334,6 +556,7 @@ fn shm_worker(
     ready: Sender<(u32, Result<(), String>)>,
     jobs: Arc<Mutex<Receiver<(usize, Job)>>>,
     results: Sender<JobResult>,
+    procs: WorkerProcs,
 ) {
     let cfg = &setup.config;
     let mut worker = match ShmWorker::create(ns, WorkerId(w), setup.max_param_values) {
@@ -346,6 +569,7 @@ fn shm_worker(
             return;
         }
     };
+    worker.set_result_timeout(result_timeout(setup));
     let bringup = Bringup {
         w,
         setup,
@@ -360,13 +584,15 @@ fn shm_worker(
                     .collect(),
             ),
         },
-        controller: Launch::SelfExe(vec!["controller".into()]),
+        controller: match std::env::var(ENV_CONTROLLER_CMD) {
+            Ok(line) if !line.trim().is_empty() => Launch::Shell(line),
+            _ => Launch::SelfExe(vec!["controller".into()]),
+        },
         core: cfg
             .pin_cores
             .then(|| worker_core(w as usize, &affinity_cores()))
             .flatten(),
     };
-    let procs: Arc<Mutex<Vec<Proc>>> = Arc::new(Mutex::new(Vec::new()));
     let watched = Arc::clone(&procs);
     worker.set_watchdog(Box::new(move || {
         if interrupted() {
@@ -388,44 +614,40 @@ fn shm_worker(
         return;
     }
     let _ = ready.send((w, Ok(())));
-    let mut restarts = 0u32;
-    'jobs: while let Some((i, mut job)) = next_job(&jobs) {
-        let mut result = worker.run_episode(&job.spec, &job.params);
-        // Determinism makes a re-run on fresh processes give the same numbers.
-        while needs_restart(&result) && restarts < cfg.restarts && !interrupted() {
-            restarts += 1;
-            let why = match &result {
-                Err(e) => e.to_string(),
-                Ok(r) => format!(
-                    "episode status {:?} at step {}",
-                    WorkerStatus::from_wire(r.status),
-                    r.fail_step
-                ),
-            };
-            tracing::warn!(
-                worker = w,
-                restart = restarts,
-                of = cfg.restarts,
-                "worker failed ({why}); restarting its processes and re-running its episode"
-            );
-            eprintln!("warning: worker {w} failed ({why}); restarting it ({restarts} of {}) and re-running its episode", cfg.restarts);
-            stop_all(&procs, Duration::ZERO);
-            if let Err(msg) = bringup.start(&mut worker, &procs) {
-                result = Err(ExchangeError::Invalid(format!("restart failed: {msg}")));
-                break;
-            }
-            job.spec.episode += RETRY_EPISODE_STRIDE;
-            job.params.header.episode = job.spec.episode;
-            result = worker.run_episode(&job.spec, &job.params);
-        }
-        let failed = result.is_err();
-        if results.send((i, w, result)).is_err() || failed {
-            break 'jobs;
+    let mut runner = Runner {
+        w,
+        worker,
+        bringup,
+        procs,
+        budget: cfg.restarts,
+        fresh_ids: 0,
+    };
+    while let Some((i, job)) = next_job(&jobs) {
+        let outcome = if interrupted() {
+            Err(ExchangeError::Interrupted)
+        } else {
+            runner.run_job(job)
+        };
+        let failed = outcome.is_err();
+        if results.send((i, w, outcome)).is_err() || failed {
+            break;
         }
     }
-    let _ = worker.shutdown();
-    stop_all(&procs, Duration::from_secs(2));
-    drop(worker);
+    let _ = runner.worker.shutdown();
+    stop_all(&runner.procs, Duration::from_secs(2));
+}
+
+/// The longest wait for one episode's result: every state of the episode may take up to
+/// the step timeout (the controller reports a plant silent for longer itself), plus the
+/// startup timeout as a margin.
+fn result_timeout(setup: &EnsembleSetup) -> Duration {
+    let cfg = &setup.config;
+    let steps = setup.reference.steps as u64 + 1;
+    Duration::from_millis(
+        cfg.step_timeout_ms
+            .saturating_mul(steps)
+            .saturating_add(cfg.startup_timeout_ms),
+    )
 }
 
 /// The core for worker `w`'s plant and controller: both on one core, the `w mod n`-th of

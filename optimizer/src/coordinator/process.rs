@@ -111,6 +111,17 @@ impl Proc {
         let mut child = cmd
             .spawn()
             .map_err(|e| format!("cannot start {role} `{}`: {e}", launch.describe()))?;
+        if let Some(core) = core {
+            // `spawn` returns after the exec, so the pin made before it is in place now,
+            // or it failed: say so, the process runs wherever the kernel puts it.
+            // (A process that already exited cannot be asked: nothing is said.)
+            if process_cores(child.id()).is_some_and(|c| c != [core]) {
+                eprintln!(
+                    "warning: could not pin the {role} of {worker} to core {core} (cores allowed to cosim: {:?}); it runs unpinned, which may slow it down",
+                    affinity_cores()
+                );
+            }
+        }
         let stderr = Arc::new(Mutex::new(String::new()));
         let reader = child.stderr.take().map(|mut pipe| {
             let sink = Arc::clone(&stderr);
@@ -141,6 +152,12 @@ impl Proc {
             stderr,
             reader,
         })
+    }
+
+    /// The operating-system process id of the child (for a [`Launch::Shell`] command, the
+    /// shell, which leads the command's process group).
+    pub fn pid(&self) -> u32 {
+        self.child.id()
     }
 
     /// The process's stderr so far (its last 8-16 KiB), trimmed.
@@ -240,23 +257,35 @@ fn wait_exit(child: &mut Child, grace: Duration) -> bool {
 /// (`sched_getaffinity`), in increasing order; the host's core count only if the mask
 /// cannot be read. A process started under `taskset -c 1` sees `[1]`.
 pub fn affinity_cores() -> Vec<usize> {
-    // SAFETY: a zeroed cpu_set_t is a valid empty set; sched_getaffinity writes at most
-    // its size, and CPU_ISSET reads within it.
-    let cores: Vec<usize> = unsafe {
-        let mut set: libc::cpu_set_t = std::mem::zeroed();
-        if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
-            Vec::new()
-        } else {
-            (0..libc::CPU_SETSIZE as usize)
-                .filter(|&c| libc::CPU_ISSET(c, &set))
-                .collect()
-        }
-    };
+    let cores = process_cores(0).unwrap_or_default();
     if cores.is_empty() {
         let n = std::thread::available_parallelism().map_or(1, |n| n.get());
         (0..n).collect()
     } else {
         cores
+    }
+}
+
+/// The CPUs of process `pid`'s affinity mask (0: this process), or `None` if it cannot
+/// be read.
+fn process_cores(pid: u32) -> Option<Vec<usize>> {
+    // SAFETY: a zeroed cpu_set_t is a valid empty set; sched_getaffinity writes at most
+    // its size, and CPU_ISSET reads within it.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        if libc::sched_getaffinity(
+            pid as libc::pid_t,
+            std::mem::size_of::<libc::cpu_set_t>(),
+            &mut set,
+        ) != 0
+        {
+            return None;
+        }
+        Some(
+            (0..libc::CPU_SETSIZE as usize)
+                .filter(|&c| libc::CPU_ISSET(c, &set))
+                .collect(),
+        )
     }
 }
 

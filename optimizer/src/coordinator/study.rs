@@ -8,7 +8,7 @@ use super::reference::build_reference;
 use cosim_bus::{
     zeroed_box, Command, EpisodeResult, LaneStatus, Params, ParamsHeader, Reference, WorkerStatus,
 };
-use cosim_controller::objectives::{ObjectiveValues, COUNT};
+use cosim_controller::objectives::{ObjectiveValues, COUNT, PENALTY};
 use cosim_controller::ControllerKind;
 use cosim_plant::model::ArmModel;
 use cosim_swarm::problem::{Batch, Bound, EvalStatus, Evaluation, Problem, ProblemError};
@@ -34,6 +34,9 @@ pub struct EvaluationRecord {
     pub objectives: Objectives,
     /// How it ended.
     pub status: EvalStatus,
+    /// For a failed evaluation (status `failed`): why its episode kept failing its worker.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
 }
 
 /// The closed-loop problem of a run; owns nothing but its description and the records.
@@ -203,6 +206,21 @@ impl<'e> ArmStudy<'e> {
         &mut self,
         points: &[Vec<f64>],
     ) -> Result<Vec<(Objectives, EvalStatus)>, CoordinatorError> {
+        Ok(self
+            .evaluate_points_why(points)?
+            .into_iter()
+            .map(|(o, s, _)| (o, s))
+            .collect())
+    }
+
+    /// [`Self::evaluate_points`], with the reason of each point that failed (status
+    /// [`EvalStatus::Failed`]: its episode kept failing its worker; objectives hold
+    /// [`PENALTY`]).
+    #[allow(clippy::type_complexity)]
+    pub fn evaluate_points_why(
+        &mut self,
+        points: &[Vec<f64>],
+    ) -> Result<Vec<(Objectives, EvalStatus, Option<String>)>, CoordinatorError> {
         // At most `lanes` per episode, in rounds of one episode per worker, the points
         // spread evenly over the episodes: 200 points on 2 workers x 64 lanes are four
         // episodes of 50 (two rounds, every worker busy in both), not 64, 64, 64 and 8
@@ -238,25 +256,55 @@ impl<'e> ArmStudy<'e> {
                 params: Params { header, values },
             });
         }
-        let results = self.ensemble.run(jobs)?;
+        let lanes_of: Vec<usize> = jobs.iter().map(|j| j.spec.lanes as usize).collect();
+        let outcomes = self.ensemble.run(jobs)?;
         let mut out = Vec::with_capacity(points.len());
-        for r in &results {
-            check_episode(r, &self.arm)?;
-            for l in 0..r.lanes as usize {
+        for (outcome, &lanes) in outcomes.iter().zip(&lanes_of) {
+            let r = &outcome.result;
+            // The ensemble checked the result against its spec; the lane count is the
+            // one sent, never the one received.
+            if r.lanes as usize != lanes || outcome.failures.len() != lanes {
+                return Err(CoordinatorError::Other(format!(
+                    "episode {} came back with {} lanes, {lanes} were sent",
+                    r.episode, r.lanes
+                )));
+            }
+            let all_failed = outcome.failures.iter().all(Option::is_some);
+            if !all_failed {
+                check_episode(r, &self.arm)?;
+            }
+            for (l, failure) in outcome.failures.iter().enumerate() {
+                if let Some(reason) = failure {
+                    out.push((
+                        ObjectiveValues([PENALTY; COUNT]),
+                        EvalStatus::Failed,
+                        Some(reason.clone()),
+                    ));
+                    continue;
+                }
                 let objectives = ObjectiveValues::from_result(r, l).ok_or_else(|| {
                     CoordinatorError::Other(format!(
-                        "episode {} reports {} lanes, more than a result holds ({}); is the controller a cosim controller of this version?",
-                        r.episode,
-                        r.lanes,
-                        cosim_bus::MAX_LANES
+                        "episode {} has no objectives for lane {l}",
+                        r.episode
                     ))
                 })?;
                 let status = match LaneStatus::from_wire(r.lane_status[l]) {
                     Some(LaneStatus::Ok) => EvalStatus::Ok,
                     _ => EvalStatus::Diverged,
                 };
-                out.push((objectives, status));
+                out.push((objectives, status, None));
             }
+        }
+        if let Some(reason) = out
+            .iter()
+            .all(|(_, s, _)| *s == EvalStatus::Failed)
+            .then(|| out.first().and_then(|(_, _, r)| r.clone()))
+            .flatten()
+        {
+            return Err(CoordinatorError::Other(format!(
+                "every one of the {} particles of the batch failed, so the worker is broken, not the particles: {reason}",
+                out.len()
+            )));
         }
         Ok(out)
     }
@@ -272,6 +320,55 @@ pub fn balanced_lanes(points: usize, workers: usize, max_lanes: usize) -> usize 
     points.div_ceil(rounds * workers).clamp(1, max_lanes)
 }
 
+/// What a failed episode's result says, in words: what happened and what to do.
+pub(super) fn status_words(r: &EpisodeResult) -> String {
+    let (step, episode) = (r.fail_step, r.episode);
+    match WorkerStatus::from_wire(r.status) {
+        Some(WorkerStatus::PlantTimeout) => format!(
+            "the plant sent no state for {} ms at step {step} of episode {episode} (it is alive but silent); is it a cosim plant? raise --step-timeout if its steps are that slow",
+            r.detail
+        ),
+        Some(WorkerStatus::PlantDead) => format!(
+            "the plant process died at step {step} of episode {episode}"
+        ),
+        Some(WorkerStatus::PlantAbsent) => format!(
+            "the plant sent no state for {} ms at step {step} of episode {episode}, and no iceoryx2 node of the plant's name exists: its process died, or it runs under another node name (a plant's node must be named cosim-plant-w<worker>)",
+            r.detail
+        ),
+        Some(WorkerStatus::DofMismatch) => format!(
+            "the plant has {} joints, not the study arm's; start a plant for the study's arm",
+            r.detail
+        ),
+        Some(WorkerStatus::BadState) => format!(
+            "the plant sent a malformed state at step {step} of episode {episode} (wrong episode, step, sizes or time)"
+        ),
+        Some(WorkerStatus::PlantRefused) => {
+            let why = match cosim_bus::PlantStatus::from_wire(r.detail) {
+                Some(cosim_bus::PlantStatus::BadLanes) => "it cannot hold that many lanes".into(),
+                Some(cosim_bus::PlantStatus::BadTorque) => "a torque sample was malformed".into(),
+                Some(cosim_bus::PlantStatus::BadSpec) => "the episode was malformed".into(),
+                Some(cosim_bus::PlantStatus::Internal) => "it failed internally".into(),
+                _ => format!("plant status {}", r.detail),
+            };
+            format!("the plant refused episode {episode} at step {step}: {why}")
+        }
+        Some(WorkerStatus::BadParams) => {
+            "the controller could not build a controller from the parameters".into()
+        }
+        Some(WorkerStatus::NoReference) => {
+            "the controller has no matching reference trajectory".into()
+        }
+        Some(WorkerStatus::BadSpec) => format!(
+            "the controller refused episode {episode} as malformed; are the coordinator and the controller the same cosim version?"
+        ),
+        Some(WorkerStatus::Ok) => format!(
+            "the result carries {} objectives, expected {COUNT}",
+            r.n_objectives
+        ),
+        None => format!("unknown episode status {}", r.status),
+    }
+}
+
 /// Turns a failed episode into an error that says what happened and what to do.
 fn check_episode(r: &EpisodeResult, arm: &ArmModel) -> Result<(), CoordinatorError> {
     let status = WorkerStatus::from_wire(r.status);
@@ -279,23 +376,13 @@ fn check_episode(r: &EpisodeResult, arm: &ArmModel) -> Result<(), CoordinatorErr
         return Ok(());
     }
     let message = match status {
-        Some(WorkerStatus::PlantTimeout) => format!(
-            "the plant sent no state for {} ms at step {} of episode {} (it is alive but silent); is it a cosim plant? raise --step-timeout if its steps are that slow",
-            r.detail, r.fail_step, r.episode
-        ),
-        Some(WorkerStatus::PlantDead) => format!("the plant process died at step {} of episode {}", r.fail_step, r.episode),
         Some(WorkerStatus::DofMismatch) => format!(
             "the plant has {} joints but the arm `{}` has {}; start a plant for this arm",
             r.detail,
             arm.name,
             arm.dof()
         ),
-        Some(WorkerStatus::BadState) => format!("the plant sent a malformed state at step {} (wrong episode, step or sizes)", r.fail_step),
-        Some(WorkerStatus::PlantRefused) => format!("the plant refused the episode at step {} (plant status {})", r.fail_step, r.detail),
-        Some(WorkerStatus::BadParams) => "the controller could not build a controller from the parameters".into(),
-        Some(WorkerStatus::NoReference) => "the controller has no matching reference trajectory".into(),
-        Some(WorkerStatus::Ok) => format!("the result carries {} objectives, expected {COUNT}", r.n_objectives),
-        None => format!("unknown episode status {}", r.status),
+        _ => status_words(r),
     };
     Err(CoordinatorError::Other(message))
 }
@@ -310,13 +397,13 @@ impl Problem for ArmStudy<'_> {
     }
 
     fn evaluate(&mut self, batch: &Batch<'_>) -> Result<Vec<Evaluation>, ProblemError> {
-        let results = match self.evaluate_points(batch.points) {
+        let results = match self.evaluate_points_why(batch.points) {
             Ok(r) => r,
             Err(CoordinatorError::Interrupted) => return Err(ProblemError::Interrupted),
             Err(e) => return Err(ProblemError::Failed(Box::new(e))),
         };
         let mut out = Vec::with_capacity(results.len());
-        for (particle, ((objectives, status), params)) in
+        for (particle, ((objectives, status, reason), params)) in
             results.into_iter().zip(batch.points).enumerate()
         {
             self.records.push(EvaluationRecord {
@@ -325,6 +412,7 @@ impl Problem for ArmStudy<'_> {
                 params: params.clone(),
                 objectives,
                 status,
+                reason,
             });
             let values = self
                 .config

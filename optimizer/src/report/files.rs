@@ -9,11 +9,12 @@ use cosim_controller::objectives::Objective;
 use cosim_swarm::problem::EvalStatus;
 use std::path::Path;
 
-/// The status as `result.json` spells it (`ok`, `diverged`).
+/// The status as `result.json` spells it (`ok`, `diverged`, `failed`).
 pub fn status_name(s: EvalStatus) -> &'static str {
     match s {
         EvalStatus::Ok => "ok",
         EvalStatus::Diverged => "diverged",
+        EvalStatus::Failed => "failed",
     }
 }
 

@@ -49,6 +49,9 @@ pub enum EvalStatus {
     Ok,
     /// The simulation diverged (non-finite state); objectives hold a documented penalty.
     Diverged,
+    /// The evaluator could not evaluate the point (its simulation kept failing, e.g. a
+    /// plant that crashes on these parameters); objectives hold the same penalty.
+    Failed,
 }
 
 /// Result of evaluating one point.

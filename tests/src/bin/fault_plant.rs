@@ -8,6 +8,14 @@
 //! - `--mode crash-once --marker FILE`: the built-in single-joint plant, except that the
 //!   first process to start an episode (the one that finds no FILE) creates FILE and
 //!   aborts mid-episode, as a crashing plant would; its successors run normally.
+//! - `--mode crash-on-torque`: the built-in single-joint plant, except that it aborts at
+//!   step 100 of an episode in which a lane's torque, as a bit pattern, is a multiple of
+//!   5: as a plant that crashes on some particles' parameters would, every time they run.
+//! - `--mode bad-state-once --field F --marker FILE`: the built-in single-joint plant,
+//!   except that the first process to reach step 100 of an episode (the one that finds no
+//!   FILE) creates FILE and also publishes, from a second publisher, a state for the next
+//!   step with one field out of range: `lanes` (999 lanes), `dof` (99 joints), `step`
+//!   (the largest step), `episode` (a later episode) or `t` (NaN time).
 
 use cosim_bus::shm::ServeOptions;
 use cosim_bus::{Channel, EpisodeSpec, PlantStatus};
@@ -52,10 +60,11 @@ impl Plant for Stall {
     fn read_state(&self, _q: &mut [f64], _qd: &mut [f64]) {}
 }
 
-/// The single-joint rapier plant that aborts in its first episode if `marker` is absent.
+/// The single-joint rapier plant that aborts in its first episode if `marker` is absent
+/// (or, with no marker, on every episode where a torque's bits are a multiple of 5).
 struct CrashOnce {
     inner: cosim_plant::RapierArm,
-    marker: std::path::PathBuf,
+    marker: Option<std::path::PathBuf>,
     steps: usize,
 }
 
@@ -75,13 +84,16 @@ impl Plant for CrashOnce {
     }
     fn step(&mut self, tau: &[f64], dt: f64) {
         self.steps += 1;
-        if self.steps == 100
-            && std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&self.marker)
-                .is_ok()
-        {
+        let crash = self.steps == 100
+            && match &self.marker {
+                Some(marker) => std::fs::OpenOptions::new()
+                    .write(true)
+                    .create_new(true)
+                    .open(marker)
+                    .is_ok(),
+                None => tau.iter().any(|t| t.to_bits() % 5 == 0),
+            };
+        if crash {
             std::process::abort();
         }
         self.inner.step(tau, dt)
@@ -89,6 +101,110 @@ impl Plant for CrashOnce {
     fn read_state(&self, q: &mut [f64], qd: &mut [f64]) {
         self.inner.read_state(q, qd)
     }
+}
+
+/// The single-joint plant that, once, also sends a state with a bad field.
+struct BadStateOnce {
+    inner: cosim_plant::PlantAdapter<cosim_plant::RapierArm>,
+    field: String,
+    marker: std::path::PathBuf,
+    spec: Option<(u64, u32, f64)>,
+    steps: u64,
+    publisher: iceoryx2::port::publisher::Publisher<ipc::Service, cosim_bus::StateBatch, ()>,
+    _node: Node<ipc::Service>,
+}
+
+impl cosim_bus::PlantNode for BadStateOnce {
+    fn dof(&self) -> usize {
+        self.inner.dof()
+    }
+    fn name(&self) -> String {
+        self.inner.name()
+    }
+    fn begin(&mut self, spec: &EpisodeSpec) -> Result<(), PlantStatus> {
+        self.spec = Some((spec.episode, spec.lanes, spec.dt));
+        self.steps = 0;
+        self.inner.begin(spec)
+    }
+    fn write_state(&self, q: &mut [f64], qd: &mut [f64]) {
+        self.inner.write_state(q, qd)
+    }
+    fn advance(&mut self, tau: &[f64]) -> Result<(), PlantStatus> {
+        self.steps += 1;
+        let result = self.inner.advance(tau);
+        if self.steps == 100
+            && std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&self.marker)
+                .is_ok()
+        {
+            let (episode, lanes, dt) = self.spec.unwrap_or_default();
+            let step = self.steps;
+            let field = self.field.clone();
+            let sent = self.publisher.loan_uninit().map(|sample| {
+                let mut s = cosim_bus::zeroed_box::<cosim_bus::StateBatch>();
+                s.episode = episode;
+                s.step = step;
+                s.t = step as f64 * dt;
+                s.lanes = lanes;
+                s.dof = 1;
+                match field.as_str() {
+                    "lanes" => s.lanes = 999,
+                    "dof" => s.dof = 99,
+                    "step" => s.step = u64::MAX,
+                    "episode" => s.episode = episode + 1,
+                    _ => s.t = f64::NAN,
+                }
+                let _ = sample.write_payload(*s).send();
+            });
+            if let Err(e) = sent {
+                eprintln!("fault_plant: could not send the bad state: {e:?}");
+            }
+        }
+        result
+    }
+}
+
+/// Opens worker `opts.worker`'s state service as a second publisher, with the settings
+/// the coordinator created it with.
+fn bad_state_once(opts: &ServeOptions, field: String, marker: String) -> Result<(), String> {
+    let ns = &opts.namespace;
+    let node = NodeBuilder::new()
+        .name(&NodeName::new("cosim-fault-injector").map_err(|e| format!("{e:?}"))?)
+        .config(&ns.iox_config())
+        .create::<ipc::Service>()
+        .map_err(|e| format!("node: {e:?}"))?;
+    let name = ns.service(opts.worker, Channel::State);
+    let publisher = node
+        .service_builder(&ServiceName::new(&name).map_err(|e| format!("{e:?}"))?)
+        .publish_subscribe::<cosim_bus::StateBatch>()
+        .max_publishers(2)
+        .max_subscribers(4)
+        .max_nodes(8)
+        .history_size(0)
+        .subscriber_max_buffer_size(4)
+        .subscriber_max_borrowed_samples(2)
+        .open()
+        .map_err(|e| format!("cannot open service {name}: {e:?}"))?
+        .publisher_builder()
+        .create()
+        .map_err(|e| format!("cannot publish on {name}: {e:?}"))?;
+    let arm = cosim_plant::RapierArm::new(
+        cosim_plant::model::ArmModel::single_joint(),
+        cosim_plant::RapierOptions::default(),
+    )
+    .map_err(|e| e.to_string())?;
+    let mut plant = BadStateOnce {
+        inner: cosim_plant::PlantAdapter::new(arm),
+        field,
+        marker: marker.into(),
+        spec: None,
+        steps: 0,
+        publisher,
+        _node: node,
+    };
+    cosim_bus::shm::serve_plant(&mut plant, opts).map_err(|e| e.to_string())
 }
 
 fn old_protocol(opts: &ServeOptions) -> Result<(), String> {
@@ -139,11 +255,12 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
-        "crash-once" => {
-            let Some(marker) = std::env::args().skip_while(|a| a != "--marker").nth(1) else {
+        "crash-once" | "crash-on-torque" => {
+            let marker = std::env::args().skip_while(|a| a != "--marker").nth(1);
+            if mode == "crash-once" && marker.is_none() {
                 eprintln!("fault_plant: crash-once needs --marker FILE");
                 return ExitCode::from(2);
-            };
+            }
             let inner = match cosim_plant::RapierArm::new(
                 cosim_plant::model::ArmModel::single_joint(),
                 cosim_plant::RapierOptions::default(),
@@ -156,7 +273,7 @@ fn main() -> ExitCode {
             };
             let plant = CrashOnce {
                 inner,
-                marker: marker.into(),
+                marker: marker.filter(|_| mode == "crash-once").map(Into::into),
                 steps: 0,
             };
             match cosim_plant::serve(plant, &opts) {
@@ -167,8 +284,25 @@ fn main() -> ExitCode {
                 }
             }
         }
+        "bad-state-once" => {
+            let field = std::env::args()
+                .skip_while(|a| a != "--field")
+                .nth(1)
+                .unwrap_or_default();
+            let Some(marker) = std::env::args().skip_while(|a| a != "--marker").nth(1) else {
+                eprintln!("fault_plant: bad-state-once needs --marker FILE");
+                return ExitCode::from(2);
+            };
+            match bad_state_once(&opts, field, marker) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("fault_plant: error: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
         other => {
-            eprintln!("fault_plant: unknown --mode {other:?}; use old-protocol, mute, stall or crash-once");
+            eprintln!("fault_plant: unknown --mode {other:?}; use old-protocol, mute, stall, crash-once or bad-state-once");
             ExitCode::from(2)
         }
     }
