@@ -244,10 +244,39 @@ fn missing_reference_and_bad_params_are_reported() {
 }
 
 #[test]
-fn files_of_crashed_generated_runs_are_removed() {
-    // pid 999999999 exceeds Linux's pid_max: that coordinator cannot be alive.
-    let path = std::path::Path::new("/dev/shm/cosim_r999999999x1_leftover");
-    std::fs::write(path, b"stale").unwrap();
+fn stale_cleanup_removes_files_of_runs_without_a_live_node_and_nothing_else() {
+    let hash = "0354a209029e7d094a819e2d4030ea331e6caaf0";
+    let pid = std::process::id();
+    let file = |run: &str| std::path::PathBuf::from(format!("/dev/shm/cosim_{run}_{hash}_1.data"));
+    let write = |path: &std::path::Path, age: Duration| {
+        let f = std::fs::File::create(path).unwrap();
+        f.set_modified(std::time::SystemTime::now() - age).unwrap();
+    };
+    // A run no node holds: its old file goes, a fresh one (a run being born) stays.
+    let stale = file(&format!("lockstep-stale-{pid}"));
+    let fresh = file(&format!("lockstep-fresh-{pid}"));
+    write(&stale, Duration::from_secs(60));
+    write(&fresh, Duration::ZERO);
+    // A run with a live node (this process's): even its old files stay.
+    let live_ns = RunNamespace::new(&format!("lockstep-live-{pid}")).unwrap();
+    let node = iceoryx2::prelude::NodeBuilder::new()
+        .config(&live_ns.iox_config())
+        .create::<iceoryx2::prelude::ipc::Service>()
+        .unwrap();
+    let live = file(live_ns.run_id());
+    write(&live, Duration::from_secs(60));
     assert!(shm::cleanup_stale_runs() >= 1);
-    assert!(!path.exists());
+    assert!(!stale.exists());
+    assert!(fresh.exists(), "a file of a run being born was removed");
+    assert!(live.exists(), "a file of a live run was removed");
+    // And the live run's id is refused to another claimant.
+    let refused = shm::claim_run(&live_ns).unwrap_err();
+    assert!(
+        refused.to_string().contains("in use by a live run"),
+        "{refused}"
+    );
+    drop(node);
+    std::fs::remove_file(&fresh).unwrap();
+    shm::cleanup_run(&live_ns);
+    assert!(!live.exists());
 }

@@ -106,10 +106,37 @@ pub fn cosim(dir: &Path, args: &[&str]) -> Command {
     cmd
 }
 
-/// Asserts that run `id` left no iceoryx2 file behind.
+/// The directories iceoryx2 0.10 keeps its files in on Linux with the default config:
+/// shared-memory segments, and node and service records under its root.
+pub const IOX2_DIRS: &[&str] = &[
+    "/dev/shm",
+    "/tmp/iceoryx2",
+    "/tmp/iceoryx2/nodes",
+    "/tmp/iceoryx2/services",
+];
+
+/// The files of run `id` (names starting `cosim_<id>_`), found by listing
+/// [`IOX2_DIRS`] here, not by the cleanup code under test.
+pub fn files_of_run(id: &str) -> Vec<PathBuf> {
+    let prefix = format!("cosim_{id}_");
+    let mut out = Vec::new();
+    for dir in IOX2_DIRS {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            if e.file_name().to_string_lossy().starts_with(&prefix) {
+                out.push(e.path());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Asserts that run `id` left no iceoryx2 file behind (listing the directories itself).
 pub fn assert_no_leftovers(id: &str) {
-    let ns = cosim_bus::RunNamespace::new(id).expect("run id");
-    let left = cosim_bus::shm::leftover_files(&ns);
+    let left = files_of_run(id);
     assert!(left.is_empty(), "run {id} left files behind: {left:?}");
 }
 

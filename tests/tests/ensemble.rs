@@ -757,9 +757,15 @@ fn a_plant_behind_a_shell_exits_when_the_coordinator_is_killed() {
     child.kill().unwrap();
     child.wait().unwrap();
     assert_no_processes(&id);
-    let ns = cosim_bus::RunNamespace::new(&id).unwrap();
-    cosim_bus::shm::cleanup_run(&ns);
+    // What the killed coordinator left, the next run removes (see the SIGKILL test below).
+    let next = run_id("shell-orphan-next");
+    let mut args = vec!["run", "--run-id", &next, "--workers", "1"];
+    args.extend_from_slice(SMALL);
+    std::thread::sleep(Duration::from_millis(2500));
+    let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{}", done.stderr());
     assert_no_leftovers(&id);
+    assert_no_leftovers(&next);
 }
 
 /// The small single-joint study in-process: the numbers every faulty shm run below must
@@ -953,4 +959,206 @@ fn particles_that_crash_the_plant_are_retried_then_recorded_as_failed_and_the_ru
     );
     assert_no_leftovers(&id);
     assert_no_processes(&id);
+}
+
+/// Starts `cosim run` with `args` in `dir` (stdout and stderr discarded) and waits until
+/// `n` of its worker processes exist.
+fn start_run(dir: &std::path::Path, id: &str, args: &[&str], n: usize) -> std::process::Child {
+    let mut cmd = cosim(dir, args);
+    cmd.env("IOX2_LOG_LEVEL", "Error")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null());
+    let child = cmd.spawn().expect("spawn cosim");
+    let needle = format!("COSIM_RUN={id}");
+    let deadline = std::time::Instant::now() + Duration::from_secs(60);
+    while processes_mentioning(&needle).len() < n {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "worker processes of {id} never appeared"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child
+}
+
+#[test]
+fn a_coordinator_killed_by_sigkill_leaves_nothing_after_the_next_runs_cleanup() {
+    // Everything of the run is killed at once (coordinator, plants, controllers), so no
+    // process of it can clean up: the next run, whatever its id, must find its nodes dead
+    // (iceoryx2's own detection) and remove what they left.
+    let dir = tempdir();
+    let id = run_id("sigkill");
+    let mut child = start_run(
+        dir.path(),
+        &id,
+        &[
+            "run",
+            "--preset",
+            "single-joint",
+            "--run-id",
+            &id,
+            "--iterations",
+            "100000",
+            "--workers",
+            "2",
+            "--quiet",
+        ],
+        4,
+    );
+    let workers = processes_mentioning(&format!("COSIM_RUN={id}"));
+    // SAFETY: kill(2) on the child we started and on its worker processes.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, libc::SIGKILL);
+        for pid in &workers {
+            libc::kill(*pid as libc::pid_t, libc::SIGKILL);
+        }
+    }
+    child.wait().unwrap();
+    assert_no_processes(&id);
+    assert!(
+        !files_of_run(&id).is_empty(),
+        "a run killed by SIGKILL left nothing: the test tests nothing"
+    );
+    // A file younger than 2 s may belong to a run being born: cleanup leaves it alone.
+    std::thread::sleep(Duration::from_millis(2500));
+    let next = run_id("sigkill-next");
+    let mut args = vec!["run", "--run-id", &next, "--workers", "1"];
+    args.extend_from_slice(SMALL);
+    let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{}", done.stderr());
+    assert_no_leftovers(&id);
+    assert_no_leftovers(&next);
+    assert_no_processes(&next);
+}
+
+#[test]
+fn two_runs_at_once_give_their_own_results_and_a_live_runs_id_is_refused() {
+    let base = tempdir();
+    let seeds = ["11", "12"];
+    // Each study alone, in-process.
+    let alone: Vec<_> = seeds
+        .iter()
+        .map(|seed| {
+            let out = base.path().join(format!("alone-{seed}"));
+            let mut args = vec![
+                "run",
+                "--transport",
+                "inproc",
+                "--seed",
+                seed,
+                "--out",
+                out.to_str().unwrap(),
+            ];
+            args.extend_from_slice(SMALL);
+            let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
+            assert!(done.output.status.success(), "{}", done.stderr());
+            deterministic_part(&out)
+        })
+        .collect();
+    assert_ne!(
+        alone[0], alone[1],
+        "two seeds gave one result: the test tests nothing"
+    );
+    // Both at once over shm, with different ids.
+    let runs: Vec<_> = seeds
+        .iter()
+        .map(|seed| {
+            let id = run_id(&format!("twins-{seed}"));
+            let out = base.path().join(format!("shm-{seed}"));
+            let mut cmd = cosim(
+                base.path(),
+                &[
+                    "run",
+                    "--workers",
+                    "2",
+                    "--lanes",
+                    "3",
+                    "--seed",
+                    seed,
+                    "--run-id",
+                    &id,
+                    "--out",
+                    out.to_str().unwrap(),
+                ],
+            );
+            cmd.args(SMALL)
+                .env("IOX2_LOG_LEVEL", "Error")
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped());
+            (id, out, cmd.spawn().expect("spawn cosim"))
+        })
+        .collect();
+    for ((id, out, child), reference) in runs.into_iter().zip(&alone) {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(child.wait_with_output());
+        });
+        let done = rx
+            .recv_timeout(Duration::from_secs(300))
+            .expect("a run did not finish")
+            .expect("wait");
+        assert!(
+            done.status.success(),
+            "{id}: {}",
+            String::from_utf8_lossy(&done.stderr)
+        );
+        assert_eq!(
+            &deterministic_part(&out),
+            reference,
+            "{id}: a run beside another gave other results than alone"
+        );
+        assert_no_leftovers(&id);
+        assert_no_processes(&id);
+    }
+
+    // A second run with a live run's id is refused, and the live run is unharmed.
+    let id = run_id("held");
+    let mut live = start_run(
+        base.path(),
+        &id,
+        &[
+            "run",
+            "--preset",
+            "single-joint",
+            "--run-id",
+            &id,
+            "--iterations",
+            "100000",
+            "--workers",
+            "1",
+            "--quiet",
+        ],
+        2,
+    );
+    let before = files_of_run(&id);
+    let mut args = vec!["run", "--run-id", &id, "--workers", "1"];
+    args.extend_from_slice(SMALL);
+    let second = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(60));
+    assert!(
+        !second.output.status.success(),
+        "a second run joined a live run's id"
+    );
+    let err = second.stderr();
+    assert!(
+        err.contains(&format!("run id `{id}` is in use by a live run"))
+            && err.contains("choose another --run-id"),
+        "{err}"
+    );
+    assert!(
+        matches!(live.try_wait(), Ok(None)),
+        "the refused run killed the live one"
+    );
+    let gone: Vec<_> = before.iter().filter(|f| !f.exists()).collect();
+    assert!(
+        gone.is_empty(),
+        "the refused run removed the live run's files: {gone:?}"
+    );
+    assert_eq!(processes_mentioning(&format!("COSIM_RUN={id}")).len(), 2);
+    // SAFETY: kill(2) on the child we started.
+    unsafe {
+        libc::kill(live.id() as libc::pid_t, libc::SIGINT);
+    }
+    live.wait().unwrap();
+    assert_no_processes(&id);
+    assert_no_leftovers(&id);
 }

@@ -29,15 +29,22 @@ pub fn serve_controller<C: ControllerNode>(
     let node = ports::node(ns, "controller", w, true)?;
     let episodes = ports::subscriber::<EpisodeSpec>(&node, ns, w, Channel::Episode)?;
     let params_name = ns.service(w, Channel::Params);
-    let params = ports::slice_service::<ParamsHeader>(&node, &params_name, 0)?
-        .subscriber_builder()
-        .create()
-        .map_err(|e| ExchangeError::iox(format!("subscriber {params_name}"), e))?;
+    let params =
+        ports::slice_service::<ParamsHeader>(&node, ns, &params_name, 0, ports::Access::Join)?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| ExchangeError::iox(format!("subscriber {params_name}"), e))?;
     let reference_name = ns.service(w, Channel::Reference);
-    let references = ports::slice_service::<ReferenceHeader>(&node, &reference_name, 0)?
-        .subscriber_builder()
-        .create()
-        .map_err(|e| ExchangeError::iox(format!("subscriber {reference_name}"), e))?;
+    let references = ports::slice_service::<ReferenceHeader>(
+        &node,
+        ns,
+        &reference_name,
+        0,
+        ports::Access::Join,
+    )?
+    .subscriber_builder()
+    .create()
+    .map_err(|e| ExchangeError::iox(format!("subscriber {reference_name}"), e))?;
     let states = ports::subscriber::<StateBatch>(&node, ns, w, Channel::State)?;
     let torques = ports::publisher::<TorqueBatch>(&node, ns, w, Channel::Torque)?;
     let results = ports::publisher::<EpisodeResult>(&node, ns, w, Channel::Result)?;

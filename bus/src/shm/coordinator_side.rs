@@ -56,6 +56,11 @@ pub struct WorkerInfo {
     pub controller: Hello,
 }
 
+/// Maps an iceoryx2 error of `what` (generic over the error type, unlike a closure).
+fn iox<E: std::fmt::Debug>(what: String) -> impl FnOnce(E) -> ExchangeError {
+    move |e| ExchangeError::iox(what, e)
+}
+
 impl ShmWorker {
     /// Creates the services of `worker` in `ns`. `max_param_values` bounds one episode's
     /// `lanes * n_params`.
@@ -66,39 +71,81 @@ impl ShmWorker {
     ) -> Result<Self, ExchangeError> {
         let node = ports::node(ns, "coordinator", worker, false)?;
         let w = worker;
-        // Services the coordinator does not use itself are created here so that they exist
-        // with our settings before any worker opens them; their factories are kept alive.
-        let keep: Vec<Box<dyn std::any::Any>> = vec![
-            Box::new(ports::pubsub::<crate::wire::StateBatch>(
-                &node,
-                ns,
-                w,
-                Channel::State,
-            )?),
-            Box::new(ports::pubsub::<crate::wire::TorqueBatch>(
-                &node,
-                ns,
-                w,
-                Channel::Torque,
-            )?),
-            Box::new(ports::event(&node, ns, w, Channel::WakePlant)?),
-            Box::new(ports::event(&node, ns, w, Channel::WakeController)?),
-        ];
-        let episodes = ports::publisher::<EpisodeSpec>(&node, ns, w, Channel::Episode)?;
+        let create = ports::Access::Create;
+        // Every service of the worker is created here, exclusively, with our settings,
+        // before any worker process opens it; the factories are kept alive.
+        let state = ports::pubsub::<crate::wire::StateBatch>(&node, ns, w, Channel::State, create)?;
+        let torque =
+            ports::pubsub::<crate::wire::TorqueBatch>(&node, ns, w, Channel::Torque, create)?;
+        let wake_plant_f = ports::event(&node, ns, w, Channel::WakePlant, create)?;
+        let wake_controller_f = ports::event(&node, ns, w, Channel::WakeController, create)?;
+        let wake_me_f = ports::event(&node, ns, w, Channel::WakeCoordinator, create)?;
+        let episodes_f = ports::pubsub::<EpisodeSpec>(&node, ns, w, Channel::Episode, create)?;
+        let results_f = ports::pubsub::<EpisodeResult>(&node, ns, w, Channel::Result, create)?;
+        let hellos_f = ports::pubsub::<Hello>(&node, ns, w, Channel::Hello, create)?;
         let params_name = ns.service(w, Channel::Params);
-        let params = ports::slice_service::<ParamsHeader>(&node, &params_name, 0)?
+        let params_f = ports::slice_service::<ParamsHeader>(&node, ns, &params_name, 0, create)?;
+        let reference_service = ports::slice_service::<ReferenceHeader>(
+            &node,
+            ns,
+            &ns.service(w, Channel::Reference),
+            0,
+            create,
+        )?;
+        let episodes = episodes_f
+            .publisher_builder()
+            .create()
+            .map_err(iox(format!(
+                "publisher {}",
+                ns.service(w, Channel::Episode)
+            )))?;
+        let params = params_f
             .publisher_builder()
             .initial_max_slice_len(max_param_values.max(1))
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
-            .map_err(|e| ExchangeError::iox(format!("publisher {params_name}"), e))?;
-        let reference_service =
-            ports::slice_service::<ReferenceHeader>(&node, &ns.service(w, Channel::Reference), 0)?;
-        let results = ports::subscriber::<EpisodeResult>(&node, ns, w, Channel::Result)?;
-        let hellos = ports::subscriber::<Hello>(&node, ns, w, Channel::Hello)?;
-        let wake_me = ports::listener(&node, ns, w, Channel::WakeCoordinator)?;
-        let wake_plant = ports::notifier(&node, ns, w, Channel::WakePlant)?;
-        let wake_controller = ports::notifier(&node, ns, w, Channel::WakeController)?;
+            .map_err(iox(format!("publisher {params_name}")))?;
+        let results = results_f
+            .subscriber_builder()
+            .create()
+            .map_err(iox(format!(
+                "subscriber {}",
+                ns.service(w, Channel::Result)
+            )))?;
+        let hellos = hellos_f
+            .subscriber_builder()
+            .create()
+            .map_err(iox(format!("subscriber {}", ns.service(w, Channel::Hello))))?;
+        let wake_me = wake_me_f.listener_builder().create().map_err(iox(format!(
+            "listener {}",
+            ns.service(w, Channel::WakeCoordinator)
+        )))?;
+        let wake_plant = wake_plant_f
+            .notifier_builder()
+            .create()
+            .map_err(iox(format!(
+                "notifier {}",
+                ns.service(w, Channel::WakePlant)
+            )))?;
+        let wake_controller =
+            wake_controller_f
+                .notifier_builder()
+                .create()
+                .map_err(iox(format!(
+                    "notifier {}",
+                    ns.service(w, Channel::WakeController)
+                )))?;
+        let keep: Vec<Box<dyn std::any::Any>> = vec![
+            Box::new(state),
+            Box::new(torque),
+            Box::new(wake_plant_f),
+            Box::new(wake_controller_f),
+            Box::new(wake_me_f),
+            Box::new(episodes_f),
+            Box::new(results_f),
+            Box::new(hellos_f),
+            Box::new(params_f),
+        ];
         Ok(Self {
             ns: ns.clone(),
             worker,

@@ -20,7 +20,10 @@ mod wait;
 
 pub use controller_side::serve_controller;
 pub use coordinator_side::ShmWorker;
-pub use liveness::{cleanup_run, cleanup_stale_runs, leftover_files, peer_state, PeerState};
+pub use liveness::{
+    claim_run, cleanup_run, cleanup_stale_runs, cleanup_stale_runs_except, leftover_files,
+    peer_state, PeerState,
+};
 pub use plant_side::{serve_plant, ENV_COORDINATOR_PID};
 pub use wait::WaitPolicy;
 

@@ -1,8 +1,9 @@
 //! Opening nodes, services and ports with the settings every process of a run shares.
 //!
-//! The coordinator creates every service before it starts any worker process; workers
-//! open them with the same settings (`open_or_create`, so a worker started by hand in
-//! front of a coordinator also works). The creator's settings win.
+//! The coordinator creates every service of its run, exclusively, before it starts any
+//! worker process: a service that already exists belongs to another live run (or a run
+//! being born) with the same id, and the coordinator refuses to join it. Workers open the
+//! services with the same settings (`open_or_create`). The creator's settings win.
 
 use crate::error::ExchangeError;
 use crate::names::{Channel, RunNamespace, WorkerId};
@@ -17,6 +18,37 @@ use std::fmt::Debug;
 pub(crate) type Pub<T> = Publisher<ipc::Service, T, ()>;
 pub(crate) type Sub<T> = Subscriber<ipc::Service, T, ()>;
 pub(crate) type SlicePub<H> = Publisher<ipc::Service, [f64], H>;
+
+/// How a process gets at a service.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Access {
+    /// Create it; it must not exist (the coordinator).
+    Create,
+    /// Open it, or create it if it does not exist yet (worker processes).
+    Join,
+}
+
+/// Finishes a service builder as `access` says; a service that exists when it must be
+/// created means another run holds the run id.
+macro_rules! finish {
+    ($builder:expr, $access:expr, $ns:expr, $name:expr) => {
+        match $access {
+            Access::Join => $builder
+                .open_or_create()
+                .map_err(|e| ExchangeError::iox($name.to_owned(), e)),
+            Access::Create => $builder.create().map_err(|e| {
+                if format!("{e:?}").contains("AlreadyExists") {
+                    ExchangeError::RunInUse {
+                        run: $ns.run_id().to_owned(),
+                        holder: format!(" (its service {} exists)", $name),
+                    }
+                } else {
+                    ExchangeError::iox($name.to_owned(), e)
+                }
+            }),
+        }
+    };
+}
 
 /// Creates this process's node for `role` of `worker`.
 pub(crate) fn node(
@@ -51,27 +83,31 @@ pub(crate) fn pubsub<T: Debug + ZeroCopySend + 'static>(
     ns: &RunNamespace,
     worker: WorkerId,
     channel: Channel,
+    access: Access,
 ) -> Result<PortFactory<ipc::Service, T, ()>, ExchangeError> {
     let name = ns.service(worker, channel);
-    node.service_builder(&service_name(&name)?)
+    let builder = node
+        .service_builder(&service_name(&name)?)
         .publish_subscribe::<T>()
         .max_publishers(2)
         .max_subscribers(4)
         .max_nodes(8)
         .history_size(0)
         .subscriber_max_buffer_size(4)
-        .subscriber_max_borrowed_samples(2)
-        .open_or_create()
-        .map_err(|e| ExchangeError::iox(name, e))
+        .subscriber_max_borrowed_samples(2);
+    finish!(builder, access, ns, name)
 }
 
 /// A `[f64]`-slice service with user header `H` (parameters, reference).
 pub(crate) fn slice_service<H: Debug + ZeroCopySend + 'static>(
     node: &Node<ipc::Service>,
+    ns: &RunNamespace,
     name: &str,
     history: usize,
+    access: Access,
 ) -> Result<PortFactory<ipc::Service, [f64], H>, ExchangeError> {
-    node.service_builder(&service_name(name)?)
+    let builder = node
+        .service_builder(&service_name(name)?)
         .publish_subscribe::<[f64]>()
         .user_header::<H>()
         .max_publishers(2)
@@ -79,9 +115,8 @@ pub(crate) fn slice_service<H: Debug + ZeroCopySend + 'static>(
         .max_nodes(160)
         .history_size(history)
         .subscriber_max_buffer_size(history.max(2))
-        .subscriber_max_borrowed_samples(2)
-        .open_or_create()
-        .map_err(|e| ExchangeError::iox(name.to_owned(), e))
+        .subscriber_max_borrowed_samples(2);
+    finish!(builder, access, ns, name)
 }
 
 /// The wake-up event service of one worker's channel.
@@ -90,15 +125,16 @@ pub(crate) fn event(
     ns: &RunNamespace,
     worker: WorkerId,
     channel: Channel,
+    access: Access,
 ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, ExchangeError> {
     let name = ns.service(worker, channel);
-    node.service_builder(&service_name(&name)?)
+    let builder = node
+        .service_builder(&service_name(&name)?)
         .event()
         .max_notifiers(8)
         .max_listeners(2)
-        .max_nodes(8)
-        .open_or_create()
-        .map_err(|e| ExchangeError::iox(name, e))
+        .max_nodes(8);
+    finish!(builder, access, ns, name)
 }
 
 pub(crate) fn listener(
@@ -107,7 +143,7 @@ pub(crate) fn listener(
     worker: WorkerId,
     channel: Channel,
 ) -> Result<Listener<ipc::Service>, ExchangeError> {
-    event(node, ns, worker, channel)?
+    event(node, ns, worker, channel, Access::Join)?
         .listener_builder()
         .create()
         .map_err(|e| ExchangeError::iox(format!("listener {}", ns.service(worker, channel)), e))
@@ -119,7 +155,7 @@ pub(crate) fn notifier(
     worker: WorkerId,
     channel: Channel,
 ) -> Result<Notifier<ipc::Service>, ExchangeError> {
-    event(node, ns, worker, channel)?
+    event(node, ns, worker, channel, Access::Join)?
         .notifier_builder()
         .create()
         .map_err(|e| ExchangeError::iox(format!("notifier {}", ns.service(worker, channel)), e))
@@ -131,7 +167,7 @@ pub(crate) fn publisher<T: Debug + ZeroCopySend + 'static>(
     worker: WorkerId,
     channel: Channel,
 ) -> Result<Pub<T>, ExchangeError> {
-    pubsub::<T>(node, ns, worker, channel)?
+    pubsub::<T>(node, ns, worker, channel, Access::Join)?
         .publisher_builder()
         .create()
         .map_err(|e| ExchangeError::iox(format!("publisher {}", ns.service(worker, channel)), e))
@@ -143,7 +179,7 @@ pub(crate) fn subscriber<T: Debug + ZeroCopySend + 'static>(
     worker: WorkerId,
     channel: Channel,
 ) -> Result<Sub<T>, ExchangeError> {
-    pubsub::<T>(node, ns, worker, channel)?
+    pubsub::<T>(node, ns, worker, channel, Access::Join)?
         .subscriber_builder()
         .create()
         .map_err(|e| ExchangeError::iox(format!("subscriber {}", ns.service(worker, channel)), e))

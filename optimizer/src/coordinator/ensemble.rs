@@ -16,6 +16,7 @@ use cosim_bus::{
 use cosim_controller::TrackingController;
 use cosim_plant::model::ArmModel;
 use cosim_plant::{PlantAdapter, RapierArm, RapierOptions};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
@@ -92,12 +93,6 @@ impl Ensemble {
         let job_rx = Arc::new(Mutex::new(job_rx));
         let (res_tx, res_rx) = channel::<JobResult>();
         let (ready_tx, ready_rx) = channel::<(u32, Result<(), String>)>();
-        if setup.config.transport == Transport::Shm {
-            let stale = shm::cleanup_stale_runs();
-            if stale > 0 {
-                tracing::info!(files = stale, "removed shared memory left by crashed runs");
-            }
-        }
         let namespace = match setup.config.transport {
             Transport::Shm => Some(match &setup.config.run_id {
                 Some(id) => {
@@ -107,6 +102,19 @@ impl Ensemble {
             }),
             Transport::Inproc => None,
         };
+        if let Some(ns) = &namespace {
+            // What crashed runs left (decided by iceoryx2's dead-node detection; a run
+            // with a live node is never touched), then this run's id, refused if a live
+            // run holds it.
+            let stale = shm::cleanup_stale_runs_except(Some(ns))
+                + shm::claim_run(ns).map_err(|e| CoordinatorError::Other(e.to_string()))?;
+            if stale > 0 {
+                tracing::info!(removed = stale, "removed the shared memory of crashed runs");
+            }
+        }
+        // Set by a worker that finds its services taken: then the run's files are another
+        // run's, and closing must not remove them.
+        let not_ours = Arc::new(AtomicBool::new(false));
         let mut ensemble = Self {
             jobs: Some(job_tx),
             results: res_rx,
@@ -118,18 +126,26 @@ impl Ensemble {
                 .collect(),
         };
         for w in 0..setup.config.workers as u32 {
-            let (setup, job_rx, res_tx, ready_tx, ns, procs) = (
+            let (setup, job_rx, res_tx, ready_tx, ns, procs, not_ours) = (
                 setup.clone(),
                 Arc::clone(&job_rx),
                 res_tx.clone(),
                 ready_tx.clone(),
                 namespace.clone(),
                 Arc::clone(&ensemble.procs[w as usize]),
+                Arc::clone(&not_ours),
             );
             let handle = std::thread::Builder::new()
                 .name(format!("worker-{w}"))
                 .spawn(move || match ns {
-                    Some(ns) => shm_worker(w, &setup, &ns, ready_tx, job_rx, res_tx, procs),
+                    Some(ns) => {
+                        let channels = Channels {
+                            ready: ready_tx,
+                            jobs: job_rx,
+                            results: res_tx,
+                        };
+                        shm_worker(w, &setup, &ns, channels, procs, &not_ours)
+                    }
                     None => inproc_worker(w, &setup, ready_tx, job_rx, res_tx),
                 })
                 .map_err(|e| {
@@ -155,6 +171,9 @@ impl Ensemble {
             }
         }
         if let Some(e) = first_error {
+            if not_ours.load(Ordering::SeqCst) {
+                ensemble.namespace = None;
+            }
             ensemble.close();
             return Err(e);
         }
@@ -549,18 +568,34 @@ impl Runner<'_> {
 /// controller`, for tests that need a faulty controller: a hidden hook, not a setting.
 pub const ENV_CONTROLLER_CMD: &str = "COSIM_TEST_CONTROLLER_CMD";
 
+/// A worker thread's channels to the ensemble.
+struct Channels {
+    ready: Sender<(u32, Result<(), String>)>,
+    jobs: Arc<Mutex<Receiver<(usize, Job)>>>,
+    results: Sender<JobResult>,
+}
+
 fn shm_worker(
     w: u32,
     setup: &EnsembleSetup,
     ns: &RunNamespace,
-    ready: Sender<(u32, Result<(), String>)>,
-    jobs: Arc<Mutex<Receiver<(usize, Job)>>>,
-    results: Sender<JobResult>,
+    channels: Channels,
     procs: WorkerProcs,
+    not_ours: &AtomicBool,
 ) {
+    let Channels {
+        ready,
+        jobs,
+        results,
+    } = channels;
     let cfg = &setup.config;
     let mut worker = match ShmWorker::create(ns, WorkerId(w), setup.max_param_values) {
         Ok(x) => x,
+        Err(e @ ExchangeError::RunInUse { .. }) => {
+            not_ours.store(true, Ordering::SeqCst);
+            let _ = ready.send((w, Err(e.to_string())));
+            return;
+        }
         Err(e) => {
             let _ = ready.send((
                 w,
