@@ -1131,6 +1131,18 @@ fn two_runs_at_once_give_their_own_results_and_a_live_runs_id_is_refused() {
         2,
     );
     let before = files_of_run(&id);
+    // Every file of a run is its owner's alone (iceoryx2's node counter included).
+    for f in &before {
+        use std::os::unix::fs::PermissionsExt;
+        if let Ok(meta) = std::fs::metadata(f) {
+            assert_eq!(
+                meta.permissions().mode() & 0o077,
+                0,
+                "{} is open to others",
+                f.display()
+            );
+        }
+    }
     let mut args = vec!["run", "--run-id", &id, "--workers", "1"];
     args.extend_from_slice(SMALL);
     let second = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(60));

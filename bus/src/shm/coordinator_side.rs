@@ -70,6 +70,7 @@ impl ShmWorker {
         max_param_values: usize,
     ) -> Result<Self, ExchangeError> {
         let node = ports::node(ns, "coordinator", worker, false)?;
+        super::liveness::restrict_global_mgmt(ns);
         let w = worker;
         let create = ports::Access::Create;
         // Every service of the worker is created here, exclusively, with our settings,

@@ -211,6 +211,18 @@ pub fn claim_run(ns: &RunNamespace) -> Result<usize, ExchangeError> {
     })
 }
 
+/// Makes the run's iceoryx2 node counter (`..._node..._global_mgmt`, which iceoryx2 0.10
+/// creates readable and writable by everyone) owner-only like every other file of the
+/// run. Call it once the run's first node exists.
+pub(crate) fn restrict_global_mgmt(ns: &RunNamespace) {
+    use std::os::unix::fs::PermissionsExt;
+    for file in leftover_files(ns) {
+        if file.to_string_lossy().ends_with(".global_mgmt") {
+            let _ = std::fs::set_permissions(&file, std::fs::Permissions::from_mode(0o600));
+        }
+    }
+}
+
 /// Every file of the run that still exists: under `/dev/shm` and iceoryx2's root
 /// directory, names starting with the run's file prefix.
 pub fn leftover_files(ns: &RunNamespace) -> Vec<PathBuf> {

@@ -345,9 +345,12 @@ impl Bringup<'_> {
         let checked = (|| -> Result<(), String> {
             let timeout = Duration::from_millis(cfg.startup_timeout_ms);
             let info = worker.await_hellos(timeout).map_err(|e| match e {
-                ExchangeError::NoHello { .. } => format!(
+                ExchangeError::NoHello { ref missing, .. } if missing.contains("plant") => format!(
                     "{e}; is the plant command right (`{}`)? raise --startup-timeout if it needs longer to start",
                     self.plant.describe()
+                ),
+                ExchangeError::NoHello { .. } => format!(
+                    "{e}; raise --startup-timeout if the machine is this slow to start a process"
                 ),
                 other => other.to_string(),
             })?;
