@@ -1174,3 +1174,96 @@ fn two_runs_at_once_give_their_own_results_and_a_live_runs_id_is_refused() {
     assert_no_processes(&id);
     assert_no_leftovers(&id);
 }
+
+/// The CPUs this process may run on (its affinity mask).
+fn my_cores() -> Vec<usize> {
+    // SAFETY: a zeroed cpu_set_t is a valid empty set; sched_getaffinity writes within it.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        assert_eq!(
+            libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set),
+            0
+        );
+        (0..libc::CPU_SETSIZE as usize)
+            .filter(|&c| libc::CPU_ISSET(c, &set))
+            .collect()
+    }
+}
+
+#[test]
+fn workers_default_to_and_pin_within_the_coordinators_affinity_mask() {
+    // cosim started on one core of this test's mask (the last, not CPU 0) runs one
+    // worker, and pins both its processes to that core.
+    use std::os::unix::process::CommandExt;
+    let core = *my_cores().last().unwrap();
+    let dir = tempdir();
+    let id = run_id("affinity");
+    let mut cmd = cosim(
+        dir.path(),
+        &[
+            "run",
+            "--preset",
+            "single-joint",
+            "--run-id",
+            &id,
+            "--iterations",
+            "100000",
+            "--quiet",
+        ],
+    );
+    // SAFETY: only sched_setaffinity (async-signal-safe) between fork and exec.
+    unsafe {
+        cmd.pre_exec(move || {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            libc::CPU_SET(core, &mut set);
+            if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    cmd.env("IOX2_LOG_LEVEL", "Error")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped());
+    let mut child = cmd.spawn().expect("spawn cosim");
+    let needle = format!("COSIM_RUN={id}");
+    let deadline = std::time::Instant::now() + Duration::from_secs(60);
+    while processes_mentioning(&needle).len() < 2 {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "worker processes never appeared"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // Give a second worker, if one were (wrongly) started, time to show up.
+    std::thread::sleep(Duration::from_millis(500));
+    let workers = processes_mentioning(&needle);
+    assert_eq!(workers.len(), 2, "one core, one worker: {workers:?}");
+    for pid in workers {
+        let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+        let allowed = status
+            .lines()
+            .find_map(|l| l.strip_prefix("Cpus_allowed_list:"))
+            .map(str::trim)
+            .unwrap_or_default()
+            .to_owned();
+        assert_eq!(
+            allowed,
+            core.to_string(),
+            "process {pid} may run on {allowed}"
+        );
+    }
+    // SAFETY: kill(2) on the child we started.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, libc::SIGINT);
+    }
+    child.wait().unwrap();
+    let mut stderr = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        use std::io::Read;
+        let _ = e.read_to_string(&mut stderr);
+    }
+    assert!(!stderr.contains("could not pin"), "{stderr}");
+    assert_no_processes(&id);
+    assert_no_leftovers(&id);
+}
