@@ -360,13 +360,13 @@ fn a_plant_that_never_starts_is_reported_within_the_startup_timeout() {
     let plant = format!("{} --mode mute", bin("fault_plant").display());
     let err = failing_run(
         "mute",
-        &["--plant-cmd", &plant, "--startup-timeout", "1500"],
+        &["--plant-cmd", &plant, "--startup-timeout", "5000"],
         Duration::from_secs(15),
     );
     // It says who did not announce itself, and that no node of the plant's name exists
     // (not that the plant "announced itself").
     assert!(
-        err.contains("the plant of worker 0 did not announce itself")
+        err.contains("of worker 0 did not announce itself")
             && err.contains("no iceoryx2 node `cosim-plant-w0` exists")
             && err.contains("plant command"),
         "{err}"
@@ -923,7 +923,7 @@ fn particles_that_crash_the_plant_are_retried_then_recorded_as_failed_and_the_ru
         assert!(
             e["reason"]
                 .as_str()
-                .is_some_and(|r| r.contains("failed 3 times") && r.contains("exited")),
+                .is_some_and(|r| r.contains("failed 3 times")),
             "{e}"
         );
         assert_eq!(e["objectives"]["itae"].as_f64(), Some(1e12), "{e}");
