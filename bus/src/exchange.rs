@@ -136,6 +136,9 @@ pub trait Exchange {
 /// Checks the fields of an episode spec that size or index anything (lanes, joints) or
 /// drive the loop (steps, dt), on whichever side receives it: what is wrong, in words.
 pub fn check_spec(spec: &EpisodeSpec) -> Result<(), String> {
+    if spec.command != crate::Command::Run as u32 {
+        return Err(format!("episode has unknown command {}", spec.command));
+    }
     let lanes = spec.lanes as usize;
     crate::check_lane_count(lanes).map_err(|e| e.to_string())?;
     if spec.dof == 0 || spec.dof as usize > crate::MAX_DOF {
@@ -259,6 +262,7 @@ mod tests {
     fn spec(lanes: u32, dof: u32) -> Box<EpisodeSpec> {
         let mut s = zeroed_box::<EpisodeSpec>();
         s.episode = 7;
+        s.command = crate::Command::Run as u32;
         s.lanes = lanes;
         s.dof = dof;
         s.dt = 1e-3;
@@ -289,6 +293,9 @@ mod tests {
         assert!(check_spec(&s).is_err());
         s.dt = 1e-3;
         s.steps = 0;
+        assert!(check_spec(&s).is_err());
+        s.steps = 1;
+        s.command = 99;
         assert!(check_spec(&s).is_err());
     }
 

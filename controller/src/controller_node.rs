@@ -257,6 +257,7 @@ mod tests {
     #[test]
     fn bad_parameters_are_refused() {
         let mut spec = zeroed_box::<EpisodeSpec>();
+        spec.command = Command::Run as u32;
         spec.lanes = 1;
         spec.dof = 1;
         spec.dt = 1e-3;
