@@ -423,6 +423,9 @@ fn failure_words(result: &Result<Box<EpisodeResult>, ExchangeError>) -> String {
     }
 }
 
+/// How often a worker's processes are started afresh before its restart counts as failed.
+const RESTART_TRIES: u32 = 3;
+
 /// A worker's processes and the episodes it runs on them, with a retry budget per
 /// episode.
 struct Runner<'a> {
@@ -453,12 +456,24 @@ impl Runner<'_> {
         original + RETRY_EPISODE_STRIDE * self.fresh_ids
     }
 
-    /// Replaces the worker's processes.
+    /// Replaces the worker's processes; a start that fails (a process killed while it
+    /// comes up, say) is tried again, up to [`RESTART_TRIES`] times.
     fn restart(&mut self) -> Result<(), ExchangeError> {
+        let mut last = String::new();
+        for _ in 0..RESTART_TRIES {
+            stop_all(&self.procs, Duration::ZERO);
+            match self.bringup.start(&mut self.worker, &self.procs) {
+                Ok(()) => return Ok(()),
+                Err(msg) => last = msg,
+            }
+            if interrupted() {
+                return Err(ExchangeError::Interrupted);
+            }
+        }
         stop_all(&self.procs, Duration::ZERO);
-        self.bringup
-            .start(&mut self.worker, &self.procs)
-            .map_err(|msg| ExchangeError::WorkerFailed(format!("its restart failed: {msg}")))
+        Err(ExchangeError::WorkerFailed(format!(
+            "its processes could not be started again ({RESTART_TRIES} tries): {last}"
+        )))
     }
 
     /// Runs `job` (whose spec carries id `job.spec.episode`, shown as episode `shown`), on
