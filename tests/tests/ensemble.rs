@@ -390,6 +390,25 @@ fn a_plant_that_stops_answering_is_reported_within_the_step_timeout() {
 }
 
 #[test]
+fn a_plant_under_another_node_name_is_not_reported_dead() {
+    // It announced itself, then sent no state, and no node `cosim-plant-w0` exists: that
+    // is what the message says, not that "the plant process died".
+    let plant = format!("{} --mode renamed", bin("fault_plant").display());
+    let err = failing_run(
+        "renamed",
+        &["--plant-cmd", &plant, "--step-timeout", "1000"],
+        Duration::from_secs(60),
+    );
+    assert!(
+        err.contains("no iceoryx2 node of the plant's name exists")
+            && err.contains("another node name")
+            && err.contains("cosim-plant-w<worker>"),
+        "{err}"
+    );
+    assert!(!err.contains("the plant process died"), "{err}");
+}
+
+#[test]
 fn ctrl_c_stops_every_process_and_removes_shared_memory() {
     let dir = tempdir();
     let id = run_id("ctrl-c");

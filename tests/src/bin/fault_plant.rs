@@ -8,6 +8,8 @@
 //! - `--mode crash-once --marker FILE`: the built-in single-joint plant, except that the
 //!   first process to start an episode (the one that finds no FILE) creates FILE and
 //!   aborts mid-episode, as a crashing plant would; its successors run normally.
+//! - `--mode renamed`: announces itself as a 1-DOF plant from an iceoryx2 node named
+//!   `not-a-cosim-plant` (not `cosim-plant-w<worker>`), then never answers an episode.
 //! - `--mode crash-on-torque`: the built-in single-joint plant, except that it aborts at
 //!   step 100 of an episode in which a lane's torque, as a bit pattern, is a multiple of
 //!   5: as a plant that crashes on some particles' parameters would, every time they run.
@@ -207,6 +209,56 @@ fn bad_state_once(opts: &ServeOptions, field: String, marker: String) -> Result<
     cosim_bus::shm::serve_plant(&mut plant, opts).map_err(|e| e.to_string())
 }
 
+/// Says hello as a plant from a node of the wrong name, then stays silent.
+fn renamed(opts: &ServeOptions) -> Result<(), String> {
+    let ns = &opts.namespace;
+    let w = opts.worker;
+    let node = NodeBuilder::new()
+        .name(&NodeName::new("not-a-cosim-plant").map_err(|e| format!("{e:?}"))?)
+        .config(&ns.iox_config())
+        .create::<ipc::Service>()
+        .map_err(|e| format!("node: {e:?}"))?;
+    let name = ns.service(w, Channel::Hello);
+    let hello = node
+        .service_builder(&ServiceName::new(&name).map_err(|e| format!("{e:?}"))?)
+        .publish_subscribe::<cosim_bus::Hello>()
+        .max_publishers(2)
+        .max_subscribers(4)
+        .max_nodes(8)
+        .history_size(0)
+        .subscriber_max_buffer_size(4)
+        .subscriber_max_borrowed_samples(2)
+        .open()
+        .map_err(|e| format!("cannot open service {name}: {e:?}"))?
+        .publisher_builder()
+        .create()
+        .map_err(|e| format!("cannot publish on {name}: {e:?}"))?;
+    let wake = ns.service(w, Channel::WakeCoordinator);
+    let notifier = node
+        .service_builder(&ServiceName::new(&wake).map_err(|e| format!("{e:?}"))?)
+        .event()
+        .max_notifiers(8)
+        .max_listeners(2)
+        .max_nodes(8)
+        .open()
+        .map_err(|e| format!("cannot open service {wake}: {e:?}"))?
+        .notifier_builder()
+        .create()
+        .map_err(|e| format!("cannot notify on {wake}: {e:?}"))?;
+    let h = cosim_bus::Hello::new(cosim_bus::Role::Plant, w.0, 1, "renamed");
+    hello
+        .send_copy(h)
+        .map_err(|e| format!("cannot send the hello: {e:?}"))?;
+    notifier
+        .notify()
+        .map_err(|e| format!("cannot notify: {e:?}"))?;
+    loop {
+        if node.wait(Duration::from_millis(100)).is_err() {
+            return Ok(());
+        }
+    }
+}
+
 fn old_protocol(opts: &ServeOptions) -> Result<(), String> {
     let ns = &opts.namespace;
     let node = NodeBuilder::new()
@@ -284,6 +336,13 @@ fn main() -> ExitCode {
                 }
             }
         }
+        "renamed" => match renamed(&opts) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("fault_plant: error: {e}");
+                ExitCode::from(2)
+            }
+        },
         "bad-state-once" => {
             let field = std::env::args()
                 .skip_while(|a| a != "--field")
@@ -302,7 +361,7 @@ fn main() -> ExitCode {
             }
         }
         other => {
-            eprintln!("fault_plant: unknown --mode {other:?}; use old-protocol, mute, stall, crash-once or bad-state-once");
+            eprintln!("fault_plant: unknown --mode {other:?}; use old-protocol, mute, stall, renamed, crash-once, crash-on-torque or bad-state-once");
             ExitCode::from(2)
         }
     }
