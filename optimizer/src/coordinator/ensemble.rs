@@ -16,7 +16,7 @@ use cosim_bus::{
 use cosim_controller::TrackingController;
 use cosim_plant::model::ArmModel;
 use cosim_plant::{PlantAdapter, RapierArm, RapierOptions};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
@@ -83,6 +83,7 @@ pub struct Ensemble {
     namespace: Option<RunNamespace>,
     workers: usize,
     procs: Vec<WorkerProcs>,
+    restarts: Arc<AtomicU64>,
 }
 
 impl Ensemble {
@@ -124,8 +125,10 @@ impl Ensemble {
             procs: (0..setup.config.workers)
                 .map(|_| WorkerProcs::default())
                 .collect(),
+            restarts: Arc::new(AtomicU64::new(0)),
         };
         for w in 0..setup.config.workers as u32 {
+            let restarts = Arc::clone(&ensemble.restarts);
             let (setup, job_rx, res_tx, ready_tx, ns, procs, not_ours) = (
                 setup.clone(),
                 Arc::clone(&job_rx),
@@ -144,7 +147,12 @@ impl Ensemble {
                             jobs: job_rx,
                             results: res_tx,
                         };
-                        shm_worker(w, &setup, &ns, channels, procs, &not_ours)
+                        let shared = Shared {
+                            procs,
+                            not_ours,
+                            restarts,
+                        };
+                        shm_worker(w, &setup, &ns, channels, shared)
                     }
                     None => inproc_worker(w, &setup, ready_tx, job_rx, res_tx),
                 })
@@ -202,6 +210,12 @@ impl Ensemble {
                 (pid("plant"), pid("controller"))
             })
             .collect()
+    }
+
+    /// How many times a worker's processes were started afresh after a failure so far
+    /// (every worker, the whole run).
+    pub fn restarts(&self) -> u64 {
+        self.restarts.load(Ordering::Relaxed)
     }
 
     /// Runs every job; returns their outcomes in job order.
@@ -437,6 +451,8 @@ struct Runner<'a> {
     budget: u32,
     /// Episode ids handed out for re-runs and one-lane splits so far.
     fresh_ids: u64,
+    /// The ensemble's count of restarts.
+    restarts: Arc<AtomicU64>,
 }
 
 /// How one episode's attempts ended.
@@ -463,7 +479,10 @@ impl Runner<'_> {
         for _ in 0..RESTART_TRIES {
             stop_all(&self.procs, Duration::ZERO);
             match self.bringup.start(&mut self.worker, &self.procs) {
-                Ok(()) => return Ok(()),
+                Ok(()) => {
+                    self.restarts.fetch_add(1, Ordering::Relaxed);
+                    return Ok(());
+                }
                 Err(msg) => last = msg,
             }
             if interrupted() {
@@ -586,6 +605,15 @@ impl Runner<'_> {
 /// controller`, for tests that need a faulty controller: a hidden hook, not a setting.
 pub const ENV_CONTROLLER_CMD: &str = "COSIM_TEST_CONTROLLER_CMD";
 
+/// What a worker thread shares with the ensemble.
+struct Shared {
+    procs: WorkerProcs,
+    /// Set when the worker finds its services taken by another run.
+    not_ours: Arc<AtomicBool>,
+    /// Counts successful restarts.
+    restarts: Arc<AtomicU64>,
+}
+
 /// A worker thread's channels to the ensemble.
 struct Channels {
     ready: Sender<(u32, Result<(), String>)>,
@@ -598,14 +626,18 @@ fn shm_worker(
     setup: &EnsembleSetup,
     ns: &RunNamespace,
     channels: Channels,
-    procs: WorkerProcs,
-    not_ours: &AtomicBool,
+    shared: Shared,
 ) {
     let Channels {
         ready,
         jobs,
         results,
     } = channels;
+    let Shared {
+        procs,
+        not_ours,
+        restarts,
+    } = shared;
     let cfg = &setup.config;
     let mut worker = match ShmWorker::create(ns, WorkerId(w), setup.max_param_values) {
         Ok(x) => x,
@@ -674,6 +706,7 @@ fn shm_worker(
         procs,
         budget: cfg.restarts,
         fresh_ids: 0,
+        restarts,
     };
     while let Some((i, job)) = next_job(&jobs) {
         let outcome = if interrupted() {

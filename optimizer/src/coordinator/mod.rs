@@ -22,7 +22,7 @@ pub use config::{
     ControllerChoice, EnsembleConfig, FuzzyStudyConfig, ObjectiveChoice, ReferenceConfig,
     ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport,
 };
-pub use ensemble::{Ensemble, EnsembleSetup, Job};
+pub use ensemble::{Ensemble, EnsembleSetup, Job, JobOutcome, ENV_CONTROLLER_CMD};
 pub use error::CoordinatorError;
 pub use reference::build_reference;
 pub use run::{run_study, write_result, Best, RunInfo, RunResult};
