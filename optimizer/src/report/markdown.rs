@@ -120,6 +120,11 @@ fn what_was_run(result: &RunResult, dof: usize, n_params: usize) -> String {
         .iter()
         .filter(|e| e.status == EvalStatus::Diverged)
         .count();
+    let failed = result
+        .evaluations
+        .iter()
+        .filter(|e| e.status == EvalStatus::Failed)
+        .count();
     let e = &c.ensemble;
     let mut out = String::new();
     let rows = [
@@ -138,7 +143,14 @@ fn what_was_run(result: &RunResult, dof: usize, n_params: usize) -> String {
         ),
         (
             "evaluations",
-            format!("{} ({diverged} diverged)", result.evaluations.len()),
+            if failed > 0 {
+                format!(
+                    "{} ({diverged} diverged, {failed} failed: their simulation kept failing, see `reason` in result.json)",
+                    result.evaluations.len()
+                )
+            } else {
+                format!("{} ({diverged} diverged)", result.evaluations.len())
+            },
         ),
         ("seed", c.seed.to_string()),
         (
@@ -246,7 +258,7 @@ pub fn render(
         "- `result.json`: the config, `best`, `front`, every evaluation, timing."
     );
     let _ = writeln!(s, "- `front.csv`: one row per front point: `index` (its place in `result.json`'s `front`), `role` (the letters A/B/C it is, space-separated, or empty), the objectives `{objs}`, then its parameters, one column each, named as below.");
-    let _ = writeln!(s, "- `evaluations.csv`: one row per evaluation, in order: `evaluation` (from 0), `iteration` (0 = the initial population), `particle`, `status` (`ok` or `diverged`; a diverged evaluation's objectives are the penalty {:e}), the objectives, the parameters.", cosim_controller::objectives::PENALTY);
+    let _ = writeln!(s, "- `evaluations.csv`: one row per evaluation, in order: `evaluation` (from 0), `iteration` (0 = the initial population), `particle`, `status` (`ok`, `diverged` or `failed`; a diverged or failed evaluation's objectives are the penalty {:e}), the objectives, the parameters.", cosim_controller::objectives::PENALTY);
     let names = tables::param_names(&result.config, dof);
     let shown: Vec<String> = names.iter().take(12).map(|n| format!("`{n}`")).collect();
     let _ = writeln!(
