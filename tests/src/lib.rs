@@ -116,17 +116,28 @@ pub const IOX2_DIRS: &[&str] = &[
 ];
 
 /// The files of run `id` (names starting `cosim_<id>_`), found by listing
-/// [`IOX2_DIRS`] here, not by the cleanup code under test.
+/// [`IOX2_DIRS`] here, not by the cleanup code under test, and the node directories
+/// (named by bare node ids) that still hold such a file.
 pub fn files_of_run(id: &str) -> Vec<PathBuf> {
     let prefix = format!("cosim_{id}_");
     let mut out = Vec::new();
-    for dir in IOX2_DIRS {
+    let scan = |dir: &Path, out: &mut Vec<PathBuf>| {
         let Ok(entries) = std::fs::read_dir(dir) else {
-            continue;
+            return;
         };
         for e in entries.flatten() {
             if e.file_name().to_string_lossy().starts_with(&prefix) {
                 out.push(e.path());
+            }
+        }
+    };
+    for dir in IOX2_DIRS {
+        scan(Path::new(dir), &mut out);
+    }
+    if let Ok(nodes) = std::fs::read_dir("/tmp/iceoryx2/nodes") {
+        for node in nodes.flatten() {
+            if node.file_type().is_ok_and(|t| t.is_dir()) {
+                scan(&node.path(), &mut out);
             }
         }
     }
