@@ -265,7 +265,8 @@ fn stale_cleanup_removes_files_of_runs_without_a_live_node_and_nothing_else() {
         .unwrap();
     let live = file(live_ns.run_id());
     write(&live, Duration::from_secs(60));
-    assert!(shm::cleanup_stale_runs() >= 1);
+    // (Another run's cleanup may have removed the stale file first: no count is checked.)
+    shm::cleanup_stale_runs();
     assert!(!stale.exists());
     assert!(fresh.exists(), "a file of a run being born was removed");
     assert!(live.exists(), "a file of a live run was removed");
