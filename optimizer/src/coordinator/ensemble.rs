@@ -754,3 +754,49 @@ fn stop_all(procs: &Mutex<Vec<Proc>>, grace: Duration) {
         v.clear();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setup(steps: usize, step_timeout_ms: u64) -> EnsembleSetup {
+        EnsembleSetup {
+            config: EnsembleConfig {
+                step_timeout_ms,
+                startup_timeout_ms: 10_000,
+                ..EnsembleConfig::default()
+            },
+            arm: ArmModel::single_joint(),
+            plant_arm: Vec::new(),
+            substeps: 1,
+            reference: Reference {
+                tag: 1,
+                dt: 1e-3,
+                steps,
+                dof: 1,
+                data: Vec::new(),
+            },
+            max_param_values: 3,
+        }
+    }
+
+    #[test]
+    fn the_wait_for_a_result_grows_with_the_episode_not_a_fixed_cap() {
+        assert_eq!(
+            result_timeout(&setup(999, 5000)),
+            Duration::from_millis(1000 * 5000 + 10_000)
+        );
+        // 10^7 steps: far beyond the 600 s the wait was once capped at.
+        assert!(result_timeout(&setup(10_000_000, 5000)) > Duration::from_secs(600));
+        // No overflow, whatever the numbers.
+        assert!(result_timeout(&setup(usize::MAX - 1, u64::MAX)) >= Duration::from_secs(600));
+    }
+
+    #[test]
+    fn workers_are_pinned_to_the_cores_they_were_given() {
+        assert_eq!(worker_core(0, &[3, 5]), Some(3));
+        assert_eq!(worker_core(1, &[3, 5]), Some(5));
+        assert_eq!(worker_core(2, &[3, 5]), Some(3));
+        assert_eq!(worker_core(0, &[]), None);
+    }
+}
