@@ -6,7 +6,7 @@
 
 use crate::coordinator::{
     controller_code, ensemble_setup, episode_spec, interrupt, preset, study_arm, study_bounds,
-    Ensemble, Job, ProcessTable, RunConfig, Transport,
+    Ensemble, EnsembleWatch, Job, RunConfig, Transport,
 };
 use anyhow::Context;
 use clap::Args;
@@ -151,14 +151,14 @@ fn same(a: &EpisodeResult, b: &EpisodeResult) -> bool {
 /// seeded gap of about `gap`, a seeded worker's plant or controller, once that worker is
 /// up. Returns (kills, longest recovery).
 fn killer(
-    table: ProcessTable,
+    watch: EnsembleWatch,
     kills: u32,
     gap: Duration,
     seed: u64,
     done: Arc<AtomicBool>,
 ) -> (u64, Duration) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6b69_6c6c);
-    let workers = table.lock().map(|t| t.len()).unwrap_or(0);
+    let workers = watch.worker_pids().len();
     let mut made = 0u64;
     let mut worst = Duration::ZERO;
     // Kills whose worker has not come back yet: (worker, its starts when killed, when).
@@ -167,30 +167,28 @@ fn killer(
     let mut next = Instant::now() + gap.mul_f64(rng.random_range(0.5..1.5));
     while !done.load(Ordering::SeqCst) && !interrupt::interrupted() {
         let now = Instant::now();
-        if let Ok(t) = table.lock() {
-            pending.retain(|&(w, starts, at)| {
-                let back = t[w].starts > starts;
-                if back {
-                    worst = worst.max(now - at);
-                }
-                !back
-            });
-        }
+        pending.retain(|&(w, starts, at)| {
+            let back = watch.starts(w) > starts;
+            if back {
+                worst = worst.max(now - at);
+            }
+            !back
+        });
         if made < kills as u64 && now >= next && workers > 0 {
             let w = rng.random_range(0..workers);
             let plant = rng.random_bool(0.5);
-            let entry = table.lock().ok().map(|t| t[w].clone());
+            let starts = watch.starts(w);
+            let (p, c) = watch.worker_pids().get(w).copied().unwrap_or((None, None));
             // A worker still recovering from an earlier kill is left alone (its new
-            // processes are not up): the same draw is taken again on the next poll.
-            let victim = entry
-                .filter(|e| e.starts > 0 && !pending.iter().any(|p| p.0 == w))
-                .and_then(|e| if plant { e.plant } else { e.controller });
+            // processes are not up): a new draw is taken on the next poll.
+            let victim = (starts > 0 && !pending.iter().any(|k| k.0 == w))
+                .then_some(if plant { p } else { c })
+                .flatten();
             if let Some(pid) = victim {
                 // SAFETY: kill(2) on a process this ensemble started (from its table).
                 let rc = unsafe { libc::kill(pid as libc::pid_t, libc::SIGKILL) };
                 if rc == 0 {
                     made += 1;
-                    let starts = table.lock().map(|t| t[w].starts).unwrap_or(0);
                     pending.push((w, starts, Instant::now()));
                 }
                 next = Instant::now() + gap.mul_f64(rng.random_range(0.5..1.5));
@@ -280,18 +278,13 @@ pub fn stress(args: &StressArgs) -> anyhow::Result<StressReport> {
     let done = Arc::new(AtomicBool::new(false));
     let gap = Duration::from_secs_f64(reference_seconds / (args.kills as f64 + 1.0));
     let killer = {
-        let (table, done, kills, seed) =
-            (ensemble.processes(), done.clone(), args.kills, args.seed);
-        std::thread::spawn(move || killer(table, kills, gap, seed, done))
+        let (watch, done, kills, seed) = (ensemble.watch(), done.clone(), args.kills, args.seed);
+        std::thread::spawn(move || killer(watch, kills, gap, seed, done))
     };
     let outcome = ensemble.run(jobs(&config, &arm, &reference, &points));
     done.store(true, Ordering::SeqCst);
     let (kills, recovery) = killer.join().unwrap_or((0, Duration::ZERO));
-    let restarts: u64 = ensemble
-        .processes()
-        .lock()
-        .map(|t| t.iter().map(|e| e.starts.saturating_sub(1) as u64).sum())
-        .unwrap_or(0);
+    let restarts = ensemble.restarts();
     ensemble.close();
     drop(ensemble);
     let seconds = started.elapsed().as_secs_f64();
@@ -302,15 +295,20 @@ pub fn stress(args: &StressArgs) -> anyhow::Result<StressReport> {
     match &outcome {
         Ok(results) => {
             let mut seen = std::collections::HashSet::new();
-            for (k, r) in results.iter().enumerate() {
+            for (k, outcome) in results.iter().enumerate() {
+                let r = &outcome.result;
                 // Retries run under ids in their own range; the low bits are the episode.
                 let episode = r.episode & ((1 << 40) - 1);
                 if !seen.insert(episode) || episode != k as u64 + 1 {
                     duplicated += 1;
                     continue;
                 }
+                // A lane given up on (its particle "failed") is an episode not completed.
+                if outcome.failures.iter().any(Option::is_some) {
+                    continue;
+                }
                 completed += 1;
-                if !expected.get(k).is_some_and(|e| same(e, r)) {
+                if !expected.get(k).is_some_and(|e| same(&e.result, r)) {
                     differing += 1;
                 }
             }

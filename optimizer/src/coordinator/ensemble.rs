@@ -10,12 +10,13 @@ use super::process::{affinity_cores, Launch, Proc, ENV_SUBSTEPS};
 use cosim_bus::inproc::InprocWorker;
 use cosim_bus::shm::{self, ShmWorker};
 use cosim_bus::{
-    EpisodeResult, EpisodeSpec, Exchange, ExchangeError, Params, Reference, RunNamespace, WorkerId,
-    WorkerStatus,
+    failed_result, EpisodeResult, EpisodeSpec, Exchange, ExchangeError, Params, Reference,
+    RunNamespace, WorkerId, WorkerStatus,
 };
 use cosim_controller::TrackingController;
 use cosim_plant::model::ArmModel;
 use cosim_plant::{EngineOptions, EnginePlant, PlantAdapter, PlantEngine};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
@@ -49,22 +50,31 @@ pub struct EnsembleSetup {
     pub max_param_values: usize,
 }
 
-type JobResult = (usize, u32, Result<Box<EpisodeResult>, ExchangeError>);
-
-/// A worker's processes as they are now (shm transport).
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct WorkerProcesses {
-    /// The plant's process id (the shell's, for a `--plant-cmd`).
-    pub plant: Option<u32>,
-    /// The controller's process id.
-    pub controller: Option<u32>,
-    /// How often the pair was brought up (1 + restarts), counted once both are ready.
-    pub starts: u32,
+/// What one job came to.
+#[derive(Debug)]
+pub struct JobOutcome {
+    /// The episode's result, checked against its spec (same episode id, lane count, a
+    /// known status). For a lane that failed, its objectives and status are unset.
+    pub result: Box<EpisodeResult>,
+    /// One entry per lane: `Some(reason)` for a lane (particle) whose episode kept failing
+    /// its worker and was given up on after its retries, `None` for a lane that ran.
+    pub failures: Vec<Option<String>>,
 }
 
-/// Every worker's [`WorkerProcesses`], updated by the worker as it (re)starts them and
-/// readable from any thread while the ensemble runs (`cosim stress` kills from it).
-pub type ProcessTable = Arc<Mutex<Vec<WorkerProcesses>>>;
+impl JobOutcome {
+    fn clean(result: Box<EpisodeResult>) -> Self {
+        let lanes = result.lanes as usize;
+        Self {
+            result,
+            failures: vec![None; lanes],
+        }
+    }
+}
+
+type JobResult = (usize, u32, Result<JobOutcome, ExchangeError>);
+
+/// Per worker: the plant and controller processes it runs now.
+type WorkerProcs = Arc<Mutex<Vec<Proc>>>;
 
 /// Running workers; see the module docs. Dropping it stops every process it started and
 /// removes the run's shared memory.
@@ -74,7 +84,49 @@ pub struct Ensemble {
     threads: Vec<JoinHandle<()>>,
     namespace: Option<RunNamespace>,
     workers: usize,
-    processes: ProcessTable,
+    procs: Vec<WorkerProcs>,
+    restarts: Arc<AtomicU64>,
+    starts: Vec<Arc<AtomicU32>>,
+}
+
+/// A live view of an ensemble's processes, usable from another thread while
+/// [`Ensemble::run`] runs (`cosim stress` kills from it).
+#[derive(Clone)]
+pub struct EnsembleWatch {
+    procs: Vec<WorkerProcs>,
+    starts: Vec<Arc<AtomicU32>>,
+    restarts: Arc<AtomicU64>,
+}
+
+impl EnsembleWatch {
+    /// `(plant, controller)` process ids per worker, as [`Ensemble::worker_pids`].
+    pub fn worker_pids(&self) -> Vec<(Option<u32>, Option<u32>)> {
+        pids_of(&self.procs)
+    }
+
+    /// How often worker `w`'s processes were brought up and made ready (1 + its restarts;
+    /// 0 before the first start).
+    pub fn starts(&self, w: usize) -> u32 {
+        self.starts.get(w).map_or(0, |s| s.load(Ordering::SeqCst))
+    }
+
+    /// Restarts of every worker so far.
+    pub fn restarts(&self) -> u64 {
+        self.restarts.load(Ordering::Relaxed)
+    }
+}
+
+fn pids_of(procs: &[WorkerProcs]) -> Vec<(Option<u32>, Option<u32>)> {
+    procs
+        .iter()
+        .map(|procs| {
+            let Ok(v) = procs.lock() else {
+                return (None, None);
+            };
+            let pid = |role: &str| v.iter().find(|p| p.role == role).map(Proc::pid);
+            (pid("plant"), pid("controller"))
+        })
+        .collect()
 }
 
 impl Ensemble {
@@ -85,12 +137,6 @@ impl Ensemble {
         let job_rx = Arc::new(Mutex::new(job_rx));
         let (res_tx, res_rx) = channel::<JobResult>();
         let (ready_tx, ready_rx) = channel::<(u32, Result<(), String>)>();
-        if setup.config.transport == Transport::Shm {
-            let stale = shm::cleanup_stale_runs();
-            if stale > 0 {
-                tracing::info!(files = stale, "removed shared memory left by crashed runs");
-            }
-        }
         let namespace = match setup.config.transport {
             Transport::Shm => Some(match &setup.config.run_id {
                 Some(id) => {
@@ -100,31 +146,62 @@ impl Ensemble {
             }),
             Transport::Inproc => None,
         };
-        let processes: ProcessTable = Arc::new(Mutex::new(vec![
-            WorkerProcesses::default();
-            setup.config.workers
-        ]));
+        if let Some(ns) = &namespace {
+            // What crashed runs left (decided by iceoryx2's dead-node detection; a run
+            // with a live node is never touched), then this run's id, refused if a live
+            // run holds it.
+            let stale = shm::cleanup_stale_runs_except(Some(ns))
+                + shm::claim_run(ns).map_err(|e| CoordinatorError::Other(e.to_string()))?;
+            if stale > 0 {
+                tracing::info!(removed = stale, "removed the shared memory of crashed runs");
+            }
+        }
+        // Set by a worker that finds its services taken: then the run's files are another
+        // run's, and closing must not remove them.
+        let not_ours = Arc::new(AtomicBool::new(false));
         let mut ensemble = Self {
             jobs: Some(job_tx),
             results: res_rx,
             threads: Vec::new(),
             namespace: namespace.clone(),
             workers: setup.config.workers,
-            processes: Arc::clone(&processes),
+            procs: (0..setup.config.workers)
+                .map(|_| WorkerProcs::default())
+                .collect(),
+            restarts: Arc::new(AtomicU64::new(0)),
+            starts: (0..setup.config.workers)
+                .map(|_| Arc::new(AtomicU32::new(0)))
+                .collect(),
         };
         for w in 0..setup.config.workers as u32 {
-            let (setup, job_rx, res_tx, ready_tx, ns, table) = (
+            let restarts = Arc::clone(&ensemble.restarts);
+            let starts = Arc::clone(&ensemble.starts[w as usize]);
+            let (setup, job_rx, res_tx, ready_tx, ns, procs, not_ours) = (
                 setup.clone(),
                 Arc::clone(&job_rx),
                 res_tx.clone(),
                 ready_tx.clone(),
                 namespace.clone(),
-                Arc::clone(&processes),
+                Arc::clone(&ensemble.procs[w as usize]),
+                Arc::clone(&not_ours),
             );
             let handle = std::thread::Builder::new()
                 .name(format!("worker-{w}"))
                 .spawn(move || match ns {
-                    Some(ns) => shm_worker(w, &setup, &ns, ready_tx, job_rx, res_tx, &table),
+                    Some(ns) => {
+                        let channels = Channels {
+                            ready: ready_tx,
+                            jobs: job_rx,
+                            results: res_tx,
+                        };
+                        let shared = Shared {
+                            procs,
+                            not_ours,
+                            restarts,
+                            starts,
+                        };
+                        shm_worker(w, &setup, &ns, channels, shared)
+                    }
                     None => inproc_worker(w, &setup, ready_tx, job_rx, res_tx),
                 })
                 .map_err(|e| {
@@ -150,6 +227,9 @@ impl Ensemble {
             }
         }
         if let Some(e) = first_error {
+            if not_ours.load(Ordering::SeqCst) {
+                ensemble.namespace = None;
+            }
             ensemble.close();
             return Err(e);
         }
@@ -161,13 +241,33 @@ impl Ensemble {
         self.workers
     }
 
-    /// The workers' processes, live (empty entries for the in-process transport).
-    pub fn processes(&self) -> ProcessTable {
-        Arc::clone(&self.processes)
+    /// The process ids of each worker's processes now, `(plant, controller)` per worker in
+    /// worker order; `None` for a process not running (in-process workers, a worker
+    /// between a failure and its restart). For a `--plant-cmd` plant the id is that of the
+    /// shell that runs the command, which leads the process group the command runs in.
+    /// A process killed from outside (SIGKILL) is noticed and replaced like one that
+    /// crashed; the ids change when a worker is restarted.
+    pub fn worker_pids(&self) -> Vec<(Option<u32>, Option<u32>)> {
+        pids_of(&self.procs)
     }
 
-    /// Runs every job; returns their results in job order.
-    pub fn run(&mut self, jobs: Vec<Job>) -> Result<Vec<Box<EpisodeResult>>, CoordinatorError> {
+    /// A live view of the workers' processes for another thread.
+    pub fn watch(&self) -> EnsembleWatch {
+        EnsembleWatch {
+            procs: self.procs.clone(),
+            starts: self.starts.clone(),
+            restarts: Arc::clone(&self.restarts),
+        }
+    }
+
+    /// How many times a worker's processes were started afresh after a failure so far
+    /// (every worker, the whole run).
+    pub fn restarts(&self) -> u64 {
+        self.restarts.load(Ordering::Relaxed)
+    }
+
+    /// Runs every job; returns their outcomes in job order.
+    pub fn run(&mut self, jobs: Vec<Job>) -> Result<Vec<JobOutcome>, CoordinatorError> {
         let n = jobs.len();
         let Some(tx) = &self.jobs else {
             return Err(CoordinatorError::Other("the ensemble is closed".into()));
@@ -177,7 +277,7 @@ impl Ensemble {
                 return Err(CoordinatorError::Other("every worker has stopped".into()));
             }
         }
-        let mut out: Vec<Option<Box<EpisodeResult>>> = (0..n).map(|_| None).collect();
+        let mut out: Vec<Option<JobOutcome>> = (0..n).map(|_| None).collect();
         for _ in 0..n {
             let Ok((i, w, result)) = self.results.recv() else {
                 return Err(CoordinatorError::Other("every worker has stopped".into()));
@@ -218,7 +318,7 @@ impl Drop for Ensemble {
 /// An exchange error as a message that says what to do.
 fn exchange_advice(e: &ExchangeError) -> String {
     match e {
-        ExchangeError::PeerDead { peer } => peer.clone(),
+        ExchangeError::PeerDead { .. } => e.to_string(),
         ExchangeError::Timeout { .. } => {
             format!("{e}; is the process stuck? raise --step-timeout if episodes are long")
         }
@@ -258,7 +358,9 @@ fn inproc_worker(
         let result = if interrupted() {
             Err(ExchangeError::Interrupted)
         } else {
-            worker.run_episode(&job.spec, &job.params)
+            worker
+                .run_episode(&job.spec, &job.params)
+                .map(JobOutcome::clean)
         };
         if results.send((i, w, result)).is_err() {
             break;
@@ -281,37 +383,9 @@ struct Bringup<'a> {
 }
 
 impl Bringup<'_> {
-    /// [`Bringup::bring_up`], then the new processes entered in `table`.
-    fn start(
-        &self,
-        worker: &mut ShmWorker,
-        procs: &Mutex<Vec<Proc>>,
-        table: &ProcessTable,
-    ) -> Result<(), String> {
-        self.bring_up(worker, procs)?;
-        let pid = |role: &str| {
-            procs
-                .lock()
-                .ok()
-                .and_then(|v| v.iter().find(|p| p.role == role).map(Proc::pid))
-        };
-        let (plant, controller) = (pid("plant"), pid("controller"));
-        if let Some(entry) = table
-            .lock()
-            .ok()
-            .as_mut()
-            .and_then(|t| t.get_mut(self.w as usize))
-        {
-            entry.plant = plant;
-            entry.controller = controller;
-            entry.starts += 1;
-        }
-        Ok(())
-    }
-
     /// Starts the plant and controller into `procs`, waits for their hellos, checks the
     /// plant's DOF and hands over the reference.
-    fn bring_up(&self, worker: &mut ShmWorker, procs: &Mutex<Vec<Proc>>) -> Result<(), String> {
+    fn start(&self, worker: &mut ShmWorker, procs: &Mutex<Vec<Proc>>) -> Result<(), String> {
         let cfg = &self.setup.config;
         let id = WorkerId(self.w);
         let step_timeout = Duration::from_millis(cfg.step_timeout_ms);
@@ -333,9 +407,12 @@ impl Bringup<'_> {
         let checked = (|| -> Result<(), String> {
             let timeout = Duration::from_millis(cfg.startup_timeout_ms);
             let info = worker.await_hellos(timeout).map_err(|e| match e {
-                ExchangeError::Timeout { .. } => format!(
-                    "{e} within {timeout:?}; is the plant command right (`{}`)? it must serve the run named by $COSIM_RUN and worker $COSIM_WORKER",
+                ExchangeError::NoHello { ref missing, .. } if missing.contains("plant") => format!(
+                    "{e}; is the plant command right (`{}`)? raise --startup-timeout if it needs longer to start",
                     self.plant.describe()
+                ),
+                ExchangeError::NoHello { .. } => format!(
+                    "{e}; raise --startup-timeout if the machine is this slow to start a process"
                 ),
                 other => other.to_string(),
             })?;
@@ -374,28 +451,255 @@ fn needs_restart(result: &Result<Box<EpisodeResult>, ExchangeError>) -> bool {
             ExchangeError::PeerDead { .. }
             | ExchangeError::ProcessExited(_)
             | ExchangeError::Timeout { .. }
-            | ExchangeError::OutOfStep { .. },
+            | ExchangeError::OutOfStep { .. }
+            | ExchangeError::Malformed { .. },
         ) => true,
         Err(_) => false,
         Ok(r) => matches!(
             WorkerStatus::from_wire(r.status),
-            Some(WorkerStatus::PlantDead | WorkerStatus::PlantTimeout | WorkerStatus::BadState)
+            Some(
+                WorkerStatus::PlantDead
+                    | WorkerStatus::PlantAbsent
+                    | WorkerStatus::PlantTimeout
+                    | WorkerStatus::BadState
+            )
         ),
     }
+}
+
+/// Whether a failed episode can have failed because of its particles: a failure before
+/// the plant's first state (`fail_step` 0 of a result) happened before any torque was
+/// applied, so it is the worker's, not the parameters'.
+fn may_be_the_particles(result: &Result<Box<EpisodeResult>, ExchangeError>) -> bool {
+    match result {
+        Ok(r) => r.fail_step > 0,
+        Err(_) => true,
+    }
+}
+
+/// A failed attempt in words.
+fn failure_words(result: &Result<Box<EpisodeResult>, ExchangeError>) -> String {
+    match result {
+        Err(e) => exchange_advice(e),
+        Ok(r) => super::study::status_words(r),
+    }
+}
+
+/// How often a worker's processes are started afresh before its restart counts as failed.
+const RESTART_TRIES: u32 = 3;
+
+/// A worker's processes and the episodes it runs on them, with a retry budget per
+/// episode.
+struct Runner<'a> {
+    w: u32,
+    worker: ShmWorker,
+    bringup: Bringup<'a>,
+    procs: WorkerProcs,
+    /// Re-runs each episode gets after its first attempt.
+    budget: u32,
+    /// Episode ids handed out for re-runs and one-lane splits so far.
+    fresh_ids: u64,
+    /// The ensemble's count of restarts.
+    restarts: Arc<AtomicU64>,
+    /// This worker's count of starts.
+    starts: Arc<AtomicU32>,
+}
+
+/// How one episode's attempts ended.
+enum Attempts {
+    /// It ran (its result may still report a failure that is not the worker's).
+    Done(Box<EpisodeResult>),
+    /// It failed its worker on every attempt; the reason, and whether the failure can be
+    /// the particles' (see [`may_be_the_particles`]).
+    GaveUp(String, bool),
+}
+
+impl Runner<'_> {
+    /// A new episode id for a re-run or a split of episode `original`: in its own range,
+    /// so a late result of an earlier attempt can never be taken for it.
+    fn fresh_id(&mut self, original: u64) -> u64 {
+        self.fresh_ids += 1;
+        original + RETRY_EPISODE_STRIDE * self.fresh_ids
+    }
+
+    /// Replaces the worker's processes; a start that fails (a process killed while it
+    /// comes up, say) is tried again, up to [`RESTART_TRIES`] times.
+    fn restart(&mut self) -> Result<(), ExchangeError> {
+        let mut last = String::new();
+        for _ in 0..RESTART_TRIES {
+            stop_all(&self.procs, Duration::ZERO);
+            match self.bringup.start(&mut self.worker, &self.procs) {
+                Ok(()) => {
+                    self.restarts.fetch_add(1, Ordering::Relaxed);
+                    self.starts.fetch_add(1, Ordering::SeqCst);
+                    return Ok(());
+                }
+                Err(msg) => last = msg,
+            }
+            if interrupted() {
+                return Err(ExchangeError::Interrupted);
+            }
+        }
+        stop_all(&self.procs, Duration::ZERO);
+        Err(ExchangeError::WorkerFailed(format!(
+            "its processes could not be started again ({RESTART_TRIES} tries): {last}"
+        )))
+    }
+
+    /// Runs `job` (whose spec carries id `job.spec.episode`, shown as episode `shown`), on
+    /// fresh processes after each failure, up to `1 + budget` times.
+    fn attempts(&mut self, job: &mut Job, shown: u64) -> Result<Attempts, ExchangeError> {
+        let tries = self.budget + 1;
+        for attempt in 1..=tries {
+            if attempt > 1 {
+                job.spec.episode = self.fresh_id(shown);
+                job.params.header.episode = job.spec.episode;
+            }
+            // Results and their messages name the episode as the study numbers it.
+            let result = self
+                .worker
+                .run_episode(&job.spec, &job.params)
+                .map(|mut r| {
+                    r.episode = shown;
+                    r
+                });
+            if !needs_restart(&result) {
+                return result.map(Attempts::Done);
+            }
+            if interrupted() {
+                return Err(ExchangeError::Interrupted);
+            }
+            let why = failure_words(&result);
+            tracing::debug!(worker = self.w, episode = shown, attempt, "{why}");
+            // Its processes are in an unknown state: replace them, also after the last
+            // attempt (the next episode needs them).
+            self.restart()?;
+            if attempt == tries {
+                return Ok(Attempts::GaveUp(why, may_be_the_particles(&result)));
+            }
+            eprintln!(
+                "warning: worker {} failed on episode {shown}: {why}; restarting it and re-running the episode (attempt {} of {tries})",
+                self.w,
+                attempt + 1
+            );
+        }
+        Err(ExchangeError::Invalid("no attempt was made".into()))
+    }
+
+    /// Runs `job`; an episode that keeps failing its worker is run again one lane at a
+    /// time, so that only the particles that make it fail are recorded as failed.
+    fn run_job(&mut self, mut job: Job) -> Result<JobOutcome, ExchangeError> {
+        let shown = job.spec.episode;
+        let lanes = job.spec.lanes as usize;
+        let why = match self.attempts(&mut job, shown)? {
+            Attempts::Done(r) => return Ok(JobOutcome::clean(r)),
+            Attempts::GaveUp(why, false) => {
+                return Err(ExchangeError::WorkerFailed(format!(
+                    "episode {shown} failed {} times, before the plant's first state (so not because of its particles): {why}",
+                    self.budget + 1
+                )))
+            }
+            Attempts::GaveUp(why, true) => why,
+        };
+        let tries = self.budget + 1;
+        let mut result = failed_result(&job.spec, WorkerStatus::Ok, 0, 0);
+        result.episode = shown;
+        result.n_objectives = 0;
+        let mut failures = vec![None; lanes];
+        if lanes == 1 {
+            failures[0] = Some(format!("its episode failed {tries} times: {why}"));
+            return Ok(JobOutcome { result, failures });
+        }
+        eprintln!(
+            "warning: episode {shown} failed {tries} times ({why}); running its {lanes} particles one at a time to find those that fail"
+        );
+        let n_params = job.params.header.n_params as usize;
+        let dof = job.spec.dof as usize;
+        for (lane, failure) in failures.iter_mut().enumerate() {
+            let mut one = Job {
+                spec: job.spec.clone(),
+                params: Params {
+                    header: job.params.header,
+                    values: job.params.values[lane * n_params..(lane + 1) * n_params].to_vec(),
+                },
+            };
+            one.spec.episode = self.fresh_id(shown);
+            one.spec.lanes = 1;
+            one.spec.q0.copy_within(lane * dof..(lane + 1) * dof, 0);
+            one.spec.qd0.copy_within(lane * dof..(lane + 1) * dof, 0);
+            one.params.header.episode = one.spec.episode;
+            one.params.header.lanes = 1;
+            match self.attempts(&mut one, shown)? {
+                Attempts::Done(r) => {
+                    if WorkerStatus::from_wire(r.status) != Some(WorkerStatus::Ok) {
+                        // Not the worker's failure (bad parameters, wrong DOF): reported
+                        // as the episode's.
+                        return Ok(JobOutcome::clean(r));
+                    }
+                    let n = r.n_objectives as usize;
+                    result.n_objectives = r.n_objectives;
+                    result.lane_status[lane] = r.lane_status[0];
+                    result.objectives[lane * n..(lane + 1) * n].copy_from_slice(&r.objectives[..n]);
+                }
+                Attempts::GaveUp(why, _) => {
+                    *failure = Some(format!(
+                        "its episode failed {tries} times with its lanes together and {tries} times alone: {why}"
+                    ));
+                }
+            }
+        }
+        Ok(JobOutcome { result, failures })
+    }
+}
+
+/// The shell command (`sh -c`) that starts every worker's controller instead of `cosim
+/// controller`, for tests that need a faulty controller: a hidden hook, not a setting.
+pub const ENV_CONTROLLER_CMD: &str = "COSIM_TEST_CONTROLLER_CMD";
+
+/// What a worker thread shares with the ensemble.
+struct Shared {
+    procs: WorkerProcs,
+    /// Set when the worker finds its services taken by another run.
+    not_ours: Arc<AtomicBool>,
+    /// Counts successful restarts.
+    restarts: Arc<AtomicU64>,
+    /// Counts this worker's starts (first and restarts) once ready.
+    starts: Arc<AtomicU32>,
+}
+
+/// A worker thread's channels to the ensemble.
+struct Channels {
+    ready: Sender<(u32, Result<(), String>)>,
+    jobs: Arc<Mutex<Receiver<(usize, Job)>>>,
+    results: Sender<JobResult>,
 }
 
 fn shm_worker(
     w: u32,
     setup: &EnsembleSetup,
     ns: &RunNamespace,
-    ready: Sender<(u32, Result<(), String>)>,
-    jobs: Arc<Mutex<Receiver<(usize, Job)>>>,
-    results: Sender<JobResult>,
-    table: &ProcessTable,
+    channels: Channels,
+    shared: Shared,
 ) {
+    let Channels {
+        ready,
+        jobs,
+        results,
+    } = channels;
+    let Shared {
+        procs,
+        not_ours,
+        restarts,
+        starts,
+    } = shared;
     let cfg = &setup.config;
     let mut worker = match ShmWorker::create(ns, WorkerId(w), setup.max_param_values) {
         Ok(x) => x,
+        Err(e @ ExchangeError::RunInUse { .. }) => {
+            not_ours.store(true, Ordering::SeqCst);
+            let _ = ready.send((w, Err(e.to_string())));
+            return;
+        }
         Err(e) => {
             let _ = ready.send((
                 w,
@@ -404,6 +708,7 @@ fn shm_worker(
             return;
         }
     };
+    worker.set_result_timeout(result_timeout(setup));
     let bringup = Bringup {
         w,
         setup,
@@ -422,13 +727,15 @@ fn shm_worker(
                     .collect(),
             ),
         },
-        controller: Launch::SelfExe(vec!["controller".into()]),
+        controller: match std::env::var(ENV_CONTROLLER_CMD) {
+            Ok(line) if !line.trim().is_empty() => Launch::Shell(line),
+            _ => Launch::SelfExe(vec!["controller".into()]),
+        },
         core: cfg
             .pin_cores
             .then(|| worker_core(w as usize, &affinity_cores()))
             .flatten(),
     };
-    let procs: Arc<Mutex<Vec<Proc>>> = Arc::new(Mutex::new(Vec::new()));
     let watched = Arc::clone(&procs);
     worker.set_watchdog(Box::new(move || {
         if interrupted() {
@@ -443,51 +750,50 @@ fn shm_worker(
         }
         Ok(())
     }));
-    if let Err(msg) = bringup.start(&mut worker, &procs, table) {
+    if let Err(msg) = bringup.start(&mut worker, &procs) {
         let _ = ready.send((w, Err(msg)));
         let _ = worker.shutdown();
         stop_all(&procs, Duration::from_millis(500));
         return;
     }
+    starts.fetch_add(1, Ordering::SeqCst);
     let _ = ready.send((w, Ok(())));
-    let mut restarts = 0u32;
-    'jobs: while let Some((i, mut job)) = next_job(&jobs) {
-        let mut result = worker.run_episode(&job.spec, &job.params);
-        // Determinism makes a re-run on fresh processes give the same numbers.
-        while needs_restart(&result) && restarts < cfg.restarts && !interrupted() {
-            restarts += 1;
-            let why = match &result {
-                Err(e) => e.to_string(),
-                Ok(r) => format!(
-                    "episode status {:?} at step {}",
-                    WorkerStatus::from_wire(r.status),
-                    r.fail_step
-                ),
-            };
-            tracing::warn!(
-                worker = w,
-                restart = restarts,
-                of = cfg.restarts,
-                "worker failed ({why}); restarting its processes and re-running its episode"
-            );
-            eprintln!("warning: worker {w} failed ({why}); restarting it ({restarts} of {}) and re-running its episode", cfg.restarts);
-            stop_all(&procs, Duration::ZERO);
-            if let Err(msg) = bringup.start(&mut worker, &procs, table) {
-                result = Err(ExchangeError::Invalid(format!("restart failed: {msg}")));
-                break;
-            }
-            job.spec.episode += RETRY_EPISODE_STRIDE;
-            job.params.header.episode = job.spec.episode;
-            result = worker.run_episode(&job.spec, &job.params);
-        }
-        let failed = result.is_err();
-        if results.send((i, w, result)).is_err() || failed {
-            break 'jobs;
+    let mut runner = Runner {
+        w,
+        worker,
+        bringup,
+        procs,
+        budget: cfg.restarts,
+        fresh_ids: 0,
+        restarts,
+        starts,
+    };
+    while let Some((i, job)) = next_job(&jobs) {
+        let outcome = if interrupted() {
+            Err(ExchangeError::Interrupted)
+        } else {
+            runner.run_job(job)
+        };
+        let failed = outcome.is_err();
+        if results.send((i, w, outcome)).is_err() || failed {
+            break;
         }
     }
-    let _ = worker.shutdown();
-    stop_all(&procs, Duration::from_secs(2));
-    drop(worker);
+    let _ = runner.worker.shutdown();
+    stop_all(&runner.procs, Duration::from_secs(2));
+}
+
+/// The longest wait for one episode's result: every state of the episode may take up to
+/// the step timeout (the controller reports a plant silent for longer itself), plus the
+/// startup timeout as a margin.
+fn result_timeout(setup: &EnsembleSetup) -> Duration {
+    let cfg = &setup.config;
+    let steps = setup.reference.steps as u64 + 1;
+    Duration::from_millis(
+        cfg.step_timeout_ms
+            .saturating_mul(steps)
+            .saturating_add(cfg.startup_timeout_ms),
+    )
 }
 
 /// The core for worker `w`'s plant and controller: both on one core, the `w mod n`-th of
@@ -506,5 +812,52 @@ fn stop_all(procs: &Mutex<Vec<Proc>>, grace: Duration) {
             p.stop(grace);
         }
         v.clear();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setup(steps: usize, step_timeout_ms: u64) -> EnsembleSetup {
+        EnsembleSetup {
+            config: EnsembleConfig {
+                step_timeout_ms,
+                startup_timeout_ms: 10_000,
+                ..EnsembleConfig::default()
+            },
+            arm: ArmModel::single_joint(),
+            plant_arm: Vec::new(),
+            substeps: 1,
+            plant_engine: PlantEngine::Rapier,
+            reference: Reference {
+                tag: 1,
+                dt: 1e-3,
+                steps,
+                dof: 1,
+                data: Vec::new(),
+            },
+            max_param_values: 3,
+        }
+    }
+
+    #[test]
+    fn the_wait_for_a_result_grows_with_the_episode_not_a_fixed_cap() {
+        assert_eq!(
+            result_timeout(&setup(999, 5000)),
+            Duration::from_millis(1000 * 5000 + 10_000)
+        );
+        // 10^7 steps: far beyond the 600 s the wait was once capped at.
+        assert!(result_timeout(&setup(10_000_000, 5000)) > Duration::from_secs(600));
+        // No overflow, whatever the numbers.
+        assert!(result_timeout(&setup(usize::MAX - 1, u64::MAX)) >= Duration::from_secs(600));
+    }
+
+    #[test]
+    fn workers_are_pinned_to_the_cores_they_were_given() {
+        assert_eq!(worker_core(0, &[3, 5]), Some(3));
+        assert_eq!(worker_core(1, &[3, 5]), Some(5));
+        assert_eq!(worker_core(2, &[3, 5]), Some(3));
+        assert_eq!(worker_core(0, &[]), None);
     }
 }
