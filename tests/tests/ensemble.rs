@@ -599,6 +599,40 @@ fn fuzzy_pid_six_dof_arm_is_identical_in_process_and_over_shm() {
 }
 
 #[test]
+fn the_rigid_body_plant_is_identical_in_process_and_over_shm_and_differs_from_rapier() {
+    // The 6-DOF fuzzy-PID study on the rigid-body plant: the built-in plant process runs
+    // the engine the study names, bit for bit as the in-process plant does, whatever the
+    // batching; and it is another engine than rapier (the objectives differ).
+    let mut common = vec![
+        "--plant-engine",
+        "rigid",
+        "--arm",
+        "paper-6dof",
+        "--reference",
+        "cartesian",
+    ];
+    common.extend_from_slice(FUZZY);
+    let (rigid, _) =
+        identical_across_transports("rigid-6", &common, &["--workers", "2", "--lanes", "5"]);
+    let mut common = vec!["--arm", "paper-6dof", "--reference", "cartesian"];
+    common.extend_from_slice(FUZZY);
+    let (rapier, _) =
+        identical_across_transports("rapier-6", &common, &["--workers", "1", "--lanes", "16"]);
+    let (rigid, rapier) = (
+        rigid.as_array().expect("evaluations"),
+        rapier.as_array().expect("evaluations"),
+    );
+    assert_eq!(rigid.len(), rapier.len());
+    assert!(
+        rigid.iter().all(|e| e["status"] == "ok"),
+        "a rigid-plant lane diverged"
+    );
+    // The initial population is the same (same seed, same bounds); its objectives are not.
+    assert_eq!(rigid[0]["params"], rapier[0]["params"]);
+    assert_ne!(rigid[0]["objectives"], rapier[0]["objectives"]);
+}
+
+#[test]
 fn pid_six_dof_arm_is_identical_in_process_and_over_shm() {
     let common = [
         "--preset",

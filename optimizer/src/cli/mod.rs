@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 use cosim_plant::cli::{bench_ik, bench_plant, kinematics, torques};
 
 // -- subcommand modules (one line each; keep this list sorted) --
+pub mod bench_convergence;
 pub mod bench_ensemble;
 pub mod bench_study;
 pub mod bench_swarm;
@@ -38,7 +39,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     // -- subcommand variants (one each; keep this list sorted) --
-    /// Benchmarks: the ensemble against in-process (default), or `bench study|swarm|fuzzy|ik|plant`.
+    /// Benchmarks: the ensemble against in-process (default), or `bench study|convergence|swarm|fuzzy|ik|plant`.
     Bench(BenchArgs),
     /// Compare PSO, DZIA-PSO and DP-DZIA-PSO on one study: same seeds, same budget,
     /// hypervolume, rank tests, a verdict on the paper's claim.
@@ -90,13 +91,17 @@ pub struct BenchArgs {
 pub enum BenchWhat {
     /// The ensemble (processes over iceoryx2) against in-process threads.
     Ensemble(bench_ensemble::BenchEnsembleArgs),
-    /// The rapier arm plant against a bare rapier step of the same world (us per lane-step).
+    /// A plant engine (rapier or rigid) against a bare rapier step of the same world (us
+    /// per lane-step).
     Plant(bench_plant::BenchPlantArgs),
     /// Fuzzy inference: ns per inference (default FIS) and per 6-DOF fuzzy-PID step.
     Fuzzy(cosim_controller::cli::bench_fuzzy::BenchFuzzyArgs),
     /// IK: random reachable poses solved from the mid-range pose (success rate, mean and
     /// median time).
     Ik(bench_ik::BenchIkArgs),
+    /// Discretisation error: the default study's controllers under both plant engines at
+    /// 1, 2, 4, ... substeps, against the rigid-body plant at dt/64.
+    Convergence(bench_convergence::BenchConvergenceArgs),
     /// The study's episode (preset paper: 6-DOF fuzzy PID, 10 s at 1 kHz) in-process and
     /// over the ensemble; the projected wall time of `cosim run --preset paper`.
     Study(bench_study::BenchStudyArgs),
@@ -111,6 +116,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         // -- subcommand dispatch (one arm each; keep this list sorted) --
         Command::Bench(args) => match args.what {
             None => bench_ensemble::run(args.ensemble),
+            Some(BenchWhat::Convergence(a)) => bench_convergence::run(a),
             Some(BenchWhat::Ensemble(a)) => bench_ensemble::run(a),
             Some(BenchWhat::Plant(a)) => bench_plant::run(a),
             Some(BenchWhat::Ik(a)) => bench_ik::run(a),

@@ -27,9 +27,7 @@ pub use config::{
     ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport, MAX_ITERATIONS,
     MAX_POPULATION, MAX_RESTARTS, MAX_TIMEOUT_MS,
 };
-pub use ensemble::{
-    Ensemble, EnsembleSetup, EnsembleWatch, Job, JobOutcome, ENV_CONTROLLER_CMD,
-};
+pub use ensemble::{Ensemble, EnsembleSetup, EnsembleWatch, Job, JobOutcome, ENV_CONTROLLER_CMD};
 pub use error::CoordinatorError;
 pub use reference::build_reference;
 pub use run::{
