@@ -812,7 +812,7 @@ fn a_plant_behind_a_shell_exits_when_the_coordinator_is_killed() {
     assert_no_processes(&id);
     // What the killed coordinator left, the next run removes (see the SIGKILL test below).
     let next = run_id("shell-orphan-next");
-    let mut args = vec!["run", "--run-id", &next, "--workers", "1"];
+    let mut args = vec!["run", "--run-id", &next, "--workers", "1", "--out", "next"];
     args.extend_from_slice(SMALL);
     std::thread::sleep(Duration::from_millis(2500));
     let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(120));
@@ -1075,7 +1075,7 @@ fn a_coordinator_killed_by_sigkill_leaves_nothing_after_the_next_runs_cleanup() 
     // A file younger than 2 s may belong to a run being born: cleanup leaves it alone.
     std::thread::sleep(Duration::from_millis(2500));
     let next = run_id("sigkill-next");
-    let mut args = vec!["run", "--run-id", &next, "--workers", "1"];
+    let mut args = vec!["run", "--run-id", &next, "--workers", "1", "--out", "next"];
     args.extend_from_slice(SMALL);
     let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(120));
     assert!(done.output.status.success(), "{}", done.stderr());
@@ -1196,7 +1196,8 @@ fn two_runs_at_once_give_their_own_results_and_a_live_runs_id_is_refused() {
             );
         }
     }
-    let mut args = vec!["run", "--run-id", &id, "--workers", "1"];
+    // (Its own --out: the live run holds the default one.)
+    let mut args = vec!["run", "--run-id", &id, "--workers", "1", "--out", "second"];
     args.extend_from_slice(SMALL);
     let second = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(60));
     assert!(

@@ -87,6 +87,10 @@ fn a_run_killed_at_three_moments_resumes_to_the_uninterrupted_result() {
         );
         assert!(!out.join("result.json").exists(), "{moment}");
         assert!(out.join("checkpoint").is_dir(), "{moment}: no checkpoint");
+        // The killed run's workers notice and exit; what they leave, the next run's
+        // start-up removes once it is 2 s old (it may belong to a run being born).
+        assert_no_processes(&id);
+        std::thread::sleep(Duration::from_millis(2500));
 
         // Continued on another ensemble (1 worker x 3 lanes): the result does not depend
         // on it.
@@ -117,8 +121,7 @@ fn a_run_killed_at_three_moments_resumes_to_the_uninterrupted_result() {
             !out.join("checkpoint").exists(),
             "{moment}: the checkpoint outlived the result"
         );
-        // The killed run's workers went with it; the resumed run (same run id) left nothing.
-        assert_no_processes(&id);
+        // Nothing of the killed run is left (the resumed run ran under a fresh id).
         assert_no_leftovers(&id);
     }
 }

@@ -210,6 +210,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             }
             let dir = RunDir::open(path, OpenMode::Resume)?;
             let mut config = dir.journal().run_record()?.config;
+            // A fresh run id unless one is given: the killed run's worker processes may
+            // still be on their way out under the old one (the results do not depend on
+            // the id).
+            config.ensemble.run_id = None;
             args.study.apply_ensemble(&mut config)?;
             (dir, Start::Resume(config.clone()), config)
         }
