@@ -4,7 +4,9 @@
 //! 4, ... substeps per control period, against a reference solution: the rigid-body plant
 //! at dt/64 (RK4, fourth order, so its own error is far below the others'). The control
 //! loop is the same in every row (the controller runs once per 1 ms period, the torque
-//! held over it); only the plant's integration changes.
+//! held over it); only the plant's integration changes. A fixed-gain PID on the same arm
+//! and path is measured beside them: its closed loop is smooth, so its rows show the
+//! integration error alone, where the tuned fuzzy PIDs' loops may amplify it.
 
 use crate::coordinator::{
     ensemble_setup, interrupt, preset, study_arm, ArmStudy, Ensemble, RunConfig, Transport,
@@ -21,6 +23,13 @@ const FRONT_CSV: &str = include_str!("../../../docs/study/front.csv");
 
 /// Leading columns of `front.csv` before the parameters.
 const FRONT_COLUMNS: usize = 6;
+
+/// A fixed-gain PID for the paper's arm (per joint `kp, ki, kd`), inside the derived
+/// bounds and stable along the default study's path: ITAE 0.833, effort 18.13.
+const PID_GAINS: [f64; 18] = [
+    200.0, 200.0, 20.0, 200.0, 200.0, 20.0, 100.0, 100.0, 10.0, 20.0, 20.0, 2.0, 20.0, 20.0, 2.0,
+    20.0, 20.0, 2.0,
+];
 
 /// `cosim bench convergence` arguments.
 #[derive(Debug, Clone, Args)]
@@ -41,6 +50,8 @@ pub struct BenchConvergenceArgs {
 
 #[derive(Debug, Clone, Serialize)]
 struct Row {
+    /// `fuzzy-pid` (points A, B, C) or `pid` (the fixed-gain PID).
+    controller: String,
     engine: String,
     substeps: u32,
     /// Per controller (A, B, C): ITAE and effort.
@@ -61,6 +72,9 @@ struct Report {
     reference: String,
     reference_itae: Vec<f64>,
     reference_effort: Vec<f64>,
+    pid_gains: Vec<f64>,
+    pid_reference_itae: f64,
+    pid_reference_effort: f64,
     rows: Vec<Row>,
 }
 
@@ -137,31 +151,43 @@ pub fn run(args: BenchConvergenceArgs) -> anyhow::Result<()> {
     let front = front_points(n_params)?;
     let points: Vec<Vec<f64>> = front.iter().map(|p| p.1.clone()).collect();
     base.ensemble.lanes = points.len();
-    let with = |engine: PlantEngine, substeps: u32| {
+    let mut pid_base = base.clone();
+    pid_base.study.controller = crate::coordinator::ControllerChoice::Pid;
+    pid_base.ensemble.lanes = 1;
+    let pid_points = vec![PID_GAINS.to_vec()];
+    let with = |base: &RunConfig, engine: PlantEngine, substeps: u32| {
         let mut c = base.clone();
         c.study.plant_engine = engine;
         c.study.substeps = substeps;
         c
     };
-    let (ref_itae, ref_effort, _) = evaluate(&with(PlantEngine::Rigid, 64), &points)?;
+    let (ref_itae, ref_effort, _) = evaluate(&with(&base, PlantEngine::Rigid, 64), &points)?;
+    let (pid_itae, pid_effort, _) =
+        evaluate(&with(&pid_base, PlantEngine::Rigid, 64), &pid_points)?;
     let mut rows = Vec::new();
-    for (engine, max) in [
-        (PlantEngine::Rapier, args.max_rapier),
-        (PlantEngine::Rigid, args.max_rigid),
+    for (controller, cfg, pts, r_itae, r_effort) in [
+        ("fuzzy-pid", &base, &points, &ref_itae, &ref_effort),
+        ("pid", &pid_base, &pid_points, &pid_itae, &pid_effort),
     ] {
-        let mut s = 1;
-        while s <= max {
-            let (itae, effort, us) = evaluate(&with(engine, s), &points)?;
-            rows.push(Row {
-                engine: engine.to_string(),
-                substeps: s,
-                itae_rel_err: rel_err(&itae, &ref_itae),
-                effort_rel_err: rel_err(&effort, &ref_effort),
-                itae,
-                effort,
-                us_per_lane_step: us,
-            });
-            s *= 2;
+        for (engine, max) in [
+            (PlantEngine::Rapier, args.max_rapier),
+            (PlantEngine::Rigid, args.max_rigid),
+        ] {
+            let mut s = 1;
+            while s <= max {
+                let (itae, effort, us) = evaluate(&with(cfg, engine, s), pts)?;
+                rows.push(Row {
+                    controller: controller.into(),
+                    engine: engine.to_string(),
+                    substeps: s,
+                    itae_rel_err: rel_err(&itae, r_itae),
+                    effort_rel_err: rel_err(&effort, r_effort),
+                    itae,
+                    effort,
+                    us_per_lane_step: us,
+                });
+                s *= 2;
+            }
         }
     }
     let report = Report {
@@ -171,6 +197,9 @@ pub fn run(args: BenchConvergenceArgs) -> anyhow::Result<()> {
         reference: "rigid at 64 substeps (RK4 at dt/64)".into(),
         reference_itae: ref_itae,
         reference_effort: ref_effort,
+        pid_gains: PID_GAINS.to_vec(),
+        pid_reference_itae: pid_itae[0],
+        pid_reference_effort: pid_effort[0],
         rows,
     };
     if args.json {
@@ -186,16 +215,21 @@ pub fn run(args: BenchConvergenceArgs) -> anyhow::Result<()> {
         report.reference
     );
     println!(
-        "  reference ITAE {:?}, effort {:?}",
-        report.reference_itae, report.reference_effort
+        "  reference ITAE {:?}, effort {:?}; fixed-gain PID (per joint kp, ki, kd {:?}): ITAE {}, effort {}",
+        report.reference_itae,
+        report.reference_effort,
+        report.pid_gains,
+        report.pid_reference_itae,
+        report.pid_reference_effort
     );
     println!(
-        "  {:<7} {:>8} {:>14} {:>14} {:>16}",
-        "engine", "substeps", "ITAE max err", "effort max err", "us/lane-step"
+        "  {:<10} {:<7} {:>8} {:>14} {:>14} {:>16}",
+        "controller", "engine", "substeps", "ITAE max err", "effort max err", "us/lane-step"
     );
     for r in &report.rows {
         println!(
-            "  {:<7} {:>8} {:>13.4}% {:>13.4}% {:>16.2}",
+            "  {:<10} {:<7} {:>8} {:>13.2e}% {:>13.2e}% {:>16.2}",
+            r.controller,
             r.engine,
             r.substeps,
             100.0 * r.itae_rel_err,
