@@ -282,6 +282,16 @@ fn table() -> Vec<Case> {
             "swarm.archive_size: must be 1 to 100000"
         ),
         config_file!(
+            "config max_evals absurd",
+            "[swarm]\nmax_evals = 1000000000000\n",
+            "swarm.max_evals: 1000000000000 is more evaluations than a study keeps"
+        ),
+        config_file!(
+            "config evaluations planned absurd",
+            "[swarm]\niterations = 1000000\npopulation = 50000\n[swarm.dynamic]\nmin_population = 25000\nmax_population = 100000\n",
+            "plan up to 100000050000 evaluations"
+        ),
+        config_file!(
             "config restarts absurd",
             "[ensemble]\nrestarts = 4000000000\n",
             "ensemble.restarts: must be 0 to 100"

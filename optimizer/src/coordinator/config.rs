@@ -343,6 +343,10 @@ pub const MAX_POPULATION: usize = 100_000;
 /// The most swarm iterations a study accepts.
 pub const MAX_ITERATIONS: usize = 1_000_000;
 
+/// The most evaluations a study may plan (every one is kept in memory and in
+/// `result.json`).
+pub const MAX_EVALUATIONS: u64 = 100_000_000;
+
 /// The largest upper bound of a gain or scale factor a config may give.
 pub const MAX_GAIN: f64 = 1e9;
 
@@ -489,6 +493,29 @@ impl RunConfig {
                     "must be 0 to {MAX_ITERATIONS}, got {:?}",
                     sw.iterations.unwrap_or(0)
                 ),
+            ));
+        }
+        if let Some(m) = sw.max_evals.filter(|&m| m as u64 > MAX_EVALUATIONS) {
+            return Err(bad(
+                "swarm.max_evals",
+                format!("{m} is more evaluations than a study keeps (each is kept in result.json): at most {MAX_EVALUATIONS}"),
+            ));
+        }
+        let planned = match sw.iterations {
+            Some(i) => {
+                let per = if sw.algorithm.is_dynamic() {
+                    sw.dynamic.max_population.max(sw.population)
+                } else {
+                    sw.population
+                };
+                (sw.population as u64).saturating_add((i as u64).saturating_mul(per as u64))
+            }
+            None => sw.max_evals.unwrap_or(0) as u64,
+        };
+        if planned > MAX_EVALUATIONS && sw.max_evals.is_none_or(|m| m as u64 > MAX_EVALUATIONS) {
+            return Err(bad(
+                "swarm.iterations",
+                format!("population and iterations plan up to {planned} evaluations, more than a study keeps (each is kept in result.json): at most {MAX_EVALUATIONS}; lower them, or set swarm.max_evals"),
             ));
         }
         let s = &self.study;
