@@ -12,6 +12,10 @@
 //!   rising from 0 to 1, as in a fuzzy partition of triangles) use a branch-free closed
 //!   form: `H = min(a, 1 - t) + min(b, t) - min(a, b, 1/2, t, 1 - t)`, three clipped
 //!   shapes with polynomial area and moment (see `pair`).
+//! - **Cut pair** intervals (a free placement's edge: a pair cut by the universe's edge,
+//!   so the two lines still sum to 1 but span only part of `[0, 1]`) use the same three
+//!   shapes integrated over the covered part `[t0, t1]` of the full pair's parameter
+//!   (see `cut_pair`).
 //! - **General** intervals collect every point where `H` can bend (each line meeting its
 //!   clip level, each pair of lines crossing, each line meeting another's clip level),
 //!   sort them, and integrate `H` exactly between consecutive ones (it is linear there).
@@ -36,6 +40,14 @@ enum Kind {
     /// tuned partition, between its outermost vertex and the universe's edge). `slot` is
     /// the term, or its chain position when the plan is a chain.
     Single { slot: u16, v0: f64, s: f64 },
+    /// Term `down` falls and term `up` rises, summing to 1, over the part `[t0, t1]` of a
+    /// full pair's parameter (`down = 1 - t`, `up = t`).
+    CutPair {
+        down: u16,
+        up: u16,
+        t0: f64,
+        t1: f64,
+    },
     /// Pieces `start..end` of the plan's piece list.
     General { start: u32, end: u32 },
 }
@@ -234,6 +246,10 @@ impl OutputPlan {
                 }
             }
             let mine = &pieces[start..];
+            let cut = match mine {
+                [p, q] => cut_pair_of(p, q),
+                _ => None,
+            };
             let kind = match mine {
                 [] => continue,
                 [p] => Kind::Single {
@@ -249,9 +265,12 @@ impl OutputPlan {
                     down: q.term,
                     up: p.term,
                 },
-                _ => Kind::General {
-                    start: start as u32,
-                    end: pieces.len() as u32,
+                _ => match cut {
+                    Some((down, up, t0, t1)) => Kind::CutPair { down, up, t0, t1 },
+                    None => Kind::General {
+                        start: start as u32,
+                        end: pieces.len() as u32,
+                    },
                 },
             };
             if !matches!(kind, Kind::General { .. }) {
@@ -392,6 +411,10 @@ impl OutputPlan {
             let (at, mt) = match iv.kind {
                 Kind::Pair { down, up } => pair(alpha[down as usize], alpha[up as usize]),
                 Kind::Single { slot, v0, s } => single(alpha[slot as usize], v0, s),
+                // Never in a chain plan (see `chain_order`): terms index `alpha` directly.
+                Kind::CutPair { down, up, t0, t1 } => {
+                    cut_pair(alpha[down as usize], alpha[up as usize], t0, t1)
+                }
                 Kind::General { start, end } => {
                     general(&self.pieces[start as usize..end as usize], &alpha[..])
                 }
@@ -411,7 +434,7 @@ impl OutputPlan {
 fn chain_order(intervals: &[Interval], pairs: &[Interval], n_terms: usize) -> Option<Vec<u8>> {
     if intervals
         .iter()
-        .any(|iv| matches!(iv.kind, Kind::General { .. }))
+        .any(|iv| matches!(iv.kind, Kind::General { .. } | Kind::CutPair { .. }))
     {
         return None;
     }
@@ -454,6 +477,79 @@ fn pair(a: f64, b: f64) -> (f64, f64) {
     let tent = c - c * c;
     let area = (a - 0.5 * a * a) + (b - 0.5 * b * b) - tent;
     let moment = a * (0.5 - a * (0.5 - a * SIXTH)) + b * (0.5 - b * b * SIXTH) - 0.5 * tent;
+    (area, moment)
+}
+
+/// The cut pair two lines form, if they do: one falling, one rising, summing to 1 (to
+/// rounding), covering `[t0, t1]` of a full pair's parameter with `t1 - t0 >= 1/64` (a
+/// narrower cover would lose digits in `cut_pair`'s differences; it stays general).
+fn cut_pair_of(p: &Piece, q: &Piece) -> Option<(u16, u16, f64, f64)> {
+    const TOL: f64 = 1e-12;
+    let (down, up) = if p.s < 0.0 && q.s > 0.0 {
+        (p, q)
+    } else if q.s < 0.0 && p.s > 0.0 {
+        (q, p)
+    } else {
+        return None;
+    };
+    let (t0, t1) = (up.v0, up.v0 + up.s);
+    let sums_to_one = (down.v0 + up.v0 - 1.0).abs() <= TOL && (down.s + up.s).abs() <= TOL;
+    (sums_to_one && t0 >= -TOL && t1 <= 1.0 + TOL && t1 - t0 >= 1.0 / 64.0)
+        .then(|| (down.term, up.term, t0.max(0.0), t1.min(1.0)))
+}
+
+/// `(∫_0^τ P dt, ∫_0^τ t P dt)` of the three shapes of [`pair`]: `min(a, 1 - t) + min(b, t)
+/// - min(c', t, 1 - t)`, `c' = min(a, b, 1/2)`, for `τ` in `[0, 1]`. Each shape is linear
+/// between its bends, so each prefix is a polynomial on each side of them.
+fn pair_prefix(a: f64, b: f64, tau: f64) -> (f64, f64) {
+    // min(a, 1 - t): a up to k = 1 - a, then 1 - t.
+    let k = 1.0 - a;
+    let (fa, fm) = if tau <= k {
+        (a * tau, 0.5 * a * tau * tau)
+    } else {
+        (
+            a * k + (tau - k) - 0.5 * (tau * tau - k * k),
+            0.5 * a * k * k + 0.5 * (tau * tau - k * k) - (tau * tau * tau - k * k * k) / 3.0,
+        )
+    };
+    // min(b, t): t up to b, then b.
+    let (ga, gm) = if tau <= b {
+        (0.5 * tau * tau, tau * tau * tau / 3.0)
+    } else {
+        (
+            0.5 * b * b + b * (tau - b),
+            b * b * b / 3.0 + 0.5 * b * (tau * tau - b * b),
+        )
+    };
+    // The tent min(c', t, 1 - t): t up to c', c' up to 1 - c', then 1 - t.
+    let c = a.min(b).min(0.5);
+    let e = 1.0 - c;
+    let (ta, tm) = if tau <= c {
+        (0.5 * tau * tau, tau * tau * tau / 3.0)
+    } else if tau <= e {
+        (
+            0.5 * c * c + c * (tau - c),
+            c * c * c / 3.0 + 0.5 * c * (tau * tau - c * c),
+        )
+    } else {
+        (
+            0.5 * c * c + c * (e - c) + (tau - e) - 0.5 * (tau * tau - e * e),
+            c * c * c / 3.0 + 0.5 * c * (e * e - c * c) + 0.5 * (tau * tau - e * e)
+                - (tau * tau * tau - e * e * e) / 3.0,
+        )
+    };
+    (fa + ga - ta, fm + gm - tm)
+}
+
+/// `(∫H du, ∫u H du)` on `[0, 1]` for a cut pair: `H` is [`pair`]'s envelope at
+/// `t = t0 + (t1 - t0) u`.
+#[inline]
+fn cut_pair(a: f64, b: f64, t0: f64, t1: f64) -> (f64, f64) {
+    let (p1, q1) = pair_prefix(a, b, t1);
+    let (p0, q0) = pair_prefix(a, b, t0);
+    let d = t1 - t0;
+    let area = (p1 - p0) / d;
+    let moment = ((q1 - q0) - t0 * (p1 - p0)) / (d * d);
     (area, moment)
 }
 
@@ -644,6 +740,65 @@ mod tests {
             .intervals
             .iter()
             .all(|iv| matches!(iv.kind, Kind::Single { .. })));
+    }
+
+    /// The cut pair closed form against the general envelope: a pair cut to `[t0, t1]`.
+    #[test]
+    fn cut_pair_closed_form_matches_general_envelope() {
+        let levels = [0.0, 0.1, 0.25, 0.5, 0.6, 0.75, 1.0, 0.3333, 0.99];
+        let covers = [
+            (0.0, 0.3),
+            (0.2, 1.0),
+            (0.4, 0.7),
+            (0.0, 1.0),
+            (0.45, 0.55),
+            (0.9, 1.0),
+            (0.0, 0.02),
+        ];
+        for &(t0, t1) in &covers {
+            let pieces = [
+                Piece {
+                    term: 0,
+                    v0: 1.0 - t0,
+                    s: -(t1 - t0),
+                },
+                Piece {
+                    term: 1,
+                    v0: t0,
+                    s: t1 - t0,
+                },
+            ];
+            let found = cut_pair_of(&pieces[0], &pieces[1]);
+            assert_eq!(found.is_some(), t1 - t0 >= 1.0 / 64.0, "{t0}..{t1}");
+            for &a in &levels {
+                for &b in &levels {
+                    let (ca, cm) = cut_pair(a, b, t0, t1);
+                    let (ga, gm) = general(&pieces, &[a, b]);
+                    assert!(
+                        (ca - ga).abs() < 1e-12,
+                        "area a={a} b={b} [{t0}, {t1}]: {ca} vs {ga}"
+                    );
+                    assert!(
+                        (cm - gm).abs() < 1e-12,
+                        "moment a={a} b={b} [{t0}, {t1}]: {cm} vs {gm}"
+                    );
+                }
+            }
+        }
+        // Lines that do not sum to 1 are no cut pair.
+        let apart = [
+            Piece {
+                term: 0,
+                v0: 0.9,
+                s: -0.5,
+            },
+            Piece {
+                term: 1,
+                v0: 0.2,
+                s: 0.5,
+            },
+        ];
+        assert!(cut_pair_of(&apart[0], &apart[1]).is_none());
     }
 
     /// The pair closed form against the general envelope on a grid of clip levels.
