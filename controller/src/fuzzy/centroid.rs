@@ -498,9 +498,9 @@ fn cut_pair_of(p: &Piece, q: &Piece) -> Option<(u16, u16, f64, f64)> {
         .then(|| (down.term, up.term, t0.max(0.0), t1.min(1.0)))
 }
 
-/// `(∫_0^τ P dt, ∫_0^τ t P dt)` of the three shapes of [`pair`]: `min(a, 1 - t) + min(b, t)
-/// - min(c', t, 1 - t)`, `c' = min(a, b, 1/2)`, for `τ` in `[0, 1]`. Each shape is linear
-/// between its bends, so each prefix is a polynomial on each side of them.
+/// `(∫_0^τ P dt, ∫_0^τ t P dt)` for `τ` in `[0, 1]`, where `P` is [`pair`]'s sum of three
+/// shapes, `min(a, 1 - t) + min(b, t) - min(c', t, 1 - t)` with `c' = min(a, b, 1/2)`.
+/// Each shape is linear between its bends, so each prefix is a polynomial on each side.
 fn pair_prefix(a: f64, b: f64, tau: f64) -> (f64, f64) {
     // min(a, 1 - t): a up to k = 1 - a, then 1 - t.
     let k = 1.0 - a;
