@@ -140,7 +140,8 @@ fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, Coordinat
     })
 }
 
-/// Holds `file`'s exclusive advisory lock, or says which run holds it.
+/// Takes the exclusive advisory lock of `dir` (`DIR/.cosim-run.lock`, flock), or says which
+/// run holds it.
 fn lock(dir: &Path) -> Result<File, CoordinatorError> {
     use std::os::fd::AsRawFd;
     let path = dir.join(LOCK);
