@@ -177,21 +177,8 @@ fn bad_state_once(opts: &ServeOptions, field: String, marker: String) -> Result<
         .config(&ns.iox_config())
         .create::<ipc::Service>()
         .map_err(|e| format!("node: {e:?}"))?;
-    let name = ns.service(opts.worker, Channel::State);
-    let publisher = node
-        .service_builder(&ServiceName::new(&name).map_err(|e| format!("{e:?}"))?)
-        .publish_subscribe::<cosim_bus::StateBatch>()
-        .max_publishers(2)
-        .max_subscribers(4)
-        .max_nodes(8)
-        .history_size(0)
-        .subscriber_max_buffer_size(4)
-        .subscriber_max_borrowed_samples(2)
-        .open()
-        .map_err(|e| format!("cannot open service {name}: {e:?}"))?
-        .publisher_builder()
-        .create()
-        .map_err(|e| format!("cannot publish on {name}: {e:?}"))?;
+    let publisher =
+        open_publisher::<cosim_bus::StateBatch>(&node, &ns.service(opts.worker, Channel::State))?;
     let arm = cosim_plant::RapierArm::new(
         cosim_plant::model::ArmModel::single_joint(),
         cosim_plant::RapierOptions::default(),
@@ -209,19 +196,14 @@ fn bad_state_once(opts: &ServeOptions, field: String, marker: String) -> Result<
     cosim_bus::shm::serve_plant(&mut plant, opts).map_err(|e| e.to_string())
 }
 
-/// Says hello as a plant from a node of the wrong name, then stays silent.
-fn renamed(opts: &ServeOptions) -> Result<(), String> {
-    let ns = &opts.namespace;
-    let w = opts.worker;
-    let node = NodeBuilder::new()
-        .name(&NodeName::new("not-a-cosim-plant").map_err(|e| format!("{e:?}"))?)
-        .config(&ns.iox_config())
-        .create::<ipc::Service>()
-        .map_err(|e| format!("node: {e:?}"))?;
-    let name = ns.service(w, Channel::Hello);
-    let hello = node
-        .service_builder(&ServiceName::new(&name).map_err(|e| format!("{e:?}"))?)
-        .publish_subscribe::<cosim_bus::Hello>()
+/// A publisher on the existing per-worker service `name`, opened by hand with the
+/// settings the coordinator created it with (a mismatch fails to open, loudly).
+fn open_publisher<T: std::fmt::Debug + ZeroCopySend + 'static>(
+    node: &Node<ipc::Service>,
+    name: &str,
+) -> Result<iceoryx2::port::publisher::Publisher<ipc::Service, T, ()>, String> {
+    node.service_builder(&ServiceName::new(name).map_err(|e| format!("{e:?}"))?)
+        .publish_subscribe::<T>()
         .max_publishers(2)
         .max_subscribers(4)
         .max_nodes(8)
@@ -232,7 +214,19 @@ fn renamed(opts: &ServeOptions) -> Result<(), String> {
         .map_err(|e| format!("cannot open service {name}: {e:?}"))?
         .publisher_builder()
         .create()
-        .map_err(|e| format!("cannot publish on {name}: {e:?}"))?;
+        .map_err(|e| format!("cannot publish on {name}: {e:?}"))
+}
+
+/// Says hello as a plant from a node of the wrong name, then stays silent.
+fn renamed(opts: &ServeOptions) -> Result<(), String> {
+    let ns = &opts.namespace;
+    let w = opts.worker;
+    let node = NodeBuilder::new()
+        .name(&NodeName::new("not-a-cosim-plant").map_err(|e| format!("{e:?}"))?)
+        .config(&ns.iox_config())
+        .create::<ipc::Service>()
+        .map_err(|e| format!("node: {e:?}"))?;
+    let hello = open_publisher::<cosim_bus::Hello>(&node, &ns.service(w, Channel::Hello))?;
     let wake = ns.service(w, Channel::WakeCoordinator);
     let notifier = node
         .service_builder(&ServiceName::new(&wake).map_err(|e| format!("{e:?}"))?)
