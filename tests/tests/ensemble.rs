@@ -963,6 +963,11 @@ fn particles_that_crash_the_plant_are_retried_then_recorded_as_failed_and_the_ru
         &[],
     );
     assert!(stderr.contains("one at a time"), "{stderr}");
+    // What each attempt saw is in the warnings; the record says only that it failed.
+    assert!(
+        stderr.contains("failed 3 times alone") && stderr.contains("recorded as failed"),
+        "{stderr}"
+    );
     let evals = a.0.as_array().unwrap();
     assert_eq!(evals.len(), 48);
     let failed: Vec<_> = evals.iter().filter(|e| e["status"] == "failed").collect();
@@ -976,7 +981,7 @@ fn particles_that_crash_the_plant_are_retried_then_recorded_as_failed_and_the_ru
         assert!(
             e["reason"]
                 .as_str()
-                .is_some_and(|r| r.contains("failed 3 times")),
+                .is_some_and(|r| r.contains("failed its worker 3 times")),
             "{e}"
         );
         assert_eq!(e["objectives"]["itae"].as_f64(), Some(1e12), "{e}");

@@ -607,7 +607,10 @@ impl Runner<'_> {
         result.n_objectives = 0;
         let mut failures = vec![None; lanes];
         if lanes == 1 {
-            failures[0] = Some(format!("its episode failed {tries} times: {why}"));
+            eprintln!(
+                "warning: episode {shown} (one particle) failed {tries} times: {why}; the particle is recorded as failed"
+            );
+            failures[0] = Some(given_up(tries));
             return Ok(JobOutcome { result, failures });
         }
         eprintln!(
@@ -642,14 +645,26 @@ impl Runner<'_> {
                     result.objectives[lane * n..(lane + 1) * n].copy_from_slice(&r.objectives[..n]);
                 }
                 Attempts::GaveUp(why, _) => {
-                    *failure = Some(format!(
-                        "its episode failed {tries} times with its lanes together and {tries} times alone: {why}"
-                    ));
+                    eprintln!(
+                        "warning: lane {lane} of episode {shown} failed {tries} times alone: {why}; the particle is recorded as failed"
+                    );
+                    *failure = Some(given_up(tries));
                 }
             }
         }
         Ok(JobOutcome { result, failures })
     }
+}
+
+/// The reason recorded for a particle given up on after `tries` attempts alone. It names
+/// no failure as such: which side notices a crash first (the process's exit, its node's
+/// death, the controller's timeout) is a matter of timing, and a particle alone or split
+/// from a batch depends on the batching, while the result file must not depend on either.
+/// What each attempt saw is printed as a warning.
+fn given_up(tries: u32) -> String {
+    format!(
+        "its episode failed its worker {tries} times, run alone on fresh processes; the run's warnings say how"
+    )
 }
 
 /// The shell command (`sh -c`) that starts every worker's controller instead of `cosim
