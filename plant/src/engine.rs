@@ -21,10 +21,13 @@ use serde::{Deserialize, Serialize};
 )]
 #[serde(rename_all = "snake_case")]
 pub enum PlantEngine {
-    /// rapier3d's multibody ([`RapierArm`]): semi-implicit Euler, first order.
-    #[default]
+    /// rapier3d's multibody ([`RapierArm`]): semi-implicit Euler, first order. The
+    /// reference the rigid-body plant is checked against (converged, at many substeps).
     Rapier,
-    /// The reduced-coordinate rigid-body plant ([`RigidArm`]): RK4, fourth order.
+    /// The reduced-coordinate rigid-body plant ([`RigidArm`]): RK4, fourth order. The
+    /// default: at one step per control period its objectives are within 0.5 % of the
+    /// converged solution, which rapier does not reach even at 64 substeps.
+    #[default]
     Rigid,
 }
 
@@ -167,7 +170,7 @@ mod tests {
             let p = EnginePlant::new(e, ArmModel::single_joint(), EngineOptions::default());
             assert_eq!(p.unwrap().engine(), e);
         }
-        assert_eq!(PlantEngine::default(), PlantEngine::Rapier);
+        assert_eq!(PlantEngine::default(), PlantEngine::Rigid);
         let err = "mujoco".parse::<PlantEngine>().unwrap_err().to_string();
         assert!(err.contains("rapier or rigid"), "{err}");
         let zero = EngineOptions {

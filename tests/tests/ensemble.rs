@@ -614,7 +614,14 @@ fn the_rigid_body_plant_is_identical_in_process_and_over_shm_and_differs_from_ra
     common.extend_from_slice(FUZZY);
     let (rigid, _) =
         identical_across_transports("rigid-6", &common, &["--workers", "2", "--lanes", "5"]);
-    let mut common = vec!["--arm", "paper-6dof", "--reference", "cartesian"];
+    let mut common = vec![
+        "--plant-engine",
+        "rapier",
+        "--arm",
+        "paper-6dof",
+        "--reference",
+        "cartesian",
+    ];
     common.extend_from_slice(FUZZY);
     let (rapier, _) =
         identical_across_transports("rapier-6", &common, &["--workers", "1", "--lanes", "16"]);

@@ -84,6 +84,8 @@ fn the_python_plant_runs_a_study_and_matches_the_built_in_arm() {
         "run",
         "--transport",
         "inproc",
+        "--plant-engine",
+        "rapier",
         "--out",
         rust.to_str().unwrap(),
     ];

@@ -38,7 +38,7 @@ pub struct BenchStudyArgs {
     /// Timed rounds (in-process and ensemble interleaved; the best of each is reported).
     #[arg(long, default_value_t = 3, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
     pub rounds: usize,
-    /// The plant's physics engine (default: the preset's, rapier).
+    /// The plant's physics engine (default: the preset's, rigid).
     #[arg(long, value_enum)]
     pub plant_engine: Option<cosim_plant::PlantEngine>,
     /// Print one JSON object instead of text.

@@ -87,8 +87,9 @@ pub struct StudyArgs {
     /// Reference trajectory.
     #[arg(long, value_enum)]
     pub reference: Option<ReferenceKind>,
-    /// The plant's physics engine: rapier (the default and the reference) or rigid
-    /// (reduced-coordinate rigid-body dynamics, RK4; about 8x faster).
+    /// The plant's physics engine: rigid (the default; reduced-coordinate rigid-body
+    /// dynamics, RK4) or rapier (rapier3d's multibody, semi-implicit Euler; about 8x
+    /// slower, and first order: its objectives carry integration error).
     #[arg(long, value_enum)]
     pub plant_engine: Option<cosim_plant::PlantEngine>,
     /// Episode length in seconds.

@@ -196,9 +196,9 @@ pub struct StudyConfig {
     pub duration: f64,
     /// Physics steps per control period (rapier), or RK4 steps (rigid). Default 1.
     pub substeps: u32,
-    /// The plant's physics engine: `rapier` (rapier3d's multibody, semi-implicit; the
-    /// default and the reference) or `rigid` (reduced-coordinate rigid-body dynamics,
-    /// RK4). Default rapier.
+    /// The plant's physics engine: `rigid` (reduced-coordinate rigid-body dynamics, RK4;
+    /// the default) or `rapier` (rapier3d's multibody, semi-implicit Euler; the reference
+    /// the rigid plant is checked against). Default rigid.
     pub plant_engine: cosim_plant::PlantEngine,
     /// The reference trajectory.
     pub reference: ReferenceConfig,
@@ -222,7 +222,7 @@ impl Default for StudyConfig {
             dt: 0.001,
             duration: 2.0,
             substeps: 1,
-            plant_engine: cosim_plant::PlantEngine::Rapier,
+            plant_engine: cosim_plant::PlantEngine::Rigid,
             reference: ReferenceConfig::default(),
             bounds: BoundsConfig::default(),
             fuzzy: FuzzyStudyConfig::default(),

@@ -156,10 +156,11 @@ fn what_was_run(result: &RunResult, dof: usize, n_params: usize) -> String {
         (
             "episode",
             format!(
-                "{} s at dt = {} s ({} steps), {} physics substep(s) per step",
+                "{} s at dt = {} s ({} steps), plant engine {}, {} substep(s) per step",
                 s.duration,
                 s.dt,
                 s.steps(),
+                s.plant_engine,
                 s.substeps
             ),
         ),
@@ -218,7 +219,13 @@ pub fn render(
         s += "The study minimised one objective (ITAE), so its front is the best point alone and A = B = C = the best. The effort and the norms are still measured and tabulated.\n";
     }
     match traces {
-        Some(_) => s += "\nEach point was replayed in-process with the study's own plant (rapier), controller code, reference and episode, recording every control step; the replay's objectives equal the study's bit for bit (checked when the report is written).\n",
+        Some(_) => {
+            let _ = writeln!(
+                s,
+                "\nEach point was replayed in-process with the study's own plant ({}), controller code, reference and episode, recording every control step; the replay's objectives equal the study's bit for bit (checked when the report is written).",
+                result.config.study.plant_engine
+            );
+        }
         None => s += "\nThe study ran an external plant (`--plant-cmd`), which the report cannot replay in-process: there are no traces and no Figs. 10-12, and the tables come from `result.json` alone.\n",
     }
 

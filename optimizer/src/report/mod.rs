@@ -34,8 +34,8 @@ pub fn trace_file(c: &Chosen) -> String {
     format!("traces_{}.csv", c.role.letter())
 }
 
-/// Whether the run's points can be replayed here: the study ran the built-in rapier plant
-/// (not an external `--plant-cmd` plant).
+/// Whether the run's points can be replayed here: the study ran a built-in plant (not an
+/// external `--plant-cmd` plant).
 pub fn replayable(result: &RunResult) -> bool {
     result.config.ensemble.plant_cmd.is_none()
 }

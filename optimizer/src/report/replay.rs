@@ -1,5 +1,5 @@
 //! Replays one controller of a study with full traces: the study's own episode (the same
-//! spec, reference, rapier plant and controller code, in-process), with the controller
+//! spec, reference, plant engine and controller code, in-process), with the controller
 //! wrapped in a `Recorder` that notes what passes through it each step. Nothing on the
 //! hot path changes: the recorder calls the real controller and only copies its inputs and
 //! outputs.
@@ -173,8 +173,9 @@ pub fn replay_point(config: &RunConfig, label: &str, point: &Best) -> anyhow::Re
         .collect();
     if !differ.is_empty() {
         bail!(
-            "point {label}: the replay does not reproduce the study's objectives: {}. The replay runs the built-in rapier plant in-process; was result.json written by another version of cosim, or edited?",
-            differ.join("; ")
+            "point {label}: the replay does not reproduce the study's objectives: {}. The replay runs the built-in {} plant in-process, as the config says; was result.json written by another version of cosim, or edited? (A result.json from before the engines has no `plant_engine` in its study; it ran rapier, and `\"plant_engine\": \"rapier\"` must be added to its study.)",
+            differ.join("; "),
+            config.study.plant_engine
         );
     }
     Ok(trace)

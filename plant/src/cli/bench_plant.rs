@@ -36,8 +36,8 @@ pub struct BenchPlantArgs {
     /// Control period (s).
     #[arg(long, default_value_t = 1e-3, value_parser = cosim_bus::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub dt: f64,
-    /// The plant measured: rapier (default) or rigid.
-    #[arg(long, value_enum, default_value_t = PlantEngine::Rapier)]
+    /// The plant measured: rigid (default) or rapier.
+    #[arg(long, value_enum, default_value_t = PlantEngine::default())]
     pub plant_engine: PlantEngine,
     /// Physics (rapier) or RK4 (rigid) steps per control period of the measured plant.
     #[arg(long, default_value_t = 1)]
@@ -260,7 +260,7 @@ mod tests {
 
     #[test]
     fn bench_plant_takes_the_engine_and_runs_it() {
-        assert_eq!(parse("").plant_engine, PlantEngine::Rapier);
+        assert_eq!(parse("").plant_engine, PlantEngine::Rigid);
         let args = parse("--plant-engine rigid --json --lanes 4 --rounds 1 --lane-steps 40");
         assert_eq!(args.plant_engine, PlantEngine::Rigid);
         assert!(Cli::try_parse_from(["bench", "--plant-engine", "mujoco"]).is_err());

@@ -21,9 +21,9 @@ pub struct PlantArgs {
     /// hands every plant the same arm by content.
     #[arg(long, value_name = "JSON", conflicts_with = "arm")]
     pub model_json: Option<String>,
-    /// Physics engine: rapier (the default and the reference) or rigid (reduced
-    /// coordinates, RK4).
-    #[arg(long, value_enum, default_value_t = PlantEngine::Rapier)]
+    /// Physics engine: rigid (the default; reduced coordinates, RK4) or rapier
+    /// (rapier3d's multibody, the reference).
+    #[arg(long, value_enum, default_value_t = PlantEngine::default())]
     pub plant_engine: PlantEngine,
     /// Physics steps (rapier) or RK4 steps (rigid) per control period.
     #[arg(long, default_value_t = 1, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(1..=100))]
@@ -75,7 +75,7 @@ mod tests {
         let parse = |line: &[&str]| {
             Cli::try_parse_from(std::iter::once("cosim-plant").chain(line.iter().copied()))
         };
-        assert_eq!(parse(&[]).unwrap().args.plant_engine, PlantEngine::Rapier);
+        assert_eq!(parse(&[]).unwrap().args.plant_engine, PlantEngine::Rigid);
         let rigid = parse(&["--plant-engine", "rigid", "--substeps", "2"])
             .unwrap()
             .args;

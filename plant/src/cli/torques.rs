@@ -24,8 +24,8 @@ use std::path::{Path, PathBuf};
 /// Arguments of `cosim torques`.
 #[derive(Debug, clap::Args)]
 pub struct TorquesArgs {
-    /// Physics engine the arm is driven in: rapier (the default) or rigid.
-    #[arg(long, value_enum, default_value_t = PlantEngine::Rapier)]
+    /// Physics engine the arm is driven in: rigid (the default) or rapier.
+    #[arg(long, value_enum, default_value_t = PlantEngine::default())]
     pub plant_engine: PlantEngine,
     /// The robot model: `--model`, `--tip`, `--base`.
     #[command(flatten)]

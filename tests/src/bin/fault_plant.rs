@@ -62,10 +62,21 @@ impl Plant for Stall {
     fn read_state(&self, _q: &mut [f64], _qd: &mut [f64]) {}
 }
 
-/// The single-joint rapier plant that aborts in its first episode if `marker` is absent
+/// The plant `cosim plant --arm single-joint` runs: the default engine, one step per
+/// control period.
+fn builtin_single_joint() -> Result<cosim_plant::EnginePlant, String> {
+    cosim_plant::EnginePlant::new(
+        cosim_plant::PlantEngine::default(),
+        cosim_plant::model::ArmModel::single_joint(),
+        cosim_plant::EngineOptions::default(),
+    )
+    .map_err(|e| e.to_string())
+}
+
+/// The built-in single-joint plant (the default engine) that aborts in its first episode if `marker` is absent
 /// (or, with no marker, on every episode where a torque's bits are a multiple of 5).
 struct CrashOnce {
-    inner: cosim_plant::RapierArm,
+    inner: cosim_plant::EnginePlant,
     marker: Option<std::path::PathBuf>,
     steps: usize,
 }
@@ -107,7 +118,7 @@ impl Plant for CrashOnce {
 
 /// The single-joint plant that, once, also sends a state with a bad field.
 struct BadStateOnce {
-    inner: cosim_plant::PlantAdapter<cosim_plant::RapierArm>,
+    inner: cosim_plant::PlantAdapter<cosim_plant::EnginePlant>,
     field: String,
     marker: std::path::PathBuf,
     spec: Option<(u64, u32, f64)>,
@@ -179,11 +190,7 @@ fn bad_state_once(opts: &ServeOptions, field: String, marker: String) -> Result<
         .map_err(|e| format!("node: {e:?}"))?;
     let publisher =
         open_publisher::<cosim_bus::StateBatch>(&node, &ns.service(opts.worker, Channel::State))?;
-    let arm = cosim_plant::RapierArm::new(
-        cosim_plant::model::ArmModel::single_joint(),
-        cosim_plant::RapierOptions::default(),
-    )
-    .map_err(|e| e.to_string())?;
+    let arm = builtin_single_joint()?;
     let mut plant = BadStateOnce {
         inner: cosim_plant::PlantAdapter::new(arm),
         field,
@@ -307,10 +314,7 @@ fn main() -> ExitCode {
                 eprintln!("fault_plant: crash-once needs --marker FILE");
                 return ExitCode::from(2);
             }
-            let inner = match cosim_plant::RapierArm::new(
-                cosim_plant::model::ArmModel::single_joint(),
-                cosim_plant::RapierOptions::default(),
-            ) {
+            let inner = match builtin_single_joint() {
                 Ok(p) => p,
                 Err(e) => {
                     eprintln!("fault_plant: {e}");
