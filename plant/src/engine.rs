@@ -141,8 +141,9 @@ impl Plant for EnginePlant {
     fn dof(&self) -> usize {
         both!(self, p => p.dof())
     }
+    /// The arm's name and the engine, as the plant's hello carries it: "paper-6dof (rigid)".
     fn name(&self) -> String {
-        both!(self, p => p.name())
+        format!("{} ({})", both!(self, p => p.name()), self.engine())
     }
     fn set_lanes(&mut self, lanes: usize) -> Result<(), PlantStatus> {
         both!(self, p => p.set_lanes(lanes))
@@ -168,7 +169,10 @@ mod tests {
         for e in [PlantEngine::Rapier, PlantEngine::Rigid] {
             assert_eq!(e.as_str().parse::<PlantEngine>().unwrap(), e);
             let p = EnginePlant::new(e, ArmModel::single_joint(), EngineOptions::default());
-            assert_eq!(p.unwrap().engine(), e);
+            let p = p.unwrap();
+            assert_eq!(p.engine(), e);
+            // The hello says which engine runs.
+            assert_eq!(p.name(), format!("single-joint ({e})"));
         }
         assert_eq!(PlantEngine::default(), PlantEngine::Rigid);
         let err = "mujoco".parse::<PlantEngine>().unwrap_err().to_string();
