@@ -609,3 +609,60 @@ fn rigid_lane_whose_state_blows_up_is_flagged_alone() {
     assert_eq!(bits(&qp[..6]), bits(&qa));
     assert_eq!(bits(&vp[..6]), bits(&va));
 }
+
+#[test]
+fn rigid_accelerations_match_rapiers_at_random_states() {
+    // rapier has no forward-dynamics call, but its step is semi-implicit Euler:
+    // `(M + hD + A) qd' = (M + A) qd + h (tau - c)`, so `(qd' - qd) / h` tends to its
+    // acceleration `(M + A)^-1 (tau - c - D qd)` as h -> 0, with an O(h) error. Two step
+    // sizes show that error shrinking and bound it; what is left is the two codes'
+    // difference in the dynamics themselves.
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    for model in [ArmModel::paper_6dof(), skewed_arm()] {
+        let n = model.dof();
+        let mut rigid = RigidArm::new(model.clone(), RigidOptions::default()).unwrap();
+        let mut rapier = RapierArm::new(model.clone(), RapierOptions::default()).unwrap();
+        rapier.set_lanes(1).unwrap();
+        let rapier_qdd = |rapier: &mut RapierArm, q: &[f64], qd: &[f64], tau: &[f64], h| {
+            rapier.reset_lane(0, q, qd);
+            rapier.step(tau, h);
+            let (mut q1, mut qd1) = (vec![0.0; n], vec![0.0; n]);
+            rapier.read_state(&mut q1, &mut qd1);
+            qd1.iter()
+                .zip(qd)
+                .map(|(a, b)| (a - b) / h)
+                .collect::<Vec<f64>>()
+        };
+        let (mut worst_coarse, mut worst_fine, mut worst_limit) = (0.0f64, 0.0f64, 0.0f64);
+        for _ in 0..50 {
+            let (mut q, qd, tau) = random_state(&mut rng, &model);
+            // Away from the limits, whose constraints would act in rapier's step.
+            for (q, j) in q.iter_mut().zip(&model.joints) {
+                let mid = 0.5 * (j.range[0] + j.range[1]);
+                *q = mid + 0.8 * (*q - mid);
+            }
+            let exact = rigid.accelerations(&q, &qd, &tau).unwrap();
+            let coarse = rapier_qdd(&mut rapier, &q, &qd, &tau, 1e-4);
+            let fine = rapier_qdd(&mut rapier, &q, &qd, &tau, 1e-6);
+            let twice = rapier_qdd(&mut rapier, &q, &qd, &tau, 2e-6);
+            for (((e, c), f), t) in exact.iter().zip(&coarse).zip(&fine).zip(&twice) {
+                let scale = 1.0 + e.abs();
+                worst_coarse = worst_coarse.max((c - e).abs() / scale);
+                worst_fine = worst_fine.max((f - e).abs() / scale);
+                // Richardson: 2 a(h) - a(2h) cancels the O(h) term.
+                worst_limit = worst_limit.max((2.0 * f - t - e).abs() / scale);
+            }
+        }
+        eprintln!(
+            "{}: rapier's (qd' - qd) / h against the rigid plant's qdd, largest relative difference: {worst_coarse:e} at h = 1e-4, {worst_fine:e} at h = 1e-6, {worst_limit:e} extrapolated to h = 0",
+            model.name
+        );
+        assert!(
+            worst_fine < worst_coarse / 10.0,
+            "{}: the difference does not shrink with h ({worst_coarse:e} -> {worst_fine:e}): the dynamics differ",
+            model.name
+        );
+        assert!(worst_fine < 1e-4, "{}: {worst_fine:e}", model.name);
+        assert!(worst_limit < 1e-7, "{}: {worst_limit:e}", model.name);
+    }
+}
