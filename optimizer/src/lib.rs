@@ -2,8 +2,8 @@
 //!
 //! A study tunes a robot arm's controller with a particle swarm, every evaluation a full
 //! closed-loop episode run by an ensemble of plant and controller workers. The swarms are
-//! the [`cosim_swarm`] crate (usable alone); the arm, its kinematics and the rapier3d plant
-//! are [`cosim_plant`]; the PID, the fuzzy PID and the objectives are [`cosim_controller`];
+//! the [`cosim_swarm`] crate (usable alone); the arm, its kinematics and the two plants
+//! (rigid-body dynamics, rapier3d) are [`cosim_plant`]; the PID, the fuzzy PID and the objectives are [`cosim_controller`];
 //! the wire types and the lock-step exchange are [`cosim_bus`]. This crate joins them.
 //!
 //! # Brief overview

@@ -1,5 +1,5 @@
-//! Choosing the plant's physics engine: [`PlantEngine`] names one (`rapier`, the default
-//! and the reference, or `rigid`), [`EnginePlant`] builds and runs either behind the one
+//! Choosing the plant's physics engine: [`PlantEngine`] names one (`rigid`, the default,
+//! or `rapier`, the reference), [`EnginePlant`] builds and runs either behind the one
 //! [`Plant`] trait, without dynamic dispatch.
 //!
 //! ```

@@ -27,7 +27,7 @@ pub mod worker;
 #[command(
     name = "cosim",
     version,
-    about = "cosim: tune the (fuzzy) PID controllers of robot arms with particle swarms; every evaluation is a closed-loop rapier3d simulation, plant and controller exchanging states over iceoryx2 shared memory"
+    about = "cosim: tune the (fuzzy) PID controllers of robot arms with particle swarms; every evaluation is a closed-loop physics simulation, plant and controller exchanging states over iceoryx2 shared memory"
 )]
 pub struct Cli {
     /// What to do.

@@ -71,16 +71,16 @@ mod tests {
     }
 
     #[test]
-    fn plant_process_takes_the_engine_rapier_by_default() {
+    fn plant_process_takes_the_rigid_engine_by_default() {
         let parse = |line: &[&str]| {
             Cli::try_parse_from(std::iter::once("cosim-plant").chain(line.iter().copied()))
         };
         assert_eq!(parse(&[]).unwrap().args.plant_engine, PlantEngine::Rigid);
-        let rigid = parse(&["--plant-engine", "rigid", "--substeps", "2"])
+        let rapier = parse(&["--plant-engine", "rapier", "--substeps", "2"])
             .unwrap()
             .args;
-        assert_eq!(rigid.plant_engine, PlantEngine::Rigid);
-        assert_eq!(rigid.substeps, 2);
+        assert_eq!(rapier.plant_engine, PlantEngine::Rapier);
+        assert_eq!(rapier.substeps, 2);
         assert!(parse(&["--plant-engine", "mujoco"]).is_err());
     }
 }
