@@ -7,6 +7,7 @@ use crate::objectives::{Accumulator, COUNT};
 use crate::pid::{pid_step, PidGains, PidState};
 use cosim_bus::{
     ControllerNode, EpisodeResult, EpisodeSpec, LaneStatus, ParamsHeader, Reference, WorkerStatus,
+    MAX_DOF,
 };
 
 /// The control law of every lane of an episode.
@@ -147,6 +148,28 @@ impl ControllerNode for TrackingController {
                 tau[lane].fill(0.0);
                 continue;
             }
+            if let Law::Fuzzy(lanes) = &self.law {
+                // All joints of the lane at once: their inferences share the lane's FIS
+                // and run as vectors of joints (bit-identical to one joint at a time).
+                let mut e = [0.0f64; MAX_DOF];
+                let mut ec = [0.0f64; MAX_DOF];
+                for j in 0..dof {
+                    e[j] = q_ref[j] - q[l * dof + j];
+                    ec[j] = qd_ref[j] - qd[l * dof + j];
+                }
+                lanes[l].step_all(
+                    &e[..dof],
+                    &ec[..dof],
+                    self.dt,
+                    &self.torque_limit,
+                    &mut self.states[lane.clone()],
+                    &mut tau[lane.clone()],
+                );
+                for j in 0..dof {
+                    acc.add(t, self.dt, e[j], tau[l * dof + j]);
+                }
+                continue;
+            }
             for j in 0..dof {
                 let i = l * dof + j;
                 let e = q_ref[j] - q[i];
@@ -156,10 +179,7 @@ impl ControllerNode for TrackingController {
                     Law::Pid(gains) => {
                         pid_step(&gains[i], &mut self.states[i], e, ec, self.dt, u_max)
                     }
-                    Law::Fuzzy(lanes) => {
-                        lanes[l].step(j, e, ec, self.dt, u_max, &mut self.states[i])
-                    }
-                    Law::None => 0.0,
+                    Law::Fuzzy(_) | Law::None => 0.0,
                 };
                 tau[i] = u;
                 acc.add(t, self.dt, e, u);

@@ -95,12 +95,21 @@ pub enum FuzzyPidError {
     },
 }
 
+/// Joints whose inferences [`FuzzyPid::gains_all`] computes together (one vector of
+/// lanes per stage; 6-DOF arms take one group of 4 and one of 2).
+pub const JOINT_LANES: usize = 4;
+
+/// Joints [`FuzzyPid::step_all`] schedules per batch (its gains live on the stack).
+const MAX_BATCH_JOINTS: usize = 16;
+
 /// A fuzzy PID for `dof` joints. Immutable; the per-joint state is a [`PidState`].
 #[derive(Clone, Debug)]
 pub struct FuzzyPid {
     engine: CompiledFis,
     scales: Vec<ScaleFactors>,
     base: Vec<PidGains>,
+    /// Whether the CPU has AVX2, for [`FuzzyPid::gains_all`] (results do not depend on it).
+    avx2: bool,
 }
 
 impl FuzzyPid {
@@ -143,10 +152,15 @@ impl FuzzyPid {
                 }
             }
         }
+        #[cfg(target_arch = "x86_64")]
+        let avx2 = std::arch::is_x86_feature_detected!("avx2");
+        #[cfg(not(target_arch = "x86_64"))]
+        let avx2 = false;
         Ok(FuzzyPid {
             engine: fis.compile(),
             scales,
             base,
+            avx2,
         })
     }
 
@@ -183,6 +197,96 @@ impl FuzzyPid {
             kp: (g0.kp + s.kup * dkp).max(0.0),
             ki: (g0.ki + s.kui * dki).max(0.0),
             kd: (g0.kd + s.kud * dkd).max(0.0),
+        }
+    }
+
+    /// [`gains`](Self::gains) of every joint: `gains[j] = self.gains(j, e[j], ec[j])`,
+    /// bit for bit, with the joints' inferences computed together
+    /// ([`CompiledFis::infer_lanes`], in groups of [`JOINT_LANES`], then 2, then 1).
+    ///
+    /// # Panics
+    /// If a slice length differs from `dof()`.
+    pub fn gains_all(&self, e: &[f64], ec: &[f64], gains: &mut [PidGains]) {
+        let n = self.dof();
+        assert!(
+            e.len() == n && ec.len() == n && gains.len() == n,
+            "FuzzyPid::gains_all: every slice must have {n} (dof) entries"
+        );
+        self.gains_from(0, e, ec, gains);
+    }
+
+    /// [`gains`](Self::gains) of joints `first..first + gains.len()`: `gains[k]` for joint
+    /// `first + k` from `e[k]`, `ec[k]` (slices of one length).
+    ///
+    /// On x86-64 CPUs with AVX2 the same code runs compiled for AVX2 (four lanes per
+    /// vector instead of two). Only the instruction set differs: the operations and
+    /// their order are those of the portable build, IEEE-754 rounds each the same way,
+    /// and no fused multiply-add is enabled, so the results are bit-identical.
+    fn gains_from(&self, first: usize, e: &[f64], ec: &[f64], gains: &mut [PidGains]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is set only if the running CPU has AVX2 (see `new`).
+            unsafe { self.gains_from_avx2(first, e, ec, gains) };
+            return;
+        }
+        self.gains_from_portable(first, e, ec, gains);
+    }
+
+    /// [`gains_from_portable`](Self::gains_from_portable) compiled with AVX2 enabled.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn gains_from_avx2(&self, first: usize, e: &[f64], ec: &[f64], gains: &mut [PidGains]) {
+        self.gains_from_portable(first, e, ec, gains);
+    }
+
+    /// The body of [`gains_from`](Self::gains_from), inlined into each instruction-set
+    /// build.
+    #[inline(always)]
+    fn gains_from_portable(&self, first: usize, e: &[f64], ec: &[f64], gains: &mut [PidGains]) {
+        let n = gains.len();
+        let mut k = 0;
+        while n - k >= JOINT_LANES {
+            self.gains_lanes::<JOINT_LANES>(first, k, e, ec, gains);
+            k += JOINT_LANES;
+        }
+        while n - k >= 2 {
+            self.gains_lanes::<2>(first, k, e, ec, gains);
+            k += 2;
+        }
+        if k < n {
+            gains[k] = self.gains(first + k, e[k], ec[k]);
+        }
+    }
+
+    /// [`gains`](Self::gains) of joints `first + k..first + k + W` (entries `k..k + W`
+    /// of the slices), inferred together.
+    #[inline(always)]
+    fn gains_lanes<const W: usize>(
+        &self,
+        first: usize,
+        k: usize,
+        e: &[f64],
+        ec: &[f64],
+        gains: &mut [PidGains],
+    ) {
+        let joints = first + k..first + k + W;
+        let (scales, base) = (&self.scales[joints.clone()], &self.base[joints]);
+        let (e, ec, gains) = (&e[k..k + W], &ec[k..k + W], &mut gains[k..k + W]);
+        let x = [
+            std::array::from_fn(|l| scales[l].ke * e[l]),
+            std::array::from_fn(|l| scales[l].kec * ec[l]),
+        ];
+        let [dkp, dki, dkd] = self.engine.infer_lanes::<W, 2, 3>(x);
+        for (l, g) in gains.iter_mut().enumerate() {
+            let (s, g0) = (&scales[l], &base[l]);
+            *g = PidGains {
+                kp: (g0.kp + s.kup * dkp[l]).max(0.0),
+                ki: (g0.ki + s.kui * dki[l]).max(0.0),
+                kd: (g0.kd + s.kud * dkd[l]).max(0.0),
+            };
         }
     }
 
@@ -228,8 +332,19 @@ impl FuzzyPid {
                 && torque.len() == n,
             "FuzzyPid::step_all: every slice must have {n} (dof) entries"
         );
-        for j in 0..n {
-            torque[j] = self.step(j, e[j], ec[j], dt, u_max[j], &mut state[j]);
+        let mut gains = [PidGains {
+            kp: 0.0,
+            ki: 0.0,
+            kd: 0.0,
+        }; MAX_BATCH_JOINTS];
+        for start in (0..n).step_by(MAX_BATCH_JOINTS) {
+            let joints = start..n.min(start + MAX_BATCH_JOINTS);
+            let gains = &mut gains[..joints.len()];
+            self.gains_from(joints.start, &e[joints.clone()], &ec[joints.clone()], gains);
+            for (k, g) in gains.iter().enumerate() {
+                let j = joints.start + k;
+                torque[j] = pid_step(g, &mut state[j], e[j], ec[j], dt, u_max[j]);
+            }
         }
     }
 
@@ -289,6 +404,67 @@ mod tests {
         let want = crate::pid::pid_step(&pid.gains(0, 0.05, -0.3), &mut s0, 0.05, -0.3, 1e-3, 50.0);
         assert_eq!(u[0], want);
         assert_eq!(st[0], s0);
+    }
+
+    /// All joints at once (groups of lanes) are bit-identical to one joint at a time,
+    /// for every joint count up to 16 (groups of 4, 2 and a single).
+    #[test]
+    fn all_joints_at_once_match_one_joint_at_a_time() {
+        let mut design = crate::fuzzy::SevenTermFis::default();
+        design.outputs[1] = crate::params::Vertices::Free.decode(2.0, [1.2, 0.3, 0.7]);
+        design.inputs[0] = crate::params::Vertices::Free.decode(1.5, [0.2, 0.9, 0.5]);
+        design.weights[3][2] = 0.3;
+        let fis = design.build().expect("valid");
+        for dof in 1..=16usize {
+            let scales: Vec<ScaleFactors> = (0..dof)
+                .map(|j| ScaleFactors {
+                    ke: 1.0 + j as f64,
+                    kec: 0.5 + 0.25 * j as f64,
+                    kup: 3.0,
+                    kui: 0.5 * j as f64,
+                    kud: 0.1,
+                })
+                .collect();
+            let base = vec![
+                PidGains {
+                    kp: 20.0,
+                    ki: 1.0,
+                    kd: 0.5
+                };
+                dof
+            ];
+            let mut pid = FuzzyPid::new(&fis, scales, base).expect("valid");
+            // The portable build and, where the CPU has it, the AVX2 one.
+            pid.avx2 = dof % 2 == 0 && pid.avx2;
+            for step in 0..20 {
+                let e: Vec<f64> = (0..dof)
+                    .map(|j| ((step * 7 + j * 3) as f64 * 0.37).sin() * 2.5)
+                    .collect();
+                let ec: Vec<f64> = (0..dof)
+                    .map(|j| ((step * 5 + j * 11) as f64 * 0.21).cos() * 4.0)
+                    .collect();
+                let mut gains = vec![
+                    PidGains {
+                        kp: 0.0,
+                        ki: 0.0,
+                        kd: 0.0
+                    };
+                    dof
+                ];
+                pid.gains_all(&e, &ec, &mut gains);
+                let (mut st_all, mut st_one) = (pid.new_state(), pid.new_state());
+                let mut u_all = vec![0.0; dof];
+                let u_max = vec![30.0; dof];
+                pid.step_all(&e, &ec, 1e-3, &u_max, &mut st_all, &mut u_all);
+                for j in 0..dof {
+                    let want = pid.gains(j, e[j], ec[j]);
+                    assert_eq!(gains[j], want, "dof {dof} joint {j}");
+                    let u = pid.step(j, e[j], ec[j], 1e-3, 30.0, &mut st_one[j]);
+                    assert_eq!(u_all[j].to_bits(), u.to_bits(), "dof {dof} joint {j}");
+                }
+                assert_eq!(st_all, st_one);
+            }
+        }
     }
 
     #[test]

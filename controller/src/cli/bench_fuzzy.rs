@@ -3,6 +3,7 @@
 use crate::fuzzy::{default_fis, Placement, SevenTermFis};
 use crate::params::FuzzyPidDesign;
 use crate::pid::PidGains;
+use crate::{FuzzyPid, ScaleFactors};
 use anyhow::Result;
 use clap::Args;
 use std::hint::black_box;
@@ -87,6 +88,17 @@ const FREE_PLACES: [(f64, [f64; 3]); 5] = [
     (9.954, [9.208, 9.846, 9.92]),
 ];
 
+/// Free placements with outer sets cut by the universe's edge (cut pairs in the
+/// centroid), as most of the paper preset's particles have: Table 6, point A (its ec and
+/// dKp have `X3 > D`).
+const FREE_CUT_PLACES: [(f64, [f64; 3]); 5] = [
+    (4.341, [0.797, 2.288, 3.958]),
+    (9.9, [0.042, 2.479, 9.947]),
+    (4.008, [1.153, 2.155, 4.143]),
+    (10.0, [9.324, 9.951, 9.48]),
+    (10.0, [8.417, 9.452, 10.0]),
+];
+
 /// A FIS as the optimiser leaves it: the given placements, uneven weights, a reshuffled
 /// rule table.
 fn tuned_fis(places: [(f64, [f64; 3]); 5]) -> Result<crate::fuzzy::Fis> {
@@ -107,6 +119,30 @@ fn tuned_fis(places: [(f64, [f64; 3]); 5]) -> Result<crate::fuzzy::Fis> {
         }
     }
     Ok(d.build()?)
+}
+
+/// (median, minimum) ns of one `pid.step_all` of 6 joints, inputs from `xs`.
+fn time_step(pid: &FuzzyPid, xs: &[(f64, f64)], rounds: usize, seconds: f64) -> (f64, f64) {
+    let mut state = pid.new_state();
+    let u_max = [100.0; 6];
+    let mut torque = [0.0; 6];
+    let (mut e, mut ec) = ([0.0; 6], [0.0; 6]);
+    time_ns(rounds, seconds, |i| {
+        for j in 0..6 {
+            let (a, b) = xs[(i * 6 + j) % xs.len()];
+            e[j] = 0.3 * a;
+            ec[j] = b;
+        }
+        pid.step_all(
+            black_box(&e),
+            black_box(&ec),
+            1e-3,
+            &u_max,
+            &mut state,
+            &mut torque,
+        );
+        black_box(&torque);
+    })
 }
 
 /// Runs the benchmark.
@@ -137,26 +173,20 @@ pub fn run(args: BenchFuzzyArgs) -> Result<()> {
         6
     ]);
     let pid = design.build()?;
-    let mut state = pid.new_state();
-    let u_max = [100.0; 6];
-    let mut torque = [0.0; 6];
-    let (mut e, mut ec) = ([0.0; 6], [0.0; 6]);
-    let (ns_step, ns_step_min) = time_ns(args.rounds, args.seconds, |i| {
-        for j in 0..6 {
-            let (a, b) = xs[(i * 6 + j) % N];
-            e[j] = 0.3 * a;
-            ec[j] = b;
-        }
-        pid.step_all(
-            black_box(&e),
-            black_box(&ec),
-            1e-3,
-            &u_max,
-            &mut state,
-            &mut torque,
-        );
-        black_box(&torque);
-    });
+    let (ns_step, ns_step_min) = time_step(&pid, &xs, args.rounds, args.seconds);
+    // The paper preset's kind of controller: free vertices with cut outer sets, per-joint
+    // scale factors.
+    let scales = (0..6)
+        .map(|j| ScaleFactors {
+            ke: 2.0 + j as f64,
+            kec: 1.0 + 0.5 * j as f64,
+            kup: 10.0,
+            kui: 1.0,
+            kud: 1.0,
+        })
+        .collect();
+    let free_pid = FuzzyPid::new(&tuned_fis(FREE_CUT_PLACES)?, scales, design.base.clone())?;
+    let (ns_free_step, ns_free_step_min) = time_step(&free_pid, &xs, args.rounds, args.seconds);
     if args.json {
         println!(
             "{}",
@@ -170,6 +200,8 @@ pub fn run(args: BenchFuzzyArgs) -> Result<()> {
                 "ns_per_free_vertex_inference_min": ns_free_min,
                 "free_vertex_over_tuned": ns_free / ns_tuned,
                 "ns_per_controller_step_min": ns_step_min,
+                "ns_per_cut_free_vertex_controller_step": ns_free_step,
+                "ns_per_cut_free_vertex_controller_step_min": ns_free_step_min,
                 "dof": 6,
                 "fis": "default (paper §2.3.2, Table 2)",
                 "rounds": args.rounds,
@@ -180,6 +212,7 @@ pub fn run(args: BenchFuzzyArgs) -> Result<()> {
         println!("fuzzy inference, a tuned FIS (as a study's):      {ns_tuned:.1} ns (median; min {ns_tuned_min:.1})");
         println!("fuzzy inference, free vertices (Table 6, point B): {ns_free:.1} ns (median; min {ns_free_min:.1}; {:.2}x the tuned FIS)", ns_free / ns_tuned);
         println!("6-DOF fuzzy-PID controller step:                      {ns_step:.1} ns (median; min {ns_step_min:.1})");
+        println!("6-DOF step, free vertices cut by the universe (A):   {ns_free_step:.1} ns (median; min {ns_free_step_min:.1})");
     }
     Ok(())
 }

@@ -427,6 +427,158 @@ impl OutputPlan {
     }
 }
 
+/// Clip levels of `W` independent inferences on one output, position-major:
+/// `alpha[p][l]` is position `p`'s level in inference (lane) `l`.
+pub(crate) type AlphaLanes<const W: usize> = [[f64; W]; ALPHA_LEN];
+
+/// The centroid of `W` inferences at once (the joints of one arm share one FIS).
+///
+/// Each lane goes through exactly the operations of the one-inference functions above,
+/// in the same order: the scalar closed forms are called element-wise, the sums
+/// accumulate in the same groups. So every lane is bit-identical to
+/// [`OutputPlan::centroid_ordered`] on its own levels; only the loops are turned inside
+/// out (stage-major, lane-minor), which lets them run on vectors of lanes.
+impl OutputPlan {
+    /// [`centroid_ordered`](Self::centroid_ordered) of every lane of `alpha`.
+    #[inline(always)]
+    pub(crate) fn centroid_ordered_lanes<const W: usize>(&self, alpha: &AlphaLanes<W>) -> [f64; W] {
+        let (area, moment) = match &self.chain {
+            Some(ch) => {
+                let (a, m) = ch.area_moment_lanes(alpha);
+                let (sa, sm) = self.rest_area_moment_lanes(alpha);
+                (
+                    std::array::from_fn(|l| a[l] + sa[l]),
+                    std::array::from_fn(|l| m[l] + sm[l]),
+                )
+            }
+            None => self.area_moment_lanes(alpha),
+        };
+        std::array::from_fn(|l| {
+            let (area, moment) = (area[l], moment[l]);
+            if area > 0.0 {
+                let c = moment / area;
+                if c < self.lo {
+                    self.lo
+                } else if c > self.hi {
+                    self.hi
+                } else {
+                    c
+                }
+            } else {
+                self.mid
+            }
+        })
+    }
+
+    /// [`area_moment`](Self::area_moment) of every lane.
+    #[inline(always)]
+    fn area_moment_lanes<const W: usize>(&self, alpha: &AlphaLanes<W>) -> ([f64; W], [f64; W]) {
+        const MASK: usize = MAX_TERMS - 1;
+        let (mut area2, mut moment2) = ([[0.0f64; W]; 2], [[0.0f64; W]; 2]);
+        let chunks = self
+            .pair_x0
+            .chunks_exact(2)
+            .zip(self.pair_w.chunks_exact(2))
+            .zip(
+                self.pair_down
+                    .chunks_exact(2)
+                    .zip(self.pair_up.chunks_exact(2)),
+            );
+        for ((x0, w), (down, up)) in chunks {
+            for l in 0..2 {
+                let (a, b) = (
+                    &alpha[down[l] as usize & MASK],
+                    &alpha[up[l] as usize & MASK],
+                );
+                for j in 0..W {
+                    let (at, mt) = pair(a[j], b[j]);
+                    area2[l][j] += w[l] * at;
+                    moment2[l][j] += w[l] * (x0[l] * at + w[l] * mt);
+                }
+            }
+        }
+        let (ra, rm) = self.rest_area_moment_lanes(alpha);
+        (
+            std::array::from_fn(|j| (area2[0][j] + area2[1][j]) + ra[j]),
+            std::array::from_fn(|j| (moment2[0][j] + moment2[1][j]) + rm[j]),
+        )
+    }
+
+    /// [`rest_area_moment`](Self::rest_area_moment) of every lane.
+    #[inline(always)]
+    fn rest_area_moment_lanes<const W: usize>(
+        &self,
+        alpha: &AlphaLanes<W>,
+    ) -> ([f64; W], [f64; W]) {
+        let (mut area, mut moment) = ([0.0f64; W], [0.0f64; W]);
+        for iv in &self.intervals {
+            let mut at = [0.0f64; W];
+            let mut mt = [0.0f64; W];
+            match iv.kind {
+                Kind::Pair { down, up } => {
+                    let (a, b) = (&alpha[down as usize], &alpha[up as usize]);
+                    for j in 0..W {
+                        (at[j], mt[j]) = pair(a[j], b[j]);
+                    }
+                }
+                Kind::Single { slot, v0, s } => {
+                    let a = &alpha[slot as usize];
+                    for j in 0..W {
+                        (at[j], mt[j]) = single(a[j], v0, s);
+                    }
+                }
+                Kind::CutPair { down, up, t0, t1 } => {
+                    let (a, b) = (&alpha[down as usize], &alpha[up as usize]);
+                    for j in 0..W {
+                        (at[j], mt[j]) = cut_pair(a[j], b[j], t0, t1);
+                    }
+                }
+                Kind::General { start, end } => {
+                    let pieces = &self.pieces[start as usize..end as usize];
+                    for j in 0..W {
+                        let column: [f64; ALPHA_LEN] = std::array::from_fn(|p| alpha[p][j]);
+                        (at[j], mt[j]) = general(pieces, &column[..]);
+                    }
+                }
+            }
+            for j in 0..W {
+                area[j] += iv.w * at[j];
+                moment[j] += iv.w * (iv.x0 * at[j] + iv.w * mt[j]);
+            }
+        }
+        (area, moment)
+    }
+}
+
+impl Chain {
+    /// [`area_moment`](Self::area_moment) of every lane.
+    #[inline(always)]
+    fn area_moment_lanes<const W: usize>(&self, alpha: &AlphaLanes<W>) -> ([f64; W], [f64; W]) {
+        let (mut area4, mut moment4) = ([[0.0f64; W]; 4], [[0.0f64; W]; 4]);
+        for c in 0..self.chunks.min(MAX_TERMS / 4) {
+            for l in 0..4 {
+                let k = 4 * c + l;
+                let (ta1, ta2, iw) = (self.ta1[k], self.ta2[k], self.iw[k]);
+                let (tm1, tm2, tm3, im) = (self.tm1[k], self.tm2[k], self.tm3[k], self.im[k]);
+                for j in 0..W {
+                    let (a, b) = (alpha[k][j], alpha[k + 1][j]);
+                    let m = if a < b { a } else { b };
+                    let m = if m < 0.5 { m } else { 0.5 };
+                    let tent = m - m * m;
+                    area4[l][j] += a * (ta1 + a * ta2) - iw * tent;
+                    moment4[l][j] += a * (tm1 + a * (tm2 + a * tm3)) - im * tent;
+                }
+            }
+        }
+        (
+            std::array::from_fn(|j| (area4[0][j] + area4[1][j]) + (area4[2][j] + area4[3][j])),
+            std::array::from_fn(|j| {
+                (moment4[0][j] + moment4[1][j]) + (moment4[2][j] + moment4[3][j])
+            }),
+        )
+    }
+}
+
 /// The chain order of the terms if the intervals (all of the output's, in order) form a
 /// chain (see [`Chain`]).
 ///
@@ -501,6 +653,7 @@ fn cut_pair_of(p: &Piece, q: &Piece) -> Option<(u16, u16, f64, f64)> {
 /// `(∫_0^τ P dt, ∫_0^τ t P dt)` for `τ` in `[0, 1]`, where `P` is [`pair`]'s sum of three
 /// shapes, `min(a, 1 - t) + min(b, t) - min(c', t, 1 - t)` with `c' = min(a, b, 1/2)`.
 /// Each shape is linear between its bends, so each prefix is a polynomial on each side.
+#[inline(always)]
 fn pair_prefix(a: f64, b: f64, tau: f64) -> (f64, f64) {
     // min(a, 1 - t): a up to k = 1 - a, then 1 - t.
     let k = 1.0 - a;
@@ -543,7 +696,7 @@ fn pair_prefix(a: f64, b: f64, tau: f64) -> (f64, f64) {
 
 /// `(∫H du, ∫u H du)` on `[0, 1]` for a cut pair: `H` is [`pair`]'s envelope at
 /// `t = t0 + (t1 - t0) u`.
-#[inline]
+#[inline(always)]
 fn cut_pair(a: f64, b: f64, t0: f64, t1: f64) -> (f64, f64) {
     let (p1, q1) = pair_prefix(a, b, t1);
     let (p0, q0) = pair_prefix(a, b, t0);
@@ -560,7 +713,7 @@ fn cut_pair(a: f64, b: f64, t0: f64, t1: f64) -> (f64, f64) {
 /// after it: `∫H = v0 t* + s t*²/2 + a (1 - t*)`, `∫t H = v0 t*²/2 + s t*³/3 + a (1 - t*²)/2`.
 /// A falling line is the rising one mirrored (`t -> 1 - t`): the same area, and moment
 /// `area - (mirrored moment)`.
-#[inline]
+#[inline(always)]
 fn single(a: f64, v0: f64, s: f64) -> (f64, f64) {
     if s == 0.0 {
         let h = if a < v0 { a } else { v0 };

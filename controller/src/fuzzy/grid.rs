@@ -18,9 +18,9 @@
 //! cut-off or approximation is involved. Scratch is a few fixed-size stack arrays (no
 //! large zeroing, no heap allocation).
 
-use super::centroid::{OutputPlan, ALPHA_LEN};
+use super::centroid::{AlphaLanes, OutputPlan, ALPHA_LEN};
 use super::fis::{Fis, MAX_TERMS};
-use super::inference::{exp_neg, exp_neg_poly, InTerm, EXP_NEG_POLY_MIN};
+use super::inference::{exp_neg, exp_neg_poly, InTerm, EXP_NEG_POLY_MIN, EXP_NEG_ZERO_BELOW};
 use super::membership::MembershipFn;
 
 /// Most terms per input on the fast path.
@@ -162,21 +162,27 @@ impl GridInput {
 }
 
 /// `out[t] = exp_neg(arg[t])` for `arg[t] <= 0`, bit-identical to [`exp_neg`]: the
-/// polynomial on all lanes with the argument clamped to the range where it is valid (no
-/// branches, so the loop vectorises), then the rare lanes below that range redone.
+/// polynomial on all lanes with the argument clamped to the range where it is valid, or 0
+/// where [`exp_neg`] gives 0 (no branches, so the loop vectorises), then, only if there
+/// are any, the rare lanes between those ranges redone.
 #[inline(always)]
 fn exp_neg_lanes(arg: &[f64; G], out: &mut [f64; G]) {
+    let mut tail = false;
     for t in 0..G {
         let x = if arg[t] > EXP_NEG_POLY_MIN {
             arg[t]
         } else {
             EXP_NEG_POLY_MIN
         };
-        out[t] = exp_neg_poly(x);
+        let p = exp_neg_poly(x);
+        out[t] = if arg[t] < EXP_NEG_ZERO_BELOW { 0.0 } else { p };
+        tail |= (arg[t] < EXP_NEG_POLY_MIN) & (arg[t] >= EXP_NEG_ZERO_BELOW);
     }
-    for t in 0..G {
-        if arg[t] < EXP_NEG_POLY_MIN {
-            out[t] = exp_neg(arg[t]);
+    if tail {
+        for t in 0..G {
+            if arg[t] < EXP_NEG_POLY_MIN {
+                out[t] = exp_neg(arg[t]);
+            }
         }
     }
 }
@@ -196,6 +202,12 @@ pub(crate) struct Grid {
     /// dependency chains short.
     lanes: Vec<Lane>,
     lane_off: Vec<usize>,
+    /// The same aggregation for [`Grid::infer_lanes`], where a cell's firing is a vector
+    /// of lanes: position `p` of output `o` is the max of `F` over
+    /// `cells[cell_off[pos_off[o] + p]..cell_off[pos_off[o] + p + 1]]`.
+    cells: Vec<u8>,
+    cell_off: Vec<usize>,
+    pos_off: Vec<usize>,
     /// Terms of input 0.
     rows: usize,
 }
@@ -253,7 +265,13 @@ impl Grid {
         // the order the output's centroid plan wants.
         let mut lanes = Vec::new();
         let mut lane_off = vec![0];
+        let (mut cells, mut cell_off, mut pos_off) = (Vec::new(), vec![0], vec![0]);
         for (o, plan) in plans.iter().enumerate() {
+            for &t in plan.order() {
+                cells.extend_from_slice(&lists[out_off[o] + t as usize]);
+                cell_off.push(cells.len());
+            }
+            pos_off.push(cell_off.len() - 1);
             for (p, &t) in plan.order().iter().enumerate() {
                 for (n, chunk) in lists[out_off[o] + t as usize].chunks(4).enumerate() {
                     let mut cells = [chunk[chunk.len() - 1]; 4];
@@ -294,6 +312,9 @@ impl Grid {
             w,
             lanes,
             lane_off,
+            cells,
+            cell_off,
+            pos_off,
             rows: ins[0].terms.len(),
         })
     }
@@ -323,6 +344,62 @@ impl Grid {
                 alpha[l.pos as usize & (MAX_TERMS - 1)] = acc;
             }
             *out = plan.centroid_ordered(&alpha);
+        }
+    }
+
+    /// [`infer`](Self::infer) for `W` independent input pairs at once (lane `l` is
+    /// `(x[0][l], x[1][l])`); `outputs[o][l]` is output `o` of lane `l`.
+    ///
+    /// Bit-identical to `W` calls of [`infer`](Self::infer): every lane's memberships
+    /// are the same function calls, its firings the same `min` and product, its clip
+    /// levels the max of the same firings (a max of non-negative, non-NaN numbers does not
+    /// depend on the order it is taken in), its centroid
+    /// [`OutputPlan::centroid_ordered_lanes`]. Only the layout differs: firings and
+    /// levels are stored lane-minor, so aggregation and centroid are loops over
+    /// contiguous lanes instead of gathers of single cells.
+    #[inline(always)]
+    pub(crate) fn infer_lanes<const W: usize>(
+        &self,
+        x: [[f64; W]; 2],
+        plans: &[OutputPlan],
+        outputs: &mut [[f64; W]],
+    ) {
+        let mut a = [[0.0f64; W]; G];
+        let mut b = [[0.0f64; W]; G];
+        for l in 0..W {
+            let ma = self.inputs[0].eval(x[0][l], self.lo[0], self.hi[0]);
+            let mb = self.inputs[1].eval(x[1][l], self.lo[1], self.hi[1]);
+            for t in 0..G {
+                a[t][l] = ma[t];
+                b[t][l] = mb[t];
+            }
+        }
+        // Rows past input 0's terms are in no cell list: leave them 0.
+        let mut f = [[0.0f64; W]; CELLS];
+        for i in 0..self.rows.min(G) {
+            for j in 0..G {
+                let w = self.w[i * G + j];
+                let cell = &mut f[i * G + j];
+                for l in 0..W {
+                    let m = if a[i][l] < b[j][l] { a[i][l] } else { b[j][l] };
+                    cell[l] = w * m;
+                }
+            }
+        }
+        for (o, (out, plan)) in outputs.iter_mut().zip(plans).enumerate() {
+            let mut alpha: AlphaLanes<W> = [[0.0f64; W]; ALPHA_LEN];
+            let positions = self.pos_off[o]..self.pos_off[o + 1];
+            for (level, p) in alpha.iter_mut().zip(positions) {
+                let mut acc = [0.0f64; W];
+                for &c in &self.cells[self.cell_off[p]..self.cell_off[p + 1]] {
+                    let cell = &f[c as usize & (CELLS - 1)];
+                    for l in 0..W {
+                        acc[l] = if cell[l] > acc[l] { cell[l] } else { acc[l] };
+                    }
+                }
+                *level = acc;
+            }
+            *out = plan.centroid_ordered_lanes(&alpha);
         }
     }
 }

@@ -21,7 +21,10 @@ use super::membership::MembershipFn;
 #[inline(always)]
 pub(crate) fn exp_neg(x: f64) -> f64 {
     if x < EXP_NEG_POLY_MIN {
-        // 2^n would be subnormal: leave the rare tail to libm (0 below about -745).
+        if x < EXP_NEG_ZERO_BELOW {
+            return 0.0; // what libm returns there, without its underflow handling
+        }
+        // 2^n would be subnormal: leave the rare tail to libm.
         return x.exp();
     }
     exp_neg_poly(x)
@@ -29,6 +32,11 @@ pub(crate) fn exp_neg(x: f64) -> f64 {
 
 /// Below this `2^n` in [`exp_neg_poly`] would be subnormal.
 pub(crate) const EXP_NEG_POLY_MIN: f64 = -708.0;
+
+/// Below this `exp` is exactly `+0` (`e^-746 < 2^-1075`, half the least subnormal, so it
+/// rounds to 0), and [`exp_neg`] returns 0 without calling libm, whose underflow path
+/// (errno, exception flags) is slow. Narrow Gaussians of tuned placements reach it often.
+pub(crate) const EXP_NEG_ZERO_BELOW: f64 = -746.0;
 
 /// The polynomial part of [`exp_neg`], valid for `EXP_NEG_POLY_MIN <= x <= 708` (it is
 /// `exp` with the same accuracy for positive `x` too). Branch-
@@ -132,7 +140,7 @@ impl InTerm {
 
 #[cfg(test)]
 mod tests {
-    use super::exp_neg;
+    use super::{exp_neg, EXP_NEG_POLY_MIN};
 
     #[test]
     fn exp_neg_is_within_a_few_ulp_of_libm() {
@@ -144,6 +152,28 @@ mod tests {
         }
         assert_eq!(exp_neg(0.0), 1.0);
         assert_eq!(exp_neg(-1e6), 0.0);
+    }
+
+    /// Where `exp_neg` skips libm (below `EXP_NEG_ZERO_BELOW`) libm gives +0 too, and
+    /// between that and the polynomial's range it is libm itself: bit-identical.
+    #[test]
+    fn exp_neg_below_the_polynomial_is_libm_bit_for_bit() {
+        let mut x = EXP_NEG_POLY_MIN - 1e-9;
+        while x > -2000.0 {
+            assert_eq!(exp_neg(x).to_bits(), x.exp().to_bits(), "x={x}");
+            x -= 0.000_37 * x.abs().sqrt();
+        }
+        for x in [
+            -746.0,
+            -746.0 - 1e-13,
+            -1e9,
+            -1e300,
+            f64::MIN,
+            f64::NEG_INFINITY,
+        ] {
+            assert_eq!(x.exp().to_bits(), 0.0f64.to_bits(), "x={x}");
+            assert_eq!(exp_neg(x).to_bits(), 0.0f64.to_bits(), "x={x}");
+        }
     }
 }
 
@@ -349,6 +379,44 @@ impl CompiledFis {
             let alpha = &clip[self.out_off[o]..self.out_off[o + 1]];
             *out = self.outputs[o].centroid(alpha);
         }
+    }
+
+    /// [`infer`](Self::infer) for `W` independent input vectors at once, for example
+    /// the joints of an arm that share one FIS: lane `l` has inputs `inputs[i][l]`, and
+    /// `result[o][l]` is its output `o`.
+    ///
+    /// Every lane is bit-identical to [`infer`](Self::infer) on its own inputs. On the
+    /// fast two-input path the lanes are computed together, stage by stage, which
+    /// vectorises across lanes (see `Grid::infer_lanes`); otherwise each lane is one
+    /// [`infer`](Self::infer).
+    ///
+    /// # Panics
+    /// If `I != n_inputs()` or `O != n_outputs()`.
+    #[inline(always)]
+    pub fn infer_lanes<const W: usize, const I: usize, const O: usize>(
+        &self,
+        inputs: [[f64; W]; I],
+    ) -> [[f64; W]; O] {
+        assert!(
+            I == self.n_in && O == self.n_out,
+            "CompiledFis::infer_lanes: the FIS has {} inputs and {} outputs, not {I} and {O}",
+            self.n_in,
+            self.n_out
+        );
+        let mut out = [[0.0; W]; O];
+        match &self.grid {
+            Some(g) if I == 2 => g.infer_lanes([inputs[0], inputs[1 % I]], &self.outputs, &mut out),
+            _ => {
+                for l in 0..W {
+                    let x: [f64; I] = std::array::from_fn(|i| inputs[i][l]);
+                    let y = self.infer_array::<I, O>(x);
+                    for o in 0..O {
+                        out[o][l] = y[o];
+                    }
+                }
+            }
+        }
+        out
     }
 
     /// [`infer`](Self::infer) for a fixed number of inputs and outputs.

@@ -709,3 +709,141 @@ fn fast_path_matches_general_path_and_reference() {
         }
     }
 }
+
+/// `W` lanes of [`CompiledFis::infer_lanes`] against `W` calls of `infer`, bit for bit.
+fn lanes_match_one_at_a_time<const W: usize>(engine: &CompiledFis, x: &[[f64; 2]], what: &str) {
+    for chunk in x.chunks_exact(W) {
+        let inputs = [
+            std::array::from_fn(|l| chunk[l][0]),
+            std::array::from_fn(|l| chunk[l][1]),
+        ];
+        let got = engine.infer_lanes::<W, 2, 3>(inputs);
+        for (l, xl) in chunk.iter().enumerate() {
+            let want = engine.infer_array::<2, 3>(*xl);
+            for o in 0..3 {
+                assert_eq!(
+                    got[o][l].to_bits(),
+                    want[o].to_bits(),
+                    "{what}: W={W} lane {l} x={xl:?} output {o}: {} vs {}",
+                    got[o][l],
+                    want[o]
+                );
+            }
+        }
+    }
+}
+
+/// Every lane width on a set of inputs (in range, out of range, NaN).
+fn all_lane_widths_match(engine: &CompiledFis, x: &[[f64; 2]], what: &str) {
+    lanes_match_one_at_a_time::<1>(engine, x, what);
+    lanes_match_one_at_a_time::<2>(engine, x, what);
+    lanes_match_one_at_a_time::<3>(engine, x, what);
+    lanes_match_one_at_a_time::<4>(engine, x, what);
+    lanes_match_one_at_a_time::<6>(engine, x, what);
+}
+
+/// Inputs spread over and beyond the universes of `fis`, with a few NaN.
+fn lane_inputs(fis: &Fis, rng: &mut ChaCha8Rng, n: usize) -> Vec<[f64; 2]> {
+    let v = fis.inputs();
+    (0..n)
+        .map(|k| {
+            let mut x: [f64; 2] = std::array::from_fn(|i| {
+                let w = v[i].max - v[i].min;
+                rng.random_range(v[i].min - 0.3 * w..v[i].max + 0.3 * w)
+            });
+            if k % 29 == 7 {
+                x[k % 2] = f64::NAN;
+            }
+            if k % 31 == 3 {
+                x = [v[0].max, v[1].min];
+            }
+            x
+        })
+        .collect()
+}
+
+/// The lanes path (several inferences at once, as a fuzzy PID's joints) is bit-identical
+/// to one inference at a time: default FIS, sorted and free placements (chains, singles,
+/// cut pairs, general intervals), random rule tables, every lane width.
+#[test]
+fn lanes_are_bit_identical_to_one_inference_at_a_time() {
+    use crate::params::Vertices;
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let engine = default_fis().compile();
+    let x = lane_inputs(&default_fis(), &mut rng, 240);
+    all_lane_widths_match(&engine, &x, "default FIS");
+    let mut kinds = [0usize; 2];
+    for case in 0..120 {
+        let free = case % 2 == 1;
+        let vertices = if free {
+            Vertices::Free
+        } else {
+            Vertices::Sorted
+        };
+        let mut design = SevenTermFis::default();
+        for p in design.inputs.iter_mut().chain(design.outputs.iter_mut()) {
+            let domain = rng.random_range(0.5..10.0);
+            let hi = vertices.u_bounds()[1];
+            let u = std::array::from_fn(|_| rng.random_range(0.0..=hi));
+            *p = vertices.decode(domain, u);
+        }
+        for row in design.weights.iter_mut() {
+            for w in row.iter_mut() {
+                *w = if rng.random_range(0..5) == 0 {
+                    0.0
+                } else {
+                    rng.random_range(0.0..=1.0)
+                };
+            }
+        }
+        for row in design.table.iter_mut() {
+            for cell in row.iter_mut() {
+                for t in cell.iter_mut() {
+                    *t = rng.random_range(0..7);
+                }
+            }
+        }
+        let fis = design
+            .build()
+            .unwrap_or_else(|e| panic!("case {case}: must build: {e}"));
+        let engine = fis.compile();
+        assert!(engine.uses_fast_path());
+        kinds[usize::from(free)] += 1;
+        let x = lane_inputs(&fis, &mut rng, 60);
+        all_lane_widths_match(&engine, &x, &format!("case {case} (free: {free})"));
+    }
+    assert_eq!(kinds, [60, 60]);
+    for case in 0..30 {
+        let fis = random_table_fis(&mut rng);
+        if fis.outputs().len() != 3 {
+            continue;
+        }
+        let x = lane_inputs(&fis, &mut rng, 36);
+        all_lane_widths_match(&fis.compile(), &x, &format!("random table {case}"));
+    }
+}
+
+/// A FIS off the fast path (three inputs) still gives lanes equal to single inferences.
+#[test]
+fn lanes_off_the_fast_path_are_single_inferences() {
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let mut done = 0;
+    while done < 10 {
+        let fis = random_fis(&mut rng);
+        let engine = fis.compile();
+        if fis.inputs().len() != 3 || fis.outputs().len() != 2 || engine.uses_fast_path() {
+            continue;
+        }
+        done += 1;
+        let x: [[f64; 3]; 3] = std::array::from_fn(|_| {
+            std::array::from_fn(|i| rng.random_range(fis.inputs()[i].min..fis.inputs()[i].max))
+        });
+        let got = engine.infer_lanes::<3, 3, 2>(x);
+        for l in 0..3 {
+            let want = engine.infer_array::<3, 2>([x[0][l], x[1][l], x[2][l]]);
+            for o in 0..2 {
+                assert_eq!(got[o][l].to_bits(), want[o].to_bits());
+            }
+        }
+    }
+}
