@@ -699,7 +699,13 @@ fn pair_prefix(a: f64, b: f64, tau: f64) -> (f64, f64) {
 #[inline(always)]
 fn cut_pair(a: f64, b: f64, t0: f64, t1: f64) -> (f64, f64) {
     let (p1, q1) = pair_prefix(a, b, t1);
-    let (p0, q0) = pair_prefix(a, b, t0);
+    // A pair cut by the universe's upper edge starts at t0 = 0, where the prefix is
+    // exactly (+0, +0) (each of its terms is a product with tau = 0): skip computing it.
+    let (p0, q0) = if t0 == 0.0 {
+        (0.0, 0.0)
+    } else {
+        pair_prefix(a, b, t0)
+    };
     let d = t1 - t0;
     let area = (p1 - p0) / d;
     let moment = ((q1 - q0) - t0 * (p1 - p0)) / (d * d);
@@ -921,6 +927,15 @@ mod tests {
                     s: t1 - t0,
                 },
             ];
+            if t0 == 0.0 {
+                // `cut_pair` takes the prefix at 0 as exactly (+0, +0) without computing it.
+                for &a in &levels {
+                    for &b in &levels {
+                        let (p, q) = pair_prefix(a, b, 0.0);
+                        assert_eq!((p.to_bits(), q.to_bits()), (0, 0), "a={a} b={b}");
+                    }
+                }
+            }
             let found = cut_pair_of(&pieces[0], &pieces[1]);
             assert_eq!(found.is_some(), t1 - t0 >= 1.0 / 64.0, "{t0}..{t1}");
             for &a in &levels {
