@@ -210,6 +210,8 @@ pub(crate) struct Grid {
     pos_off: Vec<usize>,
     /// Terms of input 0.
     rows: usize,
+    /// Terms of input 1.
+    cols: usize,
 }
 
 /// Four cells of one output term's list: `acc = max(keep * acc, F[cells])` (`keep` is 0
@@ -316,6 +318,7 @@ impl Grid {
             cell_off,
             pos_off,
             rows: ins[0].terms.len(),
+            cols: ins[1].terms.len(),
         })
     }
 
@@ -374,10 +377,10 @@ impl Grid {
                 b[t][l] = mb[t];
             }
         }
-        // Rows past input 0's terms are in no cell list: leave them 0.
+        // Rows and columns past the inputs' terms are in no cell list: leave them 0.
         let mut f = [[0.0f64; W]; CELLS];
         for i in 0..self.rows.min(G) {
-            for j in 0..G {
+            for j in 0..self.cols.min(G) {
                 let w = self.w[i * G + j];
                 let cell = &mut f[i * G + j];
                 for l in 0..W {
