@@ -121,6 +121,15 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     interrupt::install_handler();
     let (setup, reference) = ensemble_setup(&config, &arm)?;
     let mut ensemble = Ensemble::start(&setup)?;
+    if config.ensemble.has_hosts() {
+        crate::coordinator::connect_hosts(
+            &mut ensemble,
+            &config,
+            &arm,
+            &setup,
+            crate::coordinator::remote::HostsView::default(),
+        )?;
+    }
     let mut study = ArmStudy::new(&config, arm, reference, &mut ensemble);
     let results = study.evaluate_points(std::slice::from_ref(&params))?;
     drop(study);

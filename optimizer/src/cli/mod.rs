@@ -9,11 +9,13 @@ use cosim_plant::cli::{bench_ik, bench_plant, kinematics, torques};
 // -- subcommand modules (one line each; keep this list sorted) --
 pub mod bench_convergence;
 pub mod bench_ensemble;
+pub mod bench_hosts;
 pub mod bench_study;
 pub mod bench_swarm;
 pub mod compare;
 pub mod config;
 pub mod eval;
+pub mod host;
 pub mod optimize;
 pub mod report;
 pub mod run;
@@ -39,7 +41,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     // -- subcommand variants (one each; keep this list sorted) --
-    /// Benchmarks: the ensemble against in-process (default), or `bench study|convergence|swarm|fuzzy|ik|plant`.
+    /// Benchmarks: the ensemble against in-process (default), or `bench study|convergence|swarm|hosts|fuzzy|ik|plant`.
     Bench(BenchArgs),
     /// Compare PSO, DZIA-PSO and DP-DZIA-PSO on one study: same seeds, same budget,
     /// hypervolume, rank tests, a verdict on the paper's claim.
@@ -50,6 +52,9 @@ pub enum Command {
     Controller(cosim_controller::cli::ControllerArgs),
     /// Evaluate given controller parameters once and print the objectives.
     Eval(eval::EvalArgs),
+    /// Serve episodes to coordinators on other machines (`cosim run --connect`) over
+    /// Zenoh, on this machine's own workers.
+    Host(host::HostArgs),
     /// A worker's plant process (started by `cosim run`).
     Plant(cosim_plant::cli::PlantArgs),
     /// Rebuild a run's figures and report.md from the files in its output directory.
@@ -108,6 +113,9 @@ pub enum BenchWhat {
     /// Swarms: PSO, DZIA-PSO, DP-DZIA-PSO on ZDT1-3 and four single-objective problems,
     /// medians over seeds.
     Swarm(bench_swarm::BenchSwarmArgs),
+    /// The same particles through one local worker, two, and two `cosim host` agents on
+    /// loopback (one worker each, own core): evals/s, ratio, per-batch overhead.
+    Hosts(bench_hosts::BenchHostsArgs),
 }
 
 /// Runs the parsed command line.
@@ -123,11 +131,13 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             Some(BenchWhat::Fuzzy(a)) => cosim_controller::cli::bench_fuzzy::run(a),
             Some(BenchWhat::Study(a)) => bench_study::run(a),
             Some(BenchWhat::Swarm(a)) => bench_swarm::run(a),
+            Some(BenchWhat::Hosts(a)) => bench_hosts::run(a),
         },
         Command::Compare(args) => compare::run(args),
         Command::Config(args) => config::run(args),
         Command::Controller(args) => worker::run_controller(args),
         Command::Eval(args) => eval::run(args),
+        Command::Host(args) => host::run(args),
         Command::Plant(args) => worker::run_plant(args),
         Command::Report(args) => report::run(args),
         Command::Run(args) => run::run(args),

@@ -3,8 +3,8 @@
 
 use super::study_args::StudyArgs;
 use crate::coordinator::{
-    interrupt, preset::DEFAULT_PRESET, run_study_in, CoordinatorError, OpenMode, RunConfig, RunDir,
-    Start,
+    interrupt, preset::DEFAULT_PRESET, remote::HostsView, run_study_in_with, CoordinatorError,
+    OpenMode, RunConfig, RunDir, Start,
 };
 use clap::Args;
 use cosim_controller::objectives::Objective;
@@ -67,8 +67,17 @@ pub fn describe(config: &RunConfig, preset: &str) -> String {
         crate::coordinator::Transport::Shm => "shared memory",
         crate::coordinator::Transport::Inproc => "in-process",
     };
+    let hosts = if e.has_hosts() {
+        let mut at: Vec<String> = e.connect.clone();
+        if let Some(f) = &e.hosts_file {
+            at.push(format!("those of {}", f.display()));
+        }
+        format!(", and the cosim hosts at {}", at.join(", "))
+    } else {
+        String::new()
+    };
     format!(
-        "cosim run: preset {preset}: arm {}, controller {}, objectives {}, algorithm {}\n  population {}, {} iterations, episodes of {} s at dt {} s ({} steps), {} workers x {} lanes ({transport})\n  {count}",
+        "cosim run: preset {preset}: arm {}, controller {}, objectives {}, algorithm {}\n  population {}, {} iterations, episodes of {} s at dt {} s ({} steps), {} workers x {} lanes ({transport}){hosts}\n  {count}",
         s.arm.name(),
         enum_name(&s.controller),
         enum_name(&s.objectives),
@@ -103,12 +112,14 @@ struct Progress {
     last_line: Option<Instant>,
     /// The names of the minimised objectives, in the swarm's order.
     objectives: Vec<&'static str>,
+    /// What the remote hosts did (a run with `--connect`).
+    hosts: Option<HostsView>,
 }
 
 const LINE_EVERY: Duration = Duration::from_secs(5);
 
 impl Progress {
-    fn new(config: &RunConfig, quiet: bool) -> Self {
+    fn new(config: &RunConfig, quiet: bool, hosts: Option<HostsView>) -> Self {
         let (total, exact) = planned_evaluations(config);
         let terminal = std::io::stderr().is_terminal();
         let bar = (!quiet && terminal).then(|| {
@@ -137,6 +148,7 @@ impl Progress {
                 .iter()
                 .map(|o| o.name())
                 .collect(),
+            hosts,
         }
     }
 
@@ -156,10 +168,13 @@ impl Progress {
         } else {
             least.join(", ")
         };
-        let message = format!(
+        let mut message = format!(
             "iteration {}/{}, population {}, {status}",
             r.iteration, self.iterations, r.record.population
         );
+        if let Some(hosts) = &self.hosts {
+            message.push_str(&format!("; episodes: {}", hosts.snapshot().line()));
+        }
         if let Some(bar) = &self.bar {
             // A dynamic population may end below its upper bound, or (never) above it.
             if done > bar.length().unwrap_or(0) {
@@ -247,8 +262,9 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         eprintln!("{text}");
     }
     interrupt::install_handler();
-    let mut progress = Progress::new(&config, args.quiet);
-    let result = run_study_in(&dir, start, |r| progress.update(r));
+    let hosts = config.ensemble.has_hosts().then(HostsView::default);
+    let mut progress = Progress::new(&config, args.quiet, hosts.clone());
+    let result = run_study_in_with(&dir, start, hosts, |r| progress.update(r));
     progress.finish();
     let resume = format!("cosim run --resume {}", shell_word(&out));
     let result = match result {
@@ -296,6 +312,9 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         result.run.seconds,
         result.run.evals_per_second
     );
+    if let Some(hosts) = &result.run.hosts {
+        println!("episodes: {}", hosts.line());
+    }
     println!("wrote {}", path.display());
     println!("report: {}", report.display());
     if !args.quiet {

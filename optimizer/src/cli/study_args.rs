@@ -20,8 +20,9 @@ pub struct StudyArgs {
     /// flags override both (print the effective config with `cosim config`).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Number of workers (plant + controller pairs).
-    #[arg(long, short = 'w', value_name = "W", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=64))]
+    /// Number of workers (plant + controller pairs); 0 with --connect or --hosts: only
+    /// remote hosts run episodes.
+    #[arg(long, short = 'w', value_name = "W", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=64))]
     pub workers: Option<usize>,
     /// Lanes per worker episode (particles simulated together, 1-256).
     #[arg(long, short = 'b', value_name = "B", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=cosim_bus::MAX_LANES as u64))]
@@ -45,6 +46,18 @@ pub struct StudyArgs {
     /// Run id naming the run's shared-memory services and files (default: generated).
     #[arg(long, value_name = "ID")]
     pub run_id: Option<String>,
+    /// A `cosim host` agent to serve the run too, by its Zenoh endpoint
+    /// (`tcp/10.0.0.2:7447`, `tls/lab-pc:7447`); repeat for several.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub connect: Vec<String>,
+    /// A Zenoh config file (JSON5) for the connection to the hosts: their endpoints, TLS
+    /// certificates, user and password.
+    #[arg(long = "hosts", value_name = "FILE")]
+    pub hosts_file: Option<PathBuf>,
+    /// Longest wait for a host while nothing serves the run, and for a host to load the
+    /// study, in milliseconds (default 30000).
+    #[arg(long, value_name = "MS", value_parser = clap::builder::RangedU64ValueParser::<u64>::new().range(1..=crate::coordinator::MAX_TIMEOUT_MS))]
+    pub host_timeout: Option<u64>,
     /// Swarm algorithm.
     #[arg(long, value_enum)]
     pub algorithm: Option<Algorithm>,
@@ -195,6 +208,22 @@ impl StudyArgs {
         if let Some(id) = &self.run_id {
             e.run_id = Some(id.clone());
         }
+        if !self.connect.is_empty() {
+            e.connect = self.connect.clone();
+        }
+        if let Some(path) = &self.hosts_file {
+            if !path.is_file() {
+                anyhow::bail!(
+                    "--hosts {}: no such file (a Zenoh config file, JSON5)",
+                    path.display()
+                );
+            }
+            e.hosts_file = Some(std::fs::canonicalize(path).unwrap_or_else(|_| path.clone()));
+        }
+        if let Some(ms) = self.host_timeout {
+            e.host_timeout_ms = Some(ms);
+        }
+
         if e.plant_cmd.is_some() && e.transport == Transport::Inproc {
             anyhow::bail!(
                 "--plant-cmd needs --transport shm: an in-process run has no plant processes"

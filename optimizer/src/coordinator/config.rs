@@ -231,6 +231,126 @@ impl Default for StudyConfig {
 }
 
 impl StudyConfig {
+    /// Checks every study field against `arm`, the study's arm as it was read (on a
+    /// `cosim host` agent, the arm the coordinator sent: the model file is not read).
+    pub fn validate_for(&self, arm: &cosim_plant::model::ArmModel) -> Result<(), RunConfigError> {
+        let s = self;
+        if !(s.dt > 0.0 && s.dt <= 0.1) {
+            return Err(bad(
+                "study.dt",
+                format!("must be in (0, 0.1] s, got {}", s.dt),
+            ));
+        }
+        if s.duration.is_nan() || s.duration <= 0.0 || s.steps() == 0 || s.steps() > 10_000_000 {
+            return Err(bad(
+                "study.duration",
+                format!("must give 1 to 10^7 steps of dt, got {}", s.duration),
+            ));
+        }
+        if s.substeps == 0 || s.substeps > 100 {
+            return Err(bad("study.substeps", "must be 1 to 100"));
+        }
+        if s.reference.amplitude.is_empty() || !s.reference.amplitude.iter().all(|a| a.is_finite())
+        {
+            return Err(bad(
+                "study.reference.amplitude",
+                "needs one or more finite values (rad)",
+            ));
+        }
+        if !(s.reference.speed_mm_s > 0.0 && s.reference.speed_mm_s < 10_000.0) {
+            return Err(bad(
+                "study.reference.speed_mm_s",
+                "must be in (0, 10000) mm/s",
+            ));
+        }
+        if !(s.reference.move_time.is_finite() && s.reference.move_time > 0.0) {
+            return Err(bad(
+                "study.reference.move_time",
+                format!(
+                    "must be a finite number of seconds > 0, got {}",
+                    s.reference.move_time
+                ),
+            ));
+        }
+        if let Some(r) = s.reference.radius_mm {
+            if !(r.is_finite() && r > 0.0 && r <= 10_000.0) {
+                return Err(bad(
+                    "study.reference.radius_mm",
+                    format!(
+                        "must be a positive number of mm, at most 10000, got {}",
+                        cosim_bus::args::show(r)
+                    ),
+                ));
+            }
+        }
+        if let Some(h) = &s.reference.home_deg {
+            if h.is_empty() || !h.iter().all(|v| v.is_finite()) {
+                return Err(bad(
+                    "study.reference.home_deg",
+                    "needs one finite angle (deg) per joint",
+                ));
+            }
+        }
+        check_reference_against_arm(s, arm)?;
+        let bounds = s
+            .bounds
+            .effective(arm, s.dt)
+            .map_err(|(field, reason): (String, String)| bad(&field, reason))?;
+        let ranges = bounds
+            .gains
+            .iter()
+            .enumerate()
+            .flat_map(|(j, g)| {
+                ["kp", "ki", "kd"]
+                    .into_iter()
+                    .zip(g)
+                    .map(move |(n, r)| (format!("study.bounds.{n}[{j}]"), *r))
+            })
+            .chain(
+                ["ke", "kec", "kup", "kui", "kud"]
+                    .into_iter()
+                    .zip(bounds.scales)
+                    .map(|(n, r)| (format!("study.bounds.scales ({n})"), r)),
+            )
+            .chain(std::iter::once((
+                "study.bounds.domain".to_string(),
+                bounds.domain,
+            )));
+        for (field, b) in ranges {
+            let field: String = field;
+            if !(b[0] >= 0.0 && b[1] > b[0] && b[1].is_finite()) {
+                return Err(bad(
+                    &field,
+                    format!(
+                        "must be [lo, hi] with 0 <= lo < hi, both finite, got [{}, {}]{}",
+                        b[0],
+                        b[1],
+                        if b[0] > b[1] { ": swap the two" } else { "" }
+                    ),
+                ));
+            }
+            let most = if field == "study.bounds.domain" {
+                MAX_DOMAIN
+            } else {
+                MAX_GAIN
+            };
+            if b[1] > most {
+                return Err(bad(
+                    &field,
+                    format!(
+                        "the upper bound {} is past any arm's need: at most {}",
+                        cosim_bus::args::show(b[1]),
+                        cosim_bus::args::show(most)
+                    ),
+                ));
+            }
+        }
+        if bounds.domain[0] <= 0.0 {
+            return Err(bad("study.bounds.domain", "the lower bound must be > 0"));
+        }
+        Ok(())
+    }
+
     /// The arm the study simulates: the model file's (checked for everything a simulation
     /// needs), or the built-in arm's. The error says what is wrong, in words.
     pub fn arm_model(&self) -> Result<cosim_plant::model::ArmModel, String> {
@@ -319,6 +439,30 @@ pub struct EnsembleConfig {
     /// failed: then the worker, not the particles, is broken and the run fails).
     /// Default 2.
     pub restarts: u32,
+    /// Zenoh endpoints of `cosim host` agents that serve the run beside (or instead of)
+    /// the local workers, e.g. `tcp/10.0.0.2:7447`. Default none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub connect: Vec<String>,
+    /// A Zenoh config file for the connection to the hosts (endpoints, TLS certificates,
+    /// user and password); `connect` adds to its endpoints. Default none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hosts_file: Option<std::path::PathBuf>,
+    /// Longest wait for a host while nothing serves the run (no local worker and no host
+    /// alive), and for a host's study to load (ms). Default 30000.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub host_timeout_ms: Option<u64>,
+}
+
+impl EnsembleConfig {
+    /// Whether the run is served by remote hosts too.
+    pub fn has_hosts(&self) -> bool {
+        !self.connect.is_empty() || self.hosts_file.is_some()
+    }
+
+    /// [`Self::host_timeout_ms`] or its default.
+    pub fn host_timeout(&self) -> std::time::Duration {
+        std::time::Duration::from_millis(self.host_timeout_ms.unwrap_or(30_000))
+    }
 }
 
 impl Default for EnsembleConfig {
@@ -333,6 +477,9 @@ impl Default for EnsembleConfig {
             pin_cores: true,
             run_id: None,
             restarts: 2,
+            connect: Vec::new(),
+            hosts_file: None,
+            host_timeout_ms: None,
         }
     }
 }
@@ -519,62 +666,6 @@ impl RunConfig {
             ));
         }
         let s = &self.study;
-        if !(s.dt > 0.0 && s.dt <= 0.1) {
-            return Err(bad(
-                "study.dt",
-                format!("must be in (0, 0.1] s, got {}", s.dt),
-            ));
-        }
-        if s.duration.is_nan() || s.duration <= 0.0 || s.steps() == 0 || s.steps() > 10_000_000 {
-            return Err(bad(
-                "study.duration",
-                format!("must give 1 to 10^7 steps of dt, got {}", s.duration),
-            ));
-        }
-        if s.substeps == 0 || s.substeps > 100 {
-            return Err(bad("study.substeps", "must be 1 to 100"));
-        }
-        if s.reference.amplitude.is_empty() || !s.reference.amplitude.iter().all(|a| a.is_finite())
-        {
-            return Err(bad(
-                "study.reference.amplitude",
-                "needs one or more finite values (rad)",
-            ));
-        }
-        if !(s.reference.speed_mm_s > 0.0 && s.reference.speed_mm_s < 10_000.0) {
-            return Err(bad(
-                "study.reference.speed_mm_s",
-                "must be in (0, 10000) mm/s",
-            ));
-        }
-        if !(s.reference.move_time.is_finite() && s.reference.move_time > 0.0) {
-            return Err(bad(
-                "study.reference.move_time",
-                format!(
-                    "must be a finite number of seconds > 0, got {}",
-                    s.reference.move_time
-                ),
-            ));
-        }
-        if let Some(r) = s.reference.radius_mm {
-            if !(r.is_finite() && r > 0.0 && r <= 10_000.0) {
-                return Err(bad(
-                    "study.reference.radius_mm",
-                    format!(
-                        "must be a positive number of mm, at most 10000, got {}",
-                        cosim_bus::args::show(r)
-                    ),
-                ));
-            }
-        }
-        if let Some(h) = &s.reference.home_deg {
-            if h.is_empty() || !h.iter().all(|v| v.is_finite()) {
-                return Err(bad(
-                    "study.reference.home_deg",
-                    "needs one finite angle (deg) per joint",
-                ));
-            }
-        }
         if s.model.is_none() && (s.tip.is_some() || s.base.is_some()) {
             return Err(bad(
                 "study.tip",
@@ -582,69 +673,32 @@ impl RunConfig {
             ));
         }
         let arm = s.arm_model().map_err(|e| bad("study.model", e))?;
-        check_reference_against_arm(s, &arm)?;
-        let bounds = s
-            .bounds
-            .effective(&arm, s.dt)
-            .map_err(|(field, reason): (String, String)| bad(&field, reason))?;
-        let ranges = bounds
-            .gains
-            .iter()
-            .enumerate()
-            .flat_map(|(j, g)| {
-                ["kp", "ki", "kd"]
-                    .into_iter()
-                    .zip(g)
-                    .map(move |(n, r)| (format!("study.bounds.{n}[{j}]"), *r))
-            })
-            .chain(
-                ["ke", "kec", "kup", "kui", "kud"]
-                    .into_iter()
-                    .zip(bounds.scales)
-                    .map(|(n, r)| (format!("study.bounds.scales ({n})"), r)),
-            )
-            .chain(std::iter::once((
-                "study.bounds.domain".to_string(),
-                bounds.domain,
-            )));
-        for (field, b) in ranges {
-            let field: String = field;
-            if !(b[0] >= 0.0 && b[1] > b[0] && b[1].is_finite()) {
-                return Err(bad(
-                    &field,
-                    format!(
-                        "must be [lo, hi] with 0 <= lo < hi, both finite, got [{}, {}]{}",
-                        b[0],
-                        b[1],
-                        if b[0] > b[1] { ": swap the two" } else { "" }
-                    ),
-                ));
-            }
-            let most = if field == "study.bounds.domain" {
-                MAX_DOMAIN
-            } else {
-                MAX_GAIN
-            };
-            if b[1] > most {
-                return Err(bad(
-                    &field,
-                    format!(
-                        "the upper bound {} is past any arm's need: at most {}",
-                        cosim_bus::args::show(b[1]),
-                        cosim_bus::args::show(most)
-                    ),
-                ));
-            }
-        }
-        if bounds.domain[0] <= 0.0 {
-            return Err(bad("study.bounds.domain", "the lower bound must be > 0"));
-        }
+        s.validate_for(&arm)?;
         let e = &self.ensemble;
-        if e.workers == 0 || e.workers > 64 {
+        if (e.workers == 0 && !e.has_hosts()) || e.workers > 64 {
             return Err(bad(
                 "ensemble.workers",
-                format!("must be 1 to 64, got {}", e.workers),
+                format!(
+                    "must be 1 to 64, got {} (0 only with hosts to serve the run: --connect or --hosts)",
+                    e.workers
+                ),
             ));
+        }
+        for endpoint in &e.connect {
+            if !endpoint.contains('/') || endpoint.trim() != endpoint || endpoint.len() > 300 {
+                return Err(bad(
+                    "ensemble.connect",
+                    format!("`{endpoint}` is not a Zenoh endpoint such as tcp/10.0.0.2:7447 or tls/host.lab:7447"),
+                ));
+            }
+        }
+        if let Some(ms) = e.host_timeout_ms {
+            if ms == 0 || ms > MAX_TIMEOUT_MS {
+                return Err(bad(
+                    "ensemble.host_timeout_ms",
+                    format!("must be 1 to {MAX_TIMEOUT_MS} ms (a day), got {ms}"),
+                ));
+            }
         }
         if cosim_bus::check_lane_count(e.lanes).is_err() {
             return Err(bad(

@@ -2,11 +2,15 @@
 //! processes over iceoryx2 or an in-process plant + controller. Episodes go to whichever
 //! worker is free; results come back tagged with their job index, so the mapping from
 //! particles to results never depends on scheduling.
+//!
+//! Remote `cosim host` agents ([`super::remote`]) take jobs from the same queue as the
+//! local workers; a job whose host left or timed out comes back and is queued again.
 
 use super::config::{EnsembleConfig, Transport};
 use super::error::CoordinatorError;
 use super::interrupt::interrupted;
 use super::process::{affinity_cores, Launch, Proc, ENV_SUBSTEPS};
+use super::remote::{HostPool, HostsView};
 use cosim_bus::inproc::InprocWorker;
 use cosim_bus::shm::{self, ShmWorker};
 use cosim_bus::{
@@ -16,8 +20,8 @@ use cosim_bus::{
 use cosim_controller::TrackingController;
 use cosim_plant::model::ArmModel;
 use cosim_plant::{EngineOptions, EnginePlant, PlantAdapter, PlantEngine};
-use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
-use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
+use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
@@ -71,7 +75,79 @@ impl JobOutcome {
     }
 }
 
-type JobResult = (usize, u32, Result<JobOutcome, ExchangeError>);
+/// A job in the queue: its index in its [`Ensemble::run`] call, and where its outcome goes.
+pub(crate) struct Queued {
+    /// Index of the job in its batch.
+    pub index: usize,
+    /// The job.
+    pub job: Job,
+    /// The channel of the `run` call that queued it.
+    pub reply: Sender<Served>,
+}
+
+/// The queue every worker, local or remote, takes jobs from.
+pub(crate) type JobQueue = Arc<Mutex<Receiver<Queued>>>;
+
+/// What came of a queued job.
+pub(crate) enum Served {
+    /// A local worker ran it (or failed it).
+    Local {
+        /// Index of the job.
+        index: usize,
+        /// The worker.
+        worker: u32,
+        /// What came of it.
+        result: Result<JobOutcome, ExchangeError>,
+    },
+    /// A remote host ran it; its reply was checked against the job.
+    Remote {
+        /// Index of the job.
+        index: usize,
+        /// The host's name.
+        host: String,
+        /// What came of it.
+        outcome: JobOutcome,
+        /// Seconds from sending the episode to its reply.
+        round_trip: f64,
+        /// Seconds the host says it spent on it.
+        host_seconds: f64,
+    },
+    /// A remote host did not answer (it left, timed out, or sent a malformed reply): the
+    /// job goes back into the queue.
+    Requeue {
+        /// Index of the job.
+        index: usize,
+        /// The job, unchanged.
+        job: Job,
+        /// The host's name.
+        host: String,
+        /// Why, in words.
+        why: String,
+    },
+    /// A remote host refused the job in a way another try would not change (another
+    /// cosim version, a study it cannot serve, its workers failing the episode).
+    Refused {
+        /// The host's name.
+        host: String,
+        /// Why, in words.
+        message: String,
+    },
+}
+
+/// How often a job may come back from remote hosts before the run fails.
+const MAX_REQUEUES: u32 = 8;
+
+/// How often [`Ensemble::run`] checks that something still serves it.
+const SERVING_POLL: Duration = Duration::from_millis(200);
+
+/// Decrements a count of serving workers when a worker thread ends.
+struct ServingGuard(Arc<AtomicUsize>);
+
+impl Drop for ServingGuard {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::SeqCst);
+    }
+}
 
 /// Per worker: the plant and controller processes it runs now.
 type WorkerProcs = Arc<Mutex<Vec<Proc>>>;
@@ -79,8 +155,11 @@ type WorkerProcs = Arc<Mutex<Vec<Proc>>>;
 /// Running workers; see the module docs. Dropping it stops every process it started and
 /// removes the run's shared memory.
 pub struct Ensemble {
-    jobs: Option<Sender<(usize, Job)>>,
-    results: Receiver<JobResult>,
+    jobs: Option<Sender<Queued>>,
+    queue: JobQueue,
+    /// Local worker threads still serving.
+    serving: Arc<AtomicUsize>,
+    hosts: Option<HostPool>,
     threads: Vec<JoinHandle<()>>,
     namespace: Option<RunNamespace>,
     workers: usize,
@@ -133,9 +212,8 @@ impl Ensemble {
     /// Starts the workers and waits until each is ready (processes announced, reference
     /// delivered). On any failure everything started so far is stopped and removed.
     pub fn start(setup: &EnsembleSetup) -> Result<Self, CoordinatorError> {
-        let (job_tx, job_rx) = channel::<(usize, Job)>();
-        let job_rx = Arc::new(Mutex::new(job_rx));
-        let (res_tx, res_rx) = channel::<JobResult>();
+        let (job_tx, job_rx) = channel::<Queued>();
+        let job_rx: JobQueue = Arc::new(Mutex::new(job_rx));
         let (ready_tx, ready_rx) = channel::<(u32, Result<(), String>)>();
         let namespace = match setup.config.transport {
             Transport::Shm => Some(match &setup.config.run_id {
@@ -161,7 +239,9 @@ impl Ensemble {
         let not_ours = Arc::new(AtomicBool::new(false));
         let mut ensemble = Self {
             jobs: Some(job_tx),
-            results: res_rx,
+            queue: Arc::clone(&job_rx),
+            serving: Arc::new(AtomicUsize::new(0)),
+            hosts: None,
             threads: Vec::new(),
             namespace: namespace.clone(),
             workers: setup.config.workers,
@@ -176,10 +256,11 @@ impl Ensemble {
         for w in 0..setup.config.workers as u32 {
             let restarts = Arc::clone(&ensemble.restarts);
             let starts = Arc::clone(&ensemble.starts[w as usize]);
-            let (setup, job_rx, res_tx, ready_tx, ns, procs, not_ours) = (
+            ensemble.serving.fetch_add(1, Ordering::SeqCst);
+            let serving = ServingGuard(Arc::clone(&ensemble.serving));
+            let (setup, job_rx, ready_tx, ns, procs, not_ours) = (
                 setup.clone(),
                 Arc::clone(&job_rx),
-                res_tx.clone(),
                 ready_tx.clone(),
                 namespace.clone(),
                 Arc::clone(&ensemble.procs[w as usize]),
@@ -187,22 +268,24 @@ impl Ensemble {
             );
             let handle = std::thread::Builder::new()
                 .name(format!("worker-{w}"))
-                .spawn(move || match ns {
-                    Some(ns) => {
-                        let channels = Channels {
-                            ready: ready_tx,
-                            jobs: job_rx,
-                            results: res_tx,
-                        };
-                        let shared = Shared {
-                            procs,
-                            not_ours,
-                            restarts,
-                            starts,
-                        };
-                        shm_worker(w, &setup, &ns, channels, shared)
+                .spawn(move || {
+                    let _serving = serving;
+                    match ns {
+                        Some(ns) => {
+                            let channels = Channels {
+                                ready: ready_tx,
+                                jobs: job_rx,
+                            };
+                            let shared = Shared {
+                                procs,
+                                not_ours,
+                                restarts,
+                                starts,
+                            };
+                            shm_worker(w, &setup, &ns, channels, shared)
+                        }
+                        None => inproc_worker(w, &setup, ready_tx, job_rx),
                     }
-                    None => inproc_worker(w, &setup, ready_tx, job_rx, res_tx),
                 })
                 .map_err(|e| {
                     CoordinatorError::Other(format!("cannot start a worker thread: {e}"))
@@ -266,31 +349,176 @@ impl Ensemble {
         self.restarts.load(Ordering::Relaxed)
     }
 
-    /// Runs every job; returns their outcomes in job order.
-    pub fn run(&mut self, jobs: Vec<Job>) -> Result<Vec<JobOutcome>, CoordinatorError> {
+    /// Adds remote hosts to the workers: `start` is given the job queue (see
+    /// [`super::remote::HostPool::start`]).
+    pub(crate) fn attach_hosts(
+        &mut self,
+        start: impl FnOnce(JobQueue) -> Result<HostPool, CoordinatorError>,
+    ) -> Result<(), CoordinatorError> {
+        self.hosts = Some(start(Arc::clone(&self.queue))?);
+        Ok(())
+    }
+
+    /// Waits until `n` remote hosts have said hello, or `timeout` passes.
+    pub fn await_hosts(&self, n: usize, timeout: Duration) {
+        if let Some(pool) = &self.hosts {
+            pool.await_hosts(n, timeout);
+        }
+    }
+
+    /// What the remote hosts did so far (`None` without hosts).
+    pub fn hosts_view(&self) -> Option<HostsView> {
+        self.hosts.as_ref().map(HostPool::view)
+    }
+
+    /// Workers that take jobs now: local workers still running, plus one per episode
+    /// slot of every remote host alive (at least 1). Batches are split by it; results do
+    /// not depend on it.
+    pub fn capacity(&self) -> usize {
+        self.serving_now().max(1)
+    }
+
+    fn serving_now(&self) -> usize {
+        self.serving.load(Ordering::SeqCst) + self.hosts.as_ref().map_or(0, HostPool::serving)
+    }
+
+    /// Runs every job; returns their outcomes in job order. Several calls may run at once
+    /// (from different threads): each gets its own jobs' outcomes.
+    pub fn run(&self, jobs: Vec<Job>) -> Result<Vec<JobOutcome>, CoordinatorError> {
         let n = jobs.len();
         let Some(tx) = &self.jobs else {
             return Err(CoordinatorError::Other("the ensemble is closed".into()));
         };
-        for (i, job) in jobs.into_iter().enumerate() {
-            if tx.send((i, job)).is_err() {
+        let (reply, results) = channel::<Served>();
+        for (index, job) in jobs.into_iter().enumerate() {
+            let queued = Queued {
+                index,
+                job,
+                reply: reply.clone(),
+            };
+            if tx.send(queued).is_err() {
                 return Err(CoordinatorError::Other("every worker has stopped".into()));
             }
         }
         let mut out: Vec<Option<JobOutcome>> = (0..n).map(|_| None).collect();
-        for _ in 0..n {
-            let Ok((i, w, result)) = self.results.recv() else {
-                return Err(CoordinatorError::Other("every worker has stopped".into()));
+        let mut requeued = vec![0u32; n];
+        let mut left = n;
+        let mut idle_since: Option<std::time::Instant> = None;
+        let view = self.hosts_view();
+        while left > 0 {
+            let served = match results.recv_timeout(SERVING_POLL) {
+                Ok(s) => s,
+                Err(RecvTimeoutError::Disconnected) => {
+                    return Err(CoordinatorError::Other("every worker has stopped".into()))
+                }
+                Err(RecvTimeoutError::Timeout) => {
+                    if interrupted() && self.hosts.is_some() {
+                        return Err(CoordinatorError::Interrupted);
+                    }
+                    if self.serving_now() > 0 {
+                        idle_since = None;
+                        continue;
+                    }
+                    let Some(pool) = &self.hosts else {
+                        return Err(CoordinatorError::Other("every worker has stopped".into()));
+                    };
+                    let since = *idle_since.get_or_insert_with(std::time::Instant::now);
+                    if since.elapsed() > pool.timeout() {
+                        return Err(CoordinatorError::Other(format!(
+                            "no local worker and no host has served the run for {} s ({}); start `cosim host` on the machines, or check --connect and the hosts' --listen",
+                            pool.timeout().as_secs(),
+                            pool.describe_hosts()
+                        )));
+                    }
+                    continue;
+                }
             };
-            match result {
-                Ok(r) => out[i] = Some(r),
-                Err(ExchangeError::Interrupted) => return Err(CoordinatorError::Interrupted),
-                Err(_) if interrupted() => return Err(CoordinatorError::Interrupted),
-                Err(e) => {
-                    return Err(CoordinatorError::Worker {
-                        worker: w,
-                        message: exchange_advice(&e),
-                    })
+            match served {
+                Served::Local {
+                    index,
+                    worker,
+                    result,
+                } => match result {
+                    Ok(r) => {
+                        if let Some(slot) = out.get_mut(index).filter(|s| s.is_none()) {
+                            if let Some(view) = &view {
+                                view.local_done(r.result.lanes as u64);
+                            }
+                            *slot = Some(r);
+                            left -= 1;
+                        }
+                    }
+                    Err(ExchangeError::Interrupted) => return Err(CoordinatorError::Interrupted),
+                    Err(_) if interrupted() => return Err(CoordinatorError::Interrupted),
+                    Err(e) => {
+                        return Err(CoordinatorError::Worker {
+                            worker,
+                            message: exchange_advice(&e),
+                        })
+                    }
+                },
+                Served::Remote {
+                    index,
+                    host,
+                    outcome,
+                    round_trip,
+                    host_seconds,
+                } => {
+                    // A duplicate (a job re-queued whose first host answered after all)
+                    // is dropped: the first outcome stands, and both are the same.
+                    if let Some(slot) = out.get_mut(index).filter(|s| s.is_none()) {
+                        if let Some(view) = &view {
+                            view.remote_done(
+                                &host,
+                                outcome.result.lanes as u64,
+                                round_trip,
+                                host_seconds,
+                            );
+                        }
+                        *slot = Some(outcome);
+                        left -= 1;
+                    }
+                }
+                Served::Requeue {
+                    index,
+                    job,
+                    host,
+                    why,
+                } => {
+                    if out.get(index).is_none_or(Option::is_some) {
+                        continue;
+                    }
+                    requeued[index] += 1;
+                    if let Some(view) = &view {
+                        view.requeued(&host);
+                    }
+                    if requeued[index] > MAX_REQUEUES {
+                        return Err(CoordinatorError::Host {
+                            host,
+                            message: format!(
+                                "episode {} came back {MAX_REQUEUES} times without a result; the last time: {why}",
+                                job.spec.episode
+                            ),
+                        });
+                    }
+                    eprintln!(
+                        "warning: host {host}: {why}; episode {} goes back into the queue",
+                        job.spec.episode
+                    );
+                    let queued = Queued {
+                        index,
+                        job,
+                        reply: reply.clone(),
+                    };
+                    if tx.send(queued).is_err() {
+                        return Err(CoordinatorError::Other("every worker has stopped".into()));
+                    }
+                }
+                Served::Refused { host, message } => {
+                    if interrupted() {
+                        return Err(CoordinatorError::Interrupted);
+                    }
+                    return Err(CoordinatorError::Host { host, message });
                 }
             }
         }
@@ -302,6 +530,9 @@ impl Ensemble {
         self.jobs = None;
         for t in self.threads.drain(..) {
             let _ = t.join();
+        }
+        if let Some(mut hosts) = self.hosts.take() {
+            hosts.close();
         }
         if let Some(ns) = self.namespace.take() {
             shm::cleanup_run(&ns);
@@ -326,7 +557,8 @@ fn exchange_advice(e: &ExchangeError) -> String {
     }
 }
 
-fn next_job(jobs: &Mutex<Receiver<(usize, Job)>>) -> Option<(usize, Job)> {
+/// The next job of the queue; `None` once the ensemble closes.
+pub(crate) fn next_job(jobs: &Mutex<Receiver<Queued>>) -> Option<Queued> {
     jobs.lock().ok()?.recv().ok()
 }
 
@@ -334,8 +566,7 @@ fn inproc_worker(
     w: u32,
     setup: &EnsembleSetup,
     ready: Sender<(u32, Result<(), String>)>,
-    jobs: Arc<Mutex<Receiver<(usize, Job)>>>,
-    results: Sender<JobResult>,
+    jobs: JobQueue,
 ) {
     let options = EngineOptions {
         substeps: setup.substeps,
@@ -354,17 +585,21 @@ fn inproc_worker(
         return;
     }
     let _ = ready.send((w, Ok(())));
-    while let Some((i, job)) = next_job(&jobs) {
+    while let Some(q) = next_job(&jobs) {
         let result = if interrupted() {
             Err(ExchangeError::Interrupted)
         } else {
             worker
-                .run_episode(&job.spec, &job.params)
+                .run_episode(&q.job.spec, &q.job.params)
                 .map(JobOutcome::clean)
         };
-        if results.send((i, w, result)).is_err() {
-            break;
-        }
+        // A caller that gave up (its run failed) no longer listens: the worker goes on
+        // serving the others.
+        let _ = q.reply.send(Served::Local {
+            index: q.index,
+            worker: w,
+            result,
+        });
     }
 }
 
@@ -685,8 +920,7 @@ struct Shared {
 /// A worker thread's channels to the ensemble.
 struct Channels {
     ready: Sender<(u32, Result<(), String>)>,
-    jobs: Arc<Mutex<Receiver<(usize, Job)>>>,
-    results: Sender<JobResult>,
+    jobs: JobQueue,
 }
 
 fn shm_worker(
@@ -696,11 +930,7 @@ fn shm_worker(
     channels: Channels,
     shared: Shared,
 ) {
-    let Channels {
-        ready,
-        jobs,
-        results,
-    } = channels;
+    let Channels { ready, jobs } = channels;
     let Shared {
         procs,
         not_ours,
@@ -783,14 +1013,19 @@ fn shm_worker(
         restarts,
         starts,
     };
-    while let Some((i, job)) = next_job(&jobs) {
+    while let Some(q) = next_job(&jobs) {
         let outcome = if interrupted() {
             Err(ExchangeError::Interrupted)
         } else {
-            runner.run_job(job)
+            runner.run_job(q.job)
         };
         let failed = outcome.is_err();
-        if results.send((i, w, outcome)).is_err() || failed {
+        let _ = q.reply.send(Served::Local {
+            index: q.index,
+            worker: w,
+            result: outcome,
+        });
+        if failed {
             break;
         }
     }
@@ -801,7 +1036,7 @@ fn shm_worker(
 /// The longest wait for one episode's result: every state of the episode may take up to
 /// the step timeout (the controller reports a plant silent for longer itself), plus the
 /// startup timeout as a margin.
-fn result_timeout(setup: &EnsembleSetup) -> Duration {
+pub fn result_timeout(setup: &EnsembleSetup) -> Duration {
     let cfg = &setup.config;
     let steps = setup.reference.steps as u64 + 1;
     Duration::from_millis(

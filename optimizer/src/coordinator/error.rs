@@ -22,6 +22,14 @@ pub enum CoordinatorError {
         /// What went wrong and what to do.
         message: String,
     },
+    /// A remote host refused or kept failing the run's episodes.
+    #[error("host {host}: {message}")]
+    Host {
+        /// The host's name (its `cosim host --name`).
+        host: String,
+        /// What went wrong and what to do.
+        message: String,
+    },
     /// Ctrl-C.
     #[error("interrupted")]
     Interrupted,

@@ -7,6 +7,7 @@
 //! - [`run_study`]: config in, [`RunResult`] (`result.json`) out; [`run_study_in`]: the
 //!   same in a [`RunDir`], checkpointed after every iteration and resumable
 //!   ([`checkpoint`]).
+//! - [`remote`]: `cosim host` agents on other machines serving the same queue over Zenoh.
 
 pub mod bounds;
 pub mod checkpoint;
@@ -17,6 +18,7 @@ pub mod interrupt;
 pub mod preset;
 pub mod process;
 mod reference;
+pub mod remote;
 mod run;
 mod study;
 
@@ -27,11 +29,14 @@ pub use config::{
     ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport, MAX_ITERATIONS,
     MAX_POPULATION, MAX_RESTARTS, MAX_TIMEOUT_MS,
 };
-pub use ensemble::{Ensemble, EnsembleSetup, EnsembleWatch, Job, JobOutcome, ENV_CONTROLLER_CMD};
+pub use ensemble::{
+    result_timeout, Ensemble, EnsembleSetup, EnsembleWatch, Job, JobOutcome, ENV_CONTROLLER_CMD,
+};
 pub use error::CoordinatorError;
 pub use reference::build_reference;
 pub use run::{
-    result_json, run_study, run_study_in, write_result, Best, RunInfo, RunResult, Start,
+    connect_hosts, result_json, run_study, run_study_in, run_study_in_with, write_result, Best,
+    RunInfo, RunResult, Start,
 };
 pub use study::{
     controller_code, ensemble_setup, episode_spec, fuzzy_layout, study_arm, study_bounds, ArmStudy,

@@ -2,8 +2,11 @@
 
 use super::checkpoint::{write_atomic, Journal, Resumed, RunDir};
 use super::config::RunConfig;
-use super::ensemble::Ensemble;
+use super::ensemble::{result_timeout, Ensemble, EnsembleSetup};
 use super::error::CoordinatorError;
+use super::remote::session::SessionSpec;
+use super::remote::wire::StudySetup;
+use super::remote::{HostPool, HostsView, RemoteStudy};
 use super::study::{ensemble_setup, study_arm, ArmStudy, EvaluationRecord, Objectives};
 use cosim_swarm::problem::EvalStatus;
 use cosim_swarm::{
@@ -11,6 +14,7 @@ use cosim_swarm::{
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use std::time::Duration;
 
 /// The best controller found.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -32,6 +36,10 @@ pub struct RunInfo {
     pub termination: TerminationReason,
     /// cosim version.
     pub version: String,
+    /// Who served the run, when remote hosts did (`--connect`): episodes per host and
+    /// locally, and the episodes that went back into the queue.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hosts: Option<super::remote::HostsReport>,
 }
 
 /// `result.json`. `best`, `front` and `evaluations` depend only on `config.study`,
@@ -62,7 +70,7 @@ pub fn run_study(
 ) -> Result<RunResult, CoordinatorError> {
     config.validate()?;
     let arm = study_arm(config)?;
-    run_core(config, arm, None, None, progress)
+    run_core(config, arm, None, None, None, progress)
 }
 
 /// How [`run_study_in`] starts.
@@ -84,13 +92,24 @@ pub fn run_study_in(
     start: Start,
     progress: impl FnMut(&IterationReport<'_>),
 ) -> Result<RunResult, CoordinatorError> {
+    run_study_in_with(dir, start, None, progress)
+}
+
+/// [`run_study_in`], the remote hosts (if the config has any) counting what they do in
+/// `hosts` as the run goes (for a progress line).
+pub fn run_study_in_with(
+    dir: &RunDir,
+    start: Start,
+    hosts: Option<HostsView>,
+    progress: impl FnMut(&IterationReport<'_>),
+) -> Result<RunResult, CoordinatorError> {
     let journal = dir.journal();
     match start {
         Start::New(config) => {
             config.validate()?;
             let arm = study_arm(&config)?;
             journal.start(&config, &arm)?;
-            run_core(&config, arm, Some(journal), None, progress)
+            run_core(&config, arm, Some(journal), None, hosts, progress)
         }
         Start::Resume(config) => {
             config.validate()?;
@@ -104,9 +123,58 @@ pub fn run_study_in(
                 ));
             }
             let resumed = journal.load()?;
-            run_core(&config, record.arm, Some(journal), Some(resumed), progress)
+            run_core(
+                &config,
+                record.arm,
+                Some(journal),
+                Some(resumed),
+                hosts,
+                progress,
+            )
         }
     }
+}
+
+/// Adds the hosts of `config.ensemble` (`connect`, `hosts_file`) to `ensemble`, started
+/// from `setup` for the study `config` on `arm`, `view` counting what they do; waits a
+/// little for the hosts named, so that the first batch is split for all of them.
+pub fn connect_hosts(
+    ensemble: &mut Ensemble,
+    config: &RunConfig,
+    arm: &cosim_plant::model::ArmModel,
+    setup: &EnsembleSetup,
+    view: HostsView,
+) -> Result<(), CoordinatorError> {
+    let e = &config.ensemble;
+    let study = RemoteStudy {
+        setup: StudySetup {
+            study: config.study.clone(),
+            arm: arm.clone(),
+        },
+        run: format!(
+            "{:x}-{:x}",
+            std::process::id(),
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_nanos())
+        ),
+        // An episode's own limit, times the episodes a host may split it into, capped
+        // at a week.
+        batch_timeout: (result_timeout(setup) * 4).min(Duration::from_secs(7 * 86_400)),
+        host_timeout: e.host_timeout(),
+    };
+    let spec = SessionSpec {
+        file: e.hosts_file.as_deref(),
+        listen: &[],
+        connect: &e.connect,
+    };
+    ensemble.attach_hosts(|queue| HostPool::start(&spec, study, queue, view))?;
+    // Not a must: hosts may join at any time.
+    ensemble.await_hosts(
+        e.connect.len().max(1),
+        e.host_timeout().min(Duration::from_secs(10)),
+    );
+    Ok(())
 }
 
 fn run_core(
@@ -114,10 +182,20 @@ fn run_core(
     arm: cosim_plant::model::ArmModel,
     journal: Option<Journal>,
     resumed: Option<Resumed>,
+    hosts: Option<HostsView>,
     mut progress: impl FnMut(&IterationReport<'_>),
 ) -> Result<RunResult, CoordinatorError> {
     let (setup, reference) = ensemble_setup(config, &arm)?;
     let mut ensemble = Ensemble::start(&setup)?;
+    if config.ensemble.has_hosts() {
+        connect_hosts(
+            &mut ensemble,
+            config,
+            &arm,
+            &setup,
+            hosts.unwrap_or_default(),
+        )?;
+    }
     let started = std::time::Instant::now();
     let mut study = ArmStudy::new(config, arm, reference, &mut ensemble);
     let (state, before) = match resumed {
@@ -154,6 +232,7 @@ fn run_core(
         .map_err(|e| CoordinatorError::Other(e.to_string()));
     let records = std::mem::take(&mut study.records);
     drop(study);
+    let hosts = ensemble.hosts_view().map(|v| v.snapshot());
     ensemble.close();
     let outcome = outcome?;
     if outcome.termination == TerminationReason::Interrupted {
@@ -192,6 +271,7 @@ fn run_core(
             evals_per_second: n as f64 / seconds.max(1e-9),
             termination: outcome.termination,
             version: env!("CARGO_PKG_VERSION").into(),
+            hosts,
         },
     })
 }

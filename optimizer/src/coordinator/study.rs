@@ -236,11 +236,11 @@ impl<'e> ArmStudy<'e> {
         // At most `lanes` per episode, in rounds of one episode per worker, the points
         // spread evenly over the episodes: 200 points on 2 workers x 64 lanes are four
         // episodes of 50 (two rounds, every worker busy in both), not 64, 64, 64 and 8
-        // (one worker idle most of the second round). The results do not depend on how a
-        // batch is split.
+        // (one worker idle most of the second round). The workers are those serving now,
+        // local and remote. The results do not depend on how a batch is split.
         let lanes = balanced_lanes(
             points.len(),
-            self.config.ensemble.workers,
+            self.ensemble.capacity(),
             self.config.ensemble.lanes,
         );
         let n_params = self.bounds.len();

@@ -1,0 +1,403 @@
+//! The `cosim host` agent: a long-running process on each machine that runs episodes for
+//! coordinators elsewhere on its own local ensemble.
+//!
+//! It declares a liveliness token `cosim/host/NAME` and a queryable
+//! `cosim/host/NAME/run`. A batch request names its study by digest; an agent that does
+//! not hold that study answers "unknown study", and the coordinator sends it once. The
+//! agent then starts its workers for it (its own plant command, workers, lanes and
+//! timeouts: nothing it is sent is ever run as a command) and runs each batch on them,
+//! split into episodes of at most its `--lanes`, as a local run would.
+
+use super::super::config::{EnsembleConfig, RunConfig};
+use super::super::ensemble::{Ensemble, Job, JobOutcome};
+use super::super::interrupt::interrupted;
+use super::super::study::{
+    balanced_lanes, controller_code, ensemble_setup, episode_spec, study_bounds,
+};
+use super::session::{self, host_queryable, host_token, SessionSpec};
+use super::wire::{
+    decode_request, done_reply, encode, program_version, refused, BatchRequest, Reply, Request,
+    StudySetup, WireError, HOST_PROTOCOL,
+};
+use cosim_bus::{zeroed_box, EpisodeResult, Params, ParamsHeader, Reference, WorkerStatus};
+use cosim_plant::model::ArmModel;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU32, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+use zenoh::Wait;
+
+/// How an agent is set up (its command line).
+#[derive(Clone, Debug)]
+pub struct AgentConfig {
+    /// Its name: the last chunk of its key expressions.
+    pub name: String,
+    /// Endpoints it listens on.
+    pub listen: Vec<String>,
+    /// A Zenoh config file (TLS certificates, authentication).
+    pub zenoh_config: Option<PathBuf>,
+    /// Its workers: count, lanes, plant command, timeouts, run id.
+    pub ensemble: EnsembleConfig,
+}
+
+/// A study the agent holds, with the workers started for it.
+struct Loaded {
+    digest: String,
+    config: RunConfig,
+    arm: ArmModel,
+    reference: Reference,
+    n_params: usize,
+    code: (u32, u32),
+    ensemble: Ensemble,
+}
+
+struct Agent {
+    config: AgentConfig,
+    current: Mutex<Option<Arc<Loaded>>>,
+    /// Held while a study loads, so that it loads once.
+    loading: Mutex<()>,
+    /// Studies loaded so far (names their runs: the first `RUN_ID`, then `RUN_ID-2`...).
+    generation: AtomicU32,
+    /// Episode ids for the local episodes.
+    next_episode: AtomicU64,
+    in_flight: AtomicUsize,
+    /// The test fault still to apply ([`ENV_TEST_FAULT`]), once.
+    fault: Mutex<Option<String>>,
+}
+
+/// A hidden hook for tests: the agent spoils its first batch reply: `truncate` (half of
+/// it), `other-run` (names another run), `oversize` (longer than a reply may be), or
+/// `stall` (never replies; the test kills the agent). Not a setting.
+pub const ENV_TEST_FAULT: &str = "COSIM_TEST_HOST_FAULT";
+
+/// Runs the agent until SIGINT or SIGTERM; `ready` is told once it serves.
+pub fn serve(config: AgentConfig, ready: impl FnOnce(&str)) -> Result<(), String> {
+    session::check_host_name(&config.name)?;
+    // What crashed runs left on this machine (an agent killed with its workers, say);
+    // iceoryx2's dead-node detection decides, so a live run is never touched.
+    let stale = cosim_bus::shm::cleanup_stale_runs_except(None);
+    if stale > 0 {
+        tracing::info!(removed = stale, "removed the shared memory of crashed runs");
+    }
+    let session = session::open(&SessionSpec {
+        file: config.zenoh_config.as_deref(),
+        listen: &config.listen,
+        connect: &[],
+    })?;
+    let queryable = session
+        .declare_queryable(host_queryable(&config.name))
+        .wait()
+        .map_err(|e| format!("cannot declare the host's queryable: {e}"))?;
+    let token = session
+        .liveliness()
+        .declare_token(host_token(&config.name))
+        .wait()
+        .map_err(|e| format!("cannot declare the host's liveliness token: {e}"))?;
+    ready(&format!(
+        "cosim host {}: serving on {}, {} workers x {} lanes (cosim {}, host protocol {HOST_PROTOCOL})",
+        config.name,
+        config.listen.join(", "),
+        config.ensemble.workers,
+        config.ensemble.lanes,
+        program_version()
+    ));
+    let agent = Arc::new(Agent {
+        config,
+        current: Mutex::new(None),
+        loading: Mutex::new(()),
+        generation: AtomicU32::new(0),
+        next_episode: AtomicU64::new(1),
+        in_flight: AtomicUsize::new(0),
+        fault: Mutex::new(std::env::var(ENV_TEST_FAULT).ok().filter(|f| !f.is_empty())),
+    });
+    // Queries beyond this many at once are answered "busy".
+    let cap = agent.config.ensemble.workers * 2 + 2;
+    let mut handlers: Vec<std::thread::JoinHandle<()>> = Vec::new();
+    while !interrupted() {
+        let query = match queryable.recv_timeout(Duration::from_millis(200)) {
+            Ok(Some(q)) => q,
+            Ok(None) => continue,
+            Err(_) => break,
+        };
+        handlers.retain(|h| !h.is_finished());
+        if agent.in_flight.load(Ordering::SeqCst) >= cap {
+            let _ = query
+                .reply(query.key_expr().clone(), encode(&Reply::Busy))
+                .wait();
+            continue;
+        }
+        agent.in_flight.fetch_add(1, Ordering::SeqCst);
+        let agent = Arc::clone(&agent);
+        let spawned = std::thread::Builder::new()
+            .name("host-query".into())
+            .spawn(move || {
+                let bytes = query
+                    .payload()
+                    .map(|p| p.to_bytes().into_owned())
+                    .unwrap_or_default();
+                // An agent stopping (SIGINT, SIGTERM) answers nothing: the coordinator
+                // sees its token go and gives the episode to another host.
+                if let Some(reply) = agent.answer(&bytes).filter(|_| !interrupted()) {
+                    let _ = query.reply(query.key_expr().clone(), reply).wait();
+                }
+                agent.in_flight.fetch_sub(1, Ordering::SeqCst);
+            });
+        match spawned {
+            Ok(h) => handlers.push(h),
+            Err(e) => return Err(format!("cannot start a thread for a query: {e}")),
+        }
+    }
+    let _ = token.undeclare().wait();
+    let _ = queryable.undeclare().wait();
+    for h in handlers {
+        let _ = h.join();
+    }
+    // The last holder of the study closes its ensemble (stops its processes, removes its
+    // shared memory).
+    if let Ok(mut current) = agent.current.lock() {
+        current.take();
+    }
+    let _ = session.close().wait();
+    Ok(())
+}
+
+impl Agent {
+    /// The reply to a request, as bytes (spoiled once by a test fault); `None` for no
+    /// reply.
+    fn answer(&self, bytes: &[u8]) -> Option<Vec<u8>> {
+        let mut reply = self.reply(bytes);
+        let fault = match &reply {
+            Reply::Done(_) => self.fault.lock().ok().and_then(|mut f| f.take()),
+            _ => None,
+        };
+        let name = &self.config.name;
+        Some(match (fault.as_deref(), &mut reply) {
+            (Some("stall"), Reply::Done(done)) => {
+                eprintln!(
+                    "cosim host {name}: test fault: holding the reply to episode {}",
+                    done.episode
+                );
+                while !interrupted() {
+                    std::thread::sleep(Duration::from_millis(100));
+                }
+                return None;
+            }
+            (Some("truncate"), _) => {
+                let bytes = encode(&reply);
+                bytes[..bytes.len() / 2].to_vec()
+            }
+            (Some("oversize"), _) => {
+                let mut bytes = encode(&reply);
+                bytes.resize(super::wire::MAX_REPLY_BYTES + 1, b' ');
+                bytes
+            }
+            (Some("other-run"), Reply::Done(done)) => {
+                done.run = "another-run".into();
+                encode(&reply)
+            }
+            _ => encode(&reply),
+        })
+    }
+
+    fn reply(&self, bytes: &[u8]) -> Reply {
+        let name = &self.config.name;
+        let request = match decode_request(bytes) {
+            Ok(r) => r,
+            Err(WireError::Version { protocol, version }) => {
+                return refused(format!(
+                    "it runs cosim {} (host protocol {HOST_PROTOCOL}), the coordinator cosim {version} (host protocol {protocol}): run the same cosim version on every machine",
+                    program_version()
+                ))
+            }
+            Err(e) => return refused(format!("it could not read the request: {e}")),
+        };
+        match request {
+            Request::Hello { .. } => Reply::Hello {
+                protocol: HOST_PROTOCOL,
+                version: program_version(),
+                name: name.clone(),
+                workers: self.config.ensemble.workers as u32,
+                lanes: self.config.ensemble.lanes as u32,
+            },
+            Request::Study { digest, setup, .. } => match self.load(&digest, *setup) {
+                Ok(()) => Reply::Loaded { digest },
+                Err(message) => refused(format!("it cannot serve the study: {message}")),
+            },
+            Request::Batch(batch) => {
+                let loaded = self
+                    .current
+                    .lock()
+                    .ok()
+                    .and_then(|c| c.clone())
+                    .filter(|l| l.digest == batch.digest);
+                let Some(loaded) = loaded else {
+                    return Reply::UnknownStudy {
+                        digest: batch.digest,
+                    };
+                };
+                match self.run_batch(&loaded, &batch) {
+                    Ok(reply) => reply,
+                    Err(message) => refused(message),
+                }
+            }
+        }
+    }
+
+    /// Loads the study `setup` (checked against `digest`): starts workers for it,
+    /// replacing the study held before.
+    fn load(&self, digest: &str, setup: StudySetup) -> Result<(), String> {
+        if setup.digest() != digest {
+            return Err(format!(
+                "its digest is {}, but the coordinator named it {digest}",
+                setup.digest()
+            ));
+        }
+        let _loading = self
+            .loading
+            .lock()
+            .map_err(|_| "a load failed".to_string())?;
+        if let Ok(current) = self.current.lock() {
+            if current.as_ref().is_some_and(|l| l.digest == digest) {
+                return Ok(());
+            }
+        }
+        let StudySetup { study, arm } = setup;
+        arm.validate().map_err(|e| format!("its arm: {e}"))?;
+        study.validate_for(&arm).map_err(|e| e.to_string())?;
+        let mut ensemble = self.config.ensemble.clone();
+        ensemble.connect.clear();
+        ensemble.hosts_file = None;
+        let generation = self.generation.fetch_add(1, Ordering::SeqCst) + 1;
+        if let Some(id) = &self.config.ensemble.run_id {
+            if generation > 1 {
+                ensemble.run_id = Some(format!("{id}-{generation}"));
+            }
+        }
+        let config = RunConfig {
+            study,
+            ensemble,
+            ..RunConfig::default()
+        };
+        // The study held before goes first: its workers stop once its last batch ends.
+        if let Ok(mut current) = self.current.lock() {
+            current.take();
+        }
+        let (es, reference) = ensemble_setup(&config, &arm).map_err(|e| e.to_string())?;
+        let started = Ensemble::start(&es).map_err(|e| e.to_string())?;
+        let n_params = study_bounds(&config, &arm).len();
+        let code = controller_code(&config);
+        let loaded = Loaded {
+            digest: digest.to_string(),
+            config,
+            arm,
+            reference,
+            n_params,
+            code,
+            ensemble: started,
+        };
+        eprintln!(
+            "cosim host {}: loaded study {digest} (arm {}, {} parameters, {} steps)",
+            self.config.name,
+            loaded.arm.name,
+            loaded.n_params,
+            loaded.config.study.steps()
+        );
+        if let Ok(mut current) = self.current.lock() {
+            *current = Some(Arc::new(loaded));
+        }
+        Ok(())
+    }
+
+    /// Checks a batch against the study and runs it, split into this host's episodes.
+    fn run_batch(&self, l: &Loaded, b: &BatchRequest) -> Result<Reply, String> {
+        let lanes = b.lanes as usize;
+        cosim_bus::check_lane_count(lanes).map_err(|e| format!("the batch: {e}"))?;
+        if b.n_params as usize != l.n_params || (b.controller, b.layout) != l.code {
+            return Err(format!(
+                "the batch has {} parameters of controller {}/{}, the study {} of {}/{}",
+                b.n_params, b.controller, b.layout, l.n_params, l.code.0, l.code.1
+            ));
+        }
+        if b.values.len() != lanes * l.n_params || !b.values.iter().all(|v| v.is_finite()) {
+            return Err(format!(
+                "the batch carries {} values, not {lanes} x {} finite ones",
+                b.values.len(),
+                l.n_params
+            ));
+        }
+        let started = std::time::Instant::now();
+        let e = &self.config.ensemble;
+        let per = balanced_lanes(lanes, e.workers, e.lanes);
+        let mut jobs = Vec::new();
+        for chunk in b.values.chunks(per * l.n_params) {
+            let n = chunk.len() / l.n_params;
+            let episode = self.next_episode.fetch_add(1, Ordering::SeqCst);
+            let spec = episode_spec(&l.config, &l.arm, &l.reference, episode, n);
+            jobs.push(Job {
+                spec,
+                params: Params {
+                    header: ParamsHeader {
+                        episode,
+                        lanes: n as u32,
+                        n_params: l.n_params as u32,
+                        controller: l.code.0,
+                        layout: l.code.1,
+                    },
+                    values: chunk.to_vec(),
+                },
+            });
+        }
+        let outcomes = l.ensemble.run(jobs).map_err(|e| e.to_string())?;
+        let merged = merge(b.episode, &outcomes)?;
+        Ok(Reply::Done(done_reply(
+            b,
+            &merged,
+            started.elapsed().as_secs_f64(),
+        )))
+    }
+}
+
+/// The outcomes of a batch's episodes as one episode's: lanes in order, the first
+/// failed episode's status.
+fn merge(episode: u64, outcomes: &[JobOutcome]) -> Result<JobOutcome, String> {
+    let mut r: Box<EpisodeResult> = zeroed_box();
+    r.episode = episode;
+    r.status = WorkerStatus::Ok as u32;
+    let n = outcomes
+        .iter()
+        .map(|o| o.result.n_objectives)
+        .find(|&n| n > 0)
+        .unwrap_or(0);
+    r.n_objectives = n;
+    let n = n as usize;
+    let mut failures = Vec::new();
+    let mut at = 0usize;
+    for o in outcomes {
+        let x = &o.result;
+        let lanes = x.lanes as usize;
+        if at + lanes > cosim_bus::MAX_LANES || o.failures.len() != lanes {
+            return Err("its episodes came back with more lanes than were sent".into());
+        }
+        if x.status != WorkerStatus::Ok as u32 && r.status == WorkerStatus::Ok as u32 {
+            r.status = x.status;
+            r.fail_step = x.fail_step;
+            r.detail = x.detail;
+        }
+        r.lane_status[at..at + lanes].copy_from_slice(&x.lane_status[..lanes]);
+        if x.n_objectives as usize == n {
+            r.objectives[at * n..(at + lanes) * n].copy_from_slice(&x.objectives[..lanes * n]);
+        } else if x.n_objectives != 0 {
+            return Err(format!(
+                "its episodes gave {} and {n} objectives",
+                x.n_objectives
+            ));
+        }
+        failures.extend(o.failures.iter().cloned());
+        at += lanes;
+    }
+    r.lanes = at as u32;
+    Ok(JobOutcome {
+        result: r,
+        failures,
+    })
+}

@@ -1,0 +1,574 @@
+//! Issue 14: one run over several `cosim host` agents (separate processes, Zenoh over
+//! loopback) gives the result of a run on one machine, whichever host ran what; a host
+//! killed mid-run loses nothing and leaves nothing; a host that cannot serve the study
+//! says so, named; a malformed reply is refused and its episode re-run.
+//!
+//! Each test has its own loopback ports, host names and run ids. No assertion is about
+//! time: the faults are made by the agents' test hook (`COSIM_TEST_HOST_FAULT`), so that
+//! which host holds which episode when is decided, not raced.
+
+use cosim_tests::{
+    assert_no_leftovers, assert_no_processes, bin, cosim, deterministic_part, run_id,
+    run_with_deadline,
+};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const SMALL: &[&str] = &[
+    "--preset",
+    "single-joint",
+    "--population",
+    "12",
+    "--iterations",
+    "3",
+];
+
+/// A loopback port that was free a moment ago.
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .expect("a free loopback port")
+}
+
+/// A `cosim host` agent process; stopped with SIGTERM (and waited for) when dropped.
+struct Agent {
+    child: Option<Child>,
+    name: String,
+    id: String,
+    endpoint: String,
+    log: PathBuf,
+}
+
+impl Agent {
+    /// Starts agent `name` (run id `<test id>-<name>`) on a fresh loopback port, one
+    /// worker of 4 lanes, with `extra` arguments and `env`.
+    fn start(dir: &Path, test: &str, name: &str, extra: &[&str], env: &[(&str, &str)]) -> Self {
+        let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+        Self::start_at(dir, test, name, &endpoint, extra, env)
+    }
+
+    fn start_at(
+        dir: &Path,
+        test: &str,
+        name: &str,
+        endpoint: &str,
+        extra: &[&str],
+        env: &[(&str, &str)],
+    ) -> Self {
+        let id = format!("{}-{name}", run_id(test));
+        let host_name = format!("{}-{name}", run_id(test));
+        let log = dir.join(format!("{name}.log"));
+        // A fresh log: an agent started again under the same name must not be taken
+        // for ready by its predecessor's lines.
+        let stderr = std::fs::File::create(&log).expect("agent log");
+        let mut cmd = Command::new(bin("cosim"));
+        cmd.current_dir(dir)
+            .args(["host", "--listen", endpoint, "--name", &host_name])
+            .args(["--workers", "1", "--lanes", "4", "--run-id", &id])
+            .args(extra)
+            .env("IOX2_LOG_LEVEL", "Error")
+            .envs(env.iter().copied())
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(stderr);
+        let child = cmd.spawn().expect("start cosim host");
+        Self {
+            child: Some(child),
+            name: host_name,
+            id,
+            endpoint: endpoint.to_string(),
+            log,
+        }
+    }
+
+    fn log(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+
+    /// Waits (up to `deadline`) until the agent's log holds `needle`.
+    fn await_log(&self, needle: &str, deadline: Duration) {
+        let start = Instant::now();
+        while !self.log().contains(needle) {
+            assert!(
+                start.elapsed() < deadline,
+                "agent {} never logged `{needle}`; its log:\n{}",
+                self.name,
+                self.log()
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    fn pid(&self) -> i32 {
+        self.child.as_ref().map_or(0, |c| c.id() as i32)
+    }
+
+    /// SIGKILL, and reap it.
+    fn kill(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+
+    /// SIGTERM, and wait for a clean exit (SIGKILL after 30 s).
+    fn stop(&mut self) {
+        let Some(mut c) = self.child.take() else {
+            return;
+        };
+        // SAFETY: kill(2) on the child we started.
+        unsafe {
+            libc::kill(c.id() as libc::pid_t, libc::SIGTERM);
+        }
+        let start = Instant::now();
+        loop {
+            if let Ok(Some(status)) = c.try_wait() {
+                assert!(
+                    status.success(),
+                    "agent {} exited with {status}; its log:\n{}",
+                    self.name,
+                    self.log()
+                );
+                return;
+            }
+            if start.elapsed() > Duration::from_secs(30) {
+                let _ = c.kill();
+                let _ = c.wait();
+                panic!("agent {} did not stop on SIGTERM", self.name);
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+}
+
+impl Drop for Agent {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// The reference: the same study run on this machine alone (in-process).
+fn local_reference(dir: &Path) -> (serde_json::Value, serde_json::Value, serde_json::Value) {
+    let out = dir.join("local");
+    let mut args = vec![
+        "run",
+        "--quiet",
+        "--transport",
+        "inproc",
+        "--workers",
+        "1",
+        "--out",
+    ];
+    let out_s = out.to_string_lossy().to_string();
+    args.push(&out_s);
+    args.extend_from_slice(SMALL);
+    let done = run_with_deadline(cosim(dir, &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{}", done.stderr());
+    let reference = deterministic_part(&out);
+    assert_eq!(reference.0.as_array().map(|a| a.len()), Some(48));
+    reference
+}
+
+/// `cosim run` over the hosts at `endpoints` (no local worker), output in `dir/NAME`,
+/// with `extra` flags.
+fn remote_run(dir: &Path, name: &str, endpoints: &[&str], extra: &[&str]) -> Command {
+    run_with_workers(dir, name, 0, endpoints, extra)
+}
+
+/// [`remote_run`] with `workers` local workers too.
+fn run_with_workers(
+    dir: &Path,
+    name: &str,
+    workers: usize,
+    endpoints: &[&str],
+    extra: &[&str],
+) -> Command {
+    let out = dir.join(name).to_string_lossy().to_string();
+    let mut args: Vec<String> = ["run", "--host-timeout", "120000", "--out"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    args.push(out);
+    args.push("--workers".into());
+    args.push(workers.to_string());
+    for e in endpoints {
+        args.push("--connect".into());
+        args.push(e.to_string());
+    }
+    args.extend(extra.iter().map(|s| s.to_string()));
+    args.extend(SMALL.iter().map(|s| s.to_string()));
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    cosim(dir, &refs)
+}
+
+/// `result.json`'s `run.hosts`.
+fn hosts_report(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("result.json")).expect("result.json");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    v["run"]["hosts"].clone()
+}
+
+fn host_record<'a>(report: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
+    report["hosts"]
+        .as_array()
+        .and_then(|a| a.iter().find(|h| h["name"] == name))
+        .unwrap_or_else(|| panic!("no record of host {name} in {report}"))
+}
+
+#[test]
+fn a_run_over_two_hosts_gives_the_local_result() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let reference = local_reference(dir.path());
+    let mut a = Agent::start(dir.path(), "two-hosts", "a", &[], &[]);
+    let mut b = Agent::start(dir.path(), "two-hosts", "b", &[], &[]);
+    let done = run_with_deadline(
+        remote_run(dir.path(), "remote", &[&a.endpoint, &b.endpoint], &[]),
+        Duration::from_secs(240),
+    );
+    assert!(
+        done.output.status.success(),
+        "{}\nagent a:\n{}\nagent b:\n{}",
+        done.stderr(),
+        a.log(),
+        b.log()
+    );
+    assert_eq!(deterministic_part(&dir.path().join("remote")), reference);
+    let report = hosts_report(&dir.path().join("remote"));
+    let episodes: u64 = report["hosts"]
+        .as_array()
+        .expect("hosts")
+        .iter()
+        .map(|h| h["particles"].as_u64().unwrap_or(0))
+        .sum();
+    assert_eq!(episodes, 48, "{report}");
+    assert_eq!(report["local_particles"], 0, "{report}");
+    assert!(
+        done.stdout().contains("episodes: local 0 episodes"),
+        "{}",
+        done.stdout()
+    );
+    a.stop();
+    b.stop();
+    for agent in [&a, &b] {
+        assert_no_processes(&agent.id);
+        assert_no_leftovers(&agent.id);
+    }
+}
+
+#[test]
+fn local_workers_and_a_host_serve_one_run_together() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let reference = local_reference(dir.path());
+    let mut a = Agent::start(dir.path(), "mixed", "a", &[], &[]);
+    let id = run_id("mixed-coordinator");
+    let cmd = run_with_workers(
+        dir.path(),
+        "mixed",
+        1,
+        &[&a.endpoint],
+        &["--run-id", &id, "--lanes", "3"],
+    );
+    let done = run_with_deadline(cmd, Duration::from_secs(240));
+    assert!(
+        done.output.status.success(),
+        "{}\n{}",
+        done.stderr(),
+        a.log()
+    );
+    assert_eq!(deterministic_part(&dir.path().join("mixed")), reference);
+    a.stop();
+    assert_no_processes(&id);
+    assert_no_leftovers(&id);
+    assert_no_processes(&a.id);
+    assert_no_leftovers(&a.id);
+}
+
+/// Agent `a` takes the first episode and never answers; agent `b` joins while `a`
+/// holds it; `a` is killed with SIGKILL. The run's episodes, held one included, are run
+/// on `b`, the result is the local one, and neither side leaves a process or a file.
+#[test]
+fn a_host_killed_mid_run_loses_nothing_and_a_host_that_joins_takes_over() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let reference = local_reference(dir.path());
+    let mut a = Agent::start(
+        dir.path(),
+        "killed",
+        "a",
+        &[],
+        &[("COSIM_TEST_HOST_FAULT", "stall")],
+    );
+    let b_endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let coordinator_id = run_id("killed-coordinator");
+    let cmd = remote_run(
+        dir.path(),
+        "killed",
+        &[&a.endpoint, &b_endpoint],
+        &["--run-id", &coordinator_id],
+    );
+    let run = std::thread::spawn(move || run_with_deadline(cmd, Duration::from_secs(300)));
+    a.await_log("test fault: holding the reply", Duration::from_secs(120));
+    let mut b = Agent::start_at(dir.path(), "killed", "b", &b_endpoint, &[], &[]);
+    let a_pid = a.pid();
+    assert!(a_pid > 0);
+    a.kill();
+    let done = run.join().expect("run thread");
+    assert!(
+        done.output.status.success(),
+        "{}\nagent a:\n{}\nagent b:\n{}",
+        done.stderr(),
+        a.log(),
+        b.log()
+    );
+    assert_eq!(deterministic_part(&dir.path().join("killed")), reference);
+    let report = hosts_report(&dir.path().join("killed"));
+    assert!(
+        host_record(&report, &b.name)["particles"].as_u64() > Some(0),
+        "{report}"
+    );
+    assert!(
+        host_record(&report, &a.name)["left"].as_u64() >= Some(1),
+        "{report}"
+    );
+    assert!(report["requeued"].as_u64() >= Some(1), "{report}");
+    assert!(
+        done.stderr().contains("goes back into the queue"),
+        "{}",
+        done.stderr()
+    );
+    b.stop();
+    assert_no_processes(&b.id);
+    assert_no_leftovers(&b.id);
+    // The killed agent's plant and controller follow it out; its shared memory is
+    // removed by the next agent started on the machine (as a crashed run's is by the
+    // next run).
+    assert_no_processes(&a.id);
+    let mut again = Agent::start(dir.path(), "killed", "a", &[], &[]);
+    again.await_log("serving on", Duration::from_secs(60));
+    again.stop();
+    assert_no_leftovers(&a.id);
+    assert_no_processes(&coordinator_id);
+    assert_no_leftovers(&coordinator_id);
+}
+
+#[test]
+fn malformed_replies_are_refused_and_their_episodes_run_again() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let reference = local_reference(dir.path());
+    for fault in ["truncate", "oversize", "other-run"] {
+        let mut a = Agent::start(
+            dir.path(),
+            &format!("fault-{fault}"),
+            "a",
+            &[],
+            &[("COSIM_TEST_HOST_FAULT", fault)],
+        );
+        let done = run_with_deadline(
+            remote_run(dir.path(), fault, &[&a.endpoint], &[]),
+            Duration::from_secs(240),
+        );
+        assert!(
+            done.output.status.success(),
+            "{fault}: {}\n{}",
+            done.stderr(),
+            a.log()
+        );
+        assert_eq!(
+            deterministic_part(&dir.path().join(fault)),
+            reference,
+            "{fault}"
+        );
+        let stderr = done.stderr();
+        let said = match fault {
+            "truncate" => "a malformed reply",
+            "oversize" => "more than the",
+            _ => "does not answer its request",
+        };
+        assert!(stderr.contains(said), "{fault}: {stderr}");
+        assert!(
+            stderr.contains("goes back into the queue"),
+            "{fault}: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{fault}: {stderr}");
+        let report = hosts_report(&dir.path().join(fault));
+        assert_eq!(report["requeued"], 1, "{fault}: {report}");
+        a.stop();
+        assert_no_processes(&a.id);
+        assert_no_leftovers(&a.id);
+    }
+}
+
+#[test]
+fn a_host_of_another_version_is_refused_by_name() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut a = Agent::start(
+        dir.path(),
+        "version",
+        "a",
+        &[],
+        &[("COSIM_TEST_HOST_VERSION", "0.0.0-other")],
+    );
+    let done = run_with_deadline(
+        remote_run(dir.path(), "version", &[&a.endpoint], &[]),
+        Duration::from_secs(240),
+    );
+    assert_eq!(done.output.status.code(), Some(2), "{}", done.stderr());
+    let stderr = done.stderr();
+    assert!(stderr.contains(&format!("host {}", a.name)), "{stderr}");
+    assert!(stderr.contains("0.0.0-other"), "{stderr}");
+    assert!(stderr.contains(env!("CARGO_PKG_VERSION")), "{stderr}");
+    assert!(stderr.contains("same cosim version"), "{stderr}");
+    a.stop();
+    assert_no_processes(&a.id);
+    assert_no_leftovers(&a.id);
+}
+
+#[test]
+fn a_host_whose_plant_has_another_dof_is_refused_by_name() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let plant = format!("{} plant --arm paper-6dof", bin("cosim").display());
+    let mut a = Agent::start(dir.path(), "dof", "a", &["--plant-cmd", &plant], &[]);
+    let done = run_with_deadline(
+        remote_run(dir.path(), "dof", &[&a.endpoint], &[]),
+        Duration::from_secs(240),
+    );
+    assert_eq!(done.output.status.code(), Some(2), "{}", done.stderr());
+    let stderr = done.stderr();
+    assert!(stderr.contains(&format!("host {}", a.name)), "{stderr}");
+    assert!(stderr.contains("cannot serve the study"), "{stderr}");
+    assert!(stderr.contains("6 joints"), "{stderr}");
+    a.stop();
+    assert_no_processes(&a.id);
+    assert_no_leftovers(&a.id);
+}
+
+/// A CA, and a certificate and key it signs for 127.0.0.1, made with the openssl CLI.
+fn make_certs(dir: &Path) -> [PathBuf; 5] {
+    let openssl = |args: &[&str]| {
+        let out = Command::new("openssl")
+            .current_dir(dir)
+            .args(args)
+            .output()
+            .expect("the openssl command (install openssl to run the TLS test)");
+        assert!(
+            out.status.success(),
+            "openssl {args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    openssl(&[
+        "req",
+        "-x509",
+        "-newkey",
+        "rsa:2048",
+        "-nodes",
+        "-days",
+        "2",
+        "-subj",
+        "/CN=cosim test CA",
+        "-keyout",
+        "ca.key",
+        "-out",
+        "ca.pem",
+    ]);
+    for who in ["host", "coordinator"] {
+        openssl(&[
+            "req",
+            "-newkey",
+            "rsa:2048",
+            "-nodes",
+            "-subj",
+            &format!("/CN={who}"),
+            "-keyout",
+            &format!("{who}.key"),
+            "-out",
+            &format!("{who}.csr"),
+        ]);
+        std::fs::write(
+            dir.join(format!("{who}.ext")),
+            "subjectAltName=IP:127.0.0.1,DNS:localhost\n",
+        )
+        .expect("ext file");
+        openssl(&[
+            "x509",
+            "-req",
+            "-in",
+            &format!("{who}.csr"),
+            "-CA",
+            "ca.pem",
+            "-CAkey",
+            "ca.key",
+            "-CAcreateserial",
+            "-days",
+            "2",
+            "-extfile",
+            &format!("{who}.ext"),
+            "-out",
+            &format!("{who}.pem"),
+        ]);
+    }
+    [
+        dir.join("ca.pem"),
+        dir.join("host.pem"),
+        dir.join("host.key"),
+        dir.join("coordinator.pem"),
+        dir.join("coordinator.key"),
+    ]
+}
+
+#[test]
+fn a_run_over_mutual_tls_gives_the_local_result() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let reference = local_reference(dir.path());
+    let [ca, host_cert, host_key, coord_cert, coord_key] = make_certs(dir.path());
+    let host_config = dir.path().join("host.json5");
+    std::fs::write(
+        &host_config,
+        format!(
+            "{{ transport: {{ link: {{ tls: {{ root_ca_certificate: {:?}, listen_certificate: {:?}, listen_private_key: {:?}, enable_mtls: true }} }} }} }}\n",
+            ca, host_cert, host_key
+        ),
+    )
+    .expect("host config");
+    let port = free_port();
+    let endpoint = format!("tls/127.0.0.1:{port}");
+    let coord_config = dir.path().join("hosts.json5");
+    std::fs::write(
+        &coord_config,
+        format!(
+            "{{ connect: {{ endpoints: [\"{endpoint}\"] }}, transport: {{ link: {{ tls: {{ root_ca_certificate: {:?}, connect_certificate: {:?}, connect_private_key: {:?}, enable_mtls: true }} }} }} }}\n",
+            ca, coord_cert, coord_key
+        ),
+    )
+    .expect("coordinator config");
+    let host_config_s = host_config.to_string_lossy().to_string();
+    let mut a = Agent::start_at(
+        dir.path(),
+        "tls",
+        "a",
+        &endpoint,
+        &["--zenoh-config", &host_config_s],
+        &[],
+    );
+    let coord_config_s = coord_config.to_string_lossy().to_string();
+    let done = run_with_deadline(
+        remote_run(dir.path(), "tls", &[], &["--hosts", &coord_config_s]),
+        Duration::from_secs(240),
+    );
+    assert!(
+        done.output.status.success(),
+        "{}\n{}",
+        done.stderr(),
+        a.log()
+    );
+    assert_eq!(deterministic_part(&dir.path().join("tls")), reference);
+    let report = hosts_report(&dir.path().join("tls"));
+    assert_eq!(host_record(&report, &a.name)["particles"], 48, "{report}");
+    a.stop();
+    assert_no_processes(&a.id);
+    assert_no_leftovers(&a.id);
+}
