@@ -401,3 +401,51 @@ fn merge(episode: u64, outcomes: &[JobOutcome]) -> Result<JobOutcome, String> {
         failures,
     })
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use cosim_bus::LaneStatus;
+
+    fn outcome(lanes: u32, n: u32, value: f64, failed: bool) -> JobOutcome {
+        let mut r: Box<EpisodeResult> = zeroed_box();
+        r.lanes = lanes;
+        r.n_objectives = n;
+        r.status = WorkerStatus::Ok as u32;
+        for l in 0..lanes as usize {
+            r.lane_status[l] = LaneStatus::Ok as u32;
+            for i in 0..n as usize {
+                r.objectives[l * n as usize + i] = value + l as f64;
+            }
+        }
+        JobOutcome {
+            result: r,
+            failures: vec![failed.then(|| "gave up".to_string()); lanes as usize],
+        }
+    }
+
+    #[test]
+    fn a_split_batch_comes_back_as_one_episode_in_lane_order() {
+        let m = merge(9, &[outcome(2, 4, 10.0, false), outcome(3, 4, 20.0, false)]).unwrap();
+        assert_eq!(
+            (m.result.episode, m.result.lanes, m.result.n_objectives),
+            (9, 5, 4)
+        );
+        assert_eq!(m.result.objectives[0], 10.0);
+        assert_eq!(m.result.objectives[4], 11.0);
+        assert_eq!(m.result.objectives[8], 20.0);
+        assert_eq!(m.result.objectives[16], 22.0);
+        assert_eq!(m.failures.len(), 5);
+    }
+
+    #[test]
+    fn a_part_given_up_on_keeps_its_reasons_and_the_rest_its_objectives() {
+        let m = merge(1, &[outcome(2, 0, 0.0, true), outcome(1, 4, 5.0, false)]).unwrap();
+        assert_eq!(m.result.n_objectives, 4);
+        assert_eq!(m.failures[0].as_deref(), Some("gave up"));
+        assert_eq!(m.failures[2], None);
+        assert_eq!(m.result.objectives[8], 5.0);
+        assert!(merge(1, &[outcome(1, 4, 0.0, false), outcome(1, 2, 0.0, false)]).is_err());
+    }
+}
