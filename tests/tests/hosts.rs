@@ -347,6 +347,10 @@ fn a_host_killed_mid_run_loses_nothing_and_a_host_that_joins_takes_over() {
     // removed by the next agent started on the machine (as a crashed run's is by the
     // next run).
     assert_no_processes(&a.id);
+    // The stale-run cleanup leaves alone a file younger than 2 s (a run being born has
+    // its node counter before its first node); the killed agent's last process may have
+    // touched it just now, so the next agent starts once that grace has passed.
+    std::thread::sleep(Duration::from_secs(3));
     let mut again = Agent::start(dir.path(), "killed", "a", &[], &[]);
     again.await_log("serving on", Duration::from_secs(60));
     again.stop();
