@@ -6,7 +6,7 @@
 
 use super::bench_ensemble::random_points;
 use super::study_args::StudyArgs;
-use crate::coordinator::process::affinity_cores;
+use crate::coordinator::process::{affinity_cores, pin_child};
 use crate::coordinator::remote::HostsView;
 use crate::coordinator::{
     connect_hosts, ensemble_setup, interrupt, study_arm, ArmStudy, Ensemble, RunConfig,
@@ -16,7 +16,6 @@ use clap::Args;
 use cosim_controller::objectives::Objective;
 use cosim_swarm::problem::EvalStatus;
 use serde::Serialize;
-use std::os::unix::process::CommandExt;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -92,16 +91,7 @@ impl BenchAgent {
             .stdout(Stdio::null())
             .stderr(Stdio::null());
         if let Some(core) = core {
-            // SAFETY: only async-signal-safe calls (sched_setaffinity) between fork and
-            // exec.
-            unsafe {
-                cmd.pre_exec(move || {
-                    let mut set: libc::cpu_set_t = std::mem::zeroed();
-                    libc::CPU_SET(core, &mut set);
-                    libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
-                    Ok(())
-                });
-            }
+            pin_child(&mut cmd, core);
         }
         let child = cmd.spawn().context("starting a cosim host agent")?;
         Ok(Self(Some(child)))

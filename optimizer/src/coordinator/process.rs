@@ -98,15 +98,7 @@ impl Proc {
             .stdout(Stdio::null())
             .stderr(Stdio::piped());
         if let Some(core) = core {
-            // SAFETY: only async-signal-safe calls (sched_setaffinity) between fork and exec.
-            unsafe {
-                cmd.pre_exec(move || {
-                    let mut set: libc::cpu_set_t = std::mem::zeroed();
-                    libc::CPU_SET(core, &mut set);
-                    libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
-                    Ok(())
-                });
-            }
+            pin_child(&mut cmd, core);
         }
         let mut child = cmd
             .spawn()
@@ -250,6 +242,20 @@ fn wait_exit(child: &mut Child, grace: Duration) -> bool {
             Ok(None) if Instant::now() >= deadline => return false,
             Ok(None) => std::thread::sleep(Duration::from_millis(5)),
         }
+    }
+}
+
+/// Makes the child `cmd` starts run on `core` alone (set between fork and exec; a core
+/// outside the mask it may use leaves it unpinned, as the kernel refuses the call).
+pub fn pin_child(cmd: &mut Command, core: usize) {
+    // SAFETY: only async-signal-safe calls (sched_setaffinity) between fork and exec.
+    unsafe {
+        cmd.pre_exec(move || {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            libc::CPU_SET(core, &mut set);
+            libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
+            Ok(())
+        });
     }
 }
 
