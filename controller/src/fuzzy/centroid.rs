@@ -360,6 +360,13 @@ impl OutputPlan {
             }
             None => self.area_moment(alpha),
         };
+        self.finish(area, moment)
+    }
+
+    /// The centroid from the aggregate's area and moment: kept within the universe, and
+    /// its middle when nothing fired.
+    #[inline]
+    fn finish(&self, area: f64, moment: f64) -> f64 {
         if area > 0.0 {
             let c = moment / area;
             if c < self.lo {
@@ -453,21 +460,7 @@ impl OutputPlan {
             }
             None => self.area_moment_lanes(alpha),
         };
-        std::array::from_fn(|l| {
-            let (area, moment) = (area[l], moment[l]);
-            if area > 0.0 {
-                let c = moment / area;
-                if c < self.lo {
-                    self.lo
-                } else if c > self.hi {
-                    self.hi
-                } else {
-                    c
-                }
-            } else {
-                self.mid
-            }
-        })
+        std::array::from_fn(|l| self.finish(area[l], moment[l]))
     }
 
     /// [`area_moment`](Self::area_moment) of every lane.
