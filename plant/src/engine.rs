@@ -21,12 +21,13 @@ use serde::{Deserialize, Serialize};
 )]
 #[serde(rename_all = "snake_case")]
 pub enum PlantEngine {
-    /// rapier3d's multibody ([`RapierArm`]): semi-implicit Euler, first order. The
-    /// reference the rigid-body plant is checked against (converged, at many substeps).
+    /// rapier3d's multibody joints (the rapier plant): semi-implicit Euler, first order.
+    /// The reference the rigid-body plant is checked against (converged, at many
+    /// substeps).
     Rapier,
-    /// The reduced-coordinate rigid-body plant ([`RigidArm`]): RK4, fourth order. The
-    /// default: at one step per control period its objectives are within 0.5 % of the
-    /// converged solution, which rapier does not reach even at 64 substeps.
+    /// The reduced-coordinate rigid-body plant: RK4, fourth order. The default: at one
+    /// step per control period its objectives are within 0.5 % of the converged
+    /// solution, where rapier needs 8 substeps.
     #[default]
     Rigid,
 }

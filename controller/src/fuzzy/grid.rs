@@ -199,15 +199,12 @@ pub(crate) struct Grid {
     /// `lanes[lane_off[o]..lane_off[o + 1]]`. A term's cells are split into consecutive
     /// lanes of four, the last one padded by repeating a cell (max is idempotent).
     /// Fixed-size lanes need no inner loop, and their tree-shaped max keeps the
-    /// dependency chains short.
+    /// dependency chains short. [`Grid::infer_lanes`] walks the same list, each cell's
+    /// firing a vector of inferences: one flat loop per output, where a loop per term
+    /// (of a length that differs between terms and between the FISes of a study's
+    /// particles) measured about 10 % slower per 6-DOF step.
     lanes: Vec<Lane>,
     lane_off: Vec<usize>,
-    /// The same aggregation for [`Grid::infer_lanes`], where a cell's firing is a vector
-    /// of lanes: position `p` of output `o` is the max of `F` over
-    /// `cells[cell_off[pos_off[o] + p]..cell_off[pos_off[o] + p + 1]]`.
-    cells: Vec<u8>,
-    cell_off: Vec<usize>,
-    pos_off: Vec<usize>,
     /// Terms of input 0.
     rows: usize,
     /// Terms of input 1.
@@ -267,13 +264,7 @@ impl Grid {
         // the order the output's centroid plan wants.
         let mut lanes = Vec::new();
         let mut lane_off = vec![0];
-        let (mut cells, mut cell_off, mut pos_off) = (Vec::new(), vec![0], vec![0]);
         for (o, plan) in plans.iter().enumerate() {
-            for &t in plan.order() {
-                cells.extend_from_slice(&lists[out_off[o] + t as usize]);
-                cell_off.push(cells.len());
-            }
-            pos_off.push(cell_off.len() - 1);
             for (p, &t) in plan.order().iter().enumerate() {
                 for (n, chunk) in lists[out_off[o] + t as usize].chunks(4).enumerate() {
                     let mut cells = [chunk[chunk.len() - 1]; 4];
@@ -314,9 +305,6 @@ impl Grid {
             w,
             lanes,
             lane_off,
-            cells,
-            cell_off,
-            pos_off,
             rows: ins[0].terms.len(),
             cols: ins[1].terms.len(),
         })
@@ -359,7 +347,8 @@ impl Grid {
     /// depend on the order it is taken in), its centroid
     /// [`OutputPlan::centroid_ordered_lanes`]. Only the layout differs: firings and
     /// levels are stored lane-minor, so aggregation and centroid are loops over
-    /// contiguous lanes instead of gathers of single cells.
+    /// contiguous lanes instead of gathers of single cells. The clip levels are the max of
+    /// the same firings as in `infer` (the same four-cell lanes).
     #[inline(always)]
     pub(crate) fn infer_lanes<const W: usize>(
         &self,
@@ -389,18 +378,17 @@ impl Grid {
                 }
             }
         }
+        let max = |x: f64, y: f64| if x > y { x } else { y };
         for (o, (out, plan)) in outputs.iter_mut().zip(plans).enumerate() {
             let mut alpha: AlphaLanes<W> = [[0.0f64; W]; ALPHA_LEN];
-            let positions = self.pos_off[o]..self.pos_off[o + 1];
-            for (level, p) in alpha.iter_mut().zip(positions) {
-                let mut acc = [0.0f64; W];
-                for &c in &self.cells[self.cell_off[p]..self.cell_off[p + 1]] {
-                    let cell = &f[c as usize & (CELLS - 1)];
-                    for l in 0..W {
-                        acc[l] = if cell[l] > acc[l] { cell[l] } else { acc[l] };
-                    }
+            let mut acc = [0.0f64; W];
+            for ln in &self.lanes[self.lane_off[o]..self.lane_off[o + 1]] {
+                let c = ln.cells.map(|c| &f[c as usize & (CELLS - 1)]);
+                for l in 0..W {
+                    let m = max(max(c[0][l], c[1][l]), max(c[2][l], c[3][l]));
+                    acc[l] = max(m, ln.keep * acc[l]);
                 }
-                *level = acc;
+                alpha[ln.pos as usize & (MAX_TERMS - 1)] = acc;
             }
             *out = plan.centroid_ordered_lanes(&alpha);
         }

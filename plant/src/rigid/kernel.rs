@@ -5,9 +5,11 @@
 //! of [`MAX_JOINTS`] in a [`Work`] the caller owns.
 //!
 //! The kernel is generic over its number type ([`Real`]): `f64` for one lane, [`Lanes`]
-//! for several at once (two per SSE2 register). Every operation of [`Lanes`] is the same
-//! IEEE operation on each lane, in the same order as the `f64` code, so a lane gets the
-//! same bits either way (a test holds this).
+//! for several at once (two per SSE2 register, four per AVX register). Every operation of
+//! [`Lanes`] is the same IEEE operation on each lane, in the same order as the `f64` code,
+//! so a lane gets the same bits either way (a test holds this). The passes are
+//! `#[inline(always)]`: the AVX build of the RK4 step (`super::rk4_avx`) compiles them
+//! for AVX only if they are inlined into it.
 
 use crate::dynamics::Place;
 use crate::kinematics::MAX_JOINTS;
@@ -73,7 +75,8 @@ impl Real for f64 {
     }
 }
 
-/// `L` lanes of `f64`, operated on lane by lane (`L / 2` SSE2 registers).
+/// `L` lanes of `f64`, operated on lane by lane (`L / 2` SSE2 registers, or `L / 4` AVX
+/// registers in code compiled for AVX).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(16))]
 pub(crate) struct Lanes<const L: usize>(pub(crate) [f64; L]);
@@ -398,7 +401,7 @@ impl<T: Real> Kernel<T> {
 
     /// Composite inertias from the tip down, then `M` column by column (CRBA), from the
     /// angles already in `w`.
-    #[inline]
+    #[inline(always)]
     fn composite_mass<const N: usize>(&self, w: &mut Work<T>) {
         let n = self.n::<N>();
         let links = &self.links[..n];
@@ -444,7 +447,7 @@ impl<T: Real> Kernel<T> {
 
     /// Cholesky factor of the mass matrix in `w` (lower triangle, in place); false if it is
     /// not positive definite in every lane (a non-finite state).
-    #[inline]
+    #[inline(always)]
     fn factor<const N: usize>(&self, w: &mut Work<T>) -> bool {
         let n = self.n::<N>();
         let a = &mut w.mass;
@@ -472,7 +475,7 @@ impl<T: Real> Kernel<T> {
     }
 
     /// Solves `M x = b` in place with the factor in `w`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn solve<const N: usize>(&self, w: &Work<T>, x: &mut [T]) {
         let n = self.n::<N>();
         let x = &mut x[..n];
@@ -496,7 +499,7 @@ impl<T: Real> Kernel<T> {
     /// Joint accelerations `qdd` at the joint angles whose `[sin, cos]` of `q_i + offset_i`
     /// (see [`Kernel::offsets`]) are `sc`, the rates `qd`, under joint torques `tau`; false
     /// (and `qdd` unspecified) if the mass matrix could not be factored in every lane.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn accelerations<const N: usize>(
         &self,
         sc: &[[T; 2]],

@@ -46,18 +46,23 @@
 //! give, not the rebound of its settings; the engines agree elsewhere.
 
 //! **Lanes** are stored lane-major and contiguous (`q` and `q̇` of lane `l` at
-//! `l·dof..(l+1)·dof`, what [`Plant::read_state`] writes). They are stepped two at a time:
-//! lanes `2p` and `2p+1` are packed into the two halves of each number (one SSE2 register
-//! of two `f64`) and go through the same generic kernel and RK4 code as a single lane, so
-//! that every multiply and add serves both; the joint-limit pass runs per lane, and an odd
-//! last lane steps alone. Each operation is the same IEEE operation on each lane in the
-//! same order as the one-lane code, so a lane gets the same bits alone, in a group with any
-//! other lane, or stepped one at a time (a test holds this): its motion depends only on
-//! its own inputs, whatever the lane count. Measured on the paper's arm at 64 lanes in one
-//! process: 1.24 us per lane-step in pairs, 1.34 in groups of four (two registers per
-//! number), 2.34 one lane at a time; the default x86-64 target has no AVX for wider
-//! registers. The kernel and RK4 are also compiled for each joint count up to 8 (unrolled
-//! loops).
+//! `l·dof..(l+1)·dof`, what [`Plant::read_state`] writes). They are stepped in groups:
+//! lanes `first..first + G` are packed into the parts of each number and go through the
+//! same generic kernel and RK4 code as a single lane, so that every multiply and add
+//! serves all of them. On a CPU with AVX the groups are of four, one AVX register per
+//! number, and the kernel is compiled for AVX (chosen at run time); elsewhere they are
+//! pairs, one SSE2 register per number. The joint-limit pass runs per lane; a short last
+//! group is padded, and a lone last lane steps alone. Each operation is the same IEEE
+//! operation on each lane in the same order as the one-lane code (no fused multiply-add
+//! is enabled), so a lane gets the same bits alone, in a group of either size with any
+//! other lanes, or compiled for either instruction set (a test holds this): its motion
+//! depends only on its own inputs, whatever the lane count or the CPU. Measured on the
+//! paper's arm at 64 lanes in one process (`rigid_bench_groups_against_single_lanes`):
+//! 2.41 us per lane-step one lane at a time, 1.66 in pairs, 1.69 in fours without AVX
+//! (two registers per number), 0.80 in fours with AVX; eight lanes per group with AVX
+//! measured slower (1.65: the registers run out). The kernel and RK4 are also compiled
+//! for each joint count up to 8 (unrolled loops). The small-angle sines and cosines of
+//! the stages are a branch-free series on every lane, so they too run on vectors.
 //!
 //! **Bad input**: a lane given a non-finite torque is flagged, as with rapier: it stops
 //! moving and reads NaN until it is reset. A lane whose state becomes non-finite (or whose
@@ -72,10 +77,10 @@ use crate::plant::Plant;
 use cosim_bus::{check_lane_count, PlantStatus};
 use kernel::{Kernel, Lanes, Real, Work};
 
-/// Lanes stepped together (see the module docs on lanes: 2 measured faster than 4).
-const GROUP: usize = 2;
-/// The number type of a group of lanes.
-type Group = Lanes<GROUP>;
+/// Lanes stepped together without AVX: two, one SSE2 register per number.
+const PAIR: usize = 2;
+/// Lanes stepped together with AVX: four, one AVX register per number.
+const QUAD: usize = 4;
 
 use crate::kinematics::MAX_JOINTS;
 
@@ -124,13 +129,55 @@ pub struct RigidArm {
     stages: Box<Stages<f64>>,
     /// [`rk4`] compiled for the model's number of joints (unrolled), or for any.
     rk4: Rk4Fn<f64>,
-    /// The same for two lanes at once.
-    kernel2: Kernel<Group>,
-    work2: Box<Work<Group>>,
-    stages2: Box<Stages<Group>>,
-    rk4_pair: Rk4Fn<Group>,
-    /// Step lanes [`GROUP`] at a time (the default); false: one at a time (the same bits).
-    pairs: bool,
+    /// How lanes are stepped (every way gives the same bits).
+    grouping: Grouping,
+}
+
+/// How a [`RigidArm`] steps its lanes: one at a time, or in groups that share each number
+/// (see the module docs on lanes). Every way gives a lane the same bits.
+#[derive(Clone, Debug)]
+enum Grouping {
+    /// One lane at a time.
+    Single,
+    /// Two lanes at a time (SSE2), the default without AVX.
+    Pairs(Box<Grouped<PAIR>>),
+    /// Four lanes at a time, the default with AVX (then compiled for it).
+    Quads(Box<Grouped<QUAD>>),
+}
+
+/// The kernel, buffers and RK4 step of groups of `G` lanes.
+#[derive(Clone, Debug)]
+struct Grouped<const G: usize> {
+    kernel: Kernel<Lanes<G>>,
+    work: Work<Lanes<G>>,
+    stages: Stages<Lanes<G>>,
+    rk4: Rk4Fn<Lanes<G>>,
+}
+
+impl<const G: usize> Grouped<G> {
+    /// Groups of `model`'s lanes, stepped by [`rk4`] compiled for AVX if `avx` (and the
+    /// CPU has it) and for the model's number of joints if `unrolled` (else for any).
+    fn new(model: &ArmModel, gravity: [f64; 3], avx: bool, unrolled: bool) -> Box<Self> {
+        let dof = if unrolled { model.dof() } else { 0 };
+        Box::new(Self {
+            kernel: Kernel::new(model, gravity),
+            work: Work::default(),
+            stages: Stages::default(),
+            rk4: rk4_for(dof, avx),
+        })
+    }
+}
+
+/// Whether this CPU runs AVX code (checked at run time; never on other architectures).
+fn cpu_has_avx() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 impl std::fmt::Debug for RigidArm {
@@ -160,7 +207,11 @@ impl RigidArm {
         let kernel = Kernel::new(&model, options.gravity);
         let dof = model.dof();
         let offsets = kernel.offsets().collect();
-        let kernel2 = Kernel::new(&model, options.gravity);
+        let grouping = if cpu_has_avx() {
+            Grouping::Quads(Grouped::new(&model, options.gravity, true, true))
+        } else {
+            Grouping::Pairs(Grouped::new(&model, options.gravity, false, true))
+        };
         Ok(Self {
             torque_limits: model.joints.iter().map(|j| j.torque_limit).collect(),
             ranges: model.joints.iter().map(|j| j.range).collect(),
@@ -173,12 +224,8 @@ impl RigidArm {
             offsets,
             work: Box::default(),
             stages: Box::default(),
-            rk4: rk4_for(dof),
-            kernel2,
-            work2: Box::default(),
-            stages2: Box::default(),
-            rk4_pair: rk4_for(dof),
-            pairs: true,
+            rk4: rk4_for(dof, false),
+            grouping,
         })
     }
 
@@ -215,13 +262,13 @@ impl RigidArm {
     }
 }
 
-/// `(sin δ, cos δ)` for the small angle steps of an RK4 stage: Taylor series to the
-/// `δ¹¹` and `δ¹²` terms (below 1e-17 relative error for `|δ| <= 0.25`), `sin_cos` beyond.
-#[inline]
-fn small_sin_cos(d: f64) -> (f64, f64) {
-    if d.abs() > 0.25 {
-        return d.sin_cos();
-    }
+/// The largest `|δ|` whose `sin δ`, `cos δ` are taken from [`small_series`].
+const SMALL_ANGLE: f64 = 0.25;
+
+/// `(sin δ, cos δ)` for the small angle steps of an RK4 stage: the Taylor series to the
+/// `δ¹¹` and `δ¹²` terms, below 1e-17 relative error for `|δ| <=` [`SMALL_ANGLE`].
+#[inline(always)]
+fn small_series(d: f64) -> (f64, f64) {
     let d2 = d * d;
     let s = d
         * (1.0
@@ -236,16 +283,51 @@ fn small_sin_cos(d: f64) -> (f64, f64) {
     (s, c)
 }
 
-/// `sin_cos` of every lane of `x` by `f`.
+/// `[sin δ, cos δ]` of every lane of `d`: [`small_series`] on every lane (branch-free, so
+/// that it vectorises), then the rare lanes beyond [`SMALL_ANGLE`] redone by `sin_cos`.
 #[inline(always)]
-fn lanes_sin_cos<T: Real>(x: T, f: fn(f64) -> (f64, f64)) -> [T; 2] {
+fn lanes_small_sin_cos<T: Real>(d: T) -> [T; 2] {
+    let (mut s, mut c) = (d, d);
+    let mut wide = false;
+    for l in 0..T::LANES {
+        let x = d.lane(l);
+        let (sl, cl) = small_series(x);
+        s.set_lane(l, sl);
+        c.set_lane(l, cl);
+        wide |= x.abs() > SMALL_ANGLE;
+    }
+    if wide {
+        for l in 0..T::LANES {
+            let x = d.lane(l);
+            if x.abs() > SMALL_ANGLE {
+                let (sl, cl) = x.sin_cos();
+                s.set_lane(l, sl);
+                c.set_lane(l, cl);
+            }
+        }
+    }
+    [s, c]
+}
+
+/// `sin_cos` of every lane of `x`.
+#[inline(always)]
+fn lanes_sin_cos<T: Real>(x: T) -> [T; 2] {
     let (mut s, mut c) = (x, x);
     for l in 0..T::LANES {
-        let (sl, cl) = f(x.lane(l));
+        let (sl, cl) = x.lane(l).sin_cos();
         s.set_lane(l, sl);
         c.set_lane(l, cl);
     }
     [s, c]
+}
+
+/// `[sin, cos]` of the stage angle `a + δ` from the start's `[sin a, cos a]` by the angle
+/// sums.
+#[inline(always)]
+fn shift<T: Real>(sc0: [T; 2], delta: T) -> [T; 2] {
+    let [sd, cd] = lanes_small_sin_cos(delta);
+    let [s0, c0] = sc0;
+    [s0 * cd + c0 * sd, c0 * cd - s0 * sd]
 }
 
 /// The buffers of one RK4 step, kept between steps (no zeroing per step).
@@ -274,7 +356,7 @@ impl<T: Real> Default for Stages<T> {
 /// false if the dynamics failed in a lane (the state is then unspecified). One `sin_cos`
 /// per joint: the stages' angles differ from the start's by small steps, added by the
 /// angle-sum formulas.
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn rk4<T: Real, const N: usize>(
     kernel: &Kernel<T>,
@@ -290,16 +372,10 @@ fn rk4<T: Real, const N: usize>(
     let (q, qd, tau, offsets) = (&mut q[..n], &mut qd[..n], &tau[..n], &offsets[..n]);
     let (half, full, two) = (T::splat(0.5 * h), T::splat(h), T::splat(2.0));
     for i in 0..n {
-        st.sc0[i] = lanes_sin_cos(q[i] + T::splat(offsets[i]), f64::sin_cos);
+        st.sc0[i] = lanes_sin_cos(q[i] + T::splat(offsets[i]));
     }
     let [a1, a2, a3, a4] = &mut st.acc;
     let [v2, v3, v4] = &mut st.vel;
-    // The stage angle q + δ from the start's: sin(a + δ), cos(a + δ) by angle addition.
-    let shift = |sc0: [T; 2], delta: T| {
-        let [sd, cd] = lanes_sin_cos(delta, small_sin_cos);
-        let [s0, c0] = sc0;
-        [s0 * cd + c0 * sd, c0 * cd - s0 * sd]
-    };
     let mut ok = kernel.accelerations::<N>(&st.sc0[..n], qd, tau, &mut a1[..n], w);
     for i in 0..n {
         v2[i] = qd[i] + half * a1[i];
@@ -324,23 +400,70 @@ fn rk4<T: Real, const N: usize>(
     ok
 }
 
+/// [`rk4`] compiled with AVX enabled (four `f64` per register): the same operations in
+/// the same order (no fused multiply-add), so the same bits.
+///
+/// # Safety
+/// The CPU must have AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn rk4_avx_unchecked<T: Real, const N: usize>(
+    kernel: &Kernel<T>,
+    w: &mut Work<T>,
+    st: &mut Stages<T>,
+    offsets: &[f64],
+    q: &mut [T],
+    qd: &mut [T],
+    tau: &[T],
+    h: f64,
+) -> bool {
+    rk4::<T, N>(kernel, w, st, offsets, q, qd, tau, h)
+}
+
+/// [`rk4_avx_unchecked`] behind the signature of [`rk4`]. Only [`rk4_for`] hands it out,
+/// and only when [`cpu_has_avx`].
+#[cfg(target_arch = "x86_64")]
+#[allow(clippy::too_many_arguments)]
+fn rk4_avx<T: Real, const N: usize>(
+    kernel: &Kernel<T>,
+    w: &mut Work<T>,
+    st: &mut Stages<T>,
+    offsets: &[f64],
+    q: &mut [T],
+    qd: &mut [T],
+    tau: &[T],
+    h: f64,
+) -> bool {
+    // SAFETY: `rk4_for` returns this function only if `cpu_has_avx()`.
+    unsafe { rk4_avx_unchecked::<T, N>(kernel, w, st, offsets, q, qd, tau, h) }
+}
+
 /// The signature of [`rk4`].
 type Rk4Fn<T> =
     fn(&Kernel<T>, &mut Work<T>, &mut Stages<T>, &[f64], &mut [T], &mut [T], &[T], f64) -> bool;
 
 /// [`rk4`] for `dof` joints: compiled for that number up to 8 (loops unrolled, no bounds
-/// checks), for any number beyond.
-fn rk4_for<T: Real>(dof: usize) -> Rk4Fn<T> {
+/// checks), for any number beyond and for `dof = 0`; with AVX if `avx` and the CPU has it.
+fn rk4_for<T: Real>(dof: usize, avx: bool) -> Rk4Fn<T> {
+    fn pick<T: Real, const N: usize>(avx: bool) -> Rk4Fn<T> {
+        #[cfg(target_arch = "x86_64")]
+        if avx && cpu_has_avx() {
+            return rk4_avx::<T, N>;
+        }
+        let _ = avx;
+        rk4::<T, N>
+    }
     match dof {
-        1 => rk4::<T, 1>,
-        2 => rk4::<T, 2>,
-        3 => rk4::<T, 3>,
-        4 => rk4::<T, 4>,
-        5 => rk4::<T, 5>,
-        6 => rk4::<T, 6>,
-        7 => rk4::<T, 7>,
-        8 => rk4::<T, 8>,
-        _ => rk4::<T, 0>,
+        1 => pick::<T, 1>(avx),
+        2 => pick::<T, 2>(avx),
+        3 => pick::<T, 3>(avx),
+        4 => pick::<T, 4>(avx),
+        5 => pick::<T, 5>(avx),
+        6 => pick::<T, 6>(avx),
+        7 => pick::<T, 7>(avx),
+        8 => pick::<T, 8>(avx),
+        _ => pick::<T, 0>(avx),
     }
 }
 
@@ -411,6 +534,21 @@ fn enforce_limits(
     true
 }
 
+#[cfg(test)]
+impl RigidArm {
+    /// Steps lanes `group` (1, 2 or 4) at a time, compiled for AVX if `avx` (and the CPU
+    /// has it), for the model's number of joints if `unrolled`.
+    pub(crate) fn set_grouping(&mut self, group: usize, avx: bool, unrolled: bool) {
+        let g = self.options.gravity;
+        self.grouping = match group {
+            1 => Grouping::Single,
+            2 => Grouping::Pairs(Grouped::new(&self.model, g, avx, unrolled)),
+            4 => Grouping::Quads(Grouped::new(&self.model, g, avx, unrolled)),
+            _ => panic!("no groups of {group}"),
+        };
+    }
+}
+
 impl Plant for RigidArm {
     fn dof(&self) -> usize {
         self.model.dof()
@@ -455,40 +593,19 @@ impl Plant for RigidArm {
                 _ => *poisoned = true,
             }
         }
-        if !self.pairs {
-            for l in 0..lanes {
-                if !self.poisoned[l] {
-                    self.step_lane(l, tau, dt);
-                }
-            }
-            return;
-        }
-        // Lanes gl..gl+GROUP share the parts of each number; a short last group is padded
-        // with copies of its first lane (computed, never written), and a lone last lane
-        // steps alone. A group whose dynamics fail in any lane is redone lane by lane (the
-        // same bits for the lanes that did not fail).
-        for first in (0..lanes).step_by(GROUP) {
-            let end = (first + GROUP).min(lanes);
-            let live = (first..end).filter(|&l| !self.poisoned[l]).count();
-            if live == 0 {
-                continue;
-            }
-            if end - first == 1 {
-                self.step_lane(first, tau, dt);
-                continue;
-            }
-            let mut group = [first; GROUP];
-            for (g, l) in group.iter_mut().zip(first..end) {
-                *g = l;
-            }
-            if !self.step_group(group, end - first, tau, dt) {
-                for l in first..end {
+        let mut grouping = std::mem::replace(&mut self.grouping, Grouping::Single);
+        match &mut grouping {
+            Grouping::Single => {
+                for l in 0..lanes {
                     if !self.poisoned[l] {
                         self.step_lane(l, tau, dt);
                     }
                 }
             }
+            Grouping::Pairs(g) => self.step_groups(g, tau, dt),
+            Grouping::Quads(g) => self.step_groups(g, tau, dt),
         }
+        self.grouping = grouping;
     }
 
     fn read_state(&self, q: &mut [f64], qd: &mut [f64]) {
@@ -550,15 +667,52 @@ impl RigidArm {
         }
     }
 
+    /// Advances every lane not flagged, `G` at a time: lanes `first..first + G` share the
+    /// parts of each number, a short last group is padded with copies of its first lane
+    /// (computed, never written), and a lone last lane steps alone. A group whose
+    /// dynamics fail in any lane is redone lane by lane (the same bits for the lanes that
+    /// did not fail).
+    fn step_groups<const G: usize>(&mut self, grouped: &mut Grouped<G>, tau: &[f64], dt: f64) {
+        let lanes = self.poisoned.len();
+        for first in (0..lanes).step_by(G) {
+            let end = (first + G).min(lanes);
+            if (first..end).all(|l| self.poisoned[l]) {
+                continue;
+            }
+            if end - first == 1 {
+                self.step_lane(first, tau, dt);
+                continue;
+            }
+            let mut group = [first; G];
+            for (g, l) in group.iter_mut().zip(first..end) {
+                *g = l;
+            }
+            if !self.step_group(grouped, group, end - first, tau, dt) {
+                for l in first..end {
+                    if !self.poisoned[l] {
+                        self.step_lane(l, tau, dt);
+                    }
+                }
+            }
+        }
+    }
+
     /// Advances the lanes of `group` together over `dt`; only the first `real` are
     /// written (the rest are padding), and a flagged lane is computed from rest on zero
     /// torques but not written. False, and nothing written, if the dynamics failed in any
     /// lane.
-    fn step_group(&mut self, group: [usize; GROUP], real: usize, tau: &[f64], dt: f64) -> bool {
+    fn step_group<const G: usize>(
+        &mut self,
+        grouped: &mut Grouped<G>,
+        group: [usize; G],
+        real: usize,
+        tau: &[f64],
+        dt: f64,
+    ) -> bool {
         let dof = self.dof();
         let substeps = self.options.substeps.max(1);
         let h = dt / f64::from(substeps);
-        let zero = Group::splat(0.0);
+        let zero = Lanes::<G>::splat(0.0);
         let (mut q, mut qd, mut t) = ([zero; MAX_JOINTS], [zero; MAX_JOINTS], [zero; MAX_JOINTS]);
         let mut clamped = [0.0; MAX_JOINTS];
         for (side, &l) in group.iter().enumerate() {
@@ -575,10 +729,10 @@ impl RigidArm {
         }
         let mut ok = true;
         for _ in 0..substeps {
-            ok &= (self.rk4_pair)(
-                &self.kernel2,
-                &mut self.work2,
-                &mut self.stages2,
+            ok &= (grouped.rk4)(
+                &grouped.kernel,
+                &mut grouped.work,
+                &mut grouped.stages,
                 &self.offsets,
                 &mut q[..dof],
                 &mut qd[..dof],

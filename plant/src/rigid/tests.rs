@@ -417,7 +417,7 @@ fn rigid_small_angle_sin_cos_matches_the_library() {
     let mut worst = 0.0f64;
     for k in -2000..=2000 {
         let d = k as f64 * 1.3e-4; // up to ±0.26, past the series' range
-        let (s, c) = super::small_sin_cos(d);
+        let [s, c] = super::lanes_small_sin_cos(d);
         let (es, ec) = d.sin_cos();
         worst = worst.max((s - es).abs()).max((c - ec).abs());
     }
@@ -425,30 +425,31 @@ fn rigid_small_angle_sin_cos_matches_the_library() {
 }
 
 #[test]
-fn rigid_lane_pairs_and_builds_for_six_joints_give_the_bits_of_one_general_lane() {
-    // Every way of stepping: lanes one at a time or in pairs (two lanes per register),
-    // the build for six joints or for any number; two lanes with different inputs and
-    // joint limits hit. All must give the same bits.
+fn rigid_lane_groups_and_builds_give_the_bits_of_one_general_lane() {
+    // Every way of stepping: lanes one at a time, in pairs or in fours (portable, and
+    // compiled for AVX where the CPU has it), each built for six joints or for any
+    // number; five lanes (a full group of four and a lone lane, or two pairs and one),
+    // different inputs, joint limits hit. All must give the same bits.
     let model = skewed_arm();
-    let run = |pairs: bool, six: bool| {
+    let lanes = 5;
+    let run = |group: usize, avx: bool, six: bool| {
         let mut arm = RigidArm::new(model.clone(), RigidOptions::default()).unwrap();
-        arm.pairs = pairs;
+        arm.set_grouping(group, avx, six);
         if !six {
             arm.rk4 = super::rk4::<f64, 0>;
-            arm.rk4_pair = super::rk4::<super::Group, 0>;
         }
-        arm.set_lanes(3).unwrap();
-        for l in 0..3 {
+        arm.set_lanes(lanes).unwrap();
+        for l in 0..lanes {
             arm.reset_lane(
                 l,
                 &[0.1, -0.3, 0.4, 0.0, 0.5 + 0.1 * l as f64, -0.2],
                 &[0.5; 6],
             );
         }
-        let mut tau = vec![0.0; 18];
+        let mut tau = vec![0.0; lanes * 6];
         for k in 0..400 {
             let t = k as f64 * 1e-3;
-            for l in 0..3 {
+            for l in 0..lanes {
                 let a = 1.0 + l as f64;
                 tau[l * 6..(l + 1) * 6].copy_from_slice(&[
                     30.0 * a * t.sin(),
@@ -461,30 +462,40 @@ fn rigid_lane_pairs_and_builds_for_six_joints_give_the_bits_of_one_general_lane(
             }
             arm.step(&tau, 1e-3);
         }
-        let (mut q, mut qd) = (vec![0.0; 18], vec![0.0; 18]);
+        let (mut q, mut qd) = (vec![0.0; lanes * 6], vec![0.0; lanes * 6]);
         arm.read_state(&mut q, &mut qd);
+        assert!(q.iter().all(|v| v.is_finite()));
         q.iter().chain(&qd).map(|v| v.to_bits()).collect::<Vec<_>>()
     };
-    let reference = run(false, false);
-    assert_eq!(run(false, true), reference);
-    assert_eq!(run(true, true), reference);
-    assert_eq!(run(true, false), reference);
+    let reference = run(1, false, false);
+    for group in [1, 2, 4] {
+        for avx in [false, true] {
+            for six in [false, true] {
+                assert_eq!(
+                    run(group, avx, six),
+                    reference,
+                    "groups of {group}, avx {avx}, built for six joints {six}"
+                );
+            }
+        }
+    }
 }
 
-/// Lanes in pairs against one at a time, interleaved in one process, in release:
-/// `cargo test --release -p cosim-plant --lib rigid_bench_pairs -- --ignored --nocapture`.
+/// Lanes one at a time, in pairs and in fours (with AVX if the CPU has it), interleaved in
+/// one process, in release:
+/// `cargo test --release -p cosim-plant --lib rigid_bench_groups -- --ignored --nocapture`.
 #[test]
 #[ignore]
-fn rigid_bench_pairs_against_single_lanes() {
+fn rigid_bench_groups_against_single_lanes() {
     let model = ArmModel::paper_6dof();
     let lanes = 64;
     let mut tau = vec![0.0; lanes * 6];
     for (k, t) in tau.iter_mut().enumerate() {
         *t = 5.0 * ((k as f64) * 0.37).sin();
     }
-    let time = |pairs: bool| {
+    let time = |group: usize, avx: bool| {
         let mut arm = RigidArm::new(model.clone(), RigidOptions::default()).unwrap();
-        arm.pairs = pairs;
+        arm.set_grouping(group, avx, true);
         arm.set_lanes(lanes).unwrap();
         for l in 0..lanes {
             arm.reset_lane(l, &[0.1, -0.3, 0.4, 0.0, 0.5, -0.2], &[0.2; 6]);
@@ -496,17 +507,20 @@ fn rigid_bench_pairs_against_single_lanes() {
         }
         t.elapsed().as_secs_f64() * 1e6 / (steps * lanes) as f64
     };
-    let (mut single, mut paired) = (Vec::new(), Vec::new());
+    let ways = [(1, false), (2, false), (4, false), (4, true)];
+    let mut times = vec![Vec::new(); ways.len()];
     for _ in 0..15 {
-        single.push(time(false));
-        paired.push(time(true));
+        for (w, &(group, avx)) in ways.iter().enumerate() {
+            times[w].push(time(group, avx));
+        }
     }
-    single.sort_by(f64::total_cmp);
-    paired.sort_by(f64::total_cmp);
-    eprintln!(
-        "us per 6-DOF lane-step at {lanes} lanes (median, min): single {:.3} {:.3}, pairs {:.3} {:.3}",
-        single[7], single[0], paired[7], paired[0]
-    );
+    for (&(group, avx), t) in ways.iter().zip(&mut times) {
+        t.sort_by(f64::total_cmp);
+        eprintln!(
+            "us per 6-DOF lane-step at {lanes} lanes, groups of {group}, avx {avx}: median {:.3}, min {:.3}",
+            t[7], t[0]
+        );
+    }
 }
 
 #[test]
