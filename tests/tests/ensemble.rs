@@ -1071,6 +1071,17 @@ fn a_coordinator_killed_by_sigkill_leaves_nothing_after_the_next_runs_cleanup() 
         4,
     );
     let workers = processes_mentioning(&format!("COSIM_RUN={id}"));
+    // Checked while the run lives (its processes may not have made their files yet):
+    // once it is killed, the stale-run cleanup of any other run (a test running beside
+    // this one) may remove its files before this test looks.
+    let deadline = std::time::Instant::now() + Duration::from_secs(60);
+    while files_of_run(&id).is_empty() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "a running run made no files to leave behind: the test tests nothing"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
     // SAFETY: kill(2) on the child we started and on its worker processes.
     unsafe {
         libc::kill(child.id() as libc::pid_t, libc::SIGKILL);
@@ -1080,10 +1091,6 @@ fn a_coordinator_killed_by_sigkill_leaves_nothing_after_the_next_runs_cleanup() 
     }
     child.wait().unwrap();
     assert_no_processes(&id);
-    assert!(
-        !files_of_run(&id).is_empty(),
-        "a run killed by SIGKILL left nothing: the test tests nothing"
-    );
     // A file younger than 2 s may belong to a run being born: cleanup leaves it alone.
     std::thread::sleep(Duration::from_millis(2500));
     let next = run_id("sigkill-next");
