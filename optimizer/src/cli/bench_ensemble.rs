@@ -48,6 +48,9 @@ pub struct BenchEnsembleArgs {
     /// each is reported).
     #[arg(long, default_value_t = 5, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
     pub rounds: usize,
+    /// The plant's physics engine (default: rigid, as a study's).
+    #[arg(long, value_enum, default_value_t)]
+    pub plant_engine: cosim_plant::PlantEngine,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -76,6 +79,7 @@ struct Split {
 #[derive(Debug, Serialize)]
 struct Report {
     arm: String,
+    plant_engine: String,
     particles: usize,
     steps: usize,
     rounds: usize,
@@ -264,6 +268,7 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
     base.study.duration = args.duration;
     base.study.arm = args.arm;
     base.study.reference.kind = args.reference;
+    base.study.plant_engine = args.plant_engine;
     base.validate()?;
     let arm = study_arm(&base)?;
     let points = random_points(&base, &arm, args.particles);
@@ -324,6 +329,7 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
     let inproc_scaling_2w = scaling(|r| r.inproc_evals_per_s);
     let report = Report {
         arm: arm.name.clone(),
+        plant_engine: args.plant_engine.to_string(),
         particles: points.len(),
         steps,
         rounds: args.rounds,
@@ -344,8 +350,13 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     println!(
-        "ensemble benchmark: {} particles x {} steps of `{}`, {} cores, best of {} rounds",
-        report.particles, report.steps, report.arm, report.cores, report.rounds
+        "ensemble benchmark: {} particles x {} steps of `{}` ({} plant), {} cores, best of {} rounds",
+        report.particles,
+        report.steps,
+        report.arm,
+        report.plant_engine,
+        report.cores,
+        report.rounds
     );
     println!(
         "{:>3} {:>4} {:>14} {:>14} {:>7} {:>10} {:>10} {:>9}",
