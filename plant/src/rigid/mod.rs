@@ -352,10 +352,10 @@ impl<T: Real> Default for Stages<T> {
     }
 }
 
-/// One RK4 step of `h` seconds of one lane (or lane pair) under the held torques `tau`;
-/// false if the dynamics failed in a lane (the state is then unspecified). One `sin_cos`
-/// per joint: the stages' angles differ from the start's by small steps, added by the
-/// angle-sum formulas.
+/// One RK4 step of `h` seconds of one lane (or a group of lanes) under the held torques
+/// `tau`; false if the dynamics failed in a lane (the state is then unspecified). One
+/// `sin_cos` per joint: the stages' angles differ from the start's by small steps, added
+/// by the angle-sum formulas.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn rk4<T: Real, const N: usize>(
