@@ -9,7 +9,7 @@
 
 use cosim_tests::{
     assert_no_leftovers, assert_no_processes, bin, cosim, deterministic_part, run_id,
-    run_with_deadline,
+    run_with_deadline, Finished,
 };
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -39,6 +39,20 @@ struct Agent {
     id: String,
     endpoint: String,
     log: PathBuf,
+}
+
+/// Asserts that the coordinator's run `done` succeeded; if not, the message holds `what`,
+/// its stderr and every agent's log.
+fn assert_served(done: &Finished, what: &str, agents: &[&Agent]) {
+    let logs: String = agents
+        .iter()
+        .map(|a| format!("\nagent {}:\n{}", a.name, a.log()))
+        .collect();
+    assert!(
+        done.output.status.success(),
+        "run `{what}` failed: {}{logs}",
+        done.stderr()
+    );
 }
 
 impl Agent {
@@ -230,13 +244,7 @@ fn a_run_over_two_hosts_gives_the_local_result() {
         remote_run(dir.path(), "remote", &[&a.endpoint, &b.endpoint], &[]),
         Duration::from_secs(240),
     );
-    assert!(
-        done.output.status.success(),
-        "{}\nagent a:\n{}\nagent b:\n{}",
-        done.stderr(),
-        a.log(),
-        b.log()
-    );
+    assert_served(&done, "remote", &[&a, &b]);
     assert_eq!(deterministic_part(&dir.path().join("remote")), reference);
     let report = hosts_report(&dir.path().join("remote"));
     let episodes: u64 = report["hosts"]
@@ -274,12 +282,7 @@ fn local_workers_and_a_host_serve_one_run_together() {
         &["--run-id", &id, "--lanes", "3"],
     );
     let done = run_with_deadline(cmd, Duration::from_secs(240));
-    assert!(
-        done.output.status.success(),
-        "{}\n{}",
-        done.stderr(),
-        a.log()
-    );
+    assert_served(&done, "mixed", &[&a]);
     assert_eq!(deterministic_part(&dir.path().join("mixed")), reference);
     a.stop();
     assert_no_processes(&id);
@@ -317,13 +320,7 @@ fn a_host_killed_mid_run_loses_nothing_and_a_host_that_joins_takes_over() {
     assert!(a_pid > 0);
     a.kill();
     let done = run.join().expect("run thread");
-    assert!(
-        done.output.status.success(),
-        "{}\nagent a:\n{}\nagent b:\n{}",
-        done.stderr(),
-        a.log(),
-        b.log()
-    );
+    assert_served(&done, "killed", &[&a, &b]);
     assert_eq!(deterministic_part(&dir.path().join("killed")), reference);
     let report = hosts_report(&dir.path().join("killed"));
     assert!(
@@ -375,12 +372,7 @@ fn malformed_replies_are_refused_and_their_episodes_run_again() {
             remote_run(dir.path(), fault, &[&a.endpoint], &[]),
             Duration::from_secs(240),
         );
-        assert!(
-            done.output.status.success(),
-            "{fault}: {}\n{}",
-            done.stderr(),
-            a.log()
-        );
+        assert_served(&done, fault, &[&a]);
         assert_eq!(
             deterministic_part(&dir.path().join(fault)),
             reference,
@@ -563,12 +555,7 @@ fn a_run_over_mutual_tls_gives_the_local_result() {
         remote_run(dir.path(), "tls", &[], &["--hosts", &coord_config_s]),
         Duration::from_secs(240),
     );
-    assert!(
-        done.output.status.success(),
-        "{}\n{}",
-        done.stderr(),
-        a.log()
-    );
+    assert_served(&done, "tls", &[&a]);
     assert_eq!(deterministic_part(&dir.path().join("tls")), reference);
     let report = hosts_report(&dir.path().join("tls"));
     assert_eq!(host_record(&report, &a.name)["particles"], 48, "{report}");

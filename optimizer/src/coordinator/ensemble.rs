@@ -85,6 +85,23 @@ pub(crate) struct Queued {
     pub reply: Sender<Served>,
 }
 
+/// Puts job `index` of a `run` call (answering on `reply`) on the workers' queue; fails
+/// once every worker has stopped.
+fn enqueue(
+    tx: &Sender<Queued>,
+    index: usize,
+    job: Job,
+    reply: &Sender<Served>,
+) -> Result<(), CoordinatorError> {
+    let queued = Queued {
+        index,
+        job,
+        reply: reply.clone(),
+    };
+    tx.send(queued)
+        .map_err(|_| CoordinatorError::Other("every worker has stopped".into()))
+}
+
 /// The queue every worker, local or remote, takes jobs from.
 pub(crate) type JobQueue = Arc<Mutex<Receiver<Queued>>>;
 
@@ -391,14 +408,7 @@ impl Ensemble {
         };
         let (reply, results) = channel::<Served>();
         for (index, job) in jobs.into_iter().enumerate() {
-            let queued = Queued {
-                index,
-                job,
-                reply: reply.clone(),
-            };
-            if tx.send(queued).is_err() {
-                return Err(CoordinatorError::Other("every worker has stopped".into()));
-            }
+            enqueue(tx, index, job, &reply)?;
         }
         let mut out: Vec<Option<JobOutcome>> = (0..n).map(|_| None).collect();
         let mut requeued = vec![0u32; n];
@@ -505,14 +515,7 @@ impl Ensemble {
                         "warning: host {host}: {why}; episode {} goes back into the queue",
                         job.spec.episode
                     );
-                    let queued = Queued {
-                        index,
-                        job,
-                        reply: reply.clone(),
-                    };
-                    if tx.send(queued).is_err() {
-                        return Err(CoordinatorError::Other("every worker has stopped".into()));
-                    }
+                    enqueue(tx, index, job, &reply)?;
                 }
                 Served::Refused { host, message } => {
                     if interrupted() {
