@@ -12,7 +12,6 @@
 //!   [`shm`]: the same halves as separate processes over iceoryx2
 //!   ([`shm::serve_plant`], [`shm::serve_controller`], [`shm::ShmWorker`]).
 
-pub mod args;
 mod error;
 mod exchange;
 pub mod inproc;

@@ -6,8 +6,6 @@
 //!   effort and the two norms), accumulated per lane.
 //! - [`TrackingController`]: the controller half of a worker (a law per joint per lane).
 //! - [`serve`]: runs it as a worker's controller process.
-//! - [`cli`]: the controller process, `cosim fuzzy` and `cosim bench fuzzy`.
-pub mod cli;
 mod controller_node;
 pub mod kind;
 pub mod objectives;

@@ -1,10 +1,12 @@
-//! cosim-optimizer: the coordinator of a study and the `cosim` command line.
+//! cosim-optimizer: the coordinator of a study.
 //!
 //! A study tunes a robot arm's controller with a particle swarm, every evaluation a full
 //! closed-loop episode run by an ensemble of plant and controller workers. The swarms are
-//! the [`cosim_swarm`] crate (usable alone); the arm, its kinematics and the two plants
-//! (rigid-body dynamics, rapier3d) are [`cosim_plant`]; the PID, the fuzzy PID and the objectives are [`cosim_controller`];
-//! the wire types and the lock-step exchange are [`cosim_bus`]. This crate joins them.
+//! the [`cosim_swarm`] crate (usable alone); the arm, its kinematics and dynamics are
+//! [`cosim_model`]; the two plants (rigid-body dynamics, rapier3d) are [`cosim_plant`]; the
+//! PID, the fuzzy PID and the objectives are [`cosim_controller`]; the wire types and the
+//! lock-step exchange are [`cosim_bus`]. This crate joins them. The `cosim` command line
+//! (crate `cosim-cli`) and the report (crate `cosim-report`) are built on it.
 //!
 //! # Brief overview
 //!
@@ -21,15 +23,10 @@
 //! * [`coordinator::run_study`] (`coordinator/run.rs`): config in, swarm run over the
 //!   ensemble, [`coordinator::RunResult`] (`result.json`) out. The reference trajectory is
 //!   built in `coordinator/reference.rs`; Ctrl-C handling is [`coordinator::interrupt`].
-//! * [`cli`]: the `cosim` binary's subcommands. Each domain's commands live in its own crate
-//!   (`cosim_plant::cli`: fk, ik, trajectory, torques and the plant benchmarks;
-//!   `cosim_controller::cli`: fuzzy eval/surface/export and the fuzzy benchmark); this
-//!   crate holds `run`, `eval`, `config`, `optimize`, the ensemble and swarm benchmarks and
-//!   the dispatch.
-//! * [`report`]: what a run writes beside `result.json` (the CSV files, points A/B/C
-//!   replayed with their traces, the paper's tables and figures, `report.md`); `cosim
-//!   report DIR` rebuilds it from the files.
-pub mod cli;
-pub mod compare;
+//!
+//! # Features
+//!
+//! * `hosts`: other machines over Zenoh (`coordinator::remote`: `cosim host` agents and
+//!   `run --connect`). Off by default: zenoh is most of a fresh build's time.
+//! * `clap`: `clap::ValueEnum` on the config's enums, for command lines.
 pub mod coordinator;
-pub mod report;

@@ -9,16 +9,15 @@
 //! assert_eq!(plant.dof(), 6);
 //! ```
 
-use crate::model::{ArmModel, ModelError};
 use crate::plant::Plant;
 use crate::{RapierArm, RapierOptions, RigidArm, RigidOptions};
 use cosim_bus::PlantStatus;
+use cosim_model::model::{ArmModel, ModelError};
 use serde::{Deserialize, Serialize};
 
 /// A plant's physics engine.
-#[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum PlantEngine {
     /// rapier3d's multibody joints (the rapier plant): semi-implicit Euler, first order.

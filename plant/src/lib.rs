@@ -1,35 +1,27 @@
-//! cosim-plant: robot models, kinematics, dynamics and the plants (rapier3d, rigid-body).
+//! cosim-plant: the plants of cosim (rapier3d, reduced-coordinate rigid body) for any
+//! [`cosim_model::model::ArmModel`], and the plant process that serves one to a worker.
 //!
 //! A brief overview:
-//! - [`model::ArmModel`]: a serial arm (modified D-H rows, limits, inertias, armature);
-//!   [`model::BuiltinArm`] names the built-in arms (`single-joint`, `paper-6dof`), the one
-//!   list every flag and config reads. Arms load and save as TOML ([`model_file`]) and URDF
-//!   ([`urdf`]).
-//! - [`kinematics::Chain`]: forward kinematics and the Jacobian; [`kinematics::ik`] the
-//!   inverse kinematics. [`dynamics`]: RNEA inverse dynamics and the mass matrix.
-//!   [`trajectory`]: the reference trajectories; [`torque_sizing`]: motor sizing.
 //! - [`Plant`]: what a lane-batched physics model must do; [`RapierArm`] is the rapier3d
-//!   implementation for any [`model::ArmModel`], [`RigidArm`] the reduced-coordinate
-//!   rigid-body one (RK4); [`PlantEngine`] names one and [`EnginePlant`] builds either.
+//!   implementation for any arm, [`RigidArm`] the reduced-coordinate rigid-body one (RK4);
+//!   [`PlantEngine`] names one and [`EnginePlant`] builds either.
+//! - [`drive`]: a plant lane driven along a reference by feed-forward torques (the plant
+//!   half of `cosim torques`).
 //! - [`serve`]: runs any [`Plant`] as a worker's plant process.
-//! - [`cli`]: the plant's commands (the plant process, `cosim fk|ik|trajectory|torques`,
-//!   `cosim bench plant|ik`).
-pub mod cli;
-pub mod dynamics;
+//!
+//! Arm models, kinematics, dynamics and trajectories are [`cosim_model`]'s.
+pub mod drive;
 mod engine;
-pub mod kinematics;
-pub mod model;
-pub mod model_file;
 mod plant;
 mod rapier_arm;
 mod rigid;
 mod serve;
-pub mod torque_sizing;
-pub mod trajectory;
-pub mod urdf;
 
 pub use engine::{EngineOptions, EnginePlant, PlantEngine, UnknownEngine};
 pub use plant::{Plant, PlantAdapter};
 pub use rapier_arm::{RapierArm, RapierOptions};
 pub use rigid::{RigidArm, RigidOptions};
 pub use serve::serve;
+
+// The wire carries exactly as many joints per lane as an arm model may have.
+const _: () = assert!(cosim_model::MAX_JOINTS == cosim_bus::MAX_DOF);

@@ -18,9 +18,9 @@
 //! bare pipeline step ([`RapierArm::step_bare`]) of the same world. Reset restores a snapshot of the world at rest (taken at build)
 //! and sets each lane's joint coordinates and velocities: exact and cheap.
 
-use crate::model::ArmModel;
 use crate::plant::Plant;
 use cosim_bus::{check_lane_count, PlantStatus};
+use cosim_model::model::ArmModel;
 use rapier3d_f64::prelude::*;
 
 /// Options of a [`RapierArm`].
@@ -111,16 +111,16 @@ impl std::fmt::Debug for RapierArm {
 
 /// Pose of frame `i` in frame `i-1` at `q_i = 0`: a modified D-H row composed as rapier
 /// poses (as the paper's arms always were), or any rigid transform.
-fn placement_pose(placement: &crate::model::JointPlacement) -> Pose {
+fn placement_pose(placement: &cosim_model::model::JointPlacement) -> Pose {
     match placement {
-        crate::model::JointPlacement::Dh(dh) => {
+        cosim_model::model::JointPlacement::Dh(dh) => {
             let rx = Pose::from_rotation(Rotation::from_axis_angle(Vector::X, dh.alpha));
             let tx = Pose::from_translation(Vector::new(dh.a, 0.0, 0.0));
             let rz = Pose::from_rotation(Rotation::from_axis_angle(Vector::Z, dh.theta_offset));
             let tz = Pose::from_translation(Vector::new(0.0, 0.0, dh.d));
             rx * tx * rz * tz
         }
-        crate::model::JointPlacement::Origin { .. } => {
+        cosim_model::model::JointPlacement::Origin { .. } => {
             let f = placement.frame();
             let rot = nalgebra::Rotation3::from_matrix_unchecked(f.rot);
             let q = nalgebra::UnitQuaternion::from_rotation_matrix(&rot);
@@ -132,7 +132,10 @@ fn placement_pose(placement: &crate::model::JointPlacement) -> Pose {
 
 impl RapierArm {
     /// A plant of `model` with one lane; fails if the model is invalid.
-    pub fn new(model: ArmModel, options: RapierOptions) -> Result<Self, crate::model::ModelError> {
+    pub fn new(
+        model: ArmModel,
+        options: RapierOptions,
+    ) -> Result<Self, cosim_model::model::ModelError> {
         model.validate()?;
         let empty = World::new();
         // One solver iteration (more only cost: physics-facts), no stabilisation pass, CCD

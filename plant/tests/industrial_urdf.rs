@@ -5,11 +5,11 @@
 
 #![allow(clippy::unwrap_used)]
 
-use cosim_plant::dynamics::{InverseDynamics, RneaOptions};
-use cosim_plant::kinematics::{Chain, Frame, IkOptions, IkSolver};
-use cosim_plant::model::ArmModel;
-use cosim_plant::model_file::load_model_with;
-use cosim_plant::urdf::UrdfImport;
+use cosim_model::dynamics::{InverseDynamics, RneaOptions};
+use cosim_model::kinematics::{Chain, Frame, IkOptions, IkSolver};
+use cosim_model::model::ArmModel;
+use cosim_model::model_file::load_model_with;
+use cosim_model::urdf::UrdfImport;
 use cosim_plant::{RapierArm, RapierOptions};
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
@@ -127,7 +127,7 @@ fn a_simulation_refuses_it_naming_the_joint_and_the_missing_data() {
     // With inertials, the torque limits are still missing.
     let mut m = model.clone();
     for j in &mut m.joints {
-        j.link = cosim_plant::model::LinkInertia::rod_along_x(0.03, 0.2, 2700.0);
+        j.link = cosim_model::model::LinkInertia::rod_along_x(0.03, 0.2, 2700.0);
     }
     assert!(InverseDynamics::new(&m, RneaOptions::default()).is_ok());
     let err = RapierArm::new(m, RapierOptions::default())
@@ -166,7 +166,7 @@ fn a_base_frame_off_joint_1s_axis_loads_placed_by_its_origins() {
         r#"<origin xyz="0 0 0.352" rpy="0 0 0"/>"#,
         r#"<origin xyz="0 0.0098 0.352" rpy="0 0 0"/>"#,
     );
-    let model = cosim_plant::urdf::from_urdf_str(
+    let model = cosim_model::urdf::from_urdf_str(
         &text,
         &UrdfImport {
             tip_link: Some("tool0".into()),

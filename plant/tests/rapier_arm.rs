@@ -1,7 +1,7 @@
 //! The rapier arm plant: physics against closed forms, lane independence, exact reset.
 #![allow(clippy::unwrap_used)]
 
-use cosim_plant::model::ArmModel;
+use cosim_model::model::ArmModel;
 use cosim_plant::{Plant, RapierArm, RapierOptions};
 
 fn run(

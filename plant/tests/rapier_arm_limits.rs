@@ -4,7 +4,7 @@
 
 #![allow(clippy::unwrap_used)]
 
-use cosim_plant::model::ArmModel;
+use cosim_model::model::ArmModel;
 use cosim_plant::{Plant, RapierArm, RapierOptions};
 
 #[test]

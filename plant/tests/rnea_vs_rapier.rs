@@ -7,11 +7,12 @@
 
 #![allow(clippy::unwrap_used)]
 
-use cosim_plant::dynamics::{InverseDynamics, RneaOptions};
-use cosim_plant::kinematics::Chain;
-use cosim_plant::model::ArmModel;
-use cosim_plant::torque_sizing::{drive, feedforward, JointStats, PdGains};
-use cosim_plant::trajectory::{cartesian_circle, ramp, CircleSpec, RampSpec, Trajectory};
+use cosim_model::dynamics::{InverseDynamics, RneaOptions};
+use cosim_model::kinematics::Chain;
+use cosim_model::model::ArmModel;
+use cosim_model::torque_sizing::{feedforward, JointStats, PdGains};
+use cosim_model::trajectory::{cartesian_circle, ramp, CircleSpec, RampSpec, Trajectory};
+use cosim_plant::drive::drive;
 use cosim_plant::{Plant, RapierArm, RapierOptions};
 
 /// Open-loop tolerance on joint angles over the whole 10 s reference (rad).
@@ -164,7 +165,7 @@ fn paper_as_origins() -> ArmModel {
     let mut m = ArmModel::paper_6dof();
     for j in &mut m.joints {
         let f = j.placement.frame();
-        j.placement = cosim_plant::model::JointPlacement::Origin {
+        j.placement = cosim_model::model::JointPlacement::Origin {
             xyz: [f.pos.x, f.pos.y, f.pos.z],
             rpy: f.rpy(),
         };

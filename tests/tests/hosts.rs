@@ -6,6 +6,7 @@
 //! Each test has its own loopback ports, host names and run ids. No assertion is about
 //! time: the faults are made by the agents' test hook (`COSIM_TEST_HOST_FAULT`), so that
 //! which host holds which episode when is decided, not raced.
+#![cfg(feature = "hosts")]
 
 use cosim_tests::{
     assert_no_leftovers, assert_no_processes, bin, cosim, deterministic_part, run_id,

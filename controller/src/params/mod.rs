@@ -43,6 +43,7 @@ mod error;
 mod file;
 mod groups;
 mod layout;
+mod text;
 pub mod vertices;
 
 pub use bounds::ParamBounds;
@@ -51,6 +52,7 @@ pub use error::ParamsError;
 pub use file::ParamsFile;
 pub use groups::ParamGroups;
 pub use layout::FuzzyPidLayout;
+pub use text::design_report;
 pub use vertices::Vertices;
 
 /// The version of the layout described in this module.

@@ -4,7 +4,7 @@
 //! # The rule
 //! Per joint `j`, with `tau_j` its torque limit, `I_j` its inertia about its own axis
 //! (the diagonal of the mass matrix at the zero pose, armature included, from
-//! `cosim_plant::dynamics`) and `dt` the control period:
+//! `cosim_model::dynamics`) and `dt` the control period:
 //! - `kp` in `[0, tau_j / E_REF]`: the largest proportional gain is the one at which an
 //!   error of [`E_REF`] (0.02 rad, about 1 degree) already asks for the full drive torque;
 //!   above it the drive is saturated for every error worth correcting;
@@ -33,8 +33,8 @@
 //! of its own (see `cosim_controller::kind::layout_from_flags`), so coordinator and
 //! controller cannot disagree, and `result.json` records the bounds in its config.
 
-use cosim_plant::dynamics::{InverseDynamics, RneaOptions};
-use cosim_plant::model::ArmModel;
+use cosim_model::dynamics::{InverseDynamics, RneaOptions};
+use cosim_model::model::ArmModel;
 use serde::{Deserialize, Serialize};
 
 /// Error that asks for the full drive torque at the largest `kp` (rad).

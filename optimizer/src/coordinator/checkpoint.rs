@@ -24,7 +24,7 @@
 use super::config::RunConfig;
 use super::error::CoordinatorError;
 use super::study::EvaluationRecord;
-use cosim_plant::model::ArmModel;
+use cosim_model::model::ArmModel;
 use cosim_swarm::Checkpoint;
 use serde::{Deserialize, Serialize};
 use std::fs::File;

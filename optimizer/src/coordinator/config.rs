@@ -3,7 +3,7 @@
 
 use super::bounds::BoundsConfig;
 use cosim_controller::objectives::Objective;
-use cosim_plant::model::BuiltinArm;
+use cosim_model::model::BuiltinArm;
 use cosim_swarm::SwarmConfig;
 use serde::{Deserialize, Serialize};
 
@@ -40,7 +40,8 @@ impl Default for RunConfig {
 
 /// Which controller the swarm tunes (also `--controller`: each variant's first line is
 /// its help).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum ControllerChoice {
     /// PID per joint.
@@ -86,7 +87,8 @@ impl Default for FuzzyStudyConfig {
 
 /// Shape of the reference trajectory (also `--reference`: each variant's first line is
 /// its help).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum ReferenceKind {
     /// Minimum-jerk move per joint.
@@ -96,7 +98,7 @@ pub enum ReferenceKind {
     Quintic,
     /// The tool on the built-in Cartesian circle (6-joint arms).
     ///
-    /// The circle is run at `speed_mm_s`, through IK (see `cosim_plant::trajectory`).
+    /// The circle is run at `speed_mm_s`, through IK (see `cosim_model::trajectory`).
     Cartesian,
     /// The joint-space ramp to cruise speed (§3.1).
     ///
@@ -107,7 +109,8 @@ pub enum ReferenceKind {
 /// What the swarm minimises: which of the objectives every evaluation reports
 /// (`cosim_controller::objectives::Objective`) it sees, in order (also `--objectives`:
 /// each variant's first line is its help).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum ObjectiveChoice {
     /// ITAE only.
@@ -149,7 +152,7 @@ pub struct ReferenceConfig {
     pub move_time: f64,
     /// The Cartesian circle's home pose (deg, one per joint): its tool point is the
     /// circle's centre. Default: the paper's on the paper arm, else derived from the model
-    /// (`cosim_plant::trajectory::CircleSpec::for_chain`).
+    /// (`cosim_model::trajectory::CircleSpec::for_chain`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub home_deg: Option<Vec<f64>>,
     /// The Cartesian circle's radius (mm). Default 100 (a fifth of the reach on a small arm).
@@ -233,7 +236,7 @@ impl Default for StudyConfig {
 impl StudyConfig {
     /// Checks every study field against `arm`, the study's arm as it was read (on a
     /// `cosim host` agent, the arm the coordinator sent: the model file is not read).
-    pub fn validate_for(&self, arm: &cosim_plant::model::ArmModel) -> Result<(), RunConfigError> {
+    pub fn validate_for(&self, arm: &cosim_model::model::ArmModel) -> Result<(), RunConfigError> {
         let s = self;
         if !(s.dt > 0.0 && s.dt <= 0.1) {
             return Err(bad(
@@ -278,7 +281,7 @@ impl StudyConfig {
                     "study.reference.radius_mm",
                     format!(
                         "must be a positive number of mm, at most 10000, got {}",
-                        cosim_bus::args::show(r)
+                        cosim_model::show(r)
                     ),
                 ));
             }
@@ -339,8 +342,8 @@ impl StudyConfig {
                     &field,
                     format!(
                         "the upper bound {} is past any arm's need: at most {}",
-                        cosim_bus::args::show(b[1]),
-                        cosim_bus::args::show(most)
+                        cosim_model::show(b[1]),
+                        cosim_model::show(most)
                     ),
                 ));
             }
@@ -353,16 +356,16 @@ impl StudyConfig {
 
     /// The arm the study simulates: the model file's (checked for everything a simulation
     /// needs), or the built-in arm's. The error says what is wrong, in words.
-    pub fn arm_model(&self) -> Result<cosim_plant::model::ArmModel, String> {
+    pub fn arm_model(&self) -> Result<cosim_model::model::ArmModel, String> {
         let Some(path) = &self.model else {
             return Ok(self.arm.model());
         };
-        let urdf = cosim_plant::urdf::UrdfImport {
+        let urdf = cosim_model::urdf::UrdfImport {
             tip_link: self.tip.clone(),
             base_link: self.base.clone(),
-            ..cosim_plant::urdf::UrdfImport::default()
+            ..cosim_model::urdf::UrdfImport::default()
         };
-        let model = cosim_plant::model_file::load_model_with(path, &urdf)
+        let model = cosim_model::model_file::load_model_with(path, &urdf)
             .map_err(|e| cosim_bus::logging::error_line(&e))?;
         model.validate().map_err(|e| {
             format!(
@@ -391,7 +394,8 @@ impl StudyConfig {
 }
 
 /// How episodes reach plants (also `--transport`: each variant's first line is its help).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum Transport {
     /// Worker processes over iceoryx2 shared memory.
@@ -528,7 +532,7 @@ fn bad(field: &str, reason: impl Into<String>) -> RunConfigError {
 /// starts at 0); `home_deg` holds one angle per joint.
 fn check_reference_against_arm(
     s: &StudyConfig,
-    arm: &cosim_plant::model::ArmModel,
+    arm: &cosim_model::model::ArmModel,
 ) -> Result<(), RunConfigError> {
     let dof = arm.dof();
     let r = &s.reference;
@@ -561,7 +565,7 @@ fn check_reference_against_arm(
                     &format!("study.reference.home_deg[{j}]"),
                     format!(
                         "{} deg is outside joint `{}`'s range [{:.1}, {:.1}] deg: give a home pose within the joint ranges",
-                        cosim_bus::args::show(*deg),
+                        cosim_model::show(*deg),
                         joint.name,
                         lo.to_degrees(),
                         hi.to_degrees()
@@ -586,7 +590,7 @@ fn check_reference_against_arm(
                 &format!("study.reference.amplitude[{j}]"),
                 format!(
                     "a move by {} rad from 0 leaves joint `{}`'s range [{lo:.4}, {hi:.4}] rad ([{:.1}, {:.1}] deg): give a move within it (one value per joint if the joints differ)",
-                    cosim_bus::args::show(a),
+                    cosim_model::show(a),
                     joint.name,
                     lo.to_degrees(),
                     hi.to_degrees()

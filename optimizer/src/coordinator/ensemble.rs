@@ -18,7 +18,7 @@ use cosim_bus::{
     RunNamespace, WorkerId, WorkerStatus,
 };
 use cosim_controller::TrackingController;
-use cosim_plant::model::ArmModel;
+use cosim_model::model::ArmModel;
 use cosim_plant::{EngineOptions, EnginePlant, PlantAdapter, PlantEngine};
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
@@ -106,6 +106,7 @@ fn enqueue(
 pub(crate) type JobQueue = Arc<Mutex<Receiver<Queued>>>;
 
 /// What came of a queued job.
+#[cfg_attr(not(feature = "hosts"), allow(dead_code))]
 pub(crate) enum Served {
     /// A local worker ran it (or failed it).
     Local {
@@ -173,6 +174,7 @@ type WorkerProcs = Arc<Mutex<Vec<Proc>>>;
 /// removes the run's shared memory.
 pub struct Ensemble {
     jobs: Option<Sender<Queued>>,
+    #[cfg_attr(not(feature = "hosts"), allow(dead_code))]
     queue: JobQueue,
     /// Local worker threads still serving.
     serving: Arc<AtomicUsize>,
@@ -368,6 +370,7 @@ impl Ensemble {
 
     /// Adds remote hosts to the workers: `start` is given the job queue (see
     /// [`super::remote::HostPool::start`]).
+    #[cfg_attr(not(feature = "hosts"), allow(dead_code))]
     pub(crate) fn attach_hosts(
         &mut self,
         start: impl FnOnce(JobQueue) -> Result<HostPool, CoordinatorError>,

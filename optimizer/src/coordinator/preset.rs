@@ -121,7 +121,7 @@ pub fn layered_config(
 mod tests {
     use super::*;
     use crate::coordinator::{ControllerChoice, ObjectiveChoice};
-    use cosim_plant::model::BuiltinArm;
+    use cosim_model::model::BuiltinArm;
     use cosim_swarm::Algorithm;
 
     #[test]

@@ -2,9 +2,9 @@
 
 use super::config::{ReferenceKind, StudyConfig};
 use cosim_bus::Reference;
-use cosim_plant::kinematics::Chain;
-use cosim_plant::model::ArmModel;
-use cosim_plant::trajectory::{builtin, cartesian_circle, BuiltinPath, CircleSpec, Trajectory};
+use cosim_model::kinematics::Chain;
+use cosim_model::model::ArmModel;
+use cosim_model::trajectory::{builtin, cartesian_circle, BuiltinPath, CircleSpec, Trajectory};
 
 /// Minimum-jerk position and velocity of a move by `a` over `tm`, at time `t`.
 fn quintic(a: f64, tm: f64, t: f64) -> (f64, f64) {

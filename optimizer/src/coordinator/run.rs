@@ -2,11 +2,13 @@
 
 use super::checkpoint::{write_atomic, Journal, Resumed, RunDir};
 use super::config::RunConfig;
-use super::ensemble::{result_timeout, Ensemble, EnsembleSetup};
+#[cfg(feature = "hosts")]
+use super::ensemble::result_timeout;
+use super::ensemble::{Ensemble, EnsembleSetup};
 use super::error::CoordinatorError;
-use super::remote::session::SessionSpec;
-use super::remote::wire::StudySetup;
-use super::remote::{HostPool, HostsView, RemoteStudy};
+use super::remote::HostsView;
+#[cfg(feature = "hosts")]
+use super::remote::{session::SessionSpec, wire::StudySetup, HostPool, RemoteStudy};
 use super::study::{ensemble_setup, study_arm, ArmStudy, EvaluationRecord, Objectives};
 use cosim_swarm::problem::EvalStatus;
 use cosim_swarm::{
@@ -14,6 +16,7 @@ use cosim_swarm::{
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+#[cfg(feature = "hosts")]
 use std::time::Duration;
 
 /// The best controller found.
@@ -138,10 +141,11 @@ pub fn run_study_in_with(
 /// Adds the hosts of `config.ensemble` (`connect`, `hosts_file`) to `ensemble`, started
 /// from `setup` for the study `config` on `arm`, `view` counting what they do; waits a
 /// little for the hosts named, so that the first batch is split for all of them.
+#[cfg(feature = "hosts")]
 pub fn connect_hosts(
     ensemble: &mut Ensemble,
     config: &RunConfig,
-    arm: &cosim_plant::model::ArmModel,
+    arm: &cosim_model::model::ArmModel,
     setup: &EnsembleSetup,
     view: HostsView,
 ) -> Result<(), CoordinatorError> {
@@ -177,9 +181,24 @@ pub fn connect_hosts(
     Ok(())
 }
 
+/// [`connect_hosts`] in a build without the `hosts` feature: an error that says how to
+/// rebuild.
+#[cfg(not(feature = "hosts"))]
+pub fn connect_hosts(
+    _ensemble: &mut Ensemble,
+    _config: &RunConfig,
+    _arm: &cosim_model::model::ArmModel,
+    _setup: &EnsembleSetup,
+    _view: HostsView,
+) -> Result<(), CoordinatorError> {
+    Err(CoordinatorError::Other(
+        super::remote::HOSTS_FEATURE_MISSING.into(),
+    ))
+}
+
 fn run_core(
     config: &RunConfig,
-    arm: cosim_plant::model::ArmModel,
+    arm: cosim_model::model::ArmModel,
     journal: Option<Journal>,
     resumed: Option<Resumed>,
     hosts: Option<HostsView>,

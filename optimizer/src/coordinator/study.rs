@@ -11,7 +11,7 @@ use cosim_bus::{
 };
 use cosim_controller::objectives::{ObjectiveValues, COUNT, PENALTY};
 use cosim_controller::ControllerKind;
-use cosim_plant::model::ArmModel;
+use cosim_model::model::ArmModel;
 use cosim_swarm::problem::{Batch, Bound, EvalStatus, Evaluation, Problem, ProblemError};
 use serde::{Deserialize, Serialize};
 

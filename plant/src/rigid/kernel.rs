@@ -1,5 +1,5 @@
 //! Forward dynamics of one serial arm: `qdd = M(q)⁻¹ (τ − h(q, q̇))`, with the bias `h`
-//! from the recursive Newton-Euler pass of [`crate::dynamics`] (at `q̈ = 0`, gravity and
+//! from the recursive Newton-Euler pass of [`cosim_model::dynamics`] (at `q̈ = 0`, gravity and
 //! damping included), the mass matrix `M` from the composite-rigid-body algorithm in the
 //! same frames, and a Cholesky factorisation. No allocation: every buffer is a fixed array
 //! of [`MAX_JOINTS`] in a [`Work`] the caller owns.
@@ -11,9 +11,9 @@
 //! `#[inline(always)]`: the AVX build of the RK4 step (`super::rk4_avx`) compiles them
 //! for AVX only if they are inlined into it.
 
-use crate::dynamics::Place;
-use crate::kinematics::MAX_JOINTS;
-use crate::model::ArmModel;
+use cosim_model::dynamics::Place;
+use cosim_model::kinematics::MAX_JOINTS;
+use cosim_model::model::ArmModel;
 use nalgebra::{Matrix3, Vector3};
 use std::ops::{Add, AddAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 

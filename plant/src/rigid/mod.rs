@@ -72,9 +72,9 @@ mod kernel;
 #[cfg(test)]
 mod tests;
 
-use crate::model::{ArmModel, ModelError};
 use crate::plant::Plant;
 use cosim_bus::{check_lane_count, PlantStatus};
+use cosim_model::model::{ArmModel, ModelError};
 use kernel::{Kernel, Lanes, Real, Work};
 
 /// Lanes stepped together without AVX: two, one SSE2 register per number.
@@ -82,7 +82,7 @@ const PAIR: usize = 2;
 /// Lanes stepped together with AVX: four, one AVX register per number.
 const QUAD: usize = 4;
 
-use crate::kinematics::MAX_JOINTS;
+use cosim_model::kinematics::MAX_JOINTS;
 
 /// Options of a [`RigidArm`].
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -4,9 +4,9 @@
 #![allow(clippy::unwrap_used)]
 
 use super::*;
-use crate::dynamics::{InverseDynamics, RneaOptions};
-use crate::model::{JointPlacement, LinkInertia};
 use crate::{RapierArm, RapierOptions};
+use cosim_model::dynamics::{InverseDynamics, RneaOptions};
+use cosim_model::model::{JointPlacement, LinkInertia};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

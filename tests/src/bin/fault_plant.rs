@@ -67,7 +67,7 @@ impl Plant for Stall {
 fn builtin_single_joint() -> Result<cosim_plant::EnginePlant, String> {
     cosim_plant::EnginePlant::new(
         cosim_plant::PlantEngine::default(),
-        cosim_plant::model::ArmModel::single_joint(),
+        cosim_model::model::ArmModel::single_joint(),
         cosim_plant::EngineOptions::default(),
     )
     .map_err(|e| e.to_string())

@@ -20,7 +20,7 @@ use super::wire::{
     StudySetup, WireError, HOST_PROTOCOL,
 };
 use cosim_bus::{zeroed_box, EpisodeResult, Params, ParamsHeader, Reference, WorkerStatus};
-use cosim_plant::model::ArmModel;
+use cosim_model::model::ArmModel;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU32, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};

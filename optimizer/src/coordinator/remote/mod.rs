@@ -9,14 +9,29 @@
 //! - [`wire`]: the messages, their limits and the checks of every reply;
 //! - [`HostsReport`]: who served a run, for the progress line and `result.json`.
 //!
+//! Without the crate's `hosts` feature only the messages ([`wire`]) and the report
+//! types are built; asking for hosts is then an error that says how to rebuild
+//! ([`HOSTS_FEATURE_MISSING`]).
+//!
 //! Results come back keyed by job index, so the result file is the same whichever host
 //! ran what.
 
+#[cfg(feature = "hosts")]
 pub mod agent;
+#[cfg(not(feature = "hosts"))]
+mod disabled;
+#[cfg(feature = "hosts")]
 mod pool;
 mod report;
+#[cfg(feature = "hosts")]
 pub mod session;
 pub mod wire;
 
+#[cfg(not(feature = "hosts"))]
+pub use disabled::HostPool;
+#[cfg(feature = "hosts")]
 pub use pool::{HostPool, RemoteStudy};
 pub use report::{HostRecord, HostsReport, HostsView};
+
+/// What a build without the `hosts` feature says when asked for other machines.
+pub const HOSTS_FEATURE_MISSING: &str = "this cosim was built without the `hosts` feature (other machines over Zenoh): rebuild with it, for example `cargo run --release --features hosts --bin cosim -- ...`, or `cargo build --release --features hosts`";

@@ -121,6 +121,7 @@ impl HostsView {
         });
     }
 
+    #[cfg_attr(not(feature = "hosts"), allow(dead_code))]
     pub(crate) fn host_joined(&self, name: &str, slots: usize) {
         self.with(|r| {
             let i = Self::host(r, name);
@@ -128,6 +129,7 @@ impl HostsView {
         });
     }
 
+    #[cfg_attr(not(feature = "hosts"), allow(dead_code))]
     pub(crate) fn host_left(&self, name: &str) {
         self.with(|r| {
             let i = Self::host(r, name);

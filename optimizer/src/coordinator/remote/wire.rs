@@ -11,7 +11,7 @@ use super::super::ensemble::{Job, JobOutcome};
 use cosim_bus::{
     validate_result, zeroed_box, EpisodeResult, LaneStatus, WorkerStatus, MAX_LANES, MAX_OBJECTIVES,
 };
-use cosim_plant::model::ArmModel;
+use cosim_model::model::ArmModel;
 use serde::{Deserialize, Serialize};
 
 /// Version of the coordinator-agent protocol; both sides must speak the same one.

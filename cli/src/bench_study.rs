@@ -1,0 +1,213 @@
+//! `cosim bench study`: the study's own episode (by default the `paper` preset's: the
+//! 6-DOF arm under the fuzzy PID along the Cartesian reference, 10 s at 1 kHz), the same
+//! particles in-process and over the ensemble on the same cores; evals/s of each, their
+//! ratio, the cost per lane-step split into plant, controller and exchange, and the wall
+//! time `cosim run --preset paper` would take on this machine.
+//!
+//! The timing machinery is `cosim bench ensemble`'s ([`super::bench_ensemble`]).
+
+use super::bench_ensemble::{machine_scaling, random_points, split_costs, time_pair};
+use super::run::planned_evaluations;
+use super::study_args::StudyArgs;
+use anyhow::Context;
+use clap::Args;
+use cosim_optimizer::coordinator::{interrupt, preset, study_arm};
+use serde::Serialize;
+
+/// `cosim bench study` arguments.
+#[derive(Debug, Clone, Args)]
+pub struct BenchStudyArgs {
+    /// Preset whose episode is measured (quick or paper; the projection is always of
+    /// `--preset paper`).
+    #[arg(long, value_name = "NAME", default_value = "paper")]
+    pub preset: String,
+    /// Episode length in seconds (default: the preset's, 10 s for paper); a shorter one
+    /// measures faster, and the projection scales by the number of steps.
+    #[arg(long, value_parser = crate::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
+    pub duration: Option<f64>,
+    /// Particles per timed batch (default: the preset's population, one iteration's batch,
+    /// split over the workers as a run splits it).
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100_000))]
+    pub particles: Option<usize>,
+    /// Workers (default: the preset's, the cores this process may run on).
+    #[arg(long, short = 'w', value_name = "W", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=64))]
+    pub workers: Option<usize>,
+    /// Lanes per worker episode (default: the preset's).
+    #[arg(long, short = 'b', value_name = "B", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=cosim_bus::MAX_LANES as u64))]
+    pub lanes: Option<usize>,
+    /// Timed rounds (in-process and ensemble interleaved; the best of each is reported).
+    #[arg(long, default_value_t = 3, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
+    pub rounds: usize,
+    /// The plant's physics engine (default: the preset's, rigid).
+    #[arg(long, value_enum)]
+    pub plant_engine: Option<cosim_plant::PlantEngine>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Serialize)]
+struct Report {
+    preset: String,
+    plant_engine: String,
+    arm: String,
+    controller: String,
+    particles: usize,
+    workers: usize,
+    lanes: usize,
+    steps: usize,
+    dt: f64,
+    rounds: usize,
+    cores: usize,
+    inproc_evals_per_s: f64,
+    shm_evals_per_s: f64,
+    /// Ensemble evals/s over in-process evals/s (target >= 0.95).
+    ratio: f64,
+    /// Whether both transports gave bit-identical objectives and statuses.
+    identical: bool,
+    /// Core time per lane-step (us): wall time x workers / (particles x steps).
+    inproc_us_per_lane_step: f64,
+    shm_us_per_lane_step: f64,
+    /// Plant alone, per lane-step at `lanes` lanes (us).
+    plant_us: f64,
+    /// Controller alone, per lane-step at `lanes` lanes (us).
+    controller_us: f64,
+    /// Ensemble minus in-process, per lane-step (us).
+    exchange_us: f64,
+    /// Evaluations of `--preset paper`: population x (1 + iterations).
+    paper_preset_evaluations: u64,
+    /// Their upper bound under the dynamic population.
+    paper_preset_evaluations_max: u64,
+    /// Steps of one paper-preset episode.
+    paper_preset_steps: usize,
+    /// `paper_preset_evaluations` at the measured ensemble rate, scaled to the paper's
+    /// episode length (minutes).
+    paper_preset_minutes: f64,
+    /// The same for `paper_preset_evaluations_max`.
+    paper_preset_minutes_max: f64,
+    /// Core time of one 10 s episode at 1 kHz through the ensemble (ms):
+    /// `shm_us_per_lane_step` x 10 000.
+    episode_ms_per_core_10s: f64,
+    /// Two threads of a pure arithmetic loop over one, measured in this run: 2.0 when the
+    /// two vCPUs are two real cores (a VM's may share one).
+    machine_scaling_2w: f64,
+}
+
+/// Runs the benchmark and prints the figures (or JSON).
+pub fn run(args: BenchStudyArgs) -> anyhow::Result<()> {
+    interrupt::install_handler();
+    let config = StudyArgs {
+        preset: Some(args.preset.clone()),
+        workers: args.workers,
+        lanes: args.lanes,
+        duration: args.duration,
+        plant_engine: args.plant_engine,
+        ..StudyArgs::default()
+    }
+    .to_config()?;
+    let arm = study_arm(&config)?;
+    let (workers, lanes) = (config.ensemble.workers, config.ensemble.lanes);
+    let particles = args.particles.unwrap_or(config.swarm.population);
+    if particles == 0 {
+        anyhow::bail!("--particles must be at least 1");
+    }
+    if args.rounds == 0 {
+        anyhow::bail!("--rounds must be at least 1");
+    }
+    let points = random_points(&config, &arm, particles);
+    let steps = config.study.steps();
+    if !args.json {
+        eprintln!(
+            "measuring {particles} particles x {steps} steps, {workers} workers x {lanes} lanes, {} rounds ...",
+            args.rounds
+        );
+    }
+    let (ti, ts, identical) = time_pair(&config, &points, args.rounds)
+        .with_context(|| format!("timing the preset {} episode", args.preset))?;
+    let (plant_us, controller_us) = split_costs(&config, &points, lanes, args.rounds)?;
+    let lane_steps = (particles * steps) as f64;
+    let inproc_us = ti * workers as f64 / lane_steps * 1e6;
+    let shm_us = ts * workers as f64 / lane_steps * 1e6;
+    let shm_evals_per_s = particles as f64 / ts;
+
+    let paper = preset::layered_config(Some("paper"), None)?;
+    let paper_steps = paper.study.steps();
+    let nominal = paper.swarm.population as u64 * (1 + paper.swarm.iterations.unwrap_or(0) as u64);
+    let (max, _) = planned_evaluations(&paper);
+    // One paper-preset evaluation costs paper_steps / steps of the measured ones.
+    let paper_evals_per_s = shm_evals_per_s * steps as f64 / paper_steps.max(1) as f64;
+    let minutes = |evals: u64| evals as f64 / paper_evals_per_s / 60.0;
+
+    let report = Report {
+        preset: args.preset.clone(),
+        plant_engine: config.study.plant_engine.to_string(),
+        arm: arm.name.clone(),
+        controller: serde_json::to_value(config.study.controller)?
+            .as_str()
+            .unwrap_or("?")
+            .to_string(),
+        particles,
+        workers,
+        lanes,
+        steps,
+        dt: config.study.dt,
+        rounds: args.rounds,
+        cores: std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1),
+        inproc_evals_per_s: particles as f64 / ti,
+        shm_evals_per_s,
+        ratio: ti / ts,
+        identical,
+        inproc_us_per_lane_step: inproc_us,
+        shm_us_per_lane_step: shm_us,
+        plant_us,
+        controller_us,
+        exchange_us: shm_us - inproc_us,
+        paper_preset_evaluations: nominal,
+        paper_preset_evaluations_max: max,
+        paper_preset_steps: paper_steps,
+        paper_preset_minutes: minutes(nominal),
+        paper_preset_minutes_max: minutes(max),
+        episode_ms_per_core_10s: shm_us * 10.0,
+        machine_scaling_2w: machine_scaling(),
+    };
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+        return Ok(());
+    }
+    let r = &report;
+    println!(
+        "study benchmark: preset {} episode ({} arm, {} controller, {} plant, {} steps at dt {} s), {} particles, {} workers x {} lanes, {} cores, best of {} rounds",
+        r.preset, r.arm, r.controller, r.plant_engine, r.steps, r.dt, r.particles, r.workers, r.lanes, r.cores, r.rounds
+    );
+    println!(
+        "  in-process {:>8.2} evals/s   ensemble {:>8.2} evals/s (target >= 20 at 10 s episodes)",
+        r.inproc_evals_per_s, r.shm_evals_per_s
+    );
+    println!(
+        "  ensemble / in-process = {:.3} (target >= 0.95); results bit-identical: {}",
+        r.ratio, r.identical
+    );
+    println!(
+        "  per lane-step (us of core time): in-process {:.3}, ensemble {:.3}; plant {:.3}, controller {:.3}, exchange {:.3}",
+        r.inproc_us_per_lane_step, r.shm_us_per_lane_step, r.plant_us, r.controller_us, r.exchange_us
+    );
+    println!(
+        "  one 10 s episode (10 000 steps) through the ensemble: {:.1} ms per core (MuJoCo's C rollout with a fixed-gain PID: about 50)",
+        r.episode_ms_per_core_10s
+    );
+    println!(
+        "  cosim run --preset paper on this machine: {} evaluations of {} steps -> {:.1} min (at most {} with the dynamic population -> {:.1} min; target <= 18 min with rapier, <= 5 with rigid)",
+        r.paper_preset_evaluations,
+        r.paper_preset_steps,
+        r.paper_preset_minutes,
+        r.paper_preset_evaluations_max,
+        r.paper_preset_minutes_max
+    );
+    println!(
+        "  this machine's two cores on pure arithmetic, measured now: {:.3} x one core (2.0 = two real cores)",
+        r.machine_scaling_2w
+    );
+    Ok(())
+}

@@ -1,0 +1,143 @@
+//! `cosim eval`: evaluate given controller parameters once and print the objectives.
+//!
+//! With `--params-file DIR/result.json` it evaluates that run's best controller under
+//! that run's study (the `config` inside the file, flags on top): the objectives it
+//! prints are the `best.objectives` of the file.
+
+use super::study_args::StudyArgs;
+use anyhow::Context;
+use clap::Args;
+use cosim_optimizer::coordinator::{
+    ensemble_setup, interrupt, study_arm, study_bounds, ArmStudy, Ensemble, RunConfig,
+};
+use std::path::PathBuf;
+
+/// `cosim eval` arguments.
+#[derive(Debug, Clone, Args)]
+pub struct EvalArgs {
+    #[command(flatten)]
+    study: StudyArgs,
+    /// Parameters, comma-separated (PID: kp,ki,kd per joint; fuzzy PID: its layout, see
+    /// `cosim fuzzy export`).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        conflicts_with = "params_file"
+    )]
+    params: Option<Vec<f64>>,
+    /// JSON file with `{"params": [...]}`, or a result.json: its `best` is evaluated
+    /// under its own study (its `config`; flags override it, `--preset` and `--config`
+    /// do not apply).
+    #[arg(long, value_name = "FILE")]
+    params_file: Option<PathBuf>,
+}
+
+/// The parameters in the file, and the run config if it is a result.json.
+fn params_from_file(path: &PathBuf) -> anyhow::Result<(Vec<f64>, Option<RunConfig>)> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))?;
+    let params = v
+        .get("params")
+        .or_else(|| v.get("best").and_then(|b| b.get("params")));
+    let Some(serde_json::Value::Array(items)) = params else {
+        anyhow::bail!(
+            "{}: expected {{\"params\": [numbers]}} or a result.json with best.params",
+            path.display()
+        );
+    };
+    let params = items
+        .iter()
+        .enumerate()
+        .map(|(i, x)| {
+            x.as_f64()
+                .with_context(|| format!("{}: params[{i}] is not a number", path.display()))
+        })
+        .collect::<anyhow::Result<Vec<f64>>>()?;
+    let config = match v.get("config") {
+        Some(c) => Some(
+            serde_json::from_value::<RunConfig>(c.clone()).with_context(|| {
+                format!(
+                    "{}: its `config` is not a run config of this cosim version",
+                    path.display()
+                )
+            })?,
+        ),
+        None => None,
+    };
+    Ok((params, config))
+}
+
+/// Evaluates the parameters and prints one JSON object.
+pub fn run(args: EvalArgs) -> anyhow::Result<()> {
+    let (params, config) = match (&args.params, &args.params_file) {
+        (Some(p), _) => (p.clone(), args.study.to_config()?),
+        (None, Some(path)) => match params_from_file(path)? {
+            (p, Some(run)) => {
+                anyhow::ensure!(
+                    args.study.preset.is_none() && args.study.config.is_none(),
+                    "{} is a result.json: it is evaluated under its own study; drop --preset and --config (flags still apply)",
+                    path.display()
+                );
+                (p, args.study.apply(run)?)
+            }
+            (p, None) => (p, args.study.to_config()?),
+        },
+        (None, None) => anyhow::bail!("give --params p1,p2,... or --params-file FILE"),
+    };
+    let mut config = config;
+    config.ensemble.workers = 1;
+    let arm = study_arm(&config)?;
+    let bounds = study_bounds(&config, &arm);
+    let layout = match config.study.controller {
+        cosim_optimizer::coordinator::ControllerChoice::Pid => {
+            format!("{} joints x kp,ki,kd", arm.dof())
+        }
+        cosim_optimizer::coordinator::ControllerChoice::FuzzyPid => {
+            "the fuzzy-PID layout of study.fuzzy".to_string()
+        }
+    };
+    anyhow::ensure!(
+        params.len() == bounds.len(),
+        "expected {} parameters for arm `{}` ({layout}), got {}",
+        bounds.len(),
+        arm.name,
+        params.len()
+    );
+    for (i, (p, b)) in params.iter().zip(&bounds).enumerate() {
+        anyhow::ensure!(
+            p.is_finite() && *p >= 0.0,
+            "parameter {i} is {p}: gains must be finite and >= 0"
+        );
+        if *p < b.lo || *p > b.hi {
+            eprintln!(
+                "note: parameter {i} = {} lies outside the search bounds [{}, {}]",
+                cosim_model::show(*p),
+                cosim_model::show(b.lo),
+                cosim_model::show(b.hi)
+            );
+        }
+    }
+    interrupt::install_handler();
+    let (setup, reference) = ensemble_setup(&config, &arm)?;
+    let mut ensemble = Ensemble::start(&setup)?;
+    if config.ensemble.has_hosts() {
+        cosim_optimizer::coordinator::connect_hosts(
+            &mut ensemble,
+            &config,
+            &arm,
+            &setup,
+            cosim_optimizer::coordinator::remote::HostsView::default(),
+        )?;
+    }
+    let mut study = ArmStudy::new(&config, arm, reference, &mut ensemble);
+    let results = study.evaluate_points(std::slice::from_ref(&params))?;
+    drop(study);
+    ensemble.close();
+    let (objectives, status) = results.first().copied().context("no result")?;
+    let out = serde_json::json!({ "params": params, "objectives": objectives, "status": status });
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(())
+}

@@ -1,0 +1,225 @@
+//! [`Chain`]: an [`ArmModel`]'s kinematics, precomputed for fast forward kinematics
+//! (the paper's Eq. 1-3) and the geometric Jacobian, with no allocation per call.
+
+use super::frame::Frame;
+use crate::model::{ArmModel, JointPlacement, ModelError};
+use nalgebra::{Isometry3, Matrix6xX, Vector3, Vector6};
+
+/// Largest number of joints a chain holds ([`crate::MAX_JOINTS`]).
+pub const MAX_JOINTS: usize = crate::MAX_JOINTS;
+
+/// One link transform's constants: `T_{i-1,i} = Rot_x(α) Trans_x(a) Rot_z(q + offset) Trans_z(d)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct DhLink {
+    ca: f64,
+    sa: f64,
+    a: f64,
+    d: f64,
+    offset: f64,
+}
+
+/// One joint's placement, as the FK step uses it: a D-H row (the paper's arms, with the
+/// arithmetic they always had) or any rigid transform followed by the turn about z.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Link {
+    Dh(DhLink),
+    Origin(Frame),
+}
+
+/// The kinematic description of a serial arm: joint placements, tool transform and joint ranges,
+/// read once from an [`ArmModel`]. Immutable; every method takes `&self`.
+///
+/// ```
+/// use cosim_model::kinematics::Chain;
+/// use cosim_model::model::ArmModel;
+/// let chain = Chain::new(&ArmModel::paper_6dof()).unwrap();
+/// let tool = chain.fk(&[0.0; 6]);
+/// // q = 0: the tool is 60 + 300 + 100 mm out along x and 350 + 85 mm down.
+/// assert!((tool.translation.vector - nalgebra::Vector3::new(0.46, 0.0, -0.435)).norm() < 1e-12);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct Chain {
+    links: Vec<Link>,
+    tool: Frame,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+}
+
+impl Chain {
+    /// Reads the kinematics of `model` (its kinematics validated first: limits and
+    /// inertials may be missing).
+    pub fn new(model: &ArmModel) -> Result<Self, ModelError> {
+        model.validate_kinematics()?;
+        let links = model
+            .joints
+            .iter()
+            .map(|j| match j.placement {
+                JointPlacement::Dh(r) => Link::Dh(DhLink {
+                    ca: r.alpha.cos(),
+                    sa: r.alpha.sin(),
+                    a: r.a,
+                    d: r.d,
+                    offset: r.theta_offset,
+                }),
+                JointPlacement::Origin { .. } => Link::Origin(j.placement.frame()),
+            })
+            .collect();
+        Ok(Self {
+            links,
+            tool: Frame::from_xyz_rpy(model.tool, model.tool_rpy),
+            lower: model.joints.iter().map(|j| j.range[0]).collect(),
+            upper: model.joints.iter().map(|j| j.range[1]).collect(),
+        })
+    }
+
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        self.links.len()
+    }
+
+    /// Lower joint limits (rad).
+    pub fn lower(&self) -> &[f64] {
+        &self.lower
+    }
+
+    /// Upper joint limits (rad).
+    pub fn upper(&self) -> &[f64] {
+        &self.upper
+    }
+
+    /// The middle of each joint's range.
+    pub fn mid_range(&self) -> Vec<f64> {
+        self.lower
+            .iter()
+            .zip(&self.upper)
+            .map(|(l, u)| 0.5 * (l + u))
+            .collect()
+    }
+
+    /// Whether every `q_i` lies within its range (inclusive).
+    pub fn within_limits(&self, q: &[f64]) -> bool {
+        q.len() == self.dof()
+            && q.iter()
+                .zip(self.lower.iter().zip(&self.upper))
+                .all(|(q, (l, u))| *l <= *q && *q <= *u)
+    }
+
+    /// The tool transform in the last link frame.
+    pub fn tool(&self) -> Frame {
+        self.tool
+    }
+
+    /// Upper bound of the distance from frame 1's origin the tool point can reach:
+    /// the sum of every `|a|`, `|d|` (or origin offset) after joint 1 and the tool offset.
+    pub fn reach(&self) -> f64 {
+        self.links
+            .iter()
+            .skip(1)
+            .map(|l| match l {
+                Link::Dh(l) => l.a.abs() + l.d.abs(),
+                Link::Origin(f) => f.pos.norm(),
+            })
+            .sum::<f64>()
+            + self.tool.pos.norm()
+    }
+
+    /// Frame 1's origin (on joint 1's axis) in the base frame; it does not move with `q`.
+    pub fn shoulder(&self) -> Vector3<f64> {
+        match self.links.first() {
+            Some(Link::Dh(l)) => Vector3::new(l.a, -l.sa * l.d, l.ca * l.d),
+            Some(Link::Origin(f)) => f.pos,
+            None => Vector3::zeros(),
+        }
+    }
+
+    /// Composes one joint's transform at angle `q` onto `f`.
+    #[inline(always)]
+    fn step(f: &Frame, l: &Link, q: f64) -> Frame {
+        match l {
+            Link::Dh(l) => Self::dh_step(f, l, q),
+            Link::Origin(o) => {
+                let g = f.compose(o);
+                let (s, c) = q.sin_cos();
+                let x = g.rot.column(0).into_owned();
+                let y = g.rot.column(1).into_owned();
+                Frame {
+                    rot: nalgebra::Matrix3::from_columns(&[
+                        x * c + y * s,
+                        y * c - x * s,
+                        g.rot.column(2).into_owned(),
+                    ]),
+                    pos: g.pos,
+                }
+            }
+        }
+    }
+
+    /// Composes one D-H link transform onto `f` (the paper's Eq. 1, unrolled).
+    #[inline(always)]
+    fn dh_step(f: &Frame, l: &DhLink, q: f64) -> Frame {
+        let (s, c) = (q + l.offset).sin_cos();
+        let x = f.rot.column(0).into_owned();
+        let y = f.rot.column(1).into_owned();
+        let z = f.rot.column(2).into_owned();
+        let w = y * l.ca + z * l.sa;
+        let z2 = z * l.ca - y * l.sa;
+        let x2 = x * c + w * s;
+        let y2 = w * c - x * s;
+        Frame {
+            rot: nalgebra::Matrix3::from_columns(&[x2, y2, z2]),
+            pos: f.pos + x * l.a + z2 * l.d,
+        }
+    }
+
+    /// Tool frame in the base frame at joint angles `q` (rad), Eq. 3: `0_T_T = 0_1T ... n_T T`.
+    /// Missing trailing angles count as 0, extra ones are ignored.
+    #[inline]
+    pub fn fk_frame(&self, q: &[f64]) -> Frame {
+        let mut f = Frame::identity();
+        for (i, l) in self.links.iter().enumerate() {
+            f = Self::step(&f, l, q.get(i).copied().unwrap_or(0.0));
+        }
+        f.compose(&self.tool)
+    }
+
+    /// Tool frame in the base frame at `q`, as an isometry.
+    pub fn fk(&self, q: &[f64]) -> Isometry3<f64> {
+        self.fk_frame(q).to_isometry()
+    }
+
+    /// Every link frame `0_T_i` (i = 1..n) into `out[..n]`, and the tool frame as the return
+    /// value. `out` must hold at least [`Chain::dof`] frames.
+    pub fn fk_all(&self, q: &[f64], out: &mut [Frame]) -> Frame {
+        let mut f = Frame::identity();
+        for (i, l) in self.links.iter().enumerate() {
+            f = Self::step(&f, l, q.get(i).copied().unwrap_or(0.0));
+            out[i] = f;
+        }
+        f.compose(&self.tool)
+    }
+
+    /// Geometric Jacobian at `q` (base frame, tool point) into `cols[..n]`, column `i` being
+    /// `[z_i × (p_tool - o_i); z_i]`; returns the tool frame. No allocation.
+    /// `cols` must hold at least [`Chain::dof`] columns.
+    #[inline]
+    pub fn jacobian_into(&self, q: &[f64], cols: &mut [Vector6<f64>]) -> Frame {
+        let mut frames = [Frame::identity(); MAX_JOINTS];
+        let n = self.dof();
+        let tool = self.fk_all(q, &mut frames[..n]);
+        for (col, f) in cols.iter_mut().zip(&frames[..n]) {
+            let z = f.rot.column(2).into_owned();
+            let v = z.cross(&(tool.pos - f.pos));
+            *col = Vector6::new(v.x, v.y, v.z, z.x, z.y, z.z);
+        }
+        tool
+    }
+
+    /// Geometric Jacobian at `q` as a 6 × n matrix (rows: linear velocity of the tool point,
+    /// then angular velocity, both in the base frame).
+    pub fn jacobian(&self, q: &[f64]) -> Matrix6xX<f64> {
+        let mut cols = [Vector6::zeros(); MAX_JOINTS];
+        let n = self.dof();
+        self.jacobian_into(q, &mut cols[..n]);
+        Matrix6xX::from_columns(&cols[..n])
+    }
+}

@@ -1,0 +1,297 @@
+//! `report.md`: the run, A/B/C, the tables, the figures and the files, readable on its own.
+
+use super::figures;
+use super::points::Chosen;
+use super::tables::{self, num};
+use super::traces::{Trace, JOINT_COLUMNS, TOOL_COLUMNS};
+use cosim_controller::objectives::Objective;
+use cosim_optimizer::coordinator::{ControllerChoice, ReferenceKind, RunResult};
+use cosim_swarm::problem::EvalStatus;
+use std::fmt::Write as _;
+
+fn serde_name<T: serde::Serialize>(v: &T) -> String {
+    match serde_json::to_value(v) {
+        Ok(serde_json::Value::String(s)) => s,
+        Ok(other) => other.to_string(),
+        Err(_) => "?".into(),
+    }
+}
+
+/// The mechanism counts of the run, one row each, and the readings it took.
+fn mechanisms(result: &RunResult) -> String {
+    let m = &result.mechanisms;
+    let range = |r: Option<[f64; 2]>| match r {
+        Some([lo, hi]) => format!("{}-{}", num(lo), num(hi)),
+        None => "none".into(),
+    };
+    let sw = &result.config.swarm;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Readings: `{}` (`--readings`; docs/paper.md, reading 15, says what each reads).\n",
+        sw.readings.name()
+    );
+    s += "| mechanism | what it did |\n|---|---|\n";
+    let first = m
+        .first_dead_zone_iteration
+        .map_or(String::new(), |i| format!(", first at iteration {i}"));
+    let rows = [
+        (
+            "dead zone (Eq. 15-23)",
+            format!(
+                "{} particles re-initialised in {} iterations{first}; the swarm did not evolve normally (H1 and H2 not both met) in {} iterations; radius {}",
+                m.dead_zone_resets,
+                m.dead_zone_iterations,
+                m.abnormal_iterations,
+                range(m.dead_zone_radius)
+            ),
+        ),
+        (
+            "dynamic population (Eq. 24)",
+            format!(
+                "{} converged and {} jumping-out classifications; the population changed in {} iterations, within {}-{}",
+                m.ese_converged, m.ese_jumping_out, m.population_changes, m.population[0], m.population[1]
+            ),
+        ),
+        ("inertia w (Eq. 25 for DP-DZIA-PSO)", range(m.inertia)),
+        ("learning factor c1 (Eq. 26 for DP-DZIA-PSO)", range(m.c1)),
+        ("learning factor c2", range(m.c2)),
+        (
+            "archive-guided mutation (not in the paper)",
+            format!("{} particles moved", m.archive_mutations),
+        ),
+    ];
+    for (what, did) in rows {
+        let _ = writeln!(s, "| {what} | {did} |");
+    }
+    s
+}
+
+fn what_was_run(result: &RunResult, dof: usize, n_params: usize) -> String {
+    let c = &result.config;
+    let s = &c.study;
+    let reference = match s.reference.kind {
+        ReferenceKind::Quintic => format!(
+            "quintic (minimum-jerk) move per joint by {:?} rad over {} s, then hold",
+            s.reference.amplitude, s.reference.move_time
+        ),
+        ReferenceKind::Cartesian => format!(
+            "the built-in Cartesian path of the tool at {} mm/s, through IK",
+            s.reference.speed_mm_s
+        ),
+        ReferenceKind::Ramp => format!(
+            "the joint-space ramp to cruise at {} mm/s",
+            s.reference.speed_mm_s
+        ),
+    };
+    let controller = match s.controller {
+        ControllerChoice::Pid => "PID per joint (`kp, ki, kd` per joint tuned)".to_string(),
+        ControllerChoice::FuzzyPid => {
+            let g = s.fuzzy.groups;
+            let placement = match s.fuzzy.vertices {
+                cosim_controller::Vertices::Sorted => "membership placement",
+                cosim_controller::Vertices::Free => "membership placement (free vertices)",
+            };
+            let free: Vec<&str> = [
+                (g.scales, "scale factors"),
+                (g.weights, "rule weights"),
+                (g.placement, placement),
+                (g.consequents, "rule consequents"),
+                (g.base_gains, "base gains"),
+            ]
+            .iter()
+            .filter(|(on, _)| *on)
+            .map(|(_, n)| *n)
+            .collect();
+            format!(
+                "fuzzy PID per joint, tuning {} ({} scale factors)",
+                free.join(", "),
+                if s.fuzzy.shared_scales {
+                    "shared"
+                } else {
+                    "per-joint"
+                }
+            )
+        }
+    };
+    let objectives: Vec<&str> = s.objectives.minimised().iter().map(|o| o.name()).collect();
+    let diverged = result
+        .evaluations
+        .iter()
+        .filter(|e| e.status == EvalStatus::Diverged)
+        .count();
+    let failed = result
+        .evaluations
+        .iter()
+        .filter(|e| e.status == EvalStatus::Failed)
+        .count();
+    let e = &c.ensemble;
+    let mut out = String::new();
+    let rows = [
+        ("arm", format!("`{}` ({dof} joints)", s.arm_label())),
+        ("reference", reference),
+        ("controller", controller),
+        ("parameters", n_params.to_string()),
+        ("objectives minimised", objectives.join(", ")),
+        ("algorithm", serde_name(&c.swarm.algorithm)),
+        ("population", c.swarm.population.to_string()),
+        (
+            "iterations",
+            c.swarm
+                .iterations
+                .map_or("(until max_evals)".into(), |i| i.to_string()),
+        ),
+        (
+            "evaluations",
+            if failed > 0 {
+                format!(
+                    "{} ({diverged} diverged, {failed} failed: their simulation kept failing, see `reason` in result.json)",
+                    result.evaluations.len()
+                )
+            } else {
+                format!("{} ({diverged} diverged)", result.evaluations.len())
+            },
+        ),
+        ("seed", c.seed.to_string()),
+        (
+            "episode",
+            format!(
+                "{} s at dt = {} s ({} steps), plant engine {}, {} substep(s) per step",
+                s.duration,
+                s.dt,
+                s.steps(),
+                s.plant_engine,
+                s.substeps
+            ),
+        ),
+        (
+            "ensemble",
+            format!(
+                "{} transport, {} worker(s) x {} lane(s){}",
+                serde_name(&e.transport),
+                e.workers,
+                e.lanes,
+                e.plant_cmd
+                    .as_ref()
+                    .map_or(String::new(), |p| format!(", plant `{p}`"))
+            ),
+        ),
+        (
+            "wall time",
+            format!(
+                "{:.2} s ({:.1} evaluations/s)",
+                result.run.seconds, result.run.evals_per_second
+            ),
+        ),
+        ("termination", serde_name(&result.run.termination)),
+        ("cosim", result.run.version.clone()),
+    ];
+    out += "| | |\n|---|---|\n";
+    for (k, v) in rows {
+        let _ = writeln!(out, "| {k} | {v} |");
+    }
+    out
+}
+
+/// The whole `report.md`.
+pub fn render(
+    result: &RunResult,
+    dof: usize,
+    points: &[Chosen; 3],
+    traces: Option<&[(Chosen, Trace)]>,
+) -> anyhow::Result<String> {
+    let n_params = result.best.params.len();
+    let two = result.config.study.objectives.count() == 2;
+    let mut s = String::from("# Study report\n\n");
+    s += "Written by `cosim run` beside `result.json`; `cosim report DIR` rebuilds this file and the figures from the files in DIR.\n\n";
+    s += "## What was run\n\n";
+    s += &what_was_run(result, dof, n_params);
+    s += "\nThe full effective config is `result.json`'s `config`.\n";
+
+    s += "\n## Points A, B, C\n\n";
+    if two {
+        let _ = writeln!(
+            s,
+            "From the final front ({} points):\n\n- **A**, best tracking: the front point with the least ITAE (ties: least effort);\n- **B**, the knee: the run's reported `best`, the archive member with the least sum of the two objectives normalised by the front's range (the swarm's own choice, `cosim_swarm::Scalarizer`);\n- **C**, least effort: the front point with the least effort (ties: least ITAE).\n\nA front of one or two points gives one point more than one role.",
+            result.front.len()
+        );
+    } else {
+        s += "The study minimised one objective (ITAE), so its front is the best point alone and A = B = C = the best. The effort and the norms are still measured and tabulated.\n";
+    }
+    match traces {
+        Some(_) => {
+            let _ = writeln!(
+                s,
+                "\nEach point was replayed in-process with the study's own plant ({}), controller code, reference and episode, recording every control step; the replay's objectives equal the study's bit for bit (checked when the report is written).",
+                result.config.study.plant_engine
+            );
+        }
+        None => s += "\nThe study ran an external plant (`--plant-cmd`), which the report cannot replay in-process: there are no traces and no Figs. 10-12, and the tables come from `result.json` alone.\n",
+    }
+
+    s += "\n## Table 10: objectives of A, B, C\n\n";
+    s += &tables::table10(points);
+    if traces.is_some() {
+        s += "\nEvery value above is recomputed from the point's traces file (`traces_A.csv` etc.) with the controller's own sums and found equal bit for bit.\n";
+    }
+    s += "\n## Table 6: what was tuned\n\n";
+    s += &tables::table6(&result.config, dof, points)?;
+    s += "\n## Tables 7-9: rule tables\n\n";
+    s += &tables::tables7_9(&result.config, dof, points)?;
+
+    s += "\n## What the swarm did\n\n";
+    s += &mechanisms(result);
+    s += "\n## Figures\n\n";
+    let (curve, y_desc) = figures::convergence_curve(result);
+    let last = curve.last().map_or("none".into(), |p| num(p.1));
+    let _ = writeln!(s, "Fig. 9 analogue: on the left every finite evaluation (grey), the final front (dark) and A, B, C in the ITAE-effort plane, the axes spanning the front and the better 90 % of the evaluations on each axis; on the right the same close up, the axes spanning the front and A, B, C.\n\n![front]({})\n", figures::FRONT);
+    if traces.is_some() {
+        let _ = writeln!(s, "Fig. 10 analogue: tracking error `q_ref - q` per joint (mrad).\n\n![tracking error]({})\n", figures::ERROR);
+        let _ = writeln!(s, "Fig. 11 analogue: joint torque per joint (N·m), as the controller sent it (clamped to the joint's limit).\n\n![torque]({})\n", figures::TORQUE);
+        let _ = writeln!(s, "Fig. 12 analogue: Cartesian deviation of the tool, the distance between the tool position of the joint angles and that of the reference angles, by forward kinematics (mm).\n\n![Cartesian deviation]({})\n", figures::DEVIATION);
+    }
+    let how = if two {
+        "the hypervolume of the non-dominated set of all evaluations so far, in objectives normalised by the final front's range, reference point (1.1, 1.1) (the archive may hold fewer points than that set, never better ones)"
+    } else {
+        "the least ITAE so far"
+    };
+    let _ = writeln!(s, "Convergence: {how}, after each iteration, against evaluations ({y_desc}; final value {last}).\n\n![convergence]({})\n", figures::CONVERGENCE);
+
+    s += "## Files\n\n";
+    s += "All CSV files have one header line; floats are written with the shortest text that reads back to the same 64-bit value (`pandas.read_csv(path)` loads them; use `float_precision=\"round_trip\"` to keep every bit).\n\n";
+    let objs = Objective::NAMES.join("`, `");
+    let _ = writeln!(
+        s,
+        "- `result.json`: the config, `best`, `front`, every evaluation, timing."
+    );
+    let _ = writeln!(s, "- `front.csv`: one row per front point: `index` (its place in `result.json`'s `front`), `role` (the letters A/B/C it is, space-separated, or empty), the objectives `{objs}`, then its parameters, one column each, named as below.");
+    let _ = writeln!(s, "- `evaluations.csv`: one row per evaluation, in order: `evaluation` (from 0), `iteration` (0 = the initial population), `particle`, `status` (`ok`, `diverged` or `failed`; a diverged or failed evaluation's objectives are the penalty {:e}), the objectives, the parameters.", cosim_controller::objectives::PENALTY);
+    let names = tables::param_names(&result.config, dof);
+    let shown: Vec<String> = names.iter().take(12).map(|n| format!("`{n}`")).collect();
+    let _ = writeln!(
+        s,
+        "- Parameter columns ({} of them): {}{}. Joints in parameter names count from 0 (as `cosim fuzzy export`); joints in trace columns and figures count from 1 (as the paper's J1-J6).",
+        names.len(),
+        shown.join(", "),
+        if names.len() > shown.len() { ", ..." } else { "" }
+    );
+    if traces.is_some() {
+        let _ = writeln!(
+            s,
+            "- `traces_A.csv`, `traces_B.csv`, `traces_C.csv`: one row per control step k = 0..{}: `t` = k dt (s); per joint j = 1..{dof} the columns `{}` with suffix `_j`: reference angle (rad), angle (rad), angular velocity (rad/s), error `q_ref - q` (rad), torque held over [t, t + dt) (N·m); then `{}`: tool position of the reference angles and of the angles by forward kinematics (mm, base frame) and their distance (mm). These are exactly the samples the objectives sum: ITAE = sum over rows and joints of `t * |e| * dt`, effort = sum of `|tau| * dt`, `error_norm` = sqrt(sum of `e^2`), `torque_norm` = sqrt(sum of `tau^2`); the state after the last torque is not a row (it enters no objective).",
+            result.config.study.steps().saturating_sub(1),
+            JOINT_COLUMNS.join("`, `"),
+            TOOL_COLUMNS.join("`, `")
+        );
+    }
+    let mut pngs = vec![figures::FRONT];
+    if traces.is_some() {
+        pngs.extend([figures::ERROR, figures::TORQUE, figures::DEVIATION]);
+    }
+    pngs.push(figures::CONVERGENCE);
+    let _ = writeln!(s, "- `{}`: the figures above.", pngs.join("`, `"));
+
+    s += "\n## What these numbers are not\n\n";
+    s += "They are not the paper's numbers. The paper never defines its objectives; cosim reads objective 1 as the ITAE of the joint error summed over joints and objective 2 as the integral of |torque| summed over joints (docs/paper.md, reading 11). Its magnitudes (objective 1 about 32-41, objective 2 about 14 600-15 400, the norms about 4.1-4.3 and 134-138) come from a CAD model whose masses are not given, so cosim's arm, and with it every torque, effort and error here, differs in scale. Compare shapes and orderings (A tracks best, C spends least), not magnitudes.\n";
+    Ok(s)
+}
