@@ -135,7 +135,7 @@ impl RapierArm {
     pub fn new(model: ArmModel, options: RapierOptions) -> Result<Self, crate::model::ModelError> {
         model.validate()?;
         let empty = World::new();
-        // One solver iteration (more only cost: physics-facts), no stabilisation pass, CCD
+        // One solver iteration (more only cost time), no stabilisation pass, CCD
         // off (there are no colliders), counters off below. The PGS iteration stays: it
         // solves the joint-limit constraints.
         let params = IntegrationParameters {
