@@ -1,7 +1,7 @@
 """A cosim plant in Python: the single-joint arm, integrated with numpy, served over
 iceoryx2's own Python package.
 
-It speaks the contract of README.md, "Writing your own plant", and nothing else: started
+It speaks the contract of docs/plant-contract.md, "Writing your own plant", and nothing else: started
 by `cosim run --plant-cmd "python plant.py"`, it reads COSIM_RUN, COSIM_WORKER,
 COSIM_STEP_TIMEOUT_MS and COSIM_SUBSTEPS, serves that one worker until the coordinator
 sends a shutdown (or SIGTERM/SIGINT arrives, or the coordinator goes away), and exits 0.
