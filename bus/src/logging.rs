@@ -5,15 +5,18 @@
 //! `main`. Events go to stderr, filtered by `RUST_LOG` (default: warnings and errors), so
 //! that a worker process's warnings reach the terminal of the `cosim` that started it.
 
-/// Installs the stderr subscriber, filtered by `RUST_LOG` (default `warn`). Calling it
+/// Installs the stderr subscriber, filtered by `RUST_LOG` (default `warn`), with colour
+/// only when stderr is a terminal (a pipe or a log file gets plain text). Calling it
 /// again, or after another subscriber was installed, does nothing.
 pub fn init() {
+    use std::io::IsTerminal;
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
     // `try_init` fails only if a subscriber is already set, which is fine.
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
         .try_init();
 }
 

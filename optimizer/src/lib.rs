@@ -8,6 +8,28 @@
 //! lock-step exchange are [`cosim_bus`]. This crate joins them. The `cosim` command line
 //! (crate `cosim-cli`) and the report (crate `cosim-report`) are built on it.
 //!
+//! # A study in ten lines
+//!
+//! ```
+//! use cosim_optimizer::{run_study, RunConfig, Transport};
+//!
+//! // The small single-joint study (a PID tuned by PSO for ITAE), two iterations,
+//! // its episodes stepped in this process.
+//! let mut config = RunConfig::preset("single-joint")?;
+//! config.swarm.iterations = Some(2);
+//! config.ensemble.transport = Transport::Inproc;
+//! let result = run_study(&config, |it| eprintln!("iteration {}", it.iteration))?;
+//! println!("best ITAE {:?}", result.best.objectives);
+//! assert_eq!(result.front.len(), 1); // one objective: one best point
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! With `Transport::Shm` (the default) each worker is a plant and a controller process
+//! started from this executable as `plant` and `controller` subcommands, which is what the
+//! `cosim` binary is: a program of your own uses the in-process transport, or names the
+//! worker processes with `config.ensemble.plant_cmd`. [`run_study_in`] runs in a
+//! directory with a checkpoint after every iteration, resumable.
+//!
 //! # Brief overview
 //!
 //! * [`coordinator::RunConfig`] (`coordinator/config.rs`): everything a run needs, with
@@ -30,3 +52,8 @@
 //!   `run --connect`). Off by default: zenoh is most of a fresh build's time.
 //! * `clap`: `clap::ValueEnum` on the config's enums, for command lines.
 pub mod coordinator;
+
+pub use coordinator::{
+    run_study, run_study_in, CoordinatorError, RunConfig, RunConfigError, RunDir, RunResult, Start,
+    StudyConfig, Transport,
+};

@@ -1,7 +1,7 @@
 //! Every relative link in the repository's Markdown resolves.
 //!
 //! The manual is README.md and the pages under `docs/`, with the design notes beside the
-//! crates (`plant/ROBOTICS.md`, `controller/FUZZY.md`, `optimizer/swarm/SWARM.md`) and the
+//! crates (`model/ROBOTICS.md`, `controller/FUZZY.md`, `optimizer/swarm/SWARM.md`) and the
 //! examples' READMEs. This test reads every `*.md` file of the repository (outside `target/`
 //! and hidden directories) and checks each inline link and image, `[text](target)`, and
 //! each reference definition, `[label]: target`:

@@ -19,7 +19,7 @@ pub const DEFAULT_PRESET: &str = "quick";
 pub const PRESETS: [(&str, &str, &str); 3] = [
     (
         "quick",
-        "the paper's study, small: 6-DOF arm, fuzzy PID, ITAE + effort, DP-DZIA-PSO (about 3 min on 2 cores)",
+        "the paper's study, small: 6-DOF arm, fuzzy PID, ITAE + effort, DP-DZIA-PSO, population 40, 30 iterations",
         include_str!("../../presets/quick.toml"),
     ),
     (
@@ -29,7 +29,7 @@ pub const PRESETS: [(&str, &str, &str); 3] = [
     ),
     (
         "single-joint",
-        "the small single-joint study: PID, ITAE, PSO, 24 particles x 12 iterations (seconds)",
+        "the small single-joint study: PID, ITAE, PSO, 24 particles x 12 iterations",
         include_str!("../../presets/single-joint.toml"),
     ),
 ];
@@ -114,6 +114,16 @@ pub fn layered_config(
             field: "(config)".into(),
             reason: e.to_string(),
         })
+}
+
+impl RunConfig {
+    /// The config of the preset `name` (`quick`, `paper`, `single-joint`: [`PRESETS`]),
+    /// validated: what `cosim run --preset NAME` runs before any flag.
+    pub fn preset(name: &str) -> Result<RunConfig, RunConfigError> {
+        let config = layered_config(Some(name), None)?;
+        config.validate()?;
+        Ok(config)
+    }
 }
 
 #[cfg(test)]

@@ -204,6 +204,12 @@ fn run_core(
     hosts: Option<HostsView>,
     mut progress: impl FnMut(&IterationReport<'_>),
 ) -> Result<RunResult, CoordinatorError> {
+    if config.ensemble.has_hosts() && !cfg!(feature = "hosts") {
+        // Before any worker starts.
+        return Err(CoordinatorError::Other(
+            super::remote::HOSTS_FEATURE_MISSING.into(),
+        ));
+    }
     let (setup, reference) = ensemble_setup(config, &arm)?;
     let mut ensemble = Ensemble::start(&setup)?;
     if config.ensemble.has_hosts() {
