@@ -4,6 +4,7 @@
 #![allow(clippy::unwrap_used)]
 
 use super::*;
+use crate::plant::Plant;
 use crate::{RapierArm, RapierOptions};
 use cosim_model::dynamics::{InverseDynamics, RneaOptions};
 use cosim_model::model::{JointPlacement, LinkInertia};
@@ -417,7 +418,7 @@ fn rigid_small_angle_sin_cos_matches_the_library() {
     let mut worst = 0.0f64;
     for k in -2000..=2000 {
         let d = k as f64 * 1.3e-4; // up to ±0.26, past the series' range
-        let [s, c] = super::lanes_small_sin_cos(d);
+        let [s, c] = super::sine::lanes_small_sin_cos(d);
         let (es, ec) = d.sin_cos();
         worst = worst.max((s - es).abs()).max((c - ec).abs());
     }
@@ -436,7 +437,7 @@ fn rigid_lane_groups_and_builds_give_the_bits_of_one_general_lane() {
         let mut arm = RigidArm::new(model.clone(), RigidOptions::default()).unwrap();
         arm.set_grouping(group, avx, six);
         if !six {
-            arm.rk4 = super::rk4::<f64, 0>;
+            arm.rk4 = super::runge_kutta::rk4::<f64, 0>;
         }
         arm.set_lanes(lanes).unwrap();
         for l in 0..lanes {

@@ -1,0 +1,247 @@
+//! [`Plant`] for [`RigidArm`]: lanes set, reset, stepped and read. A step flags the lanes
+//! given bad torques, then advances the others one at a time or in groups (as the
+//! [`Grouping`] says), each over its substeps of RK4 and joint limits.
+
+use super::dispatch::{Grouped, Grouping};
+use super::kernel::{Lanes, Real};
+use super::limits::enforce_limits;
+use super::RigidArm;
+use crate::plant::Plant;
+use cosim_bus::{check_lane_count, PlantStatus};
+use cosim_model::kinematics::MAX_JOINTS;
+
+impl Plant for RigidArm {
+    fn dof(&self) -> usize {
+        self.model.dof()
+    }
+
+    fn name(&self) -> String {
+        self.model.name.clone()
+    }
+
+    fn set_lanes(&mut self, lanes: usize) -> Result<(), PlantStatus> {
+        if check_lane_count(lanes).is_err() {
+            return Err(PlantStatus::BadLanes);
+        }
+        let dof = self.dof();
+        self.q.clear();
+        self.q.resize(lanes * dof, 0.0);
+        self.qd.clear();
+        self.qd.resize(lanes * dof, 0.0);
+        self.poisoned.clear();
+        self.poisoned.resize(lanes, false);
+        Ok(())
+    }
+
+    fn reset_lane(&mut self, lane: usize, q0: &[f64], qd0: &[f64]) {
+        let dof = self.dof();
+        if lane >= self.poisoned.len() || q0.len() < dof || qd0.len() < dof {
+            return;
+        }
+        let r = lane * dof..(lane + 1) * dof;
+        self.q[r.clone()].copy_from_slice(&q0[..dof]);
+        self.qd[r].copy_from_slice(&qd0[..dof]);
+        self.poisoned[lane] = false;
+    }
+
+    fn step(&mut self, tau: &[f64], dt: f64) {
+        let dof = self.dof();
+        let lanes = self.poisoned.len();
+        // Flag the lanes given a missing or non-finite torque.
+        for (l, poisoned) in self.poisoned.iter_mut().enumerate() {
+            match tau.get(l * dof..(l + 1) * dof) {
+                Some(t) if t.iter().all(|v| v.is_finite()) => {}
+                _ => *poisoned = true,
+            }
+        }
+        let mut grouping = std::mem::replace(&mut self.grouping, Grouping::Single);
+        match &mut grouping {
+            Grouping::Single => {
+                for l in 0..lanes {
+                    if !self.poisoned[l] {
+                        self.step_lane(l, tau, dt);
+                    }
+                }
+            }
+            Grouping::Pairs(g) => self.step_groups(g, tau, dt),
+            Grouping::Quads(g) => self.step_groups(g, tau, dt),
+        }
+        self.grouping = grouping;
+    }
+
+    fn read_state(&self, q: &mut [f64], qd: &mut [f64]) {
+        let dof = self.dof();
+        for (l, &poisoned) in self.poisoned.iter().enumerate() {
+            let r = l * dof..(l + 1) * dof;
+            let (q, qd) = (&mut q[r.clone()], &mut qd[r.clone()]);
+            if poisoned {
+                q.fill(f64::NAN);
+                qd.fill(f64::NAN);
+            } else {
+                q.copy_from_slice(&self.q[r.clone()]);
+                qd.copy_from_slice(&self.qd[r]);
+            }
+        }
+    }
+}
+
+impl RigidArm {
+    /// The held torques of lane `l`, clamped to the joints' limits, into `out`.
+    fn clamped_torques(&self, l: usize, tau: &[f64], out: &mut [f64]) {
+        let dof = self.dof();
+        for ((o, &v), &limit) in out
+            .iter_mut()
+            .zip(&tau[l * dof..(l + 1) * dof])
+            .zip(&self.torque_limits)
+        {
+            *o = v.clamp(-limit, limit);
+        }
+    }
+
+    /// Advances lane `l` (not flagged, torques finite) over `dt` on its own.
+    fn step_lane(&mut self, l: usize, tau: &[f64], dt: f64) {
+        let dof = self.dof();
+        let substeps = self.options.substeps.max(1);
+        let h = dt / f64::from(substeps);
+        let mut clamped = [0.0; MAX_JOINTS];
+        self.clamped_torques(l, tau, &mut clamped[..dof]);
+        let r = l * dof..(l + 1) * dof;
+        let (q, qd) = (&mut self.q[r.clone()], &mut self.qd[r]);
+        let mut ok = true;
+        for _ in 0..substeps {
+            ok &= (self.rk4)(
+                &self.kernel,
+                &mut self.work,
+                &mut self.stages,
+                &self.offsets,
+                q,
+                qd,
+                &clamped[..dof],
+                h,
+            );
+            if self.options.joint_limits {
+                ok &= enforce_limits(&self.kernel, &mut self.work, &self.ranges, q, qd);
+            }
+        }
+        if !(ok && q.iter().chain(qd.iter()).all(|v| v.is_finite())) {
+            self.poisoned[l] = true;
+        }
+    }
+
+    /// Advances every lane not flagged, `G` at a time: lanes `first..first + G` share the
+    /// parts of each number, a short last group is padded with copies of its first lane
+    /// (computed, never written), and a lone last lane steps alone. A group whose
+    /// dynamics fail in any lane is redone lane by lane (the same bits for the lanes that
+    /// did not fail).
+    fn step_groups<const G: usize>(&mut self, grouped: &mut Grouped<G>, tau: &[f64], dt: f64) {
+        let lanes = self.poisoned.len();
+        for first in (0..lanes).step_by(G) {
+            let end = (first + G).min(lanes);
+            if (first..end).all(|l| self.poisoned[l]) {
+                continue;
+            }
+            if end - first == 1 {
+                self.step_lane(first, tau, dt);
+                continue;
+            }
+            let mut group = [first; G];
+            for (g, l) in group.iter_mut().zip(first..end) {
+                *g = l;
+            }
+            if !self.step_group(grouped, group, end - first, tau, dt) {
+                for l in first..end {
+                    if !self.poisoned[l] {
+                        self.step_lane(l, tau, dt);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Advances the lanes of `group` together over `dt`; only the first `real` are
+    /// written (the rest are padding), and a flagged lane is computed from rest on zero
+    /// torques but not written. False, and nothing written, if the dynamics failed in any
+    /// lane.
+    fn step_group<const G: usize>(
+        &mut self,
+        grouped: &mut Grouped<G>,
+        group: [usize; G],
+        real: usize,
+        tau: &[f64],
+        dt: f64,
+    ) -> bool {
+        let dof = self.dof();
+        let substeps = self.options.substeps.max(1);
+        let h = dt / f64::from(substeps);
+        let zero = Lanes::<G>::splat(0.0);
+        let (mut q, mut qd, mut t) = ([zero; MAX_JOINTS], [zero; MAX_JOINTS], [zero; MAX_JOINTS]);
+        let mut clamped = [0.0; MAX_JOINTS];
+        for (side, &l) in group.iter().enumerate() {
+            // A flagged lane's state may be non-finite: it runs from rest instead.
+            if self.poisoned[l] {
+                continue;
+            }
+            self.clamped_torques(l, tau, &mut clamped[..dof]);
+            for i in 0..dof {
+                q[i].0[side] = self.q[l * dof + i];
+                qd[i].0[side] = self.qd[l * dof + i];
+                t[i].0[side] = clamped[i];
+            }
+        }
+        let mut ok = true;
+        for _ in 0..substeps {
+            ok &= (grouped.rk4)(
+                &grouped.kernel,
+                &mut grouped.work,
+                &mut grouped.stages,
+                &self.offsets,
+                &mut q[..dof],
+                &mut qd[..dof],
+                &t[..dof],
+                h,
+            );
+            if self.options.joint_limits && ok {
+                for side in 0..real {
+                    let (mut ql, mut vl) = ([0.0; MAX_JOINTS], [0.0; MAX_JOINTS]);
+                    for i in 0..dof {
+                        ql[i] = q[i].0[side];
+                        vl[i] = qd[i].0[side];
+                    }
+                    let (before_q, before_v) = (ql, vl);
+                    ok &= enforce_limits(
+                        &self.kernel,
+                        &mut self.work,
+                        &self.ranges,
+                        &mut ql[..dof],
+                        &mut vl[..dof],
+                    );
+                    if ql != before_q || vl != before_v {
+                        for i in 0..dof {
+                            q[i].0[side] = ql[i];
+                            qd[i].0[side] = vl[i];
+                        }
+                    }
+                }
+            }
+            if !ok {
+                return false;
+            }
+        }
+        for (side, &l) in group[..real].iter().enumerate() {
+            if self.poisoned[l] {
+                continue;
+            }
+            let mut finite = true;
+            for i in 0..dof {
+                let (a, b) = (q[i].0[side], qd[i].0[side]);
+                finite &= a.is_finite() && b.is_finite();
+                self.q[l * dof + i] = a;
+                self.qd[l * dof + i] = b;
+            }
+            if !finite {
+                self.poisoned[l] = true;
+            }
+        }
+        true
+    }
+}
