@@ -137,6 +137,7 @@ pub struct RuleSpec {
     pub weight: Option<f64>,
 }
 
+/// The 1-based line of `text` that byte `offset` is on.
 fn line_of(text: &str, offset: usize) -> usize {
     text.as_bytes()[..offset.min(text.len())]
         .iter()
@@ -148,15 +149,47 @@ fn line_of(text: &str, offset: usize) -> usize {
 /// Parses a FIS from TOML text.
 pub fn parse_fis(text: &str) -> Result<Fis, FisFileError> {
     let doc: FisFile = toml::from_str(text).map_err(|e| FisFileError::Syntax(e.to_string()))?;
-    let invalid =
-        |span: std::ops::Range<usize>, field: String, message: String| FisFileError::Invalid {
-            line: line_of(text, span.start),
-            field,
-            message,
-        };
+    check_format(text, &doc)?;
+    let inputs = read_variables(text, "input", &doc.input, false)?;
+    let outputs = read_variables(text, "output", &doc.output, true)?;
+    if doc.rules.is_empty() {
+        return Err(FisFileError::Fis(FisError::NoRules));
+    }
+    let rules = doc
+        .rules
+        .iter()
+        .enumerate()
+        .map(|(r, spec)| read_rule(text, r, spec, &inputs, &outputs))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Fis::new(
+        doc.name.unwrap_or_else(|| "fis".into()),
+        inputs,
+        outputs,
+        rules,
+    )?)
+}
+
+/// The error for the field `field` of the value at `span` of `text`: its line and what is
+/// wrong.
+fn invalid(
+    text: &str,
+    span: std::ops::Range<usize>,
+    field: String,
+    message: String,
+) -> FisFileError {
+    FisFileError::Invalid {
+        line: line_of(text, span.start),
+        field,
+        message,
+    }
+}
+
+/// Refuses a file whose `format` is given and is not [`FORMAT_VERSION`].
+fn check_format(text: &str, doc: &FisFile) -> Result<(), FisFileError> {
     if let Some(f) = &doc.format {
         if *f.get_ref() != FORMAT_VERSION {
             return Err(invalid(
+                text,
                 f.span(),
                 "format".into(),
                 format!(
@@ -166,152 +199,194 @@ pub fn parse_fis(text: &str) -> Result<Fis, FisFileError> {
             ));
         }
     }
-    let mut vars = [Vec::new(), Vec::new()];
-    for (kind, specs, out) in [
-        ("input", &doc.input, 0usize),
-        ("output", &doc.output, 1usize),
-    ] {
-        if specs.is_empty() {
-            return Err(FisFileError::Syntax(format!(
-                "no [[{kind}]] table: a FIS needs at least one {kind} variable"
-            )));
-        }
-        for v in specs {
-            let vs = v.get_ref();
-            let [min, max] = *vs.range.get_ref();
-            if !(min.is_finite() && max.is_finite() && min < max) {
-                return Err(invalid(
-                    vs.range.span(),
-                    format!("{kind} \"{}\", range", vs.name),
-                    format!("must be [min, max] with min < max, got [{min}, {max}]"),
-                ));
-            }
-            let mut terms: Vec<Term> = Vec::new();
-            for t in &vs.terms {
-                let ts = t.get_ref();
-                if terms.iter().any(|u| u.name == ts.name) {
-                    return Err(invalid(
-                        t.span(),
-                        format!("{kind} \"{}\", term \"{}\"", vs.name, ts.name),
-                        "a second term of this name: every term of a variable needs its own name (rules refer to terms by name)".into(),
-                    ));
-                }
-                let field = format!("{kind} \"{}\", term \"{}\", params", vs.name, ts.name);
-                let p = &ts.params;
-                let mf = match (ts.shape, p.len()) {
-                    (Shape::Gaussian, 2) => MembershipFn::Gaussian {
-                        mean: p[0],
-                        sigma: p[1],
-                    },
-                    (Shape::Triangular, 3) => MembershipFn::Triangular {
-                        a: p[0],
-                        b: p[1],
-                        c: p[2],
-                    },
-                    (Shape::Trapezoidal, 4) => MembershipFn::Trapezoidal {
-                        a: p[0],
-                        b: p[1],
-                        c: p[2],
-                        d: p[3],
-                    },
-                    (shape, n) => {
-                        let want = match shape {
-                            Shape::Gaussian => "2 (mean, sigma)",
-                            Shape::Triangular => "3 (a, b, c)",
-                            Shape::Trapezoidal => "4 (a, b, c, d)",
-                        };
-                        return Err(invalid(
-                            t.span(),
-                            field,
-                            format!("expected {want}, got {n}"),
-                        ));
-                    }
-                };
-                if let Err(e) = mf.validate() {
-                    return Err(invalid(t.span(), field, e.to_string()));
-                }
-                if out == 1 && !mf.is_piecewise_linear() {
-                    return Err(invalid(
-                        t.span(),
-                        format!("{kind} \"{}\", term \"{}\", shape", vs.name, ts.name),
-                        "output terms must be triangular or trapezoidal".into(),
-                    ));
-                }
-                terms.push(Term {
-                    name: ts.name.clone(),
-                    mf,
-                });
-            }
-            vars[out].push(Variable {
-                name: vs.name.clone(),
-                min,
-                max,
-                terms,
-            });
-        }
+    Ok(())
+}
+
+/// The `[[input]]` or `[[output]]` variables (`kind` names which) as read, in order; at
+/// least one is needed, and an output's terms must be piecewise linear.
+fn read_variables(
+    text: &str,
+    kind: &str,
+    specs: &[Spanned<VarSpec>],
+    output: bool,
+) -> Result<Vec<Variable>, FisFileError> {
+    if specs.is_empty() {
+        return Err(FisFileError::Syntax(format!(
+            "no [[{kind}]] table: a FIS needs at least one {kind} variable"
+        )));
     }
-    let [inputs, outputs] = vars;
-    if doc.rules.is_empty() {
-        return Err(FisFileError::Fis(FisError::NoRules));
+    specs
+        .iter()
+        .map(|v| read_variable(text, kind, v.get_ref(), output))
+        .collect()
+}
+
+/// One variable: its universe checked, its terms read (names unique, shapes valid).
+fn read_variable(
+    text: &str,
+    kind: &str,
+    vs: &VarSpec,
+    output: bool,
+) -> Result<Variable, FisFileError> {
+    let [min, max] = *vs.range.get_ref();
+    if !(min.is_finite() && max.is_finite() && min < max) {
+        return Err(invalid(
+            text,
+            vs.range.span(),
+            format!("{kind} \"{}\", range", vs.name),
+            format!("must be [min, max] with min < max, got [{min}, {max}]"),
+        ));
     }
-    let mut rules = Vec::new();
-    for (r, spec) in doc.rules.iter().enumerate() {
-        let rs = spec.get_ref();
-        let resolve = |map: &BTreeMap<String, String>,
-                       vars: &[Variable],
-                       part: &str|
-         -> Result<Vec<Option<usize>>, FisFileError> {
-            let mut idx = vec![None; vars.len()];
-            for (vname, tname) in map {
-                let Some(vi) = vars.iter().position(|v| &v.name == vname) else {
-                    let known: Vec<&str> = vars.iter().map(|v| v.name.as_str()).collect();
-                    return Err(invalid(
-                        spec.span(),
-                        format!("rule {}, {part}", r + 1),
-                        format!("no variable `{vname}` here; expected one of {known:?}"),
-                    ));
-                };
-                let Some(ti) = vars[vi].term_index(tname) else {
-                    let known: Vec<&str> = vars[vi].terms.iter().map(|t| t.name.as_str()).collect();
-                    return Err(invalid(
-                        spec.span(),
-                        format!("rule {}, {part}.{vname}", r + 1),
-                        format!("no term `{tname}`; expected one of {known:?}"),
-                    ));
-                };
-                idx[vi] = Some(ti);
-            }
-            Ok(idx)
-        };
-        let antecedents = resolve(&rs.when, &inputs, "if")?;
-        let consequents = resolve(&rs.then, &outputs, "then")?;
-        let weight = rs.weight.unwrap_or(1.0);
-        if !(0.0..=1.0).contains(&weight) {
+    let mut terms: Vec<Term> = Vec::new();
+    for t in &vs.terms {
+        let ts = t.get_ref();
+        if terms.iter().any(|u| u.name == ts.name) {
             return Err(invalid(
-                spec.span(),
-                format!("rule {}, weight", r + 1),
-                format!("must be in [0, 1], got {weight}"),
+                text,
+                t.span(),
+                format!("{kind} \"{}\", term \"{}\"", vs.name, ts.name),
+                "a second term of this name: every term of a variable needs its own name (rules refer to terms by name)".into(),
             ));
         }
-        if antecedents.iter().all(Option::is_none) || consequents.iter().all(Option::is_none) {
-            return Err(invalid(
-                spec.span(),
-                format!("rule {}", r + 1),
-                "needs at least one `if` and one `then` entry".into(),
-            ));
-        }
-        rules.push(Rule {
-            antecedents,
-            consequents,
-            weight,
+        let mf = read_membership(text, kind, vs, t, output)?;
+        terms.push(Term {
+            name: ts.name.clone(),
+            mf,
         });
     }
-    Ok(Fis::new(
-        doc.name.unwrap_or_else(|| "fis".into()),
-        inputs,
-        outputs,
-        rules,
-    )?)
+    Ok(Variable {
+        name: vs.name.clone(),
+        min,
+        max,
+        terms,
+    })
+}
+
+/// The membership function of term `t` of variable `vs`: its shape with the right number
+/// of parameters, valid, and piecewise linear if the variable is an `output`.
+fn read_membership(
+    text: &str,
+    kind: &str,
+    vs: &VarSpec,
+    t: &Spanned<TermSpec>,
+    output: bool,
+) -> Result<MembershipFn, FisFileError> {
+    let ts = t.get_ref();
+    let field = format!("{kind} \"{}\", term \"{}\", params", vs.name, ts.name);
+    let p = &ts.params;
+    let mf = match (ts.shape, p.len()) {
+        (Shape::Gaussian, 2) => MembershipFn::Gaussian {
+            mean: p[0],
+            sigma: p[1],
+        },
+        (Shape::Triangular, 3) => MembershipFn::Triangular {
+            a: p[0],
+            b: p[1],
+            c: p[2],
+        },
+        (Shape::Trapezoidal, 4) => MembershipFn::Trapezoidal {
+            a: p[0],
+            b: p[1],
+            c: p[2],
+            d: p[3],
+        },
+        (shape, n) => {
+            let want = match shape {
+                Shape::Gaussian => "2 (mean, sigma)",
+                Shape::Triangular => "3 (a, b, c)",
+                Shape::Trapezoidal => "4 (a, b, c, d)",
+            };
+            return Err(invalid(
+                text,
+                t.span(),
+                field,
+                format!("expected {want}, got {n}"),
+            ));
+        }
+    };
+    if let Err(e) = mf.validate() {
+        return Err(invalid(text, t.span(), field, e.to_string()));
+    }
+    if output && !mf.is_piecewise_linear() {
+        return Err(invalid(
+            text,
+            t.span(),
+            format!("{kind} \"{}\", term \"{}\", shape", vs.name, ts.name),
+            "output terms must be triangular or trapezoidal".into(),
+        ));
+    }
+    Ok(mf)
+}
+
+/// Rule `r` (0-based) of the file: its `if` and `then` entries resolved to term indices,
+/// its weight in `[0, 1]`, at least one entry on each side.
+fn read_rule(
+    text: &str,
+    r: usize,
+    spec: &Spanned<RuleSpec>,
+    inputs: &[Variable],
+    outputs: &[Variable],
+) -> Result<Rule, FisFileError> {
+    let rs = spec.get_ref();
+    let antecedents = resolve_terms(text, r, spec, &rs.when, inputs, "if")?;
+    let consequents = resolve_terms(text, r, spec, &rs.then, outputs, "then")?;
+    let weight = rs.weight.unwrap_or(1.0);
+    if !(0.0..=1.0).contains(&weight) {
+        return Err(invalid(
+            text,
+            spec.span(),
+            format!("rule {}, weight", r + 1),
+            format!("must be in [0, 1], got {weight}"),
+        ));
+    }
+    if antecedents.iter().all(Option::is_none) || consequents.iter().all(Option::is_none) {
+        return Err(invalid(
+            text,
+            spec.span(),
+            format!("rule {}", r + 1),
+            "needs at least one `if` and one `then` entry".into(),
+        ));
+    }
+    Ok(Rule {
+        antecedents,
+        consequents,
+        weight,
+    })
+}
+
+/// The term index per variable of `vars` named by the `part` (`if` or `then`) map of rule
+/// `r`, `None` for a variable it leaves out; an unknown variable or term is an error.
+fn resolve_terms(
+    text: &str,
+    r: usize,
+    spec: &Spanned<RuleSpec>,
+    map: &BTreeMap<String, String>,
+    vars: &[Variable],
+    part: &str,
+) -> Result<Vec<Option<usize>>, FisFileError> {
+    let mut idx = vec![None; vars.len()];
+    for (vname, tname) in map {
+        let Some(vi) = vars.iter().position(|v| &v.name == vname) else {
+            let known: Vec<&str> = vars.iter().map(|v| v.name.as_str()).collect();
+            return Err(invalid(
+                text,
+                spec.span(),
+                format!("rule {}, {part}", r + 1),
+                format!("no variable `{vname}` here; expected one of {known:?}"),
+            ));
+        };
+        let Some(ti) = vars[vi].term_index(tname) else {
+            let known: Vec<&str> = vars[vi].terms.iter().map(|t| t.name.as_str()).collect();
+            return Err(invalid(
+                text,
+                spec.span(),
+                format!("rule {}, {part}.{vname}", r + 1),
+                format!("no term `{tname}`; expected one of {known:?}"),
+            ));
+        };
+        idx[vi] = Some(ti);
+    }
+    Ok(idx)
 }
 
 /// A TOML string literal.
