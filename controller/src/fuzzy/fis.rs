@@ -180,99 +180,13 @@ impl Fis {
         outputs: Vec<Variable>,
         rules: Vec<Rule>,
     ) -> Result<Self, FisError> {
-        if inputs.is_empty()
-            || outputs.is_empty()
-            || inputs.len() > MAX_INPUTS
-            || outputs.len() > MAX_OUTPUTS
-        {
-            return Err(FisError::VariableCount {
-                inputs: inputs.len(),
-                outputs: outputs.len(),
-            });
-        }
-        let mut names: Vec<&str> = Vec::new();
-        for (is_output, v) in inputs
-            .iter()
-            .map(|v| (false, v))
-            .chain(outputs.iter().map(|v| (true, v)))
-        {
-            if names.contains(&v.name.as_str()) {
-                return Err(FisError::DuplicateName {
-                    name: v.name.clone(),
-                });
-            }
-            names.push(&v.name);
-            if !(v.min.is_finite() && v.max.is_finite() && v.min < v.max) {
-                return Err(FisError::BadUniverse {
-                    variable: v.name.clone(),
-                    min: v.min,
-                    max: v.max,
-                });
-            }
-            if v.terms.is_empty() || v.terms.len() > MAX_TERMS {
-                return Err(FisError::TermCount {
-                    variable: v.name.clone(),
-                    count: v.terms.len(),
-                });
-            }
-            for (k, t) in v.terms.iter().enumerate() {
-                if v.terms[..k].iter().any(|u| u.name == t.name) {
-                    return Err(FisError::DuplicateName {
-                        name: format!("{}.{}", v.name, t.name),
-                    });
-                }
-                t.mf.validate().map_err(|source| FisError::BadTerm {
-                    variable: v.name.clone(),
-                    term: t.name.clone(),
-                    source,
-                })?;
-                if is_output && !t.mf.is_piecewise_linear() {
-                    return Err(FisError::GaussianOutput {
-                        variable: v.name.clone(),
-                        term: t.name.clone(),
-                    });
-                }
-            }
-        }
+        check_variable_count(&inputs, &outputs)?;
+        check_variables(&inputs, &outputs)?;
         if rules.is_empty() {
             return Err(FisError::NoRules);
         }
         for (r, rule) in rules.iter().enumerate() {
-            for (what, refs, vars) in [
-                ("antecedents", &rule.antecedents, &inputs),
-                ("consequents", &rule.consequents, &outputs),
-            ] {
-                if refs.len() != vars.len() {
-                    return Err(FisError::RuleArity {
-                        rule: r,
-                        what,
-                        expected: vars.len(),
-                        got: refs.len(),
-                    });
-                }
-                for (idx, var) in refs.iter().zip(vars.iter()) {
-                    if let Some(i) = *idx {
-                        if i >= var.terms.len() {
-                            return Err(FisError::RuleTerm {
-                                rule: r,
-                                variable: var.name.clone(),
-                                index: i,
-                            });
-                        }
-                    }
-                }
-            }
-            if rule.antecedents.iter().all(Option::is_none)
-                || rule.consequents.iter().all(Option::is_none)
-            {
-                return Err(FisError::EmptyRule { rule: r });
-            }
-            if !(0.0..=1.0).contains(&rule.weight) {
-                return Err(FisError::RuleWeight {
-                    rule: r,
-                    weight: rule.weight,
-                });
-            }
+            check_rule(r, rule, &inputs, &outputs)?;
         }
         Ok(Fis {
             name: name.into(),
@@ -303,4 +217,121 @@ impl Fis {
     pub fn compile(&self) -> CompiledFis {
         CompiledFis::new(self)
     }
+}
+
+/// Refuses no inputs or no outputs, or more than the engine supports.
+fn check_variable_count(inputs: &[Variable], outputs: &[Variable]) -> Result<(), FisError> {
+    if inputs.is_empty()
+        || outputs.is_empty()
+        || inputs.len() > MAX_INPUTS
+        || outputs.len() > MAX_OUTPUTS
+    {
+        return Err(FisError::VariableCount {
+            inputs: inputs.len(),
+            outputs: outputs.len(),
+        });
+    }
+    Ok(())
+}
+
+/// Checks the inputs, then the outputs, in order: every variable's name unique in the
+/// FIS, then the variable itself ([`check_variable`]).
+fn check_variables(inputs: &[Variable], outputs: &[Variable]) -> Result<(), FisError> {
+    let mut names: Vec<&str> = Vec::new();
+    for (is_output, v) in inputs
+        .iter()
+        .map(|v| (false, v))
+        .chain(outputs.iter().map(|v| (true, v)))
+    {
+        if names.contains(&v.name.as_str()) {
+            return Err(FisError::DuplicateName {
+                name: v.name.clone(),
+            });
+        }
+        names.push(&v.name);
+        check_variable(v, is_output)?;
+    }
+    Ok(())
+}
+
+/// One variable: a finite universe with `min < max`, 1 to [`MAX_TERMS`] terms of unique
+/// names, each membership function valid and, for an output, piecewise linear.
+fn check_variable(v: &Variable, is_output: bool) -> Result<(), FisError> {
+    if !(v.min.is_finite() && v.max.is_finite() && v.min < v.max) {
+        return Err(FisError::BadUniverse {
+            variable: v.name.clone(),
+            min: v.min,
+            max: v.max,
+        });
+    }
+    if v.terms.is_empty() || v.terms.len() > MAX_TERMS {
+        return Err(FisError::TermCount {
+            variable: v.name.clone(),
+            count: v.terms.len(),
+        });
+    }
+    for (k, t) in v.terms.iter().enumerate() {
+        if v.terms[..k].iter().any(|u| u.name == t.name) {
+            return Err(FisError::DuplicateName {
+                name: format!("{}.{}", v.name, t.name),
+            });
+        }
+        t.mf.validate().map_err(|source| FisError::BadTerm {
+            variable: v.name.clone(),
+            term: t.name.clone(),
+            source,
+        })?;
+        if is_output && !t.mf.is_piecewise_linear() {
+            return Err(FisError::GaussianOutput {
+                variable: v.name.clone(),
+                term: t.name.clone(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Rule `r`: one antecedent per input and one consequent per output, each naming a term
+/// the variable has, at least one of each given, and a weight in `[0, 1]`.
+fn check_rule(
+    r: usize,
+    rule: &Rule,
+    inputs: &[Variable],
+    outputs: &[Variable],
+) -> Result<(), FisError> {
+    for (what, refs, vars) in [
+        ("antecedents", &rule.antecedents, inputs),
+        ("consequents", &rule.consequents, outputs),
+    ] {
+        if refs.len() != vars.len() {
+            return Err(FisError::RuleArity {
+                rule: r,
+                what,
+                expected: vars.len(),
+                got: refs.len(),
+            });
+        }
+        for (idx, var) in refs.iter().zip(vars.iter()) {
+            if let Some(i) = *idx {
+                if i >= var.terms.len() {
+                    return Err(FisError::RuleTerm {
+                        rule: r,
+                        variable: var.name.clone(),
+                        index: i,
+                    });
+                }
+            }
+        }
+    }
+    if rule.antecedents.iter().all(Option::is_none) || rule.consequents.iter().all(Option::is_none)
+    {
+        return Err(FisError::EmptyRule { rule: r });
+    }
+    if !(0.0..=1.0).contains(&rule.weight) {
+        return Err(FisError::RuleWeight {
+            rule: r,
+            weight: rule.weight,
+        });
+    }
+    Ok(())
 }
