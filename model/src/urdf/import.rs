@@ -172,22 +172,71 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
     let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfError::Parse(e.to_string()))?;
     let links: HashMap<&str, &urdf_rs::Link> =
         robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
-    let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot
-        .joints
+    let tip = choose_tip(&robot, &links, options)?;
+    if let Some(b) = &options.base_link {
+        if !links.contains_key(b.as_str()) {
+            return Err(UrdfError::NoChain(format!(
+                "base link `{b}` does not exist"
+            )));
+        }
+    }
+    let path = chain_path(&robot, &tip, options.base_link.as_deref())?;
+    let armature = super::armature::armatures(text)?;
+    let Walk {
+        axes,
+        body_links,
+        tip_pose,
+    } = walk_at_zero(&path, &links, &tip)?;
+    let frames = dh_frames(&axes, &tip_pose);
+    let (placements, frames) = joint_placements(&axes, frames);
+    let joints = axes
         .iter()
-        .map(|j| (j.child.link.as_str(), j))
-        .collect();
+        .enumerate()
+        .map(|(k, ax)| {
+            joint_of(
+                ax,
+                placements[k],
+                &body_links[k],
+                &frames[k],
+                &armature,
+                options,
+            )
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let n = axes.len();
+    let tool = frames[n - 1].inverse().compose(&tip_pose);
+    let model = ArmModel {
+        name: if robot.name.is_empty() {
+            "urdf".into()
+        } else {
+            robot.name.clone()
+        },
+        joints,
+        tool: [tool.pos.x, tool.pos.y, tool.pos.z],
+        tool_rpy: tool.rpy(),
+    };
+    model.validate_kinematics()?;
+    Ok(model)
+}
+
+/// The chain's tip link: the one given in `options` (it must exist), else the only leaf
+/// link of the tree.
+fn choose_tip(
+    robot: &urdf_rs::Robot,
+    links: &HashMap<&str, &urdf_rs::Link>,
+    options: &UrdfImport,
+) -> Result<String, UrdfError> {
     let has_child: std::collections::HashSet<&str> = robot
         .joints
         .iter()
         .map(|j| j.parent.link.as_str())
         .collect();
-    let tip = match &options.tip_link {
+    match &options.tip_link {
         Some(t) => {
             if !links.contains_key(t.as_str()) {
                 return Err(UrdfError::NoChain(format!("tip link `{t}` does not exist")));
             }
-            t.clone()
+            Ok(t.clone())
         }
         None => {
             let leaves: Vec<&str> = robot
@@ -197,30 +246,33 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
                 .filter(|n| !has_child.contains(n))
                 .collect();
             match leaves.as_slice() {
-                [one] => one.to_string(),
-                [] => return Err(UrdfError::NoChain(
+                [one] => Ok(one.to_string()),
+                [] => Err(UrdfError::NoChain(
                     "no leaf link: every link is the parent of a joint, so the joints form a loop (a URDF is a tree); or give the tip with --tip LINK".into(),
                 )),
-                many => {
-                    return Err(UrdfError::NoChain(format!(
-                        "several leaf links ({}): choose the tip link with --tip LINK (ROS-Industrial arms: --tip tool0)",
-                        many.join(", ")
-                    )))
-                }
+                many => Err(UrdfError::NoChain(format!(
+                    "several leaf links ({}): choose the tip link with --tip LINK (ROS-Industrial arms: --tip tool0)",
+                    many.join(", ")
+                ))),
             }
         }
-    };
-    if let Some(b) = &options.base_link {
-        if !links.contains_key(b.as_str()) {
-            return Err(UrdfError::NoChain(format!(
-                "base link `{b}` does not exist"
-            )));
-        }
     }
-    // Path base (or root) → tip.
+}
+
+/// The joints on the way from `base` (default: the root) to `tip`, in that order; an
+/// error if they loop or `base` is not on the way.
+fn chain_path<'a>(
+    robot: &'a urdf_rs::Robot,
+    tip: &str,
+    base: Option<&str>,
+) -> Result<Vec<&'a urdf_rs::Joint>, UrdfError> {
+    let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot
+        .joints
+        .iter()
+        .map(|j| (j.child.link.as_str(), j))
+        .collect();
     let mut path: Vec<&urdf_rs::Joint> = Vec::new();
-    let mut at = tip.as_str();
-    let base = options.base_link.as_deref();
+    let mut at = tip;
     while let Some(j) = parent_joint.get(at) {
         if Some(at) == base {
             break;
@@ -239,19 +291,44 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
         }
     }
     path.reverse();
-    let armature = super::armature::armatures(text)?;
+    Ok(path)
+}
 
-    // Walk at q = 0: link poses, joint axes, and which body each link belongs to.
-    struct Axis<'a> {
-        joint: &'a urdf_rs::Joint,
-        frame: Frame,
-        z: Vector3<f64>,
-        local: Vector3<f64>,
-    }
+/// A revolute joint of the chain at `q = 0`.
+struct Axis<'a> {
+    /// The URDF joint.
+    joint: &'a urdf_rs::Joint,
+    /// Its frame in the base frame.
+    frame: Frame,
+    /// Its unit axis in the base frame.
+    z: Vector3<f64>,
+    /// Its unit axis in its own frame.
+    local: Vector3<f64>,
+}
+
+/// The chain walked at `q = 0` ([`walk_at_zero`]).
+struct Walk<'a> {
+    /// The revolute joints, base to tip.
+    axes: Vec<Axis<'a>>,
+    /// Per revolute joint, the links its body is made of (the joint's child and those
+    /// fixed to it), each with its pose in the base frame.
+    body_links: Vec<Vec<(&'a urdf_rs::Link, Frame)>>,
+    /// The tip link's pose in the base frame.
+    tip_pose: Frame,
+}
+
+/// Walks `path` at `q = 0`: link poses, joint axes, and which body each link belongs to;
+/// an error for a joint that is not revolute, continuous or fixed, a zero axis, or no
+/// revolute joint at all.
+fn walk_at_zero<'a>(
+    path: &[&'a urdf_rs::Joint],
+    links: &HashMap<&str, &'a urdf_rs::Link>,
+    tip: &str,
+) -> Result<Walk<'a>, UrdfError> {
     let mut axes: Vec<Axis> = Vec::new();
     let mut body_links: Vec<Vec<(&urdf_rs::Link, Frame)>> = Vec::new();
     let mut pose = Frame::identity();
-    for j in &path {
+    for j in path {
         pose = pose.compose(&frame_of(&j.origin));
         let child = links.get(j.child.link.as_str()).copied();
         match j.joint_type {
@@ -288,10 +365,18 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
             "no revolute joint between the root and `{tip}`"
         )));
     }
-    let tip_pose = pose;
-    let n = axes.len();
+    Ok(Walk {
+        axes,
+        body_links,
+        tip_pose: pose,
+    })
+}
 
-    // D-H frames.
+/// The modified D-H frame of every joint: z on its axis, x along the common normal to the
+/// next axis (the last joint's x as near the tool's as can be), the origin where that
+/// normal leaves the axis.
+fn dh_frames(axes: &[Axis], tip_pose: &Frame) -> Vec<Frame> {
+    let n = axes.len();
     let mut frames: Vec<Frame> = Vec::with_capacity(n);
     let mut prev = Frame::identity();
     for k in 0..n {
@@ -337,9 +422,15 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
         frames.push(f);
         prev = f;
     }
+    frames
+}
 
-    // D-H rows where every joint has one; otherwise every joint placed by the rigid
-    // transform between its URDF frame (turned so its axis is z) and the previous one's.
+/// Every joint's placement and the joint frames it is relative to: D-H rows on the D-H
+/// `frames` where every joint has one; otherwise every joint placed by the rigid
+/// transform between its URDF frame (turned so its axis is z) and the previous one's,
+/// and those frames returned instead.
+fn joint_placements(axes: &[Axis], frames: Vec<Frame>) -> (Vec<JointPlacement>, Vec<Frame>) {
+    let n = axes.len();
     let rows: Result<Vec<DhRow>, String> = (0..n)
         .map(|k| {
             let prev = if k == 0 {
@@ -356,14 +447,14 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
             })
         })
         .collect();
-    let placements: Vec<JointPlacement> = match rows {
-        Ok(rows) => rows.into_iter().map(JointPlacement::Dh).collect(),
+    match rows {
+        Ok(rows) => (rows.into_iter().map(JointPlacement::Dh).collect(), frames),
         Err(_) => {
-            frames = axes
+            let frames: Vec<Frame> = axes
                 .iter()
                 .map(|ax| ax.frame.compose(&z_onto(&ax.local)))
                 .collect();
-            (0..n)
+            let placements = (0..n)
                 .map(|k| {
                     let prev = if k == 0 {
                         Frame::identity()
@@ -376,62 +467,59 @@ pub fn from_urdf_str(text: &str, options: &UrdfImport) -> Result<ArmModel, UrdfE
                         rpy: t.rpy(),
                     }
                 })
-                .collect()
+                .collect();
+            (placements, frames)
         }
-    };
-
-    let mut joints = Vec::with_capacity(n);
-    for (k, ax) in axes.iter().enumerate() {
-        let j = ax.joint;
-        let bad = |what: &str| UrdfError::BadJoint {
-            joint: j.name.clone(),
-            what: what.into(),
-        };
-        let range = if j.joint_type == urdf_rs::JointType::Continuous {
-            [-std::f64::consts::PI, std::f64::consts::PI]
-        } else {
-            [j.limit.lower, j.limit.upper]
-        };
-        // A missing or zero effort, velocity or inertial is "unknown" (0): kinematics
-        // needs none of them, and a simulation says which joint lacks what
-        // (`ArmModel::validate`).
-        let known = |v: f64| if v.is_finite() && v > 0.0 { v } else { 0.0 };
-        if !(range[0].is_finite() && range[1].is_finite()) {
-            return Err(bad(
-                "needs a <limit lower upper> (a revolute joint's range)",
-            ));
-        }
-        let parts: Vec<LinkInertia> = body_links[k]
-            .iter()
-            .filter_map(|(l, pose)| inertial_in(l, pose, &frames[k]))
-            .collect();
-        let link = LinkInertia::combine(&parts).unwrap_or(LinkInertia::NONE);
-        joints.push(Joint {
-            name: j.name.clone(),
-            placement: placements[k],
-            range,
-            damping: j.dynamics.as_ref().map_or(0.0, |d| d.damping),
-            armature: armature
-                .get(&j.name)
-                .copied()
-                .unwrap_or(options.default_armature),
-            torque_limit: known(j.limit.effort),
-            speed_limit: known(j.limit.velocity),
-            link,
-            geometry: None,
-        });
     }
-    let tool = frames[n - 1].inverse().compose(&tip_pose);
-    let model = ArmModel {
-        name: if robot.name.is_empty() {
-            "urdf".into()
-        } else {
-            robot.name.clone()
-        },
-        joints,
-        tool: [tool.pos.x, tool.pos.y, tool.pos.z],
-        tool_rpy: tool.rpy(),
+}
+
+/// The model's joint for the revolute joint `ax`, placed by `placement` with joint frame
+/// `frame`: its range (a continuous joint's is ±π), damping, armature (from `armature`,
+/// else the default), limits, and the inertia of its body's links combined in `frame`.
+fn joint_of(
+    ax: &Axis,
+    placement: JointPlacement,
+    body: &[(&urdf_rs::Link, Frame)],
+    frame: &Frame,
+    armature: &HashMap<String, f64>,
+    options: &UrdfImport,
+) -> Result<Joint, UrdfError> {
+    let j = ax.joint;
+    let bad = |what: &str| UrdfError::BadJoint {
+        joint: j.name.clone(),
+        what: what.into(),
     };
-    model.validate_kinematics()?;
-    Ok(model)
+    let range = if j.joint_type == urdf_rs::JointType::Continuous {
+        [-std::f64::consts::PI, std::f64::consts::PI]
+    } else {
+        [j.limit.lower, j.limit.upper]
+    };
+    // A missing or zero effort, velocity or inertial is "unknown" (0): kinematics
+    // needs none of them, and a simulation says which joint lacks what
+    // (`ArmModel::validate`).
+    let known = |v: f64| if v.is_finite() && v > 0.0 { v } else { 0.0 };
+    if !(range[0].is_finite() && range[1].is_finite()) {
+        return Err(bad(
+            "needs a <limit lower upper> (a revolute joint's range)",
+        ));
+    }
+    let parts: Vec<LinkInertia> = body
+        .iter()
+        .filter_map(|(l, pose)| inertial_in(l, pose, frame))
+        .collect();
+    let link = LinkInertia::combine(&parts).unwrap_or(LinkInertia::NONE);
+    Ok(Joint {
+        name: j.name.clone(),
+        placement,
+        range,
+        damping: j.dynamics.as_ref().map_or(0.0, |d| d.damping),
+        armature: armature
+            .get(&j.name)
+            .copied()
+            .unwrap_or(options.default_armature),
+        torque_limit: known(j.limit.effort),
+        speed_limit: known(j.limit.velocity),
+        link,
+        geometry: None,
+    })
 }
