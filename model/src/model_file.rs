@@ -178,114 +178,13 @@ pub fn from_toml_str(text: &str, path: &Path) -> Result<ArmModel, ModelFileError
         path: path.into(),
         message: e.to_string(),
     })?;
-    let mut joints = Vec::with_capacity(file.joint.len());
-    for (i, j) in file.joint.iter().enumerate() {
-        let field = |what: &str| ModelFileError::Field {
-            path: path.into(),
-            joint: i,
-            name: j.name.clone(),
-            what: what.into(),
-        };
-        let geometry = j.geometry.as_ref().map(|g| LinkGeometry {
-            density: g.density,
-            shapes: g.shape.iter().map(|s| s.scaled(MM)).collect(),
-        });
-        if let Some(g) = &geometry {
-            g.check().map_err(|w| field(&format!("`geometry`: {w}")))?;
-        }
-        let link = match (&j.link, &geometry) {
-            (Some(l), _) => LinkInertia {
-                mass: l.mass,
-                com: scale3(l.com, MM),
-                inertia: l.inertia,
-            },
-            (None, Some(g)) => g
-                .inertia()
-                .ok_or_else(|| field("`geometry` has no shapes"))?,
-            (None, None) => {
-                return Err(field(
-                    "needs `link` (mass, com, inertia) or `geometry` (density, shapes)",
-                ))
-            }
-        };
-        let placement = match (j.alpha, j.a, j.d, j.origin_xyz) {
-            (Some(alpha), Some(a), Some(d), None) if j.origin_rpy.is_none() => {
-                JointPlacement::Dh(DhRow {
-                    alpha: alpha * DEG,
-                    a: a * MM,
-                    d: d * MM,
-                    theta_offset: j.theta_offset * DEG,
-                })
-            }
-            (None, None, None, Some(xyz)) if j.theta_offset == 0.0 => JointPlacement::Origin {
-                xyz: scale3(xyz, MM),
-                rpy: scale3(j.origin_rpy.unwrap_or([0.0; 3]), DEG),
-            },
-            _ => {
-                return Err(field(
-                    "needs either a D-H row (`alpha`, `a`, `d`, optional `theta_offset`) or an origin (`origin_xyz`, optional `origin_rpy`), not both or parts of one",
-                ))
-            }
-        };
-        // Checked here, in the file's own units (deg, deg/s), not after conversion.
-        let [lo, hi] = j.range;
-        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-            return Err(field(&format!(
-                "`range` [{lo}, {hi}] (deg) must be [min, max] with min < max, both finite{}",
-                if lo > hi { ": swap the two" } else { "" }
-            )));
-        }
-        if !(j.torque_limit.is_finite() && j.torque_limit >= 0.0) {
-            return Err(field(&format!(
-                "`torque_limit` {} (N*m) must be a number >= 0 (0: unknown)",
-                j.torque_limit
-            )));
-        }
-        let lengths = [j.a, j.d]
-            .into_iter()
-            .flatten()
-            .chain(j.origin_xyz.into_iter().flatten())
-            .chain(j.link.as_ref().map_or([0.0; 3], |l| l.com));
-        for v in lengths {
-            if !(v.is_finite() && v.abs() <= MAX_LENGTH_MM) {
-                return Err(field(&format!(
-                    "a length of {} mm (in `a`, `d`, `origin_xyz` or `link.com`) is not a finite number within {} mm (a kilometre)",
-                    crate::show(v),
-                    crate::show(MAX_LENGTH_MM)
-                )));
-            }
-        }
-        if !(j.speed_limit.is_finite() && j.speed_limit >= 0.0) {
-            return Err(field(&format!(
-                "`speed_limit` {} (deg/s) must be a number >= 0 (0: unknown)",
-                j.speed_limit
-            )));
-        }
-        joints.push(Joint {
-            name: j.name.clone(),
-            placement,
-            range: [j.range[0] * DEG, j.range[1] * DEG],
-            damping: j.damping,
-            armature: j.armature,
-            torque_limit: j.torque_limit,
-            speed_limit: j.speed_limit * DEG,
-            link,
-            geometry,
-        });
-    }
-    if !file
-        .tool
+    let joints = file
+        .joint
         .iter()
-        .all(|v| v.is_finite() && v.abs() <= MAX_LENGTH_MM)
-    {
-        return Err(ModelFileError::Toml {
-            path: path.into(),
-            message: format!(
-                "`tool` {:?} (mm) must hold finite numbers within {MAX_LENGTH_MM} mm",
-                file.tool
-            ),
-        });
-    }
+        .enumerate()
+        .map(|(i, j)| joint_of(path, i, j))
+        .collect::<Result<Vec<_>, _>>()?;
+    check_tool(path, &file.tool)?;
     let model = ArmModel {
         name: file.name,
         joints,
@@ -300,6 +199,156 @@ pub fn from_toml_str(text: &str, path: &Path) -> Result<ArmModel, ModelFileError
             source,
         })?;
     Ok(model)
+}
+
+/// The error `what` of joint `i` (`j`) of the file at `path`.
+fn field_error(path: &Path, i: usize, j: &FileJoint, what: &str) -> ModelFileError {
+    ModelFileError::Field {
+        path: path.into(),
+        joint: i,
+        name: j.name.clone(),
+        what: what.into(),
+    }
+}
+
+/// Joint `i` (`j`) of the file at `path` in SI units (m, rad): its geometry, link and
+/// placement, its numbers checked in the file's own units.
+fn joint_of(path: &Path, i: usize, j: &FileJoint) -> Result<Joint, ModelFileError> {
+    let geometry = geometry_of(path, i, j)?;
+    let link = link_of(path, i, j, geometry.as_ref())?;
+    let placement = placement_of(path, i, j)?;
+    check_joint_numbers(path, i, j)?;
+    Ok(Joint {
+        name: j.name.clone(),
+        placement,
+        range: [j.range[0] * DEG, j.range[1] * DEG],
+        damping: j.damping,
+        armature: j.armature,
+        torque_limit: j.torque_limit,
+        speed_limit: j.speed_limit * DEG,
+        link,
+        geometry,
+    })
+}
+
+/// The joint's `geometry` in metres, if it has one, checked.
+fn geometry_of(
+    path: &Path,
+    i: usize,
+    j: &FileJoint,
+) -> Result<Option<LinkGeometry>, ModelFileError> {
+    let geometry = j.geometry.as_ref().map(|g| LinkGeometry {
+        density: g.density,
+        shapes: g.shape.iter().map(|s| s.scaled(MM)).collect(),
+    });
+    if let Some(g) = &geometry {
+        g.check()
+            .map_err(|w| field_error(path, i, j, &format!("`geometry`: {w}")))?;
+    }
+    Ok(geometry)
+}
+
+/// The joint's link inertial: its `link` in SI units if given, else computed from its
+/// `geometry`; one of them is needed.
+fn link_of(
+    path: &Path,
+    i: usize,
+    j: &FileJoint,
+    geometry: Option<&LinkGeometry>,
+) -> Result<LinkInertia, ModelFileError> {
+    let field = |what: &str| field_error(path, i, j, what);
+    match (&j.link, geometry) {
+        (Some(l), _) => Ok(LinkInertia {
+            mass: l.mass,
+            com: scale3(l.com, MM),
+            inertia: l.inertia,
+        }),
+        (None, Some(g)) => g.inertia().ok_or_else(|| field("`geometry` has no shapes")),
+        (None, None) => Err(field(
+            "needs `link` (mass, com, inertia) or `geometry` (density, shapes)",
+        )),
+    }
+}
+
+/// The joint's placement in SI units: a whole D-H row or a whole origin, not both or parts
+/// of one.
+fn placement_of(path: &Path, i: usize, j: &FileJoint) -> Result<JointPlacement, ModelFileError> {
+    match (j.alpha, j.a, j.d, j.origin_xyz) {
+        (Some(alpha), Some(a), Some(d), None) if j.origin_rpy.is_none() => {
+            Ok(JointPlacement::Dh(DhRow {
+                alpha: alpha * DEG,
+                a: a * MM,
+                d: d * MM,
+                theta_offset: j.theta_offset * DEG,
+            }))
+        }
+        (None, None, None, Some(xyz)) if j.theta_offset == 0.0 => Ok(JointPlacement::Origin {
+            xyz: scale3(xyz, MM),
+            rpy: scale3(j.origin_rpy.unwrap_or([0.0; 3]), DEG),
+        }),
+        _ => Err(field_error(
+            path,
+            i,
+            j,
+            "needs either a D-H row (`alpha`, `a`, `d`, optional `theta_offset`) or an origin (`origin_xyz`, optional `origin_rpy`), not both or parts of one",
+        )),
+    }
+}
+
+/// Checks the joint's range, torque limit, lengths and speed limit, in the file's own
+/// units (deg, mm, deg/s), not after conversion.
+fn check_joint_numbers(path: &Path, i: usize, j: &FileJoint) -> Result<(), ModelFileError> {
+    let field = |what: &str| field_error(path, i, j, what);
+    let [lo, hi] = j.range;
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(field(&format!(
+            "`range` [{lo}, {hi}] (deg) must be [min, max] with min < max, both finite{}",
+            if lo > hi { ": swap the two" } else { "" }
+        )));
+    }
+    if !(j.torque_limit.is_finite() && j.torque_limit >= 0.0) {
+        return Err(field(&format!(
+            "`torque_limit` {} (N*m) must be a number >= 0 (0: unknown)",
+            j.torque_limit
+        )));
+    }
+    let lengths = [j.a, j.d]
+        .into_iter()
+        .flatten()
+        .chain(j.origin_xyz.into_iter().flatten())
+        .chain(j.link.as_ref().map_or([0.0; 3], |l| l.com));
+    for v in lengths {
+        if !(v.is_finite() && v.abs() <= MAX_LENGTH_MM) {
+            return Err(field(&format!(
+                "a length of {} mm (in `a`, `d`, `origin_xyz` or `link.com`) is not a finite number within {} mm (a kilometre)",
+                crate::show(v),
+                crate::show(MAX_LENGTH_MM)
+            )));
+        }
+    }
+    if !(j.speed_limit.is_finite() && j.speed_limit >= 0.0) {
+        return Err(field(&format!(
+            "`speed_limit` {} (deg/s) must be a number >= 0 (0: unknown)",
+            j.speed_limit
+        )));
+    }
+    Ok(())
+}
+
+/// Refuses a `tool` offset (mm) that is not finite or beyond [`MAX_LENGTH_MM`].
+fn check_tool(path: &Path, tool: &[f64; 3]) -> Result<(), ModelFileError> {
+    if !tool
+        .iter()
+        .all(|v| v.is_finite() && v.abs() <= MAX_LENGTH_MM)
+    {
+        return Err(ModelFileError::Toml {
+            path: path.into(),
+            message: format!(
+                "`tool` {tool:?} (mm) must hold finite numbers within {MAX_LENGTH_MM} mm"
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Whether `link` is what `geometry` computes (so the file need only carry the shapes).
