@@ -6,11 +6,15 @@ use super::wait::{check_termination, wait_for};
 use super::{peer_state, PeerState, ServeOptions};
 use crate::error::ExchangeError;
 use crate::exchange::{ControllerNode, Reference};
-use crate::names::Channel;
+use crate::names::{Channel, WorkerId};
 use crate::wire::{
     check_lane_count, EpisodeResult, EpisodeSpec, Hello, ParamsHeader, PlantStatus,
     ReferenceHeader, Role, StateBatch, TorqueBatch, WorkerStatus,
 };
+use iceoryx2::node::Node;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::prelude::ipc::Service as Ipc;
 use std::time::Instant;
 
 /// Serves `controller` as the controller of `opts.worker` until a shutdown command, a
@@ -25,134 +29,222 @@ pub fn serve_controller<C: ControllerNode>(
     controller: &mut C,
     opts: &ServeOptions,
 ) -> Result<(), ExchangeError> {
-    let (ns, w) = (&opts.namespace, opts.worker);
-    let node = ports::node(ns, "controller", w, true)?;
-    let episodes = ports::subscriber::<EpisodeSpec>(&node, ns, w, Channel::Episode)?;
-    let params_name = ns.service(w, Channel::Params);
-    let params =
-        ports::slice_service::<ParamsHeader>(&node, ns, &params_name, 0, ports::Access::Join)?
-            .subscriber_builder()
-            .create()
-            .map_err(|e| ExchangeError::iox(format!("subscriber {params_name}"), e))?;
-    let reference_name = ns.service(w, Channel::Reference);
-    let references = ports::slice_service::<ReferenceHeader>(
-        &node,
-        ns,
-        &reference_name,
-        0,
-        ports::Access::Join,
-    )?
-    .subscriber_builder()
-    .create()
-    .map_err(|e| ExchangeError::iox(format!("subscriber {reference_name}"), e))?;
-    let states = ports::subscriber::<StateBatch>(&node, ns, w, Channel::State)?;
-    let torques = ports::publisher::<TorqueBatch>(&node, ns, w, Channel::Torque)?;
-    let results = ports::publisher::<EpisodeResult>(&node, ns, w, Channel::Result)?;
-    let hello = ports::publisher::<Hello>(&node, ns, w, Channel::Hello)?;
-    let wake_me = ports::listener(&node, ns, w, Channel::WakeController)?;
-    let wake_plant = ports::notifier(&node, ns, w, Channel::WakePlant)?;
-    let wake_coordinator = ports::notifier(&node, ns, w, Channel::WakeCoordinator)?;
-
-    send_in_place(&hello, "hello", |h| {
+    let w = opts.worker;
+    let p = ControllerPorts::open(opts)?;
+    send_in_place(&p.hello, "hello", |h| {
         *h = Hello::new(Role::Controller, w.0, 0, "controller")
     })?;
-    ports::notify(&wake_coordinator, "hello")?;
+    ports::notify(&p.wake_coordinator, "hello")?;
 
     let parent = std::os::unix::process::parent_id();
-    let interrupt_check = || check_termination(&node);
+    let interrupt_check = || check_termination(&p.node);
     let mut reference: Option<Reference> = None;
     let mut values: Vec<f64> = Vec::new();
     let mut header = ParamsHeader::default();
     loop {
-        let Some(spec) = await_episode(&node, &wake_me, &episodes, opts, parent)? else {
+        let Some(spec) = await_episode(&p.node, &p.wake_me, &p.episodes, opts, parent)? else {
             return Ok(());
         };
         let spec: &EpisodeSpec = spec.payload();
         // The coordinator sends the reference (once) and the parameters before the spec.
-        while let Some(sample) = references
-            .receive()
-            .map_err(|e| ExchangeError::iox("receive reference", e))?
-        {
-            let h = *sample.user_header();
-            let candidate = Reference {
-                tag: h.tag,
-                dt: h.dt,
-                steps: h.steps as usize,
-                dof: h.dof as usize,
-                data: sample.payload().to_vec(),
-            };
-            // A reference whose header disagrees with its payload is never used: the
-            // episodes that name it fail with `NoReference`.
-            reference = match candidate.validate() {
-                Ok(()) => Some(candidate),
-                Err(e) => {
-                    tracing::warn!(worker = w.0, "reference refused: {e}");
-                    None
-                }
-            };
-        }
-        let mut have_params = false;
-        while let Some(sample) = params
-            .receive()
-            .map_err(|e| ExchangeError::iox("receive params", e))?
-        {
-            header = *sample.user_header();
-            values.clear();
-            values.extend_from_slice(sample.payload());
-            have_params = header.episode == spec.episode;
-        }
-        let outcome = if let Err(why) = crate::check_spec(spec) {
-            tracing::warn!(
-                worker = w.0,
-                episode = spec.episode,
-                "episode refused: {why}"
-            );
-            Outcome::Failed(WorkerStatus::BadSpec, 0, 0)
-        } else if !have_params {
-            Outcome::Failed(WorkerStatus::BadParams, 0, 0)
-        } else {
-            match reference.as_ref().filter(|r| r.tag == spec.reference) {
-                None => Outcome::Failed(WorkerStatus::NoReference, 0, 0),
-                Some(r) => run_episode(
-                    controller,
-                    spec,
-                    &header,
-                    &values,
-                    r,
-                    opts,
-                    &states,
-                    &torques,
-                    &wake_me,
-                    &wake_plant,
-                    &interrupt_check,
-                ),
-            }
+        take_reference(&p.references, w, &mut reference)?;
+        let have_params = take_params(&p.params, spec, &mut header, &mut values)?;
+        let outcome = match admit_episode(spec, w, have_params, reference.as_ref()) {
+            Err(status) => Outcome::Failed(status, 0, 0),
+            Ok(r) => run_episode(
+                controller,
+                spec,
+                &header,
+                &values,
+                r,
+                opts,
+                &p.states,
+                &p.torques,
+                &p.wake_me,
+                &p.wake_plant,
+                &interrupt_check,
+            ),
         };
         if outcome == Outcome::Interrupted {
             return Ok(());
         }
-        send_in_place(&results, "result", |r| match outcome {
-            Outcome::Done | Outcome::Interrupted => {
-                r.episode = spec.episode;
-                r.lanes = spec.lanes;
-                r.status = WorkerStatus::Ok as u32;
-                r.fail_step = 0;
-                r.detail = 0;
-                r.reserved = 0;
-                controller.write_result(r);
-            }
-            Outcome::Failed(status, step, detail) => {
-                r.episode = spec.episode;
-                r.lanes = spec.lanes;
-                r.n_objectives = 0;
-                r.status = status as u32;
-                r.fail_step = step;
-                r.detail = detail;
-                r.reserved = 0;
-            }
-        })?;
-        ports::notify(&wake_coordinator, "result")?;
+        publish_result(&p.results, controller, spec, outcome)?;
+        ports::notify(&p.wake_coordinator, "result")?;
     }
+}
+
+/// A `[f64]`-slice subscriber with user header `H` (parameters, reference).
+type SliceSub<H> = iceoryx2::port::subscriber::Subscriber<Ipc, [f64], H>;
+
+/// The controller process's node and ports. The fields are in the reverse order of
+/// opening, so that they drop in the order the locals of one function would: every port
+/// before the node.
+struct ControllerPorts {
+    wake_coordinator: Notifier<Ipc>,
+    wake_plant: Notifier<Ipc>,
+    wake_me: Listener<Ipc>,
+    hello: Pub<Hello>,
+    results: Pub<EpisodeResult>,
+    torques: Pub<TorqueBatch>,
+    states: ports::Sub<StateBatch>,
+    references: SliceSub<ReferenceHeader>,
+    params: SliceSub<ParamsHeader>,
+    episodes: ports::Sub<EpisodeSpec>,
+    node: Node<Ipc>,
+}
+
+impl ControllerPorts {
+    /// Opens the node of `opts.worker`'s controller and every port it uses.
+    fn open(opts: &ServeOptions) -> Result<Self, ExchangeError> {
+        let (ns, w) = (&opts.namespace, opts.worker);
+        let node = ports::node(ns, "controller", w, true)?;
+        let episodes = ports::subscriber::<EpisodeSpec>(&node, ns, w, Channel::Episode)?;
+        let params_name = ns.service(w, Channel::Params);
+        let params =
+            ports::slice_service::<ParamsHeader>(&node, ns, &params_name, 0, ports::Access::Join)?
+                .subscriber_builder()
+                .create()
+                .map_err(|e| ExchangeError::iox(format!("subscriber {params_name}"), e))?;
+        let reference_name = ns.service(w, Channel::Reference);
+        let references = ports::slice_service::<ReferenceHeader>(
+            &node,
+            ns,
+            &reference_name,
+            0,
+            ports::Access::Join,
+        )?
+        .subscriber_builder()
+        .create()
+        .map_err(|e| ExchangeError::iox(format!("subscriber {reference_name}"), e))?;
+        let states = ports::subscriber::<StateBatch>(&node, ns, w, Channel::State)?;
+        let torques = ports::publisher::<TorqueBatch>(&node, ns, w, Channel::Torque)?;
+        let results = ports::publisher::<EpisodeResult>(&node, ns, w, Channel::Result)?;
+        let hello = ports::publisher::<Hello>(&node, ns, w, Channel::Hello)?;
+        let wake_me = ports::listener(&node, ns, w, Channel::WakeController)?;
+        let wake_plant = ports::notifier(&node, ns, w, Channel::WakePlant)?;
+        let wake_coordinator = ports::notifier(&node, ns, w, Channel::WakeCoordinator)?;
+        Ok(Self {
+            wake_coordinator,
+            wake_plant,
+            wake_me,
+            hello,
+            results,
+            torques,
+            states,
+            references,
+            params,
+            episodes,
+            node,
+        })
+    }
+}
+
+/// Takes every reference waiting, keeping the last in `reference`: `None` if its header
+/// disagrees with its payload (logged), so that the episodes that name it fail with
+/// `NoReference`.
+fn take_reference(
+    references: &SliceSub<ReferenceHeader>,
+    w: WorkerId,
+    reference: &mut Option<Reference>,
+) -> Result<(), ExchangeError> {
+    while let Some(sample) = references
+        .receive()
+        .map_err(|e| ExchangeError::iox("receive reference", e))?
+    {
+        let h = *sample.user_header();
+        let candidate = Reference {
+            tag: h.tag,
+            dt: h.dt,
+            steps: h.steps as usize,
+            dof: h.dof as usize,
+            data: sample.payload().to_vec(),
+        };
+        // A reference whose header disagrees with its payload is never used: the
+        // episodes that name it fail with `NoReference`.
+        *reference = match candidate.validate() {
+            Ok(()) => Some(candidate),
+            Err(e) => {
+                tracing::warn!(worker = w.0, "reference refused: {e}");
+                None
+            }
+        };
+    }
+    Ok(())
+}
+
+/// Takes every parameter sample waiting, keeping the last in `header` and `values`;
+/// whether the last one taken is for `spec`'s episode (false if none was waiting).
+fn take_params(
+    params: &SliceSub<ParamsHeader>,
+    spec: &EpisodeSpec,
+    header: &mut ParamsHeader,
+    values: &mut Vec<f64>,
+) -> Result<bool, ExchangeError> {
+    let mut have_params = false;
+    while let Some(sample) = params
+        .receive()
+        .map_err(|e| ExchangeError::iox("receive params", e))?
+    {
+        *header = *sample.user_header();
+        values.clear();
+        values.extend_from_slice(sample.payload());
+        have_params = header.episode == spec.episode;
+    }
+    Ok(have_params)
+}
+
+/// The reference episode `spec` runs on, or why it cannot run: a bad spec (logged), no
+/// parameters for it, or no reference with the tag it names.
+fn admit_episode<'r>(
+    spec: &EpisodeSpec,
+    w: WorkerId,
+    have_params: bool,
+    reference: Option<&'r Reference>,
+) -> Result<&'r Reference, WorkerStatus> {
+    if let Err(why) = crate::check_spec(spec) {
+        tracing::warn!(
+            worker = w.0,
+            episode = spec.episode,
+            "episode refused: {why}"
+        );
+        return Err(WorkerStatus::BadSpec);
+    }
+    if !have_params {
+        return Err(WorkerStatus::BadParams);
+    }
+    reference
+        .filter(|r| r.tag == spec.reference)
+        .ok_or(WorkerStatus::NoReference)
+}
+
+/// Publishes the result of episode `spec`: the controller's objectives if it ran to the
+/// end, else the failure's status, step and detail.
+fn publish_result<C: ControllerNode>(
+    results: &Pub<EpisodeResult>,
+    controller: &C,
+    spec: &EpisodeSpec,
+    outcome: Outcome,
+) -> Result<(), ExchangeError> {
+    send_in_place(results, "result", |r| match outcome {
+        Outcome::Done | Outcome::Interrupted => {
+            r.episode = spec.episode;
+            r.lanes = spec.lanes;
+            r.status = WorkerStatus::Ok as u32;
+            r.fail_step = 0;
+            r.detail = 0;
+            r.reserved = 0;
+            controller.write_result(r);
+        }
+        Outcome::Failed(status, step, detail) => {
+            r.episode = spec.episode;
+            r.lanes = spec.lanes;
+            r.n_objectives = 0;
+            r.status = status as u32;
+            r.fail_step = step;
+            r.detail = detail;
+            r.reserved = 0;
+        }
+    })
 }
 
 /// How one episode's lock-step ended.
