@@ -61,6 +61,174 @@ fn iox<E: std::fmt::Debug>(what: String) -> impl FnOnce(E) -> ExchangeError {
     move |e| ExchangeError::iox(what, e)
 }
 
+/// A publish-subscribe service's factory (payload `T`, user header `H`).
+type PubSubFactory<T, H = ()> =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, H>;
+/// An event service's factory.
+type EventFactory = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
+/// The reference service's factory.
+type ReferenceFactory = PubSubFactory<[f64], ReferenceHeader>;
+/// Service factories held only to keep their services alive.
+type Kept = Vec<Box<dyn std::any::Any>>;
+
+/// Every service of one worker, created by the coordinator.
+struct WorkerServices {
+    state: PubSubFactory<crate::wire::StateBatch>,
+    torque: PubSubFactory<crate::wire::TorqueBatch>,
+    wake_plant: EventFactory,
+    wake_controller: EventFactory,
+    wake_me: EventFactory,
+    episodes: PubSubFactory<EpisodeSpec>,
+    results: PubSubFactory<EpisodeResult>,
+    hellos: PubSubFactory<Hello>,
+    params: PubSubFactory<[f64], ParamsHeader>,
+    reference: ReferenceFactory,
+}
+
+impl WorkerServices {
+    /// Creates every service of worker `w`, exclusively, with our settings, before any
+    /// worker process opens it.
+    fn create(
+        node: &Node<ipc::Service>,
+        ns: &RunNamespace,
+        w: WorkerId,
+    ) -> Result<Self, ExchangeError> {
+        let create = ports::Access::Create;
+        let state = ports::pubsub::<crate::wire::StateBatch>(node, ns, w, Channel::State, create)?;
+        let torque =
+            ports::pubsub::<crate::wire::TorqueBatch>(node, ns, w, Channel::Torque, create)?;
+        let wake_plant = ports::event(node, ns, w, Channel::WakePlant, create)?;
+        let wake_controller = ports::event(node, ns, w, Channel::WakeController, create)?;
+        let wake_me = ports::event(node, ns, w, Channel::WakeCoordinator, create)?;
+        let episodes = ports::pubsub::<EpisodeSpec>(node, ns, w, Channel::Episode, create)?;
+        let results = ports::pubsub::<EpisodeResult>(node, ns, w, Channel::Result, create)?;
+        let hellos = ports::pubsub::<Hello>(node, ns, w, Channel::Hello, create)?;
+        let params_name = ns.service(w, Channel::Params);
+        let params = ports::slice_service::<ParamsHeader>(node, ns, &params_name, 0, create)?;
+        let reference = ports::slice_service::<ReferenceHeader>(
+            node,
+            ns,
+            &ns.service(w, Channel::Reference),
+            0,
+            create,
+        )?;
+        Ok(Self {
+            state,
+            torque,
+            wake_plant,
+            wake_controller,
+            wake_me,
+            episodes,
+            results,
+            hellos,
+            params,
+            reference,
+        })
+    }
+
+    /// The factories the worker keeps alive, and the reference service's apart (its
+    /// publisher is made when a reference is first sent).
+    fn keep(self) -> (Kept, ReferenceFactory) {
+        let keep: Kept = vec![
+            Box::new(self.state),
+            Box::new(self.torque),
+            Box::new(self.wake_plant),
+            Box::new(self.wake_controller),
+            Box::new(self.wake_me),
+            Box::new(self.episodes),
+            Box::new(self.results),
+            Box::new(self.hellos),
+            Box::new(self.params),
+        ];
+        (keep, self.reference)
+    }
+}
+
+/// The coordinator's ports on a worker's services.
+struct CoordinatorPorts {
+    episodes: Pub<EpisodeSpec>,
+    params: SlicePub<ParamsHeader>,
+    results: Sub<EpisodeResult>,
+    hellos: Sub<Hello>,
+    wake_me: Listener<ipc::Service>,
+    wake_plant: Notifier<ipc::Service>,
+    wake_controller: Notifier<ipc::Service>,
+}
+
+impl CoordinatorPorts {
+    /// Opens the coordinator's ports on `services` of worker `w`; the parameters'
+    /// publisher starts with room for `max_param_values`.
+    fn open(
+        services: &WorkerServices,
+        ns: &RunNamespace,
+        w: WorkerId,
+        max_param_values: usize,
+    ) -> Result<Self, ExchangeError> {
+        let params_name = ns.service(w, Channel::Params);
+        let episodes = services
+            .episodes
+            .publisher_builder()
+            .create()
+            .map_err(iox(format!(
+                "publisher {}",
+                ns.service(w, Channel::Episode)
+            )))?;
+        let params = services
+            .params
+            .publisher_builder()
+            .initial_max_slice_len(max_param_values.max(1))
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(iox(format!("publisher {params_name}")))?;
+        let results = services
+            .results
+            .subscriber_builder()
+            .create()
+            .map_err(iox(format!(
+                "subscriber {}",
+                ns.service(w, Channel::Result)
+            )))?;
+        let hellos = services
+            .hellos
+            .subscriber_builder()
+            .create()
+            .map_err(iox(format!("subscriber {}", ns.service(w, Channel::Hello))))?;
+        let wake_me = services
+            .wake_me
+            .listener_builder()
+            .create()
+            .map_err(iox(format!(
+                "listener {}",
+                ns.service(w, Channel::WakeCoordinator)
+            )))?;
+        let wake_plant = services
+            .wake_plant
+            .notifier_builder()
+            .create()
+            .map_err(iox(format!(
+                "notifier {}",
+                ns.service(w, Channel::WakePlant)
+            )))?;
+        let wake_controller = services
+            .wake_controller
+            .notifier_builder()
+            .create()
+            .map_err(iox(format!(
+                "notifier {}",
+                ns.service(w, Channel::WakeController)
+            )))?;
+        Ok(Self {
+            episodes,
+            params,
+            results,
+            hellos,
+            wake_me,
+            wake_plant,
+            wake_controller,
+        })
+    }
+}
+
 impl ShmWorker {
     /// Creates the services of `worker` in `ns`. `max_param_values` bounds one episode's
     /// `lanes * n_params`.
@@ -71,94 +239,21 @@ impl ShmWorker {
     ) -> Result<Self, ExchangeError> {
         let node = ports::node(ns, "coordinator", worker, false)?;
         super::liveness::restrict_global_mgmt(ns);
-        let w = worker;
-        let create = ports::Access::Create;
-        // Every service of the worker is created here, exclusively, with our settings,
-        // before any worker process opens it; the factories are kept alive.
-        let state = ports::pubsub::<crate::wire::StateBatch>(&node, ns, w, Channel::State, create)?;
-        let torque =
-            ports::pubsub::<crate::wire::TorqueBatch>(&node, ns, w, Channel::Torque, create)?;
-        let wake_plant_f = ports::event(&node, ns, w, Channel::WakePlant, create)?;
-        let wake_controller_f = ports::event(&node, ns, w, Channel::WakeController, create)?;
-        let wake_me_f = ports::event(&node, ns, w, Channel::WakeCoordinator, create)?;
-        let episodes_f = ports::pubsub::<EpisodeSpec>(&node, ns, w, Channel::Episode, create)?;
-        let results_f = ports::pubsub::<EpisodeResult>(&node, ns, w, Channel::Result, create)?;
-        let hellos_f = ports::pubsub::<Hello>(&node, ns, w, Channel::Hello, create)?;
-        let params_name = ns.service(w, Channel::Params);
-        let params_f = ports::slice_service::<ParamsHeader>(&node, ns, &params_name, 0, create)?;
-        let reference_service = ports::slice_service::<ReferenceHeader>(
-            &node,
-            ns,
-            &ns.service(w, Channel::Reference),
-            0,
-            create,
-        )?;
-        let episodes = episodes_f
-            .publisher_builder()
-            .create()
-            .map_err(iox(format!(
-                "publisher {}",
-                ns.service(w, Channel::Episode)
-            )))?;
-        let params = params_f
-            .publisher_builder()
-            .initial_max_slice_len(max_param_values.max(1))
-            .allocation_strategy(AllocationStrategy::PowerOfTwo)
-            .create()
-            .map_err(iox(format!("publisher {params_name}")))?;
-        let results = results_f
-            .subscriber_builder()
-            .create()
-            .map_err(iox(format!(
-                "subscriber {}",
-                ns.service(w, Channel::Result)
-            )))?;
-        let hellos = hellos_f
-            .subscriber_builder()
-            .create()
-            .map_err(iox(format!("subscriber {}", ns.service(w, Channel::Hello))))?;
-        let wake_me = wake_me_f.listener_builder().create().map_err(iox(format!(
-            "listener {}",
-            ns.service(w, Channel::WakeCoordinator)
-        )))?;
-        let wake_plant = wake_plant_f
-            .notifier_builder()
-            .create()
-            .map_err(iox(format!(
-                "notifier {}",
-                ns.service(w, Channel::WakePlant)
-            )))?;
-        let wake_controller =
-            wake_controller_f
-                .notifier_builder()
-                .create()
-                .map_err(iox(format!(
-                    "notifier {}",
-                    ns.service(w, Channel::WakeController)
-                )))?;
-        let keep: Vec<Box<dyn std::any::Any>> = vec![
-            Box::new(state),
-            Box::new(torque),
-            Box::new(wake_plant_f),
-            Box::new(wake_controller_f),
-            Box::new(wake_me_f),
-            Box::new(episodes_f),
-            Box::new(results_f),
-            Box::new(hellos_f),
-            Box::new(params_f),
-        ];
+        let services = WorkerServices::create(&node, ns, worker)?;
+        let ends = CoordinatorPorts::open(&services, ns, worker, max_param_values)?;
+        let (keep, reference_service) = services.keep();
         Ok(Self {
             ns: ns.clone(),
             worker,
-            episodes,
-            params,
+            episodes: ends.episodes,
+            params: ends.params,
             reference: None,
             reference_service,
-            results,
-            hellos,
-            wake_me,
-            wake_plant,
-            wake_controller,
+            results: ends.results,
+            hellos: ends.hellos,
+            wake_me: ends.wake_me,
+            wake_plant: ends.wake_plant,
+            wake_controller: ends.wake_controller,
             policy: WaitPolicy {
                 spin: Duration::from_micros(20),
                 slice: Duration::from_millis(50),
