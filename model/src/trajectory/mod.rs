@@ -13,13 +13,13 @@ mod circle;
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod figures;
-mod ramp;
+mod joint_ramp;
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests;
 
 pub use circle::{cartesian_circle, CircleSpec};
-pub use ramp::{ramp, RampSpec};
+pub use joint_ramp::{ramp, RampSpec};
 
 use crate::kinematics::{Chain, IkError};
 use crate::show;

@@ -46,10 +46,10 @@
 //! give, not the rebound of its settings; the engines agree elsewhere.
 
 //! **Lanes** are stored lane-major and contiguous (`q` and `q̇` of lane `l` at
-//! `l·dof..(l+1)·dof`, what [`Plant::read_state`] writes). They are stepped in groups:
-//! lanes `first..first + G` are packed into the parts of each number and go through the
-//! same generic kernel and RK4 code as a single lane, so that every multiply and add
-//! serves all of them. On a CPU with AVX the groups are of four, one AVX register per
+//! `l·dof..(l+1)·dof`, what [`Plant::read_state`](crate::plant::Plant::read_state)
+//! writes). They are stepped in groups: lanes `first..first + G` are packed into the
+//! parts of each number and go through the same generic kernel and RK4 code as a single
+//! lane, so that every multiply and add serves all of them. On a CPU with AVX the groups are of four, one AVX register per
 //! number, and the kernel is compiled for AVX (chosen at run time); elsewhere they are
 //! pairs, one SSE2 register per number. The joint-limit pass runs per lane; a short last
 //! group is padded, and a lone last lane steps alone. Each operation is the same IEEE
@@ -67,6 +67,11 @@
 //! **Bad input**: a lane given a non-finite torque is flagged, as with rapier: it stops
 //! moving and reads NaN until it is reset. A lane whose state becomes non-finite (or whose
 //! mass matrix cannot be factored) is flagged the same way.
+//!
+//! **Here**: the options and the arm ([`RigidArm`]). The forward dynamics is in `kernel`,
+//! the RK4 step in `runge_kutta` (its stages' sines in `sine`), the joint limits in
+//! `limits`, how lanes are grouped and which compiled step runs in `dispatch`, and the
+//! [`Plant`](crate::plant::Plant) impl that steps the lanes in `plant_impl`.
 
 mod dispatch;
 mod kernel;
