@@ -18,7 +18,7 @@ use serde::Serialize;
 
 use super::optimize::{run_problem, swarm_config};
 use cosim_swarm::problems::NAMES;
-use cosim_swarm::Algorithm;
+use cosim_swarm::{Algorithm, SwarmConfig};
 
 /// Arguments of `cosim bench swarm`.
 #[derive(Debug, Clone, clap::Args)]
@@ -115,18 +115,7 @@ pub struct Row {
 
 /// Runs the benchmark.
 pub fn run(args: BenchSwarmArgs) -> anyhow::Result<()> {
-    let problems: Vec<String> = match &args.problems {
-        Some(p) => p.iter().map(|s| s.to_ascii_lowercase()).collect(),
-        None => NAMES.iter().map(|s| s.to_string()).collect(),
-    };
-    for p in &problems {
-        if !NAMES.contains(&p.as_str()) {
-            anyhow::bail!(
-                "unknown problem `{p}` in --problems; expected some of {}",
-                NAMES.join(",")
-            );
-        }
-    }
+    let problems = problem_names(&args)?;
     let algorithms = args
         .algorithms
         .clone()
@@ -135,127 +124,13 @@ pub fn run(args: BenchSwarmArgs) -> anyhow::Result<()> {
         anyhow::bail!("--seeds must be >= 1");
     }
     let base = swarm_config(args.config.as_deref())?;
-    let mut jobs = Vec::new();
-    for (pi, p) in problems.iter().enumerate() {
-        for (ai, a) in algorithms.iter().enumerate() {
-            for s in 0..args.seeds {
-                jobs.push((pi, p.clone(), ai, *a, s));
-            }
-        }
-    }
-    let results: Mutex<Vec<Option<anyhow::Result<RunFigures>>>> =
-        Mutex::new((0..jobs.len()).map(|_| None).collect());
-    let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
-    std::thread::scope(|sc| {
-        for _ in 0..args.threads.max(1) {
-            sc.spawn(|| loop {
-                let j = next.fetch_add(1, Ordering::Relaxed);
-                let Some((_, p, _, a, s)) = jobs.get(j) else {
-                    break;
-                };
-                let (evals, _) = spec(p);
-                let mut cfg = base.clone();
-                cfg.algorithm = *a;
-                cfg.iterations = None;
-                cfg.max_evals = Some(args.evals.unwrap_or(evals));
-                if let Some(n) = args.population {
-                    cfg.population = n;
-                }
-                let r = run_problem(p, Some(30), cfg, *s).map(|run| {
-                    let v = run.hypervolume.or(run.best).unwrap_or(f64::NAN);
-                    let pop = run.outcome.history.last().map_or(0, |h| h.population);
-                    (v, run.igd, pop)
-                });
-                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                if !args.json {
-                    eprint!("\r{d}/{} runs", jobs.len());
-                }
-                if let Ok(mut g) = results.lock() {
-                    g[j] = Some(r);
-                }
-            });
-        }
-    });
-    if !args.json {
-        eprintln!();
-    }
-    let results = results
-        .into_inner()
-        .map_err(|_| anyhow::anyhow!("a benchmark thread panicked"))?;
-    let mut rows = Vec::new();
-    for (pi, p) in problems.iter().enumerate() {
-        let (evals, target) = spec(p);
-        let two = p.starts_with("zdt");
-        let mut cells = Vec::new();
-        for (ai, a) in algorithms.iter().enumerate() {
-            let mut vals = Vec::new();
-            let mut igds = Vec::new();
-            let mut pops = Vec::new();
-            for (j, job) in jobs.iter().enumerate() {
-                if job.0 == pi && job.2 == ai {
-                    let r = results[j]
-                        .as_ref()
-                        .context("a benchmark run did not finish")?;
-                    let (v, igd, pop) = r.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))?;
-                    vals.push(*v);
-                    igds.extend(igd);
-                    pops.push(*pop as f64);
-                }
-            }
-            cells.push(Cell {
-                algorithm: a.name().into(),
-                median: median(&mut vals.clone()),
-                igd: (!igds.is_empty()).then(|| median(&mut igds)),
-                values: vals,
-                population: median(&mut pops),
-            });
-        }
-        let get = |alg: Algorithm| {
-            cells
-                .iter()
-                .find(|c| c.algorithm == alg.name())
-                .map(|c| c.median)
-        };
-        let better = |a: f64, b: f64, strict: bool| {
-            if two {
-                if strict {
-                    a > b
-                } else {
-                    a >= b
-                }
-            } else if strict {
-                a < b
-            } else {
-                a <= b
-            }
-        };
-        let ordering_holds = match (
-            get(Algorithm::Pso),
-            get(Algorithm::DziaPso),
-            get(Algorithm::DpDziaPso),
-        ) {
-            (Some(p0), Some(d), Some(dp)) => Some(better(dp, d, false) && better(d, p0, true)),
-            _ => None,
-        };
-        let target_met = match (target, get(Algorithm::DpDziaPso)) {
-            (Some(t), Some(v)) => Some(if two { v >= t } else { v < t }),
-            _ => None,
-        };
-        rows.push(Row {
-            problem: p.clone(),
-            metric: if two {
-                "hypervolume".into()
-            } else {
-                "best".into()
-            },
-            evals: args.evals.unwrap_or(evals),
-            target,
-            target_met,
-            ordering_holds,
-            cells,
-        });
-    }
+    let jobs = bench_jobs(&problems, &algorithms, args.seeds);
+    let results = run_jobs(&jobs, &base, &args)?;
+    let rows = problems
+        .iter()
+        .enumerate()
+        .map(|(pi, p)| row(pi, p, &algorithms, &jobs, &results, args.evals))
+        .collect::<anyhow::Result<Vec<_>>>()?;
     if args.json {
         println!(
             "{}",
@@ -271,6 +146,197 @@ pub fn run(args: BenchSwarmArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// One run of the benchmark: (problem index, problem, algorithm index, algorithm, seed).
+type BenchJob = (usize, String, usize, Algorithm, u64);
+
+/// What came of each job, by job (`None`: it did not finish).
+type JobResults = Vec<Option<anyhow::Result<RunFigures>>>;
+
+/// The problems `--problems` names (lowercased), or all of them; an unknown name is an
+/// error.
+fn problem_names(args: &BenchSwarmArgs) -> anyhow::Result<Vec<String>> {
+    let problems: Vec<String> = match &args.problems {
+        Some(p) => p.iter().map(|s| s.to_ascii_lowercase()).collect(),
+        None => NAMES.iter().map(|s| s.to_string()).collect(),
+    };
+    for p in &problems {
+        if !NAMES.contains(&p.as_str()) {
+            anyhow::bail!(
+                "unknown problem `{p}` in --problems; expected some of {}",
+                NAMES.join(",")
+            );
+        }
+    }
+    Ok(problems)
+}
+
+/// Every (problem, algorithm, seed) run, problem-major.
+fn bench_jobs(problems: &[String], algorithms: &[Algorithm], seeds: u64) -> Vec<BenchJob> {
+    let mut jobs = Vec::new();
+    for (pi, p) in problems.iter().enumerate() {
+        for (ai, a) in algorithms.iter().enumerate() {
+            for s in 0..seeds {
+                jobs.push((pi, p.clone(), ai, *a, s));
+            }
+        }
+    }
+    jobs
+}
+
+/// Runs every job on `--threads` threads (with a progress count unless `--json`).
+fn run_jobs(
+    jobs: &[BenchJob],
+    base: &SwarmConfig,
+    args: &BenchSwarmArgs,
+) -> anyhow::Result<JobResults> {
+    let results: Mutex<JobResults> = Mutex::new((0..jobs.len()).map(|_| None).collect());
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    std::thread::scope(|sc| {
+        for _ in 0..args.threads.max(1) {
+            sc.spawn(|| loop {
+                let j = next.fetch_add(1, Ordering::Relaxed);
+                let Some((_, p, _, a, s)) = jobs.get(j) else {
+                    break;
+                };
+                let r = run_one(p, *a, *s, base, args);
+                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                if !args.json {
+                    eprint!("\r{d}/{} runs", jobs.len());
+                }
+                if let Ok(mut g) = results.lock() {
+                    g[j] = Some(r);
+                }
+            });
+        }
+    });
+    if !args.json {
+        eprintln!();
+    }
+    results
+        .into_inner()
+        .map_err(|_| anyhow::anyhow!("a benchmark thread panicked"))
+}
+
+/// One run of `algorithm` on problem `p` (30 variables) with `seed`, at the problem's
+/// budget unless `--evals` sets one.
+fn run_one(
+    p: &str,
+    algorithm: Algorithm,
+    seed: u64,
+    base: &SwarmConfig,
+    args: &BenchSwarmArgs,
+) -> anyhow::Result<RunFigures> {
+    let (evals, _) = spec(p);
+    let mut cfg = base.clone();
+    cfg.algorithm = algorithm;
+    cfg.iterations = None;
+    cfg.max_evals = Some(args.evals.unwrap_or(evals));
+    if let Some(n) = args.population {
+        cfg.population = n;
+    }
+    run_problem(p, Some(30), cfg, seed).map(|run| {
+        let v = run.hypervolume.or(run.best).unwrap_or(f64::NAN);
+        let pop = run.outcome.history.last().map_or(0, |h| h.population);
+        (v, run.igd, pop)
+    })
+}
+
+/// The table's row of problem `p` (index `pi`): a cell per algorithm, and whether the
+/// target and the paper's ordering held.
+fn row(
+    pi: usize,
+    p: &str,
+    algorithms: &[Algorithm],
+    jobs: &[BenchJob],
+    results: &JobResults,
+    evals_override: Option<usize>,
+) -> anyhow::Result<Row> {
+    let (evals, target) = spec(p);
+    let two = p.starts_with("zdt");
+    let cells = algorithms
+        .iter()
+        .enumerate()
+        .map(|(ai, a)| cell(pi, ai, *a, jobs, results))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let get = |alg: Algorithm| {
+        cells
+            .iter()
+            .find(|c| c.algorithm == alg.name())
+            .map(|c| c.median)
+    };
+    let better = |a: f64, b: f64, strict: bool| {
+        if two {
+            if strict {
+                a > b
+            } else {
+                a >= b
+            }
+        } else if strict {
+            a < b
+        } else {
+            a <= b
+        }
+    };
+    let ordering_holds = match (
+        get(Algorithm::Pso),
+        get(Algorithm::DziaPso),
+        get(Algorithm::DpDziaPso),
+    ) {
+        (Some(p0), Some(d), Some(dp)) => Some(better(dp, d, false) && better(d, p0, true)),
+        _ => None,
+    };
+    let target_met = match (target, get(Algorithm::DpDziaPso)) {
+        (Some(t), Some(v)) => Some(if two { v >= t } else { v < t }),
+        _ => None,
+    };
+    Ok(Row {
+        problem: p.to_string(),
+        metric: if two {
+            "hypervolume".into()
+        } else {
+            "best".into()
+        },
+        evals: evals_override.unwrap_or(evals),
+        target,
+        target_met,
+        ordering_holds,
+        cells,
+    })
+}
+
+/// The cell of algorithm `a` (index `ai`) on problem index `pi`: medians over its seeds.
+fn cell(
+    pi: usize,
+    ai: usize,
+    a: Algorithm,
+    jobs: &[BenchJob],
+    results: &JobResults,
+) -> anyhow::Result<Cell> {
+    let mut vals = Vec::new();
+    let mut igds = Vec::new();
+    let mut pops = Vec::new();
+    for (j, job) in jobs.iter().enumerate() {
+        if job.0 == pi && job.2 == ai {
+            let r = results[j]
+                .as_ref()
+                .context("a benchmark run did not finish")?;
+            let (v, igd, pop) = r.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))?;
+            vals.push(*v);
+            igds.extend(igd);
+            pops.push(*pop as f64);
+        }
+    }
+    Ok(Cell {
+        algorithm: a.name().into(),
+        median: median(&mut vals.clone()),
+        igd: (!igds.is_empty()).then(|| median(&mut igds)),
+        values: vals,
+        population: median(&mut pops),
+    })
+}
+
+/// Prints the rows as a table, the IGD under each two-objective row.
 fn print_table(rows: &[Row], algorithms: &[Algorithm], seeds: u64) {
     println!("swarm benchmark: medians over {seeds} seeds (30 variables)");
     print!("{:<11} {:<12} {:>7}", "problem", "metric", "evals");
