@@ -74,6 +74,7 @@ struct JointLine {
     motor: Option<Motor>,
 }
 
+/// The `--kind` reference for `model` at `--speed-mm-s`, `--duration` and `--dt`.
 fn reference(model: &ArmModel, args: &TorquesArgs) -> anyhow::Result<Trajectory> {
     let chain = Chain::new(model)?;
     let speed = args.speed_mm_s * 1e-3;
@@ -88,6 +89,36 @@ fn reference(model: &ArmModel, args: &TorquesArgs) -> anyhow::Result<Trajectory>
 
 /// Runs `cosim torques`.
 pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
+    check(&args)?;
+    let motors = match &args.motors {
+        Some(p) => Some(
+            torque_sizing::load_motors(p)
+                .context("reading the motor list (see examples/motors.csv for the format)")?,
+        ),
+        None => None,
+    };
+    let model = args.model.load()?;
+    let drives = drive_along_reference(&model, &args)?;
+    let lines = joint_lines(&model, &drives, motors.as_deref(), args.safety);
+    let written = write_outputs(&args, &model, &drives, &lines)?;
+    if args.json {
+        println!("{}", written.summary);
+        return Ok(());
+    }
+    print_summary(
+        &args,
+        &model,
+        &drives.traj,
+        &lines,
+        motors.is_some(),
+        &written,
+    );
+    Ok(())
+}
+
+/// Refuses a non-positive `--dt` or `--duration`, a negative `--pd-omega` and a
+/// `--safety` below 1.
+fn check(args: &TorquesArgs) -> anyhow::Result<()> {
     if !(args.dt > 0.0 && args.dt.is_finite() && args.duration > 0.0 && args.duration.is_finite()) {
         anyhow::bail!("--dt and --duration must be positive numbers");
     }
@@ -97,17 +128,27 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
     if !(args.safety >= 1.0 && args.safety.is_finite()) {
         anyhow::bail!("--safety must be a number >= 1");
     }
-    let motors = match &args.motors {
-        Some(p) => Some(
-            torque_sizing::load_motors(p)
-                .context("reading the motor list (see examples/motors.csv for the format)")?,
-        ),
-        None => None,
-    };
-    let model = args.model.load()?;
-    let traj = reference(&model, &args)?;
-    let n = traj.dof;
-    let id = InverseDynamics::new(&model, RneaOptions::default())?;
+    Ok(())
+}
+
+/// The arm driven along its reference: the RNEA torques, and the plant's runs open-loop
+/// and with the tracking PD.
+struct Drives {
+    /// The reference.
+    traj: Trajectory,
+    /// The RNEA feed-forward torques along it.
+    ff: Vec<f64>,
+    /// The plant driven by `ff` alone.
+    open: DriveRecord,
+    /// The plant driven by `ff` plus the PD (`open` again without one).
+    closed: DriveRecord,
+}
+
+/// Drives `model` in `--plant-engine` along the `--kind` reference, open-loop and (with
+/// `--pd-omega` > 0) with the tracking PD.
+fn drive_along_reference(model: &ArmModel, args: &TorquesArgs) -> anyhow::Result<Drives> {
+    let traj = reference(model, args)?;
+    let id = InverseDynamics::new(model, RneaOptions::default())?;
     let ff = torque_sizing::feedforward(&id, &traj)?;
     let mut arm = EnginePlant::new(
         args.plant_engine,
@@ -121,9 +162,32 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
     } else {
         open.clone()
     };
-    let rnea = JointStats::of_run(&ff, &traj.qd, n);
+    Ok(Drives {
+        traj,
+        ff,
+        open,
+        closed,
+    })
+}
+
+/// The summary's line per joint, with the smallest adequate motor of `motors` (if given)
+/// at `safety`.
+fn joint_lines(
+    model: &ArmModel,
+    drives: &Drives,
+    motors: Option<&[Motor]>,
+    safety: f64,
+) -> Vec<JointLine> {
+    let Drives {
+        traj,
+        ff,
+        open,
+        closed,
+    } = drives;
+    let n = traj.dof;
+    let rnea = JointStats::of_run(ff, &traj.qd, n);
     let plant = JointStats::of_run(&closed.tau, &closed.qd, n);
-    let lines: Vec<JointLine> = (0..n)
+    (0..n)
         .map(|j| {
             let need = rnea[j].max(&plant[j]);
             JointLine {
@@ -135,20 +199,42 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
                 speed_limit_rad_s: model.joints[j].speed_limit,
                 max_deviation_rad: closed.max_deviation[j],
                 open_loop_deviation_rad: open.max_deviation[j],
-                motor: motors
-                    .as_ref()
-                    .and_then(|m| torque_sizing::pick_motor(m, &need, args.safety).cloned()),
+                motor: motors.and_then(|m| torque_sizing::pick_motor(m, &need, safety).cloned()),
             }
         })
-        .collect();
+        .collect()
+}
 
+/// What [`write_outputs`] wrote.
+struct Written {
+    csv_path: PathBuf,
+    png_path: PathBuf,
+    summary_path: PathBuf,
+    /// The contents of `summary.json`.
+    summary: serde_json::Value,
+}
+
+/// Writes `torques.csv`, `torques.png` and `summary.json` into `--out` (created if
+/// missing).
+fn write_outputs(
+    args: &TorquesArgs,
+    model: &ArmModel,
+    drives: &Drives,
+    lines: &[JointLine],
+) -> anyhow::Result<Written> {
+    let Drives {
+        traj,
+        ff,
+        open,
+        closed,
+    } = drives;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let csv_path = args.out.join("torques.csv");
-    write_curves(&csv_path, &traj, &ff, &closed)
+    write_curves(&csv_path, traj, ff, closed)
         .with_context(|| format!("writing {}", csv_path.display()))?;
     let png_path = args.out.join("torques.png");
-    plot(&png_path, &model, &traj, &ff, &closed)?;
+    plot(&png_path, model, traj, ff, closed)?;
     let summary = serde_json::json!({
         "model": model.name,
         "kind": format!("{:?}", args.kind).to_lowercase(),
@@ -167,11 +253,23 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
         serde_json::to_string_pretty(&summary)? + "\n",
     )
     .with_context(|| format!("writing {}", summary_path.display()))?;
+    Ok(Written {
+        csv_path,
+        png_path,
+        summary_path,
+        summary,
+    })
+}
 
-    if args.json {
-        println!("{summary}");
-        return Ok(());
-    }
+/// Prints the summary as a table (motors if a list was given) and the files written.
+fn print_summary(
+    args: &TorquesArgs,
+    model: &ArmModel,
+    traj: &Trajectory,
+    lines: &[JointLine],
+    motor_list: bool,
+    written: &Written,
+) {
     println!(
         "{} along the {} reference ({} steps of {} ms); RNEA feed-forward{}",
         model.name,
@@ -200,11 +298,11 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
         "{:>5} {:>10} {:>10} {:>10} {:>10} {:>11} {:>10} {:>11}",
         "", "N m", "N m", "N m", "N m", "rad/s", "N m", "mrad"
     );
-    for l in &lines {
-        let motor = match (&motors, &l.motor) {
-            (None, _) => "-".to_string(),
-            (Some(_), Some(m)) => m.name.clone(),
-            (Some(_), None) => "none adequate".to_string(),
+    for l in lines {
+        let motor = match (motor_list, &l.motor) {
+            (false, _) => "-".to_string(),
+            (true, Some(m)) => m.name.clone(),
+            (true, None) => "none adequate".to_string(),
         };
         println!(
             "{:>5} {:>10.4} {:>10.4} {:>10.4} {:>10.4} {:>11.4} {:>10.1} {:>11.4}  {motor}",
@@ -218,6 +316,7 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
             l.max_deviation_rad * 1e3
         );
     }
+    let summary = &written.summary;
     println!(
         "plant off the reference: max {:.3} mrad with the PD, {:.3} mrad open-loop",
         summary["max_deviation_rad"].as_f64().unwrap_or(f64::NAN) * 1e3,
@@ -228,11 +327,10 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
     );
     println!(
         "wrote {}, {}, {}",
-        csv_path.display(),
-        png_path.display(),
-        summary_path.display()
+        written.csv_path.display(),
+        written.png_path.display(),
+        written.summary_path.display()
     );
-    Ok(())
 }
 
 /// Columns: t, q_ref1..n, q1..n (plant), qd1..n (plant), tau_rnea1..n, tau_plant1..n.
