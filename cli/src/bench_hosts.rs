@@ -9,8 +9,9 @@ use super::study_args::StudyArgs;
 use anyhow::Context;
 use clap::Args;
 use cosim_controller::objectives::Objective;
+use cosim_model::model::ArmModel;
 use cosim_optimizer::coordinator::process::{affinity_cores, pin_child};
-use cosim_optimizer::coordinator::remote::HostsView;
+use cosim_optimizer::coordinator::remote::{HostsReport, HostsView};
 use cosim_optimizer::coordinator::{
     connect_hosts, ensemble_setup, interrupt, study_arm, ArmStudy, Ensemble, RunConfig,
 };
@@ -158,14 +159,7 @@ fn load_average() -> f64 {
 pub fn run(args: BenchHostsArgs) -> anyhow::Result<()> {
     interrupt::install_handler();
     let load_at_start = load_average();
-    let mut config = StudyArgs {
-        preset: Some(args.preset.clone()),
-        lanes: Some(args.lanes),
-        duration: args.duration,
-        ..StudyArgs::default()
-    }
-    .to_config()?;
-    config.ensemble.lanes = args.lanes;
+    let config = bench_config(&args)?;
     let arm = study_arm(&config)?;
     let points = random_points(&config, &arm, args.particles);
     let steps = config.study.steps();
@@ -178,68 +172,12 @@ pub fn run(args: BenchHostsArgs) -> anyhow::Result<()> {
     }
     let (t1, out1) = time_local(&config, 1, &points)?;
     let (t2, out2) = time_local(&config, 2, &points)?;
-
-    // Two agents, each pinned to its own core.
-    let pid = std::process::id();
-    let mut endpoints = Vec::new();
-    let mut agents = Vec::new();
-    for k in 0..2 {
-        let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
-        let core = (!cores.is_empty()).then(|| cores[k % cores.len()]);
-        agents.push(BenchAgent::start(
-            &endpoint,
-            &format!("bench-{pid}-{k}"),
-            args.lanes,
-            core,
-        )?);
-        endpoints.push(endpoint);
-    }
-    let mut c = config.clone();
-    c.ensemble.workers = 0;
-    c.ensemble.connect = endpoints;
-    let (setup, reference) = ensemble_setup(&c, &arm)?;
-    let mut ensemble = Ensemble::start(&setup).context("starting the coordinator")?;
-    let view = HostsView::default();
-    connect_hosts(&mut ensemble, &c, &arm, &setup, view.clone())?;
-    let started = Instant::now();
-    while ensemble.capacity() < 2 {
-        if started.elapsed() > Duration::from_secs(60) {
-            anyhow::bail!("the two agents did not come up within 60 s");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let mut study = ArmStudy::new(&c, arm.clone(), reference, &mut ensemble);
-    // Warm-up: one batch per agent, which also loads the study on each.
-    study.evaluate_points(&points[..(2 * args.lanes).min(points.len())])?;
-    let before = view.snapshot();
-    let start = Instant::now();
-    let outh = study.evaluate_points(&points)?;
-    let th = start.elapsed().as_secs_f64();
-    let after = view.snapshot();
-    drop(study);
-    ensemble.close();
+    let (agents, endpoints) = start_agents(args.lanes, &cores)?;
+    let hosts = time_hosts(&config, &arm, &points, args.lanes, endpoints)?;
     drop(agents);
-
-    let (mut batches, mut overhead, mut host_s) = (0u64, 0.0, 0.0);
-    for h in &after.hosts {
-        let b = before.hosts.iter().find(|x| x.name == h.name);
-        let (e0, rt0, hs0) = b.map_or((0, 0.0, 0.0), |b| {
-            (b.episodes, b.round_trip_seconds, b.host_seconds)
-        });
-        batches += h.episodes - e0;
-        overhead += (h.round_trip_seconds - rt0) - (h.host_seconds - hs0);
-        host_s += h.host_seconds - hs0;
-    }
-    let same = |a: &Outcomes, b: &Outcomes| {
-        a.len() == b.len()
-            && a.iter().zip(b).all(|(x, y)| {
-                Objective::ALL
-                    .iter()
-                    .all(|&o| x.0[o].to_bits() == y.0[o].to_bits())
-                    && x.1 == y.1
-            })
-    };
+    let (batches, overhead, host_s) = batch_figures(&hosts.before, &hosts.after);
     let n = args.particles as f64;
+    let th = hosts.seconds;
     let report = Report {
         preset: args.preset.clone(),
         arm: arm.name.clone(),
@@ -264,13 +202,131 @@ pub fn run(args: BenchHostsArgs) -> anyhow::Result<()> {
         } else {
             0.0
         },
-        identical: same(&out1, &out2) && same(&out1, &outh),
+        identical: same(&out1, &out2) && same(&out1, &hosts.outcomes),
     };
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
         return Ok(());
     }
-    let r = &report;
+    print_report(&report);
+    Ok(())
+}
+
+/// The study measured: `--preset` with `--lanes` and `--duration`.
+fn bench_config(args: &BenchHostsArgs) -> anyhow::Result<RunConfig> {
+    let mut config = StudyArgs {
+        preset: Some(args.preset.clone()),
+        lanes: Some(args.lanes),
+        duration: args.duration,
+        ..StudyArgs::default()
+    }
+    .to_config()?;
+    config.ensemble.lanes = args.lanes;
+    Ok(config)
+}
+
+/// Two agents of `lanes` lanes on loopback, each pinned to its own core of `cores`, and
+/// their endpoints.
+fn start_agents(lanes: usize, cores: &[usize]) -> anyhow::Result<(Vec<BenchAgent>, Vec<String>)> {
+    let pid = std::process::id();
+    let mut endpoints = Vec::new();
+    let mut agents = Vec::new();
+    for k in 0..2 {
+        let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
+        let core = (!cores.is_empty()).then(|| cores[k % cores.len()]);
+        agents.push(BenchAgent::start(
+            &endpoint,
+            &format!("bench-{pid}-{k}"),
+            lanes,
+            core,
+        )?);
+        endpoints.push(endpoint);
+    }
+    Ok((agents, endpoints))
+}
+
+/// The timed pass through the agents.
+struct HostsTiming {
+    /// Seconds it took.
+    seconds: f64,
+    /// What came of each point.
+    outcomes: Outcomes,
+    /// The hosts' record before it.
+    before: HostsReport,
+    /// The hosts' record after it.
+    after: HostsReport,
+}
+
+/// Times `points` through the agents at `endpoints` (no local worker; a warm-up batch per
+/// agent first, which also loads the study on each).
+fn time_hosts(
+    config: &RunConfig,
+    arm: &ArmModel,
+    points: &[Vec<f64>],
+    lanes: usize,
+    endpoints: Vec<String>,
+) -> anyhow::Result<HostsTiming> {
+    let mut c = config.clone();
+    c.ensemble.workers = 0;
+    c.ensemble.connect = endpoints;
+    let (setup, reference) = ensemble_setup(&c, arm)?;
+    let mut ensemble = Ensemble::start(&setup).context("starting the coordinator")?;
+    let view = HostsView::default();
+    connect_hosts(&mut ensemble, &c, arm, &setup, view.clone())?;
+    let started = Instant::now();
+    while ensemble.capacity() < 2 {
+        if started.elapsed() > Duration::from_secs(60) {
+            anyhow::bail!("the two agents did not come up within 60 s");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let mut study = ArmStudy::new(&c, arm.clone(), reference, &mut ensemble);
+    // Warm-up: one batch per agent, which also loads the study on each.
+    study.evaluate_points(&points[..(2 * lanes).min(points.len())])?;
+    let before = view.snapshot();
+    let start = Instant::now();
+    let outcomes = study.evaluate_points(points)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let after = view.snapshot();
+    drop(study);
+    ensemble.close();
+    Ok(HostsTiming {
+        seconds,
+        outcomes,
+        before,
+        after,
+    })
+}
+
+/// Batches the agents ran between `before` and `after`, the seconds of their round trips
+/// beyond the agents' own time, and the agents' seconds.
+fn batch_figures(before: &HostsReport, after: &HostsReport) -> (u64, f64, f64) {
+    let (mut batches, mut overhead, mut host_s) = (0u64, 0.0, 0.0);
+    for h in &after.hosts {
+        let b = before.hosts.iter().find(|x| x.name == h.name);
+        let (e0, rt0, hs0) = b.map_or((0, 0.0, 0.0), |b| {
+            (b.episodes, b.round_trip_seconds, b.host_seconds)
+        });
+        batches += h.episodes - e0;
+        overhead += (h.round_trip_seconds - rt0) - (h.host_seconds - hs0);
+        host_s += h.host_seconds - hs0;
+    }
+    (batches, overhead, host_s)
+}
+
+/// Whether two passes gave bit-identical objectives and statuses.
+fn same(a: &Outcomes, b: &Outcomes) -> bool {
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(x, y)| {
+            Objective::ALL
+                .iter()
+                .all(|&o| x.0[o].to_bits() == y.0[o].to_bits())
+                && x.1 == y.1
+        })
+}
+
+/// Prints the report as text.
+fn print_report(r: &Report) {
     println!(
         "hosts benchmark: preset {} episode ({} arm, {} steps at dt {} s), {} particles in episodes of {} lanes, {} cores, load average {:.2} at the start",
         r.preset, r.arm, r.steps, r.dt, r.particles, r.lanes, r.cores, r.load_at_start
@@ -287,5 +343,4 @@ pub fn run(args: BenchHostsArgs) -> anyhow::Result<()> {
         "  {} batches, {:.2} s of agent time each; round trip beyond it: {:.2} ms per batch",
         r.batches, r.host_seconds_per_batch, r.overhead_per_batch_ms
     );
-    Ok(())
 }
