@@ -264,58 +264,109 @@ pub(crate) fn split_costs(
 /// Runs the benchmark and prints the table (or JSON).
 pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
     interrupt::install_handler();
-    let mut base = RunConfig::default();
-    base.study.duration = args.duration;
-    base.study.arm = args.arm;
-    base.study.reference.kind = args.reference;
-    base.study.plant_engine = args.plant_engine;
-    base.validate()?;
+    let base = bench_config(&args)?;
     let arm = study_arm(&base)?;
     let points = random_points(&base, &arm, args.particles);
     let steps = base.study.steps();
     let mut rows = Vec::new();
     for &w in &args.workers {
         for &b in &args.lanes {
-            let mut cfg = base.clone();
-            cfg.ensemble.workers = w;
-            cfg.ensemble.lanes = b;
-            cfg.validate()?;
-            let (ti, ts, identical) =
-                time_pair(&cfg, &points, args.rounds).with_context(|| format!("W={w} B={b}"))?;
-            let lane_steps = (points.len() * steps) as f64;
-            rows.push(Row {
-                workers: w,
-                lanes: b,
-                inproc_evals_per_s: points.len() as f64 / ti,
-                shm_evals_per_s: points.len() as f64 / ts,
-                ratio: ti / ts,
-                identical,
-                inproc_us_per_lane_step: ti * w as f64 / lane_steps * 1e6,
-                shm_us_per_lane_step: ts * w as f64 / lane_steps * 1e6,
-            });
+            let r = measure_row(&base, &points, w, b, args.rounds)?;
             if !args.json {
-                let r = rows.last().expect("just pushed");
                 eprintln!("measured W={w} B={b}: ratio {:.3}", r.ratio);
             }
+            rows.push(r);
         }
     }
-    let mut split = Vec::new();
-    for &b in &args.lanes {
-        let (plant_us, controller_us) = split_costs(&base, &points, b, args.rounds)?;
-        // The exchange is what the ensemble costs beyond the same work in-process, both
-        // timed interleaved at W = 1.
-        let exchange_us = rows
-            .iter()
-            .find(|r| r.workers == 1 && r.lanes == b)
-            .map(|r| r.shm_us_per_lane_step - r.inproc_us_per_lane_step)
-            .unwrap_or(f64::NAN);
-        split.push(Split {
-            lanes: b,
-            plant_us,
-            controller_us,
-            exchange_us,
-        });
+    let split = args
+        .lanes
+        .iter()
+        .map(|&b| measure_split(&base, &points, &rows, b, args.rounds))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let report = summarise(&args, arm.name.clone(), points.len(), steps, rows, split)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+        return Ok(());
     }
+    print_report(&report);
+    Ok(())
+}
+
+/// The study measured: the defaults with `--duration`, `--arm`, `--reference` and
+/// `--plant-engine`, validated.
+fn bench_config(args: &BenchEnsembleArgs) -> anyhow::Result<RunConfig> {
+    let mut base = RunConfig::default();
+    base.study.duration = args.duration;
+    base.study.arm = args.arm;
+    base.study.reference.kind = args.reference;
+    base.study.plant_engine = args.plant_engine;
+    base.validate()?;
+    Ok(base)
+}
+
+/// The table's row for `w` workers of `b` lanes: both transports timed on `points`.
+fn measure_row(
+    base: &RunConfig,
+    points: &[Vec<f64>],
+    w: usize,
+    b: usize,
+    rounds: usize,
+) -> anyhow::Result<Row> {
+    let steps = base.study.steps();
+    let mut cfg = base.clone();
+    cfg.ensemble.workers = w;
+    cfg.ensemble.lanes = b;
+    cfg.validate()?;
+    let (ti, ts, identical) =
+        time_pair(&cfg, points, rounds).with_context(|| format!("W={w} B={b}"))?;
+    let lane_steps = (points.len() * steps) as f64;
+    Ok(Row {
+        workers: w,
+        lanes: b,
+        inproc_evals_per_s: points.len() as f64 / ti,
+        shm_evals_per_s: points.len() as f64 / ts,
+        ratio: ti / ts,
+        identical,
+        inproc_us_per_lane_step: ti * w as f64 / lane_steps * 1e6,
+        shm_us_per_lane_step: ts * w as f64 / lane_steps * 1e6,
+    })
+}
+
+/// The cost per lane-step at `b` lanes split into plant, controller and exchange (the
+/// last from the W = 1 row of `rows`).
+fn measure_split(
+    base: &RunConfig,
+    points: &[Vec<f64>],
+    rows: &[Row],
+    b: usize,
+    rounds: usize,
+) -> anyhow::Result<Split> {
+    let (plant_us, controller_us) = split_costs(base, points, b, rounds)?;
+    // The exchange is what the ensemble costs beyond the same work in-process, both
+    // timed interleaved at W = 1.
+    let exchange_us = rows
+        .iter()
+        .find(|r| r.workers == 1 && r.lanes == b)
+        .map(|r| r.shm_us_per_lane_step - r.inproc_us_per_lane_step)
+        .unwrap_or(f64::NAN);
+    Ok(Split {
+        lanes: b,
+        plant_us,
+        controller_us,
+        exchange_us,
+    })
+}
+
+/// The report of the rows and splits measured: the best configuration, the scaling
+/// from 1 to 2 workers at its lane count, and this machine's own.
+fn summarise(
+    args: &BenchEnsembleArgs,
+    arm: String,
+    particles: usize,
+    steps: usize,
+    rows: Vec<Row>,
+    split: Vec<Split>,
+) -> anyhow::Result<Report> {
     let best = rows
         .iter()
         .max_by(|a, b| a.shm_evals_per_s.total_cmp(&b.shm_evals_per_s))
@@ -327,10 +378,10 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
     };
     let scaling_2w = scaling(|r| r.shm_evals_per_s);
     let inproc_scaling_2w = scaling(|r| r.inproc_evals_per_s);
-    let report = Report {
-        arm: arm.name.clone(),
+    Ok(Report {
+        arm,
         plant_engine: args.plant_engine.to_string(),
-        particles: points.len(),
+        particles,
         steps,
         rounds: args.rounds,
         cores: std::thread::available_parallelism()
@@ -344,11 +395,11 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
         machine_scaling_2w: machine_scaling(),
         rows,
         split,
-    };
-    if args.json {
-        println!("{}", serde_json::to_string(&report)?);
-        return Ok(());
-    }
+    })
+}
+
+/// Prints the report as a table.
+fn print_report(report: &Report) {
     println!(
         "ensemble benchmark: {} particles x {} steps of `{}` ({} plant), {} cores, best of {} rounds",
         report.particles,
@@ -392,5 +443,4 @@ pub fn run(args: BenchEnsembleArgs) -> anyhow::Result<()> {
             report.best_lanes, s, i, report.machine_scaling_2w
         );
     }
-    Ok(())
 }
