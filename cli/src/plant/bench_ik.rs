@@ -174,18 +174,7 @@ pub fn run(args: BenchIkArgs) -> anyhow::Result<()> {
     let (max_steps, timeout) = super::kinematics::ik_budget(args.max_steps, args.timeout_ms)?;
     let model = args.model.load()?;
     let chain = Chain::new(&model).with_context(|| args.model.label())?;
-    let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
-    let targets: Vec<Frame> = (0..args.poses)
-        .map(|_| {
-            let q: Vec<f64> = chain
-                .lower()
-                .iter()
-                .zip(chain.upper())
-                .map(|(l, u)| rng.random_range(*l..=*u))
-                .collect();
-            chain.fk_frame(&q)
-        })
-        .collect();
+    let targets = random_targets(&chain, args.poses, args.seed);
     let options = IkOptions {
         pos_tol: args.pos_tol,
         rot_tol: args.rot_tol,
@@ -195,22 +184,61 @@ pub fn run(args: BenchIkArgs) -> anyhow::Result<()> {
         mode: args.mode.into(),
         closed_form: false,
     };
+    let figures = Figures {
+        numeric: measure_numeric(&chain, &targets, options),
+        closed: measure_closed_form(&chain, &targets, options),
+        why_not: cosim_model::kinematics::why_no_closed_form(&chain),
+    };
+    if args.json {
+        print_json(&args, &model.name, targets.len(), max_steps, &figures);
+    } else {
+        print_table(&args, &model.name, targets.len(), max_steps, &figures);
+    }
+    Ok(())
+}
+
+/// `n` reachable poses: FK of joint vectors drawn uniformly within the limits (seeded).
+fn random_targets(chain: &Chain, n: usize, seed: u64) -> Vec<Frame> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            let q: Vec<f64> = chain
+                .lower()
+                .iter()
+                .zip(chain.upper())
+                .map(|(l, u)| rng.random_range(*l..=*u))
+                .collect();
+            chain.fk_frame(&q)
+        })
+        .collect()
+}
+
+/// The numeric solver's figures on `targets`, each solved from the mid-range pose.
+fn measure_numeric(chain: &Chain, targets: &[Frame], options: IkOptions) -> SolverFigures {
     let seed = chain.mid_range();
     let numeric_ik = IkSolver::new(chain.clone(), options);
-    let numeric =
-        SolverFigures::measure(
-            &chain,
-            &targets,
-            args.pos_tol,
-            args.rot_tol,
-            |t| match numeric_ik.solve_frame(t, &seed) {
-                Ok(s) => (vec![s.q], s.iterations),
-                Err(cosim_model::kinematics::IkError::Timeout { iterations, .. }) => {
-                    (Vec::new(), iterations)
-                }
-                Err(_) => (Vec::new(), 0),
-            },
-        );
+    SolverFigures::measure(
+        chain,
+        targets,
+        options.pos_tol,
+        options.rot_tol,
+        |t| match numeric_ik.solve_frame(t, &seed) {
+            Ok(s) => (vec![s.q], s.iterations),
+            Err(cosim_model::kinematics::IkError::Timeout { iterations, .. }) => {
+                (Vec::new(), iterations)
+            }
+            Err(_) => (Vec::new(), 0),
+        },
+    )
+}
+
+/// The closed form's figures on `targets` (every branch), if the chain has one.
+fn measure_closed_form(
+    chain: &Chain,
+    targets: &[Frame],
+    options: IkOptions,
+) -> Option<SolverFigures> {
+    let seed = chain.mid_range();
     let closed_ik = IkSolver::new(
         chain.clone(),
         IkOptions {
@@ -218,12 +246,12 @@ pub fn run(args: BenchIkArgs) -> anyhow::Result<()> {
             ..options
         },
     );
-    let closed = closed_ik.uses_closed_form().then(|| {
+    closed_ik.uses_closed_form().then(|| {
         SolverFigures::measure(
-            &chain,
-            &targets,
-            args.pos_tol,
-            args.rot_tol,
+            chain,
+            targets,
+            options.pos_tol,
+            options.rot_tol,
             |t| match closed_ik.solve_all(t, &seed) {
                 Ok(all) => {
                     let steps = all.iter().map(|s| s.iterations).sum();
@@ -232,55 +260,68 @@ pub fn run(args: BenchIkArgs) -> anyhow::Result<()> {
                 Err(_) => (Vec::new(), 0),
             },
         )
+    })
+}
+
+/// Both solvers' figures, and why the chain has no closed form if it has none.
+struct Figures {
+    numeric: SolverFigures,
+    closed: Option<SolverFigures>,
+    why_not: Option<String>,
+}
+
+/// Prints the figures as one JSON object.
+fn print_json(args: &BenchIkArgs, model: &str, poses: usize, max_steps: usize, f: &Figures) {
+    let report = serde_json::json!({
+        "model": model,
+        "poses": poses,
+        "seed": args.seed,
+        "pos_tol_m": args.pos_tol,
+        "rot_tol_rad": args.rot_tol,
+        "max_steps": max_steps,
+        "timeout_ms": args.timeout_ms,
+        "mode": format!("{:?}", args.mode).to_lowercase(),
+        "closed_form": f.closed.as_ref().map(SolverFigures::json),
+        "closed_form_unavailable": f.why_not,
+        "numeric": f.numeric.json(),
+        "speedup_mean": f.closed.as_ref().map(|c| f.numeric.mean_us() / c.mean_us()),
     });
-    let why_not = cosim_model::kinematics::why_no_closed_form(&chain);
-    if args.json {
-        let report = serde_json::json!({
-            "model": model.name,
-            "poses": targets.len(),
-            "seed": args.seed,
-            "pos_tol_m": args.pos_tol,
-            "rot_tol_rad": args.rot_tol,
-            "max_steps": max_steps,
-            "timeout_ms": args.timeout_ms,
-            "mode": format!("{:?}", args.mode).to_lowercase(),
-            "closed_form": closed.as_ref().map(SolverFigures::json),
-            "closed_form_unavailable": why_not,
-            "numeric": numeric.json(),
-            "speedup_mean": closed.as_ref().map(|c| numeric.mean_us() / c.mean_us()),
-        });
-        println!("{report}");
-        return Ok(());
-    }
+    println!("{report}");
+}
+
+/// Prints the figures as text, a line per solver and their ratio.
+fn print_table(args: &BenchIkArgs, model: &str, poses: usize, max_steps: usize, f: &Figures) {
     let cap = args
         .timeout_ms
         .map_or(String::new(), |ms| format!(", capped at {ms} ms"));
     println!(
         "IK benchmark: {} ({} poses, seed {}, tolerance {:e} m / {:e} rad; numeric: mode {:?}, budget {max_steps} steps{cap}; each from the mid-range pose)",
-        model.name,
-        targets.len(),
+        model,
+        poses,
         args.seed,
         args.pos_tol,
         args.rot_tol,
         args.mode
     );
-    match &closed {
+    match &f.closed {
         Some(c) => {
             println!("{}", c.line("closed form"));
             println!("               (every branch within the limits; success: at least one, and all within tolerance)");
         }
         None => println!(
             "  closed form  not available: {}",
-            why_not.unwrap_or_default()
+            f.why_not.clone().unwrap_or_default()
         ),
     }
-    println!("{}", numeric.line("numeric"));
-    println!("               ({:.1} steps per pose)", numeric.mean_steps);
-    if let Some(c) = &closed {
+    println!("{}", f.numeric.line("numeric"));
+    println!(
+        "               ({:.1} steps per pose)",
+        f.numeric.mean_steps
+    );
+    if let Some(c) = &f.closed {
         println!(
             "  ratio        closed form (all branches) {:.1}x faster than numeric (one answer), mean against mean",
-            numeric.mean_us() / c.mean_us()
+            f.numeric.mean_us() / c.mean_us()
         );
     }
-    Ok(())
 }
