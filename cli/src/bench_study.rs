@@ -11,7 +11,7 @@ use super::run::planned_evaluations;
 use super::study_args::StudyArgs;
 use anyhow::Context;
 use clap::Args;
-use cosim_optimizer::coordinator::{interrupt, preset, study_arm};
+use cosim_optimizer::coordinator::{interrupt, preset, study_arm, RunConfig};
 use serde::Serialize;
 
 /// `cosim bench study` arguments.
@@ -96,15 +96,7 @@ struct Report {
 /// Runs the benchmark and prints the figures (or JSON).
 pub fn run(args: BenchStudyArgs) -> anyhow::Result<()> {
     interrupt::install_handler();
-    let config = StudyArgs {
-        preset: Some(args.preset.clone()),
-        workers: args.workers,
-        lanes: args.lanes,
-        duration: args.duration,
-        plant_engine: args.plant_engine,
-        ..StudyArgs::default()
-    }
-    .to_config()?;
+    let config = bench_config(&args)?;
     let arm = study_arm(&config)?;
     let (workers, lanes) = (config.ensemble.workers, config.ensemble.lanes);
     let particles = args.particles.unwrap_or(config.swarm.population);
@@ -122,26 +114,114 @@ pub fn run(args: BenchStudyArgs) -> anyhow::Result<()> {
             args.rounds
         );
     }
-    let (ti, ts, identical) = time_pair(&config, &points, args.rounds)
+    let measured = measure(&args, &config, &points)?;
+    let paper = PaperPreset::planned()?;
+    let report = summarise(&args, &config, &arm.name, particles, &measured, &paper)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+        return Ok(());
+    }
+    print_report(&report);
+    Ok(())
+}
+
+/// The study measured: `--preset` with `--workers`, `--lanes`, `--duration` and
+/// `--plant-engine`.
+fn bench_config(args: &BenchStudyArgs) -> anyhow::Result<RunConfig> {
+    StudyArgs {
+        preset: Some(args.preset.clone()),
+        workers: args.workers,
+        lanes: args.lanes,
+        duration: args.duration,
+        plant_engine: args.plant_engine,
+        ..StudyArgs::default()
+    }
+    .to_config()
+}
+
+/// What was timed: both transports on the same points, and the plant and controller
+/// alone.
+struct Measured {
+    /// Best seconds in-process.
+    ti: f64,
+    /// Best seconds over the ensemble.
+    ts: f64,
+    /// Whether both transports gave bit-identical results.
+    identical: bool,
+    /// Plant alone per lane-step (us).
+    plant_us: f64,
+    /// Controller alone per lane-step (us).
+    controller_us: f64,
+}
+
+/// Times `points` in-process and over the ensemble, then the plant and the controller
+/// alone, `--rounds` times each.
+fn measure(
+    args: &BenchStudyArgs,
+    config: &RunConfig,
+    points: &[Vec<f64>],
+) -> anyhow::Result<Measured> {
+    let (ti, ts, identical) = time_pair(config, points, args.rounds)
         .with_context(|| format!("timing the preset {} episode", args.preset))?;
-    let (plant_us, controller_us) = split_costs(&config, &points, lanes, args.rounds)?;
+    let (plant_us, controller_us) =
+        split_costs(config, points, config.ensemble.lanes, args.rounds)?;
+    Ok(Measured {
+        ti,
+        ts,
+        identical,
+        plant_us,
+        controller_us,
+    })
+}
+
+/// What `cosim run --preset paper` plans.
+struct PaperPreset {
+    /// Steps of one episode.
+    steps: usize,
+    /// Evaluations: population x (1 + iterations).
+    nominal: u64,
+    /// Their upper bound under the dynamic population.
+    max: u64,
+}
+
+impl PaperPreset {
+    /// The paper preset's episode length and evaluations.
+    fn planned() -> anyhow::Result<Self> {
+        let paper = preset::layered_config(Some("paper"), None)?;
+        let nominal =
+            paper.swarm.population as u64 * (1 + paper.swarm.iterations.unwrap_or(0) as u64);
+        let (max, _) = planned_evaluations(&paper);
+        Ok(Self {
+            steps: paper.study.steps(),
+            nominal,
+            max,
+        })
+    }
+}
+
+/// The report of what was measured on `particles` particles of `config`'s study, with
+/// the paper preset's projected wall time.
+fn summarise(
+    args: &BenchStudyArgs,
+    config: &RunConfig,
+    arm: &str,
+    particles: usize,
+    m: &Measured,
+    paper: &PaperPreset,
+) -> anyhow::Result<Report> {
+    let (workers, lanes) = (config.ensemble.workers, config.ensemble.lanes);
+    let steps = config.study.steps();
     let lane_steps = (particles * steps) as f64;
-    let inproc_us = ti * workers as f64 / lane_steps * 1e6;
-    let shm_us = ts * workers as f64 / lane_steps * 1e6;
-    let shm_evals_per_s = particles as f64 / ts;
-
-    let paper = preset::layered_config(Some("paper"), None)?;
-    let paper_steps = paper.study.steps();
-    let nominal = paper.swarm.population as u64 * (1 + paper.swarm.iterations.unwrap_or(0) as u64);
-    let (max, _) = planned_evaluations(&paper);
-    // One paper-preset evaluation costs paper_steps / steps of the measured ones.
-    let paper_evals_per_s = shm_evals_per_s * steps as f64 / paper_steps.max(1) as f64;
+    let inproc_us = m.ti * workers as f64 / lane_steps * 1e6;
+    let shm_us = m.ts * workers as f64 / lane_steps * 1e6;
+    let shm_evals_per_s = particles as f64 / m.ts;
+    // One paper-preset evaluation costs paper.steps / steps of the measured ones.
+    let paper_evals_per_s = shm_evals_per_s * steps as f64 / paper.steps.max(1) as f64;
     let minutes = |evals: u64| evals as f64 / paper_evals_per_s / 60.0;
-
-    let report = Report {
+    Ok(Report {
         preset: args.preset.clone(),
         plant_engine: config.study.plant_engine.to_string(),
-        arm: arm.name.clone(),
+        arm: arm.to_string(),
         controller: serde_json::to_value(config.study.controller)?
             .as_str()
             .unwrap_or("?")
@@ -155,28 +235,27 @@ pub fn run(args: BenchStudyArgs) -> anyhow::Result<()> {
         cores: std::thread::available_parallelism()
             .map(|n| n.get())
             .unwrap_or(1),
-        inproc_evals_per_s: particles as f64 / ti,
+        inproc_evals_per_s: particles as f64 / m.ti,
         shm_evals_per_s,
-        ratio: ti / ts,
-        identical,
+        ratio: m.ti / m.ts,
+        identical: m.identical,
         inproc_us_per_lane_step: inproc_us,
         shm_us_per_lane_step: shm_us,
-        plant_us,
-        controller_us,
+        plant_us: m.plant_us,
+        controller_us: m.controller_us,
         exchange_us: shm_us - inproc_us,
-        paper_preset_evaluations: nominal,
-        paper_preset_evaluations_max: max,
-        paper_preset_steps: paper_steps,
-        paper_preset_minutes: minutes(nominal),
-        paper_preset_minutes_max: minutes(max),
+        paper_preset_evaluations: paper.nominal,
+        paper_preset_evaluations_max: paper.max,
+        paper_preset_steps: paper.steps,
+        paper_preset_minutes: minutes(paper.nominal),
+        paper_preset_minutes_max: minutes(paper.max),
         episode_ms_per_core_10s: shm_us * 10.0,
         machine_scaling_2w: machine_scaling(),
-    };
-    if args.json {
-        println!("{}", serde_json::to_string(&report)?);
-        return Ok(());
-    }
-    let r = &report;
+    })
+}
+
+/// Prints the report as text.
+fn print_report(r: &Report) {
     println!(
         "study benchmark: preset {} episode ({} arm, {} controller, {} plant, {} steps at dt {} s), {} particles, {} workers x {} lanes, {} cores, best of {} rounds",
         r.preset, r.arm, r.controller, r.plant_engine, r.steps, r.dt, r.particles, r.workers, r.lanes, r.cores, r.rounds
@@ -209,5 +288,4 @@ pub fn run(args: BenchStudyArgs) -> anyhow::Result<()> {
         "  this machine's two cores on pure arithmetic, measured now: {:.3} x one core (2.0 = two real cores)",
         r.machine_scaling_2w
     );
-    Ok(())
 }
