@@ -6,7 +6,7 @@ use clap::Args;
 use cosim_controller::objectives::Objective;
 use cosim_optimizer::coordinator::{
     interrupt, preset::DEFAULT_PRESET, remote::HostsView, run_study_in_with, CoordinatorError,
-    OpenMode, RunConfig, RunDir, Start,
+    OpenMode, RunConfig, RunDir, RunResult, Start,
 };
 use cosim_swarm::IterationReport;
 use std::io::IsTerminal;
@@ -215,72 +215,115 @@ impl Progress {
 /// Runs the study (or resumes it) and writes `DIR/result.json`.
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let (dir, start, config) = match &args.resume {
-        Some(path) => {
-            let study_flags = args.study.study_flags();
-            if !study_flags.is_empty() {
-                anyhow::bail!(
-                    "--resume continues a run with the study, swarm and seed it started with; leave out {} (only ensemble flags such as --workers, --lanes and --transport may change)",
-                    study_flags.join(", ")
-                );
-            }
-            let dir = RunDir::open(path, OpenMode::Resume)?;
-            let mut config = dir.journal().run_record()?.config;
-            // A fresh run id unless one is given: the killed run's worker processes may
-            // still be on their way out under the old one (the results do not depend on
-            // the id).
-            config.ensemble.run_id = None;
-            args.study.apply_ensemble(&mut config)?;
-            (dir, Start::Resume(config.clone()), config)
-        }
-        None => {
-            let config = args.study.to_config()?;
-            let mode = if args.force {
-                OpenMode::Replace
-            } else {
-                OpenMode::New
-            };
-            let dir = RunDir::open(&args.out, mode)?;
-            (dir, Start::New(config.clone()), config)
-        }
+        Some(path) => open_resumed(&args, path)?,
+        None => open_new(&args)?,
     };
     let out = dir.path().to_path_buf();
-    let preset = args.study.preset.as_deref().unwrap_or(DEFAULT_PRESET);
     if !args.quiet {
-        let mut text = match &start {
-            Start::Resume(_) => format!(
-                "cosim run: resuming {} from its checkpoint\n{}",
-                out.display(),
-                describe(&config, "of the run")
-            ),
-            Start::New(_) => describe(&config, preset),
-        };
-        if matches!(start, Start::New(_))
-            && (args.study.config.is_some() || args.study.has_overrides())
-        {
-            text.push_str(" (the preset with your config file and flags on top)");
-        }
-        eprintln!("{text}");
+        eprintln!("{}", announcement(&args, &start, &config, &out));
     }
     interrupt::install_handler();
     let hosts = config.ensemble.has_hosts().then(HostsView::default);
     let mut progress = Progress::new(&config, args.quiet, hosts.clone());
     let result = run_study_in_with(&dir, start, hosts, |r| progress.update(r));
     progress.finish();
-    let resume = format!("cosim run --resume {}", shell_word(&out));
-    let result = match result {
-        Err(CoordinatorError::Interrupted) => anyhow::bail!(
-            "interrupted: every worker process was stopped and its shared memory removed; the run is checkpointed up to its last complete iteration: continue it with `{resume}`"
-        ),
-        Err(e) if dir.journal().run_record().is_ok() => {
-            return Err(anyhow::Error::new(e).context(format!(
-                "the run stopped; its checkpoint is kept: once the cause is fixed, continue it with `{resume}`"
-            )))
-        }
-        other => other?,
-    };
+    let result = explain_stop(result, &dir, &out)?;
     let path = dir.write_result(&cosim_optimizer::coordinator::result_json(&result)?)?;
     dir.remove_checkpoint()?;
     let report = cosim_report::write_run_report(&result, &out)?;
+    print_outcome(&result);
+    println!("wrote {}", path.display());
+    println!("report: {}", report.display());
+    if !args.quiet {
+        eprintln!(
+            "cosim run: done; the result (config, best, front, every evaluation) is in {}, the report in {}",
+            path.display(),
+            report.display()
+        );
+    }
+    Ok(())
+}
+
+/// The run `--resume` names, with the config it started with and the ensemble flags
+/// given now (study flags are refused).
+fn open_resumed(
+    args: &RunArgs,
+    path: &std::path::Path,
+) -> anyhow::Result<(RunDir, Start, RunConfig)> {
+    let study_flags = args.study.study_flags();
+    if !study_flags.is_empty() {
+        anyhow::bail!(
+            "--resume continues a run with the study, swarm and seed it started with; leave out {} (only ensemble flags such as --workers, --lanes and --transport may change)",
+            study_flags.join(", ")
+        );
+    }
+    let dir = RunDir::open(path, OpenMode::Resume)?;
+    let mut config = dir.journal().run_record()?.config;
+    // A fresh run id unless one is given: the killed run's worker processes may
+    // still be on their way out under the old one (the results do not depend on
+    // the id).
+    config.ensemble.run_id = None;
+    args.study.apply_ensemble(&mut config)?;
+    Ok((dir, Start::Resume(config.clone()), config))
+}
+
+/// A new run in `--out` (replacing what it holds with `--force`) of the config the
+/// preset, config file and flags make.
+fn open_new(args: &RunArgs) -> anyhow::Result<(RunDir, Start, RunConfig)> {
+    let config = args.study.to_config()?;
+    let mode = if args.force {
+        OpenMode::Replace
+    } else {
+        OpenMode::New
+    };
+    let dir = RunDir::open(&args.out, mode)?;
+    Ok((dir, Start::New(config.clone()), config))
+}
+
+/// What the run in `out` runs, said at its start.
+fn announcement(
+    args: &RunArgs,
+    start: &Start,
+    config: &RunConfig,
+    out: &std::path::Path,
+) -> String {
+    let preset = args.study.preset.as_deref().unwrap_or(DEFAULT_PRESET);
+    let mut text = match start {
+        Start::Resume(_) => format!(
+            "cosim run: resuming {} from its checkpoint\n{}",
+            out.display(),
+            describe(config, "of the run")
+        ),
+        Start::New(_) => describe(config, preset),
+    };
+    if matches!(start, Start::New(_)) && (args.study.config.is_some() || args.study.has_overrides())
+    {
+        text.push_str(" (the preset with your config file and flags on top)");
+    }
+    text
+}
+
+/// The run's result; a run that stopped with its checkpoint kept says how to continue
+/// it.
+fn explain_stop(
+    result: Result<RunResult, CoordinatorError>,
+    dir: &RunDir,
+    out: &std::path::Path,
+) -> anyhow::Result<RunResult> {
+    let resume = format!("cosim run --resume {}", shell_word(out));
+    match result {
+        Err(CoordinatorError::Interrupted) => anyhow::bail!(
+            "interrupted: every worker process was stopped and its shared memory removed; the run is checkpointed up to its last complete iteration: continue it with `{resume}`"
+        ),
+        Err(e) if dir.journal().run_record().is_ok() => Err(anyhow::Error::new(e).context(format!(
+            "the run stopped; its checkpoint is kept: once the cause is fixed, continue it with `{resume}`"
+        ))),
+        other => Ok(other?),
+    }
+}
+
+/// Prints the front's span (two objectives), the best point and the hosts' episodes.
+fn print_outcome(result: &RunResult) {
     let b = &result.best;
     let params = if b.params.len() <= 9 {
         format!("{:?}", b.params)
@@ -315,16 +358,6 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     if let Some(hosts) = &result.run.hosts {
         println!("episodes: {}", hosts.line());
     }
-    println!("wrote {}", path.display());
-    println!("report: {}", report.display());
-    if !args.quiet {
-        eprintln!(
-            "cosim run: done; the result (config, best, front, every evaluation) is in {}, the report in {}",
-            path.display(),
-            report.display()
-        );
-    }
-    Ok(())
 }
 
 /// `path` as one shell word (quoted when it needs to be), for a command to copy.
