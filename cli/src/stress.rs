@@ -9,7 +9,7 @@ use clap::Args;
 use cosim_bus::{EpisodeResult, Params, ParamsHeader, RunNamespace};
 use cosim_optimizer::coordinator::{
     controller_code, ensemble_setup, episode_spec, interrupt, preset, study_arm, study_bounds,
-    Ensemble, EnsembleWatch, Job, RunConfig, Transport,
+    CoordinatorError, Ensemble, EnsembleWatch, Job, JobOutcome, RunConfig, Transport,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -245,107 +245,184 @@ pub fn stress(args: &StressArgs) -> anyhow::Result<StressReport> {
     let run_id = format!("stress-{}", ns.run_id());
     let config = stress_config(args, &run_id)?;
     let arm = study_arm(&config)?;
-    let bounds = study_bounds(&config, &arm);
+    let points = random_points(&config, &arm, args);
+    let (expected, reference, reference_seconds) = fault_free_run(&config, &arm, &points)?;
+    let gap = Duration::from_secs_f64(reference_seconds / (args.kills as f64 + 1.0));
+    let killed = run_with_kills(&config, &arm, &reference, &points, args, gap)?;
+    let requested = args.episodes as u64;
+    let tally = Tally::of(&killed.outcome, &expected);
+    let (leftover_shm, leftover_processes) = leftovers(&run_id)?;
+    Ok(StressReport {
+        workers: args.workers,
+        lanes: args.lanes,
+        duration: args.duration,
+        requested,
+        completed: tally.completed,
+        lost: requested - tally.completed.min(requested),
+        duplicated: tally.duplicated,
+        differing: tally.differing,
+        kills: killed.kills,
+        restarts: killed.restarts,
+        max_recovery_ms: killed.recovery.as_secs_f64() * 1e3,
+        leftover_shm,
+        leftover_processes,
+        seconds: killed.seconds,
+        reference_seconds,
+        error: tally.error,
+    })
+}
+
+/// `--episodes` x `--lanes` particles drawn uniformly (seeded by `--seed`) from the
+/// study's decision space.
+fn random_points(
+    config: &RunConfig,
+    arm: &cosim_model::model::ArmModel,
+    args: &StressArgs,
+) -> Vec<Vec<f64>> {
+    let bounds = study_bounds(config, arm);
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
     let n = args.episodes as usize * args.lanes as usize;
-    let points: Vec<Vec<f64>> = (0..n)
+    (0..n)
         .map(|_| {
             bounds
                 .iter()
                 .map(|b| rng.random_range(b.lo..=b.hi))
                 .collect()
         })
-        .collect();
+        .collect()
+}
 
-    // The fault-free reference: in-process, one worker thread per core.
+/// The fault-free reference: the episodes in-process, one worker thread per core; their
+/// outcomes, the reference trajectory and the seconds it took.
+fn fault_free_run(
+    config: &RunConfig,
+    arm: &cosim_model::model::ArmModel,
+    points: &[Vec<f64>],
+) -> anyhow::Result<(Vec<JobOutcome>, cosim_bus::Reference, f64)> {
     let mut reference_cfg = config.clone();
     reference_cfg.ensemble.transport = Transport::Inproc;
     reference_cfg.ensemble.workers = cosim_optimizer::coordinator::process::affinity_cores()
         .len()
         .max(1);
     reference_cfg.ensemble.run_id = None;
-    let (setup, reference) = ensemble_setup(&reference_cfg, &arm)?;
+    let (setup, reference) = ensemble_setup(&reference_cfg, arm)?;
     let started = Instant::now();
     let mut inproc = Ensemble::start(&setup).context("starting the in-process reference")?;
     let expected = inproc
-        .run(jobs(&config, &arm, &reference, &points))
+        .run(jobs(config, arm, &reference, points))
         .context("the fault-free in-process run")?;
     inproc.close();
-    let reference_seconds = started.elapsed().as_secs_f64();
+    Ok((expected, reference, started.elapsed().as_secs_f64()))
+}
 
-    // The ensemble, with a killer beside it.
-    let (setup, _) = ensemble_setup(&config, &arm)?;
+/// The ensemble's run with the killer beside it.
+struct KilledRun {
+    /// What the ensemble's run came to.
+    outcome: Result<Vec<JobOutcome>, CoordinatorError>,
+    /// Processes killed.
+    kills: u64,
+    /// Longest recovery from a kill.
+    recovery: Duration,
+    /// Worker restarts.
+    restarts: u64,
+    /// Wall-clock seconds, bring-up to close.
+    seconds: f64,
+}
+
+/// Runs the episodes on the ensemble while a killer thread kills `--kills` of its
+/// processes, about `gap` apart.
+fn run_with_kills(
+    config: &RunConfig,
+    arm: &cosim_model::model::ArmModel,
+    reference: &cosim_bus::Reference,
+    points: &[Vec<f64>],
+    args: &StressArgs,
+    gap: Duration,
+) -> anyhow::Result<KilledRun> {
+    let (setup, _) = ensemble_setup(config, arm)?;
     let started = Instant::now();
     let mut ensemble = Ensemble::start(&setup).context("starting the ensemble")?;
     let done = Arc::new(AtomicBool::new(false));
-    let gap = Duration::from_secs_f64(reference_seconds / (args.kills as f64 + 1.0));
     let killer = {
         let (watch, done, kills, seed) = (ensemble.watch(), done.clone(), args.kills, args.seed);
         std::thread::spawn(move || killer(watch, kills, gap, seed, done))
     };
-    let outcome = ensemble.run(jobs(&config, &arm, &reference, &points));
+    let outcome = ensemble.run(jobs(config, arm, reference, points));
     done.store(true, Ordering::SeqCst);
     let (kills, recovery) = killer.join().unwrap_or((0, Duration::ZERO));
     let restarts = ensemble.restarts();
     ensemble.close();
     drop(ensemble);
-    let seconds = started.elapsed().as_secs_f64();
+    Ok(KilledRun {
+        outcome,
+        kills,
+        recovery,
+        restarts,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
 
-    let requested = args.episodes as u64;
-    let (mut completed, mut duplicated, mut differing) = (0u64, 0u64, 0u64);
-    let mut error = None;
-    match &outcome {
-        Ok(results) => {
-            let mut seen = std::collections::HashSet::new();
-            for (k, outcome) in results.iter().enumerate() {
-                let r = &outcome.result;
-                // Retries run under ids in their own range; the low bits are the episode.
-                let episode = r.episode & ((1 << 40) - 1);
-                if !seen.insert(episode) || episode != k as u64 + 1 {
-                    duplicated += 1;
-                    continue;
-                }
-                // A lane given up on (its particle "failed") is an episode not completed.
-                if outcome.failures.iter().any(Option::is_some) {
-                    continue;
-                }
-                completed += 1;
-                if !expected.get(k).is_some_and(|e| same(&e.result, r)) {
-                    differing += 1;
+/// The ensemble's results counted against the fault-free run's.
+struct Tally {
+    completed: u64,
+    duplicated: u64,
+    differing: u64,
+    /// The error that ended the run early, if any.
+    error: Option<String>,
+}
+
+impl Tally {
+    /// Counts `outcome`'s results: completed, duplicated (or not the episode asked for),
+    /// and completed but differing from `expected`.
+    fn of(outcome: &Result<Vec<JobOutcome>, CoordinatorError>, expected: &[JobOutcome]) -> Self {
+        let (mut completed, mut duplicated, mut differing) = (0u64, 0u64, 0u64);
+        let mut error = None;
+        match outcome {
+            Ok(results) => {
+                let mut seen = std::collections::HashSet::new();
+                for (k, outcome) in results.iter().enumerate() {
+                    let r = &outcome.result;
+                    // Retries run under ids in their own range; the low bits are the episode.
+                    let episode = r.episode & ((1 << 40) - 1);
+                    if !seen.insert(episode) || episode != k as u64 + 1 {
+                        duplicated += 1;
+                        continue;
+                    }
+                    // A lane given up on (its particle "failed") is an episode not completed.
+                    if outcome.failures.iter().any(Option::is_some) {
+                        continue;
+                    }
+                    completed += 1;
+                    if !expected.get(k).is_some_and(|e| same(&e.result, r)) {
+                        differing += 1;
+                    }
                 }
             }
+            Err(e) => error = Some(cosim_bus::logging::error_line(e)),
         }
-        Err(e) => error = Some(cosim_bus::logging::error_line(e)),
+        Self {
+            completed,
+            duplicated,
+            differing,
+            error,
+        }
     }
-    // What is left, listed directly; processes get a moment to be reaped.
-    let run_ns = RunNamespace::new(&run_id)?;
+}
+
+/// What run `run_id` left, listed directly: (files in /dev/shm and iceoryx2's directory,
+/// live processes); processes get a moment to be reaped.
+fn leftovers(run_id: &str) -> anyhow::Result<(u64, u64)> {
+    let run_ns = RunNamespace::new(run_id)?;
     let prefix = run_ns.file_prefix();
     let deadline = Instant::now() + Duration::from_secs(5);
-    let mut leftover_processes = processes_of(&run_id);
+    let mut leftover_processes = processes_of(run_id);
     while leftover_processes > 0 && Instant::now() < deadline {
         std::thread::sleep(Duration::from_millis(20));
-        leftover_processes = processes_of(&run_id);
+        leftover_processes = processes_of(run_id);
     }
     let leftover_shm = files_with(std::path::Path::new("/dev/shm"), &prefix)
         + files_with(&run_ns.root_dir(), &prefix);
-    Ok(StressReport {
-        workers: args.workers,
-        lanes: args.lanes,
-        duration: args.duration,
-        requested,
-        completed,
-        lost: requested - completed.min(requested),
-        duplicated,
-        differing,
-        kills,
-        restarts,
-        max_recovery_ms: recovery.as_secs_f64() * 1e3,
-        leftover_shm,
-        leftover_processes,
-        seconds,
-        reference_seconds,
-        error,
-    })
+    Ok((leftover_shm, leftover_processes))
 }
 
 /// `cosim stress`.
