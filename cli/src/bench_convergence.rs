@@ -128,6 +128,7 @@ fn evaluate(config: &RunConfig, points: &[Vec<f64>]) -> anyhow::Result<(Vec<f64>
     ))
 }
 
+/// The largest relative deviation of `values` from `reference`.
 fn rel_err(values: &[f64], reference: &[f64]) -> f64 {
     values
         .iter()
@@ -139,13 +140,7 @@ fn rel_err(values: &[f64], reference: &[f64]) -> f64 {
 /// Runs the benchmark.
 pub fn run(args: BenchConvergenceArgs) -> anyhow::Result<()> {
     interrupt::install_handler();
-    let mut base = preset::layered_config(None, None)?;
-    if let Some(d) = args.duration {
-        base.study.duration = d;
-    }
-    base.ensemble.transport = Transport::Inproc;
-    base.ensemble.workers = 1;
-    base.validate()?;
+    let mut base = bench_config(&args)?;
     let arm = study_arm(&base)?;
     let n_params = cosim_optimizer::coordinator::study_bounds(&base, &arm).len();
     let front = front_points(n_params)?;
@@ -155,12 +150,6 @@ pub fn run(args: BenchConvergenceArgs) -> anyhow::Result<()> {
     pid_base.study.controller = cosim_optimizer::coordinator::ControllerChoice::Pid;
     pid_base.ensemble.lanes = 1;
     let pid_points = vec![PID_GAINS.to_vec()];
-    let with = |base: &RunConfig, engine: PlantEngine, substeps: u32| {
-        let mut c = base.clone();
-        c.study.plant_engine = engine;
-        c.study.substeps = substeps;
-        c
-    };
     let (ref_itae, ref_effort, _) = evaluate(&with(&base, PlantEngine::Rigid, 64), &points)?;
     let (pid_itae, pid_effort, _) =
         evaluate(&with(&pid_base, PlantEngine::Rigid, 64), &pid_points)?;
@@ -169,26 +158,8 @@ pub fn run(args: BenchConvergenceArgs) -> anyhow::Result<()> {
         ("fuzzy-pid", &base, &points, &ref_itae, &ref_effort),
         ("pid", &pid_base, &pid_points, &pid_itae, &pid_effort),
     ] {
-        for (engine, max) in [
-            (PlantEngine::Rapier, args.max_rapier),
-            (PlantEngine::Rigid, args.max_rigid),
-        ] {
-            let mut s = 1;
-            while s <= max {
-                let (itae, effort, us) = evaluate(&with(cfg, engine, s), pts)?;
-                rows.push(Row {
-                    controller: controller.into(),
-                    engine: engine.to_string(),
-                    substeps: s,
-                    itae_rel_err: rel_err(&itae, r_itae),
-                    effort_rel_err: rel_err(&effort, r_effort),
-                    itae,
-                    effort,
-                    us_per_lane_step: us,
-                });
-                s *= 2;
-            }
-        }
+        let reference = (r_itae.as_slice(), r_effort.as_slice());
+        rows.extend(controller_rows(&args, controller, cfg, pts, reference)?);
     }
     let report = Report {
         study: "the default study (quick preset): paper-6dof, fuzzy PID, Cartesian path".into(),
@@ -206,12 +177,72 @@ pub fn run(args: BenchConvergenceArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string(&report)?);
         return Ok(());
     }
+    print_report(&report, base.study.dt);
+    Ok(())
+}
+
+/// The default study with `--duration`, in-process on one worker, validated.
+fn bench_config(args: &BenchConvergenceArgs) -> anyhow::Result<RunConfig> {
+    let mut base = preset::layered_config(None, None)?;
+    if let Some(d) = args.duration {
+        base.study.duration = d;
+    }
+    base.ensemble.transport = Transport::Inproc;
+    base.ensemble.workers = 1;
+    base.validate()?;
+    Ok(base)
+}
+
+/// `base` on `engine` at `substeps` physics steps per control period.
+fn with(base: &RunConfig, engine: PlantEngine, substeps: u32) -> RunConfig {
+    let mut c = base.clone();
+    c.study.plant_engine = engine;
+    c.study.substeps = substeps;
+    c
+}
+
+/// The rows of `controller` (its config `cfg`, its points `pts`): each engine at 1, 2,
+/// 4, ... substeps up to its `--max-*`, against `reference` (ITAE, effort).
+fn controller_rows(
+    args: &BenchConvergenceArgs,
+    controller: &str,
+    cfg: &RunConfig,
+    pts: &[Vec<f64>],
+    reference: (&[f64], &[f64]),
+) -> anyhow::Result<Vec<Row>> {
+    let (r_itae, r_effort) = reference;
+    let mut rows = Vec::new();
+    for (engine, max) in [
+        (PlantEngine::Rapier, args.max_rapier),
+        (PlantEngine::Rigid, args.max_rigid),
+    ] {
+        let mut s = 1;
+        while s <= max {
+            let (itae, effort, us) = evaluate(&with(cfg, engine, s), pts)?;
+            rows.push(Row {
+                controller: controller.into(),
+                engine: engine.to_string(),
+                substeps: s,
+                itae_rel_err: rel_err(&itae, r_itae),
+                effort_rel_err: rel_err(&effort, r_effort),
+                itae,
+                effort,
+                us_per_lane_step: us,
+            });
+            s *= 2;
+        }
+    }
+    Ok(rows)
+}
+
+/// Prints the report as a table (`dt`: the control period).
+fn print_report(report: &Report, dt: f64) {
     println!(
         "convergence: {}, controllers {} of docs/study, {} steps at dt {} s; reference: {}",
         report.study,
         report.controllers.join(", "),
         report.steps,
-        base.study.dt,
+        dt,
         report.reference
     );
     println!(
@@ -237,5 +268,4 @@ pub fn run(args: BenchConvergenceArgs) -> anyhow::Result<()> {
             r.us_per_lane_step
         );
     }
-    Ok(())
 }
