@@ -7,21 +7,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::dominance::{dominates, weakly_dominates};
 use super::state::Solution;
-
-/// `a` Pareto-dominates `b` (minimisation): no worse in all, better in one.
-pub fn dominates(a: &[f64], b: &[f64]) -> bool {
-    let mut better = false;
-    for (x, y) in a.iter().zip(b) {
-        if x > y {
-            return false;
-        }
-        if x < y {
-            better = true;
-        }
-    }
-    better
-}
 
 /// Crowding distance of each point (NSGA-II): boundary points of each objective get
 /// infinity, interior ones the sum over objectives of the normalised gap between their
@@ -97,7 +84,7 @@ impl Archive {
         if self
             .members
             .iter()
-            .any(|m| dominates(&m.objectives, &s.objectives) || m.objectives == s.objectives)
+            .any(|m| weakly_dominates(&m.objectives, &s.objectives))
         {
             return false;
         }
@@ -158,14 +145,6 @@ mod tests {
             params: vec![f[0]],
             objectives: f.to_vec(),
         }
-    }
-
-    #[test]
-    fn dominance() {
-        assert!(dominates(&[1.0, 1.0], &[1.0, 2.0]));
-        assert!(!dominates(&[1.0, 2.0], &[1.0, 2.0]));
-        assert!(!dominates(&[0.0, 3.0], &[1.0, 2.0]));
-        assert!(dominates(&[1.0], &[2.0]));
     }
 
     #[test]

@@ -204,9 +204,10 @@ impl<'o> Executor<'o> {
                 b.lo, b.hi
             )));
         }
-        if !(1..=2).contains(&n_obj) {
+        if !(1..=crate::problem::MAX_OBJECTIVES).contains(&n_obj) {
             return Err(SwarmError::BadProblem(format!(
-                "it has {n_obj} objectives; need 1 or 2"
+                "it has {n_obj} objectives; need 1 to {}",
+                crate::problem::MAX_OBJECTIVES
             )));
         }
         if let Some(s) = &self.state {
@@ -250,15 +251,7 @@ impl<'o> Executor<'o> {
         };
         let started = state.iteration.is_some();
         let sc = Scalarizer::from_archive(&state.archive, n_obj);
-        let best = state
-            .archive
-            .members()
-            .iter()
-            .min_by(|a, b| {
-                sc.fitness(&a.objectives)
-                    .total_cmp(&sc.fitness(&b.objectives))
-            })
-            .cloned();
+        let best = sc.knee(state.archive.members()).cloned();
         let outcome = Outcome {
             algorithm: self.config.algorithm,
             best,

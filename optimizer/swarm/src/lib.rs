@@ -114,6 +114,7 @@
 mod archive;
 mod checkpoint;
 mod config;
+pub mod dominance;
 mod error;
 mod evaluator;
 mod executor;
@@ -127,12 +128,13 @@ mod solver;
 mod state;
 pub mod strategies;
 
-pub use archive::{crowding_distances, dominates, Archive};
+pub use archive::{crowding_distances, Archive};
 pub use checkpoint::{Checkpoint, CHECKPOINT_FORMAT};
 pub use config::{
     Algorithm, ArchiveMutationConfig, ConfigError, DeadZoneConfig, DynamicConfig, Readings,
     SwarmConfig,
 };
+pub use dominance::{dominates, weakly_dominates};
 pub use error::SwarmError;
 pub use evaluator::{EvaluatedBatch, Evaluator};
 pub use executor::{Executor, Outcome, TerminationReason};

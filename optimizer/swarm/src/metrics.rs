@@ -1,5 +1,7 @@
 //! Quality indicators of two-objective fronts: exact 2-D hypervolume and IGD.
 
+use crate::dominance::weakly_dominates;
+
 /// Exact hypervolume (area) dominated by `points` and bounded by `reference`, for two
 /// minimised objectives. Points that do not strictly dominate the reference point
 /// contribute nothing; dominated points and duplicates are ignored.
@@ -23,13 +25,14 @@ pub fn hypervolume_2d(points: &[[f64; 2]], reference: [f64; 2]) -> f64 {
 }
 
 /// Adds `p` to the non-dominated set `set` (two minimised objectives) unless a member
-/// weakly dominates it, removing the members it dominates; returns whether it was added.
-/// Feeding every point of a run in turn keeps the run's front so far.
+/// weakly dominates it, removing the members it weakly dominates (the swarm's one relation,
+/// [`crate::dominance`]); returns whether it was added. Feeding every point of a run in
+/// turn keeps the run's front so far.
 pub fn insert_nondominated(set: &mut Vec<[f64; 2]>, p: [f64; 2]) -> bool {
-    if set.iter().any(|q| q[0] <= p[0] && q[1] <= p[1]) {
+    if set.iter().any(|q| weakly_dominates(q, &p)) {
         return false;
     }
-    set.retain(|q| !(p[0] <= q[0] && p[1] <= q[1]));
+    set.retain(|q| !weakly_dominates(&p, q));
     set.push(p);
     true
 }

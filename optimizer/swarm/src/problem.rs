@@ -84,6 +84,10 @@ pub enum ProblemError {
     Interrupted,
 }
 
+/// The most objectives a swarm minimises together (its archive, scalarisation and
+/// metrics are those of one or two objectives).
+pub const MAX_OBJECTIVES: usize = 2;
+
 /// A minimisation problem with box bounds, evaluated a population at a time.
 ///
 /// Implementations must be deterministic: the same point gives the same objectives
@@ -92,7 +96,7 @@ pub trait Problem {
     /// The box the decision vector lives in; its length is the dimension.
     fn bounds(&self) -> &[Bound];
 
-    /// Number of objectives (1 or 2).
+    /// Number of objectives (1 to [`MAX_OBJECTIVES`]).
     fn n_objectives(&self) -> usize;
 
     /// Scores every point of the batch; returns one [`Evaluation`] per point, in order.

@@ -24,6 +24,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::archive::Archive;
+use super::dominance;
+use super::state::Solution;
+use std::cmp::Ordering;
 
 /// Which two-objective scalarisation (see the module doc).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -116,6 +119,20 @@ impl Scalarizer {
                     .fold(f64::NEG_INFINITY, f64::max)
             })
             .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The scalariser's ordering of two objective vectors: the one that dominates the
+    /// other first ([`dominance::order`]), otherwise the lower fitness.
+    pub fn order(&self, a: &[f64], b: &[f64]) -> Ordering {
+        dominance::order(a, self.fitness(a), b, self.fitness(b))
+    }
+
+    /// The knee of `members`: the first least of them in [`Self::order`] (for an
+    /// archive, whose members dominate none of each other, the least fitness).
+    pub fn knee<'a>(&self, members: &'a [Solution]) -> Option<&'a Solution> {
+        members
+            .iter()
+            .min_by(|a, b| self.order(&a.objectives, &b.objectives))
     }
 }
 

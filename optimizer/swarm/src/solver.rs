@@ -26,7 +26,7 @@
 
 use rand::Rng;
 
-use super::archive::dominates;
+use super::dominance::dominates;
 use super::config::SwarmConfig;
 use super::error::SwarmError;
 use super::evaluator::Evaluator;
