@@ -26,8 +26,8 @@
 
 use rand::Rng;
 
-use super::dominance::dominates;
 use super::config::SwarmConfig;
+use super::dominance::dominates;
 use super::error::SwarmError;
 use super::evaluator::Evaluator;
 use super::executor::TerminationReason;
@@ -199,6 +199,288 @@ impl Swarm {
         }
         Some(ese)
     }
+    /// Step 2: the scalar fitness of every current position and personal best, against
+    /// the archive as it is now.
+    fn fitness(&self, state: &SwarmState) -> Fitness {
+        let sc = self.scalarizer(state);
+        let current = current_fitness(&sc, &state.particles, f64::NAN);
+        let best = best_fitness(&sc, &state.particles);
+        let live: Vec<f64> = current.iter().copied().filter(|f| !f.is_nan()).collect();
+        let min = live.iter().copied().fold(f64::INFINITY, f64::min);
+        let average = live.iter().sum::<f64>() / live.len().max(1) as f64;
+        let crowding = state.archive.crowding();
+        Fitness {
+            sc,
+            current,
+            best,
+            min,
+            average,
+            crowding,
+        }
+    }
+
+    /// Step 3: the dead zone's radius this iteration and the particles caught in one (if
+    /// the last iteration's H1/H2 test failed); `K` grows when any is caught.
+    fn find_dead_zones(&self, state: &mut SwarmState, fitness: &Fitness) -> Zones {
+        let st = &self.strategies;
+        let n = state.particles.len();
+        let dead_zone = st
+            .dead_zone
+            .as_ref()
+            .map(|dz| dz.for_swarm(&state.particles, &state.bounds));
+        let caught = match &dead_zone {
+            Some(dz) => dz.caught(
+                &state.particles,
+                &fitness.best,
+                state.evolution,
+                &state.bounds,
+            ),
+            None => vec![None; n],
+        };
+        let resets = caught.iter().filter(|c| c.is_some()).count();
+        if let Some(dz) = &st.dead_zone {
+            if resets > 0 {
+                state.dead_zones = (state.dead_zones + 1).min(dz.max_zones);
+            }
+        }
+        Zones {
+            dead_zone,
+            caught,
+            resets,
+        }
+    }
+
+    /// Step 4: every particle's next position and velocity (fresh ones stay, caught ones
+    /// are re-initialised and excluded from their zone, the rest mutate from an archive
+    /// leader or take a velocity step), and what the mechanisms did.
+    fn move_particles(
+        &self,
+        state: &mut SwarmState,
+        k: usize,
+        fitness: &Fitness,
+        zones: &Zones,
+    ) -> (Moves, Acts) {
+        let st = &self.strategies;
+        let progress = self.progress(state, k);
+        let vmax = st.velocity.limits(&state.archive, &state.bounds);
+        let n = state.particles.len();
+        let mut moves = Moves {
+            x: Vec::with_capacity(n),
+            v: Vec::with_capacity(n),
+        };
+        let mut acts = Acts::default();
+        let SwarmState {
+            particles,
+            archive,
+            rng,
+            bounds,
+            dead_zones,
+            ..
+        } = state;
+        let range = st
+            .dead_zone
+            .as_ref()
+            .map(|dz| dz.range(*dead_zones, bounds));
+        for (i, p) in particles.iter().enumerate() {
+            let Some(pb) = &p.best else {
+                moves.push(p.position.clone(), p.velocity.clone());
+                continue;
+            };
+            if let (Some(j), Some(dz), Some(range)) = (zones.caught[i], &zones.dead_zone, &range) {
+                let mut x = dz.reset(rng, &pb.params, range, bounds);
+                if let Some(centre) = &particles[j].best {
+                    dz.exclude(rng, &mut x, &centre.params, bounds);
+                }
+                moves.push(x, vec![0.0; p.velocity.len()]);
+                continue;
+            }
+            if let Some(am) = st.archive_mutation.as_ref().filter(|a| a.active(progress)) {
+                if am.fires(rng) {
+                    acts.archive_mutations += 1;
+                    let base = st.leader.select(archive, &fitness.crowding, rng);
+                    let x = am.perturb(rng, &base.params, archive.members(), bounds);
+                    moves.push(x, vec![0.0; p.velocity.len()]);
+                    continue;
+                }
+            }
+            let leader = st.leader.select(archive, &fitness.crowding, rng);
+            let w = st
+                .inertia
+                .weight(fitness.current[i], fitness.min, fitness.average);
+            let cs = st.learning.factors(
+                fitness.current[i],
+                fitness.best[i],
+                fitness.sc.fitness(&leader.objectives),
+            );
+            acts.note(w, cs);
+            let mut x = p.position.clone();
+            let mut v = p.velocity.clone();
+            st.velocity.step(
+                rng,
+                &mut x,
+                &mut v,
+                &pb.params,
+                &leader.params,
+                w,
+                cs,
+                &vmax,
+                bounds,
+            );
+            st.turbulence.apply(rng, &mut x, bounds);
+            moves.push(x, v);
+        }
+        (moves, acts)
+    }
+
+    /// Step 6: each evaluated particle takes its new position, its personal best is
+    /// updated (a dominating newcomer replaces it; with two objectives a non-dominated one
+    /// may, by `pbest_swap`), and the archive is offered the newcomer.
+    fn update_bests(
+        &self,
+        state: &mut SwarmState,
+        moves: Moves,
+        evals: Vec<crate::problem::Evaluation>,
+        caught: &[Option<usize>],
+    ) {
+        let multi = state.n_objectives > 1;
+        let pbest_swap = self.config.pbest_swap;
+        let SwarmState {
+            particles,
+            archive,
+            rng,
+            ..
+        } = state;
+        for (i, ((x, v), e)) in moves.x.into_iter().zip(moves.v).zip(evals).enumerate() {
+            let p = &mut particles[i];
+            let cur = Solution {
+                params: x.clone(),
+                objectives: e.objectives.clone(),
+            };
+            p.position = x;
+            p.velocity = v;
+            p.objectives = e.objectives;
+            match &p.best {
+                None => {
+                    p.best = Some(cur.clone());
+                    p.stall = 0;
+                }
+                Some(b) => {
+                    if dominates(&cur.objectives, &b.objectives) {
+                        p.best = Some(cur.clone());
+                        p.stall = 0;
+                    } else {
+                        // Not strictly better. With two objectives a non-dominated
+                        // newcomer replaces the personal best with probability
+                        // `pbest_swap` (default 1/2, MOPSO's coin), which does not
+                        // count as an improvement.
+                        if multi
+                            && !dominates(&b.objectives, &cur.objectives)
+                            && rng.random_bool(pbest_swap)
+                        {
+                            p.best = Some(cur.clone());
+                        }
+                        p.stall += 1;
+                    }
+                }
+            }
+            if caught[i].is_some() {
+                p.stall = 0;
+            }
+            archive.insert(cur);
+        }
+    }
+
+    /// H1/H2 of Eq. 17-18 for this iteration, old and new personal bests scored alike
+    /// (against the archive after the update); `None` if no particle had both.
+    fn evolution_test(
+        &self,
+        state: &SwarmState,
+        old_best: &[Option<Vec<f64>>],
+    ) -> Option<Evolution> {
+        let sc = self.scalarizer(state);
+        let (mut ob, mut nb, mut om, mut nm, mut cnt) =
+            (f64::INFINITY, f64::INFINITY, 0.0, 0.0, 0usize);
+        for (p, old) in state.particles.iter().zip(old_best) {
+            let (Some(old), Some(new)) = (old, &p.best) else {
+                continue;
+            };
+            let (fo, fnew) = (sc.fitness(old), sc.fitness(&new.objectives));
+            ob = ob.min(fo);
+            nb = nb.min(fnew);
+            om += fo;
+            nm += fnew;
+            cnt += 1;
+        }
+        let improved = |new: f64, old: f64| match &self.strategies.dead_zone {
+            Some(dz) => dz.improved(new, old),
+            None => new < old,
+        };
+        (cnt > 0).then_some(Evolution {
+            h1: improved(nb, ob),
+            h2: improved(nm, om),
+        })
+    }
+}
+
+/// Step 2's scalar fitness of one iteration.
+struct Fitness {
+    /// The scalarisation against the archive at the iteration's start.
+    sc: Scalarizer,
+    /// Of each particle's current position (NaN for a fresh particle).
+    current: Vec<f64>,
+    /// Of each particle's personal best (infinite without one).
+    best: Vec<f64>,
+    /// The least and the mean of the current fitness of the evaluated particles.
+    min: f64,
+    /// See `min`.
+    average: f64,
+    /// The archive members' crowding distances (for leader selection).
+    crowding: Vec<f64>,
+}
+
+/// Step 3's dead zones of one iteration.
+struct Zones {
+    /// The dead zone with this iteration's radius (DZIA-PSO, DP-DZIA-PSO).
+    dead_zone: Option<crate::strategies::dead_zone::DeadZone>,
+    /// Per particle, the particle whose zone caught it.
+    caught: Vec<Option<usize>>,
+    /// How many were caught.
+    resets: usize,
+}
+
+/// Step 4's new positions and velocities, one per particle.
+struct Moves {
+    x: Vec<Vec<f64>>,
+    v: Vec<Vec<f64>>,
+}
+
+impl Moves {
+    fn push(&mut self, x: Vec<f64>, v: Vec<f64>) {
+        self.x.push(x);
+        self.v.push(v);
+    }
+}
+
+/// The objectives of each particle's personal best before the update.
+fn personal_best_objectives(state: &SwarmState) -> Vec<Option<Vec<f64>>> {
+    state
+        .particles
+        .iter()
+        .map(|p| p.best.as_ref().map(|b| b.objectives.clone()))
+        .collect()
+}
+
+/// Removes the fresh particles past the first `evaluated` (the budget left them
+/// unevaluated): they never joined.
+fn drop_unevaluated_fresh(state: &mut SwarmState, evaluated: usize) {
+    let mut i = evaluated;
+    while i < state.particles.len() {
+        if state.particles[i].is_fresh() {
+            state.particles.remove(i);
+        } else {
+            i += 1;
+        }
+    }
 }
 
 /// What the mechanisms did in one iteration's move step (for the record).
@@ -311,206 +593,31 @@ impl Solver for Swarm {
         mut state: SwarmState,
     ) -> Result<SwarmState, SwarmError> {
         let k = state.iteration.map_or(0, |i| i + 1);
-        let st = &self.strategies;
-
         // 1. Population control.
         let ese = self.control_population(&mut state);
-
         // 2. Fitness.
-        let sc = self.scalarizer(&state);
-        let n = state.particles.len();
-        let f_cur = current_fitness(&sc, &state.particles, f64::NAN);
-        let f_pb = best_fitness(&sc, &state.particles);
-        let live: Vec<f64> = f_cur.iter().copied().filter(|f| !f.is_nan()).collect();
-        let f_min = live.iter().copied().fold(f64::INFINITY, f64::min);
-        let f_ave = live.iter().sum::<f64>() / live.len().max(1) as f64;
-        let crowding = state.archive.crowding();
-
-        // 3. Dead zone (its radius this iteration, for the catch and the exclusion).
-        let dead_zone = st
-            .dead_zone
-            .as_ref()
-            .map(|dz| dz.for_swarm(&state.particles, &state.bounds));
-        let caught = match &dead_zone {
-            Some(dz) => dz.caught(&state.particles, &f_pb, state.evolution, &state.bounds),
-            None => vec![None; n],
-        };
-        let resets = caught.iter().filter(|c| c.is_some()).count();
-        if let Some(dz) = &st.dead_zone {
-            if resets > 0 {
-                state.dead_zones = (state.dead_zones + 1).min(dz.max_zones);
-            }
-        }
-
+        let fitness = self.fitness(&state);
+        // 3. Dead zone.
+        let zone = self.find_dead_zones(&mut state, &fitness);
         // 4. Move.
-        let progress = self.progress(&state, k);
-        let vmax = st.velocity.limits(&state.archive, &state.bounds);
-        let mut new_x = Vec::with_capacity(n);
-        let mut new_v = Vec::with_capacity(n);
-        let mut acts = Acts::default();
-        {
-            let SwarmState {
-                particles,
-                archive,
-                rng,
-                bounds,
-                dead_zones,
-                ..
-            } = &mut state;
-            let range = st
-                .dead_zone
-                .as_ref()
-                .map(|dz| dz.range(*dead_zones, bounds));
-            for (i, p) in particles.iter().enumerate() {
-                let Some(pb) = &p.best else {
-                    new_x.push(p.position.clone());
-                    new_v.push(p.velocity.clone());
-                    continue;
-                };
-                if let (Some(j), Some(dz), Some(range)) = (caught[i], &dead_zone, &range) {
-                    let mut x = dz.reset(rng, &pb.params, range, bounds);
-                    if let Some(centre) = &particles[j].best {
-                        dz.exclude(rng, &mut x, &centre.params, bounds);
-                    }
-                    new_x.push(x);
-                    new_v.push(vec![0.0; p.velocity.len()]);
-                    continue;
-                }
-                if let Some(am) = st.archive_mutation.as_ref().filter(|a| a.active(progress)) {
-                    if am.fires(rng) {
-                        acts.archive_mutations += 1;
-                        let base = st.leader.select(archive, &crowding, rng);
-                        new_x.push(am.perturb(rng, &base.params, archive.members(), bounds));
-                        new_v.push(vec![0.0; p.velocity.len()]);
-                        continue;
-                    }
-                }
-                let leader = st.leader.select(archive, &crowding, rng);
-                let w = st.inertia.weight(f_cur[i], f_min, f_ave);
-                let cs = st
-                    .learning
-                    .factors(f_cur[i], f_pb[i], sc.fitness(&leader.objectives));
-                acts.note(w, cs);
-                let mut x = p.position.clone();
-                let mut v = p.velocity.clone();
-                st.velocity.step(
-                    rng,
-                    &mut x,
-                    &mut v,
-                    &pb.params,
-                    &leader.params,
-                    w,
-                    cs,
-                    &vmax,
-                    bounds,
-                );
-                st.turbulence.apply(rng, &mut x, bounds);
-                new_x.push(x);
-                new_v.push(v);
-            }
-        }
-
+        let (moves, acts) = self.move_particles(&mut state, k, &fitness, &zone);
         // 5. Evaluate.
         let ids: Vec<_> = state.particles.iter().map(|p| p.id).collect();
-        let evals = eval.evaluate(&mut state.evaluations, k, &ids, &new_x)?;
+        let evals = eval.evaluate(&mut state.evaluations, k, &ids, &moves.x)?;
         let m = evals.len();
-
         // 6. Update.
-        let old_best: Vec<Option<Vec<f64>>> = state
-            .particles
-            .iter()
-            .map(|p| p.best.as_ref().map(|b| b.objectives.clone()))
-            .collect();
-        let multi = state.n_objectives > 1;
-        let pbest_swap = self.config.pbest_swap;
-        {
-            let SwarmState {
-                particles,
-                archive,
-                rng,
-                ..
-            } = &mut state;
-            for (i, ((x, v), e)) in new_x.into_iter().zip(new_v).zip(evals).enumerate() {
-                let p = &mut particles[i];
-                let cur = Solution {
-                    params: x.clone(),
-                    objectives: e.objectives.clone(),
-                };
-                p.position = x;
-                p.velocity = v;
-                p.objectives = e.objectives;
-                match &p.best {
-                    None => {
-                        p.best = Some(cur.clone());
-                        p.stall = 0;
-                    }
-                    Some(b) => {
-                        if dominates(&cur.objectives, &b.objectives) {
-                            p.best = Some(cur.clone());
-                            p.stall = 0;
-                        } else {
-                            // Not strictly better. With two objectives a non-dominated
-                            // newcomer replaces the personal best with probability
-                            // `pbest_swap` (default 1/2, MOPSO's coin), which does not
-                            // count as an improvement.
-                            if multi
-                                && !dominates(&b.objectives, &cur.objectives)
-                                && rng.random_bool(pbest_swap)
-                            {
-                                p.best = Some(cur.clone());
-                            }
-                            p.stall += 1;
-                        }
-                    }
-                }
-                if caught[i].is_some() {
-                    p.stall = 0;
-                }
-                archive.insert(cur);
-            }
-        }
-
-        // H1/H2 of Eq. 17-18, old and new personal bests scored alike.
-        let sc = self.scalarizer(&state);
-        let (mut ob, mut nb, mut om, mut nm, mut cnt) =
-            (f64::INFINITY, f64::INFINITY, 0.0, 0.0, 0usize);
-        for (p, old) in state.particles.iter().zip(&old_best) {
-            let (Some(old), Some(new)) = (old, &p.best) else {
-                continue;
-            };
-            let (fo, fnew) = (sc.fitness(old), sc.fitness(&new.objectives));
-            ob = ob.min(fo);
-            nb = nb.min(fnew);
-            om += fo;
-            nm += fnew;
-            cnt += 1;
-        }
-        let improved = |new: f64, old: f64| match &st.dead_zone {
-            Some(dz) => dz.improved(new, old),
-            None => new < old,
-        };
-        state.evolution = (cnt > 0).then_some(Evolution {
-            h1: improved(nb, ob),
-            h2: improved(nm, om),
-        });
-
-        // Fresh particles the budget left unevaluated never joined.
-        let mut i = m;
-        while i < state.particles.len() {
-            if state.particles[i].is_fresh() {
-                state.particles.remove(i);
-            } else {
-                i += 1;
-            }
-        }
+        let old_best = personal_best_objectives(&state);
+        self.update_bests(&mut state, moves, evals, &zone.caught);
+        state.evolution = self.evolution_test(&state, &old_best);
+        drop_unevaluated_fresh(&mut state, m);
 
         state.iteration = Some(k);
-        let mut rec = Self::record(&state, m, resets, ese);
+        let mut rec = Self::record(&state, m, zone.resets, ese);
         rec.archive_mutations = acts.archive_mutations;
         rec.inertia = acts.w;
         rec.c1 = acts.c1;
         rec.c2 = acts.c2;
-        rec.dead_zone_radius = dead_zone.as_ref().map(|dz| dz.radius);
+        rec.dead_zone_radius = zone.dead_zone.as_ref().map(|dz| dz.radius);
         state.history.push(rec);
         Ok(state)
     }

@@ -34,8 +34,19 @@ fn check_fraction(field: &'static str, v: f64) -> Result<(), ConfigError> {
 }
 
 impl SwarmConfig {
-    /// Checks every field; the error names the first bad one.
+    /// Checks every field; the error names the first bad one (in this order: the budget,
+    /// the particles' motion, the dead zone, the dynamic population, the archive-guided
+    /// mutation).
     pub fn validate(&self) -> Result<(), ConfigError> {
+        self.check_budget()?;
+        self.check_motion()?;
+        self.check_dead_zone()?;
+        self.check_dynamic()?;
+        self.check_archive_mutation()
+    }
+
+    /// Population, iterations and evaluation budget.
+    fn check_budget(&self) -> Result<(), ConfigError> {
         if self.population < 2 {
             return err(
                 "population",
@@ -51,6 +62,12 @@ impl SwarmConfig {
         if self.max_evals == Some(0) {
             return err("max_evals", "must be >= 1, got 0".into());
         }
+        Ok(())
+    }
+
+    /// Inertia, learning factors, velocity clamps, turbulence, personal-best swap and the
+    /// archive's size.
+    fn check_motion(&self) -> Result<(), ConfigError> {
         check_range("inertia", self.inertia, 0.0, 2.0)?;
         check_range("c1", self.c1, 0.0, 10.0)?;
         check_range("c2", self.c2, 0.0, 10.0)?;
@@ -76,6 +93,11 @@ impl SwarmConfig {
                 format!("must be >= 1, got {}", self.archive_size),
             );
         }
+        Ok(())
+    }
+
+    /// `dead_zone.*` (Eq. 15-23).
+    fn check_dead_zone(&self) -> Result<(), ConfigError> {
         let dz = &self.dead_zone;
         check_fraction("dead_zone.radius", dz.radius)?;
         check_range("dead_zone.improve_tol", dz.improve_tol, 0.0, 0.999)?;
@@ -92,6 +114,11 @@ impl SwarmConfig {
                 format!("must be > 1 (Eq. 20 needs K^max > 1), got {}", dz.max_zones),
             );
         }
+        Ok(())
+    }
+
+    /// `dynamic.*` (Eq. 24-26), and the population within its range (DP-DZIA-PSO).
+    fn check_dynamic(&self) -> Result<(), ConfigError> {
         let dy = &self.dynamic;
         if dy.min_population < 2 {
             return err(
@@ -136,7 +163,11 @@ impl SwarmConfig {
         check_range("dynamic.k1", dy.k1, 0.0, 3.5)?;
         check_range("dynamic.k2", dy.k2, 0.0, 3.5)?;
         check_range("dynamic.c_min", dy.c_min, 0.0, 3.5)?;
-        check_range("dynamic.c_min_multi", dy.c_min_multi, 0.0, 3.5)?;
+        check_range("dynamic.c_min_multi", dy.c_min_multi, 0.0, 3.5)
+    }
+
+    /// `archive_mutation.*`.
+    fn check_archive_mutation(&self) -> Result<(), ConfigError> {
         let am = &self.archive_mutation;
         check_range("archive_mutation.probability", am.probability, 0.0, 1.0)?;
         check_range("archive_mutation.start", am.start, 0.0, 1.0)?;
