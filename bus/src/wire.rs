@@ -21,6 +21,12 @@ use iceoryx2::prelude::ZeroCopySend;
 pub const PROTOCOL_VERSION: u32 = 1;
 /// Largest number of lanes one worker's sample carries.
 pub const MAX_LANES: usize = 256;
+/// Most workers (plant and controller pairs) one coordinator or `cosim host` starts: what
+/// configs, flags and a host's hello are checked against.
+pub const MAX_WORKERS: usize = 64;
+/// Most physics steps (rapier) or RK4 steps (rigid) a plant takes per control period:
+/// what configs and the plant's command line are checked against.
+pub const MAX_SUBSTEPS: u32 = 100;
 /// A lane count that one sample cannot carry.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("{0} lanes asked for; one worker's sample carries 1 to {MAX_LANES} lanes")]

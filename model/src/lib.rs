@@ -15,6 +15,7 @@ pub mod dynamics;
 pub mod kinematics;
 pub mod model;
 pub mod model_file;
+pub mod names;
 pub mod torque_sizing;
 pub mod trajectory;
 pub mod urdf;

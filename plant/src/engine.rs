@@ -13,55 +13,27 @@ use crate::plant::Plant;
 use crate::{RapierArm, RapierOptions, RigidArm, RigidOptions};
 use cosim_bus::PlantStatus;
 use cosim_model::model::{ArmModel, ModelError};
-use serde::{Deserialize, Serialize};
 
-/// A plant's physics engine.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-#[serde(rename_all = "snake_case")]
-pub enum PlantEngine {
-    /// rapier3d's multibody joints (the rapier plant): semi-implicit Euler, first order.
-    /// The reference the rigid-body plant is checked against (converged, at many
-    /// substeps).
-    Rapier,
-    /// The reduced-coordinate rigid-body plant: RK4, fourth order. The default: at one
-    /// step per control period its objectives are within 0.5 % of the converged
-    /// solution, where rapier needs 8 substeps.
-    #[default]
-    Rigid,
-}
-
-impl PlantEngine {
-    /// The name flags and files use (`rapier`, `rigid`).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            PlantEngine::Rapier => "rapier",
-            PlantEngine::Rigid => "rigid",
-        }
-    }
-}
-
-impl std::fmt::Display for PlantEngine {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.as_str())
+cosim_model::named_enum! {
+    /// A plant's physics engine. Its names (`rapier`, `rigid`) come from this one list
+    /// ([`cosim_model::named_enum!`]): flags, config files, result files and the plant
+    /// process's command line ([`PlantSpec::args`]) spell it alike.
+    #[derive(Default)]
+    pub enum PlantEngine: "plant engine" {
+        /// rapier3d's multibody joints (the rapier plant): semi-implicit Euler, first order.
+        /// The reference the rigid-body plant is checked against (converged, at many
+        /// substeps).
+        Rapier = "rapier",
+        /// The reduced-coordinate rigid-body plant: RK4, fourth order. The default: at one
+        /// step per control period its objectives are within 0.5 % of the converged
+        /// solution, where rapier needs 8 substeps.
+        #[default]
+        Rigid = "rigid",
     }
 }
 
 /// A name that is not an engine.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("unknown plant engine `{0}`: rapier or rigid")]
-pub struct UnknownEngine(pub String);
-
-impl std::str::FromStr for PlantEngine {
-    type Err = UnknownEngine;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "rapier" => Ok(PlantEngine::Rapier),
-            "rigid" => Ok(PlantEngine::Rigid),
-            other => Err(UnknownEngine(other.to_string())),
-        }
-    }
-}
+pub type UnknownEngine = cosim_model::names::UnknownName;
 
 /// What both engines take: steps per control period and whether joint ranges are limits.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -79,6 +51,41 @@ impl Default for EngineOptions {
             substeps: 1,
             joint_limits: true,
         }
+    }
+}
+
+/// Everything that builds a plant but its arm: the engine and its options. A study's plant
+/// is `StudyConfig::plant_spec().build(arm)` wherever it runs: in-process, in the report's
+/// replay, and in a plant process, which gets the spec as its command line
+/// ([`PlantSpec::args`], parsed back by `cosim plant`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[must_use]
+pub struct PlantSpec {
+    /// The engine.
+    pub engine: PlantEngine,
+    /// Its options.
+    pub options: EngineOptions,
+}
+
+impl PlantSpec {
+    /// The plant of `model` this spec describes (see [`EnginePlant::new`]).
+    pub fn build(&self, model: ArmModel) -> Result<EnginePlant, ModelError> {
+        EnginePlant::new(self.engine, model, self.options)
+    }
+
+    /// The flags of a plant process (`cosim plant`) that give this spec:
+    /// `--plant-engine NAME --substeps N`, and `--no-joint-limits` when they are off.
+    pub fn args(&self) -> Vec<String> {
+        let mut args = vec![
+            "--plant-engine".to_string(),
+            self.engine.name().to_string(),
+            "--substeps".to_string(),
+            self.options.substeps.to_string(),
+        ];
+        if !self.options.joint_limits {
+            args.push("--no-joint-limits".into());
+        }
+        args
     }
 }
 
@@ -166,8 +173,8 @@ mod tests {
 
     #[test]
     fn engines_parse_print_and_build() {
-        for e in [PlantEngine::Rapier, PlantEngine::Rigid] {
-            assert_eq!(e.as_str().parse::<PlantEngine>().unwrap(), e);
+        for e in PlantEngine::ALL {
+            assert_eq!(e.name().parse::<PlantEngine>().unwrap(), e);
             let p = EnginePlant::new(e, ArmModel::single_joint(), EngineOptions::default());
             let p = p.unwrap();
             assert_eq!(p.engine(), e);
@@ -176,7 +183,10 @@ mod tests {
         }
         assert_eq!(PlantEngine::default(), PlantEngine::Rigid);
         let err = "mujoco".parse::<PlantEngine>().unwrap_err().to_string();
-        assert!(err.contains("rapier or rigid"), "{err}");
+        assert_eq!(
+            err,
+            "unknown plant engine `mujoco`, expected `rapier` or `rigid`"
+        );
         let zero = EngineOptions {
             substeps: 0,
             ..EngineOptions::default()

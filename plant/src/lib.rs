@@ -17,7 +17,7 @@ mod rapier_arm;
 mod rigid;
 mod serve;
 
-pub use engine::{EngineOptions, EnginePlant, PlantEngine, UnknownEngine};
+pub use engine::{EngineOptions, EnginePlant, PlantEngine, PlantSpec, UnknownEngine};
 pub use plant::{Plant, PlantAdapter};
 pub use rapier_arm::{RapierArm, RapierOptions};
 pub use rigid::{RigidArm, RigidOptions};

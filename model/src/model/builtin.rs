@@ -3,54 +3,29 @@
 //! coordinator read.
 
 use super::{ArmModel, DhRow, Joint, JointPlacement, LinkGeometry, LinkInertia, Shape};
-use serde::{Deserialize, Serialize};
-use std::fmt;
-use std::str::FromStr;
+#[cfg(doc)]
+use std::{fmt, str::FromStr};
 
-/// A built-in arm, by name: what `--arm` flags and the config's `study.arm` name.
-///
-/// The names are kebab-case (`single-joint`, `paper-6dof`) in every spelling: [`name`],
-/// [`Display`](fmt::Display), [`FromStr`], serde and clap's [`clap::ValueEnum`].
-///
-/// [`name`]: BuiltinArm::name
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-pub enum BuiltinArm {
-    /// [`ArmModel::single_joint`]: one titanium rod on a vertical revolute joint.
-    #[serde(rename = "single-joint")]
-    #[cfg_attr(feature = "clap", value(name = "single-joint"))]
-    SingleJoint,
-    /// [`ArmModel::paper_6dof`]: the paper's 6-DOF arm.
-    #[serde(rename = "paper-6dof")]
-    #[cfg_attr(feature = "clap", value(name = "paper-6dof"))]
-    Paper6Dof,
+crate::named_enum! {
+    /// A built-in arm, by name: what `--arm` flags and the config's `study.arm` name.
+    ///
+    /// The names are kebab-case (`single-joint`, `paper-6dof`) in every spelling, all
+    /// derived from the one list below ([`crate::named_enum!`]): [`name`],
+    /// [`Display`](fmt::Display), [`FromStr`], serde and clap's `ValueEnum`.
+    ///
+    /// [`name`]: BuiltinArm::name
+    pub enum BuiltinArm: "arm" {
+        /// [`ArmModel::single_joint`]: one titanium rod on a vertical revolute joint.
+        SingleJoint = "single-joint",
+        /// [`ArmModel::paper_6dof`]: the paper's 6-DOF arm.
+        Paper6Dof = "paper-6dof",
+    }
 }
 
 impl BuiltinArm {
     /// Every built-in arm, in the order messages list them.
-    pub const ALL: [BuiltinArm; 2] = [BuiltinArm::SingleJoint, BuiltinArm::Paper6Dof];
-
-    /// Every built-in arm, in the order messages list them.
     pub fn all() -> &'static [BuiltinArm] {
         &Self::ALL
-    }
-
-    /// The arm's name, as flags, config files and [`ArmModel::name`] spell it.
-    pub fn name(self) -> &'static str {
-        match self {
-            BuiltinArm::SingleJoint => "single-joint",
-            BuiltinArm::Paper6Dof => "paper-6dof",
-        }
-    }
-
-    /// The names of all built-in arms joined by `separator`, for messages and help texts
-    /// (`joined(", ")` is `single-joint, paper-6dof`).
-    pub fn joined(separator: &str) -> String {
-        Self::ALL
-            .iter()
-            .map(|a| a.name())
-            .collect::<Vec<_>>()
-            .join(separator)
     }
 
     /// The model of this arm.
@@ -62,30 +37,8 @@ impl BuiltinArm {
     }
 }
 
-impl fmt::Display for BuiltinArm {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
 /// A name that is not one of the [`BuiltinArm`]s.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown arm {name:?}; built-in arms: {}", BuiltinArm::joined(", "))]
-pub struct UnknownArm {
-    /// The name given.
-    pub name: String,
-}
-
-impl FromStr for BuiltinArm {
-    type Err = UnknownArm;
-
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Self::ALL
-            .into_iter()
-            .find(|a| a.name() == s)
-            .ok_or_else(|| UnknownArm { name: s.into() })
-    }
-}
+pub type UnknownArm = crate::names::UnknownName;
 
 /// Density of titanium used by the built-in models (kg/m³), §3.1.
 pub const TITANIUM_DENSITY: f64 = 4500.0;
@@ -235,7 +188,7 @@ mod tests {
         let err = "six-dof".parse::<BuiltinArm>().unwrap_err().to_string();
         assert_eq!(
             err,
-            "unknown arm \"six-dof\"; built-in arms: single-joint, paper-6dof"
+            "unknown arm `six-dof`, expected `single-joint` or `paper-6dof`"
         );
     }
 

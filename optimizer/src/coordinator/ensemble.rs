@@ -973,7 +973,7 @@ fn shm_worker(
                     .chain(["--substeps".into(), setup.substeps.to_string()])
                     .chain([
                         "--plant-engine".into(),
-                        setup.plant_engine.as_str().to_string(),
+                        setup.plant_engine.name().to_string(),
                     ])
                     .collect(),
             ),
