@@ -1,0 +1,92 @@
+//! The run configuration: every default in one TOML-(de)serialisable tree, validated at
+//! the edge (`cosim run --config FILE`; `cosim config` prints the defaults).
+//!
+//! - [`RunConfig`] (here): the seed and the three tables;
+//! - [`StudyConfig`] and what it holds (`study.rs`): the simulated closed loop;
+//! - [`EnsembleConfig`] (`ensemble.rs`): how evaluations are farmed out;
+//! - `limits.rs`: the largest values a config may give ([`MAX_POPULATION`], ...);
+//! - `validate.rs`: every check, one named step per table and concern, and
+//!   [`RunConfigError`], which names the field.
+
+mod ensemble;
+mod limits;
+mod study;
+mod validate;
+
+pub use ensemble::{EnsembleConfig, Transport};
+pub use limits::*;
+pub use study::{
+    ControllerChoice, FuzzyStudyConfig, ObjectiveChoice, ReferenceConfig, ReferenceKind,
+    StudyConfig,
+};
+pub use validate::RunConfigError;
+
+use cosim_swarm::SwarmConfig;
+use serde::{Deserialize, Serialize};
+use validate::bad;
+
+/// Everything a study needs. Same config and seed: the same result file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RunConfig {
+    /// Seed of the swarm's generator. Default 1.
+    pub seed: u64,
+    /// What is simulated and optimised.
+    pub study: StudyConfig,
+    /// The swarm.
+    pub swarm: SwarmConfig,
+    /// How evaluations are farmed out.
+    pub ensemble: EnsembleConfig,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        let swarm = SwarmConfig {
+            algorithm: cosim_swarm::Algorithm::Pso,
+            population: 24,
+            iterations: Some(12),
+            ..SwarmConfig::default()
+        };
+        Self {
+            seed: 1,
+            study: StudyConfig::default(),
+            swarm,
+            ensemble: EnsembleConfig::default(),
+        }
+    }
+}
+
+impl RunConfig {
+    /// Parses a TOML config; unknown keys are errors.
+    pub fn from_toml(text: &str) -> Result<Self, RunConfigError> {
+        let config: Self = toml::from_str(text).map_err(|e| bad("(file)", e.to_string()))?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// The config as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_round_trip_through_toml() {
+        let c = RunConfig::default();
+        c.validate().unwrap();
+        assert_eq!(RunConfig::from_toml(&c.to_toml()).unwrap(), c);
+    }
+
+    #[test]
+    fn bad_values_name_their_field() {
+        let err = RunConfig::from_toml("[ensemble]\nlanes = 0\n").unwrap_err();
+        assert_eq!(err.field, "ensemble.lanes");
+        let err = RunConfig::from_toml("[study]\nbogus = 1\n").unwrap_err();
+        assert!(err.reason.contains("bogus"), "{err}");
+    }
+}

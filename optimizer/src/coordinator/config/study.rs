@@ -1,0 +1,242 @@
+//! [`StudyConfig`]: the simulated closed loop (arm, controller, objectives, episode,
+//! plant, reference, bounds, fuzzy groups), and the choices it names.
+
+use crate::coordinator::bounds::BoundsConfig;
+use cosim_controller::objectives::Objective;
+use cosim_model::model::BuiltinArm;
+use serde::{Deserialize, Serialize};
+
+/// Which controller the swarm tunes (also `--controller`: each variant's first line is
+/// its help).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerChoice {
+    /// PID per joint.
+    ///
+    /// The decision vector is `[kp, ki, kd]` per joint.
+    Pid,
+    /// Fuzzy PID per joint.
+    ///
+    /// The fuzzy PID of §2.3.2; the decision vector is the fuzzy-PID layout of the groups
+    /// in `study.fuzzy` (see `cosim_controller::params`).
+    FuzzyPid,
+}
+
+/// What of the fuzzy PID the swarm moves (the rest keeps the paper's values: Table 2,
+/// unit scale factors, base gains 100 / 10 / 10).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FuzzyStudyConfig {
+    /// Free groups. Default: scale factors, rule weights and base gains.
+    pub groups: cosim_controller::ParamGroups,
+    /// One set of scale factors for all joints. Default true.
+    pub shared_scales: bool,
+    /// How the membership-function vertices are encoded when `placement` is free:
+    /// `sorted` (a partition in term order, the default) or `free` (unsorted, up to
+    /// 1.25 D, as the paper's Table 6; see `cosim_controller::params`).
+    pub vertices: cosim_controller::Vertices,
+}
+
+impl Default for FuzzyStudyConfig {
+    fn default() -> Self {
+        let groups = cosim_controller::ParamGroups {
+            placement: false,
+            consequents: false,
+            ..cosim_controller::ParamGroups::ALL
+        };
+        Self {
+            groups,
+            shared_scales: true,
+            vertices: cosim_controller::Vertices::Sorted,
+        }
+    }
+}
+
+/// Shape of the reference trajectory (also `--reference`: each variant's first line is
+/// its help).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "kebab-case")]
+pub enum ReferenceKind {
+    /// Minimum-jerk move per joint.
+    ///
+    /// Per joint, a minimum-jerk move from rest at 0 by `amplitude` over `move_time`,
+    /// then hold.
+    Quintic,
+    /// The tool on the built-in Cartesian circle (6-joint arms).
+    ///
+    /// The circle is run at `speed_mm_s`, through IK (see `cosim_model::trajectory`).
+    Cartesian,
+    /// The joint-space ramp to cruise speed (§3.1).
+    ///
+    /// The joint-space ramp-to-cruise of §3.1, at `speed_mm_s`.
+    Ramp,
+}
+
+/// What the swarm minimises: which of the objectives every evaluation reports
+/// (`cosim_controller::objectives::Objective`) it sees, in order (also `--objectives`:
+/// each variant's first line is its help).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "kebab-case")]
+pub enum ObjectiveChoice {
+    /// ITAE only.
+    ///
+    /// The ITAE of the joint error, summed over joints (one objective).
+    Itae,
+    /// ITAE and effort (Pareto front).
+    ///
+    /// The ITAE and the integral of |torque| (two objectives, a Pareto front).
+    ItaeEffort,
+}
+
+impl ObjectiveChoice {
+    /// The objectives the swarm minimises, in the order it sees them.
+    pub fn minimised(self) -> &'static [Objective] {
+        match self {
+            Self::Itae => &[Objective::Itae],
+            Self::ItaeEffort => &[Objective::Itae, Objective::Effort],
+        }
+    }
+
+    /// Number of objectives the swarm sees.
+    pub fn count(self) -> usize {
+        self.minimised().len()
+    }
+}
+
+/// The reference the joints track.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReferenceConfig {
+    /// Shape. Default quintic.
+    pub kind: ReferenceKind,
+    /// Tool speed of the Cartesian and ramp references (mm/s). Default 180 (§3.1).
+    pub speed_mm_s: f64,
+    /// Move per joint (rad); one value applies to every joint. Default [1.0].
+    pub amplitude: Vec<f64>,
+    /// Duration of the move (s). Default 1.0.
+    pub move_time: f64,
+    /// The Cartesian circle's home pose (deg, one per joint): its tool point is the
+    /// circle's centre. Default: the paper's on the paper arm, else derived from the model
+    /// (`cosim_model::trajectory::CircleSpec::for_chain`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub home_deg: Option<Vec<f64>>,
+    /// The Cartesian circle's radius (mm). Default 100 (a fifth of the reach on a small arm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_mm: Option<f64>,
+}
+
+impl Default for ReferenceConfig {
+    fn default() -> Self {
+        Self {
+            kind: ReferenceKind::Quintic,
+            speed_mm_s: 180.0,
+            amplitude: vec![1.0],
+            move_time: 1.0,
+            home_deg: None,
+            radius_mm: None,
+        }
+    }
+}
+
+/// The simulated closed loop.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StudyConfig {
+    /// Built-in arm. Default "single-joint". Unused when `model` is given.
+    pub arm: BuiltinArm,
+    /// The user's own arm: a model file (TOML, or URDF if it ends in `.urdf`), read once by
+    /// the coordinator and sent to every plant process by content. Replaces `arm`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<std::path::PathBuf>,
+    /// A URDF model's tip link (its tool frame); needed when it has several leaf links.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip: Option<String>,
+    /// A URDF model's base link; default: its root.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<String>,
+    /// Controller tuned. Default pid.
+    pub controller: ControllerChoice,
+    /// Objectives minimised. Default itae.
+    pub objectives: ObjectiveChoice,
+    /// Control period (s). Default 0.001.
+    pub dt: f64,
+    /// Episode length (s). Default 2.0.
+    pub duration: f64,
+    /// Physics steps per control period (rapier), or RK4 steps (rigid). Default 1.
+    pub substeps: u32,
+    /// The plant's physics engine: `rigid` (reduced-coordinate rigid-body dynamics, RK4;
+    /// the default) or `rapier` (rapier3d's multibody, semi-implicit Euler; the reference
+    /// the rigid plant is checked against). Default rigid.
+    pub plant_engine: cosim_plant::PlantEngine,
+    /// The reference trajectory.
+    pub reference: ReferenceConfig,
+    /// Search bounds (`[study.bounds]`): PID gains, fuzzy base gains, scale factors and
+    /// domains. Default: derived from the arm (see `bounds`' module docs); `cosim config`
+    /// prints the effective values.
+    pub bounds: BoundsConfig,
+    /// The fuzzy PID's free groups (controller = fuzzy-pid).
+    pub fuzzy: FuzzyStudyConfig,
+}
+
+impl Default for StudyConfig {
+    fn default() -> Self {
+        Self {
+            arm: BuiltinArm::SingleJoint,
+            model: None,
+            tip: None,
+            base: None,
+            controller: ControllerChoice::Pid,
+            objectives: ObjectiveChoice::Itae,
+            dt: 0.001,
+            duration: 2.0,
+            substeps: 1,
+            plant_engine: cosim_plant::PlantEngine::Rigid,
+            reference: ReferenceConfig::default(),
+            bounds: BoundsConfig::default(),
+            fuzzy: FuzzyStudyConfig::default(),
+        }
+    }
+}
+
+impl StudyConfig {
+    /// The arm the study simulates: the model file's (checked for everything a simulation
+    /// needs), or the built-in arm's. The error says what is wrong, in words.
+    pub fn arm_model(&self) -> Result<cosim_model::model::ArmModel, String> {
+        let Some(path) = &self.model else {
+            return Ok(self.arm.model());
+        };
+        let urdf = cosim_model::urdf::UrdfImport {
+            tip_link: self.tip.clone(),
+            base_link: self.base.clone(),
+            ..cosim_model::urdf::UrdfImport::default()
+        };
+        let model = cosim_model::model_file::load_model_with(path, &urdf)
+            .map_err(|e| cosim_bus::logging::error_line(&e))?;
+        model.validate().map_err(|e| {
+            format!(
+                "{}: {e}; a study simulates the arm, so it needs every joint's limits and every link's inertial",
+                path.display()
+            )
+        })?;
+        Ok(model)
+    }
+
+    /// The arm's name for reports: the built-in name, or the model's with its file.
+    pub fn arm_label(&self) -> String {
+        match &self.model {
+            None => self.arm.name().to_string(),
+            Some(p) => match self.arm_model() {
+                Ok(m) => format!("{} (from {})", m.name, p.display()),
+                Err(_) => p.display().to_string(),
+            },
+        }
+    }
+
+    /// Number of control steps of one episode.
+    pub fn steps(&self) -> usize {
+        (self.duration / self.dt).round() as usize
+    }
+}
