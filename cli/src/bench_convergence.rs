@@ -35,7 +35,7 @@ const PID_GAINS: [f64; 18] = [
 #[derive(Debug, Clone, Args)]
 pub struct BenchConvergenceArgs {
     /// Largest substep count of rapier's rows (powers of two from 1).
-    #[arg(long, default_value_t = 64, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(1..=100))]
+    #[arg(long, default_value_t = 64, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(1..=cosim_bus::MAX_SUBSTEPS as u64))]
     pub max_rapier: u32,
     /// Largest substep count of the rigid-body plant's rows.
     #[arg(long, default_value_t = 8, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(1..=64))]

@@ -13,7 +13,7 @@ use cosim_optimizer::coordinator::{
     controller_code, ensemble_setup, episode_spec, interrupt, study_arm, study_bounds, ArmStudy,
     Ensemble, RunConfig, Transport,
 };
-use cosim_plant::{EngineOptions, EnginePlant, Plant};
+use cosim_plant::Plant;
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
 use std::time::Instant;
@@ -39,7 +39,7 @@ pub struct BenchEnsembleArgs {
     #[arg(long, value_enum, default_value = "quintic")]
     pub reference: cosim_optimizer::coordinator::ReferenceKind,
     /// Worker counts to measure.
-    #[arg(long, value_delimiter = ',', default_value = "1,2", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=64))]
+    #[arg(long, value_delimiter = ',', default_value = "1,2", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=cosim_bus::MAX_WORKERS as u64))]
     pub workers: Vec<usize>,
     /// Lane counts to measure.
     #[arg(long, value_delimiter = ',', default_value = "1,16,64", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=cosim_bus::MAX_LANES as u64))]
@@ -204,14 +204,7 @@ pub(crate) fn split_costs(
     let dof = arm.dof();
     let steps = config.study.steps();
     let (setup, reference) = ensemble_setup(config, &arm)?;
-    let mut plant = EnginePlant::new(
-        config.study.plant_engine,
-        arm.clone(),
-        EngineOptions {
-            substeps: config.study.substeps,
-            ..Default::default()
-        },
-    )?;
+    let mut plant = config.study.plant_spec().build(arm.clone())?;
     let mut controller = TrackingController::new();
     let spec = episode_spec(config, &arm, &reference, 1, lanes);
     let n_params = setup.max_param_values / config.ensemble.lanes.max(1);

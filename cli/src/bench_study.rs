@@ -30,7 +30,7 @@ pub struct BenchStudyArgs {
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100_000))]
     pub particles: Option<usize>,
     /// Workers (default: the preset's, the cores this process may run on).
-    #[arg(long, short = 'w', value_name = "W", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=64))]
+    #[arg(long, short = 'w', value_name = "W", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=cosim_bus::MAX_WORKERS as u64))]
     pub workers: Option<usize>,
     /// Lanes per worker episode (default: the preset's).
     #[arg(long, short = 'b', value_name = "B", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=cosim_bus::MAX_LANES as u64))]

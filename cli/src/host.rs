@@ -26,7 +26,7 @@ pub struct HostArgs {
     #[arg(long, value_name = "FILE")]
     zenoh_config: Option<PathBuf>,
     /// Workers (plant + controller pairs) on this machine (default: its cores).
-    #[arg(long, short = 'w', value_name = "W", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=64))]
+    #[arg(long, short = 'w', value_name = "W", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=cosim_bus::MAX_WORKERS as u64))]
     workers: Option<usize>,
     /// Most lanes per episode on this machine's workers (1-256, default 64); a larger
     /// batch is split.

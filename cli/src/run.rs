@@ -79,9 +79,9 @@ pub fn describe(config: &RunConfig, preset: &str) -> String {
     format!(
         "cosim run: preset {preset}: arm {}, controller {}, objectives {}, algorithm {}\n  population {}, {} iterations, episodes of {} s at dt {} s ({} steps), {} workers x {} lanes ({transport}){hosts}\n  {count}",
         s.arm.name(),
-        enum_name(&s.controller),
+        s.controller.name(),
         enum_name(&s.objectives),
-        enum_name(&config.swarm.algorithm),
+        config.swarm.algorithm.name(),
         config.swarm.population,
         config.swarm.iterations.unwrap_or(0),
         s.duration,

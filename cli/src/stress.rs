@@ -22,7 +22,7 @@ use std::time::{Duration, Instant};
 #[derive(Debug, Clone, Args)]
 pub struct StressArgs {
     /// Workers (plant + controller process pairs).
-    #[arg(long, short = 'w', default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=64))]
+    #[arg(long, short = 'w', default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=cosim_bus::MAX_WORKERS as i64))]
     pub workers: u32,
     /// Lanes per episode (particles simulated together).
     #[arg(long, short = 'b', default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=256))]

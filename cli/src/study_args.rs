@@ -24,7 +24,7 @@ pub struct StudyArgs {
     pub config: Option<PathBuf>,
     /// Number of workers (plant + controller pairs); 0 with --connect or --hosts: only
     /// remote hosts run episodes.
-    #[arg(long, short = 'w', value_name = "W", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=64))]
+    #[arg(long, short = 'w', value_name = "W", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=cosim_bus::MAX_WORKERS as u64))]
     pub workers: Option<usize>,
     /// Lanes per worker episode (particles simulated together, 1-256).
     #[arg(long, short = 'b', value_name = "B", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=cosim_bus::MAX_LANES as u64))]

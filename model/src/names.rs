@@ -194,7 +194,7 @@ macro_rules! named_enum {
 mod tests {
     crate::named_enum! {
         /// Three names.
-        enum Three: "thing" {
+        pub enum Things: "thing" {
             /// One.
             One = "one",
             /// Two words.
@@ -206,19 +206,20 @@ mod tests {
 
     #[test]
     fn every_spelling_agrees() {
-        for v in Three::ALL {
+        for v in Things::ALL {
             assert_eq!(v.to_string(), v.name());
-            assert_eq!(v.name().parse::<Three>().unwrap(), v);
+            assert_eq!(v.name().parse::<Things>().unwrap(), v);
             let json = serde_json::to_string(&v).unwrap();
             assert_eq!(json, format!("\"{}\"", v.name()));
-            assert_eq!(serde_json::from_str::<Three>(&json).unwrap(), v);
+            assert_eq!(serde_json::from_str::<Things>(&json).unwrap(), v);
         }
-        let err = "four".parse::<Three>().unwrap_err();
+        assert_eq!(Things::joined("|"), "one|two-words|three");
+        let err = "four".parse::<Things>().unwrap_err();
         assert_eq!(
             err.to_string(),
             "unknown thing `four`, expected one of `one`, `two-words`, `three`"
         );
-        let err = serde_json::from_str::<Three>("\"four\"").unwrap_err();
+        let err = serde_json::from_str::<Things>("\"four\"").unwrap_err();
         assert!(err.to_string().contains("unknown thing `four`"), "{err}");
     }
 }

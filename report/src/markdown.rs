@@ -133,7 +133,7 @@ fn what_was_run(result: &RunResult, dof: usize, n_params: usize) -> String {
         ("controller", controller),
         ("parameters", n_params.to_string()),
         ("objectives minimised", objectives.join(", ")),
-        ("algorithm", serde_name(&c.swarm.algorithm)),
+        ("algorithm", c.swarm.algorithm.name().to_string()),
         ("population", c.swarm.population.to_string()),
         (
             "iterations",
@@ -168,7 +168,7 @@ fn what_was_run(result: &RunResult, dof: usize, n_params: usize) -> String {
             "ensemble",
             format!(
                 "{} transport, {} worker(s) x {} lane(s){}",
-                serde_name(&e.transport),
+                e.transport.name(),
                 e.workers,
                 e.lanes,
                 e.plant_cmd

@@ -21,7 +21,7 @@ use cosim_model::kinematics::{Chain, Frame};
 use cosim_optimizer::coordinator::{
     build_reference, controller_code, episode_spec, study_arm, Best, RunConfig,
 };
-use cosim_plant::{EngineOptions, EnginePlant, PlantAdapter};
+use cosim_plant::PlantAdapter;
 
 /// Tag of the replay's reference (any tag: the replay's worker holds only this one).
 const REPLAY_TAG: u64 = 1;
@@ -91,11 +91,10 @@ pub fn replay(config: &RunConfig, params: &[f64]) -> anyhow::Result<(Trace, Obje
     let reference = build_reference(&config.study, &arm, REPLAY_TAG)
         .map_err(|e| anyhow::anyhow!("the study's reference: {e}"))?;
     let chain = Chain::new(&arm).context("the study's arm")?;
-    let options = EngineOptions {
-        substeps: config.study.substeps,
-        ..EngineOptions::default()
-    };
-    let plant = EnginePlant::new(config.study.plant_engine, arm.clone(), options)
+    let plant = config
+        .study
+        .plant_spec()
+        .build(arm.clone())
         .context("building the plant")?;
     let spec = episode_spec(config, &arm, &reference, 1, 1);
     let (controller, layout) = controller_code(config);

@@ -3,7 +3,7 @@
 use anyhow::Context;
 use clap::Args;
 use cosim_model::model::BuiltinArm;
-use cosim_plant::{serve, EngineOptions, EnginePlant, PlantEngine};
+use cosim_plant::{serve, EngineOptions, PlantEngine, PlantSpec};
 
 /// Arguments of a plant process. The run and worker come from the environment that
 /// `cosim run` sets (`COSIM_RUN`, `COSIM_WORKER`) unless given here.
@@ -26,7 +26,7 @@ pub struct PlantArgs {
     #[arg(long, value_enum, default_value_t = PlantEngine::default())]
     pub plant_engine: PlantEngine,
     /// Physics steps (rapier) or RK4 steps (rigid) per control period.
-    #[arg(long, default_value_t = 1, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(1..=100))]
+    #[arg(long, default_value_t = 1, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(1..=cosim_bus::MAX_SUBSTEPS as u64))]
     pub substeps: u32,
     /// Do not enforce joint ranges.
     #[arg(long)]
@@ -39,6 +39,20 @@ pub struct PlantArgs {
     pub worker: Option<u32>,
 }
 
+impl PlantArgs {
+    /// The engine and options these flags give (the inverse of
+    /// [`cosim_plant::PlantSpec::args`]).
+    pub fn spec(&self) -> PlantSpec {
+        PlantSpec {
+            engine: self.plant_engine,
+            options: EngineOptions {
+                substeps: self.substeps,
+                joint_limits: !self.no_joint_limits,
+            },
+        }
+    }
+}
+
 /// Serves the arm the arguments name until shut down.
 pub fn run(args: &PlantArgs) -> anyhow::Result<()> {
     let opts = cosim_bus::shm::ServeOptions::from_env_or(args.run.as_deref(), args.worker)?;
@@ -48,11 +62,9 @@ pub fn run(args: &PlantArgs) -> anyhow::Result<()> {
         Some(text) => serde_json::from_str::<cosim_model::model::ArmModel>(text)
             .context("--model-json is not an arm model (the JSON `cosim run` sends)")?,
     };
-    let options = EngineOptions {
-        substeps: args.substeps,
-        joint_limits: !args.no_joint_limits,
-    };
-    let plant = EnginePlant::new(args.plant_engine, model, options)
+    let plant = args
+        .spec()
+        .build(model)
         .with_context(|| format!("building the {} plant", args.plant_engine))?;
     serve(plant, &opts).context("serving the plant")?;
     Ok(())

@@ -19,7 +19,7 @@ use cosim_bus::{
 };
 use cosim_controller::TrackingController;
 use cosim_model::model::ArmModel;
-use cosim_plant::{EngineOptions, EnginePlant, PlantAdapter, PlantEngine};
+use cosim_plant::{PlantAdapter, PlantSpec};
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
 use std::sync::{Arc, Mutex};
@@ -44,10 +44,9 @@ pub struct EnsembleSetup {
     pub arm: ArmModel,
     /// How `cosim plant` is told the arm: `--arm NAME` (built-in) or `--model-json JSON`.
     pub plant_arm: Vec<String>,
-    /// Physics steps per control period.
-    pub substeps: u32,
-    /// The plant's physics engine (built-in plants).
-    pub plant_engine: PlantEngine,
+    /// The plant's engine and options (built-in plants; a `--plant-cmd` plant is told
+    /// the substeps in its environment): `StudyConfig::plant_spec`.
+    pub plant: PlantSpec,
     /// The reference trajectory.
     pub reference: Reference,
     /// Largest `lanes * n_params` of one episode.
@@ -574,11 +573,7 @@ fn inproc_worker(
     ready: Sender<(u32, Result<(), String>)>,
     jobs: JobQueue,
 ) {
-    let options = EngineOptions {
-        substeps: setup.substeps,
-        ..Default::default()
-    };
-    let plant = match EnginePlant::new(setup.plant_engine, setup.arm.clone(), options) {
+    let plant = match setup.plant.build(setup.arm.clone()) {
         Ok(p) => p,
         Err(e) => {
             let _ = ready.send((w, Err(e.to_string())));
@@ -631,7 +626,7 @@ impl Bringup<'_> {
         let id = WorkerId(self.w);
         let step_timeout = Duration::from_millis(cfg.step_timeout_ms);
         for (launch, role) in [(&self.plant, "plant"), (&self.controller, "controller")] {
-            let substeps = [(ENV_SUBSTEPS, self.setup.substeps.to_string())];
+            let substeps = [(ENV_SUBSTEPS, self.setup.plant.options.substeps.to_string())];
             let p = Proc::start(
                 launch,
                 role,
@@ -970,11 +965,7 @@ fn shm_worker(
                 ["plant".to_string()]
                     .into_iter()
                     .chain(setup.plant_arm.iter().cloned())
-                    .chain(["--substeps".into(), setup.substeps.to_string()])
-                    .chain([
-                        "--plant-engine".into(),
-                        setup.plant_engine.name().to_string(),
-                    ])
+                    .chain(setup.plant.args())
                     .collect(),
             ),
         },
@@ -1084,8 +1075,10 @@ mod tests {
             },
             arm: ArmModel::single_joint(),
             plant_arm: Vec::new(),
-            substeps: 1,
-            plant_engine: PlantEngine::Rapier,
+            plant: PlantSpec {
+                engine: cosim_plant::PlantEngine::Rapier,
+                ..PlantSpec::default()
+            },
             reference: Reference {
                 tag: 1,
                 dt: 1e-3,

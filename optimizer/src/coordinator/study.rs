@@ -148,8 +148,7 @@ pub fn ensemble_setup(
                 serde_json::to_string(arm).map_err(|e| CoordinatorError::Other(e.to_string()))?,
             ],
         },
-        substeps: config.study.substeps,
-        plant_engine: config.study.plant_engine,
+        plant: config.study.plant_spec(),
         reference: reference.clone(),
         max_param_values: config.ensemble.lanes * n_params,
     };

@@ -105,7 +105,7 @@ pub fn markdown(c: &Comparison) -> String {
         s,
         "Written by `cosim compare`. Study: arm `{}`, {} controller, objectives ITAE and effort, {} s episodes; readings `{}`; every run {} evaluations, seeds {:?}. Each run's `result.json` is in `ALGORITHM-seedS/`.\n",
         b.study.arm.name(),
-        serde_json::to_value(b.study.controller).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default(),
+        b.study.controller.name(),
         b.study.duration,
         b.swarm.readings.name(),
         c.evals,

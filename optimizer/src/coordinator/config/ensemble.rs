@@ -2,20 +2,19 @@
 
 use serde::{Deserialize, Serialize};
 
-/// How episodes reach plants (also `--transport`: each variant's first line is its help).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-#[serde(rename_all = "kebab-case")]
-pub enum Transport {
-    /// Worker processes over iceoryx2 shared memory.
-    ///
-    /// A plant and a controller process per worker, exchanging states and torques over
-    /// iceoryx2 shared memory.
-    Shm,
-    /// Plant and controller on one thread per worker.
-    ///
-    /// The plant and the controller are called in turn on the worker's thread.
-    Inproc,
+cosim_model::named_enum! {
+    /// How episodes reach plants (also `--transport`: each variant's first line is its help).
+    pub enum Transport: "transport" {
+        /// Worker processes over iceoryx2 shared memory.
+        ///
+        /// A plant and a controller process per worker, exchanging states and torques over
+        /// iceoryx2 shared memory.
+        Shm = "shm",
+        /// Plant and controller on one thread per worker.
+        ///
+        /// The plant and the controller are called in turn on the worker's thread.
+        Inproc = "inproc",
+    }
 }
 
 /// The workers.

@@ -6,21 +6,20 @@ use cosim_controller::objectives::Objective;
 use cosim_model::model::BuiltinArm;
 use serde::{Deserialize, Serialize};
 
-/// Which controller the swarm tunes (also `--controller`: each variant's first line is
-/// its help).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-#[serde(rename_all = "kebab-case")]
-pub enum ControllerChoice {
-    /// PID per joint.
-    ///
-    /// The decision vector is `[kp, ki, kd]` per joint.
-    Pid,
-    /// Fuzzy PID per joint.
-    ///
-    /// The fuzzy PID of §2.3.2; the decision vector is the fuzzy-PID layout of the groups
-    /// in `study.fuzzy` (see `cosim_controller::params`).
-    FuzzyPid,
+cosim_model::named_enum! {
+    /// Which controller the swarm tunes (also `--controller`: each variant's first line is
+    /// its help).
+    pub enum ControllerChoice: "controller" {
+        /// PID per joint.
+        ///
+        /// The decision vector is `[kp, ki, kd]` per joint.
+        Pid = "pid",
+        /// Fuzzy PID per joint.
+        ///
+        /// The fuzzy PID of §2.3.2; the decision vector is the fuzzy-PID layout of the groups
+        /// in `study.fuzzy` (see `cosim_controller::params`).
+        FuzzyPid = "fuzzy-pid",
+    }
 }
 
 /// What of the fuzzy PID the swarm moves (the rest keeps the paper's values: Table 2,
@@ -53,25 +52,24 @@ impl Default for FuzzyStudyConfig {
     }
 }
 
-/// Shape of the reference trajectory (also `--reference`: each variant's first line is
-/// its help).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-#[serde(rename_all = "kebab-case")]
-pub enum ReferenceKind {
-    /// Minimum-jerk move per joint.
-    ///
-    /// Per joint, a minimum-jerk move from rest at 0 by `amplitude` over `move_time`,
-    /// then hold.
-    Quintic,
-    /// The tool on the built-in Cartesian circle (6-joint arms).
-    ///
-    /// The circle is run at `speed_mm_s`, through IK (see `cosim_model::trajectory`).
-    Cartesian,
-    /// The joint-space ramp to cruise speed (§3.1).
-    ///
-    /// The joint-space ramp-to-cruise of §3.1, at `speed_mm_s`.
-    Ramp,
+cosim_model::named_enum! {
+    /// Shape of the reference trajectory (also `--reference`: each variant's first line is
+    /// its help).
+    pub enum ReferenceKind: "reference" {
+        /// Minimum-jerk move per joint.
+        ///
+        /// Per joint, a minimum-jerk move from rest at 0 by `amplitude` over `move_time`,
+        /// then hold.
+        Quintic = "quintic",
+        /// The tool on the built-in Cartesian circle (6-joint arms).
+        ///
+        /// The circle is run at `speed_mm_s`, through IK (see `cosim_model::trajectory`).
+        Cartesian = "cartesian",
+        /// The joint-space ramp to cruise speed (§3.1).
+        ///
+        /// The joint-space ramp-to-cruise of §3.1, at `speed_mm_s`.
+        Ramp = "ramp",
+    }
 }
 
 /// What the swarm minimises: which of the objectives every evaluation reports
@@ -231,6 +229,20 @@ impl StudyConfig {
             Some(p) => match self.arm_model() {
                 Ok(m) => format!("{} (from {})", m.name, p.display()),
                 Err(_) => p.display().to_string(),
+            },
+        }
+    }
+
+    /// What builds the study's plant (with its arm): the engine, `substeps` per control
+    /// period, joint limits on. The one definition of a study's plant: in-process workers,
+    /// plant processes (its [`cosim_plant::PlantSpec::args`]), the report's replay and the
+    /// benchmarks all build it from this.
+    pub fn plant_spec(&self) -> cosim_plant::PlantSpec {
+        cosim_plant::PlantSpec {
+            engine: self.plant_engine,
+            options: cosim_plant::EngineOptions {
+                substeps: self.substeps,
+                joint_limits: true,
             },
         }
     }

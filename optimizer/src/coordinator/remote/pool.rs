@@ -272,7 +272,11 @@ impl Shared {
             slots: 0,
         };
         match self.ask(&host, encode(&hello), self.study.host_timeout)? {
-            Reply::Hello { workers, .. } if (1..=64).contains(&workers) => Ok(workers as usize),
+            Reply::Hello { workers, .. }
+                if (1..=cosim_bus::MAX_WORKERS as u32).contains(&workers) =>
+            {
+                Ok(workers as usize)
+            }
             Reply::Hello { workers, .. } => Err(SlotError::Retry(format!(
                 "it says it has {workers} workers"
             ))),
