@@ -44,11 +44,7 @@ impl<'a> Bringup<'a> {
                     ["plant".to_string()]
                         .into_iter()
                         .chain(setup.plant_arm.iter().cloned())
-                        .chain(["--substeps".into(), setup.substeps.to_string()])
-                        .chain([
-                            "--plant-engine".into(),
-                            setup.plant_engine.as_str().to_string(),
-                        ])
+                        .chain(setup.plant.args())
                         .collect(),
                 ),
             },
@@ -89,7 +85,7 @@ impl Bringup<'_> {
         let id = WorkerId(self.w);
         let step_timeout = Duration::from_millis(cfg.step_timeout_ms);
         for (launch, role) in [(&self.plant, "plant"), (&self.controller, "controller")] {
-            let substeps = [(ENV_SUBSTEPS, self.setup.substeps.to_string())];
+            let substeps = [(ENV_SUBSTEPS, self.setup.plant.options.substeps.to_string())];
             let p = Proc::start(
                 launch,
                 role,

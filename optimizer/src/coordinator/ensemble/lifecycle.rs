@@ -14,7 +14,7 @@ use super::worker::{self, Channels, Readiness, Shared};
 use cosim_bus::shm;
 use cosim_bus::{Reference, RunNamespace};
 use cosim_model::model::ArmModel;
-use cosim_plant::PlantEngine;
+use cosim_plant::PlantSpec;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Mutex};
@@ -30,10 +30,9 @@ pub struct EnsembleSetup {
     pub arm: ArmModel,
     /// How `cosim plant` is told the arm: `--arm NAME` (built-in) or `--model-json JSON`.
     pub plant_arm: Vec<String>,
-    /// Physics steps per control period.
-    pub substeps: u32,
-    /// The plant's physics engine (built-in plants).
-    pub plant_engine: PlantEngine,
+    /// The plant's engine and options (built-in plants; a `--plant-cmd` plant is told
+    /// the substeps in its environment): `StudyConfig::plant_spec`.
+    pub plant: PlantSpec,
     /// The reference trajectory.
     pub reference: Reference,
     /// Largest `lanes * n_params` of one episode.

@@ -35,7 +35,7 @@ mod tests {
     use super::*;
     use cosim_bus::Reference;
     use cosim_model::model::ArmModel;
-    use cosim_plant::PlantEngine;
+    use cosim_plant::PlantSpec;
 
     fn setup(steps: usize, step_timeout_ms: u64) -> EnsembleSetup {
         EnsembleSetup {
@@ -46,8 +46,10 @@ mod tests {
             },
             arm: ArmModel::single_joint(),
             plant_arm: Vec::new(),
-            substeps: 1,
-            plant_engine: PlantEngine::Rapier,
+            plant: PlantSpec {
+                engine: cosim_plant::PlantEngine::Rapier,
+                ..PlantSpec::default()
+            },
             reference: Reference {
                 tag: 1,
                 dt: 1e-3,

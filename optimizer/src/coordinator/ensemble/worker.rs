@@ -13,7 +13,7 @@ use cosim_bus::inproc::InprocWorker;
 use cosim_bus::shm::ShmWorker;
 use cosim_bus::{Exchange, ExchangeError, RunNamespace, WorkerId};
 use cosim_controller::TrackingController;
-use cosim_plant::{EngineOptions, EnginePlant, PlantAdapter};
+use cosim_plant::PlantAdapter;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::sync::mpsc::Sender;
 use std::sync::Arc;
@@ -147,11 +147,7 @@ fn run_jobs(runner: &mut Runner, jobs: &JobQueue) {
 
 /// A worker of an in-process plant and controller.
 fn inproc_worker(w: u32, setup: &EnsembleSetup, ready: Sender<Readiness>, jobs: JobQueue) {
-    let options = EngineOptions {
-        substeps: setup.substeps,
-        ..Default::default()
-    };
-    let plant = match EnginePlant::new(setup.plant_engine, setup.arm.clone(), options) {
+    let plant = match setup.plant.build(setup.arm.clone()) {
         Ok(p) => p,
         Err(e) => {
             let _ = ready.send((w, Err(e.to_string())));
