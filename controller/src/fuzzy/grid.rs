@@ -10,7 +10,7 @@
 //!    `G x G` vector loop (cells without a rule have `w = 0`);
 //! 3. each output term's clip level, the max of `F` over the cells concluding it (a list
 //!    of `u8` cell indices per term, reduced in a register);
-//! 4. the exact centroid of each output (`centroid.rs`), unchanged.
+//! 4. the exact centroid of each output (`centroid/`), unchanged.
 //!
 //! The result is the same Mamdani max-min inference as the general path, computed with
 //! the same operations (min, one multiplication by the weight, max), so the clip levels

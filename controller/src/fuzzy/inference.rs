@@ -5,7 +5,7 @@
 //! 2. for each rule of nonzero weight, firing = weight * min of its antecedents'
 //!    memberships; rules with zero firing are skipped; each output term's clip level is
 //!    the max firing of the rules concluding it (max-aggregation of min-implications);
-//! 3. per output, the exact centroid of the aggregate (see `centroid.rs`).
+//! 3. per output, the exact centroid of the aggregate (see `centroid/`).
 //!
 //! All scratch lives on the stack: no heap allocation per inference.
 

@@ -301,7 +301,7 @@ fn matches_reference_at_random_inputs(
 
 /// The paper's FIS family as the optimiser tunes it (random placements with the outer
 /// vertex inside the universe, random weights and consequents) against the sampled
-/// centroid: the chain-with-single-ends form of `centroid.rs` on the fast path.
+/// centroid: the chain-with-single-ends form of `centroid/` on the fast path.
 #[test]
 fn tuned_seven_term_fis_matches_sampled_centroid() {
     let mut rng = ChaCha8Rng::seed_from_u64(9);

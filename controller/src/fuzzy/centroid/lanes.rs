@@ -9,7 +9,7 @@ use crate::fuzzy::fis::MAX_TERMS;
 /// The centroid of `W` inferences at once (the joints of one arm share one FIS).
 ///
 /// Each lane goes through exactly the operations of the one-inference functions (in
-/// `evaluate`, and [`Chain::area_moment`](super::chain::Chain) for chains),
+/// `evaluate`, and [`Chain::area_moment`](super::chain::Chain::area_moment) for chains),
 /// in the same order: the scalar closed forms are called element-wise, the sums
 /// accumulate in the same groups. So every lane is bit-identical to
 /// [`OutputPlan::centroid_ordered`] on its own levels; only the loops are turned inside
