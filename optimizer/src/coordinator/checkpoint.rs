@@ -24,6 +24,9 @@
 use super::config::RunConfig;
 use super::error::CoordinatorError;
 use super::study::EvaluationRecord;
+// The kill points of the tests of resumption (`test_hooks::KILL_AT`): the checkpoint's own,
+// and the study's (`checkpoint::fault_point("evaluated")`).
+pub(crate) use super::test_hooks::fault_point;
 use cosim_model::model::ArmModel;
 use cosim_swarm::Checkpoint;
 use serde::{Deserialize, Serialize};
@@ -390,29 +393,5 @@ impl Journal {
             state: Some(state),
             records,
         })
-    }
-}
-
-/// Fault injection for the tests of resumption: with `COSIM_KILL_AT=POINT:N` in the
-/// environment the coordinator sends itself SIGKILL the `N`-th time it reaches `POINT`
-/// (`batch-written`, `before-rename`, `state-written` or `evaluated`), a kill at an exact
-/// moment of the checkpoint's life. Without the variable this does nothing.
-pub(crate) fn fault_point(point: &str) {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    use std::sync::OnceLock;
-    static TARGET: OnceLock<Option<(String, usize)>> = OnceLock::new();
-    static COUNT: AtomicUsize = AtomicUsize::new(0);
-    let target = TARGET.get_or_init(|| {
-        let v = std::env::var("COSIM_KILL_AT").ok()?;
-        let (p, n) = v.split_once(':')?;
-        Some((p.to_owned(), n.parse().ok()?))
-    });
-    if let Some((p, n)) = target {
-        if p == point && COUNT.fetch_add(1, Ordering::SeqCst) + 1 == *n {
-            // SAFETY: kill(2) on this process; no memory is involved.
-            unsafe {
-                libc::kill(libc::getpid(), libc::SIGKILL);
-            }
-        }
     }
 }

@@ -8,6 +8,8 @@
 //!   same in a [`RunDir`], checkpointed after every iteration and resumable
 //!   ([`checkpoint`]).
 //! - [`remote`]: `cosim host` agents on other machines serving the same queue over Zenoh.
+//! - [`test_hooks`]: the environment variables the end-to-end tests set to make shipped
+//!   code fail on purpose (every one, read in one place; for tests only).
 
 pub mod bounds;
 pub mod checkpoint;
@@ -21,6 +23,7 @@ mod reference;
 pub mod remote;
 mod run;
 mod study;
+pub mod test_hooks;
 
 pub use bounds::{derived_bounds, BoundsConfig, StudyBounds};
 pub use checkpoint::{OpenMode, RunDir};
@@ -29,9 +32,7 @@ pub use config::{
     ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport, MAX_ITERATIONS,
     MAX_POPULATION, MAX_RESTARTS, MAX_TIMEOUT_MS,
 };
-pub use ensemble::{
-    result_timeout, Ensemble, EnsembleSetup, EnsembleWatch, Job, JobOutcome, ENV_CONTROLLER_CMD,
-};
+pub use ensemble::{result_timeout, Ensemble, EnsembleSetup, EnsembleWatch, Job, JobOutcome};
 pub use error::CoordinatorError;
 pub use reference::build_reference;
 pub use run::{

@@ -5,6 +5,7 @@
 
 use super::super::interrupt::interrupted;
 use super::super::process::{affinity_cores, Launch, Proc, ENV_SUBSTEPS};
+use super::super::test_hooks;
 use super::lifecycle::EnsembleSetup;
 use cosim_bus::shm::ShmWorker;
 use cosim_bus::{Exchange, ExchangeError, RunNamespace, WorkerId};
@@ -13,10 +14,6 @@ use std::time::Duration;
 
 /// Per worker: the plant and controller processes it runs now.
 pub(super) type WorkerProcs = Arc<Mutex<Vec<Proc>>>;
-
-/// The shell command (`sh -c`) that starts every worker's controller instead of `cosim
-/// controller`, for tests that need a faulty controller: a hidden hook, not a setting.
-pub const ENV_CONTROLLER_CMD: &str = "COSIM_TEST_CONTROLLER_CMD";
 
 /// How worker `w`'s processes are started and checked.
 pub(super) struct Bringup<'a> {
@@ -31,7 +28,7 @@ pub(super) struct Bringup<'a> {
 impl<'a> Bringup<'a> {
     /// How worker `w` of run `ns` starts its processes: the configured plant command or
     /// `cosim plant` for the study's arm, `cosim controller` (unless a test names
-    /// another), on the worker's core if the config pins them.
+    /// another: [`test_hooks::CONTROLLER_CMD`]), on the worker's core if the config pins them.
     pub(super) fn new(w: u32, setup: &'a EnsembleSetup, ns: &'a RunNamespace) -> Self {
         let cfg = &setup.config;
         Self {
@@ -52,9 +49,9 @@ impl<'a> Bringup<'a> {
                         .collect(),
                 ),
             },
-            controller: match std::env::var(ENV_CONTROLLER_CMD) {
-                Ok(line) if !line.trim().is_empty() => Launch::Shell(line),
-                _ => Launch::SelfExe(vec!["controller".into()]),
+            controller: match test_hooks::controller_cmd() {
+                Some(line) => Launch::Shell(line.to_owned()),
+                None => Launch::SelfExe(vec!["controller".into()]),
             },
             core: cfg
                 .pin_cores

@@ -30,7 +30,6 @@ mod retry;
 mod timeouts;
 mod worker;
 
-pub use bringup::ENV_CONTROLLER_CMD;
 pub use lifecycle::{Ensemble, EnsembleSetup, EnsembleWatch};
 #[cfg(feature = "hosts")]
 pub(crate) use queue::{next_job, JobQueue, Queued, Served};

@@ -14,6 +14,7 @@ use super::super::interrupt::interrupted;
 use super::super::study::{
     balanced_lanes, controller_code, ensemble_setup, episode_spec, study_bounds,
 };
+use super::super::test_hooks;
 use super::session::{self, host_queryable, host_token, SessionSpec};
 use super::wire::{
     decode_request, done_reply, encode, program_version, refused, BatchRequest, Reply, Request,
@@ -61,14 +62,9 @@ struct Agent {
     /// Episode ids for the local episodes.
     next_episode: AtomicU64,
     in_flight: AtomicUsize,
-    /// The test fault still to apply ([`ENV_TEST_FAULT`]), once.
+    /// The test fault still to apply ([`test_hooks::HOST_FAULT`]), once.
     fault: Mutex<Option<String>>,
 }
-
-/// A hidden hook for tests: the agent spoils its first batch reply: `truncate` (half of
-/// it), `other-run` (names another run), `oversize` (longer than a reply may be), or
-/// `stall` (never replies; the test kills the agent). Not a setting.
-pub const ENV_TEST_FAULT: &str = "COSIM_TEST_HOST_FAULT";
 
 /// Runs the agent until SIGINT or SIGTERM; `ready` is told once it serves.
 pub fn serve(config: AgentConfig, ready: impl FnOnce(&str)) -> Result<(), String> {
@@ -108,7 +104,7 @@ pub fn serve(config: AgentConfig, ready: impl FnOnce(&str)) -> Result<(), String
         generation: AtomicU32::new(0),
         next_episode: AtomicU64::new(1),
         in_flight: AtomicUsize::new(0),
-        fault: Mutex::new(std::env::var(ENV_TEST_FAULT).ok().filter(|f| !f.is_empty())),
+        fault: Mutex::new(test_hooks::host_fault().map(str::to_owned)),
     });
     // Queries beyond this many at once are answered "busy".
     let cap = agent.config.ensemble.workers * 2 + 2;

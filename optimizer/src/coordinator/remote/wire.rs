@@ -8,6 +8,7 @@
 
 use super::super::config::StudyConfig;
 use super::super::ensemble::{Job, JobOutcome};
+use super::super::test_hooks;
 use cosim_bus::{
     validate_result, zeroed_box, EpisodeResult, LaneStatus, WorkerStatus, MAX_LANES, MAX_OBJECTIVES,
 };
@@ -18,16 +19,12 @@ use serde::{Deserialize, Serialize};
 pub const HOST_PROTOCOL: u32 = 1;
 
 /// The program version both sides must run (results are identical only between equal
-/// versions).
+/// versions); a test may have a process claim another ([`test_hooks::HOST_VERSION`]).
 pub fn program_version() -> String {
-    std::env::var(ENV_TEST_VERSION)
-        .ok()
-        .filter(|v| !v.is_empty())
-        .unwrap_or_else(|| env!("CARGO_PKG_VERSION").to_string())
+    test_hooks::host_version()
+        .unwrap_or(env!("CARGO_PKG_VERSION"))
+        .to_string()
 }
-
-/// A hidden hook for tests: the agent claims this program version instead of its own.
-pub const ENV_TEST_VERSION: &str = "COSIM_TEST_HOST_VERSION";
 
 /// Largest request an agent reads: 256 lanes of thousands of parameters as JSON.
 pub const MAX_REQUEST_BYTES: usize = 64 << 20;
