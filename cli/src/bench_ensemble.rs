@@ -181,7 +181,10 @@ pub(crate) fn time_pair(
         let b = study_s.evaluate_points(points)?;
         ts.push(start.elapsed().as_secs_f64());
         identical &= a.iter().zip(&b).all(|(x, y)| {
-            x.0[Objective::Itae].to_bits() == y.0[Objective::Itae].to_bits() && x.1 == y.1
+            Objective::ALL
+                .iter()
+                .all(|&o| x.0[o].to_bits() == y.0[o].to_bits())
+                && x.1 == y.1
         });
     }
     drop(study_s);

@@ -137,7 +137,14 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     drop(study);
     ensemble.close();
     let (objectives, status) = results.first().copied().context("no result")?;
-    let out = serde_json::json!({ "params": params, "objectives": objectives, "status": status });
+    // Every objective the episode measured, and which of them the study minimises (in
+    // the swarm's order).
+    let out = serde_json::json!({
+        "params": params,
+        "objectives": objectives,
+        "minimised": config.study.objectives(),
+        "status": status,
+    });
     println!("{}", serde_json::to_string_pretty(&out)?);
     Ok(())
 }

@@ -80,7 +80,7 @@ pub fn describe(config: &RunConfig, preset: &str) -> String {
         "cosim run: preset {preset}: arm {}, controller {}, objectives {}, algorithm {}\n  population {}, {} iterations, episodes of {} s at dt {} s ({} steps), {} workers x {} lanes ({transport}){hosts}\n  {count}",
         s.arm.name(),
         s.controller.name(),
-        enum_name(&s.objectives),
+        s.objectives.joined(","),
         config.swarm.algorithm.name(),
         config.swarm.population,
         config.swarm.iterations.unwrap_or(0),
@@ -90,14 +90,6 @@ pub fn describe(config: &RunConfig, preset: &str) -> String {
         e.workers,
         e.lanes,
     )
-}
-
-/// The config-file spelling of an enum value (`fuzzy-pid`).
-fn enum_name<T: serde::Serialize>(v: &T) -> String {
-    serde_json::to_value(v)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_owned))
-        .unwrap_or_default()
 }
 
 /// Progress on stderr: a bar on a terminal, a line every few seconds (and at the last
@@ -141,13 +133,7 @@ impl Progress {
             iterations: config.swarm.iterations.unwrap_or(0),
             started: Instant::now(),
             last_line: None,
-            objectives: config
-                .study
-                .objectives
-                .minimised()
-                .iter()
-                .map(|o| o.name())
-                .collect(),
+            objectives: config.study.objectives().iter().map(|o| o.name()).collect(),
             hosts,
         }
     }
@@ -287,27 +273,32 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     } else {
         format!("({} values, see result.json)", b.params.len())
     };
+    // The study's objectives, then (for a study of one objective) effort, which the
+    // summary has always shown beside ITAE.
+    let mut shown: Vec<Objective> = result.config.study.objectives().to_vec();
+    if shown.len() == 1 {
+        shown.extend(Objective::ALL.into_iter().find(|o| !shown.contains(o)));
+    }
     let what = if result.front.len() > 1 {
         let span = |o: Objective| {
             let v = result.front.iter().map(|p| p.objectives[o]);
             let lo = v.clone().fold(f64::INFINITY, f64::min);
             let hi = v.fold(f64::NEG_INFINITY, f64::max);
-            format!("{lo:.4}-{hi:.4}")
+            format!("{} {lo:.4}-{hi:.4}", o.label())
         };
-        println!(
-            "front: {} points, ITAE {}, effort {}",
-            result.front.len(),
-            span(Objective::Itae),
-            span(Objective::Effort)
-        );
+        let spans: Vec<String> = shown.iter().map(|&o| span(o)).collect();
+        println!("front: {} points, {}", result.front.len(), spans.join(", "));
         "best (the knee, B)"
     } else {
         "best"
     };
+    let values: Vec<String> = shown
+        .iter()
+        .map(|&o| format!("{} {}", o.label(), precise(b.objectives[o])))
+        .collect();
     println!(
-        "{what}: params {params}  ITAE {:.6}  effort {:.4}  ({} evaluations in {:.2} s, {:.0} evals/s)",
-        b.objectives[Objective::Itae],
-        b.objectives[Objective::Effort],
+        "{what}: params {params}  {}  ({} evaluations in {:.2} s, {:.0} evals/s)",
+        values.join("  "),
         result.evaluations.len(),
         result.run.seconds,
         result.run.evals_per_second
@@ -325,6 +316,16 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// `v` with six significant digits (ITAE 0.000124, effort 0.778012).
+fn precise(v: f64) -> String {
+    let digits = if v == 0.0 || !v.is_finite() {
+        0
+    } else {
+        (5 - v.abs().log10().floor() as i64).clamp(0, 12) as usize
+    };
+    format!("{v:.digits$}")
 }
 
 /// `path` as one shell word (quoted when it needs to be), for a command to copy.

@@ -6,7 +6,7 @@ use anyhow::Context;
 use clap::Args;
 use cosim_model::model::BuiltinArm;
 use cosim_optimizer::coordinator::{
-    ControllerChoice, ObjectiveChoice, ReferenceKind, RunConfig, Transport,
+    ControllerChoice, ObjectiveList, ReferenceKind, RunConfig, Transport,
 };
 use cosim_swarm::Algorithm;
 use std::path::PathBuf;
@@ -76,9 +76,17 @@ pub struct StudyArgs {
     /// Swarm iterations after the initial population.
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=cosim_optimizer::coordinator::MAX_ITERATIONS as u64))]
     pub iterations: Option<usize>,
-    /// Objectives to minimise.
-    #[arg(long, value_enum)]
-    pub objectives: Option<ObjectiveChoice>,
+    /// Objectives to minimise, in order (`itae,torque_norm`): a report's point A is the
+    /// front's least in the first, C in the last. The help names them from the objective
+    /// table.
+    #[arg(
+        long,
+        value_name = "NAMES",
+        value_parser = ObjectiveList::parse,
+        help = objectives_help(),
+        long_help = objectives_help()
+    )]
+    pub objectives: Option<ObjectiveList>,
     /// Built-in arm (see [`BuiltinArm`]).
     #[arg(
         long,
@@ -110,6 +118,15 @@ pub struct StudyArgs {
     /// Episode length in seconds.
     #[arg(long, value_parser = crate::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub duration: Option<f64>,
+}
+
+/// `--objectives`' help: the names of the objective table.
+fn objectives_help() -> String {
+    format!(
+        "Objectives to minimise, in order, separated by commas: 1 to {} of {} (e.g. itae,effort; itae-effort as before)",
+        cosim_swarm::problem::MAX_OBJECTIVES,
+        cosim_controller::objectives::Objective::NAMES.join(", ")
+    )
 }
 
 impl StudyArgs {
@@ -260,8 +277,8 @@ impl StudyArgs {
         if let Some(i) = self.iterations {
             c.swarm.iterations = Some(i);
         }
-        if let Some(o) = self.objectives {
-            c.study.objectives = o;
+        if let Some(o) = &self.objectives {
+            c.study.objectives = o.clone();
         }
         if let Some(arm) = self.arm {
             c.study.arm = arm;

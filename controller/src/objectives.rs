@@ -16,10 +16,19 @@ use serde::de::{Error as _, MapAccess, Visitor};
 use serde::ser::SerializeMap;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-/// Defines [`Objective`] from one table: per objective its doc, variant and the name it
-/// has in result files. The variants' order is the order on the wire and in the files.
+/// Defines [`Objective`] from one table: per objective its doc, variant, the name it has
+/// in result files and config files, and how reports show it: a short label, its unit (in
+/// figures' ASCII) and what the point least in it is called. The variants' order is the
+/// order on the wire and in the files.
 macro_rules! objective_table {
-    ($( $(#[doc = $doc:literal])+ $variant:ident = $name:literal, )+) => {
+    ($(
+        $(#[doc = $doc:literal])+
+        $variant:ident = $name:literal {
+            label: $label:literal,
+            unit: $unit:literal,
+            least: $least:literal $(,)?
+        },
+    )+) => {
         /// One value every lane of an episode reports (see the [module docs](self)).
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
         pub enum Objective {
@@ -42,19 +51,41 @@ macro_rules! objective_table {
                     $(Objective::$variant => concat!($($doc),+),)+
                 }
             }
+
+            /// Its short label in reports and figures (`ITAE`, `effort`).
+            pub const fn label(self) -> &'static str {
+                match self {
+                    $(Objective::$variant => $label,)+
+                }
+            }
+
+            /// Its unit, as figures print it (`rad s^2`).
+            pub const fn unit(self) -> &'static str {
+                match self {
+                    $(Objective::$variant => $unit,)+
+                }
+            }
+
+            /// What the point least in it is called in a report (point A is least in a
+            /// study's first objective, C in its last): `best tracking`, `least effort`.
+            pub const fn least(self) -> &'static str {
+                match self {
+                    $(Objective::$variant => $least,)+
+                }
+            }
         }
     };
 }
 
 objective_table! {
     /// ITAE of the joint error summed over joints, `sum_k t_k * sum_j |e_kj| * dt` (rad·s²).
-    Itae = "itae",
+    Itae = "itae" { label: "ITAE", unit: "rad s^2", least: "best tracking" },
     /// Effort, the integral of |torque| summed over joints, `sum_k sum_j |u_kj| * dt` (N·m·s).
-    Effort = "effort",
+    Effort = "effort" { label: "effort", unit: "N m s", least: "least effort" },
     /// Joint-angle deviation norm, `sqrt(sum_k sum_j e_kj^2)` (rad).
-    ErrorNorm = "error_norm",
+    ErrorNorm = "error_norm" { label: "error norm", unit: "rad", least: "least error norm" },
     /// Controller output norm, `sqrt(sum_k sum_j u_kj^2)` (N·m).
-    TorqueNorm = "torque_norm",
+    TorqueNorm = "torque_norm" { label: "torque norm", unit: "N m", least: "least torque norm" },
 }
 
 // Every lane's values must fit its slot of the wire's `EpisodeResult::objectives`.
@@ -74,6 +105,43 @@ impl Objective {
     /// The objective named `name` in result files.
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|o| o.name() == name)
+    }
+
+    /// The objective named `name`, or an error that lists the names.
+    pub fn parse(name: &str) -> Result<Self, UnknownObjective> {
+        Self::from_name(name).ok_or_else(|| UnknownObjective(name.to_string()))
+    }
+}
+
+/// A name that is not in the objective table.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown objective `{0}`; the objectives are {names}", names = Objective::NAMES.join(", "))]
+pub struct UnknownObjective(pub String);
+
+impl std::fmt::Display for Objective {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Objective {
+    type Err = UnknownObjective;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::parse(s)
+    }
+}
+
+/// By name (`"itae"`), as in result files.
+impl Serialize for Objective {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Objective {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(deserializer)?;
+        Self::parse(&name).map_err(D::Error::custom)
     }
 }
 
@@ -209,8 +277,17 @@ mod tests {
             assert_eq!(o.index(), i);
             assert_eq!(Objective::from_name(o.name()), Some(o));
             assert!(!o.doc().is_empty());
+            assert!(!o.label().is_empty() && !o.unit().is_empty() && !o.least().is_empty());
+            assert_eq!(o.to_string().parse::<Objective>().unwrap(), o);
+            let json = serde_json::to_string(&o).unwrap();
+            assert_eq!(json, format!("\"{}\"", o.name()));
+            assert_eq!(serde_json::from_str::<Objective>(&json).unwrap(), o);
         }
         assert_eq!(Objective::from_name("bogus"), None);
+        assert_eq!(
+            "bogus".parse::<Objective>().unwrap_err().to_string(),
+            "unknown objective `bogus`; the objectives are itae, effort, error_norm, torque_norm"
+        );
     }
 
     #[test]

@@ -46,7 +46,7 @@ pub fn colour(role: Role) -> RGBColor {
 }
 
 fn label(c: &Chosen) -> String {
-    format!("{} ({})", c.role.letter(), c.role.meaning())
+    format!("{} ({})", c.role.letter(), c.meaning)
 }
 
 pub(crate) fn save(
@@ -140,14 +140,31 @@ fn close_up(lo: f64, hi: f64) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// Fig. 9 in two panels, in the ITAE-effort plane: on the left every finite evaluation,
-/// the front and A, B, C, the axes spanning the front and the better 90 % of the
-/// evaluations on each axis; on the right the same close up, the axes spanning the front
-/// and A, B, C alone (a front is often far narrower than the cloud of evaluations).
+/// The plane of Fig. 9 for a study minimising `objectives`: the first and the last of
+/// them (ITAE and effort for the paper's study); with one objective, it against the first
+/// other objective of the table (ITAE against effort).
+pub fn plane(objectives: &[Objective]) -> [Objective; 2] {
+    let (first, last) = super::points::ends(objectives);
+    if first != last {
+        return [first, last];
+    }
+    let other = Objective::ALL.into_iter().find(|&o| o != first);
+    [first, other.unwrap_or(first)]
+}
+
+/// An axis' description: the objective's label and unit (`ITAE (rad s^2)`).
+pub fn axis(o: Objective) -> String {
+    format!("{} ({})", o.label(), o.unit())
+}
+
+/// Fig. 9 in two panels, in the plane of the study's objectives ([`plane`]; ITAE-effort
+/// for the paper's study): on the left every finite evaluation, the front and A, B, C, the
+/// axes spanning the front and the better 90 % of the evaluations on each axis; on the
+/// right the same close up, the axes spanning the front and A, B, C alone (a front is
+/// often far narrower than the cloud of evaluations).
 pub fn front(path: &Path, result: &RunResult, points: &[Chosen; 3]) -> anyhow::Result<()> {
-    let xy = |o: &cosim_controller::objectives::ObjectiveValues| {
-        (o[Objective::Itae], o[Objective::Effort])
-    };
+    let [x, y] = plane(result.config.study.objectives());
+    let xy = |o: &cosim_controller::objectives::ObjectiveValues| (o[x], o[y]);
     let evals: Vec<(f64, f64)> = result
         .evaluations
         .iter()
@@ -195,8 +212,8 @@ pub fn front(path: &Path, result: &RunResult, points: &[Chosen; 3]) -> anyhow::R
     }
     let all = Scatter {
         caption: "Every evaluation".into(),
-        x_desc: "ITAE (rad s^2)".into(),
-        y_desc: "effort (N m s)".into(),
+        x_desc: axis(x),
+        y_desc: axis(y),
         sets,
         x_range: Some(padded(lo_x, hi_x)),
         y_range: Some(padded(lo_y, hi_y)),
@@ -299,20 +316,17 @@ pub fn deviation(path: &Path, traces: &[(Chosen, Trace)]) -> anyhow::Result<()> 
 }
 
 /// The convergence curve: for two objectives the hypervolume of the non-dominated set of
-/// the evaluations so far (normalised by the final front's range, reference point
-/// (1.1, 1.1)), for one the least ITAE so far; both against evaluations, once per
-/// iteration. Returns its y-axis description (for the report's text).
-pub fn convergence_curve(result: &RunResult) -> (Vec<(f64, f64)>, &'static str) {
-    let two = result.config.study.objectives.count() == 2;
+/// the evaluations so far (in the study's two objectives, normalised by the final front's
+/// range, reference point (1.1, 1.1)), for one the least of it so far; both against
+/// evaluations, once per iteration. Returns its y-axis description (for the report's text).
+pub fn convergence_curve(result: &RunResult) -> (Vec<(f64, f64)>, String) {
+    let objectives = result.config.study.objectives();
+    let two = objectives.len() == 2;
+    let [x, y] = plane(objectives);
     let front: Vec<[f64; 2]> = result
         .front
         .iter()
-        .map(|b| {
-            [
-                b.objectives[Objective::Itae],
-                b.objectives[Objective::Effort],
-            ]
-        })
+        .map(|b| [b.objectives[x], b.objectives[y]])
         .collect();
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for p in &front {
@@ -334,10 +348,7 @@ pub fn convergence_curve(result: &RunResult) -> (Vec<(f64, f64)>, &'static str) 
     let evals = &result.evaluations;
     for (n, e) in evals.iter().enumerate() {
         if e.status == EvalStatus::Ok {
-            let (f1, f2) = (
-                e.objectives[Objective::Itae],
-                e.objectives[Objective::Effort],
-            );
+            let (f1, f2) = (e.objectives[x], e.objectives[y]);
             best = best.min(f1);
             let p = [(f1 - lo[0]) / span(0), (f2 - lo[1]) / span(1)];
             insert_nondominated(&mut kept, p);
@@ -357,9 +368,9 @@ pub fn convergence_curve(result: &RunResult) -> (Vec<(f64, f64)>, &'static str) 
         }
     }
     let desc = if two {
-        "hypervolume (normalised)"
+        "hypervolume (normalised)".to_string()
     } else {
-        "least ITAE so far (rad s^2)"
+        format!("least {} so far ({})", x.label(), x.unit())
     };
     (out, desc)
 }
@@ -370,7 +381,7 @@ pub fn convergence(path: &Path, result: &RunResult) -> anyhow::Result<()> {
     let chart = LineChart {
         caption: "Convergence".into(),
         x_desc: "evaluations".into(),
-        y_desc: y_desc.into(),
+        y_desc,
         series: vec![Series::new("", points)
             .colour(RGBColor(60, 60, 60))
             .width(2)],

@@ -114,7 +114,7 @@ fn what_was_run(result: &RunResult, dof: usize, n_params: usize) -> String {
             )
         }
     };
-    let objectives: Vec<&str> = s.objectives.minimised().iter().map(|o| o.name()).collect();
+    let objectives: Vec<&str> = s.objectives().iter().map(|o| o.name()).collect();
     let diverged = result
         .evaluations
         .iter()
@@ -201,7 +201,10 @@ pub fn render(
     traces: Option<&[(Chosen, Trace)]>,
 ) -> anyhow::Result<String> {
     let n_params = result.best.params.len();
-    let two = result.config.study.objectives.count() == 2;
+    let objectives = result.config.study.objectives();
+    let two = objectives.len() == 2;
+    let (first, last) = super::points::ends(objectives);
+    let [x, y] = figures::plane(objectives);
     let mut s = String::from("# Study report\n\n");
     s += "Written by `cosim run` beside `result.json`; `cosim report DIR` rebuilds this file and the figures from the files in DIR.\n\n";
     s += "## What was run\n\n";
@@ -212,11 +215,21 @@ pub fn render(
     if two {
         let _ = writeln!(
             s,
-            "From the final front ({} points):\n\n- **A**, best tracking: the front point with the least ITAE (ties: least effort);\n- **B**, the knee: the run's reported `best`, the archive member with the least sum of the two objectives normalised by the front's range (the swarm's own choice, `cosim_swarm::Scalarizer`);\n- **C**, least effort: the front point with the least effort (ties: least ITAE).\n\nA front of one or two points gives one point more than one role.",
-            result.front.len()
+            "From the final front ({} points):\n\n- **A**, {}: the front point with the least {} (ties: least {});\n- **B**, the knee: the run's reported `best`, the archive member with the least sum of the two objectives normalised by the front's range (the swarm's own choice, `cosim_swarm::Scalarizer`);\n- **C**, {}: the front point with the least {} (ties: least {}).\n\nA front of one or two points gives one point more than one role.",
+            result.front.len(),
+            first.least(),
+            first.label(),
+            last.label(),
+            last.least(),
+            last.label(),
+            first.label()
         );
     } else {
-        s += "The study minimised one objective (ITAE), so its front is the best point alone and A = B = C = the best. The effort and the norms are still measured and tabulated.\n";
+        let _ = writeln!(
+            s,
+            "The study minimised one objective ({}), so its front is the best point alone and A = B = C = the best. The other objectives are still measured and tabulated.",
+            first.label()
+        );
     }
     match traces {
         Some(_) => {
@@ -244,16 +257,16 @@ pub fn render(
     s += "\n## Figures\n\n";
     let (curve, y_desc) = figures::convergence_curve(result);
     let last = curve.last().map_or("none".into(), |p| num(p.1));
-    let _ = writeln!(s, "Fig. 9 analogue: on the left every finite evaluation (grey), the final front (dark) and A, B, C in the ITAE-effort plane, the axes spanning the front and the better 90 % of the evaluations on each axis; on the right the same close up, the axes spanning the front and A, B, C.\n\n![front]({})\n", figures::FRONT);
+    let _ = writeln!(s, "Fig. 9 analogue: on the left every finite evaluation (grey), the final front (dark) and A, B, C in the {}-{} plane, the axes spanning the front and the better 90 % of the evaluations on each axis; on the right the same close up, the axes spanning the front and A, B, C.\n\n![front]({})\n", x.label(), y.label(), figures::FRONT);
     if traces.is_some() {
         let _ = writeln!(s, "Fig. 10 analogue: tracking error `q_ref - q` per joint (mrad).\n\n![tracking error]({})\n", figures::ERROR);
         let _ = writeln!(s, "Fig. 11 analogue: joint torque per joint (N·m), as the controller sent it (clamped to the joint's limit).\n\n![torque]({})\n", figures::TORQUE);
         let _ = writeln!(s, "Fig. 12 analogue: Cartesian deviation of the tool, the distance between the tool position of the joint angles and that of the reference angles, by forward kinematics (mm).\n\n![Cartesian deviation]({})\n", figures::DEVIATION);
     }
     let how = if two {
-        "the hypervolume of the non-dominated set of all evaluations so far, in objectives normalised by the final front's range, reference point (1.1, 1.1) (the archive may hold fewer points than that set, never better ones)"
+        "the hypervolume of the non-dominated set of all evaluations so far, in objectives normalised by the final front's range, reference point (1.1, 1.1) (the archive may hold fewer points than that set, never better ones)".to_string()
     } else {
-        "the least ITAE so far"
+        format!("the least {} so far", first.label())
     };
     let _ = writeln!(s, "Convergence: {how}, after each iteration, against evaluations ({y_desc}; final value {last}).\n\n![convergence]({})\n", figures::CONVERGENCE);
 

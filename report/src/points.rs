@@ -1,15 +1,20 @@
-//! Points A, B and C of a run: the controllers the report replays and tabulates.
+//! Points A, B and C of a run: the controllers the report replays and tabulates. With the
+//! study's objectives (`StudyConfig::objectives`, in the swarm's order; for the paper's
+//! study ITAE and effort):
 //!
-//! - **A**, best tracking: the front point with the least ITAE (ties: least effort);
+//! - **A**: the front point least in the first objective (ties: least in the last), for
+//!   ITAE "best tracking";
 //! - **B**, the knee: the run's reported `best` (`result.json`'s `best`), which for two
 //!   objectives is the archive member with the least sum of objectives normalised by the
-//!   archive's range (the swarm's knee, `cosim_swarm::Scalarizer::from_archive`), and for
-//!   one objective the global best;
-//! - **C**, least effort: the front point with the least effort (ties: least ITAE).
+//!   archive's range (the swarm's knee, `cosim_swarm::Scalarizer::knee`), and for one
+//!   objective the global best;
+//! - **C**: the front point least in the last objective (ties: least in the first), for
+//!   effort "least effort".
 //!
-//! With one objective the front is the best alone, so A = B = C. A front of one or two
-//! points gives the same point more than one role; an empty front (an interrupted run)
-//! gives every role to `best`.
+//! What A and C are called comes from the objective table (`Objective::least`). With one
+//! objective the front is the best alone, so A = B = C. A front of one or two points gives
+//! the same point more than one role; an empty front (an interrupted run) gives every role
+//! to `best`.
 
 use cosim_controller::objectives::Objective;
 use cosim_optimizer::coordinator::{Best, RunResult};
@@ -17,11 +22,11 @@ use cosim_optimizer::coordinator::{Best, RunResult};
 /// The three roles, in report order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Role {
-    /// Best tracking (least ITAE on the front).
+    /// Least in the first objective on the front (best tracking, for ITAE).
     A,
     /// The knee (the run's `best`).
     B,
-    /// Least effort on the front.
+    /// Least in the last objective on the front (least effort, for effort).
     C,
 }
 
@@ -38,14 +43,22 @@ impl Role {
         }
     }
 
-    /// What it stands for.
-    pub fn meaning(self) -> &'static str {
+    /// What it stands for in a study minimising `objectives` (in the swarm's order): A
+    /// and C by the objective table (`best tracking`, `least effort`), B the knee.
+    pub fn meaning(self, objectives: &[Objective]) -> &'static str {
+        let (first, last) = ends(objectives);
         match self {
-            Role::A => "best tracking",
+            Role::A => first.least(),
             Role::B => "knee",
-            Role::C => "least effort",
+            Role::C => last.least(),
         }
     }
+}
+
+/// The first and the last of `objectives` (ITAE for both if there are none).
+pub fn ends(objectives: &[Objective]) -> (Objective, Objective) {
+    let first = objectives.first().copied().unwrap_or(Objective::Itae);
+    (first, objectives.last().copied().unwrap_or(first))
 }
 
 /// One chosen point.
@@ -53,6 +66,8 @@ impl Role {
 pub struct Chosen {
     /// Which role.
     pub role: Role,
+    /// What the role stands for in this study ([`Role::meaning`]).
+    pub meaning: &'static str,
     /// Its parameters and objectives, as `result.json` records them.
     pub point: Best,
     /// Its index in the front, if it is a front point.
@@ -68,35 +83,34 @@ fn least(front: &[Best], first: Objective, second: Objective) -> Option<usize> {
     })
 }
 
-/// Points A, B, C of `front` with the reported `best` (see the module docs).
-pub fn select_from(front: &[Best], best: &Best) -> [Chosen; 3] {
-    let chosen = |role, index: Option<usize>| match index {
-        Some(i) => Chosen {
-            role,
-            point: front[i].clone(),
-            front_index: Some(i),
-        },
-        None => Chosen {
-            role,
-            point: best.clone(),
-            front_index: None,
-        },
+/// Points A, B, C of `front` with the reported `best`, for a study minimising
+/// `objectives` (see the module docs).
+pub fn select_from(front: &[Best], best: &Best, objectives: &[Objective]) -> [Chosen; 3] {
+    let chosen = |role: Role, index: Option<usize>| Chosen {
+        role,
+        meaning: role.meaning(objectives),
+        point: index.map_or_else(|| best.clone(), |i| front[i].clone()),
+        front_index: index,
     };
+    let (first, last) = ends(objectives);
     let knee = front.iter().position(|p| p.params == best.params);
     [
-        chosen(Role::A, least(front, Objective::Itae, Objective::Effort)),
+        chosen(Role::A, least(front, first, last)),
         Chosen {
-            role: Role::B,
             point: best.clone(),
-            front_index: knee,
+            ..chosen(Role::B, knee)
         },
-        chosen(Role::C, least(front, Objective::Effort, Objective::Itae)),
+        chosen(Role::C, least(front, last, first)),
     ]
 }
 
 /// Points A, B, C of a run.
 pub fn select(result: &RunResult) -> [Chosen; 3] {
-    select_from(&result.front, &result.best)
+    select_from(
+        &result.front,
+        &result.best,
+        result.config.study.objectives(),
+    )
 }
 
 #[cfg(test)]
@@ -104,6 +118,8 @@ pub fn select(result: &RunResult) -> [Chosen; 3] {
 mod tests {
     use super::*;
     use cosim_controller::objectives::ObjectiveValues;
+
+    const ITAE_EFFORT: &[Objective] = &[Objective::Itae, Objective::Effort];
 
     fn point(id: f64, itae: f64, effort: f64) -> Best {
         Best {
@@ -122,7 +138,7 @@ mod tests {
             point(4.0, 0.10, 4.0),
         ];
         let best = front[2].clone();
-        let [a, b, c] = select_from(&front, &best);
+        let [a, b, c] = select_from(&front, &best, ITAE_EFFORT);
         assert_eq!(
             (a.role, a.front_index),
             (Role::A, Some(1)),
@@ -138,20 +154,46 @@ mod tests {
     #[test]
     fn one_or_two_points_share_roles_and_an_empty_front_falls_back_to_best() {
         let only = point(7.0, 0.2, 1.0);
-        let [a, b, c] = select_from(std::slice::from_ref(&only), &only);
+        let [a, b, c] = select_from(std::slice::from_ref(&only), &only, ITAE_EFFORT);
         assert!(a.point == only && b.point == only && c.point == only);
         assert_eq!(c.front_index, Some(0));
 
         let two = vec![point(0.0, 0.1, 2.0), point(1.0, 0.2, 1.0)];
-        let [a, b, c] = select_from(&two, &two[1]);
+        let [a, b, c] = select_from(&two, &two[1], ITAE_EFFORT);
         assert_eq!(
             (a.front_index, b.front_index, c.front_index),
             (Some(0), Some(1), Some(1))
         );
 
         let best = point(9.0, 1.0, 1.0);
-        let [a, b, c] = select_from(&[], &best);
+        let [a, b, c] = select_from(&[], &best, ITAE_EFFORT);
         assert!(a.point == best && b.point == best && c.point == best);
         assert_eq!(a.front_index, None);
+    }
+
+    #[test]
+    fn a_and_c_are_the_ends_of_the_study_s_own_objectives() {
+        let p = |id: f64, o: [f64; 4]| Best {
+            params: vec![id],
+            objectives: ObjectiveValues(o),
+        };
+        // Least effort is point 0, least torque norm point 2: C follows the study.
+        let front = vec![
+            p(0.0, [0.3, 0.5, 0.0, 9.0]),
+            p(1.0, [0.1, 3.0, 0.0, 5.0]),
+            p(2.0, [0.2, 4.0, 0.0, 1.0]),
+        ];
+        let torque = [Objective::Itae, Objective::TorqueNorm];
+        let [a, b, c] = select_from(&front, &front[1], &torque);
+        assert_eq!(
+            (a.front_index, b.front_index, c.front_index),
+            (Some(1), Some(1), Some(2))
+        );
+        assert_eq!(
+            (a.meaning, b.meaning, c.meaning),
+            ("best tracking", "knee", "least torque norm")
+        );
+        let [_, _, c] = select_from(&front, &front[1], ITAE_EFFORT);
+        assert_eq!((c.front_index, c.meaning), (Some(0), "least effort"));
     }
 }

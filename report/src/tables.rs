@@ -38,7 +38,7 @@ pub fn param_names(config: &RunConfig, dof: usize) -> Vec<String> {
 }
 
 fn role_cell(c: &Chosen) -> String {
-    format!("**{}** ({})", c.role.letter(), c.role.meaning())
+    format!("**{}** ({})", c.role.letter(), c.meaning)
 }
 
 /// Table 10: the four objectives of A, B, C.
@@ -171,7 +171,7 @@ pub fn tables7_9(config: &RunConfig, dof: usize, points: &[Chosen; 3]) -> anyhow
             s,
             "\n#### Point {} ({})\n\n```text\n{}```\n",
             c.role.letter(),
-            c.role.meaning(),
+            c.meaning,
             cosim_controller::params::design_report(d)
         );
     }

@@ -112,7 +112,10 @@ fn a_shrunk_quick_study_runs_end_to_end_and_matches_in_process() {
         assert_eq!(a[key], b[key], "{key} differs between transports");
     }
     assert_eq!(b["config"]["study"]["arm"], "paper-6dof");
-    assert_eq!(b["config"]["study"]["objectives"], "itae-effort");
+    assert_eq!(
+        b["config"]["study"]["objectives"],
+        serde_json::json!(["itae", "effort"])
+    );
     let front = b["front"].as_array().unwrap();
     assert!(!front.is_empty(), "a two-objective run has a front");
     let evals = b["evaluations"].as_array().unwrap();

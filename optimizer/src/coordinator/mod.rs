@@ -25,7 +25,7 @@ mod study;
 pub use bounds::{derived_bounds, BoundsConfig, StudyBounds};
 pub use checkpoint::{OpenMode, RunDir};
 pub use config::{
-    ControllerChoice, EnsembleConfig, FuzzyStudyConfig, ObjectiveChoice, ReferenceConfig,
+    ControllerChoice, EnsembleConfig, FuzzyStudyConfig, ObjectiveList, ReferenceConfig,
     ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport, MAX_ITERATIONS,
     MAX_POPULATION, MAX_RESTARTS, MAX_TIMEOUT_MS,
 };

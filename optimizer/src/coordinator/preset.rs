@@ -120,7 +120,8 @@ pub fn layered_config(
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
-    use crate::coordinator::{ControllerChoice, ObjectiveChoice};
+    use crate::coordinator::ControllerChoice;
+    use cosim_controller::objectives::Objective;
     use cosim_model::model::BuiltinArm;
     use cosim_swarm::Algorithm;
 
@@ -138,7 +139,10 @@ mod tests {
         let quick = layered_config(None, None).unwrap();
         assert_eq!(quick.study.arm, BuiltinArm::Paper6Dof);
         assert_eq!(quick.study.controller, ControllerChoice::FuzzyPid);
-        assert_eq!(quick.study.objectives, ObjectiveChoice::ItaeEffort);
+        assert_eq!(
+            quick.study.objectives(),
+            [Objective::Itae, Objective::Effort]
+        );
         assert_eq!(quick.swarm.algorithm, Algorithm::DpDziaPso);
         let paper = layered_config(Some("paper"), None).unwrap();
         assert_eq!(paper.swarm.population, 200);

@@ -404,7 +404,7 @@ impl Problem for ArmStudy<'_> {
     }
 
     fn n_objectives(&self) -> usize {
-        self.config.study.objectives.count()
+        self.config.study.objectives().len()
     }
 
     fn evaluate(&mut self, batch: &Batch<'_>) -> Result<Vec<Evaluation>, ProblemError> {
@@ -430,8 +430,7 @@ impl Problem for ArmStudy<'_> {
             let values = self
                 .config
                 .study
-                .objectives
-                .minimised()
+                .objectives()
                 .iter()
                 .map(|&o| objectives[o])
                 .collect();

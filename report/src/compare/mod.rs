@@ -4,9 +4,10 @@
 //! Every run is a `cosim run` of its own, kept as `DIR/ALGORITHM-seedS/result.json`; a
 //! run whose file is there with the same config is read, not run again, so a killed
 //! comparison resumes where it stopped with identical results. The hypervolume of each
-//! final front (ITAE, effort) is taken after one normalisation for the whole comparison:
-//! the ideal and nadir points of the union of all final fronts, reference point
-//! (1.1, 1.1). The same normalisation gives the hypervolume against evaluations.
+//! final front, in the study's two objectives (`StudyConfig::objectives`: ITAE and effort
+//! for the paper's study), is taken after one normalisation for the whole comparison: the
+//! ideal and nadir points of the union of all final fronts, reference point [`REFERENCE`].
+//! The same normalisation gives the hypervolume against evaluations.
 
 mod output;
 pub mod stats;
@@ -23,7 +24,8 @@ use serde::{Deserialize, Serialize};
 use stats::{mann_whitney, median, RankTest};
 use std::path::{Path, PathBuf};
 
-/// The reference point of the normalised hypervolume.
+/// The reference point of the normalised hypervolume, in the two objectives of
+/// [`Comparison::objectives`].
 pub const REFERENCE: [f64; 2] = [1.1, 1.1];
 
 /// One run of the comparison.
@@ -86,7 +88,11 @@ pub struct Comparison {
     pub evals: usize,
     /// Seeds.
     pub seeds: Vec<u64>,
-    /// Ideal and nadir of the union of all final fronts (ITAE, effort): the normalisation.
+    /// The study's two objectives, in its order: the axes of every front, of `ideal`,
+    /// `nadir` and [`REFERENCE`].
+    pub objectives: [Objective; 2],
+    /// Ideal and nadir of the union of all final fronts (in `objectives`): the
+    /// normalisation.
     pub ideal: [f64; 2],
     /// See `ideal`.
     pub nadir: [f64; 2],
@@ -133,15 +139,27 @@ fn one_run(config: &RunConfig, dir: &Path) -> anyhow::Result<(RunResult, bool)> 
     Ok((r, true))
 }
 
-fn front_points(r: &RunResult) -> Vec<[f64; 2]> {
+/// The two objectives a comparison of runs of `config` judges fronts in: the study's, or
+/// an error if it minimises another number of objectives.
+pub fn objectives(config: &RunConfig) -> anyhow::Result<[Objective; 2]> {
+    match config.study.objectives() {
+        &[x, y] => Ok([x, y]),
+        other => anyhow::bail!(
+            "cosim compare judges fronts by their hypervolume: it needs two objectives, the study minimises {} (--objectives itae,effort)",
+            other.len()
+        ),
+    }
+}
+
+/// `o`'s values of `objectives`.
+fn pair(o: &cosim_controller::objectives::ObjectiveValues, [x, y]: [Objective; 2]) -> [f64; 2] {
+    [o[x], o[y]]
+}
+
+fn front_points(r: &RunResult, objectives: [Objective; 2]) -> Vec<[f64; 2]> {
     r.front
         .iter()
-        .map(|b| {
-            [
-                b.objectives[Objective::Itae],
-                b.objectives[Objective::Effort],
-            ]
-        })
+        .map(|b| pair(&b.objectives, objectives))
         .filter(|p| p[0].is_finite() && p[1].is_finite())
         .collect()
 }
@@ -158,10 +176,11 @@ fn normalised(p: [f64; 2], ideal: [f64; 2], nadir: [f64; 2]) -> [f64; 2] {
     [f(0), f(1)]
 }
 
-/// Hypervolume of the non-dominated evaluations so far, at every `step` evaluations and at
-/// the end, under the comparison's normalisation.
+/// Hypervolume of the non-dominated evaluations so far (in `objectives`), at every `step`
+/// evaluations and at the end, under the comparison's normalisation.
 pub fn hypervolume_curve(
     r: &RunResult,
+    objectives: [Objective; 2],
     ideal: [f64; 2],
     nadir: [f64; 2],
     step: usize,
@@ -171,14 +190,7 @@ pub fn hypervolume_curve(
     let n = r.evaluations.len();
     for (i, e) in r.evaluations.iter().enumerate() {
         if e.status == EvalStatus::Ok {
-            let p = normalised(
-                [
-                    e.objectives[Objective::Itae],
-                    e.objectives[Objective::Effort],
-                ],
-                ideal,
-                nadir,
-            );
+            let p = normalised(pair(&e.objectives, objectives), ideal, nadir);
             if p[0].is_finite() && p[1].is_finite() {
                 insert_nondominated(&mut kept, p);
             }
@@ -244,9 +256,7 @@ pub fn compare(
     dir: &Path,
     mut progress: impl FnMut(&str),
 ) -> anyhow::Result<(Comparison, Vec<RunResult>)> {
-    if base.study.objectives.count() != 2 {
-        anyhow::bail!("cosim compare judges fronts by their hypervolume: it needs two objectives (--objectives itae-effort)");
-    }
+    let pair = objectives(base)?;
     let mut results = Vec::new();
     let mut seconds = Vec::new();
     for &a in algorithms {
@@ -270,7 +280,7 @@ pub fn compare(
             results.push(r);
         }
     }
-    let all: Vec<[f64; 2]> = results.iter().flat_map(front_points).collect();
+    let all: Vec<[f64; 2]> = results.iter().flat_map(|r| front_points(r, pair)).collect();
     let (mut ideal, mut nadir) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for p in &all {
         for k in 0..2 {
@@ -282,7 +292,7 @@ pub fn compare(
         .iter()
         .zip(&seconds)
         .map(|(r, &sec)| {
-            let pts: Vec<[f64; 2]> = front_points(r)
+            let pts: Vec<[f64; 2]> = front_points(r, pair)
                 .into_iter()
                 .map(|p| normalised(p, ideal, nadir))
                 .collect();
@@ -335,6 +345,7 @@ pub fn compare(
             base: base.clone(),
             evals,
             seeds: seeds.to_vec(),
+            objectives: pair,
             ideal,
             nadir,
             runs,

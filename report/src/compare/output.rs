@@ -1,9 +1,8 @@
 //! What `cosim compare` writes beside `compare.json`: `compare.md` and two figures.
 
 use super::{hypervolume_curve, Comparison};
-use crate::figures::{legend_strip, save, style, LEGEND};
+use crate::figures::{axis, legend_strip, save, style, LEGEND};
 use crate::tables::num;
-use cosim_controller::objectives::Objective;
 use cosim_figures::plotters::prelude::*;
 use cosim_figures::{draw_line_chart, draw_scatter, LineChart, Scatter, Series};
 use cosim_optimizer::coordinator::RunResult;
@@ -42,23 +41,22 @@ pub fn write_figures(dir: &Path, c: &Comparison, results: &[RunResult]) -> anyho
     let mut curves = Vec::new();
     for r in results {
         let a = r.config.swarm.algorithm;
+        let [x, y] = c.objectives;
         let pts: Vec<(f64, f64)> = r
             .front
             .iter()
-            .map(|b| {
-                (
-                    b.objectives[Objective::Itae],
-                    b.objectives[Objective::Effort],
-                )
-            })
+            .map(|b| (b.objectives[x], b.objectives[y]))
             .filter(|p| p.0.is_finite() && p.1.is_finite())
             .collect();
         fronts.push(Series::new("", pts).colour(colour(a)).width(3));
         let step = (c.evals / 100).max(1);
         curves.push(
-            Series::new("", hypervolume_curve(r, c.ideal, c.nadir, step))
-                .colour(colour(a))
-                .width(2),
+            Series::new(
+                "",
+                hypervolume_curve(r, c.objectives, c.ideal, c.nadir, step),
+            )
+            .colour(colour(a))
+            .width(2),
         );
     }
     let pad = |lo: f64, hi: f64| {
@@ -67,8 +65,8 @@ pub fn write_figures(dir: &Path, c: &Comparison, results: &[RunResult]) -> anyho
     };
     let plot = Scatter {
         caption: "Final fronts, every algorithm and seed (Fig. 9 analogue)".into(),
-        x_desc: "ITAE (rad s^2)".into(),
-        y_desc: "effort (N m s)".into(),
+        x_desc: axis(c.objectives[0]),
+        y_desc: axis(c.objectives[1]),
         sets: fronts,
         x_range: Some(pad(c.ideal[0], c.nadir[0])),
         y_range: Some(pad(c.ideal[1], c.nadir[1])),
@@ -103,9 +101,11 @@ pub fn markdown(c: &Comparison) -> String {
     let _ = writeln!(s, "# Comparison of the three swarms\n");
     let _ = writeln!(
         s,
-        "Written by `cosim compare`. Study: arm `{}`, {} controller, objectives ITAE and effort, {} s episodes; readings `{}`; every run {} evaluations, seeds {:?}. Each run's `result.json` is in `ALGORITHM-seedS/`.\n",
+        "Written by `cosim compare`. Study: arm `{}`, {} controller, objectives {} and {}, {} s episodes; readings `{}`; every run {} evaluations, seeds {:?}. Each run's `result.json` is in `ALGORITHM-seedS/`.\n",
         b.study.arm.name(),
         b.study.controller.name(),
+        c.objectives[0].label(),
+        c.objectives[1].label(),
         b.study.duration,
         b.swarm.readings.name(),
         c.evals,
@@ -114,7 +114,8 @@ pub fn markdown(c: &Comparison) -> String {
     let _ = writeln!(s, "**Verdict.** {}\n", c.verdict);
     let _ = writeln!(
         s,
-        "Hypervolume of each final front after one normalisation for the whole comparison: ITAE and effort mapped by the ideal ({}, {}) and nadir ({}, {}) of the union of all final fronts, reference point (1.1, 1.1), so at most 1.21; higher is better.\n",
+        "Hypervolume of each final front after one normalisation for the whole comparison: {} and {} mapped by the ideal ({}, {}) and nadir ({}, {}) of the union of all final fronts, reference point (1.1, 1.1), so at most 1.21; higher is better.\n",
+        c.objectives[0].label(), c.objectives[1].label(),
         num(c.ideal[0]), num(c.ideal[1]), num(c.nadir[0]), num(c.nadir[1])
     );
     s += "| algorithm | hypervolume per seed | median | min-max | dead-zone resets (median) | population changes (median) | archive mutations (median) |\n|---|---|---:|---|---:|---:|---:|\n";

@@ -3,6 +3,7 @@
 //!
 //! - [`RunConfig`] (here): the seed and the three tables;
 //! - [`StudyConfig`] and what it holds (`study.rs`): the simulated closed loop;
+//! - [`ObjectiveList`] (`objectives.rs`): what a study minimises, by name;
 //! - [`EnsembleConfig`] (`ensemble.rs`): how evaluations are farmed out;
 //! - `limits.rs`: the largest values a config may give ([`MAX_POPULATION`], ...);
 //! - `validate.rs`: every check, one named step per table and concern, and
@@ -10,15 +11,14 @@
 
 mod ensemble;
 mod limits;
+mod objectives;
 mod study;
 mod validate;
 
 pub use ensemble::{EnsembleConfig, Transport};
 pub use limits::*;
-pub use study::{
-    ControllerChoice, FuzzyStudyConfig, ObjectiveChoice, ReferenceConfig, ReferenceKind,
-    StudyConfig,
-};
+pub use objectives::ObjectiveList;
+pub use study::{ControllerChoice, FuzzyStudyConfig, ReferenceConfig, ReferenceKind, StudyConfig};
 pub use validate::RunConfigError;
 
 use cosim_swarm::SwarmConfig;

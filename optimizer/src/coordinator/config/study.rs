@@ -1,6 +1,7 @@
 //! [`StudyConfig`]: the simulated closed loop (arm, controller, objectives, episode,
 //! plant, reference, bounds, fuzzy groups), and the choices it names.
 
+use super::objectives::ObjectiveList;
 use crate::coordinator::bounds::BoundsConfig;
 use cosim_controller::objectives::Objective;
 use cosim_model::model::BuiltinArm;
@@ -72,38 +73,6 @@ cosim_model::named_enum! {
     }
 }
 
-/// What the swarm minimises: which of the objectives every evaluation reports
-/// (`cosim_controller::objectives::Objective`) it sees, in order (also `--objectives`:
-/// each variant's first line is its help).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-#[serde(rename_all = "kebab-case")]
-pub enum ObjectiveChoice {
-    /// ITAE only.
-    ///
-    /// The ITAE of the joint error, summed over joints (one objective).
-    Itae,
-    /// ITAE and effort (Pareto front).
-    ///
-    /// The ITAE and the integral of |torque| (two objectives, a Pareto front).
-    ItaeEffort,
-}
-
-impl ObjectiveChoice {
-    /// The objectives the swarm minimises, in the order it sees them.
-    pub fn minimised(self) -> &'static [Objective] {
-        match self {
-            Self::Itae => &[Objective::Itae],
-            Self::ItaeEffort => &[Objective::Itae, Objective::Effort],
-        }
-    }
-
-    /// Number of objectives the swarm sees.
-    pub fn count(self) -> usize {
-        self.minimised().len()
-    }
-}
-
 /// The reference the joints track.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -157,8 +126,10 @@ pub struct StudyConfig {
     pub base: Option<String>,
     /// Controller tuned. Default pid.
     pub controller: ControllerChoice,
-    /// Objectives minimised. Default itae.
-    pub objectives: ObjectiveChoice,
+    /// Objectives minimised, in the order the swarm sees them: names of the objective
+    /// table (`cosim_controller::objectives::Objective`), e.g. `["itae", "effort"]`; read
+    /// [`StudyConfig::objectives`]. Default `["itae"]`.
+    pub objectives: ObjectiveList,
     /// Control period (s). Default 0.001.
     pub dt: f64,
     /// Episode length (s). Default 2.0.
@@ -187,7 +158,7 @@ impl Default for StudyConfig {
             tip: None,
             base: None,
             controller: ControllerChoice::Pid,
-            objectives: ObjectiveChoice::Itae,
+            objectives: ObjectiveList::itae(),
             dt: 0.001,
             duration: 2.0,
             substeps: 1,
@@ -245,6 +216,12 @@ impl StudyConfig {
                 joint_limits: true,
             },
         }
+    }
+
+    /// The objectives the study minimises, in the order the swarm sees them: what every
+    /// consumer (fronts, points A/B/C, figures, compare, progress and summaries) asks.
+    pub fn objectives(&self) -> &[Objective] {
+        self.objectives.as_slice()
     }
 
     /// Number of control steps of one episode.
