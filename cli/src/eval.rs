@@ -39,6 +39,13 @@ fn params_from_file(path: &PathBuf) -> anyhow::Result<(Vec<f64>, Option<RunConfi
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let v: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))?;
+    if v.get("config").is_some() {
+        // A result.json: one of a newer format is refused, saying which this build reads.
+        cosim_optimizer::coordinator::format::RESULT
+            .of_json(&v)
+            .map_err(anyhow::Error::msg)
+            .with_context(|| path.display().to_string())?;
+    }
     let params = v
         .get("params")
         .or_else(|| v.get("best").and_then(|b| b.get("params")));

@@ -81,12 +81,7 @@ pub fn rebuild(dir: &Path) -> anyhow::Result<PathBuf> {
             dir.display()
         )
     })?;
-    let result: RunResult = serde_json::from_str(&text).with_context(|| {
-        format!(
-            "{} is not a result.json of this version of cosim",
-            path.display()
-        )
-    })?;
+    let result = RunResult::from_json(&text).with_context(|| path.display().to_string())?;
     result
         .config
         .validate()

@@ -194,6 +194,10 @@ fn export(params: &Path, front: Option<usize>, out: Option<&Path>) -> Result<()>
     let value: serde_json::Value = serde_json::from_str(&text)
         .with_context(|| format!("{}: not valid JSON", params.display()))?;
     let file = if is_run_result(&value) {
+        cosim_optimizer::coordinator::format::RESULT
+            .of_json(&value)
+            .map_err(anyhow::Error::msg)
+            .with_context(|| params.display().to_string())?;
         params_of_run(&value, front).with_context(|| params.display().to_string())?
     } else {
         if front.is_some() {

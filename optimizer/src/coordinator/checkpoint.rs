@@ -31,8 +31,10 @@ use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Format of `checkpoint/run.json` and `checkpoint/state.json`.
-pub const RUN_CHECKPOINT_FORMAT: u32 = 1;
+/// Format of `checkpoint/run.json` and `checkpoint/state.json` this build writes; it
+/// reads formats 1 to this one ([`super::format::CHECKPOINT`]): format 1, of the release
+/// before, differs only in spelling the objectives `"itae-effort"`, which still reads.
+pub const RUN_CHECKPOINT_FORMAT: u32 = super::format::CHECKPOINT.current;
 
 const LOCK: &str = ".cosim-run.lock";
 const CHECKPOINT: &str = "checkpoint";
@@ -138,6 +140,16 @@ fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, Coordinat
             path.display()
         ))
     })
+}
+
+/// Checks the format of the checkpoint file `path` before its fields are read: a newer
+/// one is refused, saying which formats this build reads.
+fn check_format(path: &Path) -> Result<(), CoordinatorError> {
+    let value: serde_json::Value = read_json(path)?;
+    super::format::CHECKPOINT
+        .of_json(&value)
+        .map_err(|e| other(format!("{}: {e}", path.display())))?;
+    Ok(())
 }
 
 /// Takes the exclusive advisory lock of `dir` (`DIR/.cosim-run.lock`, flock), or says which
@@ -303,11 +315,14 @@ impl Journal {
         write_atomic(&self.dir.join(RUN), &to_json(&record)?)
     }
 
-    /// Reads `run.json` and checks it was written by this version.
+    /// Reads `run.json` and checks it was written by this version of cosim, in a format
+    /// this build reads.
     pub fn run_record(&self) -> Result<RunRecord, CoordinatorError> {
-        let record: RunRecord = read_json(&self.dir.join(RUN))?;
+        let path = self.dir.join(RUN);
+        check_format(&path)?;
+        let record: RunRecord = read_json(&path)?;
         let version = env!("CARGO_PKG_VERSION");
-        if record.format != RUN_CHECKPOINT_FORMAT || record.version != version {
+        if record.version != version {
             return Err(other(format!(
                 "the checkpoint in {} was written by cosim {} (format {}), this is cosim {version} (format {RUN_CHECKPOINT_FORMAT}); resume it with the version that started it",
                 self.dir.display(),
@@ -350,14 +365,8 @@ impl Journal {
                 records: Vec::new(),
             });
         }
+        check_format(&path)?;
         let state: StateRecord = read_json(&path)?;
-        if state.format != RUN_CHECKPOINT_FORMAT {
-            return Err(other(format!(
-                "{} has format {}, expected {RUN_CHECKPOINT_FORMAT}",
-                path.display(),
-                state.format
-            )));
-        }
         let wanted = state.swarm.state.evaluations;
         let mut records: Vec<EvaluationRecord> = Vec::with_capacity(wanted);
         while records.len() < wanted {

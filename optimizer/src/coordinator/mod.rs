@@ -14,6 +14,7 @@ pub mod checkpoint;
 mod config;
 mod ensemble;
 mod error;
+pub mod format;
 pub mod interrupt;
 pub mod preset;
 pub mod process;

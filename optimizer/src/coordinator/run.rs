@@ -46,9 +46,18 @@ pub struct RunInfo {
 }
 
 /// `result.json`. `best`, `front` and `evaluations` depend only on `config.study`,
-/// `config.swarm` and `config.seed`: not on transport, workers or lanes.
+/// `config.swarm` and `config.seed`: not on transport, workers or lanes. Read one with
+/// [`RunResult::from_json`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunResult {
+    /// Its format ([`super::format::RESULT`]): what this build writes, or 1 for a file of
+    /// the release before formats (which has no `format` field). A newer format is
+    /// refused.
+    #[serde(
+        default = "super::format::first",
+        deserialize_with = "super::format::result_format"
+    )]
+    pub format: u32,
     /// The full effective config.
     pub config: RunConfig,
     /// The best controller (one objective), or the archive's knee point (two).
@@ -63,6 +72,21 @@ pub struct RunResult {
     pub mechanisms: Mechanisms,
     /// Timing and termination.
     pub run: RunInfo,
+}
+
+impl RunResult {
+    /// A `result.json`'s text as a result: its format first (a newer one is refused,
+    /// saying which formats this build reads; a file of the release before formats loads),
+    /// then every field.
+    pub fn from_json(text: &str) -> Result<Self, CoordinatorError> {
+        let value: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| CoordinatorError::Other(format!("not JSON: {e}")))?;
+        super::format::RESULT
+            .of_json(&value)
+            .map_err(CoordinatorError::Other)?;
+        serde_json::from_value(value)
+            .map_err(|e| CoordinatorError::Other(format!("not a result.json of a cosim run: {e}")))
+    }
 }
 
 /// Runs the study `config`; `progress` sees every iteration. Nothing is written: see
@@ -280,6 +304,7 @@ fn run_core(
         .collect();
     let n = records.len();
     Ok(RunResult {
+        format: super::format::RESULT.current,
         config: config.clone(),
         best,
         front,

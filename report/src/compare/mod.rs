@@ -128,7 +128,14 @@ pub fn run_dir(dir: &Path, algorithm: Algorithm, seed: u64) -> PathBuf {
 fn one_run(config: &RunConfig, dir: &Path) -> anyhow::Result<(RunResult, bool)> {
     let path = dir.join("result.json");
     if let Ok(text) = std::fs::read_to_string(&path) {
-        if let Ok(r) = serde_json::from_str::<RunResult>(&text) {
+        // A file of a newer format is not ours to overwrite.
+        if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) {
+            cosim_optimizer::coordinator::format::RESULT
+                .of_json(&v)
+                .map_err(anyhow::Error::msg)
+                .with_context(|| path.display().to_string())?;
+        }
+        if let Ok(r) = RunResult::from_json(&text) {
             if serde_json::to_value(&r.config)? == serde_json::to_value(config)? {
                 return Ok((r, false));
             }
