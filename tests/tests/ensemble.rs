@@ -37,7 +37,7 @@ fn run_with_no_arguments_runs_the_quick_preset() {
     for line in [
         "arm = \"paper-6dof\"",
         "controller = \"fuzzy-pid\"",
-        "objectives = \"itae-effort\"",
+        "objectives = [\"itae\", \"effort\"]",
         "algorithm = \"dp-dzia-pso\"",
         "kind = \"cartesian\"",
         "speed_mm_s = 180.0",
