@@ -37,6 +37,7 @@ pub(super) struct Grouped<const G: usize> {
 impl<const G: usize> Grouped<G> {
     /// Groups of `model`'s lanes, stepped by [`rk4`] compiled for AVX if `avx` (and the
     /// CPU has it) and for the model's number of joints if `unrolled` (else for any).
+    #[inline]
     pub(super) fn new(model: &ArmModel, gravity: [f64; 3], avx: bool, unrolled: bool) -> Box<Self> {
         let dof = if unrolled { model.dof() } else { 0 };
         Box::new(Self {
@@ -105,6 +106,9 @@ pub(super) type Rk4Fn<T> =
 
 /// [`rk4`] for `dof` joints: compiled for that number up to 8 (loops unrolled, no bounds
 /// checks), for any number beyond and for `dof = 0`; with AVX if `avx` and the CPU has it.
+/// `#[inline]`, as it was inlined when its callers shared its module: a caller's constant
+/// `avx = false` then leaves out the AVX builds it cannot pick.
+#[inline]
 pub(super) fn rk4_for<T: Real>(dof: usize, avx: bool) -> Rk4Fn<T> {
     fn pick<T: Real, const N: usize>(avx: bool) -> Rk4Fn<T> {
         #[cfg(target_arch = "x86_64")]
