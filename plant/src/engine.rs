@@ -3,7 +3,8 @@
 //! [`Plant`] trait, without dynamic dispatch.
 //!
 //! ```
-//! use cosim_plant::{EnginePlant, EngineOptions, Plant, PlantEngine, model::ArmModel};
+//! use cosim_model::model::ArmModel;
+//! use cosim_plant::{EnginePlant, EngineOptions, Plant, PlantEngine};
 //! let engine: PlantEngine = "rigid".parse().unwrap();
 //! let plant = EnginePlant::new(engine, ArmModel::paper_6dof(), EngineOptions::default()).unwrap();
 //! assert_eq!(plant.dof(), 6);

@@ -8,7 +8,8 @@ use cosim_bus::ExchangeError;
 /// termination signal arrives, or the parent process goes away.
 ///
 /// ```no_run
-/// # use cosim_plant::{serve, RapierArm, RapierOptions, model::ArmModel};
+/// # use cosim_model::model::ArmModel;
+/// # use cosim_plant::{serve, RapierArm, RapierOptions};
 /// let plant = RapierArm::new(ArmModel::single_joint(), RapierOptions::default()).unwrap();
 /// let opts = cosim_bus::shm::ServeOptions::from_env().unwrap();
 /// serve(plant, &opts).unwrap();
