@@ -437,6 +437,7 @@ impl Problem for ArmStudy<'_> {
             out.push(Evaluation {
                 objectives: values,
                 status,
+                violation: 0.0,
             });
         }
         if let Some(journal) = &self.journal {

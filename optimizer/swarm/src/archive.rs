@@ -84,12 +84,11 @@ impl Archive {
         if self
             .members
             .iter()
-            .any(|m| weakly_dominates(&m.objectives, &s.objectives))
+            .any(|m| weakly_dominates(m, &s))
         {
             return false;
         }
-        self.members
-            .retain(|m| !dominates(&s.objectives, &m.objectives));
+        self.members.retain(|m| !dominates(&s, m));
         self.members.push(s);
         let mut newcomer_left = false;
         while self.members.len() > self.capacity {
@@ -141,10 +140,7 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     fn sol(f: &[f64]) -> Solution {
-        Solution {
-            params: vec![f[0]],
-            objectives: f.to_vec(),
-        }
+        Solution::new(vec![f[0]], f.to_vec())
     }
 
     #[test]
@@ -170,7 +166,7 @@ mod tests {
             assert!(a.len() <= 20);
             for p in a.members() {
                 for q in a.members() {
-                    assert!(!dominates(&p.objectives, &q.objectives));
+                    assert!(!dominates(p, q));
                 }
             }
         }

@@ -85,6 +85,13 @@ impl<'p, P: Problem + ?Sized> Evaluator<'p, P> {
                     e.objectives
                 )));
             }
+            if !(e.violation.is_finite() && e.violation >= 0.0) {
+                return Err(SwarmError::BadEvaluation(format!(
+                    "point {i} of iteration {iteration}: constraint violation {} (it must be \
+                     finite and not negative; 0 means feasible)",
+                    e.violation
+                )));
+            }
         }
         *used += n;
         self.last = EvaluatedBatch {

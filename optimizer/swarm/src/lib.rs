@@ -134,7 +134,7 @@ pub use config::{
     Algorithm, ArchiveMutationConfig, ConfigError, DeadZoneConfig, DynamicConfig, Readings,
     SwarmConfig,
 };
-pub use dominance::{dominates, weakly_dominates};
+pub use dominance::{dominates, weakly_dominates, Point};
 pub use error::SwarmError;
 pub use evaluator::{EvaluatedBatch, Evaluator};
 pub use executor::{Executor, Outcome, TerminationReason};

@@ -61,14 +61,29 @@ pub struct Evaluation {
     pub objectives: Vec<f64>,
     /// How the evaluation ended.
     pub status: EvalStatus,
+    /// How far the point is from meeting the problem's constraints: 0 when it meets them
+    /// all (or the problem has none), else positive and finite (a sum of normalised
+    /// excesses, say). The swarm compares points by Deb's rules
+    /// ([`crate::dominance`]).
+    #[serde(default, skip_serializing_if = "crate::state::is_zero")]
+    pub violation: f64,
 }
 
 impl Evaluation {
-    /// A normal evaluation with these objectives.
+    /// A normal, feasible evaluation with these objectives.
     pub fn ok(objectives: Vec<f64>) -> Self {
         Self {
             objectives,
             status: EvalStatus::Ok,
+            violation: 0.0,
+        }
+    }
+
+    /// A normal evaluation with these objectives and this constraint violation.
+    pub fn constrained(objectives: Vec<f64>, violation: f64) -> Self {
+        Self {
+            violation,
+            ..Self::ok(objectives)
         }
     }
 }

@@ -24,7 +24,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::archive::Archive;
-use super::dominance;
+use super::dominance::{self, Point};
 use super::state::Solution;
 use std::cmp::Ordering;
 
@@ -48,6 +48,11 @@ pub struct Scalarizer {
     identity: bool,
     /// Front distance: the archive members, normalised; empty for the sum.
     front: Vec<Vec<f64>>,
+    /// The fitness of an infeasible point is this plus its violation: at least the
+    /// fitness of every feasible point it was set above ([`Self::above`]), so that the
+    /// fitness orders feasible before infeasible, and infeasible ones by violation (Deb's
+    /// scalar form: the worst feasible fitness plus the violation).
+    ceiling: f64,
 }
 
 impl Scalarizer {
@@ -64,7 +69,9 @@ impl Scalarizer {
                 scale: vec![1.0],
                 identity: true,
                 front: Vec::new(),
-            };
+                ceiling: 0.0,
+            }
+            .above(archive.members().iter().map(Solution::point));
         }
         let (ideal, scale) = match archive.extents() {
             Some((lo, hi)) => {
@@ -82,6 +89,7 @@ impl Scalarizer {
             scale,
             identity: false,
             front: Vec::new(),
+            ceiling: 0.0,
         };
         if mode == Scalarization::FrontDistance {
             s.front = archive
@@ -90,7 +98,23 @@ impl Scalarizer {
                 .map(|m| s.normalise(&m.objectives))
                 .collect();
         }
-        s
+        s.above(archive.members().iter().map(Solution::point))
+    }
+
+    /// The same scalarisation with its ceiling for infeasible points raised to the
+    /// fitness of every feasible one of `points` (see the `ceiling` field): a solver
+    /// passes its whole population, so that no feasible point it scores falls behind an
+    /// infeasible one.
+    pub fn above<'a>(mut self, points: impl IntoIterator<Item = Point<'a>>) -> Self {
+        for p in points {
+            if p.is_feasible() {
+                let f = self.objective_fitness(p.objectives);
+                if f.is_finite() && f > self.ceiling {
+                    self.ceiling = f;
+                }
+            }
+        }
+        self
     }
 
     fn normalise(&self, objectives: &[f64]) -> Vec<f64> {
@@ -101,8 +125,19 @@ impl Scalarizer {
             .collect()
     }
 
-    /// The scalar fitness of an objective vector.
-    pub fn fitness(&self, objectives: &[f64]) -> f64 {
+    /// The scalar fitness of a point: for a feasible one that of its objectives, for an
+    /// infeasible one the ceiling plus its violation.
+    pub fn fitness<'a>(&self, point: impl Into<Point<'a>>) -> f64 {
+        let p = point.into();
+        if p.is_feasible() {
+            self.objective_fitness(p.objectives)
+        } else {
+            self.ceiling + p.violation
+        }
+    }
+
+    /// The scalar fitness of an objective vector, feasible or not.
+    fn objective_fitness(&self, objectives: &[f64]) -> f64 {
         if self.identity {
             return objectives[0];
         }
@@ -121,9 +156,10 @@ impl Scalarizer {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// The scalariser's ordering of two objective vectors: the one that dominates the
-    /// other first ([`dominance::order`]), otherwise the lower fitness.
-    pub fn order(&self, a: &[f64], b: &[f64]) -> Ordering {
+    /// The scalariser's ordering of two points: the one that dominates the other first
+    /// ([`dominance::order`]), otherwise the lower fitness.
+    pub fn order<'a, 'b>(&self, a: impl Into<Point<'a>>, b: impl Into<Point<'b>>) -> Ordering {
+        let (a, b) = (a.into(), b.into());
         dominance::order(a, self.fitness(a), b, self.fitness(b))
     }
 
@@ -132,7 +168,7 @@ impl Scalarizer {
     pub fn knee<'a>(&self, members: &'a [Solution]) -> Option<&'a Solution> {
         members
             .iter()
-            .min_by(|a, b| self.order(&a.objectives, &b.objectives))
+            .min_by(|a, b| self.order(*a, *b))
     }
 }
 
@@ -145,10 +181,7 @@ mod tests {
     fn archive() -> Archive {
         let mut a = Archive::new(10);
         for f in [[0.0, 4.0], [2.0, 0.0], [1.0, 1.0]] {
-            a.insert(Solution {
-                params: vec![],
-                objectives: f.to_vec(),
-            });
+            a.insert(Solution::new(vec![], f.to_vec()));
         }
         a
     }

@@ -145,13 +145,19 @@ impl Swarm {
         by_evals.max(by_iters).min(1.0)
     }
 
-    /// The configured scalarisation against the archive as it is now.
+    /// The configured scalarisation against the archive as it is now, its ceiling for
+    /// infeasible points above every feasible current position and personal best.
     fn scalarizer(&self, state: &SwarmState) -> Scalarizer {
+        let population = state.particles.iter().flat_map(|p| {
+            let current = (!p.is_fresh()).then(|| p.point());
+            current.into_iter().chain(p.best.as_ref().map(Solution::point))
+        });
         Scalarizer::with(
             &state.archive,
             state.n_objectives,
             self.config.scalarization,
         )
+        .above(population)
     }
 
     /// Step 1: ESE and population control.
@@ -190,6 +196,7 @@ impl Swarm {
                         position,
                         velocity: vec![0.0; dim],
                         objectives: Vec::new(),
+                        violation: 0.0,
                         best: None,
                         stall: 0,
                     });
@@ -310,7 +317,7 @@ impl Swarm {
             let cs = st.learning.factors(
                 fitness.current[i],
                 fitness.best[i],
-                fitness.sc.fitness(&leader.objectives),
+                fitness.sc.fitness(leader),
             );
             acts.note(w, cs);
             let mut x = p.position.clone();
@@ -355,17 +362,19 @@ impl Swarm {
             let cur = Solution {
                 params: x.clone(),
                 objectives: e.objectives.clone(),
+                violation: e.violation,
             };
             p.position = x;
             p.velocity = v;
             p.objectives = e.objectives;
+            p.violation = e.violation;
             match &p.best {
                 None => {
                     p.best = Some(cur.clone());
                     p.stall = 0;
                 }
                 Some(b) => {
-                    if dominates(&cur.objectives, &b.objectives) {
+                    if dominates(&cur, b) {
                         p.best = Some(cur.clone());
                         p.stall = 0;
                     } else {
@@ -374,7 +383,7 @@ impl Swarm {
                         // `pbest_swap` (default 1/2, MOPSO's coin), which does not
                         // count as an improvement.
                         if multi
-                            && !dominates(&b.objectives, &cur.objectives)
+                            && !dominates(b, &cur)
                             && rng.random_bool(pbest_swap)
                         {
                             p.best = Some(cur.clone());
@@ -395,7 +404,7 @@ impl Swarm {
     fn evolution_test(
         &self,
         state: &SwarmState,
-        old_best: &[Option<Vec<f64>>],
+        old_best: &[Option<Solution>],
     ) -> Option<Evolution> {
         let sc = self.scalarizer(state);
         let (mut ob, mut nb, mut om, mut nm, mut cnt) =
@@ -404,7 +413,7 @@ impl Swarm {
             let (Some(old), Some(new)) = (old, &p.best) else {
                 continue;
             };
-            let (fo, fnew) = (sc.fitness(old), sc.fitness(&new.objectives));
+            let (fo, fnew) = (sc.fitness(old), sc.fitness(new));
             ob = ob.min(fo);
             nb = nb.min(fnew);
             om += fo;
@@ -461,13 +470,9 @@ impl Moves {
     }
 }
 
-/// The objectives of each particle's personal best before the update.
-fn personal_best_objectives(state: &SwarmState) -> Vec<Option<Vec<f64>>> {
-    state
-        .particles
-        .iter()
-        .map(|p| p.best.as_ref().map(|b| b.objectives.clone()))
-        .collect()
+/// Each particle's personal best before the update.
+fn personal_bests(state: &SwarmState) -> Vec<Option<Solution>> {
+    state.particles.iter().map(|p| p.best.clone()).collect()
 }
 
 /// Removes the fresh particles past the first `evaluated` (the budget left them
@@ -516,7 +521,7 @@ fn current_fitness(sc: &Scalarizer, particles: &[Particle], fresh: f64) -> Vec<f
             if p.is_fresh() {
                 fresh
             } else {
-                sc.fitness(&p.objectives)
+                sc.fitness(p.point())
             }
         })
         .collect()
@@ -530,7 +535,7 @@ fn best_fitness(sc: &Scalarizer, particles: &[Particle]) -> Vec<f64> {
         .map(|p| {
             p.best
                 .as_ref()
-                .map_or(f64::INFINITY, |b| sc.fitness(&b.objectives))
+                .map_or(f64::INFINITY, |b| sc.fitness(b))
         })
         .collect()
 }
@@ -569,6 +574,7 @@ impl Solver for Swarm {
             let s = Solution {
                 params: x.clone(),
                 objectives: e.objectives.clone(),
+                violation: e.violation,
             };
             state.archive.insert(s.clone());
             state.particles.push(Particle {
@@ -576,6 +582,7 @@ impl Solver for Swarm {
                 position: x,
                 velocity: vec![0.0; dim],
                 objectives: e.objectives,
+                violation: e.violation,
                 best: Some(s),
                 stall: 0,
             });
@@ -606,7 +613,7 @@ impl Solver for Swarm {
         let evals = eval.evaluate(&mut state.evaluations, k, &ids, &moves.x)?;
         let m = evals.len();
         // 6. Update.
-        let old_best = personal_best_objectives(&state);
+        let old_best = personal_bests(&state);
         self.update_bests(&mut state, moves, evals, &zone.caught);
         state.evolution = self.evolution_test(&state, &old_best);
         drop_unevaluated_fresh(&mut state, m);

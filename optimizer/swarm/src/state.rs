@@ -9,13 +9,47 @@ use super::archive::Archive;
 use super::strategies::population::EvolutionaryState;
 use crate::problem::Bound;
 
-/// A point and its objectives.
+/// A point, its objectives and its constraint violation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Solution {
     /// Decision vector.
     pub params: Vec<f64>,
     /// Objective values (all minimised).
     pub objectives: Vec<f64>,
+    /// Constraint violation (0 = feasible; see [`crate::dominance`]). Files of earlier
+    /// releases have none: they read as feasible.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub violation: f64,
+}
+
+impl Solution {
+    /// A feasible solution.
+    pub fn new(params: Vec<f64>, objectives: Vec<f64>) -> Self {
+        Self {
+            params,
+            objectives,
+            violation: 0.0,
+        }
+    }
+
+    /// What the dominance relation compares.
+    pub fn point(&self) -> crate::dominance::Point<'_> {
+        crate::dominance::Point {
+            objectives: &self.objectives,
+            violation: self.violation,
+        }
+    }
+
+    /// Whether it meets every constraint.
+    pub fn is_feasible(&self) -> bool {
+        self.violation <= 0.0
+    }
+}
+
+/// Serde's `skip_serializing_if` for a violation of 0 (files without constraints stay as
+/// they were).
+pub(crate) fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// Stable identity of a particle: assigned at creation, never reused, survives removals
@@ -37,6 +71,9 @@ pub struct Particle {
     /// Objectives of `position`; empty while the particle is fresh (added by the dynamic
     /// population and not yet evaluated).
     pub objectives: Vec<f64>,
+    /// Constraint violation of `position` (0 = feasible).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub violation: f64,
     /// Personal best `p_i` (Eq. 15); `None` while fresh.
     pub best: Option<Solution>,
     /// Iterations since the personal best last strictly improved.
@@ -44,6 +81,14 @@ pub struct Particle {
 }
 
 impl Particle {
+    /// What the dominance relation compares for the current position.
+    pub fn point(&self) -> crate::dominance::Point<'_> {
+        crate::dominance::Point {
+            objectives: &self.objectives,
+            violation: self.violation,
+        }
+    }
+
     /// Whether the particle has not been evaluated yet.
     pub fn is_fresh(&self) -> bool {
         self.best.is_none()

@@ -358,3 +358,74 @@ fn paper_readings_are_the_printed_equations() {
     assert!(two.archive_mutation.is_none());
     assert_eq!(two.velocity.clamp, 0.08);
 }
+
+/// ZDT1 with the constraint `f1 >= min_f1` (violation `min_f1 - f1` where it is not met).
+struct ConstrainedZdt1 {
+    inner: Zdt,
+    min_f1: f64,
+}
+
+impl Problem for ConstrainedZdt1 {
+    fn bounds(&self) -> &[Bound] {
+        self.inner.bounds()
+    }
+    fn n_objectives(&self) -> usize {
+        2
+    }
+    fn evaluate(&mut self, batch: &Batch<'_>) -> Result<Vec<Evaluation>, ProblemError> {
+        let evals = self.inner.evaluate(batch)?;
+        Ok(evals
+            .into_iter()
+            .map(|e| {
+                let v = (self.min_f1 - e.objectives[0]).max(0.0);
+                Evaluation::constrained(e.objectives, v)
+            })
+            .collect())
+    }
+}
+
+#[test]
+fn constrained_fronts_hold_only_feasible_points_when_there_are_any() {
+    for alg in Algorithm::ALL {
+        let mut p = ConstrainedZdt1 {
+            inner: Zdt::new(ZdtKind::Zdt1, 8),
+            min_f1: 0.4,
+        };
+        let out = Executor::new(small(alg, 2000), 3).run(&mut p).unwrap();
+        assert!(out.front.len() > 3, "{alg}: {} points", out.front.len());
+        for s in &out.front {
+            assert!(s.is_feasible(), "{alg}: {s:?}");
+            assert!(s.objectives[0] >= 0.4, "{alg}: {s:?}");
+        }
+        let best = out.best.as_ref().unwrap();
+        assert!(best.is_feasible(), "{alg}");
+        // Unconstrained, the same run's front reaches below f1 = 0.4.
+        let free = Executor::new(small(alg, 2000), 3)
+            .run(&mut Zdt::new(ZdtKind::Zdt1, 8))
+            .unwrap();
+        assert!(free.front.iter().any(|s| s.objectives[0] < 0.4), "{alg}");
+    }
+}
+
+#[test]
+fn with_no_feasible_point_the_front_holds_the_least_violating() {
+    for alg in Algorithm::ALL {
+        let mut p = ConstrainedZdt1 {
+            inner: Zdt::new(ZdtKind::Zdt1, 8),
+            min_f1: 2.0,
+        };
+        let out = Executor::new(small(alg, 1000), 3).run(&mut p).unwrap();
+        assert!(!out.front.is_empty(), "{alg}");
+        // f1 <= 1 on ZDT1: the least violation is 1, at f1 = 1, and nothing is feasible.
+        let least = out
+            .front
+            .iter()
+            .map(|s| s.violation)
+            .fold(f64::INFINITY, f64::min);
+        for s in &out.front {
+            assert!(!s.is_feasible(), "{alg}");
+            assert_eq!(s.violation, least, "{alg}");
+        }
+        assert!(least < 1.05, "{alg}: least violation {least}");
+    }
+}

@@ -126,10 +126,7 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     fn sol(x: f64) -> Solution {
-        Solution {
-            params: vec![x; 10],
-            objectives: vec![x, 1.0 - x],
-        }
+        Solution::new(vec![x; 10], vec![x, 1.0 - x])
     }
 
     #[test]

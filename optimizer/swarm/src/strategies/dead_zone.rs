@@ -206,10 +206,8 @@ mod tests {
             position: x.to_vec(),
             velocity: vec![0.0; x.len()],
             objectives: vec![0.0],
-            best: Some(Solution {
-                params: pbest.to_vec(),
-                objectives: vec![0.0],
-            }),
+            violation: 0.0,
+            best: Some(Solution::new(pbest.to_vec(), vec![0.0])),
             stall,
         }
     }

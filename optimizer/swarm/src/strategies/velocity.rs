@@ -148,19 +148,13 @@ mod tests {
         let b = [Bound::new(0.0, 10.0), Bound::new(0.0, 10.0)];
         let mut a = Archive::new(10);
         for (x, f) in [([1.0, 5.0], [0.0, 1.0]), ([9.0, 5.5], [1.0, 0.0])] {
-            a.insert(Solution {
-                params: x.to_vec(),
-                objectives: f.to_vec(),
-            });
+            a.insert(Solution::new(x.to_vec(), f.to_vec()));
         }
         let vmax = rule.limits(&a, &b);
         assert_eq!(vmax, vec![4.0, 0.8]);
         // One leader (one objective): Table 5's limit.
         let mut single = Archive::new(1);
-        single.insert(Solution {
-            params: vec![1.0, 9.0],
-            objectives: vec![3.0],
-        });
+        single.insert(Solution::new(vec![1.0, 9.0], vec![3.0]));
         assert_eq!(rule.limits(&single, &b), vec![0.8, 0.8]);
     }
 }
