@@ -65,6 +65,9 @@ pub struct Reference {
     pub dof: usize,
     /// For each sample k: `q_ref[k][0..dof]` then `qd_ref[k][0..dof]`.
     pub data: Vec<f64>,
+    /// The arm's kinematic chain as the controller reads it (`cosim_model`'s
+    /// `Chain::to_wire`), or empty: no tool measures. At most [`crate::MAX_KINEMATICS`].
+    pub kinematics: Vec<f64>,
 }
 
 impl Reference {
@@ -89,7 +92,21 @@ impl Reference {
                 got: self.data.len(),
             });
         }
-        if !self.data.iter().all(|v| v.is_finite()) || !self.dt.is_finite() || self.dt <= 0.0 {
+        if self.kinematics.len() > crate::MAX_KINEMATICS {
+            return Err(ExchangeError::Invalid(format!(
+                "reference carries {} kinematics values; at most {} are allowed",
+                self.kinematics.len(),
+                crate::MAX_KINEMATICS
+            )));
+        }
+        if !self
+            .data
+            .iter()
+            .chain(&self.kinematics)
+            .all(|v| v.is_finite())
+            || !self.dt.is_finite()
+            || self.dt <= 0.0
+        {
             return Err(ExchangeError::Invalid(
                 "reference holds a non-finite value or dt <= 0".into(),
             ));
@@ -346,8 +363,24 @@ mod tests {
             steps: usize::MAX,
             dof: 1,
             data: vec![0.0; 4],
+            kinematics: Vec::new(),
         };
         assert!(r.validate().is_err());
+        let ok = Reference {
+            steps: 1,
+            ..r.clone()
+        };
+        assert!(ok.validate().is_ok());
+        let long = Reference {
+            kinematics: vec![0.0; crate::MAX_KINEMATICS + 1],
+            ..ok.clone()
+        };
+        assert!(long.validate().is_err());
+        let nan = Reference {
+            kinematics: vec![f64::NAN],
+            ..ok
+        };
+        assert!(nan.validate().is_err());
         let r = Reference {
             dof: 17,
             steps: 1,

@@ -1,7 +1,7 @@
 //! Wire types: the `#[repr(C)]` plain-data payloads that travel through shared memory.
 //!
 //! Every type carries an explicit iceoryx2 type name with the protocol version in it
-//! (`cosim.v1.StateBatch`), so a process built against another protocol version cannot
+//! (`cosim.v2.StateBatch`), so a process built against another protocol version cannot
 //! open the service: iceoryx2 refuses with `IncompatibleTypes`, which cosim turns into a
 //! clear error.
 //!
@@ -18,7 +18,7 @@ use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the wire protocol; part of every type name.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 /// Largest number of lanes one worker's sample carries.
 pub const MAX_LANES: usize = 256;
 /// Most workers (plant and controller pairs) one coordinator or `cosim host` starts: what
@@ -45,8 +45,13 @@ pub const fn check_lane_count(lanes: usize) -> Result<usize, LaneCountError> {
 pub const MAX_DOF: usize = 16;
 /// Capacity of a lanes x dof array.
 pub const MAX_LANE_DOF: usize = MAX_LANES * MAX_DOF;
-/// Largest number of objectives an episode result carries per lane.
-pub const MAX_OBJECTIVES: usize = 4;
+/// Largest number of values an episode result carries per lane: the controller's
+/// measures (objectives and constrained quantities) and its per-joint ones.
+pub const MAX_OBJECTIVES: usize = 32;
+/// Largest number of kinematics values a [`ReferenceHeader`]'s sample carries: a serial
+/// chain of [`MAX_DOF`] joints as the controller reads it (a count, 13 values per joint, a
+/// 12-value tool frame).
+pub const MAX_KINEMATICS: usize = 1 + 13 * MAX_DOF + 12;
 /// Bytes of a process name in [`Hello`].
 pub const NAME_LEN: usize = 64;
 
@@ -74,7 +79,7 @@ impl Role {
 /// Announcement a worker process sends to the coordinator once all its ports exist.
 #[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v1.Hello")]
+#[type_name("cosim.v2.Hello")]
 pub struct Hello {
     /// [`PROTOCOL_VERSION`] of the sender.
     pub protocol: u32,
@@ -130,7 +135,7 @@ pub enum Command {
 /// Coordinator -> plant and controller: one episode of `lanes` lanes.
 #[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v1.EpisodeSpec")]
+#[type_name("cosim.v2.EpisodeSpec")]
 pub struct EpisodeSpec {
     /// Episode id, unique within a run, > 0.
     pub episode: u64,
@@ -157,7 +162,7 @@ pub struct EpisodeSpec {
 /// Plant -> controller: the state of every lane after `step` control steps.
 #[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v1.StateBatch")]
+#[type_name("cosim.v2.StateBatch")]
 pub struct StateBatch {
     /// Episode this state belongs to.
     pub episode: u64,
@@ -182,7 +187,7 @@ pub struct StateBatch {
 /// Controller -> plant: the torques to hold over `[t_step, t_step+1)`.
 #[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v1.TorqueBatch")]
+#[type_name("cosim.v2.TorqueBatch")]
 pub struct TorqueBatch {
     /// Episode this command belongs to.
     pub episode: u64,
@@ -200,7 +205,7 @@ pub struct TorqueBatch {
 /// `lanes * n_params` values, lane-major.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v1.ParamsHeader")]
+#[type_name("cosim.v2.ParamsHeader")]
 pub struct ParamsHeader {
     /// Episode the parameters are for.
     pub episode: u64,
@@ -216,10 +221,12 @@ pub struct ParamsHeader {
 
 /// Header of the reference trajectory sample; the payload is a `[f64]` of
 /// `(steps + 1) * dof * 2` values: for each sample k, `q_ref[k][0..dof]` then
-/// `qd_ref[k][0..dof]`.
+/// `qd_ref[k][0..dof]`; then `kinematics` values: the arm's kinematic chain, with which
+/// the controller measures how far the tool strays from the reference path (0 values: no
+/// tool measures).
 #[derive(Clone, Copy, Debug, Default, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v1.ReferenceHeader")]
+#[type_name("cosim.v2.ReferenceHeader")]
 pub struct ReferenceHeader {
     /// Tag that episodes name in [`EpisodeSpec::reference`].
     pub tag: u64,
@@ -229,12 +236,16 @@ pub struct ReferenceHeader {
     pub steps: u32,
     /// Number of joints.
     pub dof: u32,
+    /// Number of kinematics values after the samples (0 to [`MAX_KINEMATICS`]).
+    pub kinematics: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
 }
 
 /// Controller -> coordinator: the outcome of one episode.
 #[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v1.EpisodeResult")]
+#[type_name("cosim.v2.EpisodeResult")]
 pub struct EpisodeResult {
     /// Episode this result belongs to.
     pub episode: u64,

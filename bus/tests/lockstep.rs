@@ -105,6 +105,7 @@ fn reference(dof: usize, steps: usize) -> Reference {
         steps,
         dof,
         data,
+        kinematics: Vec::new(),
     }
 }
 

@@ -83,6 +83,8 @@ fn objectives_from_csv(path: &Path, dt: f64) -> (ObjectiveValues, usize) {
         })
         .unzip();
     let t_col = col("t").unwrap();
+    let dev_col = col("ee_dev").unwrap();
+    let mut dev = 0.0f64;
     let (mut itae, mut effort, mut e2, mut u2) = (0.0, 0.0, 0.0, 0.0);
     let mut rows = 0;
     for (k, rec) in r.records().enumerate() {
@@ -90,6 +92,7 @@ fn objectives_from_csv(path: &Path, dt: f64) -> (ObjectiveValues, usize) {
         let v = |c: usize| rec[c].parse::<f64>().unwrap();
         let t = v(t_col);
         assert_eq!(t, k as f64 * dt, "row {k}: t is k dt");
+        dev = dev.max(v(dev_col));
         for j in 0..dof {
             let (ej, uj) = (v(e[j]), v(tau[j]));
             itae += t * ej.abs() * dt;
@@ -99,7 +102,17 @@ fn objectives_from_csv(path: &Path, dt: f64) -> (ObjectiveValues, usize) {
         }
         rows += 1;
     }
-    (ObjectiveValues([itae, effort, e2.sqrt(), u2.sqrt()]), rows)
+    let mut values = ObjectiveValues([f64::NAN; cosim_controller::objectives::COUNT]);
+    for (o, v) in [
+        (Objective::Itae, itae),
+        (Objective::Effort, effort),
+        (Objective::ErrorNorm, e2.sqrt()),
+        (Objective::TorqueNorm, u2.sqrt()),
+        (Objective::MaxToolDeviation, dev),
+    ] {
+        values.0[o.index()] = v;
+    }
+    (values, rows)
 }
 
 fn check_table10(dir: &Path) {
@@ -114,7 +127,18 @@ fn check_table10(dir: &Path) {
             result.config.study.steps(),
             "one row per control step"
         );
-        for o in Objective::ALL {
+        // The largest deviation of the rows (k < N) is at most the episode's, which also
+        // counts the final state.
+        let (rows_max, episode_max) = (
+            again[Objective::MaxToolDeviation],
+            c.point.objectives[Objective::MaxToolDeviation],
+        );
+        assert!(
+            rows_max <= episode_max,
+            "point {}: the trace's tool deviation reaches {rows_max} mm, more than the {episode_max} mm result.json records",
+            c.role.letter()
+        );
+        for o in cosim_report::traces::Trace::RECOMPUTED {
             let (want, got) = (c.point.objectives[o], again[o]);
             assert!(
                 got.to_bits() == want.to_bits(),
@@ -129,7 +153,9 @@ fn check_table10(dir: &Path) {
             .lines()
             .find(|l| l.starts_with(&format!("| **{}**", c.role.letter())))
             .unwrap();
-        let cells = Objective::ALL.map(|o| num(again[o])).join(" | ");
+        let cells = Objective::ALL
+            .map(|o| num(c.point.objectives[o]))
+            .join(" | ");
         assert!(row.contains(&cells), "{row} lacks {cells}");
     }
 }

@@ -3,12 +3,41 @@
 
 use crate::fuzzy_pid::FuzzyPid;
 use crate::kind::{layout_from_flags, ControllerKind};
-use crate::objectives::{Accumulator, COUNT};
+use crate::objectives::{tool_deviation, Accumulator, COUNT};
 use crate::pid::{pid_step, PidGains, PidState};
 use cosim_bus::{
     ControllerNode, EpisodeResult, EpisodeSpec, LaneStatus, ParamsHeader, Reference, WorkerStatus,
     MAX_DOF,
 };
+use cosim_model::kinematics::Chain;
+use cosim_model::nalgebra::Vector3;
+
+/// The arm's kinematics from the reference, and the tool point of the reference path at
+/// every sample: what the tool measures compare the plant's tool point with.
+#[derive(Debug)]
+struct ToolPath {
+    chain: Chain,
+    points: Vec<Vector3<f64>>,
+}
+
+impl ToolPath {
+    /// The tool path of `reference`, or `None` if it carries no kinematics; an error if
+    /// its kinematics are malformed or name another number of joints.
+    fn of(reference: &Reference) -> Result<Option<Self>, WorkerStatus> {
+        if reference.kinematics.is_empty() {
+            return Ok(None);
+        }
+        let chain =
+            Chain::from_wire(&reference.kinematics).map_err(|_| WorkerStatus::NoReference)?;
+        if chain.dof() != reference.dof {
+            return Err(WorkerStatus::NoReference);
+        }
+        let points = (0..=reference.steps)
+            .map(|k| chain.fk_frame(reference.q(k)).pos)
+            .collect();
+        Ok(Some(Self { chain, points }))
+    }
+}
 
 /// The control law of every lane of an episode.
 #[derive(Debug, Default)]
@@ -33,6 +62,8 @@ pub struct TrackingController {
     states: Vec<PidState>,
     acc: Vec<Accumulator>,
     reference: Option<Reference>,
+    tool: Option<ToolPath>,
+    steps: usize,
 }
 
 impl TrackingController {
@@ -104,8 +135,10 @@ impl ControllerNode for TrackingController {
             return Err(WorkerStatus::NoReference);
         }
         if self.reference.as_ref().map(|r| r.tag) != Some(reference.tag) {
+            self.tool = ToolPath::of(reference)?;
             self.reference = Some(reference.clone());
         }
+        self.steps = spec.steps as usize;
         self.torque_limit = spec.torque_limit[..self.dof].to_vec();
         if self.torque_limit.iter().any(|u| u.is_nan() || *u <= 0.0) {
             return Err(WorkerStatus::BadParams);
@@ -166,50 +199,76 @@ impl ControllerNode for TrackingController {
                     &mut tau[lane.clone()],
                 );
                 for j in 0..dof {
-                    acc.add(t, self.dt, e[j], tau[l * dof + j]);
+                    let u = tau[l * dof + j];
+                    acc.add(t, self.dt, e[j], u);
+                    acc.add_joint(j, e[j], u, self.torque_limit[j]);
                 }
-                continue;
+            } else {
+                for j in 0..dof {
+                    let i = l * dof + j;
+                    let e = q_ref[j] - q[i];
+                    let ec = qd_ref[j] - qd[i];
+                    let u_max = self.torque_limit[j];
+                    let u = match &self.law {
+                        Law::Pid(gains) => {
+                            pid_step(&gains[i], &mut self.states[i], e, ec, self.dt, u_max)
+                        }
+                        Law::Fuzzy(_) | Law::None => 0.0,
+                    };
+                    tau[i] = u;
+                    acc.add(t, self.dt, e, u);
+                    acc.add_joint(j, e, u, u_max);
+                }
             }
-            for j in 0..dof {
-                let i = l * dof + j;
-                let e = q_ref[j] - q[i];
-                let ec = qd_ref[j] - qd[i];
-                let u_max = self.torque_limit[j];
-                let u = match &self.law {
-                    Law::Pid(gains) => {
-                        pid_step(&gains[i], &mut self.states[i], e, ec, self.dt, u_max)
-                    }
-                    Law::Fuzzy(_) | Law::None => 0.0,
-                };
-                tau[i] = u;
-                acc.add(t, self.dt, e, u);
+            if let Some(tool) = &self.tool {
+                acc.add_tool(tool_deviation(&tool.chain, &q[lane], &tool.points[k]));
             }
+            acc.end_step(self.dt);
         }
     }
 
     fn finish(&mut self, q: &[f64], qd: &[f64]) {
         let dof = self.dof;
+        let q_ref = self.reference.as_ref().map(|r| r.q(self.steps));
         for (l, acc) in self.acc.iter_mut().enumerate() {
             let lane = l * dof..(l + 1) * dof;
             if !(q[lane.clone()]
                 .iter()
-                .chain(&qd[lane])
+                .chain(&qd[lane.clone()])
                 .all(|v| v.is_finite()))
             {
                 acc.diverged = true;
+            }
+            if acc.diverged {
+                continue;
+            }
+            if let Some(q_ref) = q_ref {
+                for j in 0..dof {
+                    acc.add_final_error(j, q_ref[j] - q[l * dof + j]);
+                }
+            }
+            if let Some(tool) = &self.tool {
+                acc.add_tool(tool_deviation(
+                    &tool.chain,
+                    &q[lane],
+                    &tool.points[self.steps],
+                ));
             }
         }
     }
 
     fn write_result(&self, result: &mut EpisodeResult) {
-        result.n_objectives = COUNT as u32;
+        let stride = COUNT + self.dof;
+        result.n_objectives = stride as u32;
         for (l, acc) in self.acc.iter().enumerate() {
             result.lane_status[l] = if acc.diverged {
                 LaneStatus::Diverged
             } else {
                 LaneStatus::Ok
             } as u32;
-            acc.values().write_to(result, l);
+            let joints = acc.wire_joint_maxima(self.dof);
+            acc.values()
+                .write_to(result, l, &joints[..self.dof], stride);
         }
     }
 }
@@ -237,6 +296,7 @@ mod tests {
             steps: 10,
             dof: 1,
             data: [1.0, 0.0].repeat(11),
+            kinematics: Vec::new(),
         };
         let header = ParamsHeader {
             episode: 1,
@@ -267,11 +327,24 @@ mod tests {
         c.write_result(&mut result);
         assert_eq!(result.lane_status[0], LaneStatus::Diverged as u32);
         assert_eq!(result.lane_status[1], LaneStatus::Ok as u32);
-        assert_eq!(result.objectives[..COUNT], [PENALTY; COUNT]);
+        // One joint: each lane carries its measures and one joint maximum.
+        assert_eq!(result.n_objectives as usize, COUNT + 1);
+        let lane = |l| crate::objectives::ObjectiveValues::from_result(&result, l).unwrap();
+        assert_eq!(lane(0).0, [PENALTY; COUNT]);
+        assert_eq!(
+            crate::objectives::ObjectiveValues::joint_maxima(&result, 0),
+            Some(&[PENALTY][..])
+        );
         // Lane 1: |e| = 1 for 10 steps: ITAE = sum_k k dt * 1 * dt, effort = 10 * 5 * dt.
         let itae: f64 = (0..10).map(|k| k as f64 * 1e-3 * 1e-3).sum();
-        assert!((result.objectives[COUNT + Objective::Itae.index()] - itae).abs() < 1e-15);
-        assert!((result.objectives[COUNT + Objective::Effort.index()] - 0.05).abs() < 1e-12);
+        assert!((lane(1)[Objective::Itae] - itae).abs() < 1e-15);
+        assert!((lane(1)[Objective::Effort] - 0.05).abs() < 1e-12);
+        assert_eq!(lane(1)[Objective::PeakTorqueFraction], 1.0, "saturated");
+        assert_eq!(lane(1)[Objective::MaxJointError], 1.0);
+        assert_eq!(
+            crate::objectives::ObjectiveValues::joint_maxima(&result, 1),
+            Some(&[1.0][..])
+        );
     }
 
     #[test]
@@ -289,6 +362,7 @@ mod tests {
             steps: 1,
             dof: 1,
             data: vec![0.0; 4],
+            kinematics: Vec::new(),
         };
         let mut c = TrackingController::new();
         let h = ParamsHeader {

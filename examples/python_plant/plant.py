@@ -29,7 +29,7 @@ MAX_LANES = 256
 MAX_DOF = 16
 MAX_LANE_DOF = MAX_LANES * MAX_DOF
 NAME_LEN = 64
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
 
 ROLE_PLANT = 1
 COMMAND_RUN, COMMAND_SHUTDOWN = 1, 2
@@ -49,7 +49,7 @@ class Hello(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "cosim.v1.Hello"
+        return "cosim.v2.Hello"
 
 
 class EpisodeSpec(ctypes.Structure):
@@ -68,7 +68,7 @@ class EpisodeSpec(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "cosim.v1.EpisodeSpec"
+        return "cosim.v2.EpisodeSpec"
 
 
 class StateBatch(ctypes.Structure):
@@ -86,7 +86,7 @@ class StateBatch(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "cosim.v1.StateBatch"
+        return "cosim.v2.StateBatch"
 
 
 class TorqueBatch(ctypes.Structure):
@@ -100,7 +100,7 @@ class TorqueBatch(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "cosim.v1.TorqueBatch"
+        return "cosim.v2.TorqueBatch"
 
 
 # --- the physics -------------------------------------------------------------------------

@@ -12,6 +12,9 @@
 //! - [`trajectory`]: the reference trajectories; [`torque_sizing`]: feed-forward torques
 //!   along a reference and motor sizing.
 pub mod dynamics;
+
+/// The linear algebra the model's types are made of ([`kinematics::Frame`]'s fields).
+pub use nalgebra;
 pub mod kinematics;
 pub mod model;
 pub mod model_file;

@@ -1,5 +1,6 @@
 //! `front.csv` and `evaluations.csv`: `result.json`'s front and evaluations as tables, one
-//! row per point, every objective and every parameter (named) in its own column.
+//! row per point, every measure (objectives and constrained quantities), the constraint
+//! violation (0: feasible) and every parameter (named) in its own column.
 
 use super::points::Chosen;
 use super::tables::param_names;
@@ -23,7 +24,7 @@ fn writer(path: &Path) -> anyhow::Result<csv::Writer<std::fs::File>> {
 }
 
 /// Writes `front.csv`: `index`, `role` (the letters of A/B/C it is, space-separated, or
-/// empty), the objectives, the parameters.
+/// empty), the measures, `violation`, the parameters.
 pub fn write_front(
     result: &RunResult,
     points: &[Chosen; 3],
@@ -33,6 +34,7 @@ pub fn write_front(
     let mut w = writer(path)?;
     let mut header = vec!["index".to_string(), "role".to_string()];
     header.extend(Objective::NAMES.iter().map(|n| n.to_string()));
+    header.push("violation".into());
     header.extend(param_names(&result.config, dof));
     w.write_record(&header)?;
     for (i, p) in result.front.iter().enumerate() {
@@ -43,6 +45,7 @@ pub fn write_front(
             .collect();
         let mut row = vec![i.to_string(), roles.join(" ")];
         row.extend(Objective::ALL.iter().map(|&o| p.objectives[o].to_string()));
+        row.push(p.violation.to_string());
         row.extend(p.params.iter().map(f64::to_string));
         w.write_record(&row)?;
     }
@@ -52,13 +55,14 @@ pub fn write_front(
 }
 
 /// Writes `evaluations.csv`: `evaluation` (order, from 0), `iteration`, `particle`,
-/// `status`, the objectives, the parameters.
+/// `status`, the measures, `violation`, the parameters.
 pub fn write_evaluations(result: &RunResult, dof: usize, path: &Path) -> anyhow::Result<()> {
     let mut w = writer(path)?;
     let mut header: Vec<String> = ["evaluation", "iteration", "particle", "status"]
         .map(String::from)
         .to_vec();
     header.extend(Objective::NAMES.iter().map(|n| n.to_string()));
+    header.push("violation".into());
     header.extend(param_names(&result.config, dof));
     w.write_record(&header)?;
     for (n, e) in result.evaluations.iter().enumerate() {
@@ -69,6 +73,7 @@ pub fn write_evaluations(result: &RunResult, dof: usize, path: &Path) -> anyhow:
             status_name(e.status).to_string(),
         ];
         row.extend(Objective::ALL.iter().map(|&o| e.objectives[o].to_string()));
+        row.push(e.violation.to_string());
         row.extend(e.params.iter().map(f64::to_string));
         w.write_record(&row)?;
     }

@@ -28,7 +28,6 @@ pub mod tables;
 pub mod traces;
 
 use anyhow::{bail, Context};
-use cosim_controller::objectives::Objective;
 use cosim_optimizer::coordinator::{study_arm, RunResult};
 use points::{select, Chosen};
 use std::path::{Path, PathBuf};
@@ -125,7 +124,7 @@ fn render(
     if let Some(traces) = traces {
         for (c, t) in traces {
             let again = t.objectives(result.config.study.dt);
-            if Objective::ALL
+            if Trace::RECOMPUTED
                 .iter()
                 .any(|&o| again[o].to_bits() != c.point.objectives[o].to_bits())
             {

@@ -243,7 +243,7 @@ pub fn render(
     }
 
     s += "\n## Table 10: objectives of A, B, C\n\n";
-    s += &tables::table10(points);
+    s += &tables::table10(points, &result.config.study.constraints);
     if traces.is_some() {
         s += "\nEvery value above is recomputed from the point's traces file (`traces_A.csv` etc.) with the controller's own sums and found equal bit for bit.\n";
     }

@@ -1,11 +1,12 @@
-//! The paper's tables for points A, B, C, as markdown: Table 10 (the four objectives),
+//! The paper's tables for points A, B, C, as markdown: Table 10 (every measure, the
+//! constrained quantities among them, and what each point does),
 //! Table 6 (what was tuned: scale factors, membership vertices, base gains; PID gains for
 //! a PID study) and Tables 7-9 (the rule tables, as `cosim fuzzy export` prints them).
 
 use super::points::Chosen;
 use cosim_controller::objectives::Objective;
 use cosim_controller::params::FuzzyPidDesign;
-use cosim_optimizer::coordinator::{fuzzy_layout, ControllerChoice, RunConfig};
+use cosim_optimizer::coordinator::{fuzzy_layout, Constraints, ControllerChoice, RunConfig};
 use std::fmt::Write as _;
 
 /// `x` with 6 significant digits: fixed-point between 1e-3 and 1e6, scientific otherwise.
@@ -41,25 +42,89 @@ fn role_cell(c: &Chosen) -> String {
     format!("**{}** ({})", c.role.letter(), c.meaning)
 }
 
-/// Table 10: the four objectives of A, B, C.
-pub fn table10(points: &[Chosen; 3]) -> String {
+/// Table 10: every measure of A, B, C (the paper's objectives and the constrained
+/// quantities), their constraint violation, and a sentence per point on what it does.
+pub fn table10(points: &[Chosen; 3], constraints: &Constraints) -> String {
     let mut s = String::from("| point | ");
     s += &Objective::ALL
         .map(|o| format!("`{}`", o.name()))
         .join(" | ");
-    s += " | front index |\n|---|";
-    s += &"---:|".repeat(Objective::ALL.len() + 1);
+    s += " | violation | front index |\n|---|";
+    s += &"---:|".repeat(Objective::ALL.len() + 2);
     s += "\n";
     for c in points {
         let values = Objective::ALL.map(|o| num(c.point.objectives[o]));
         let index = c
             .front_index
             .map_or("(not on the front)".into(), |i| i.to_string());
-        let _ = writeln!(s, "| {} | {} | {index} |", role_cell(c), values.join(" | "));
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {index} |",
+            role_cell(c),
+            values.join(" | "),
+            num(c.point.violation)
+        );
+    }
+    s += "\n";
+    for c in points {
+        let _ = writeln!(s, "- {}", what_it_does(c, constraints));
     }
     s += "\n";
     for o in Objective::ALL {
         let _ = writeln!(s, "- `{}`: {}", o.name(), o.doc().trim());
+    }
+    s += "- `violation`: the sum over the study's constraints of `max(0, (measured - limit) / limit)`; 0 meets them all.\n";
+    s
+}
+
+/// One sentence on what point `c` does: how far its tool strays, how hard it pushes its
+/// motors and how smooth its torque is, and whether it meets the study's constraints.
+pub fn what_it_does(c: &Chosen, constraints: &Constraints) -> String {
+    let o = &c.point.objectives;
+    if !o.has(Objective::MaxToolDeviation) {
+        return format!(
+            "**{}** ({}): its result file predates the tool and torque measures.",
+            c.role.letter(),
+            c.meaning
+        );
+    }
+    let mut s = format!(
+        "**{}** ({}) keeps the tool within {} mm of the path (RMS {} mm), its largest joint error is {} mrad, its torque peaks at {} % of a joint's limit, and its torque chatter is {} /s",
+        c.role.letter(),
+        c.meaning,
+        num(o[Objective::MaxToolDeviation]),
+        num(o[Objective::RmsToolDeviation]),
+        num(o[Objective::MaxJointError] * 1000.0),
+        num(o[Objective::PeakTorqueFraction] * 100.0),
+        num(o[Objective::TorqueChatter]),
+    );
+    if constraints.is_empty() {
+        s += "; the study sets no constraints.";
+        return s;
+    }
+    // Per-joint maxima are not in result.json; a per-joint limit is judged by the
+    // recorded violation alone.
+    let missed: Vec<String> = constraints
+        .readings(o, &[])
+        .iter()
+        .filter(|r| r.key != "max_joint_error_rad" && r.excess > 0.0)
+        .map(|r| format!("`{}` ({} against {})", r.key, num(r.measured), num(r.limit)))
+        .collect();
+    if c.point.is_feasible() {
+        s += ": it meets every constraint of the study.";
+    } else if missed.is_empty() {
+        let _ = write!(
+            s,
+            ": it misses the study's constraints (violation {}).",
+            num(c.point.violation)
+        );
+    } else {
+        let _ = write!(
+            s,
+            ": it misses {} (violation {}).",
+            missed.join(", "),
+            num(c.point.violation)
+        );
     }
     s
 }

@@ -7,7 +7,7 @@
 //! objectives recomputed from it equal the controller's exactly.
 
 use anyhow::{bail, Context};
-use cosim_controller::objectives::{Accumulator, ObjectiveValues};
+use cosim_controller::objectives::{Accumulator, Objective, ObjectiveValues};
 use std::path::Path;
 
 /// One episode's traces: step k = 0..steps-1 holds `y_k` (the state the controller
@@ -78,8 +78,19 @@ impl Trace {
             .collect()
     }
 
-    /// The objectives recomputed from the trace with the controller's own accumulation
-    /// (`cosim_controller::objectives::Accumulator`), in its order: steps, then joints.
+    /// The measures a trace recomputes exactly: the sums over its steps (the others need
+    /// the final state and the torque limits, which a trace file does not hold; the replay
+    /// checks every measure against the study's, bit for bit).
+    pub const RECOMPUTED: [Objective; 4] = [
+        Objective::Itae,
+        Objective::Effort,
+        Objective::ErrorNorm,
+        Objective::TorqueNorm,
+    ];
+
+    /// The measures of [`Self::RECOMPUTED`] recomputed from the trace with the
+    /// controller's own accumulation (`cosim_controller::objectives::Accumulator`), in its
+    /// order: steps, then joints (the other measures are meaningless here).
     pub fn objectives(&self, dt: f64) -> ObjectiveValues {
         let mut acc = Accumulator::default();
         for (k, &t) in self.t.iter().enumerate() {

@@ -152,12 +152,25 @@ fn take_reference(
         .map_err(|e| ExchangeError::iox("receive reference", e))?
     {
         let h = *sample.user_header();
+        let payload = sample.payload();
+        let Some(split) = payload.len().checked_sub(h.kinematics as usize) else {
+            tracing::warn!(
+                worker = w.0,
+                "reference refused: {} kinematics values in a payload of {}",
+                h.kinematics,
+                payload.len()
+            );
+            *reference = None;
+            continue;
+        };
+        let (data, kinematics) = payload.split_at(split);
         let candidate = Reference {
             tag: h.tag,
             dt: h.dt,
             steps: h.steps as usize,
             dof: h.dof as usize,
-            data: sample.payload().to_vec(),
+            data: data.to_vec(),
+            kinematics: kinematics.to_vec(),
         };
         // A reference whose header disagrees with its payload is never used: the
         // episodes that name it fail with `NoReference`.

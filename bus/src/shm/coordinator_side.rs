@@ -391,7 +391,7 @@ impl Exchange for ShmWorker {
             let publisher = self
                 .reference_service
                 .publisher_builder()
-                .initial_max_slice_len(reference.data.len())
+                .initial_max_slice_len(reference.data.len() + reference.kinematics.len())
                 .allocation_strategy(AllocationStrategy::PowerOfTwo)
                 .create()
                 .map_err(|e| ExchangeError::iox(format!("publisher {name}"), e))?;
@@ -401,15 +401,23 @@ impl Exchange for ShmWorker {
             return Err(ExchangeError::Invalid("reference publisher missing".into()));
         };
         let mut sample = publisher
-            .loan_slice_uninit(reference.data.len())
+            .loan_slice_uninit(reference.data.len() + reference.kinematics.len())
             .map_err(|e| ExchangeError::iox(format!("loan {name}"), e))?;
         *sample.user_header_mut() = ReferenceHeader {
             tag: reference.tag,
             dt: reference.dt,
             steps: reference.steps as u32,
             dof: reference.dof as u32,
+            kinematics: reference.kinematics.len() as u32,
+            reserved: 0,
         };
-        let sample = sample.write_from_slice(&reference.data);
+        let payload: Vec<f64> = reference
+            .data
+            .iter()
+            .chain(&reference.kinematics)
+            .copied()
+            .collect();
+        let sample = sample.write_from_slice(&payload);
         sample
             .send()
             .map_err(|e| ExchangeError::iox(format!("send {name}"), e))?;

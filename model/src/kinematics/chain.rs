@@ -222,4 +222,100 @@ impl Chain {
         self.jacobian_into(q, &mut cols[..n]);
         Matrix6xX::from_columns(&cols[..n])
     }
+
+    /// The chain as plain numbers, for a process that computes forward kinematics without
+    /// the model (the controller's tool-path check): `[n, link 1 .. link n, tool]`, each
+    /// link [`WIRE_LINK`] values (a kind, 0 = D-H row `cos α, sin α, a, d, offset` then
+    /// zeros, 1 = origin frame: rotation column-major then translation), the tool a frame
+    /// (12 values). The joint ranges are not carried.
+    pub fn to_wire(&self) -> Vec<f64> {
+        let mut out = Vec::with_capacity(1 + WIRE_LINK * self.dof() + 12);
+        out.push(self.dof() as f64);
+        for l in &self.links {
+            let mut v = [0.0; WIRE_LINK];
+            match l {
+                Link::Dh(d) => v[..6].copy_from_slice(&[0.0, d.ca, d.sa, d.a, d.d, d.offset]),
+                Link::Origin(f) => {
+                    v[0] = 1.0;
+                    write_frame(f, &mut v[1..]);
+                }
+            }
+            out.extend_from_slice(&v);
+        }
+        let mut tool = [0.0; 12];
+        write_frame(&self.tool, &mut tool);
+        out.extend_from_slice(&tool);
+        out
+    }
+
+    /// The chain [`Chain::to_wire`] wrote, checked before anything is indexed: a count
+    /// of 1 to [`MAX_JOINTS`] joints, the length it implies, known link kinds, finite
+    /// values. Its joint ranges are unbounded.
+    pub fn from_wire(values: &[f64]) -> Result<Self, String> {
+        let Some(&n) = values.first() else {
+            return Err("the kinematics are empty".into());
+        };
+        if !(n >= 1.0 && n <= MAX_JOINTS as f64 && n.fract() == 0.0) {
+            return Err(format!(
+                "the kinematics name {n} joints; 1 to {MAX_JOINTS} are allowed"
+            ));
+        }
+        let n = n as usize;
+        let want = wire_len(n);
+        if values.len() != want {
+            return Err(format!(
+                "the kinematics of {n} joints hold {} values, not {want}",
+                values.len()
+            ));
+        }
+        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+            return Err(format!("the kinematics hold a non-finite value ({v})"));
+        }
+        let mut links = Vec::with_capacity(n);
+        for (i, v) in values[1..1 + WIRE_LINK * n]
+            .chunks_exact(WIRE_LINK)
+            .enumerate()
+        {
+            links.push(match v[0] {
+                0.0 => Link::Dh(DhLink {
+                    ca: v[1],
+                    sa: v[2],
+                    a: v[3],
+                    d: v[4],
+                    offset: v[5],
+                }),
+                1.0 => Link::Origin(read_frame(&v[1..])),
+                k => return Err(format!("joint {} of the kinematics has kind {k}", i + 1)),
+            });
+        }
+        Ok(Self {
+            links,
+            tool: read_frame(&values[1 + WIRE_LINK * n..]),
+            lower: vec![f64::NEG_INFINITY; n],
+            upper: vec![f64::INFINITY; n],
+        })
+    }
+}
+
+/// Values per link in [`Chain::to_wire`]: a kind and a frame's 12 numbers.
+pub const WIRE_LINK: usize = 13;
+
+/// Length of [`Chain::to_wire`] for `n` joints.
+pub const fn wire_len(n: usize) -> usize {
+    1 + WIRE_LINK * n + 12
+}
+
+/// The longest [`Chain::to_wire`]: that of [`MAX_JOINTS`] joints.
+pub const MAX_WIRE_LEN: usize = wire_len(MAX_JOINTS);
+
+fn write_frame(f: &Frame, out: &mut [f64]) {
+    out[..9].copy_from_slice(f.rot.as_slice());
+    out[9..12].copy_from_slice(f.pos.as_slice());
+}
+
+fn read_frame(v: &[f64]) -> Frame {
+    Frame {
+        rot: nalgebra::Matrix3::from_column_slice(&v[..9]),
+        pos: Vector3::new(v[9], v[10], v[11]),
+    }
 }

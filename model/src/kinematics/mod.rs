@@ -10,7 +10,7 @@ mod chain;
 mod frame;
 pub mod ik;
 
-pub use chain::{Chain, MAX_JOINTS};
+pub use chain::{wire_len, Chain, MAX_JOINTS, MAX_WIRE_LEN, WIRE_LINK};
 pub use frame::{pose_error, rotation_log, Frame, ROTATION_EXACT};
 pub use ik::{
     why_no_closed_form, ClosedForm, IkError, IkMode, IkOptions, IkSearch, IkSolution, IkSolver,

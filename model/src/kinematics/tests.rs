@@ -525,3 +525,58 @@ fn the_closed_form_handles_the_wrist_centre_on_joint_1s_axis() {
         "only {answered} of 120 targets on axis 1 were answered"
     );
 }
+
+#[test]
+fn the_chain_survives_its_wire_form_bit_for_bit() {
+    let urdf = include_str!("../../../plant/tests/data/industrial_6r.urdf");
+    let mut models: Vec<crate::model::ArmModel> = crate::model::BuiltinArm::all()
+        .iter()
+        .map(|a| a.model())
+        .collect();
+    let tip = crate::urdf::UrdfImport {
+        tip_link: Some("tool0".into()),
+        ..Default::default()
+    };
+    models.push(crate::urdf::from_urdf_str(urdf, &tip).unwrap());
+    for model in models {
+        let chain = Chain::new(&model).unwrap();
+        let wire = chain.to_wire();
+        assert_eq!(wire.len(), super::wire_len(chain.dof()));
+        let back = Chain::from_wire(&wire).unwrap();
+        for k in 0..20 {
+            let q: Vec<f64> = (0..chain.dof())
+                .map(|j| 0.37 * (k as f64) - 0.21 * j as f64)
+                .collect();
+            assert_eq!(back.fk_frame(&q), chain.fk_frame(&q));
+        }
+    }
+    let good = Chain::new(&crate::model::ArmModel::paper_6dof())
+        .unwrap()
+        .to_wire();
+    for (bad, why) in [
+        (vec![], "empty"),
+        (vec![0.0], "0 joints"),
+        (vec![17.0], "17 joints"),
+        (vec![2.5], "2.5 joints"),
+        (good[..good.len() - 1].to_vec(), "not 91"),
+        (
+            {
+                let mut v = good.clone();
+                v[1] = 7.0;
+                v
+            },
+            "kind 7",
+        ),
+        (
+            {
+                let mut v = good.clone();
+                v[3] = f64::NAN;
+                v
+            },
+            "non-finite",
+        ),
+    ] {
+        let e = Chain::from_wire(&bad).unwrap_err();
+        assert!(e.contains(why), "{why}: {e}");
+    }
+}

@@ -168,6 +168,9 @@ impl ArmModel {
 mod tests {
     use super::*;
 
+    // clap's spelling is there only with the `clap` feature (`cargo test -p cosim-model
+    // --features clap`, and every `--all-features` run).
+    #[cfg(feature = "clap")]
     #[test]
     fn every_spelling_of_an_arm_name_agrees() {
         use clap::ValueEnum;

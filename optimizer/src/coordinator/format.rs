@@ -17,16 +17,19 @@ pub struct FileFormat {
     pub current: u32,
 }
 
-/// `result.json`.
+/// `result.json`. Format 3 added the constraint violation of every evaluation and point,
+/// `feasible`, and the tool, joint-error, peak-torque and chatter measures (a file of
+/// format 1 or 2 reads them as not measured).
 pub const RESULT: FileFormat = FileFormat {
     what: "result.json",
-    current: 2,
+    current: 3,
 };
 
-/// The checkpoint (`checkpoint/run.json` and `checkpoint/state.json`).
+/// The checkpoint (`checkpoint/run.json` and `checkpoint/state.json`). Format 3 added the
+/// constraint violations (an earlier checkpoint's points are feasible).
 pub const CHECKPOINT: FileFormat = FileFormat {
     what: "the checkpoint",
-    current: 2,
+    current: 3,
 };
 
 impl FileFormat {

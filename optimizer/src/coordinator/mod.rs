@@ -29,9 +29,9 @@ pub mod test_hooks;
 pub use bounds::{derived_bounds, BoundsConfig, StudyBounds};
 pub use checkpoint::{OpenMode, RunDir};
 pub use config::{
-    ControllerChoice, EnsembleConfig, FuzzyStudyConfig, ObjectiveList, ReferenceConfig,
-    ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport, MAX_ITERATIONS,
-    MAX_POPULATION, MAX_RESTARTS, MAX_TIMEOUT_MS,
+    Constraints, ControllerChoice, EnsembleConfig, FuzzyStudyConfig, JointLimits, ObjectiveList,
+    Reading, ReferenceConfig, ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport,
+    MAX_ITERATIONS, MAX_POPULATION, MAX_RESTARTS, MAX_TIMEOUT_MS,
 };
 pub use ensemble::{result_timeout, Ensemble, EnsembleSetup, EnsembleWatch, Job, JobOutcome};
 pub use error::CoordinatorError;
@@ -42,5 +42,5 @@ pub use run::{
 };
 pub use study::{
     controller_code, ensemble_setup, episode_spec, fuzzy_layout, study_arm, study_bounds, ArmStudy,
-    EvaluationRecord, Objectives,
+    EvaluationRecord, Objectives, PointOutcome,
 };

@@ -17,8 +17,16 @@ fn quintic(a: f64, tm: f64, t: f64) -> (f64, f64) {
     (pos, vel)
 }
 
-/// The study's reference for `arm`, tagged `tag`.
+/// The study's reference for `arm`, tagged `tag`, with the arm's kinematics for the
+/// controller's tool measures.
 pub fn build_reference(study: &StudyConfig, arm: &ArmModel, tag: u64) -> Result<Reference, String> {
+    let mut reference = reference_samples(study, arm, tag)?;
+    reference.kinematics = Chain::new(arm).map_err(|e| e.to_string())?.to_wire();
+    Ok(reference)
+}
+
+/// The study's reference samples for `arm` (no kinematics yet).
+fn reference_samples(study: &StudyConfig, arm: &ArmModel, tag: u64) -> Result<Reference, String> {
     let dof = arm.dof();
     let from_trajectory = |t: Trajectory| -> Result<Reference, String> {
         let steps = study.steps();
@@ -39,6 +47,7 @@ pub fn build_reference(study: &StudyConfig, arm: &ArmModel, tag: u64) -> Result<
             steps,
             dof,
             data,
+            kinematics: Vec::new(),
         })
     };
     let speed = study.reference.speed_mm_s / 1000.0;
@@ -103,6 +112,7 @@ fn quintic_reference(study: &StudyConfig, dof: usize, tag: u64) -> Reference {
         steps,
         dof,
         data,
+        kinematics: Vec::new(),
     }
 }
 

@@ -26,6 +26,17 @@ pub struct Best {
     pub params: Vec<f64>,
     /// What its episode measured.
     pub objectives: Objectives,
+    /// Its constraint violation (0: it meets every constraint of the study; files of
+    /// earlier releases have none).
+    #[serde(default)]
+    pub violation: f64,
+}
+
+impl Best {
+    /// Whether it meets every constraint of its study.
+    pub fn is_feasible(&self) -> bool {
+        self.violation <= 0.0
+    }
 }
 
 /// Facts about a run that are not part of its deterministic result.
@@ -62,8 +73,14 @@ pub struct RunResult {
     pub config: RunConfig,
     /// The best controller (one objective), or the archive's knee point (two).
     pub best: Best,
-    /// The final Pareto front (two objectives; one point for one objective).
+    /// The final Pareto front (two objectives; one point for one objective): feasible
+    /// points only when there is any, else the least-violating ones.
     pub front: Vec<Best>,
+    /// Whether any evaluation met every constraint of the study (always without
+    /// constraints). `false`: no feasible controller was found, and `best` and `front` are
+    /// the least-violating points.
+    #[serde(default = "feasible_by_default")]
+    pub feasible: bool,
     /// Every evaluation, in order.
     pub evaluations: Vec<EvaluationRecord>,
     /// How often each mechanism of the swarm acted (dead zone, population, Eq. 25-26
@@ -296,6 +313,7 @@ fn run_core(
             .map(|r| Best {
                 params: r.params.clone(),
                 objectives: r.objectives,
+                violation: r.violation,
             })
     };
     let best = outcome
@@ -312,6 +330,7 @@ fn run_core(
     Ok(RunResult {
         format: super::format::RESULT.current,
         config: config.clone(),
+        feasible: records.iter().any(|r| r.violation <= 0.0),
         best,
         front,
         evaluations: records,
@@ -324,6 +343,11 @@ fn run_core(
             hosts,
         },
     })
+}
+
+/// A `result.json` of an earlier release had no constraints: its points are feasible.
+fn feasible_by_default() -> bool {
+    true
 }
 
 /// Writes `result` as `dir/result.json` (creating `dir`), atomically.

@@ -33,11 +33,29 @@ pub struct EvaluationRecord {
     pub params: Vec<f64>,
     /// What the episode measured.
     pub objectives: Objectives,
+    /// How far it is from meeting the study's constraints: the sum of the normalised
+    /// excesses (0: feasible, and always 0 without constraints; files of earlier releases
+    /// have none).
+    #[serde(default)]
+    pub violation: f64,
     /// How it ended.
     pub status: EvalStatus,
     /// For a failed evaluation (status `failed`): why its episode kept failing its worker.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
+}
+
+/// What one point's evaluation gave (see [`ArmStudy::evaluate_points_why`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointOutcome {
+    /// Every measure of its episode.
+    pub objectives: Objectives,
+    /// How it ended.
+    pub status: EvalStatus,
+    /// For a failed point: why.
+    pub reason: Option<String>,
+    /// Its constraint violation (0: feasible).
+    pub violation: f64,
 }
 
 /// The closed-loop problem of a run; owns nothing but its description and the records.
@@ -220,18 +238,17 @@ impl<'e> ArmStudy<'e> {
         Ok(self
             .evaluate_points_why(points)?
             .into_iter()
-            .map(|(o, s, _)| (o, s))
+            .map(|p| (p.objectives, p.status))
             .collect())
     }
 
-    /// [`Self::evaluate_points`], with the reason of each point that failed (status
-    /// [`EvalStatus::Failed`]: its episode kept failing its worker; objectives hold
-    /// [`PENALTY`]).
-    #[allow(clippy::type_complexity)]
+    /// [`Self::evaluate_points`], with each point's constraint violation and the reason
+    /// of each point that failed (status [`EvalStatus::Failed`]: its episode kept failing
+    /// its worker; objectives hold [`PENALTY`]).
     pub fn evaluate_points_why(
         &mut self,
         points: &[Vec<f64>],
-    ) -> Result<Vec<(Objectives, EvalStatus, Option<String>)>, CoordinatorError> {
+    ) -> Result<Vec<PointOutcome>, CoordinatorError> {
         // At most `lanes` per episode, in rounds of one episode per worker, the points
         // spread evenly over the episodes: 200 points on 2 workers x 64 lanes are four
         // episodes of 50 (two rounds, every worker busy in both), not 64, 64, 64 and 8
@@ -286,11 +303,18 @@ impl<'e> ArmStudy<'e> {
             }
             for (l, failure) in outcome.failures.iter().enumerate() {
                 if let Some(reason) = failure {
-                    out.push((
-                        ObjectiveValues([PENALTY; COUNT]),
-                        EvalStatus::Failed,
-                        Some(reason.clone()),
-                    ));
+                    let objectives = ObjectiveValues([PENALTY; COUNT]);
+                    let joints = vec![PENALTY; self.arm.dof()];
+                    out.push(PointOutcome {
+                        violation: self
+                            .config
+                            .study
+                            .constraints
+                            .violation(&objectives, &joints),
+                        objectives,
+                        status: EvalStatus::Failed,
+                        reason: Some(reason.clone()),
+                    });
                     continue;
                 }
                 let objectives = ObjectiveValues::from_result(r, l).ok_or_else(|| {
@@ -299,17 +323,34 @@ impl<'e> ArmStudy<'e> {
                         r.episode
                     ))
                 })?;
+                let joints = ObjectiveValues::joint_maxima(r, l)
+                    .filter(|j| j.len() == self.arm.dof())
+                    .ok_or_else(|| {
+                        CoordinatorError::Other(format!(
+                            "episode {} carries {} values per lane, not the {} measures and {} \
+                             joint errors of this arm: is the controller of another release?",
+                            r.episode,
+                            r.n_objectives,
+                            COUNT,
+                            self.arm.dof()
+                        ))
+                    })?;
                 let status = match LaneStatus::from_wire(r.lane_status[l]) {
                     Some(LaneStatus::Ok) => EvalStatus::Ok,
                     _ => EvalStatus::Diverged,
                 };
-                out.push((objectives, status, None));
+                out.push(PointOutcome {
+                    violation: self.config.study.constraints.violation(&objectives, joints),
+                    objectives,
+                    status,
+                    reason: None,
+                });
             }
         }
         if let Some(reason) = out
             .iter()
-            .all(|(_, s, _)| *s == EvalStatus::Failed)
-            .then(|| out.first().and_then(|(_, _, r)| r.clone()))
+            .all(|p| p.status == EvalStatus::Failed)
+            .then(|| out.first().and_then(|p| p.reason.clone()))
             .flatten()
         {
             return Err(CoordinatorError::Other(format!(
@@ -383,10 +424,18 @@ pub(super) fn status_words(r: &EpisodeResult) -> String {
 /// Turns a failed episode into an error that says what happened and what to do.
 fn check_episode(r: &EpisodeResult, arm: &ArmModel) -> Result<(), CoordinatorError> {
     let status = WorkerStatus::from_wire(r.status);
-    if status == Some(WorkerStatus::Ok) && r.n_objectives as usize == COUNT {
+    let per_lane = COUNT + arm.dof();
+    if status == Some(WorkerStatus::Ok) && r.n_objectives as usize == per_lane {
         return Ok(());
     }
     let message = match status {
+        Some(WorkerStatus::Ok) => format!(
+            "episode {} carries {} values per lane, not the {COUNT} measures and {} joint \
+             errors this build's controller sends: is the controller of another release?",
+            r.episode,
+            r.n_objectives,
+            arm.dof()
+        ),
         Some(WorkerStatus::DofMismatch) => format!(
             "the plant has {} joints but the arm `{}` has {}; start a plant for this arm",
             r.detail,
@@ -416,14 +465,19 @@ impl Problem for ArmStudy<'_> {
         super::checkpoint::fault_point("evaluated");
         let first = self.records.len();
         let mut out = Vec::with_capacity(results.len());
-        for (particle, ((objectives, status, reason), params)) in
-            results.into_iter().zip(batch.points).enumerate()
-        {
+        for (particle, (outcome, params)) in results.into_iter().zip(batch.points).enumerate() {
+            let PointOutcome {
+                objectives,
+                status,
+                reason,
+                violation,
+            } = outcome;
             self.records.push(EvaluationRecord {
                 iteration: batch.iteration,
                 particle,
                 params: params.clone(),
                 objectives,
+                violation,
                 status,
                 reason,
             });
@@ -437,7 +491,7 @@ impl Problem for ArmStudy<'_> {
             out.push(Evaluation {
                 objectives: values,
                 status,
-                violation: 0.0,
+                violation,
             });
         }
         if let Some(journal) = &self.journal {

@@ -4,17 +4,20 @@
 //! - [`RunConfig`] (here): the seed and the three tables;
 //! - [`StudyConfig`] and what it holds (`study.rs`): the simulated closed loop;
 //! - [`ObjectiveList`] (`objectives.rs`): what a study minimises, by name;
+//! - [`Constraints`] (`constraints.rs`): what a controller must meet to count;
 //! - [`EnsembleConfig`] (`ensemble.rs`): how evaluations are farmed out;
 //! - `limits.rs`: the largest values a config may give ([`MAX_POPULATION`], ...);
 //! - `validate.rs`: every check, one named step per table and concern, and
 //!   [`RunConfigError`], which names the field.
 
+mod constraints;
 mod ensemble;
 mod limits;
 mod objectives;
 mod study;
 mod validate;
 
+pub use constraints::{Constraints, JointLimits, Reading};
 pub use ensemble::{EnsembleConfig, Transport};
 pub use limits::*;
 pub use objectives::ObjectiveList;

@@ -1,6 +1,7 @@
 //! [`StudyConfig`]: the simulated closed loop (arm, controller, objectives, episode,
 //! plant, reference, bounds, fuzzy groups), and the choices it names.
 
+use super::constraints::Constraints;
 use super::objectives::ObjectiveList;
 use crate::coordinator::bounds::BoundsConfig;
 use cosim_controller::objectives::Objective;
@@ -130,6 +131,10 @@ pub struct StudyConfig {
     /// table (`cosim_controller::objectives::Objective`), e.g. `["itae", "effort"]`; read
     /// [`StudyConfig::objectives`]. Default `["itae"]`.
     pub objectives: ObjectiveList,
+    /// What a controller must meet to count (`[study.constraints]`, see [`Constraints`]).
+    /// Default: none.
+    #[serde(skip_serializing_if = "Constraints::is_empty")]
+    pub constraints: Constraints,
     /// Control period (s). Default 0.001.
     pub dt: f64,
     /// Episode length (s). Default 2.0.
@@ -159,6 +164,7 @@ impl Default for StudyConfig {
             base: None,
             controller: ControllerChoice::Pid,
             objectives: ObjectiveList::itae(),
+            constraints: Constraints::default(),
             dt: 0.001,
             duration: 2.0,
             substeps: 1,

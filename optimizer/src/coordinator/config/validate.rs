@@ -104,6 +104,9 @@ impl StudyConfig {
         self.check_episode()?;
         self.check_reference()?;
         check_reference_against_arm(self, arm)?;
+        self.constraints
+            .check(arm.dof())
+            .map_err(|(field, reason)| bad(&field, reason))?;
         self.check_bounds(arm)
     }
 

@@ -56,6 +56,7 @@ mod tests {
                 steps,
                 dof: 1,
                 data: Vec::new(),
+                kinematics: Vec::new(),
             },
             max_param_values: 3,
         }
