@@ -104,6 +104,8 @@ struct Progress {
     last_line: Option<Instant>,
     /// The names of the minimised objectives, in the swarm's order.
     objectives: Vec<&'static str>,
+    /// The study sets constraints: the line says whether the archive is feasible yet.
+    constrained: bool,
     /// What the remote hosts did (a run with `--connect`).
     hosts: Option<HostsView>,
 }
@@ -134,6 +136,7 @@ impl Progress {
             started: Instant::now(),
             last_line: None,
             objectives: config.study.objectives().iter().map(|o| o.name()).collect(),
+            constrained: !config.study.constraints.is_empty(),
             hosts,
         }
     }
@@ -149,11 +152,21 @@ impl Progress {
             .zip(&self.objectives)
             .map(|(v, name)| format!("least {name} {v:.4}"))
             .collect();
-        let status = if r.record.best.len() > 1 {
+        let mut status = if r.record.best.len() > 1 {
             format!("archive {}, {}", r.record.archive_size, least.join(", "))
         } else {
             least.join(", ")
         };
+        // With constraints: whether the archive holds feasible controllers yet.
+        if self.constrained {
+            let members = r.state.archive.members();
+            if members.iter().all(|m| !m.is_feasible()) {
+                let v = members.iter().map(|m| m.violation).fold(f64::INFINITY, f64::min);
+                status = format!("no feasible controller yet (least violation {v:.4}), {status}");
+            } else {
+                status.push_str(", feasible");
+            }
+        }
         let mut message = format!(
             "iteration {}/{}, population {}, {status}",
             r.iteration, self.iterations, r.record.population
@@ -331,7 +344,7 @@ fn print_outcome(result: &RunResult) {
         };
         let spans: Vec<String> = shown.iter().map(|&o| span(o)).collect();
         println!("front: {} points, {}", result.front.len(), spans.join(", "));
-        "best (the knee, B)"
+        "best (the swarm's knee)"
     } else {
         "best"
     };
@@ -348,6 +361,12 @@ fn print_outcome(result: &RunResult) {
     );
     if let Some(hosts) = &result.run.hosts {
         println!("episodes: {}", hosts.line());
+    }
+    if !result.feasible {
+        println!(
+            "no feasible controller: no evaluation met the study's constraints (study.constraints); best and front are the least-violating points (least violation {}). Loosen the constraints, widen the bounds or give the swarm more evaluations.",
+            precise(b.violation)
+        );
     }
 }
 

@@ -210,12 +210,13 @@ pub fn render(
     s += "## What was run\n\n";
     s += &what_was_run(result, dof, n_params);
     s += "\nThe full effective config is `result.json`'s `config`.\n";
+    s += &constraints_section(result);
 
     s += "\n## Points A, B, C\n\n";
     if two {
         let _ = writeln!(
             s,
-            "From the final front ({} points):\n\n- **A**, {}: the front point with the least {} (ties: least {});\n- **B**, the knee: the run's reported `best`, the archive member with the least sum of the two objectives normalised by the front's range (the swarm's own choice, `cosim_swarm::Scalarizer`);\n- **C**, {}: the front point with the least {} (ties: least {}).\n\nA front of one or two points gives one point more than one role.",
+            "From the final front ({} points):\n\n- **A**, {}: the front point with the least {} (ties: least {});\n- **B**, the middle: the front point nearest to the midpoint of A and C, in the two objectives normalised by the front's range (the paper's \"middle\"; `cosim report --point-b knee` makes B the swarm's knee, `result.json`'s `best`);\n- **C**, {}: the front point with the least {} (ties: least {}).\n\nA front of one or two points gives one point more than one role.",
             result.front.len(),
             first.least(),
             first.label(),
@@ -242,10 +243,10 @@ pub fn render(
         None => s += "\nThe study ran an external plant (`--plant-cmd`), which the report cannot replay in-process: there are no traces and no Figs. 10-12, and the tables come from `result.json` alone.\n",
     }
 
-    s += "\n## Table 10: objectives of A, B, C\n\n";
+    s += "\n## Table 10: what A, B, C measure\n\n";
     s += &tables::table10(points, &result.config.study.constraints);
     if traces.is_some() {
-        s += "\nEvery value above is recomputed from the point's traces file (`traces_A.csv` etc.) with the controller's own sums and found equal bit for bit.\n";
+        s += "\nThe replay of each point reproduces every value above bit for bit, and its sums (`itae`, `effort`, `error_norm`, `torque_norm`) are recomputed from its traces file (`traces_A.csv` etc.) and found equal bit for bit.\n";
     }
     s += "\n## Table 6: what was tuned\n\n";
     s += &tables::table6(&result.config, dof, points)?;
@@ -277,8 +278,8 @@ pub fn render(
         s,
         "- `result.json`: the config, `best`, `front`, every evaluation, timing."
     );
-    let _ = writeln!(s, "- `front.csv`: one row per front point: `index` (its place in `result.json`'s `front`), `role` (the letters A/B/C it is, space-separated, or empty), the objectives `{objs}`, then its parameters, one column each, named as below.");
-    let _ = writeln!(s, "- `evaluations.csv`: one row per evaluation, in order: `evaluation` (from 0), `iteration` (0 = the initial population), `particle`, `status` (`ok`, `diverged` or `failed`; a diverged or failed evaluation's objectives are the penalty {:e}), the objectives, the parameters.", cosim_controller::objectives::PENALTY);
+    let _ = writeln!(s, "- `front.csv`: one row per front point: `index` (its place in `result.json`'s `front`), `role` (the letters A/B/C it is, space-separated, or empty), the measures `{objs}`, `violation` (0: it meets the study's constraints), then its parameters, one column each, named as below.");
+    let _ = writeln!(s, "- `evaluations.csv`: one row per evaluation, in order: `evaluation` (from 0), `iteration` (0 = the initial population), `particle`, `status` (`ok`, `diverged` or `failed`; a diverged or failed evaluation's measures are the penalty {:e}), the measures, `violation`, the parameters.", cosim_controller::objectives::PENALTY);
     let names = tables::param_names(&result.config, dof);
     let shown: Vec<String> = names.iter().take(12).map(|n| format!("`{n}`")).collect();
     let _ = writeln!(
@@ -291,7 +292,7 @@ pub fn render(
     if traces.is_some() {
         let _ = writeln!(
             s,
-            "- `traces_A.csv`, `traces_B.csv`, `traces_C.csv`: one row per control step k = 0..{}: `t` = k dt (s); per joint j = 1..{dof} the columns `{}` with suffix `_j`: reference angle (rad), angle (rad), angular velocity (rad/s), error `q_ref - q` (rad), torque held over [t, t + dt) (N·m); then `{}`: tool position of the reference angles and of the angles by forward kinematics (mm, base frame) and their distance (mm). These are exactly the samples the objectives sum: ITAE = sum over rows and joints of `t * |e| * dt`, effort = sum of `|tau| * dt`, `error_norm` = sqrt(sum of `e^2`), `torque_norm` = sqrt(sum of `tau^2`); the state after the last torque is not a row (it enters no objective).",
+            "- `traces_A.csv`, `traces_B.csv`, `traces_C.csv`: one row per control step k = 0..{}: `t` = k dt (s); per joint j = 1..{dof} the columns `{}` with suffix `_j`: reference angle (rad), angle (rad), angular velocity (rad/s), error `q_ref - q` (rad), torque held over [t, t + dt) (N·m); then `{}`: tool position of the reference angles and of the angles by forward kinematics (mm, base frame) and their distance (mm). These are exactly the samples the objectives sum: ITAE = sum over rows and joints of `t * |e| * dt`, effort = sum of `|tau| * dt`, `error_norm` = sqrt(sum of `e^2`), `torque_norm` = sqrt(sum of `tau^2`); the state after the last torque is not a row (it enters only the tool-deviation and joint-error measures, which are taken at every sample up to the episode's end).",
             result.config.study.steps().saturating_sub(1),
             JOINT_COLUMNS.join("`, `"),
             TOOL_COLUMNS.join("`, `")
@@ -308,3 +309,41 @@ pub fn render(
     s += "They are not the paper's numbers. The paper never defines its objectives; cosim reads objective 1 as the ITAE of the joint error summed over joints and objective 2 as the integral of |torque| summed over joints (docs/paper.md, reading 11). Its magnitudes (objective 1 about 32-41, objective 2 about 14 600-15 400, the norms about 4.1-4.3 and 134-138) come from a CAD model whose masses are not given, so cosim's arm, and with it every torque, effort and error here, differs in scale. Compare shapes and orderings (A tracks best, C spends least), not magnitudes.\n";
     Ok(s)
 }
+
+/// The study's constraints and what came of them: the limits, how many evaluations met
+/// them, and (a run without a feasible one) that no feasible controller was found.
+fn constraints_section(result: &RunResult) -> String {
+    let c = &result.config.study.constraints;
+    if c.is_empty() {
+        return "\nThe study sets no constraints (`[study.constraints]`): every controller counts, those that give up tracking too.\n".into();
+    }
+    let mut s = String::from("\n## Constraints\n\nA controller counts only if it meets, over the whole episode:\n\n");
+    if let Some(v) = c.max_tool_deviation_mm {
+        let _ = writeln!(s, "- `max_tool_deviation_mm` = {}: the tool point stays within {} mm of the reference path's;", num(v), num(v));
+    }
+    if let Some(v) = &c.max_joint_error_rad {
+        let text = match v {
+            cosim_optimizer::coordinator::JointLimits::All(v) => num(*v),
+            cosim_optimizer::coordinator::JointLimits::PerJoint(v) => {
+                format!("[{}]", v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", "))
+            }
+        };
+        let _ = writeln!(s, "- `max_joint_error_rad` = {text}: no joint strays further from its reference angle (rad);");
+    }
+    if let Some(v) = c.max_torque_fraction {
+        let _ = writeln!(s, "- `max_torque_fraction` = {}: no torque exceeds this fraction of its joint's limit;", num(v));
+    }
+    if let Some(v) = c.max_torque_chatter {
+        let _ = writeln!(s, "- `max_torque_chatter` = {} /s: the torque's total variation per second, in torque limits, averaged over joints.", num(v));
+    }
+    let n = result.evaluations.len();
+    let feasible = result.evaluations.iter().filter(|e| e.violation <= 0.0).count();
+    if result.feasible {
+        let _ = writeln!(s, "\n{feasible} of the {n} evaluations met them. The swarm compares controllers by Deb's rules (a feasible one beats an infeasible one; two infeasible ones compare by violation), so the front and A, B, C hold feasible controllers only.");
+    } else {
+        let least = result.front.iter().map(|p| p.violation).fold(f64::INFINITY, f64::min);
+        let _ = writeln!(s, "\n**No feasible controller**: none of the {n} evaluations met them. The front and A, B, C below are the least-violating controllers found (least violation {}), not controllers to use; loosen the constraints, widen the bounds or give the swarm more evaluations.", num(least));
+    }
+    s
+}
+
