@@ -140,17 +140,19 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         )?;
     }
     let mut study = ArmStudy::new(&config, arm, reference, &mut ensemble);
-    let results = study.evaluate_points(std::slice::from_ref(&params))?;
+    let results = study.evaluate_points_why(std::slice::from_ref(&params))?;
     drop(study);
     ensemble.close();
-    let (objectives, status) = results.first().copied().context("no result")?;
-    // Every objective the episode measured, and which of them the study minimises (in
-    // the swarm's order).
+    let outcome = results.into_iter().next().context("no result")?;
+    // Every measure of the episode, which of them the study minimises (in the swarm's
+    // order), and how far it is from the study's constraints (0: it meets them).
     let out = serde_json::json!({
         "params": params,
-        "objectives": objectives,
+        "objectives": outcome.objectives,
         "minimised": config.study.objectives(),
-        "status": status,
+        "violation": outcome.violation,
+        "feasible": outcome.violation <= 0.0,
+        "status": outcome.status,
     });
     println!("{}", serde_json::to_string_pretty(&out)?);
     Ok(())

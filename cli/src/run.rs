@@ -161,7 +161,10 @@ impl Progress {
         if self.constrained {
             let members = r.state.archive.members();
             if members.iter().all(|m| !m.is_feasible()) {
-                let v = members.iter().map(|m| m.violation).fold(f64::INFINITY, f64::min);
+                let v = members
+                    .iter()
+                    .map(|m| m.violation)
+                    .fold(f64::INFINITY, f64::min);
                 status = format!("no feasible controller yet (least violation {v:.4}), {status}");
             } else {
                 status.push_str(", feasible");

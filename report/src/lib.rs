@@ -29,7 +29,7 @@ pub mod traces;
 
 use anyhow::{bail, Context};
 use cosim_optimizer::coordinator::{study_arm, RunResult};
-use points::{select, Chosen};
+use points::{select, select_with, Chosen, PointB};
 use std::path::{Path, PathBuf};
 use traces::Trace;
 
@@ -72,6 +72,12 @@ pub fn write_run_report(result: &RunResult, dir: &Path) -> anyhow::Result<PathBu
 /// Rebuilds the figures and `report.md` of the run in `dir` from its `result.json` and
 /// trace files; returns the path of `report.md`.
 pub fn rebuild(dir: &Path) -> anyhow::Result<PathBuf> {
+    rebuild_with(dir, PointB::Middle)
+}
+
+/// [`rebuild`] with point B chosen by `b`; a point whose trace file is missing, or belongs
+/// to another point (B of the other choice), is replayed and its file rewritten.
+pub fn rebuild_with(dir: &Path, b: PointB) -> anyhow::Result<PathBuf> {
     let path = dir.join("result.json");
     let text = std::fs::read_to_string(&path).with_context(|| {
         format!(
@@ -86,16 +92,21 @@ pub fn rebuild(dir: &Path) -> anyhow::Result<PathBuf> {
         .validate()
         .with_context(|| format!("{}: its config", path.display()))?;
     let dof = study_arm(&result.config)?.dof();
-    let points = select(&result);
+    let points = select_with(&result, b);
     let traces = if replayable(&result) {
         let mut v = Vec::new();
         for c in &points {
             let file = dir.join(trace_file(c));
-            let trace = if file.exists() {
-                Trace::read_csv(&file, dof)?
+            let kept = if file.exists() {
+                Some(Trace::read_csv(&file, dof)?).filter(|t| trace_matches(t, &result, c))
+            } else {
+                None
+            };
+            let trace = if let Some(t) = kept {
+                t
             } else {
                 eprintln!(
-                    "{} is missing: replaying point {}",
+                    "{} is missing or holds another point: replaying point {}",
                     file.display(),
                     c.role.letter()
                 );
@@ -112,6 +123,15 @@ pub fn rebuild(dir: &Path) -> anyhow::Result<PathBuf> {
     render(dir, &result, dof, &points, traces.as_deref())
 }
 
+/// Whether trace `t` is point `c`'s: its recomputed sums equal the recorded ones bit for
+/// bit.
+fn trace_matches(t: &Trace, result: &RunResult, c: &Chosen) -> bool {
+    let again = t.objectives(result.config.study.dt);
+    Trace::RECOMPUTED
+        .iter()
+        .all(|&o| again[o].to_bits() == c.point.objectives[o].to_bits())
+}
+
 /// Checks the traces against the recorded objectives, draws the figures and writes
 /// `report.md`.
 fn render(
@@ -123,11 +143,8 @@ fn render(
 ) -> anyhow::Result<PathBuf> {
     if let Some(traces) = traces {
         for (c, t) in traces {
-            let again = t.objectives(result.config.study.dt);
-            if Trace::RECOMPUTED
-                .iter()
-                .any(|&o| again[o].to_bits() != c.point.objectives[o].to_bits())
-            {
+            if !trace_matches(t, result, c) {
+                let again = t.objectives(result.config.study.dt);
                 bail!(
                     "{}: the objectives recomputed from it ({:?}) differ from point {}'s in result.json ({:?}); the files do not belong together (replay by deleting the trace file)",
                     trace_file(c),

@@ -317,7 +317,9 @@ fn constraints_section(result: &RunResult) -> String {
     if c.is_empty() {
         return "\nThe study sets no constraints (`[study.constraints]`): every controller counts, those that give up tracking too.\n".into();
     }
-    let mut s = String::from("\n## Constraints\n\nA controller counts only if it meets, over the whole episode:\n\n");
+    let mut s = String::from(
+        "\n## Constraints\n\nA controller counts only if it meets, over the whole episode:\n\n",
+    );
     if let Some(v) = c.max_tool_deviation_mm {
         let _ = writeln!(s, "- `max_tool_deviation_mm` = {}: the tool point stays within {} mm of the reference path's;", num(v), num(v));
     }
@@ -325,25 +327,39 @@ fn constraints_section(result: &RunResult) -> String {
         let text = match v {
             cosim_optimizer::coordinator::JointLimits::All(v) => num(*v),
             cosim_optimizer::coordinator::JointLimits::PerJoint(v) => {
-                format!("[{}]", v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", "))
+                format!(
+                    "[{}]",
+                    v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
+                )
             }
         };
         let _ = writeln!(s, "- `max_joint_error_rad` = {text}: no joint strays further from its reference angle (rad);");
     }
     if let Some(v) = c.max_torque_fraction {
-        let _ = writeln!(s, "- `max_torque_fraction` = {}: no torque exceeds this fraction of its joint's limit;", num(v));
+        let _ = writeln!(
+            s,
+            "- `max_torque_fraction` = {}: no torque exceeds this fraction of its joint's limit;",
+            num(v)
+        );
     }
     if let Some(v) = c.max_torque_chatter {
         let _ = writeln!(s, "- `max_torque_chatter` = {} /s: the torque's total variation per second, in torque limits, averaged over joints.", num(v));
     }
     let n = result.evaluations.len();
-    let feasible = result.evaluations.iter().filter(|e| e.violation <= 0.0).count();
+    let feasible = result
+        .evaluations
+        .iter()
+        .filter(|e| e.violation <= 0.0)
+        .count();
     if result.feasible {
         let _ = writeln!(s, "\n{feasible} of the {n} evaluations met them. The swarm compares controllers by Deb's rules (a feasible one beats an infeasible one; two infeasible ones compare by violation), so the front and A, B, C hold feasible controllers only.");
     } else {
-        let least = result.front.iter().map(|p| p.violation).fold(f64::INFINITY, f64::min);
+        let least = result
+            .front
+            .iter()
+            .map(|p| p.violation)
+            .fold(f64::INFINITY, f64::min);
         let _ = writeln!(s, "\n**No feasible controller**: none of the {n} evaluations met them. The front and A, B, C below are the least-violating controllers found (least violation {}), not controllers to use; loosen the constraints, widen the bounds or give the swarm more evaluations.", num(least));
     }
     s
 }
-
