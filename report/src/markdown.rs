@@ -5,7 +5,9 @@ use super::points::Chosen;
 use super::tables::{self, num};
 use super::traces::{Trace, JOINT_COLUMNS, TOOL_COLUMNS};
 use cosim_controller::objectives::Objective;
-use cosim_optimizer::coordinator::{ControllerChoice, ReferenceKind, RunResult};
+use cosim_optimizer::coordinator::{
+    ControllerChoice, EnsembleConfig, ReferenceKind, RunResult, StudyConfig,
+};
 use cosim_swarm::problem::EvalStatus;
 use std::fmt::Write as _;
 
@@ -67,10 +69,9 @@ fn mechanisms(result: &RunResult) -> String {
     s
 }
 
-fn what_was_run(result: &RunResult, dof: usize, n_params: usize) -> String {
-    let c = &result.config;
-    let s = &c.study;
-    let reference = match s.reference.kind {
+/// The "reference" row of what was run.
+fn reference_text(s: &StudyConfig) -> String {
+    match s.reference.kind {
         ReferenceKind::Quintic => format!(
             "quintic (minimum-jerk) move per joint by {:?} rad over {} s, then hold",
             s.reference.amplitude, s.reference.move_time
@@ -83,8 +84,13 @@ fn what_was_run(result: &RunResult, dof: usize, n_params: usize) -> String {
             "the joint-space ramp to cruise at {} mm/s",
             s.reference.speed_mm_s
         ),
-    };
-    let controller = match s.controller {
+    }
+}
+
+/// The "controller" row of what was run: the controller and, for the fuzzy PID, what of
+/// it was tuned.
+fn controller_text(s: &StudyConfig) -> String {
+    match s.controller {
         ControllerChoice::Pid => "PID per joint (`kp, ki, kd` per joint tuned)".to_string(),
         ControllerChoice::FuzzyPid => {
             let g = s.fuzzy.groups;
@@ -113,8 +119,11 @@ fn what_was_run(result: &RunResult, dof: usize, n_params: usize) -> String {
                 }
             )
         }
-    };
-    let objectives: Vec<&str> = s.objectives().iter().map(|o| o.name()).collect();
+    }
+}
+
+/// The "evaluations" row: how many, and how many diverged or failed.
+fn evaluations_text(result: &RunResult) -> String {
     let diverged = result
         .evaluations
         .iter()
@@ -125,12 +134,51 @@ fn what_was_run(result: &RunResult, dof: usize, n_params: usize) -> String {
         .iter()
         .filter(|e| e.status == EvalStatus::Failed)
         .count();
-    let e = &c.ensemble;
+    if failed > 0 {
+        format!(
+            "{} ({diverged} diverged, {failed} failed: their simulation kept failing, see `reason` in result.json)",
+            result.evaluations.len()
+        )
+    } else {
+        format!("{} ({diverged} diverged)", result.evaluations.len())
+    }
+}
+
+/// The "episode" row: its length, step and plant.
+fn episode_text(s: &StudyConfig) -> String {
+    format!(
+        "{} s at dt = {} s ({} steps), plant engine {}, {} substep(s) per step",
+        s.duration,
+        s.dt,
+        s.steps(),
+        s.plant_engine,
+        s.substeps
+    )
+}
+
+/// The "ensemble" row: transport, workers and lanes, and an external plant.
+fn ensemble_text(e: &EnsembleConfig) -> String {
+    format!(
+        "{} transport, {} worker(s) x {} lane(s){}",
+        e.transport.name(),
+        e.workers,
+        e.lanes,
+        e.plant_cmd
+            .as_ref()
+            .map_or(String::new(), |p| format!(", plant `{p}`"))
+    )
+}
+
+/// The table of what was run, one row per key.
+fn what_was_run(result: &RunResult, dof: usize, n_params: usize) -> String {
+    let c = &result.config;
+    let s = &c.study;
+    let objectives: Vec<&str> = s.objectives().iter().map(|o| o.name()).collect();
     let mut out = String::new();
     let rows = [
         ("arm", format!("`{}` ({dof} joints)", s.arm_label())),
-        ("reference", reference),
-        ("controller", controller),
+        ("reference", reference_text(s)),
+        ("controller", controller_text(s)),
         ("parameters", n_params.to_string()),
         ("objectives minimised", objectives.join(", ")),
         ("algorithm", c.swarm.algorithm.name().to_string()),
@@ -141,41 +189,10 @@ fn what_was_run(result: &RunResult, dof: usize, n_params: usize) -> String {
                 .iterations
                 .map_or("(until max_evals)".into(), |i| i.to_string()),
         ),
-        (
-            "evaluations",
-            if failed > 0 {
-                format!(
-                    "{} ({diverged} diverged, {failed} failed: their simulation kept failing, see `reason` in result.json)",
-                    result.evaluations.len()
-                )
-            } else {
-                format!("{} ({diverged} diverged)", result.evaluations.len())
-            },
-        ),
+        ("evaluations", evaluations_text(result)),
         ("seed", c.seed.to_string()),
-        (
-            "episode",
-            format!(
-                "{} s at dt = {} s ({} steps), plant engine {}, {} substep(s) per step",
-                s.duration,
-                s.dt,
-                s.steps(),
-                s.plant_engine,
-                s.substeps
-            ),
-        ),
-        (
-            "ensemble",
-            format!(
-                "{} transport, {} worker(s) x {} lane(s){}",
-                e.transport.name(),
-                e.workers,
-                e.lanes,
-                e.plant_cmd
-                    .as_ref()
-                    .map_or(String::new(), |p| format!(", plant `{p}`"))
-            ),
-        ),
+        ("episode", episode_text(s)),
+        ("ensemble", ensemble_text(&c.ensemble)),
         (
             "wall time",
             format!(
@@ -201,18 +218,28 @@ pub fn render(
     traces: Option<&[(Chosen, Trace)]>,
 ) -> anyhow::Result<String> {
     let n_params = result.best.params.len();
-    let objectives = result.config.study.objectives();
-    let two = objectives.len() == 2;
-    let (first, last) = super::points::ends(objectives);
-    let [x, y] = figures::plane(objectives);
+    let replayed = traces.is_some();
     let mut s = String::from("# Study report\n\n");
     s += "Written by `cosim run` beside `result.json`; `cosim report DIR` rebuilds this file and the figures from the files in DIR.\n\n";
     s += "## What was run\n\n";
     s += &what_was_run(result, dof, n_params);
     s += "\nThe full effective config is `result.json`'s `config`.\n";
+    s += &points_section(result, replayed);
+    s += &tables_section(result, dof, points, replayed)?;
+    s += "\n## What the swarm did\n\n";
+    s += &mechanisms(result);
+    s += &figures_section(result, replayed);
+    s += &files_section(result, dof, replayed);
+    s += NOT_THE_PAPER;
+    Ok(s)
+}
 
-    s += "\n## Points A, B, C\n\n";
-    if two {
+/// "Points A, B, C": what each point is, and whether they were replayed.
+fn points_section(result: &RunResult, replayed: bool) -> String {
+    let objectives = result.config.study.objectives();
+    let (first, last) = super::points::ends(objectives);
+    let mut s = String::from("\n## Points A, B, C\n\n");
+    if objectives.len() == 2 {
         let _ = writeln!(
             s,
             "From the final front ({} points):\n\n- **A**, {}: the front point with the least {} (ties: least {});\n- **B**, the knee: the run's reported `best`, the archive member with the least sum of the two objectives normalised by the front's range (the swarm's own choice, `cosim_swarm::Scalarizer`);\n- **C**, {}: the front point with the least {} (ties: least {}).\n\nA front of one or two points gives one point more than one role.",
@@ -231,46 +258,63 @@ pub fn render(
             first.label()
         );
     }
-    match traces {
-        Some(_) => {
-            let _ = writeln!(
-                s,
-                "\nEach point was replayed in-process with the study's own plant ({}), controller code, reference and episode, recording every control step; the replay's objectives equal the study's bit for bit (checked when the report is written).",
-                result.config.study.plant_engine
-            );
-        }
-        None => s += "\nThe study ran an external plant (`--plant-cmd`), which the report cannot replay in-process: there are no traces and no Figs. 10-12, and the tables come from `result.json` alone.\n",
+    if replayed {
+        let _ = writeln!(
+            s,
+            "\nEach point was replayed in-process with the study's own plant ({}), controller code, reference and episode, recording every control step; the replay's objectives equal the study's bit for bit (checked when the report is written).",
+            result.config.study.plant_engine
+        );
+    } else {
+        s += "\nThe study ran an external plant (`--plant-cmd`), which the report cannot replay in-process: there are no traces and no Figs. 10-12, and the tables come from `result.json` alone.\n";
     }
+    s
+}
 
-    s += "\n## Table 10: objectives of A, B, C\n\n";
+/// Tables 10, 6 and 7-9.
+fn tables_section(
+    result: &RunResult,
+    dof: usize,
+    points: &[Chosen; 3],
+    replayed: bool,
+) -> anyhow::Result<String> {
+    let mut s = String::from("\n## Table 10: objectives of A, B, C\n\n");
     s += &tables::table10(points);
-    if traces.is_some() {
+    if replayed {
         s += "\nEvery value above is recomputed from the point's traces file (`traces_A.csv` etc.) with the controller's own sums and found equal bit for bit.\n";
     }
     s += "\n## Table 6: what was tuned\n\n";
     s += &tables::table6(&result.config, dof, points)?;
     s += "\n## Tables 7-9: rule tables\n\n";
     s += &tables::tables7_9(&result.config, dof, points)?;
+    Ok(s)
+}
 
-    s += "\n## What the swarm did\n\n";
-    s += &mechanisms(result);
-    s += "\n## Figures\n\n";
+/// "Figures": what each figure shows, and the figures.
+fn figures_section(result: &RunResult, replayed: bool) -> String {
+    let objectives = result.config.study.objectives();
+    let (first, _) = super::points::ends(objectives);
+    let [x, y] = figures::plane(objectives);
+    let mut s = String::from("\n## Figures\n\n");
     let (curve, y_desc) = figures::convergence_curve(result);
     let last = curve.last().map_or("none".into(), |p| num(p.1));
     let _ = writeln!(s, "Fig. 9 analogue: on the left every finite evaluation (grey), the final front (dark) and A, B, C in the {}-{} plane, the axes spanning the front and the better 90 % of the evaluations on each axis; on the right the same close up, the axes spanning the front and A, B, C.\n\n![front]({})\n", x.label(), y.label(), figures::FRONT);
-    if traces.is_some() {
+    if replayed {
         let _ = writeln!(s, "Fig. 10 analogue: tracking error `q_ref - q` per joint (mrad).\n\n![tracking error]({})\n", figures::ERROR);
         let _ = writeln!(s, "Fig. 11 analogue: joint torque per joint (N·m), as the controller sent it (clamped to the joint's limit).\n\n![torque]({})\n", figures::TORQUE);
         let _ = writeln!(s, "Fig. 12 analogue: Cartesian deviation of the tool, the distance between the tool position of the joint angles and that of the reference angles, by forward kinematics (mm).\n\n![Cartesian deviation]({})\n", figures::DEVIATION);
     }
-    let how = if two {
+    let how = if objectives.len() == 2 {
         "the hypervolume of the non-dominated set of all evaluations so far, in objectives normalised by the final front's range, reference point (1.1, 1.1) (the archive may hold fewer points than that set, never better ones)".to_string()
     } else {
         format!("the least {} so far", first.label())
     };
     let _ = writeln!(s, "Convergence: {how}, after each iteration, against evaluations ({y_desc}; final value {last}).\n\n![convergence]({})\n", figures::CONVERGENCE);
+    s
+}
 
-    s += "## Files\n\n";
+/// "Files": every file beside `report.md` and its columns.
+fn files_section(result: &RunResult, dof: usize, replayed: bool) -> String {
+    let mut s = String::from("## Files\n\n");
     s += "All CSV files have one header line; floats are written with the shortest text that reads back to the same 64-bit value (`pandas.read_csv(path)` loads them; use `float_precision=\"round_trip\"` to keep every bit).\n\n";
     let objs = Objective::NAMES.join("`, `");
     let _ = writeln!(
@@ -288,7 +332,7 @@ pub fn render(
         shown.join(", "),
         if names.len() > shown.len() { ", ..." } else { "" }
     );
-    if traces.is_some() {
+    if replayed {
         let _ = writeln!(
             s,
             "- `traces_A.csv`, `traces_B.csv`, `traces_C.csv`: one row per control step k = 0..{}: `t` = k dt (s); per joint j = 1..{dof} the columns `{}` with suffix `_j`: reference angle (rad), angle (rad), angular velocity (rad/s), error `q_ref - q` (rad), torque held over [t, t + dt) (N·m); then `{}`: tool position of the reference angles and of the angles by forward kinematics (mm, base frame) and their distance (mm). These are exactly the samples the objectives sum: ITAE = sum over rows and joints of `t * |e| * dt`, effort = sum of `|tau| * dt`, `error_norm` = sqrt(sum of `e^2`), `torque_norm` = sqrt(sum of `tau^2`); the state after the last torque is not a row (it enters no objective).",
@@ -298,13 +342,13 @@ pub fn render(
         );
     }
     let mut pngs = vec![figures::FRONT];
-    if traces.is_some() {
+    if replayed {
         pngs.extend([figures::ERROR, figures::TORQUE, figures::DEVIATION]);
     }
     pngs.push(figures::CONVERGENCE);
     let _ = writeln!(s, "- `{}`: the figures above.", pngs.join("`, `"));
-
-    s += "\n## What these numbers are not\n\n";
-    s += "They are not the paper's numbers. The paper never defines its objectives; cosim reads objective 1 as the ITAE of the joint error summed over joints and objective 2 as the integral of |torque| summed over joints (docs/paper.md, reading 11). Its magnitudes (objective 1 about 32-41, objective 2 about 14 600-15 400, the norms about 4.1-4.3 and 134-138) come from a CAD model whose masses are not given, so cosim's arm, and with it every torque, effort and error here, differs in scale. Compare shapes and orderings (A tracks best, C spends least), not magnitudes.\n";
-    Ok(s)
+    s
 }
+
+/// "What these numbers are not": the report's numbers against the paper's.
+const NOT_THE_PAPER: &str = "\n## What these numbers are not\n\nThey are not the paper's numbers. The paper never defines its objectives; cosim reads objective 1 as the ITAE of the joint error summed over joints and objective 2 as the integral of |torque| summed over joints (docs/paper.md, reading 11). Its magnitudes (objective 1 about 32-41, objective 2 about 14 600-15 400, the norms about 4.1-4.3 and 134-138) come from a CAD model whose masses are not given, so cosim's arm, and with it every torque, effort and error here, differs in scale. Compare shapes and orderings (A tracks best, C spends least), not magnitudes.\n";

@@ -261,9 +261,46 @@ pub fn compare(
     seeds: &[u64],
     evals: usize,
     dir: &Path,
-    mut progress: impl FnMut(&str),
+    progress: impl FnMut(&str),
 ) -> anyhow::Result<(Comparison, Vec<RunResult>)> {
     let pair = objectives(base)?;
+    let (results, seconds) = all_runs(base, algorithms, seeds, evals, dir, progress)?;
+    let (ideal, nadir) = ideal_nadir(&results, pair);
+    let runs = run_summaries(&results, &seconds, pair, ideal, nadir);
+    let algorithms_summary: Vec<AlgorithmSummary> = algorithms
+        .iter()
+        .map(|&a| algorithm_summary(&runs, a))
+        .collect();
+    let tests = pair_tests(&algorithms_summary);
+    let verdict = verdict(&algorithms_summary, &tests);
+    Ok((
+        Comparison {
+            base: base.clone(),
+            evals,
+            seeds: seeds.to_vec(),
+            objectives: pair,
+            ideal,
+            nadir,
+            runs,
+            algorithms: algorithms_summary,
+            tests,
+            non_paper: non_paper_strategies(base),
+            verdict,
+        },
+        results,
+    ))
+}
+
+/// Runs (or reads back) every run, algorithm by algorithm and seed by seed: their results
+/// and wall times (0 for a run read back).
+fn all_runs(
+    base: &RunConfig,
+    algorithms: &[Algorithm],
+    seeds: &[u64],
+    evals: usize,
+    dir: &Path,
+    mut progress: impl FnMut(&str),
+) -> anyhow::Result<(Vec<RunResult>, Vec<f64>)> {
     let mut results = Vec::new();
     let mut seconds = Vec::new();
     for &a in algorithms {
@@ -287,6 +324,12 @@ pub fn compare(
             results.push(r);
         }
     }
+    Ok((results, seconds))
+}
+
+/// The ideal and nadir points of the union of all final fronts (in `pair`): the
+/// comparison's normalisation.
+fn ideal_nadir(results: &[RunResult], pair: [Objective; 2]) -> ([f64; 2], [f64; 2]) {
     let all: Vec<[f64; 2]> = results.iter().flat_map(|r| front_points(r, pair)).collect();
     let (mut ideal, mut nadir) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for p in &all {
@@ -295,9 +338,20 @@ pub fn compare(
             nadir[k] = nadir[k].max(p[k]);
         }
     }
-    let runs: Vec<RunSummary> = results
+    (ideal, nadir)
+}
+
+/// One summary per run, its front's hypervolume under the comparison's normalisation.
+fn run_summaries(
+    results: &[RunResult],
+    seconds: &[f64],
+    pair: [Objective; 2],
+    ideal: [f64; 2],
+    nadir: [f64; 2],
+) -> Vec<RunSummary> {
+    results
         .iter()
-        .zip(&seconds)
+        .zip(seconds)
         .map(|(r, &sec)| {
             let pts: Vec<[f64; 2]> = front_points(r, pair)
                 .into_iter()
@@ -313,32 +367,31 @@ pub fn compare(
                 seconds: sec,
             }
         })
-        .collect();
-    let per =
-        |a: Algorithm| -> Vec<&RunSummary> { runs.iter().filter(|r| r.algorithm == a).collect() };
-    let algorithms_summary: Vec<AlgorithmSummary> = algorithms
-        .iter()
-        .map(|&a| {
-            let rs = per(a);
-            let hv: Vec<f64> = rs.iter().map(|r| r.hypervolume).collect();
-            let med = |f: &dyn Fn(&RunSummary) -> f64| {
-                median(&rs.iter().map(|r| f(r)).collect::<Vec<_>>())
-            };
-            AlgorithmSummary {
-                algorithm: a,
-                median: median(&hv),
-                min: hv.iter().copied().fold(f64::INFINITY, f64::min),
-                max: hv.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-                hypervolumes: hv,
-                dead_zone_resets: med(&|r| r.mechanisms.dead_zone_resets as f64),
-                population_changes: med(&|r| r.mechanisms.population_changes as f64),
-                archive_mutations: med(&|r| r.mechanisms.archive_mutations as f64),
-            }
-        })
-        .collect();
+        .collect()
+}
+
+/// Algorithm `a`'s runs among `runs`, summarised over the seeds.
+fn algorithm_summary(runs: &[RunSummary], a: Algorithm) -> AlgorithmSummary {
+    let rs: Vec<&RunSummary> = runs.iter().filter(|r| r.algorithm == a).collect();
+    let hv: Vec<f64> = rs.iter().map(|r| r.hypervolume).collect();
+    let med = |f: &dyn Fn(&RunSummary) -> f64| median(&rs.iter().map(|r| f(r)).collect::<Vec<_>>());
+    AlgorithmSummary {
+        algorithm: a,
+        median: median(&hv),
+        min: hv.iter().copied().fold(f64::INFINITY, f64::min),
+        max: hv.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        hypervolumes: hv,
+        dead_zone_resets: med(&|r| r.mechanisms.dead_zone_resets as f64),
+        population_changes: med(&|r| r.mechanisms.population_changes as f64),
+        archive_mutations: med(&|r| r.mechanisms.archive_mutations as f64),
+    }
+}
+
+/// The rank test of every pair of algorithms, in their order.
+fn pair_tests(algorithms: &[AlgorithmSummary]) -> Vec<PairTest> {
     let mut tests = Vec::new();
-    for (i, x) in algorithms_summary.iter().enumerate() {
-        for y in &algorithms_summary[i + 1..] {
+    for (i, x) in algorithms.iter().enumerate() {
+        for y in &algorithms[i + 1..] {
             tests.push(PairTest {
                 a: x.algorithm,
                 b: y.algorithm,
@@ -346,23 +399,7 @@ pub fn compare(
             });
         }
     }
-    let verdict = verdict(&algorithms_summary, &tests);
-    Ok((
-        Comparison {
-            base: base.clone(),
-            evals,
-            seeds: seeds.to_vec(),
-            objectives: pair,
-            ideal,
-            nadir,
-            runs,
-            algorithms: algorithms_summary,
-            tests,
-            non_paper: non_paper_strategies(base),
-            verdict,
-        },
-        results,
-    ))
+    tests
 }
 
 /// One line on the paper's claim, DP-DZIA-PSO >= DZIA-PSO > PSO in hypervolume: what the
