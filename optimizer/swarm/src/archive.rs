@@ -81,11 +81,7 @@ impl Archive {
     /// is over capacity the member with the smallest crowding distance (lowest index on a
     /// tie) is removed — possibly the newcomer. Returns whether it is still a member.
     pub fn insert(&mut self, s: Solution) -> bool {
-        if self
-            .members
-            .iter()
-            .any(|m| weakly_dominates(m, &s))
-        {
+        if self.members.iter().any(|m| weakly_dominates(m, &s)) {
             return false;
         }
         self.members.retain(|m| !dominates(&s, m));

@@ -180,10 +180,7 @@ mod tests {
             relation(p(&[0.0, 1.0], 0.2), p(&[1.0, 0.0], 0.2)),
             Relation::Incomparable
         );
-        assert_eq!(
-            relation(p(&[1.0], 0.2), p(&[1.0], 0.2)),
-            Relation::Equal
-        );
+        assert_eq!(relation(p(&[1.0], 0.2), p(&[1.0], 0.2)), Relation::Equal);
         assert!(!weakly_dominates(p(&[1.0], 0.3), p(&[1.0], 0.2)));
         assert!(p(&[1.0], 0.0).is_feasible() && !p(&[1.0], 1e-9).is_feasible());
     }

@@ -166,9 +166,7 @@ impl Scalarizer {
     /// The knee of `members`: the first least of them in [`Self::order`] (for an
     /// archive, whose members dominate none of each other, the least fitness).
     pub fn knee<'a>(&self, members: &'a [Solution]) -> Option<&'a Solution> {
-        members
-            .iter()
-            .min_by(|a, b| self.order(*a, *b))
+        members.iter().min_by(|a, b| self.order(*a, *b))
     }
 }
 

@@ -150,7 +150,9 @@ impl Swarm {
     fn scalarizer(&self, state: &SwarmState) -> Scalarizer {
         let population = state.particles.iter().flat_map(|p| {
             let current = (!p.is_fresh()).then(|| p.point());
-            current.into_iter().chain(p.best.as_ref().map(Solution::point))
+            current
+                .into_iter()
+                .chain(p.best.as_ref().map(Solution::point))
         });
         Scalarizer::with(
             &state.archive,
@@ -382,10 +384,7 @@ impl Swarm {
                         // newcomer replaces the personal best with probability
                         // `pbest_swap` (default 1/2, MOPSO's coin), which does not
                         // count as an improvement.
-                        if multi
-                            && !dominates(b, &cur)
-                            && rng.random_bool(pbest_swap)
-                        {
+                        if multi && !dominates(b, &cur) && rng.random_bool(pbest_swap) {
                             p.best = Some(cur.clone());
                         }
                         p.stall += 1;
@@ -532,11 +531,7 @@ fn current_fitness(sc: &Scalarizer, particles: &[Particle], fresh: f64) -> Vec<f
 fn best_fitness(sc: &Scalarizer, particles: &[Particle]) -> Vec<f64> {
     particles
         .iter()
-        .map(|p| {
-            p.best
-                .as_ref()
-                .map_or(f64::INFINITY, |b| sc.fitness(b))
-        })
+        .map(|p| p.best.as_ref().map_or(f64::INFINITY, |b| sc.fitness(b)))
         .collect()
 }
 
