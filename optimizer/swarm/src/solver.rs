@@ -37,6 +37,13 @@ use super::strategies::population::{mean_distances, EvolutionaryState};
 use super::strategies::Strategies;
 use crate::problem::Problem;
 
+mod steps;
+
+use steps::{
+    argmin, best_fitness, current_fitness, drop_unevaluated_fresh, personal_bests, Acts, Fitness,
+    Moves, Zones,
+};
+
 /// argmin's solver shape: `init` once, `next_iter` until `terminate` says stop. State goes
 /// in by value and comes back out; the solver keeps nothing between calls but its
 /// configuration.
@@ -428,122 +435,6 @@ impl Swarm {
             h2: improved(nm, om),
         })
     }
-}
-
-/// Step 2's scalar fitness of one iteration.
-struct Fitness {
-    /// The scalarisation against the archive at the iteration's start.
-    sc: Scalarizer,
-    /// Of each particle's current position (NaN for a fresh particle).
-    current: Vec<f64>,
-    /// Of each particle's personal best (infinite without one).
-    best: Vec<f64>,
-    /// The least and the mean of the current fitness of the evaluated particles.
-    min: f64,
-    /// See `min`.
-    average: f64,
-    /// The archive members' crowding distances (for leader selection).
-    crowding: Vec<f64>,
-}
-
-/// Step 3's dead zones of one iteration.
-struct Zones {
-    /// The dead zone with this iteration's radius (DZIA-PSO, DP-DZIA-PSO).
-    dead_zone: Option<crate::strategies::dead_zone::DeadZone>,
-    /// Per particle, the particle whose zone caught it.
-    caught: Vec<Option<usize>>,
-    /// How many were caught.
-    resets: usize,
-}
-
-/// Step 4's new positions and velocities, one per particle.
-struct Moves {
-    x: Vec<Vec<f64>>,
-    v: Vec<Vec<f64>>,
-}
-
-impl Moves {
-    fn push(&mut self, x: Vec<f64>, v: Vec<f64>) {
-        self.x.push(x);
-        self.v.push(v);
-    }
-}
-
-/// Each particle's personal best before the update.
-fn personal_bests(state: &SwarmState) -> Vec<Option<Solution>> {
-    state.particles.iter().map(|p| p.best.clone()).collect()
-}
-
-/// Removes the fresh particles past the first `evaluated` (the budget left them
-/// unevaluated): they never joined.
-fn drop_unevaluated_fresh(state: &mut SwarmState, evaluated: usize) {
-    let mut i = evaluated;
-    while i < state.particles.len() {
-        if state.particles[i].is_fresh() {
-            state.particles.remove(i);
-        } else {
-            i += 1;
-        }
-    }
-}
-
-/// What the mechanisms did in one iteration's move step (for the record).
-#[derive(Default)]
-struct Acts {
-    archive_mutations: usize,
-    w: Option<[f64; 2]>,
-    c1: Option<[f64; 2]>,
-    c2: Option<[f64; 2]>,
-}
-
-impl Acts {
-    /// Notes one velocity step's inertia and learning factors.
-    fn note(&mut self, w: f64, (c1, c2): (f64, f64)) {
-        let widen = |r: &mut Option<[f64; 2]>, v: f64| {
-            *r = Some(match *r {
-                None => [v, v],
-                Some([lo, hi]) => [lo.min(v), hi.max(v)],
-            });
-        };
-        widen(&mut self.w, w);
-        widen(&mut self.c1, c1);
-        widen(&mut self.c2, c2);
-    }
-}
-
-/// The scalar fitness of each particle's current position; `fresh` stands for a particle
-/// that has no evaluated position yet.
-fn current_fitness(sc: &Scalarizer, particles: &[Particle], fresh: f64) -> Vec<f64> {
-    particles
-        .iter()
-        .map(|p| {
-            if p.is_fresh() {
-                fresh
-            } else {
-                sc.fitness(p.point())
-            }
-        })
-        .collect()
-}
-
-/// The scalar fitness of each particle's personal best; infinite for a particle without
-/// one.
-fn best_fitness(sc: &Scalarizer, particles: &[Particle]) -> Vec<f64> {
-    particles
-        .iter()
-        .map(|p| p.best.as_ref().map_or(f64::INFINITY, |b| sc.fitness(b)))
-        .collect()
-}
-
-/// Index of the smallest value (the first of equals; 0 for an empty slice).
-fn argmin(v: &[f64]) -> usize {
-    let mut b = 0;
-    for i in 1..v.len() {
-        if v[i] < v[b] {
-            b = i;
-        }
-    }
-    b
 }
 
 impl Solver for Swarm {
