@@ -10,9 +10,10 @@ use super::remote::HostsView;
 #[cfg(feature = "hosts")]
 use super::remote::{session::SessionSpec, wire::StudySetup, HostPool, RemoteStudy};
 use super::study::{ensemble_setup, study_arm, ArmStudy, EvaluationRecord, Objectives};
+use cosim_bus::Reference;
 use cosim_swarm::problem::EvalStatus;
 use cosim_swarm::{
-    Checkpoint, Executor, IterationReport, Mechanisms, SwarmError, TerminationReason,
+    Checkpoint, Executor, IterationReport, Mechanisms, Outcome, SwarmError, TerminationReason,
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -220,6 +221,9 @@ pub fn connect_hosts(
     ))
 }
 
+/// The run behind [`run_study`] and [`run_study_in_with`]: the ensemble started (and the
+/// hosts connected), the swarm run on the study (from the checkpoint `resumed`, each
+/// iteration into `journal`), the ensemble closed, the result assembled.
 fn run_core(
     config: &RunConfig,
     arm: cosim_model::model::ArmModel,
@@ -228,23 +232,7 @@ fn run_core(
     hosts: Option<HostsView>,
     mut progress: impl FnMut(&IterationReport<'_>),
 ) -> Result<RunResult, CoordinatorError> {
-    if config.ensemble.has_hosts() && !cfg!(feature = "hosts") {
-        // Before any worker starts.
-        return Err(CoordinatorError::Other(
-            super::remote::HOSTS_FEATURE_MISSING.into(),
-        ));
-    }
-    let (setup, reference) = ensemble_setup(config, &arm)?;
-    let mut ensemble = Ensemble::start(&setup)?;
-    if config.ensemble.has_hosts() {
-        connect_hosts(
-            &mut ensemble,
-            config,
-            &arm,
-            &setup,
-            hosts.unwrap_or_default(),
-        )?;
-    }
+    let (mut ensemble, reference) = start_ensemble(config, &arm, hosts)?;
     let started = std::time::Instant::now();
     let mut study = ArmStudy::new(config, arm, reference, &mut ensemble);
     let (state, before) = match resumed {
@@ -257,25 +245,10 @@ fn run_core(
         }
         _ => (None, 0.0),
     };
-    let executor = match state {
-        Some(swarm) => Executor::resume(swarm),
-        None => Executor::new(config.swarm.clone(), config.seed),
-    };
-    let executor = match journal {
-        Some(journal) => {
-            study = study.with_journal(journal.clone());
-            executor.checkpoint_with(move |c: &Checkpoint| {
-                journal
-                    .write_state(before + started.elapsed().as_secs_f64(), c)
-                    .map_err(|e| SwarmError::CheckpointIo {
-                        path: "checkpoint/state.json".into(),
-                        source: std::io::Error::other(e.to_string()),
-                    })
-            })
-        }
-        None => executor,
-    };
-    let outcome = executor
+    if let Some(journal) = &journal {
+        study = study.with_journal(journal.clone());
+    }
+    let outcome = executor(config, state, journal, before, started)
         .observer(|r: &IterationReport<'_>| progress(r))
         .run(&mut study)
         .map_err(|e| CoordinatorError::Other(e.to_string()));
@@ -288,6 +261,73 @@ fn run_core(
         return Err(CoordinatorError::Interrupted);
     }
     let seconds = before + started.elapsed().as_secs_f64();
+    run_result(config, &outcome, records, seconds, hosts)
+}
+
+/// The ensemble of `config` started, and its remote hosts connected (if it has any), with
+/// the reference trajectory its workers were given.
+fn start_ensemble(
+    config: &RunConfig,
+    arm: &cosim_model::model::ArmModel,
+    hosts: Option<HostsView>,
+) -> Result<(Ensemble, Reference), CoordinatorError> {
+    if config.ensemble.has_hosts() && !cfg!(feature = "hosts") {
+        // Before any worker starts.
+        return Err(CoordinatorError::Other(
+            super::remote::HOSTS_FEATURE_MISSING.into(),
+        ));
+    }
+    let (setup, reference) = ensemble_setup(config, arm)?;
+    let mut ensemble = Ensemble::start(&setup)?;
+    if config.ensemble.has_hosts() {
+        connect_hosts(
+            &mut ensemble,
+            config,
+            arm,
+            &setup,
+            hosts.unwrap_or_default(),
+        )?;
+    }
+    Ok((ensemble, reference))
+}
+
+/// The swarm's executor: new, or resumed from the checkpoint `state`; with a `journal`,
+/// writing the swarm's state after every iteration, stamped with the run's seconds so far
+/// (`before` this session, plus the time since `started`).
+fn executor<'o>(
+    config: &RunConfig,
+    state: Option<Checkpoint>,
+    journal: Option<Journal>,
+    before: f64,
+    started: std::time::Instant,
+) -> Executor<'o> {
+    let executor = match state {
+        Some(swarm) => Executor::resume(swarm),
+        None => Executor::new(config.swarm.clone(), config.seed),
+    };
+    match journal {
+        Some(journal) => executor.checkpoint_with(move |c: &Checkpoint| {
+            journal
+                .write_state(before + started.elapsed().as_secs_f64(), c)
+                .map_err(|e| SwarmError::CheckpointIo {
+                    path: "checkpoint/state.json".into(),
+                    source: std::io::Error::other(e.to_string()),
+                })
+        }),
+        None => executor,
+    }
+}
+
+/// The result of a run whose swarm ended with `outcome` after `seconds`: its best and
+/// front as the records of their parameters (an `ok` record first), every record, what
+/// the mechanisms did.
+fn run_result(
+    config: &RunConfig,
+    outcome: &Outcome,
+    records: Vec<EvaluationRecord>,
+    seconds: f64,
+    hosts: Option<super::remote::HostsReport>,
+) -> Result<RunResult, CoordinatorError> {
     let find = |params: &[f64]| -> Option<Best> {
         records
             .iter()
