@@ -8,7 +8,7 @@ use anyhow::Context;
 use cosim_controller::objectives::Objective;
 use cosim_figures::plotters::prelude::*;
 use cosim_figures::{draw_line_chart, draw_scatter, save_png, LineChart, Scatter, Series, Style};
-use cosim_optimizer::coordinator::RunResult;
+use cosim_optimizer::coordinator::{EvaluationRecord, RunResult};
 use cosim_swarm::metrics::{hypervolume_2d, insert_nondominated};
 use cosim_swarm::problem::EvalStatus;
 use std::path::Path;
@@ -23,6 +23,9 @@ pub const TORQUE: &str = "fig11_torque.png";
 pub const DEVIATION: &str = "fig12_cartesian_deviation.png";
 /// Convergence.
 pub const CONVERGENCE: &str = "convergence.png";
+
+/// The colour of what misses the study's constraints (and of a limit).
+const INFEASIBLE: RGBColor = RGBColor(240, 150, 60);
 
 /// A curve of point `role` (unnamed: the figure's legend strip names the roles), in its
 /// colour and with A drawn widest, so that overlapping curves stay visible.
@@ -165,12 +168,23 @@ pub fn axis(o: Objective) -> String {
 pub fn front(path: &Path, result: &RunResult, points: &[Chosen; 3]) -> anyhow::Result<()> {
     let [x, y] = plane(result.config.study.objectives());
     let xy = |o: &cosim_controller::objectives::ObjectiveValues| (o[x], o[y]);
+    let finite = |e: &&EvaluationRecord| {
+        e.status == EvalStatus::Ok && e.objectives[x].is_finite() && e.objectives[y].is_finite()
+    };
     let evals: Vec<(f64, f64)> = result
         .evaluations
         .iter()
-        .filter(|e| e.status == EvalStatus::Ok)
+        .filter(finite)
         .map(|e| xy(&e.objectives))
-        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .collect();
+    // With constraints, the evaluations that miss them apart: they may lie below the
+    // front (a controller that gives up tracking spends less), and count for nothing.
+    let infeasible: Vec<(f64, f64)> = result
+        .evaluations
+        .iter()
+        .filter(finite)
+        .filter(|e| e.violation > 0.0)
+        .map(|e| xy(&e.objectives))
         .collect();
     let front: Vec<(f64, f64)> = result.front.iter().map(|b| xy(&b.objectives)).collect();
     let marked: Vec<(f64, f64)> = points.iter().map(|c| xy(&c.point.objectives)).collect();
@@ -191,9 +205,18 @@ pub fn front(path: &Path, result: &RunResult, points: &[Chosen; 3]) -> anyhow::R
         min(&mut ends.iter().map(|p| p.1)),
         max(&mut ends.iter().map(|p| p.1)),
     );
+    let constrained = !result.config.study.constraints.is_empty();
+    let feasible: Vec<(f64, f64)> = result
+        .evaluations
+        .iter()
+        .filter(finite)
+        .filter(|e| e.violation <= 0.0)
+        .map(|e| xy(&e.objectives))
+        .collect();
     let mut sets = vec![
-        Series::new("", evals)
-            .colour(RGBColor(190, 190, 190))
+        Series::new("", infeasible).colour(INFEASIBLE).width(1),
+        Series::new("", feasible)
+            .colour(RGBColor(150, 150, 150))
             .width(1),
         Series::new("", front).colour(RGBColor(60, 60, 60)).width(2),
     ];
@@ -224,10 +247,15 @@ pub fn front(path: &Path, result: &RunResult, points: &[Chosen; 3]) -> anyhow::R
         y_range: Some(near_y),
         ..all.clone()
     };
-    let mut entries = vec![
-        ("evaluations".to_string(), RGBColor(190, 190, 190)),
-        ("front".to_string(), RGBColor(60, 60, 60)),
-    ];
+    let mut entries = if constrained {
+        vec![
+            ("feasible evaluations".to_string(), RGBColor(150, 150, 150)),
+            ("infeasible".to_string(), INFEASIBLE),
+        ]
+    } else {
+        vec![("evaluations".to_string(), RGBColor(150, 150, 150))]
+    };
+    entries.push(("front".to_string(), RGBColor(60, 60, 60)));
     entries.extend(abc_entries(points));
     let style = style(1500, 650);
     save(path, style.size, |root| {
@@ -290,15 +318,32 @@ pub fn joint_panels(
     })
 }
 
-/// Fig. 12: the tool's distance from where the reference angles put it, A, B, C.
-pub fn deviation(path: &Path, traces: &[(Chosen, Trace)]) -> anyhow::Result<()> {
-    let series = traces
+/// Fig. 12: the tool's distance from where the reference angles put it, A, B, C, and the
+/// study's limit on it (`max_tool_deviation_mm`), if it sets one.
+pub fn deviation(
+    path: &Path,
+    traces: &[(Chosen, Trace)],
+    limit: Option<f64>,
+) -> anyhow::Result<()> {
+    let mut series: Vec<Series> = traces
         .iter()
         .map(|(c, t)| {
             let points = t.t.iter().copied().zip(t.dev.iter().copied()).collect();
             role_series(c.role, points)
         })
         .collect();
+    let end = traces
+        .iter()
+        .filter_map(|(_, t)| t.t.last().copied())
+        .fold(0.0, f64::max);
+    if let Some(l) = limit {
+        series.insert(
+            0,
+            Series::new("", vec![(0.0, l), (end, l)])
+                .colour(INFEASIBLE)
+                .width(2),
+        );
+    }
     let chart = LineChart {
         caption: "Cartesian deviation of the tool |p(q) - p(q_ref)|".into(),
         x_desc: "t (s)".into(),
@@ -310,7 +355,11 @@ pub fn deviation(path: &Path, traces: &[(Chosen, Trace)]) -> anyhow::Result<()> 
     let chosen: Vec<Chosen> = traces.iter().map(|(c, _)| c.clone()).collect();
     save(path, style.size, |root| {
         let (top, area) = root.split_vertically(LEGEND);
-        legend_strip(&top, &abc_entries(&chosen), false)?;
+        let mut entries = abc_entries(&chosen);
+        if let Some(l) = limit {
+            entries.push((format!("limit {} mm", cosim_model::show(l)), INFEASIBLE));
+        }
+        legend_strip(&top, &entries, false)?;
         draw_line_chart(&area, &chart, &style)
     })
 }
@@ -347,7 +396,8 @@ pub fn convergence_curve(result: &RunResult) -> (Vec<(f64, f64)>, String) {
     let mut out = Vec::new();
     let evals = &result.evaluations;
     for (n, e) in evals.iter().enumerate() {
-        if e.status == EvalStatus::Ok {
+        // Only feasible controllers count (with constraints; without, every one is).
+        if e.status == EvalStatus::Ok && e.violation <= 0.0 {
             let (f1, f2) = (e.objectives[x], e.objectives[y]);
             best = best.min(f1);
             let p = [(f1 - lo[0]) / span(0), (f2 - lo[1]) / span(1)];

@@ -173,7 +173,11 @@ fn render(
             |t| &t.tau,
             1.0,
         )?;
-        figures::deviation(&dir.join(figures::DEVIATION), t)?;
+        figures::deviation(
+            &dir.join(figures::DEVIATION),
+            t,
+            result.config.study.constraints.max_tool_deviation_mm,
+        )?;
     }
     figures::convergence(&dir.join(figures::CONVERGENCE), result)?;
     let md = markdown::render(result, dof, points, traces)?;

@@ -5,6 +5,7 @@ use super::points::Chosen;
 use super::tables::{self, num};
 use super::traces::{Trace, JOINT_COLUMNS, TOOL_COLUMNS};
 use cosim_controller::objectives::Objective;
+use cosim_model::show;
 use cosim_optimizer::coordinator::{
     ControllerChoice, EnsembleConfig, ReferenceKind, RunResult, StudyConfig,
 };
@@ -298,14 +299,14 @@ fn figures_section(result: &RunResult, replayed: bool) -> String {
     let mut s = String::from("\n## Figures\n\n");
     let (curve, y_desc) = figures::convergence_curve(result);
     let last = curve.last().map_or("none".into(), |p| num(p.1));
-    let _ = writeln!(s, "Fig. 9 analogue: on the left every finite evaluation (grey), the final front (dark) and A, B, C in the {}-{} plane, the axes spanning the front and the better 90 % of the evaluations on each axis; on the right the same close up, the axes spanning the front and A, B, C.\n\n![front]({})\n", x.label(), y.label(), figures::FRONT);
+    let _ = writeln!(s, "Fig. 9 analogue: on the left every finite evaluation (grey; with constraints, those that miss them orange: they may lie below the front, because a controller that gives up tracking spends less), the final front (dark) and A, B, C in the {}-{} plane, the axes spanning the front and the better 90 % of the evaluations on each axis; on the right the same close up, the axes spanning the front and A, B, C.\n\n![front]({})\n", x.label(), y.label(), figures::FRONT);
     if replayed {
         let _ = writeln!(s, "Fig. 10 analogue: tracking error `q_ref - q` per joint (mrad).\n\n![tracking error]({})\n", figures::ERROR);
         let _ = writeln!(s, "Fig. 11 analogue: joint torque per joint (N·m), as the controller sent it (clamped to the joint's limit).\n\n![torque]({})\n", figures::TORQUE);
         let _ = writeln!(s, "Fig. 12 analogue: Cartesian deviation of the tool, the distance between the tool position of the joint angles and that of the reference angles, by forward kinematics (mm).\n\n![Cartesian deviation]({})\n", figures::DEVIATION);
     }
     let how = if objectives.len() == 2 {
-        "the hypervolume of the non-dominated set of all evaluations so far, in objectives normalised by the final front's range, reference point (1.1, 1.1) (the archive may hold fewer points than that set, never better ones)".to_string()
+        "the hypervolume of the non-dominated set of all feasible evaluations so far, in objectives normalised by the final front's range, reference point (1.1, 1.1) (the archive may hold fewer points than that set, never better ones)".to_string()
     } else {
         format!("the least {} so far", first.label())
     };
@@ -362,15 +363,15 @@ fn constraints_section(result: &RunResult) -> String {
         "\n## Constraints\n\nA controller counts only if it meets, over the whole episode:\n\n",
     );
     if let Some(v) = c.max_tool_deviation_mm {
-        let _ = writeln!(s, "- `max_tool_deviation_mm` = {}: the tool point stays within {} mm of the reference path's;", num(v), num(v));
+        let _ = writeln!(s, "- `max_tool_deviation_mm` = {}: the tool point stays within {} mm of the reference path's;", show(v), show(v));
     }
     if let Some(v) = &c.max_joint_error_rad {
         let text = match v {
-            cosim_optimizer::coordinator::JointLimits::All(v) => num(*v),
+            cosim_optimizer::coordinator::JointLimits::All(v) => show(*v),
             cosim_optimizer::coordinator::JointLimits::PerJoint(v) => {
                 format!(
                     "[{}]",
-                    v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
+                    v.iter().map(|x| show(*x)).collect::<Vec<_>>().join(", ")
                 )
             }
         };
@@ -380,11 +381,11 @@ fn constraints_section(result: &RunResult) -> String {
         let _ = writeln!(
             s,
             "- `max_torque_fraction` = {}: no torque exceeds this fraction of its joint's limit;",
-            num(v)
+            show(v)
         );
     }
     if let Some(v) = c.max_torque_chatter {
-        let _ = writeln!(s, "- `max_torque_chatter` = {} /s: the torque's total variation per second, in torque limits, averaged over joints.", num(v));
+        let _ = writeln!(s, "- `max_torque_chatter` = {} /s: the torque's total variation per second, in torque limits, averaged over joints.", show(v));
     }
     let n = result.evaluations.len();
     let feasible = result
