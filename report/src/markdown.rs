@@ -226,7 +226,7 @@ pub fn render(
     s += &what_was_run(result, dof, n_params);
     s += "\nThe full effective config is `result.json`'s `config`.\n";
     s += &constraints_section(result);
-    s += &points_section(result, replayed);
+    s += &points_section(result, points, replayed);
     s += &tables_section(result, dof, points, replayed)?;
     s += "\n## What the swarm did\n\n";
     s += &mechanisms(result);
@@ -237,14 +237,19 @@ pub fn render(
 }
 
 /// "Points A, B, C": what each point is, and whether they were replayed.
-fn points_section(result: &RunResult, replayed: bool) -> String {
+fn points_section(result: &RunResult, points: &[Chosen; 3], replayed: bool) -> String {
     let objectives = result.config.study.objectives();
+    let b = if points[1].meaning == "knee" {
+        "- **B**, the knee: the run's reported `best`, the archive member with the least sum of the two objectives normalised by the front's range (the swarm's own choice; chosen by `cosim report --point-b knee`, the default is the paper's \"middle\")"
+    } else {
+        "- **B**, the middle: the front point nearest to the midpoint of A and C, in the two objectives normalised by the front's range (the paper's \"middle\"; `cosim report --point-b knee` makes B the swarm's knee, `result.json`'s `best`)"
+    };
     let (first, last) = super::points::ends(objectives);
     let mut s = String::from("\n## Points A, B, C\n\n");
     if objectives.len() == 2 {
         let _ = writeln!(
             s,
-            "From the final front ({} points):\n\n- **A**, {}: the front point with the least {} (ties: least {});\n- **B**, the middle: the front point nearest to the midpoint of A and C, in the two objectives normalised by the front's range (the paper's \"middle\"; `cosim report --point-b knee` makes B the swarm's knee, `result.json`'s `best`);\n- **C**, {}: the front point with the least {} (ties: least {}).\n\nA front of one or two points gives one point more than one role.",
+            "From the final front ({} points):\n\n- **A**, {}: the front point with the least {} (ties: least {});\n{b};\n- **C**, {}: the front point with the least {} (ties: least {}).\n\nA front of one or two points gives one point more than one role.",
             result.front.len(),
             first.least(),
             first.label(),

@@ -495,8 +495,8 @@ mod tests {
         d.objectives.pop();
         assert!(check_done(&d, &job(2), "r1", "h").is_err());
         let mut d = done(2);
-        d.n_objectives = 9;
-        d.objectives = vec![0.0; 18];
+        d.n_objectives = MAX_OBJECTIVES as u32 + 1;
+        d.objectives = vec![0.0; 2 * (MAX_OBJECTIVES + 1)];
         assert!(check_done(&d, &job(2), "r1", "h").is_err());
         let mut d = done(2);
         d.objectives[3] = f64::NAN;
