@@ -312,6 +312,64 @@ mod tests {
     }
 
     #[test]
+    fn the_tool_measures_are_the_chord_between_the_tool_points() {
+        // The single joint (tool 0.3 m out along the link) held at 1 rad by the
+        // reference; lane 0 sits on it, lane 1 0.1 rad short: its tool is the chord
+        // 2 r sin(0.05) away at every sample, the final one included.
+        let arm = cosim_model::model::ArmModel::single_joint();
+        let chain = Chain::new(&arm).unwrap();
+        let mut spec = zeroed_box::<EpisodeSpec>();
+        (spec.episode, spec.reference, spec.dt) = (1, 3, 1e-3);
+        spec.command = Command::Run as u32;
+        (spec.lanes, spec.dof, spec.steps) = (2, 1, 10);
+        spec.torque_limit[0] = 5.0;
+        let reference = Reference {
+            tag: 3,
+            dt: 1e-3,
+            steps: 10,
+            dof: 1,
+            data: [1.0, 0.0].repeat(11),
+            kinematics: chain.to_wire(),
+        };
+        let header = ParamsHeader {
+            episode: 1,
+            lanes: 2,
+            n_params: 3,
+            controller: ControllerKind::Pid as u32,
+            layout: 0,
+        };
+        let mut c = TrackingController::new();
+        c.begin(&spec, &header, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.0], &reference)
+            .unwrap();
+        let mut tau = [0.0; 2];
+        for k in 0..10 {
+            c.step(k, &[1.0, 0.9], &[0.0, 0.0], &mut tau);
+        }
+        c.finish(&[1.0, 0.9], &[0.0, 0.0]);
+        let mut result = zeroed_box::<EpisodeResult>();
+        c.write_result(&mut result);
+        let lane = |l| crate::objectives::ObjectiveValues::from_result(&result, l).unwrap();
+        assert_eq!(lane(0)[Objective::MaxToolDeviation], 0.0);
+        let chord = 2.0 * 300.0 * 0.05f64.sin();
+        for o in [Objective::MaxToolDeviation, Objective::RmsToolDeviation] {
+            assert!((lane(1)[o] - chord).abs() < 1e-9, "{o}: {}", lane(1)[o]);
+        }
+        assert!((lane(1)[Objective::MaxJointError] - 0.1).abs() < 1e-12);
+        // A chain of two joints for a reference of one is refused.
+        let two = Chain::new(&cosim_model::model::ArmModel::paper_6dof()).unwrap();
+        let bad = Reference {
+            tag: 4,
+            kinematics: two.to_wire(),
+            ..reference
+        };
+        spec.reference = 4;
+        assert_eq!(
+            c.begin(&spec, &header, &[0.0; 6], &bad),
+            Err(WorkerStatus::NoReference)
+        );
+    }
+
+    #[test]
     fn a_non_finite_lane_is_flagged_and_penalised_alone() {
         let (mut c, mut result) = setup(2);
         let mut tau = [0.0; 2];

@@ -89,8 +89,14 @@ mod tests {
         assert_eq!(RESULT.check(RESULT.current), Ok(RESULT.current));
         let err = RESULT.check(RESULT.current + 1).unwrap_err();
         let (newer, current) = (RESULT.current + 1, RESULT.current);
-        assert!(err.contains(&format!("result.json has format {newer}")), "{err}");
-        assert!(err.contains(&format!("reads formats 1 to {current}")), "{err}");
+        assert!(
+            err.contains(&format!("result.json has format {newer}")),
+            "{err}"
+        );
+        assert!(
+            err.contains(&format!("reads formats 1 to {current}")),
+            "{err}"
+        );
         assert!(err.contains("newer cosim"), "{err}");
         assert_eq!(RESULT.of_json(&serde_json::json!({"best": {}})), Ok(1));
         assert_eq!(RESULT.of_json(&serde_json::json!({"format": 2})), Ok(2));
