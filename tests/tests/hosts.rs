@@ -17,6 +17,8 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 const SMALL: &[&str] = &[
+    "--config",
+    concat!(env!("CARGO_MANIFEST_DIR"), "/data/constrained.toml"),
     "--preset",
     "single-joint",
     "--population",
@@ -186,6 +188,18 @@ fn local_reference(dir: &Path) -> (serde_json::Value, serde_json::Value, serde_j
     assert!(done.output.status.success(), "{}", done.stderr());
     let reference = deterministic_part(&out);
     assert_eq!(reference.0.as_array().map(|a| a.len()), Some(48));
+    // The constraint splits the evaluations, so the hosts carry violations of both kinds.
+    let violations: Vec<f64> = reference
+        .0
+        .as_array()
+        .unwrap_or(&Vec::new())
+        .iter()
+        .filter_map(|e| e["violation"].as_f64())
+        .collect();
+    assert!(
+        violations.iter().any(|&v| v > 0.0) && violations.iter().any(|&v| v == 0.0),
+        "the constraint of data/constrained.toml must split the evaluations: {violations:?}"
+    );
     reference
 }
 
