@@ -195,20 +195,38 @@ pub(crate) fn time_pair(
     Ok((best(&ti), best(&ts), identical))
 }
 
+/// What one lane-step costs, split (us of core time, the best of the rounds).
+pub(crate) struct Split {
+    /// The plant alone.
+    pub plant_us: f64,
+    /// The controller alone, its measures included.
+    pub controller_us: f64,
+    /// The controller's tool-path check (one forward kinematics per lane-step): the
+    /// controller against the same controller given no kinematics, on the same states.
+    pub tool_check_us: f64,
+}
+
 /// Plant-alone and controller-alone cost per lane-step (us) for `lanes` lanes, the best
-/// of `rounds` episodes, under `config`'s controller (PID or fuzzy PID).
+/// of `rounds` episodes, under `config`'s controller (PID or fuzzy PID), and the part of
+/// the controller's that is the tool-path check.
 pub(crate) fn split_costs(
     config: &RunConfig,
     points: &[Vec<f64>],
     lanes: usize,
     rounds: usize,
-) -> anyhow::Result<(f64, f64)> {
+) -> anyhow::Result<Split> {
     let arm = study_arm(config)?;
     let dof = arm.dof();
     let steps = config.study.steps();
     let (setup, reference) = ensemble_setup(config, &arm)?;
     let mut plant = config.study.plant_spec().build(arm.clone())?;
     let mut controller = TrackingController::new();
+    // The same controller without the arm's kinematics: no tool measures.
+    let mut bare = TrackingController::new();
+    let bare_reference = cosim_bus::Reference {
+        kinematics: Vec::new(),
+        ..reference.clone()
+    };
     let spec = episode_spec(config, &arm, &reference, 1, lanes);
     let n_params = setup.max_param_values / config.ensemble.lanes.max(1);
     let values: Vec<f64> = (0..lanes)
@@ -224,10 +242,14 @@ pub(crate) fn split_costs(
     };
     let n = lanes * dof;
     let (mut q, mut qd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut tau_bare = vec![0.0; n];
     let (mut best_plant, mut best_controller) = (f64::INFINITY, f64::INFINITY);
+    let mut best_bare = f64::INFINITY;
     for _ in 0..rounds.max(1) {
         controller
             .begin(&spec, &header, &values, &reference)
+            .map_err(|s| anyhow::anyhow!("controller refused: {s:?}"))?;
+        bare.begin(&spec, &header, &values, &bare_reference)
             .map_err(|s| anyhow::anyhow!("controller refused: {s:?}"))?;
         plant
             .set_lanes(lanes)
@@ -237,24 +259,30 @@ pub(crate) fn split_costs(
         }
         let mut plant_s = 0.0;
         let mut controller_s = 0.0;
+        let mut bare_s = 0.0;
         for k in 0..steps {
             plant.read_state(&mut q, &mut qd);
             let t0 = Instant::now();
             controller.step(k, &q, &qd, &mut tau);
             let t1 = Instant::now();
-            plant.step(&tau, config.study.dt);
+            bare.step(k, &q, &qd, &mut tau_bare);
             let t2 = Instant::now();
+            plant.step(&tau, config.study.dt);
+            let t3 = Instant::now();
             controller_s += (t1 - t0).as_secs_f64();
-            plant_s += (t2 - t1).as_secs_f64();
+            bare_s += (t2 - t1).as_secs_f64();
+            plant_s += (t3 - t2).as_secs_f64();
         }
         best_plant = best_plant.min(plant_s);
         best_controller = best_controller.min(controller_s);
+        best_bare = best_bare.min(bare_s);
     }
-    let lane_steps = (lanes * steps) as f64;
-    Ok((
-        best_plant / lane_steps * 1e6,
-        best_controller / lane_steps * 1e6,
-    ))
+    let per = |s: f64| s / (lanes * steps) as f64 * 1e6;
+    Ok(Split {
+        plant_us: per(best_plant),
+        controller_us: per(best_controller),
+        tool_check_us: per(best_controller - best_bare),
+    })
 }
 
 /// Runs the benchmark and prints the table (or JSON).
@@ -337,7 +365,11 @@ fn measure_split(
     b: usize,
     rounds: usize,
 ) -> anyhow::Result<Split> {
-    let (plant_us, controller_us) = split_costs(base, points, b, rounds)?;
+    let Split {
+        plant_us,
+        controller_us,
+        ..
+    } = split_costs(base, points, b, rounds)?;
     // The exchange is what the ensemble costs beyond the same work in-process, both
     // timed interleaved at W = 1.
     let exchange_us = rows

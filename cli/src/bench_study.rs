@@ -70,8 +70,12 @@ struct Report {
     shm_us_per_lane_step: f64,
     /// Plant alone, per lane-step at `lanes` lanes (us).
     plant_us: f64,
-    /// Controller alone, per lane-step at `lanes` lanes (us).
+    /// Controller alone, per lane-step at `lanes` lanes (us), its measures included.
     controller_us: f64,
+    /// The controller's tool-path check (one forward kinematics per lane-step) within
+    /// `controller_us` (us): the same controller without kinematics, on the same states,
+    /// timed in the same run.
+    tool_check_us: f64,
     /// Ensemble minus in-process, per lane-step (us).
     exchange_us: f64,
     /// Evaluations of `--preset paper`: population x (1 + iterations).
@@ -152,6 +156,8 @@ struct Measured {
     plant_us: f64,
     /// Controller alone per lane-step (us).
     controller_us: f64,
+    /// Its tool-path check per lane-step (us).
+    tool_check_us: f64,
 }
 
 /// Times `points` in-process and over the ensemble, then the plant and the controller
@@ -163,14 +169,14 @@ fn measure(
 ) -> anyhow::Result<Measured> {
     let (ti, ts, identical) = time_pair(config, points, args.rounds)
         .with_context(|| format!("timing the preset {} episode", args.preset))?;
-    let (plant_us, controller_us) =
-        split_costs(config, points, config.ensemble.lanes, args.rounds)?;
+    let split = split_costs(config, points, config.ensemble.lanes, args.rounds)?;
     Ok(Measured {
         ti,
         ts,
         identical,
-        plant_us,
-        controller_us,
+        plant_us: split.plant_us,
+        controller_us: split.controller_us,
+        tool_check_us: split.tool_check_us,
     })
 }
 
@@ -243,6 +249,7 @@ fn summarise(
         shm_us_per_lane_step: shm_us,
         plant_us: m.plant_us,
         controller_us: m.controller_us,
+        tool_check_us: m.tool_check_us,
         exchange_us: shm_us - inproc_us,
         paper_preset_evaluations: paper.nominal,
         paper_preset_evaluations_max: paper.max,
@@ -271,6 +278,11 @@ fn print_report(r: &Report) {
     println!(
         "  per lane-step (us of core time): in-process {:.3}, ensemble {:.3}; plant {:.3}, controller {:.3}, exchange {:.3}",
         r.inproc_us_per_lane_step, r.shm_us_per_lane_step, r.plant_us, r.controller_us, r.exchange_us
+    );
+    println!(
+        "  the tool-path check (one forward kinematics per lane-step, within the controller): {:.3} us, {:.1} % of a lane-step in-process",
+        r.tool_check_us,
+        100.0 * r.tool_check_us / r.inproc_us_per_lane_step.max(1e-12)
     );
     println!(
         "  one 10 s episode (10 000 steps) through the ensemble: {:.1} ms per core (MuJoCo's C rollout with a fixed-gain PID: about 50)",
