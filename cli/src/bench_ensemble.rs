@@ -196,7 +196,7 @@ pub(crate) fn time_pair(
 }
 
 /// What one lane-step costs, split (us of core time, the best of the rounds).
-pub(crate) struct Split {
+pub(crate) struct CostSplit {
     /// The plant alone.
     pub plant_us: f64,
     /// The controller alone, its measures included.
@@ -214,7 +214,7 @@ pub(crate) fn split_costs(
     points: &[Vec<f64>],
     lanes: usize,
     rounds: usize,
-) -> anyhow::Result<Split> {
+) -> anyhow::Result<CostSplit> {
     let arm = study_arm(config)?;
     let dof = arm.dof();
     let steps = config.study.steps();
@@ -278,7 +278,7 @@ pub(crate) fn split_costs(
         best_bare = best_bare.min(bare_s);
     }
     let per = |s: f64| s / (lanes * steps) as f64 * 1e6;
-    Ok(Split {
+    Ok(CostSplit {
         plant_us: per(best_plant),
         controller_us: per(best_controller),
         tool_check_us: per(best_controller - best_bare),
@@ -365,7 +365,7 @@ fn measure_split(
     b: usize,
     rounds: usize,
 ) -> anyhow::Result<Split> {
-    let Split {
+    let CostSplit {
         plant_us,
         controller_us,
         ..
