@@ -134,7 +134,8 @@ pub trait Exchange {
 }
 
 /// Checks the fields of an episode spec that size or index anything (lanes, joints) or
-/// drive the loop (steps, dt), on whichever side receives it: what is wrong, in words.
+/// drive the loop (steps, dt), and its gravity (finite), on whichever side receives it:
+/// what is wrong, in words.
 pub fn check_spec(spec: &EpisodeSpec) -> Result<(), String> {
     if spec.command != crate::Command::Run as u32 {
         return Err(format!("episode has unknown command {}", spec.command));
@@ -152,6 +153,12 @@ pub fn check_spec(spec: &EpisodeSpec) -> Result<(), String> {
         return Err(format!(
             "episode needs a finite dt > 0 and at least one step (dt {}, {} steps)",
             spec.dt, spec.steps
+        ));
+    }
+    if !spec.gravity.iter().all(|g| g.is_finite()) {
+        return Err(format!(
+            "episode has a non-finite gravity {:?} (m/s²)",
+            spec.gravity
         ));
     }
     Ok(())
@@ -297,6 +304,14 @@ mod tests {
         s.steps = 1;
         s.command = 99;
         assert!(check_spec(&s).is_err());
+        s.command = crate::Command::Run as u32;
+        s.gravity = [0.0, -9.81, 1.5];
+        assert!(check_spec(&s).is_ok());
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            s.gravity = [0.0, 0.0, bad];
+            let why = check_spec(&s).unwrap_err();
+            assert!(why.contains("gravity"), "{why}");
+        }
     }
 
     #[test]

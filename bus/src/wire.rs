@@ -1,9 +1,10 @@
 //! Wire types: the `#[repr(C)]` plain-data payloads that travel through shared memory.
 //!
-//! Every type carries an explicit iceoryx2 type name with the protocol version in it
-//! (`cosim.v1.StateBatch`), so a process built against another protocol version cannot
-//! open the service: iceoryx2 refuses with `IncompatibleTypes`, which cosim turns into a
-//! clear error.
+//! Every type carries an explicit iceoryx2 type name with a version in it
+//! (`cosim.v1.StateBatch`), so a process built against another version of a type cannot
+//! open its service: iceoryx2 refuses with `IncompatibleTypes`, which cosim turns into a
+//! clear error. The version starts at [`PROTOCOL_VERSION`] and goes up with each change of
+//! that type's layout ([`EpisodeSpec`] is at 2: it gained `gravity`).
 //!
 //! Layout rules (so that C, C++ and Python `ctypes` can mirror them): fixed-size arrays
 //! only, no pointers, 8-byte fields first, 4-byte fields in pairs, no implicit padding.
@@ -17,7 +18,9 @@
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 
-/// Version of the wire protocol; part of every type name.
+/// Version of the wire protocol, which [`Hello`] carries; the first part of every type
+/// name, which goes up on its own with each change of that type's layout (see the module
+/// docs).
 pub const PROTOCOL_VERSION: u32 = 1;
 /// Largest number of lanes one worker's sample carries.
 pub const MAX_LANES: usize = 256;
@@ -130,7 +133,7 @@ pub enum Command {
 /// Coordinator -> plant and controller: one episode of `lanes` lanes.
 #[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v1.EpisodeSpec")]
+#[type_name("cosim.v2.EpisodeSpec")]
 pub struct EpisodeSpec {
     /// Episode id, unique within a run, > 0.
     pub episode: u64,
@@ -138,6 +141,11 @@ pub struct EpisodeSpec {
     pub reference: u64,
     /// Control period (s).
     pub dt: f64,
+    /// Gravitational acceleration in the arm's base frame (m/s²), finite; `[0, 0, 0]` for
+    /// none, `[0, 0, -9.81]` for Earth's with the base's z up. A plant applies it to every
+    /// lane of the episode, or, if it cannot, refuses the episode with
+    /// [`PlantStatus::GravityUnsupported`] (never simulates without it).
+    pub gravity: [f64; 3],
     /// [`Command`] as `u32`.
     pub command: u32,
     /// Number of lanes, 1..=[`MAX_LANES`].
@@ -291,8 +299,12 @@ pub enum PlantStatus {
     BadTorque = 3,
     /// The plant failed internally.
     Internal = 4,
-    /// The episode spec was malformed (a field out of range: lanes, joints, steps, dt).
+    /// The episode spec was malformed (a field out of range: lanes, joints, steps, dt,
+    /// gravity).
     BadSpec = 5,
+    /// The episode asks for a gravity ([`EpisodeSpec::gravity`], not zero) that the plant
+    /// cannot apply.
+    GravityUnsupported = 6,
 }
 
 impl PlantStatus {
@@ -305,6 +317,7 @@ impl PlantStatus {
             3 => Some(Self::BadTorque),
             4 => Some(Self::Internal),
             5 => Some(Self::BadSpec),
+            6 => Some(Self::GravityUnsupported),
             _ => None,
         }
     }
@@ -367,8 +380,11 @@ mod tests {
         assert_eq!(std::mem::size_of::<Hello>(), 24 + NAME_LEN);
         assert_eq!(
             std::mem::size_of::<EpisodeSpec>(),
-            8 * 3 + 4 * 4 + 8 * MAX_DOF + 2 * 8 * MAX_LANE_DOF
+            8 * 3 + 8 * 3 + 4 * 4 + 8 * MAX_DOF + 2 * 8 * MAX_LANE_DOF
         );
+        // The gravity sits right after dt, where a C or ctypes mirror puts it.
+        assert_eq!(std::mem::offset_of!(EpisodeSpec, gravity), 24);
+        assert_eq!(std::mem::offset_of!(EpisodeSpec, command), 48);
         assert_eq!(
             std::mem::size_of::<StateBatch>(),
             8 * 3 + 4 * 4 + 2 * 8 * MAX_LANE_DOF
@@ -383,30 +399,36 @@ mod tests {
         );
     }
 
-    /// The iceoryx2 type name of `T`, and the name it must have: `cosim.v<PROTOCOL_VERSION>.`
-    /// followed by the Rust type's own name.
-    fn names<T: ZeroCopySend>() -> (&'static str, String) {
+    /// The iceoryx2 type name of `T`, and the name it must have: `cosim.v<PROTOCOL_VERSION
+    /// + changes>.` followed by the Rust type's own name, where `changes` counts the changes
+    /// of the type's layout since the protocol's version.
+    fn names<T: ZeroCopySend>(changes: u32) -> (&'static str, String) {
         // SAFETY: `type_name` only returns the string given to the derive.
         let wire = unsafe { <T as ZeroCopySend>::type_name() };
         let rust = std::any::type_name::<T>()
             .rsplit("::")
             .next()
             .unwrap_or_default();
-        (wire, format!("cosim.v{PROTOCOL_VERSION}.{rust}"))
+        (
+            wire,
+            format!("cosim.v{}.{rust}", PROTOCOL_VERSION + changes),
+        )
     }
 
-    /// The version lives in [`PROTOCOL_VERSION`] and, because the derive takes only a
-    /// literal, in each `#[type_name]`: this keeps every one of them in step with it.
+    /// The versions live in [`PROTOCOL_VERSION`] and, because the derive takes only a
+    /// literal, in each `#[type_name]`: this keeps every one of them in step with it and
+    /// with the changes of its type's layout (a change adds one here and in the name).
     #[test]
-    fn every_type_name_carries_the_protocol_version() {
+    fn every_type_name_carries_its_version() {
         let all = [
-            names::<Hello>(),
-            names::<EpisodeSpec>(),
-            names::<StateBatch>(),
-            names::<TorqueBatch>(),
-            names::<ParamsHeader>(),
-            names::<ReferenceHeader>(),
-            names::<EpisodeResult>(),
+            names::<Hello>(0),
+            // v2: `gravity`.
+            names::<EpisodeSpec>(1),
+            names::<StateBatch>(0),
+            names::<TorqueBatch>(0),
+            names::<ParamsHeader>(0),
+            names::<ReferenceHeader>(0),
+            names::<EpisodeResult>(0),
         ];
         for (wire, expected) in all {
             assert_eq!(wire, expected);

@@ -8,12 +8,26 @@ use cosim_bus::shm::{self, ServeOptions, ShmWorker, WaitPolicy};
 use cosim_bus::*;
 use std::time::Duration;
 
-/// A unit-inertia integrator per joint: qdd = tau.
+/// A unit-inertia integrator per joint, joint `j` pulled by the episode's gravity's
+/// component `j % 3`: qdd = tau + g.
 struct Integrator {
     dof: usize,
     dt: f64,
+    gravity: [f64; 3],
     q: Vec<f64>,
     qd: Vec<f64>,
+}
+
+impl Integrator {
+    fn new(dof: usize) -> Self {
+        Self {
+            dof,
+            dt: 0.0,
+            gravity: [0.0; 3],
+            q: vec![],
+            qd: vec![],
+        }
+    }
 }
 
 impl PlantNode for Integrator {
@@ -26,6 +40,7 @@ impl PlantNode for Integrator {
     fn begin(&mut self, spec: &EpisodeSpec) -> Result<(), PlantStatus> {
         let n = spec.lanes as usize * self.dof;
         self.dt = spec.dt;
+        self.gravity = spec.gravity;
         self.q = spec.q0[..n].to_vec();
         self.qd = spec.qd0[..n].to_vec();
         Ok(())
@@ -35,8 +50,8 @@ impl PlantNode for Integrator {
         qd.copy_from_slice(&self.qd);
     }
     fn advance(&mut self, tau: &[f64]) -> Result<(), PlantStatus> {
-        for ((q, qd), tau) in self.q.iter_mut().zip(&mut self.qd).zip(tau) {
-            *qd += tau * self.dt;
+        for (i, ((q, qd), tau)) in self.q.iter_mut().zip(&mut self.qd).zip(tau).enumerate() {
+            *qd += (tau + self.gravity[i % self.dof % 3]) * self.dt;
             *q += *qd * self.dt;
         }
         Ok(())
@@ -147,15 +162,7 @@ fn opts(ns: &RunNamespace) -> ServeOptions {
 fn shm_lockstep_is_bit_identical_to_inproc() {
     let (dof, steps) = (3, 400);
     let r = reference(dof, steps);
-    let mut inproc = InprocWorker::new(
-        Integrator {
-            dof,
-            dt: 0.0,
-            q: vec![],
-            qd: vec![],
-        },
-        Pd::default(),
-    );
+    let mut inproc = InprocWorker::new(Integrator::new(dof), Pd::default());
     inproc.set_reference(&r).unwrap();
 
     let ns = RunNamespace::new(&format!("bus-lockstep-{}", std::process::id())).unwrap();
@@ -163,17 +170,7 @@ fn shm_lockstep_is_bit_identical_to_inproc() {
     let o = opts(&ns);
     let plant = std::thread::spawn({
         let o = o.clone();
-        move || {
-            shm::serve_plant(
-                &mut Integrator {
-                    dof,
-                    dt: 0.0,
-                    q: vec![],
-                    qd: vec![],
-                },
-                &o,
-            )
-        }
+        move || shm::serve_plant(&mut Integrator::new(dof), &o)
     });
     let controller = std::thread::spawn(move || shm::serve_controller(&mut Pd::default(), &o));
     let info = worker.await_hellos(Duration::from_secs(10)).unwrap();
@@ -181,8 +178,16 @@ fn shm_lockstep_is_bit_identical_to_inproc() {
     assert_eq!(info.plant.name(), "integrator");
     worker.set_reference(&r).unwrap();
 
-    for (id, lanes) in [(1u64, 1usize), (2, 5), (3, 64)] {
-        let (spec, params) = episode(id, lanes, dof, steps);
+    let mut without_gravity = Vec::new();
+    for (id, lanes, gravity) in [
+        (1u64, 1usize, [0.0; 3]),
+        (2, 5, [0.0; 3]),
+        (3, 64, [0.0; 3]),
+        // The gravity travels in the spec: over shm as in-process, and it moves the lanes.
+        (4, 5, [0.5, -9.81, 2.0]),
+    ] {
+        let (mut spec, params) = episode(id, lanes, dof, steps);
+        spec.gravity = gravity;
         let a = inproc.run_episode(&spec, &params).unwrap();
         let b = worker.run_episode(&spec, &params).unwrap();
         assert_eq!(a.status, WorkerStatus::Ok as u32);
@@ -199,9 +204,15 @@ fn shm_lockstep_is_bit_identical_to_inproc() {
         assert!(a.objectives[..lanes]
             .iter()
             .all(|c| c.is_finite() && *c > 0.0));
+        if id == 2 {
+            without_gravity = a.objectives[..lanes].to_vec();
+        }
+        if id == 4 {
+            assert_ne!(a.objectives[..lanes].to_vec(), without_gravity);
+        }
     }
     // Wrong DOF request: the plant refuses, the controller reports it with the plant's DOF.
-    let (spec, params) = episode(4, 2, dof + 1, steps);
+    let (spec, params) = episode(5, 2, dof + 1, steps);
     let res = worker.run_episode(&spec, &params).unwrap();
     assert_eq!(res.status, WorkerStatus::DofMismatch as u32);
     assert_eq!(res.detail, dof as u32);
@@ -217,15 +228,7 @@ fn shm_lockstep_is_bit_identical_to_inproc() {
 #[test]
 fn missing_reference_and_bad_params_are_reported() {
     let (dof, steps) = (1, 10);
-    let mut inproc = InprocWorker::new(
-        Integrator {
-            dof,
-            dt: 0.0,
-            q: vec![],
-            qd: vec![],
-        },
-        Pd::default(),
-    );
+    let mut inproc = InprocWorker::new(Integrator::new(dof), Pd::default());
     let (spec, params) = episode(1, 1, dof, steps);
     assert_eq!(
         inproc.run_episode(&spec, &params).unwrap().status,
@@ -241,6 +244,11 @@ fn missing_reference_and_bad_params_are_reported() {
     );
     params.values.clear();
     assert!(inproc.run_episode(&spec, &params).is_err());
+    // A non-finite gravity is refused before anything runs, in words.
+    let (mut spec, params) = episode(3, 1, dof, steps);
+    spec.gravity = [0.0, f64::NAN, 0.0];
+    let err = inproc.run_episode(&spec, &params).unwrap_err().to_string();
+    assert!(err.contains("gravity"), "{err}");
 }
 
 #[test]

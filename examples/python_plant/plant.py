@@ -34,6 +34,7 @@ PROTOCOL_VERSION = 1
 ROLE_PLANT = 1
 COMMAND_RUN, COMMAND_SHUTDOWN = 1, 2
 STATUS_OK, STATUS_DOF_MISMATCH, STATUS_BAD_LANES, STATUS_BAD_TORQUE = 0, 1, 2, 3
+STATUS_BAD_SPEC, STATUS_GRAVITY_UNSUPPORTED = 5, 6
 
 
 class Hello(ctypes.Structure):
@@ -57,6 +58,7 @@ class EpisodeSpec(ctypes.Structure):
         ("episode", ctypes.c_uint64),
         ("reference", ctypes.c_uint64),
         ("dt", ctypes.c_double),
+        ("gravity", ctypes.c_double * 3),
         ("command", ctypes.c_uint32),
         ("lanes", ctypes.c_uint32),
         ("dof", ctypes.c_uint32),
@@ -68,7 +70,7 @@ class EpisodeSpec(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "cosim.v1.EpisodeSpec"
+        return "cosim.v2.EpisodeSpec"
 
 
 class StateBatch(ctypes.Structure):
@@ -328,6 +330,7 @@ class Plant:
             spec = EpisodeSpec()
             for field in ("episode", "reference", "dt", "command", "lanes", "dof", "steps"):
                 setattr(spec, field, getattr(s, field))
+            gravity = tuple(s.gravity)
             lanes = spec.lanes
             ok = spec.command == COMMAND_RUN and spec.dof == dof and 1 <= lanes <= MAX_LANES
             if ok:
@@ -341,6 +344,13 @@ class Plant:
                 continue
             if not ok:
                 self.publish_state(spec, 0, STATUS_BAD_LANES, False)
+                continue
+            if not all(math.isfinite(g) for g in gravity):
+                self.publish_state(spec, 0, STATUS_BAD_SPEC, False)
+                continue
+            if any(g != 0.0 for g in gravity):
+                # This arm models no gravity: refuse rather than simulate without it.
+                self.publish_state(spec, 0, STATUS_GRAVITY_UNSUPPORTED, False)
                 continue
             self.run_episode(spec)
 
