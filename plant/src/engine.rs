@@ -114,6 +114,7 @@ impl EnginePlant {
                 RapierOptions {
                     substeps: options.substeps,
                     joint_limits: options.joint_limits,
+                    ..RapierOptions::default()
                 },
             )?),
             PlantEngine::Rigid => EnginePlant::Rigid(RigidArm::new(
@@ -155,6 +156,9 @@ impl Plant for EnginePlant {
     }
     fn set_lanes(&mut self, lanes: usize) -> Result<(), PlantStatus> {
         both!(self, p => p.set_lanes(lanes))
+    }
+    fn set_gravity(&mut self, gravity: [f64; 3]) -> Result<(), PlantStatus> {
+        both!(self, p => p.set_gravity(gravity))
     }
     fn reset_lane(&mut self, lane: usize, q0: &[f64], qd0: &[f64]) {
         both!(self, p => p.reset_lane(lane, q0, qd0))

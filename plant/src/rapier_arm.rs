@@ -1,7 +1,9 @@
 //! A rapier3d plant for any serial arm: every lane is one multibody (reduced-coordinate)
-//! chain of revolute joints in a shared world, f64, no gravity, pure joint torques,
-//! joint damping and armature from the model, joint limits, no colliders (so links never
-//! collide).
+//! chain of revolute joints in a shared world, f64, pure joint torques, joint damping and
+//! armature from the model, joint limits, no colliders (so links never collide), and the
+//! world's gravity ([`RapierOptions::gravity`], none by default, or each episode's through
+//! [`Plant::set_gravity`]): the base is the world frame, so the base-frame gravity is
+//! rapier's gravity vector, handed to every pipeline step.
 //!
 //! Lanes share one `PhysicsPipeline` world because that measured faster than a world per
 //! lane (7.7 vs 10 us per 6-DOF step) and stayed bit-identical per lane: multibodies
@@ -31,6 +33,10 @@ pub struct RapierOptions {
     pub substeps: u32,
     /// Enforce the model's joint ranges as limits. Default true.
     pub joint_limits: bool,
+    /// Gravitational acceleration in the base frame (m/s²) until
+    /// [`Plant::set_gravity`] changes it (a served plant takes each episode's). Default
+    /// none (`[0, 0, -9.81]` is Earth's with z up).
+    pub gravity: [f64; 3],
 }
 
 impl Default for RapierOptions {
@@ -38,6 +44,7 @@ impl Default for RapierOptions {
         Self {
             substeps: 1,
             joint_limits: true,
+            gravity: [0.0; 3],
         }
     }
 }
@@ -131,12 +138,22 @@ fn placement_pose(placement: &cosim_model::model::JointPlacement) -> Pose {
 }
 
 impl RapierArm {
-    /// A plant of `model` with one lane; fails if the model is invalid.
+    /// A plant of `model` with one lane; fails if the model is invalid or the gravity is
+    /// not finite.
     pub fn new(
         model: ArmModel,
         options: RapierOptions,
     ) -> Result<Self, cosim_model::model::ModelError> {
         model.validate()?;
+        if !options.gravity.iter().all(|g| g.is_finite()) {
+            return Err(cosim_model::model::ModelError::BadShape {
+                model: model.name.clone(),
+                what: format!(
+                    "the rapier plant needs a finite gravity (got {:?})",
+                    options.gravity
+                ),
+            });
+        }
         let empty = World::new();
         // One solver iteration (more only cost time), no stabilisation pass, CCD
         // off (there are no colliders), counters off below. The PGS iteration stays: it
@@ -173,15 +190,16 @@ impl RapierArm {
         &self.model
     }
 
-    /// One bare `PhysicsPipeline::step` of the whole world over `dt` seconds: no torques
-    /// set or cleared (those of the last [`Plant::step`], if any, stay applied), no
-    /// poisoning checks, no substeps. The baseline of
+    /// One bare `PhysicsPipeline::step` of the whole world over `dt` seconds under the
+    /// plant's gravity: no torques set or cleared (those of the last [`Plant::step`], if
+    /// any, stay applied), no poisoning checks, no substeps. The baseline of
     /// `cosim bench plant` (the plant's own cost is [`Plant::step`] minus this).
     pub fn step_bare(&mut self, dt: f64) {
         self.params.dt = dt;
+        let [gx, gy, gz] = self.options.gravity;
         let w = &mut self.world;
         self.pipeline.step(
-            Vector::ZERO,
+            Vector::new(gx, gy, gz),
             &self.params,
             &mut w.islands,
             &mut w.broad_phase,
@@ -300,6 +318,16 @@ impl Plant for RapierArm {
             self.world = self.pristine.clone();
             self.poisoned.iter_mut().for_each(|p| *p = false);
         }
+        Ok(())
+    }
+
+    /// The next pipeline steps take the new gravity (the world needs no rebuilding: rapier
+    /// adds `m g` to each body's force at every step); the lanes' states are kept.
+    fn set_gravity(&mut self, gravity: [f64; 3]) -> Result<(), PlantStatus> {
+        if !gravity.iter().all(|g| g.is_finite()) {
+            return Err(PlantStatus::BadSpec);
+        }
+        self.options.gravity = gravity;
         Ok(())
     }
 

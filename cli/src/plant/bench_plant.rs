@@ -105,6 +105,7 @@ fn measure(
         RapierOptions {
             substeps: 1,
             joint_limits: options.joint_limits,
+            ..RapierOptions::default()
         },
     )?;
     plant

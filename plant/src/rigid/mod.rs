@@ -7,7 +7,8 @@
 //! [`ArmModel`] (D-H rows or any rigid transform), each link's mass, centre of mass and
 //! inertia, viscous joint damping `−d q̇` and armature (reflected rotor inertia, added to
 //! the mass matrix's diagonal), joint torques clamped to each joint's `torque_limit`, no
-//! gravity by default ([`RigidOptions::gravity`] sets one), no collisions.
+//! gravity by default ([`RigidOptions::gravity`] or
+//! [`Plant::set_gravity`](crate::Plant::set_gravity) sets one), no collisions.
 //!
 //! **Forward dynamics**: `q̈ = M(q)⁻¹ (τ − h(q, q̇))`, with the bias `h` (Coriolis,
 //! centrifugal, gravity, damping) from the project's recursive Newton-Euler pass at
@@ -95,8 +96,9 @@ pub struct RigidOptions {
     pub substeps: u32,
     /// Enforce the model's joint ranges as limits. Default true.
     pub joint_limits: bool,
-    /// Gravitational acceleration in the base frame (m/s²). Default none, as the rapier
-    /// plant (`[0, 0, -9.81]` is Earth's with z up).
+    /// Gravitational acceleration in the base frame (m/s²) until
+    /// [`Plant::set_gravity`](crate::Plant::set_gravity) changes it (a served plant takes
+    /// each episode's). Default none (`[0, 0, -9.81]` is Earth's with z up).
     pub gravity: [f64; 3],
 }
 

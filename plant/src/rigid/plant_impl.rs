@@ -33,6 +33,25 @@ impl Plant for RigidArm {
         Ok(())
     }
 
+    /// The kernels (one lane's and the groups') take the new gravity when it differs from
+    /// theirs, bit for bit (so `-0.0` for `0.0` too); the lanes' states are kept.
+    fn set_gravity(&mut self, gravity: [f64; 3]) -> Result<(), PlantStatus> {
+        if !gravity.iter().all(|g| g.is_finite()) {
+            return Err(PlantStatus::BadSpec);
+        }
+        if gravity.map(f64::to_bits) == self.options.gravity.map(f64::to_bits) {
+            return Ok(());
+        }
+        self.options.gravity = gravity;
+        self.kernel.set_gravity(gravity);
+        match &mut self.grouping {
+            Grouping::Single => {}
+            Grouping::Pairs(g) => g.kernel.set_gravity(gravity),
+            Grouping::Quads(g) => g.kernel.set_gravity(gravity),
+        }
+        Ok(())
+    }
+
     fn reset_lane(&mut self, lane: usize, q0: &[f64], qd0: &[f64]) {
         let dof = self.dof();
         if lane >= self.poisoned.len() || q0.len() < dof || qd0.len() < dof {

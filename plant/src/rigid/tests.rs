@@ -627,16 +627,31 @@ fn rigid_lane_whose_state_blows_up_is_flagged_alone() {
 
 #[test]
 fn rigid_accelerations_match_rapiers_at_random_states() {
+    accelerations_match_rapiers(21, [0.0; 3]);
+}
+
+#[test]
+fn rigid_accelerations_match_rapiers_with_gravity_at_random_states() {
+    // Earth's gravity, tilted off the base's z so that it pulls on every joint of both
+    // arms, given the way a served plant gets it: set on plants built without one.
+    accelerations_match_rapiers(22, [0.3, -1.2, -9.81]);
+}
+
+/// The rigid plant's accelerations against rapier's at 50 random states of the paper arm
+/// and of [`skewed_arm`], both plants under `gravity` (set after they were built).
+fn accelerations_match_rapiers(seed: u64, gravity: [f64; 3]) {
     // rapier has no forward-dynamics call, but its step is semi-implicit Euler:
-    // `(M + hD + A) qd' = (M + A) qd + h (tau - c)`, so `(qd' - qd) / h` tends to its
-    // acceleration `(M + A)^-1 (tau - c - D qd)` as h -> 0, with an O(h) error. Two step
-    // sizes show that error shrinking and bound it; what is left is the two codes'
+    // `(M + hD + A) qd' = (M + A) qd + h (tau - c - g)`, so `(qd' - qd) / h` tends to its
+    // acceleration `(M + A)^-1 (tau - c - g - D qd)` as h -> 0, with an O(h) error. Two
+    // step sizes show that error shrinking and bound it; what is left is the two codes'
     // difference in the dynamics themselves.
-    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     for model in [ArmModel::paper_6dof(), skewed_arm()] {
         let n = model.dof();
         let mut rigid = RigidArm::new(model.clone(), RigidOptions::default()).unwrap();
         let mut rapier = RapierArm::new(model.clone(), RapierOptions::default()).unwrap();
+        rigid.set_gravity(gravity).unwrap();
+        rapier.set_gravity(gravity).unwrap();
         rapier.set_lanes(1).unwrap();
         let rapier_qdd = |rapier: &mut RapierArm, q: &[f64], qd: &[f64], tau: &[f64], h| {
             rapier.reset_lane(0, q, qd);
@@ -648,7 +663,10 @@ fn rigid_accelerations_match_rapiers_at_random_states() {
                 .map(|(a, b)| (a - b) / h)
                 .collect::<Vec<f64>>()
         };
+        let mut weightless = RigidArm::new(model.clone(), RigidOptions::default()).unwrap();
         let (mut worst_coarse, mut worst_fine, mut worst_limit) = (0.0f64, 0.0f64, 0.0f64);
+        // How much the gravity changes the accelerations: far more than the tolerance.
+        let mut effect = 0.0f64;
         for _ in 0..50 {
             let (mut q, qd, tau) = random_state(&mut rng, &model);
             // Away from the limits, whose constraints would act in rapier's step.
@@ -657,6 +675,12 @@ fn rigid_accelerations_match_rapiers_at_random_states() {
                 *q = mid + 0.8 * (*q - mid);
             }
             let exact = rigid.accelerations(&q, &qd, &tau).unwrap();
+            for (e, w) in exact
+                .iter()
+                .zip(weightless.accelerations(&q, &qd, &tau).unwrap())
+            {
+                effect = effect.max((e - w).abs() / (1.0 + e.abs()));
+            }
             let coarse = rapier_qdd(&mut rapier, &q, &qd, &tau, 1e-4);
             let fine = rapier_qdd(&mut rapier, &q, &qd, &tau, 1e-6);
             let twice = rapier_qdd(&mut rapier, &q, &qd, &tau, 2e-6);
@@ -669,7 +693,7 @@ fn rigid_accelerations_match_rapiers_at_random_states() {
             }
         }
         eprintln!(
-            "{}: rapier's (qd' - qd) / h against the rigid plant's qdd, largest relative difference: {worst_coarse:e} at h = 1e-4, {worst_fine:e} at h = 1e-6, {worst_limit:e} extrapolated to h = 0",
+            "{} under gravity {gravity:?}: rapier's (qd' - qd) / h against the rigid plant's qdd, largest relative difference: {worst_coarse:e} at h = 1e-4, {worst_fine:e} at h = 1e-6, {worst_limit:e} extrapolated to h = 0",
             model.name
         );
         assert!(
@@ -679,5 +703,119 @@ fn rigid_accelerations_match_rapiers_at_random_states() {
         );
         assert!(worst_fine < 1e-4, "{}: {worst_fine:e}", model.name);
         assert!(worst_limit < 1e-7, "{}: {worst_limit:e}", model.name);
+        if gravity != [0.0; 3] {
+            assert!(
+                effect > 1e-2,
+                "{}: the gravity changes the accelerations by only {effect:e}",
+                model.name
+            );
+        }
     }
+}
+
+#[test]
+fn gravity_set_on_a_plant_gives_the_bits_of_a_plant_built_with_it() {
+    // A served plant is built without gravity and takes each episode's: the same bits as
+    // one built with that gravity, in every lane grouping, and the same bits again as a
+    // plant without gravity once the gravity is set back to zero.
+    let model = ArmModel::paper_6dof();
+    let gravity = [0.3, -1.2, -9.81];
+    let run = |arm: &mut RigidArm| {
+        let lanes = 7;
+        arm.set_lanes(lanes).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for l in 0..lanes {
+            let (q, qd, _) = random_state(&mut rng, &model);
+            arm.reset_lane(l, &q, &qd);
+        }
+        for k in 0..40 {
+            let tau: Vec<f64> = (0..lanes * 6).map(|i| ((i + k) % 5) as f64 - 2.0).collect();
+            arm.step(&tau, 1e-3);
+        }
+        let (mut q, mut qd) = (vec![0.0; lanes * 6], vec![0.0; lanes * 6]);
+        arm.read_state(&mut q, &mut qd);
+        q.iter()
+            .chain(&qd)
+            .map(|v| v.to_bits())
+            .collect::<Vec<u64>>()
+    };
+    let built = |gravity| {
+        RigidArm::new(
+            model.clone(),
+            RigidOptions {
+                gravity,
+                ..RigidOptions::default()
+            },
+        )
+        .unwrap()
+    };
+    let with = run(&mut built(gravity));
+    let without = run(&mut built([0.0; 3]));
+    assert_ne!(with, without);
+    for group in [1, 2, 4] {
+        let mut arm = built([0.0; 3]);
+        arm.set_grouping(group, true, true);
+        arm.set_gravity(gravity).unwrap();
+        assert_eq!(arm.options().gravity, gravity);
+        assert_eq!(run(&mut arm), with, "groups of {group}, gravity set");
+        arm.set_gravity([0.0; 3]).unwrap();
+        assert_eq!(
+            run(&mut arm),
+            without,
+            "groups of {group}, gravity set back"
+        );
+    }
+    let mut arm = built([0.0; 3]);
+    assert_eq!(
+        arm.set_gravity([0.0, f64::NAN, 0.0]),
+        Err(cosim_bus::PlantStatus::BadSpec)
+    );
+    assert_eq!(arm.options().gravity, [0.0; 3]);
+}
+
+#[test]
+fn rapier_gravity_set_on_a_plant_gives_the_bits_of_a_plant_built_with_it() {
+    let model = ArmModel::paper_6dof();
+    let gravity = [0.3, -1.2, -9.81];
+    let run = |arm: &mut RapierArm| {
+        arm.set_lanes(2).unwrap();
+        let q0 = [0.1, -0.4, 0.3, 0.0, 0.5, 0.1];
+        arm.reset_lane(0, &q0, &[0.0; 6]);
+        arm.reset_lane(1, &[0.0; 6], &[0.2; 6]);
+        for _ in 0..40 {
+            arm.step(&[0.5; 12], 1e-3);
+        }
+        let (mut q, mut qd) = (vec![0.0; 12], vec![0.0; 12]);
+        arm.read_state(&mut q, &mut qd);
+        q.iter()
+            .chain(&qd)
+            .map(|v| v.to_bits())
+            .collect::<Vec<u64>>()
+    };
+    let built = |gravity| {
+        RapierArm::new(
+            model.clone(),
+            RapierOptions {
+                gravity,
+                ..RapierOptions::default()
+            },
+        )
+        .unwrap()
+    };
+    let with = run(&mut built(gravity));
+    let without = run(&mut built([0.0; 3]));
+    assert_ne!(with, without);
+    let mut arm = built([0.0; 3]);
+    arm.set_gravity(gravity).unwrap();
+    assert_eq!(run(&mut arm), with);
+    arm.set_gravity([0.0; 3]).unwrap();
+    assert_eq!(run(&mut arm), without);
+    assert!(RapierArm::new(
+        model.clone(),
+        RapierOptions {
+            gravity: [f64::INFINITY, 0.0, 0.0],
+            ..RapierOptions::default()
+        }
+    )
+    .is_err());
 }

@@ -142,6 +142,12 @@ impl<T: Real> Kernel<T> {
         }
     }
 
+    /// Sets the gravitational acceleration in the base frame (m/s²): the same kernel as
+    /// [`Kernel::new`] with it would be.
+    pub(crate) fn set_gravity(&mut self, gravity: [f64; 3]) {
+        self.gravity = Vector3::from(gravity).map(k);
+    }
+
     /// Number of joints.
     pub(crate) fn dof(&self) -> usize {
         self.links.len()
