@@ -3,7 +3,8 @@
 //! torques that produce accelerations `qdd` at `(q, qd)`.
 //!
 //! `τ_i = n_i · z_i + armature_i · qdd_i + damping_i · qd_i` — the last two terms are options
-//! ([`RneaOptions`]), as is gravity (none by default: §3.1 ignores it).
+//! ([`RneaOptions`]), as is gravity (none by default: §3.1 ignores it). Which gravity a
+//! simulation of an arm takes when none is given is [`effective_gravity`]'s to say.
 //!
 //! ```
 //! use cosim_model::dynamics::{InverseDynamics, RneaOptions};
@@ -17,6 +18,36 @@
 use crate::kinematics::MAX_JOINTS;
 use crate::model::{ArmModel, JointPlacement, ModelError};
 use nalgebra::{Matrix3, Vector3};
+
+/// Earth's gravitational acceleration with the base's z axis up (m/s²).
+pub const EARTH_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
+
+/// The gravity a simulation of an arm takes, in its base frame (m/s²): `given` if one is
+/// given; else none for a built-in arm and [`EARTH_GRAVITY`] for an arm read from a model
+/// file (`from_model_file`). The one place that decides: a study's plants
+/// (`study.gravity`) and `cosim torques` (`--gravity`) both ask it.
+///
+/// Why the defaults differ: the built-in arms are the paper's, and its dynamics run
+/// (§3.1; docs/paper.md) has no gravity, so that its studies are reproduced as it ran
+/// them (its arm's drives are sized for that: see ROBOTICS.md). A model file describes an
+/// arm of one's own, mounted with its base's z axis up as URDF and most robot files have
+/// it, whose drives must hold it up.
+pub fn effective_gravity(given: Option<[f64; 3]>, from_model_file: bool) -> [f64; 3] {
+    match given {
+        Some(g) => g,
+        None if from_model_file => EARTH_GRAVITY,
+        None => [0.0; 3],
+    }
+}
+
+/// What a command says when an arm from a model file takes the default gravity
+/// ([`EARTH_GRAVITY`]); `setting` names how to change it (`study.gravity`, `--gravity`).
+pub fn default_gravity_note(setting: &str) -> String {
+    format!(
+        "gravity {} m/s² along the base's z (the default for a model file; set {setting} to change it)",
+        EARTH_GRAVITY[2]
+    )
+}
 
 /// What the torques include.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -267,6 +298,15 @@ impl InverseDynamics {
         Ok(())
     }
 
+    /// The gravity term `g(q)` into `tau`: the torques that hold the arm still at `q`
+    /// against [`RneaOptions::gravity`] ([`InverseDynamics::torques`] at zero velocity and
+    /// acceleration).
+    pub fn gravity_torques(&self, q: &[f64], tau: &mut [f64]) -> Result<(), DynamicsError> {
+        let zeros = [0.0; MAX_JOINTS];
+        let n = self.dof().min(MAX_JOINTS);
+        self.torques(q, &zeros[..n], &zeros[..n], tau)
+    }
+
     /// The joint-space mass matrix `M(q)` (row-major n × n) column by column from
     /// [`InverseDynamics::torques`] with unit accelerations, no velocity, no gravity, no
     /// damping (armature included if the options say so).
@@ -319,6 +359,70 @@ mod tests {
             link,
             geometry: None,
         }
+    }
+
+    #[test]
+    fn a_horizontal_link_needs_m_g_r_to_hold_it() {
+        // The single-joint rod lies along x from its joint and turns about z; with gravity
+        // along -y it is a horizontal lever at q = 0 (m g r, r its centre of mass's
+        // distance from the axis), hangs at q = -pi/2, and gravity along its axis does
+        // nothing.
+        let arm = ArmModel::single_joint();
+        let link = arm.joints[0].link;
+        let (m, r, g) = (link.mass, link.com[0], 9.81);
+        assert!((r - 0.15).abs() < 1e-15);
+        let held = |gravity: [f64; 3], q: f64| {
+            let id = InverseDynamics::new(
+                &arm,
+                RneaOptions {
+                    gravity,
+                    ..RneaOptions::default()
+                },
+            )
+            .unwrap();
+            let mut tau = [0.0];
+            id.gravity_torques(&[q], &mut tau).unwrap();
+            tau[0]
+        };
+        let horizontal = held([0.0, -g, 0.0], 0.0);
+        assert!(
+            (horizontal - m * g * r).abs() < 1e-12,
+            "{horizontal} vs m g r = {}",
+            m * g * r
+        );
+        assert!(held([0.0, -g, 0.0], -std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert!((held([0.0, -g, 0.0], 1.0) - m * g * r * 1f64.cos()).abs() < 1e-12);
+        assert_eq!(held(EARTH_GRAVITY, 0.7), 0.0);
+        assert_eq!(held([0.0; 3], 0.7), 0.0);
+        // The gravity term is the torques at zero velocity and acceleration.
+        let id = InverseDynamics::new(
+            &ArmModel::paper_6dof(),
+            RneaOptions {
+                gravity: EARTH_GRAVITY,
+                ..RneaOptions::default()
+            },
+        )
+        .unwrap();
+        let q = [0.3, -0.8, 0.4, 0.2, -0.7, 1.0];
+        let (mut a, mut b) = ([0.0; 6], [0.0; 6]);
+        id.gravity_torques(&q, &mut a).unwrap();
+        id.torques(&q, &[0.0; 6], &[0.0; 6], &mut b).unwrap();
+        assert_eq!(a, b);
+        assert!(a[1].abs() > 1.0, "{a:?}");
+        assert!(id.gravity_torques(&q[..5], &mut a).is_err());
+    }
+
+    #[test]
+    fn gravity_defaults_to_none_for_built_in_arms_and_earths_for_model_files() {
+        let tilted = [0.5, 0.0, -9.8];
+        assert_eq!(effective_gravity(None, false), [0.0; 3]);
+        assert_eq!(effective_gravity(None, true), EARTH_GRAVITY);
+        assert_eq!(effective_gravity(Some(tilted), false), tilted);
+        assert_eq!(effective_gravity(Some([0.0; 3]), true), [0.0; 3]);
+        assert_eq!(
+            default_gravity_note("study.gravity"),
+            "gravity -9.81 m/s² along the base's z (the default for a model file; set study.gravity to change it)"
+        );
     }
 
     #[test]
