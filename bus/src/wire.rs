@@ -399,9 +399,9 @@ mod tests {
         );
     }
 
-    /// The iceoryx2 type name of `T`, and the name it must have: `cosim.v<PROTOCOL_VERSION
-    /// + changes>.` followed by the Rust type's own name, where `changes` counts the changes
-    /// of the type's layout since the protocol's version.
+    /// The iceoryx2 type name of `T`, and the name it must have: `cosim.v<N>.` followed by
+    /// the Rust type's own name, where `N` is [`PROTOCOL_VERSION`] plus `changes`, the
+    /// changes of the type's layout since.
     fn names<T: ZeroCopySend>(changes: u32) -> (&'static str, String) {
         // SAFETY: `type_name` only returns the string given to the derive.
         let wire = unsafe { <T as ZeroCopySend>::type_name() };
