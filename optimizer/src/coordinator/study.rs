@@ -170,6 +170,7 @@ pub fn episode_spec(
     spec.episode = episode;
     spec.reference = reference.tag;
     spec.dt = config.study.dt;
+    spec.gravity = config.study.gravity();
     spec.command = Command::Run as u32;
     spec.lanes = lanes as u32;
     spec.dof = dof as u32;
@@ -359,6 +360,7 @@ pub(super) fn status_words(r: &EpisodeResult) -> String {
                 Some(cosim_bus::PlantStatus::BadTorque) => "a torque sample was malformed".into(),
                 Some(cosim_bus::PlantStatus::BadSpec) => "the episode was malformed".into(),
                 Some(cosim_bus::PlantStatus::Internal) => "it failed internally".into(),
+                Some(cosim_bus::PlantStatus::GravityUnsupported) => "it cannot apply the study's gravity (study.gravity, --gravity); give it a plant that models gravity, or set study.gravity = [0, 0, 0] if the arm should have none".into(),
                 _ => format!("plant status {}", r.detail),
             };
             format!("the plant refused episode {episode} at step {step}: {why}")

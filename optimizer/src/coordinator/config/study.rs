@@ -108,6 +108,20 @@ impl Default for ReferenceConfig {
     }
 }
 
+/// `study.gravity` as read: exactly three numbers (serde's own arrays would drop a fourth
+/// silently).
+fn three_numbers<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 3]>, D::Error> {
+    let Some(v) = Option::<Vec<f64>>::deserialize(d)? else {
+        return Ok(None);
+    };
+    <[f64; 3]>::try_from(v.as_slice()).map(Some).map_err(|_| {
+        serde::de::Error::custom(format!(
+            "study.gravity: needs three numbers (m/s², the base frame's x, y, z), got {}",
+            v.len()
+        ))
+    })
+}
+
 /// The simulated closed loop.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -140,6 +154,19 @@ pub struct StudyConfig {
     /// the default) or `rapier` (rapier3d's multibody, semi-implicit Euler; the reference
     /// the rigid plant is checked against). Default rigid.
     pub plant_engine: cosim_plant::PlantEngine,
+    /// Gravitational acceleration in the arm's base frame (m/s², three finite numbers;
+    /// `[0, 0, -9.81]` is Earth's with the base's z up); read [`StudyConfig::gravity`].
+    /// Absent (the default): none for a built-in arm, Earth's for a model file
+    /// (`cosim_model::dynamics::effective_gravity`). The built-in arms and the paper's
+    /// presets keep none because that is the paper's reading: its dynamics run (§3.1) has
+    /// no gravity, and its arm's drives are sized without it; a study of one's own arm
+    /// from a model file is of an arm that must hold itself up.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "three_numbers"
+    )]
+    pub gravity: Option<[f64; 3]>,
     /// The reference trajectory.
     pub reference: ReferenceConfig,
     /// Search bounds (`[study.bounds]`): PID gains, fuzzy base gains, scale factors and
@@ -163,6 +190,7 @@ impl Default for StudyConfig {
             duration: 2.0,
             substeps: 1,
             plant_engine: cosim_plant::PlantEngine::Rigid,
+            gravity: None,
             reference: ReferenceConfig::default(),
             bounds: BoundsConfig::default(),
             fuzzy: FuzzyStudyConfig::default(),
@@ -216,6 +244,22 @@ impl StudyConfig {
                 joint_limits: true,
             },
         }
+    }
+
+    /// The gravity the study's plants simulate (base frame, m/s²): `gravity` if given,
+    /// else the default of the study's arm (none for a built-in arm, Earth's for a model
+    /// file). The one place a study's gravity is decided: every episode's spec carries it
+    /// to the plant, in-process, in a plant process, on a remote host and in the report's
+    /// replay alike.
+    pub fn gravity(&self) -> [f64; 3] {
+        cosim_model::dynamics::effective_gravity(self.gravity, self.model.is_some())
+    }
+
+    /// What a run says at its start when the study's arm takes the model file's default
+    /// gravity (none is given): `None` otherwise.
+    pub fn gravity_note(&self) -> Option<String> {
+        (self.gravity.is_none() && self.model.is_some())
+            .then(|| cosim_model::dynamics::default_gravity_note("study.gravity"))
     }
 
     /// The objectives the study minimises, in the order the swarm sees them: what every

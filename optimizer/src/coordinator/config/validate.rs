@@ -107,7 +107,7 @@ impl StudyConfig {
         self.check_bounds(arm)
     }
 
-    /// `dt`, `duration` and `substeps`.
+    /// `dt`, `duration`, `substeps` and `gravity`.
     fn check_episode(&self) -> Result<(), RunConfigError> {
         let s = self;
         if !(s.dt > 0.0 && s.dt <= 0.1) {
@@ -126,6 +126,15 @@ impl StudyConfig {
             return Err(bad(
                 "study.substeps",
                 format!("must be 1 to {MAX_SUBSTEPS}"),
+            ));
+        }
+        if let Some(g) = s.gravity.filter(|g| !g.iter().all(|v| v.is_finite())) {
+            return Err(bad(
+                "study.gravity",
+                format!(
+                    "must be three finite numbers (m/s², the base frame's x, y, z), got [{}]",
+                    g.map(cosim_model::show).join(", ")
+                ),
             ));
         }
         Ok(())
