@@ -35,6 +35,21 @@ pub fn number(text: &str) -> Result<f64, String> {
     }
 }
 
+/// Three finite numbers separated by commas (`0,0,-9.81`): a vector such as `--gravity`.
+pub fn vector3(text: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = text.split(',').collect();
+    if parts.len() != 3 {
+        return Err(format!(
+            "`{text}` is not three numbers separated by commas (x,y,z, such as 0,0,-9.81)"
+        ));
+    }
+    let mut v = [0.0; 3];
+    for (slot, part) in v.iter_mut().zip(parts) {
+        *slot = number(part)?;
+    }
+    Ok(v)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -48,5 +63,22 @@ mod tests {
         assert_eq!(non_negative("0"), Ok(0.0));
         assert!(non_negative("-0.1").is_err());
         assert!(number("1e999").is_err());
+    }
+
+    #[test]
+    fn vectors_are_three_finite_numbers() {
+        assert_eq!(vector3("0,0,-9.81"), Ok([0.0, 0.0, -9.81]));
+        assert_eq!(vector3("-1, 2.5 ,3"), Ok([-1.0, 2.5, 3.0]));
+        for bad in [
+            "",
+            "1,2",
+            "1,2,3,4",
+            "0,0,nan",
+            "0,inf,0",
+            "a,b,c",
+            "0 0 -9.81",
+        ] {
+            assert!(vector3(bad).is_err(), "{bad}");
+        }
     }
 }

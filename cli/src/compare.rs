@@ -105,6 +105,9 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
             base.swarm.readings.name(),
             args.out.display()
         );
+        if let Some(note) = base.study.gravity_note() {
+            eprintln!("  {note}");
+        }
     }
     let quiet = args.quiet;
     let (c, results) = compare::compare(&base, &algorithms, &seeds, evals, &args.out, |line| {

@@ -10,8 +10,13 @@ pub struct ConfigArgs {
     study: StudyArgs,
 }
 
-/// Prints the effective config as TOML.
+/// Prints the effective config as TOML (and on stderr, for a model file's study without
+/// `study.gravity`, the gravity it takes, which the TOML leaves out).
 pub fn run(args: ConfigArgs) -> anyhow::Result<()> {
-    print!("{}", args.study.to_config()?.to_toml());
+    let config = args.study.to_config()?;
+    if let Some(note) = config.study.gravity_note() {
+        eprintln!("note: {note}");
+    }
+    print!("{}", config.to_toml());
     Ok(())
 }

@@ -96,6 +96,9 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     };
     let mut config = config;
     config.ensemble.workers = 1;
+    if let Some(note) = config.study.gravity_note() {
+        eprintln!("note: {note}");
+    }
     let arm = study_arm(&config)?;
     let bounds = study_bounds(&config, &arm);
     let layout = match config.study.controller {

@@ -92,6 +92,20 @@ pub fn describe(config: &RunConfig, preset: &str) -> String {
     )
 }
 
+/// The line of a run's announcement on the study's gravity: what it is when not none, and the note
+/// when a model file's study takes the default.
+fn gravity_line(config: &RunConfig) -> String {
+    let s = &config.study;
+    match (s.gravity_note(), s.gravity()) {
+        (Some(note), _) => format!("\n  {note}"),
+        (None, g) if g == [0.0; 3] => String::new(),
+        (None, g) => format!(
+            "\n  gravity [{}] m/s² in the base frame (study.gravity)",
+            g.map(cosim_model::show).join(", ")
+        ),
+    }
+}
+
 /// Progress on stderr: a bar on a terminal, a line every few seconds (and at the last
 /// iteration) otherwise, nothing when quiet.
 struct Progress {
@@ -286,7 +300,7 @@ fn announcement(
     {
         text.push_str(" (the preset with your config file and flags on top)");
     }
-    text
+    text + &gravity_line(config)
 }
 
 /// The run's result; a run that stopped with its checkpoint kept says how to continue

@@ -118,6 +118,10 @@ pub struct StudyArgs {
     /// Episode length in seconds.
     #[arg(long, value_parser = crate::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub duration: Option<f64>,
+    /// Gravity in the arm's base frame, m/s² (`study.gravity`): `0,0,-9.81` is Earth's with
+    /// the base's z up, `0,0,0` none. Default: none for a built-in arm, Earth's for --model.
+    #[arg(long, value_name = "X,Y,Z", value_parser = crate::args::vector3, allow_hyphen_values = true)]
+    pub gravity: Option<[f64; 3]>,
 }
 
 /// `--objectives`' help: the names of the objective table.
@@ -199,6 +203,7 @@ impl StudyArgs {
             ("--reference", self.reference.is_some()),
             ("--duration", self.duration.is_some()),
             ("--plant-engine", self.plant_engine.is_some()),
+            ("--gravity", self.gravity.is_some()),
         ];
         given.iter().filter(|g| g.1).map(|g| g.0).collect()
     }
@@ -302,6 +307,9 @@ impl StudyArgs {
         }
         if let Some(e) = self.plant_engine {
             c.study.plant_engine = e;
+        }
+        if let Some(g) = self.gravity {
+            c.study.gravity = Some(g);
         }
         c.validate()?;
         let arm = c

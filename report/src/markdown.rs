@@ -156,12 +156,20 @@ fn what_was_run(result: &RunResult, dof: usize, n_params: usize) -> String {
         (
             "episode",
             format!(
-                "{} s at dt = {} s ({} steps), plant engine {}, {} substep(s) per step",
+                "{} s at dt = {} s ({} steps), plant engine {}, {} substep(s) per step{}",
                 s.duration,
                 s.dt,
                 s.steps(),
                 s.plant_engine,
-                s.substeps
+                s.substeps,
+                // Said only when there is one, so that a study without reads as before.
+                match s.gravity() {
+                    g if g == [0.0; 3] => String::new(),
+                    g => format!(
+                        ", gravity [{}] m/s² in the base frame",
+                        g.map(cosim_model::show).join(", ")
+                    ),
+                }
             ),
         ),
         (
