@@ -285,3 +285,115 @@ fn torques_table_and_bad_motor_list() {
         "{err}"
     );
 }
+
+/// `torques.csv`'s columns `name1..=dof` of every row.
+fn columns(path: &Path, name: &str, dof: usize) -> Vec<Vec<f64>> {
+    let mut rdr = csv::Reader::from_path(path).unwrap();
+    let header: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
+    let at: Vec<usize> = (1..=dof)
+        .map(|j| {
+            header
+                .iter()
+                .position(|h| *h == format!("{name}{j}"))
+                .unwrap()
+        })
+        .collect();
+    rdr.records()
+        .map(|r| {
+            let r = r.unwrap();
+            at.iter().map(|&i| r[i].parse::<f64>().unwrap()).collect()
+        })
+        .collect()
+}
+
+#[test]
+fn torques_with_gravity_add_the_rnea_gravity_term() {
+    use cosim_model::dynamics::{InverseDynamics, RneaOptions};
+    use cosim_model::model::ArmModel;
+    let dir = tempfile::tempdir().unwrap();
+    let torques = |extra: &[&str], out: &str| {
+        let mut args = vec!["torques", "--kind", "ramp", "--duration", "2", "--json"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", out]);
+        let done = cosim(&args, "", dir.path());
+        let summary: serde_json::Value = serde_json::from_str(ok(&done).trim()).unwrap();
+        let stderr = String::from_utf8_lossy(&done.stderr).into_owned();
+        (summary, dir.path().join(out).join("torques.csv"), stderr)
+    };
+
+    // The paper arm (built in: no gravity unless asked) under Earth's: along the whole
+    // reference, the RNEA torques are those without gravity plus its gravity term at the
+    // reference's pose, and the plant, under the same gravity, still follows.
+    let (none, none_csv, stderr) = torques(&[], "none");
+    assert_eq!(none["gravity"], serde_json::json!([0.0, 0.0, 0.0]));
+    assert!(!stderr.contains("gravity"), "{stderr}");
+    let (earth, earth_csv, _) = torques(&["--gravity", "0,0,-9.81"], "earth");
+    assert_eq!(earth["gravity"], serde_json::json!([0.0, 0.0, -9.81]));
+    let id = InverseDynamics::new(
+        &ArmModel::paper_6dof(),
+        RneaOptions {
+            gravity: [0.0, 0.0, -9.81],
+            ..RneaOptions::default()
+        },
+    )
+    .unwrap();
+    let q_ref = columns(&earth_csv, "q_ref", 6);
+    let (with, without) = (
+        columns(&earth_csv, "tau_rnea", 6),
+        columns(&none_csv, "tau_rnea", 6),
+    );
+    let mut largest = 0.0f64;
+    for ((q, a), b) in q_ref.iter().zip(&with).zip(&without) {
+        let mut g = [0.0; 6];
+        id.gravity_torques(q, &mut g).unwrap();
+        for j in 0..6 {
+            assert!(
+                (a[j] - b[j] - g[j]).abs() < 1e-9,
+                "joint {}: {} - {} is not the gravity term {}",
+                j + 1,
+                a[j],
+                b[j],
+                g[j]
+            );
+            largest = largest.max(g[j].abs());
+        }
+    }
+    assert!(largest > 1.0, "the gravity term is only {largest} N m");
+    assert!(
+        earth["max_deviation_rad"].as_f64().unwrap() < 1e-3,
+        "{earth}"
+    );
+
+    // The single rod from a model file, horizontal under gravity along -y: it starts at
+    // rest at q = 0 with the RNEA torque m g r plus the ramp's start, so the difference
+    // with no gravity is m g r. Without --gravity a model file gets Earth's (along the
+    // rod's axis: nothing), and the command says so.
+    let single = ArmModel::single_joint();
+    let file = dir.path().join("rod.toml");
+    cosim_model::model_file::save_toml(&single, &file).unwrap();
+    let file = file.to_str().unwrap();
+    let (_, lever_csv, _) = torques(&["--model", file, "--gravity", "0,-9.81,0"], "lever");
+    let (_, flat_csv, _) = torques(&["--model", file, "--gravity", "0,0,0"], "flat");
+    let (default, default_csv, stderr) = torques(&["--model", file], "default");
+    let link = single.joints[0].link;
+    let mgr = link.mass * 9.81 * link.com[0];
+    let (lever, flat) = (
+        columns(&lever_csv, "tau_rnea", 1),
+        columns(&flat_csv, "tau_rnea", 1),
+    );
+    assert!(
+        (lever[0][0] - flat[0][0] - mgr).abs() < 1e-12,
+        "{} - {} vs m g r = {mgr}",
+        lever[0][0],
+        flat[0][0]
+    );
+    assert_eq!(default["gravity"], serde_json::json!([0.0, 0.0, -9.81]));
+    assert!(
+        stderr.contains("gravity -9.81 m/s² along the base's z (the default for a model file; set --gravity to change it)"),
+        "{stderr}"
+    );
+    let along_axis = columns(&default_csv, "tau_rnea", 1);
+    for (a, b) in along_axis.iter().zip(&flat) {
+        assert!((a[0] - b[0]).abs() < 1e-12);
+    }
+}

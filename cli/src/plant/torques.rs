@@ -1,8 +1,10 @@
 //! `cosim torques`: drive the arm along a reference trajectory and size its drives (the
 //! analogue of the paper's Table 4 and Fig. 8).
 //!
-//! The torques are computed by RNEA along the reference (feed-forward) and applied to the
-//! rapier plant, plus a light joint PD on the tracking error (`--pd-omega`, critically
+//! The torques are computed by RNEA along the reference (feed-forward) under the arm's
+//! gravity (`--gravity`; default none for the built-in arm, Earth's for `--model`, by
+//! `cosim_model::dynamics::effective_gravity`) and applied to the plant under the same
+//! gravity, plus a light joint PD on the tracking error (`--pd-omega`, critically
 //! damped at that bandwidth on each joint's own inertia; 0 turns it off) that stops the
 //! open-loop drift. Reported per joint: peak and RMS torque and peak speed, both of the RNEA
 //! torques and of what the plant needed, and how far the plant moved off the reference
@@ -19,7 +21,7 @@ use cosim_model::model::ArmModel;
 use cosim_model::torque_sizing::{self, JointStats, Motor, PdGains};
 use cosim_model::trajectory::{self, BuiltinPath, Trajectory};
 use cosim_plant::drive::{drive, DriveRecord};
-use cosim_plant::{EnginePlant, PlantEngine};
+use cosim_plant::{EnginePlant, Plant, PlantEngine};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `cosim torques`.
@@ -55,9 +57,21 @@ pub struct TorquesArgs {
     /// Bandwidth of the tracking PD (rad/s); 0 applies the RNEA torques open-loop.
     #[arg(long, default_value_t = 10.0, value_parser = crate::args::non_negative, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub pd_omega: f64,
+    /// Gravity in the arm's base frame, m/s² (`0,0,-9.81`: Earth's with the base's z up;
+    /// `0,0,0`: none). Default: none for the built-in arm, Earth's for --model.
+    #[arg(long, value_name = "X,Y,Z", value_parser = crate::args::vector3, allow_hyphen_values = true)]
+    pub gravity: Option<[f64; 3]>,
     /// Print the summary as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+impl TorquesArgs {
+    /// The gravity the arm is driven under: `--gravity`, else the default of its source
+    /// (the one rule, `cosim_model::dynamics::effective_gravity`).
+    fn gravity(&self) -> [f64; 3] {
+        cosim_model::dynamics::effective_gravity(self.gravity, self.model.model.is_some())
+    }
 }
 
 /// One joint's line of the summary.
@@ -98,6 +112,12 @@ pub fn run(args: TorquesArgs) -> anyhow::Result<()> {
         None => None,
     };
     let model = args.model.load()?;
+    if args.gravity.is_none() && args.model.model.is_some() {
+        eprintln!(
+            "note: {}",
+            cosim_model::dynamics::default_gravity_note("--gravity")
+        );
+    }
     let drives = drive_along_reference(&model, &args)?;
     let lines = joint_lines(&model, &drives, motors.as_deref(), args.safety);
     let written = write_outputs(&args, &model, &drives, &lines)?;
@@ -145,16 +165,31 @@ struct Drives {
 }
 
 /// Drives `model` in `--plant-engine` along the `--kind` reference, open-loop and (with
-/// `--pd-omega` > 0) with the tracking PD.
+/// `--pd-omega` > 0) with the tracking PD, the RNEA and the plant under the same gravity.
 fn drive_along_reference(model: &ArmModel, args: &TorquesArgs) -> anyhow::Result<Drives> {
     let traj = reference(model, args)?;
-    let id = InverseDynamics::new(model, RneaOptions::default())?;
+    let gravity = args.gravity();
+    let id = InverseDynamics::new(
+        model,
+        RneaOptions {
+            gravity,
+            ..RneaOptions::default()
+        },
+    )?;
     let ff = torque_sizing::feedforward(&id, &traj)?;
     let mut arm = EnginePlant::new(
         args.plant_engine,
         model.clone(),
         cosim_plant::EngineOptions::default(),
     )?;
+    arm.set_gravity(gravity).map_err(|s| {
+        anyhow::anyhow!(
+            "the {} plant refused gravity [{}] (plant status {}): give --gravity as three finite numbers",
+            args.plant_engine,
+            gravity.map(cosim_model::show).join(", "),
+            s as u32
+        )
+    })?;
     let open = drive(&mut arm, &traj, &ff, None).context("open-loop drive")?;
     let closed = if args.pd_omega > 0.0 {
         let gains = PdGains::light(&id, traj.q_at(0), args.pd_omega)?;
@@ -241,6 +276,7 @@ fn write_outputs(
         "dt": traj.dt,
         "steps": traj.steps(),
         "pd_omega": args.pd_omega,
+        "gravity": args.gravity(),
         "safety": args.safety,
         "max_deviation_rad": closed.max_deviation.iter().copied().fold(0.0, f64::max),
         "open_loop_deviation_rad": open.max_deviation.iter().copied().fold(0.0, f64::max),
@@ -270,8 +306,9 @@ fn print_summary(
     motor_list: bool,
     written: &Written,
 ) {
+    let gravity = args.gravity();
     println!(
-        "{} along the {} reference ({} steps of {} ms); RNEA feed-forward{}",
+        "{} along the {} reference ({} steps of {} ms); RNEA feed-forward{}; {}",
         model.name,
         format!("{:?}", args.kind).to_lowercase(),
         traj.steps(),
@@ -280,6 +317,14 @@ fn print_summary(
             format!(" + PD at {} rad/s", args.pd_omega)
         } else {
             " only (open loop)".into()
+        },
+        if gravity == [0.0; 3] {
+            "no gravity".to_string()
+        } else {
+            format!(
+                "gravity [{}] m/s²",
+                gravity.map(cosim_model::show).join(", ")
+            )
         }
     );
     println!(
