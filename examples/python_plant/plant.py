@@ -7,10 +7,12 @@ COSIM_STEP_TIMEOUT_MS and COSIM_SUBSTEPS, serves that one worker until the coord
 sends a shutdown (or SIGTERM/SIGINT arrives, or the coordinator goes away), and exits 0.
 
 Physics: the built-in single-joint arm (a titanium rod, radius 20 mm, length 300 mm,
-4500 kg/m^3, on a revolute joint about the vertical axis, no gravity) with damping
-0.05 N m s/rad, armature 0.01 kg m^2, torque clamp 20 N m and range +-pi. Each control
+4500 kg/m^3, lying along x from a revolute joint about the base's z axis) with damping
+0.05 N m s/rad, armature 0.01 kg m^2, torque clamp 20 N m and range +-pi, under each
+episode's gravity (EpisodeSpec.gravity, the base frame's x, y, z in m/s^2). Each control
 period is split into COSIM_SUBSTEPS steps of the same semi-implicit Euler that the
-built-in rapier plant takes (damping implicit), all lanes at once with numpy.
+built-in rapier plant takes (damping implicit, gravity at the step's start), all lanes at
+once with numpy.
 """
 
 import ctypes
@@ -125,9 +127,25 @@ class SingleJointArm:
         # A rod along x from the joint: transverse inertia about its centre, moved to the
         # joint axis (parallel axes), plus the drive's armature.
         self.inertia = mass * (3 * r * r + l * l) / 12 + mass * (l / 2) ** 2 + self.ARMATURE
+        # Gravity pulls on the centre of mass, l/2 along the rod: m g times that lever.
+        self.mass_lever = mass * l / 2
+        self.gravity = (0.0, 0.0, 0.0)
         self.substeps = max(1, substeps)
         self.q = np.zeros(0)
         self.qd = np.zeros(0)
+
+    def set_gravity(self, gravity) -> None:
+        """The episode's gravity (base frame, m/s^2). Every gravity is one this arm can
+        take: the component along the joint axis (z) only loads the bearing."""
+        self.gravity = tuple(float(g) for g in gravity)
+
+    def gravity_torque(self, q: np.ndarray) -> np.ndarray:
+        # The centre of mass sits at (cos q, sin q, 0) l/2 in the base frame; the torque
+        # about z of m g there is m l/2 (cos q g_y - sin q g_x).
+        gx, gy, _ = self.gravity
+        if gx == 0.0 and gy == 0.0:
+            return np.zeros_like(q)
+        return self.mass_lever * (np.cos(q) * gy - np.sin(q) * gx)
 
     def reset(self, q0: np.ndarray, qd0: np.ndarray) -> None:
         self.q = q0.astype(np.float64).copy()
@@ -142,8 +160,11 @@ class SingleJointArm:
         inertia, damping = self.inertia, self.DAMPING
         lo, hi = self.RANGE
         for _ in range(self.substeps):
-            # (I + h b) qd' = I qd + h tau; q' = q + h qd'  (implicit damping)
-            self.qd = (inertia * self.qd + h * tau) / (inertia + h * damping)
+            # (I + h b) qd' = I qd + h (tau + tau_g(q)); q' = q + h qd'  (implicit damping,
+            # gravity at the step's start)
+            self.qd = (inertia * self.qd + h * (tau + self.gravity_torque(self.q))) / (
+                inertia + h * damping
+            )
             self.q = self.q + h * self.qd
             # The joint range is a hard, inelastic stop.
             over, under = self.q > hi, self.q < lo
@@ -348,10 +369,9 @@ class Plant:
             if not all(math.isfinite(g) for g in gravity):
                 self.publish_state(spec, 0, STATUS_BAD_SPEC, False)
                 continue
-            if any(g != 0.0 for g in gravity):
-                # This arm models no gravity: refuse rather than simulate without it.
-                self.publish_state(spec, 0, STATUS_GRAVITY_UNSUPPORTED, False)
-                continue
+            # A plant that modelled no gravity would refuse a non-zero one here with
+            # STATUS_GRAVITY_UNSUPPORTED rather than simulate without it; this arm takes any.
+            self.arm.set_gravity(gravity)
             self.run_episode(spec)
 
     def run_episode(self, spec) -> None:

@@ -50,8 +50,56 @@ const STUDY: &[&str] = &[
 #[test]
 fn the_python_plant_runs_a_study_and_matches_the_built_in_arm() {
     let Some(python) = python() else { return };
+    python_matches_rapier(&python, "python-plant", &[]);
+}
+
+#[test]
+fn the_python_plant_takes_the_episodes_gravity_as_the_built_in_arm_does() {
+    let Some(python) = python() else { return };
+    // Gravity across the rod's axis: it swings as a pendulum, in both plants alike.
+    let with = python_matches_rapier(&python, "python-gravity", &["--gravity", "0,-9.81,0"]);
+    let without = inproc_rapier(&[], "rust-no-gravity");
+    let itae = |e: &serde_json::Value| e["objectives"]["itae"].as_f64().unwrap();
+    let differ = with
+        .iter()
+        .zip(&without)
+        .filter(|(a, b)| (itae(a) - itae(b)).abs() > 1e-3 * itae(b))
+        .count();
+    assert!(
+        differ > with.len() / 2,
+        "gravity changed only {differ} of {} evaluations",
+        with.len()
+    );
+}
+
+/// The built-in rapier plant's study (in-process) with `extra` flags; its evaluations.
+fn inproc_rapier(extra: &[&str], name: &str) -> Vec<serde_json::Value> {
     let base = tempfile::tempdir().unwrap();
-    let id = run_id("python-plant");
+    let out = base.path().join(name);
+    let mut args = vec![
+        "run",
+        "--transport",
+        "inproc",
+        "--plant-engine",
+        "rapier",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(SINGLE_JOINT_PID);
+    args.extend_from_slice(STUDY);
+    args.extend_from_slice(extra);
+    let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{}", done.stderr());
+    let (evals, _, _) = deterministic_part(&out);
+    evals.as_array().unwrap().clone()
+}
+
+/// The study with `extra` flags on the Python plant (2 workers over shm) and on the
+/// built-in rapier plant: every evaluation's ITAE agrees to rounding; the Python plant's
+/// evaluations.
+fn python_matches_rapier(python: &str, name: &str, extra: &[&str]) -> Vec<serde_json::Value> {
+    let base = tempfile::tempdir().unwrap();
+    let id = run_id(name);
     // Shell syntax in --plant-cmd: a `cd` first, as the example's README shows.
     let line = format!("cd '{}' && exec '{python}' plant.py", plant_dir().display());
     let out = base.path().join("python");
@@ -70,6 +118,7 @@ fn the_python_plant_runs_a_study_and_matches_the_built_in_arm() {
     ];
     args.extend_from_slice(SINGLE_JOINT_PID);
     args.extend_from_slice(STUDY);
+    args.extend_from_slice(extra);
     let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(300));
     assert!(
         done.output.status.success(),
@@ -79,29 +128,15 @@ fn the_python_plant_runs_a_study_and_matches_the_built_in_arm() {
     assert_no_leftovers(&id);
     assert_no_processes(&id);
 
-    let rust = base.path().join("rust");
-    let mut args = vec![
-        "run",
-        "--transport",
-        "inproc",
-        "--plant-engine",
-        "rapier",
-        "--out",
-        rust.to_str().unwrap(),
-    ];
-    args.extend_from_slice(SINGLE_JOINT_PID);
-    args.extend_from_slice(STUDY);
-    let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
-    assert!(done.output.status.success(), "{}", done.stderr());
-
-    // Same integrator (semi-implicit Euler, implicit damping) and the same arm: every
-    // evaluation's ITAE agrees with rapier's to rounding.
+    // Same integrator (semi-implicit Euler, implicit damping, gravity at the step's
+    // start) and the same arm: every evaluation's ITAE agrees with rapier's to rounding.
     let (py, _, _) = deterministic_part(&out);
-    let (rs, _, _) = deterministic_part(&rust);
-    let (py, rs) = (py.as_array().unwrap(), rs.as_array().unwrap());
+    let rs = inproc_rapier(extra, "rust");
+    let py = py.as_array().unwrap();
     assert_eq!(py.len(), 24);
     assert_eq!(py.len(), rs.len());
-    for (i, (p, r)) in py.iter().zip(rs).enumerate() {
+    let mut worst = 0.0f64;
+    for (i, (p, r)) in py.iter().zip(&rs).enumerate() {
         let (a, b) = (
             p["objectives"]["itae"].as_f64().unwrap(),
             r["objectives"]["itae"].as_f64().unwrap(),
@@ -111,7 +146,10 @@ fn the_python_plant_runs_a_study_and_matches_the_built_in_arm() {
             (a - b).abs() <= 1e-6 * b.abs(),
             "evaluation {i}: the Python plant gave ITAE {a}, the built-in arm {b}"
         );
+        worst = worst.max((a - b).abs() / b.abs());
     }
+    eprintln!("{name}: the Python plant's ITAE against rapier's: {worst:e} relative at most");
+    py.clone()
 }
 
 #[test]
