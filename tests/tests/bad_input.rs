@@ -262,6 +262,16 @@ fn table() -> Vec<Case> {
             "study.substeps: must be 1 to 100"
         ),
         config_file!(
+            "config gravity nan",
+            "[study]\ngravity = [0.0, nan, -9.81]\n",
+            "study.gravity: must be three finite numbers (m/s², the base frame's x, y, z), got [0, NaN, -9.81]"
+        ),
+        config_file!(
+            "config gravity of two numbers",
+            "[study]\ngravity = [0.0, -9.81]\n",
+            "study.gravity: needs three numbers (m/s², the base frame's x, y, z), got 2"
+        ),
+        config_file!(
             "config population absurd",
             "[swarm]\npopulation = 100000000\n[swarm.dynamic]\nmax_population = 200000000\n",
             "at most 100000"
@@ -329,6 +339,18 @@ fn table() -> Vec<Case> {
             "a move by 1e300 rad from 0 leaves joint",
         ),
         // -- command-line misuse --
+        case(
+            "config --gravity of two numbers",
+            &["config", "--gravity", "0,-9.81"],
+            &[],
+            "`0,-9.81` is not three numbers separated by commas (x,y,z, such as 0,0,-9.81)",
+        ),
+        case(
+            "torques --gravity nan",
+            &["torques", "--gravity", "0,0,nan", "--out", "out"],
+            &[],
+            "nan is not a finite number",
+        ),
         case(
             "trajectory --duration inf",
             &["trajectory", "--duration", "inf", "--out", "out/t.csv"],

@@ -1343,3 +1343,119 @@ fn workers_default_to_and_pin_within_the_coordinators_affinity_mask() {
     assert_no_processes(&id);
     assert_no_leftovers(&id);
 }
+
+/// The 6-DOF PID study of `pid_six_dof_arm_is_identical_in_process_and_over_shm`.
+const PID_SIX_DOF: &[&str] = &[
+    "--preset",
+    "single-joint",
+    "--arm",
+    "paper-6dof",
+    "--reference",
+    "ramp",
+    "--duration",
+    "0.5",
+    "--population",
+    "6",
+    "--iterations",
+    "1",
+];
+
+#[test]
+fn a_six_dof_study_with_gravity_is_identical_over_shm_and_in_process_and_differs_from_one_without()
+{
+    // The gravity travels in every episode's spec to the plant processes: over shm the
+    // study gives the in-process bits, whatever the batching.
+    let mut common = PID_SIX_DOF.to_vec();
+    common.extend_from_slice(&["--gravity", "0,0,-9.81"]);
+    let (with, _) =
+        identical_across_transports("gravity-6", &common, &["--workers", "2", "--lanes", "4"]);
+    // Without it (the built-in arm's default), the same particles move otherwise.
+    let dir = tempdir();
+    let out = dir.path().join("none");
+    let mut args = vec![
+        "run",
+        "--transport",
+        "inproc",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(PID_SIX_DOF);
+    let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{}", done.stderr());
+    let (without, _, _) = deterministic_part(&out);
+    let (with, without) = (with.as_array().unwrap(), without.as_array().unwrap());
+    assert_eq!(with.len(), without.len());
+    // The initial population is the same (same seed, same bounds); every particle of it
+    // has other objectives under gravity.
+    for (a, b) in with
+        .iter()
+        .zip(without)
+        .filter(|(a, _)| a["iteration"] == 0)
+    {
+        assert_eq!(a["params"], b["params"]);
+        assert_ne!(
+            a["objectives"], b["objectives"],
+            "particle {}",
+            a["particle"]
+        );
+    }
+}
+
+#[test]
+fn a_model_file_study_takes_earths_gravity_by_default_and_says_so() {
+    let dir = tempdir();
+    let model = dir.path().join("paper.toml");
+    cosim_model::model_file::save_toml(&cosim_model::model::ArmModel::paper_6dof(), &model)
+        .unwrap();
+    let model = model.to_str().unwrap();
+    let params = "100,10,5,100,10,5,50,5,2,10,1,0.5,10,1,0.5,10,1,0.5";
+    let eval = |extra: &[&str]| {
+        let mut args = vec![
+            "eval",
+            "--preset",
+            "single-joint",
+            "--model",
+            model,
+            "--reference",
+            "ramp",
+            "--duration",
+            "0.3",
+            "--params",
+            params,
+            "--transport",
+            "inproc",
+        ];
+        args.extend_from_slice(extra);
+        let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(60));
+        assert!(done.output.status.success(), "{}", done.stderr());
+        (done.stdout(), done.stderr())
+    };
+    let (default, said) = eval(&[]);
+    assert!(
+        said.contains("note: gravity -9.81 m/s² along the base's z (the default for a model file; set study.gravity to change it)"),
+        "{said}"
+    );
+    let (earth, said) = eval(&["--gravity", "0,0,-9.81"]);
+    assert!(!said.contains("gravity"), "{said}");
+    let (none, _) = eval(&["--gravity", "0,0,0"]);
+    assert_eq!(default, earth);
+    assert_ne!(default, none);
+}
+
+#[test]
+fn a_plant_that_models_no_gravity_refuses_a_study_with_gravity_clearly() {
+    // The substitute plant keeps the Plant trait's default: it refuses any gravity but
+    // none, and the run stops with what to do instead of simulating it without.
+    let plant = example("dc_motor_plant").to_string_lossy().into_owned();
+    let err = failing_run(
+        "gravity-refused",
+        &["--plant-cmd", &plant, "--gravity", "0,-9.81,0"],
+        Duration::from_secs(30),
+    );
+    assert!(
+        err.contains("the plant refused episode")
+            && err.contains("it cannot apply the study's gravity"),
+        "{err}"
+    );
+}
