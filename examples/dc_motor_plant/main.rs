@@ -87,6 +87,8 @@ struct DcMotorPlant {
     state: Vec<[f64; 3]>,
 }
 
+// `set_gravity` keeps the trait's default: these axes model no gravity, so an episode
+// with one is refused (status 6) instead of run without it.
 impl Plant for DcMotorPlant {
     fn dof(&self) -> usize {
         self.axes

@@ -71,3 +71,40 @@ fn every_episode_spec_carries_the_studys_gravity() {
     assert_eq!(spec.gravity, [0.0, -9.81, 0.0]);
     assert!(cosim_bus::check_spec(&spec).is_ok());
 }
+
+#[test]
+fn the_gravity_travels_to_remote_hosts_in_the_study() {
+    use cosim_optimizer::coordinator::remote::wire::{
+        decode_request, encode, program_version, Request, StudySetup, HOST_PROTOCOL,
+    };
+    let mut c = RunConfig::preset("single-joint").unwrap();
+    let arm = c.study.arm_model().unwrap();
+    let plain = StudySetup {
+        study: c.study.clone(),
+        arm: arm.clone(),
+    };
+    c.study.gravity = Some([0.0, -9.81, 0.0]);
+    let setup = StudySetup {
+        study: c.study.clone(),
+        arm: arm.clone(),
+    };
+    // Another gravity is another study to a host.
+    assert_ne!(setup.digest(), plain.digest());
+    let request = Request::Study {
+        protocol: HOST_PROTOCOL,
+        version: program_version(),
+        digest: setup.digest(),
+        setup: Box::new(setup),
+    };
+    let Request::Study { setup, .. } = decode_request(&encode(&request)).unwrap() else {
+        panic!("not a study request");
+    };
+    // The agent builds its episodes from the study it was sent.
+    let host = RunConfig {
+        study: setup.study,
+        ..RunConfig::default()
+    };
+    let reference = build_reference(&host.study, &setup.arm, 1).unwrap();
+    let spec = episode_spec(&host, &setup.arm, &reference, 1, 2);
+    assert_eq!(spec.gravity, [0.0, -9.81, 0.0]);
+}

@@ -92,6 +92,9 @@ impl Plant for CrashOnce {
         self.steps = 0;
         self.inner.set_lanes(lanes)
     }
+    fn set_gravity(&mut self, gravity: [f64; 3]) -> Result<(), PlantStatus> {
+        self.inner.set_gravity(gravity)
+    }
     fn reset_lane(&mut self, lane: usize, q0: &[f64], qd0: &[f64]) {
         self.inner.reset_lane(lane, q0, qd0)
     }
