@@ -92,8 +92,8 @@ pub fn describe(config: &RunConfig, preset: &str) -> String {
     )
 }
 
-/// The line of a run's announcement on the study's gravity: what it is when not none, and the note
-/// when a model file's study takes the default.
+/// The line of a run's announcement on the study's gravity: the note when a model file's
+/// study takes the default, the gravity when one is given, nothing for none.
 fn gravity_line(config: &RunConfig) -> String {
     let s = &config.study;
     match (s.gravity_note(), s.gravity()) {
