@@ -143,6 +143,11 @@ pub struct EpisodeSpec {
     pub reference: u64,
     /// Control period (s).
     pub dt: f64,
+    /// Gravitational acceleration in the arm's base frame (m/s²), finite; `[0, 0, 0]` for
+    /// none, `[0, 0, -9.81]` for Earth's with the base's z up. A plant applies it to every
+    /// lane of the episode, or, if it cannot, refuses the episode with
+    /// [`PlantStatus::GravityUnsupported`] (never simulates without it).
+    pub gravity: [f64; 3],
     /// [`Command`] as `u32`.
     pub command: u32,
     /// Number of lanes, 1..=[`MAX_LANES`].
@@ -302,8 +307,12 @@ pub enum PlantStatus {
     BadTorque = 3,
     /// The plant failed internally.
     Internal = 4,
-    /// The episode spec was malformed (a field out of range: lanes, joints, steps, dt).
+    /// The episode spec was malformed (a field out of range: lanes, joints, steps, dt,
+    /// gravity).
     BadSpec = 5,
+    /// The episode asks for a gravity ([`EpisodeSpec::gravity`], not zero) that the plant
+    /// cannot apply.
+    GravityUnsupported = 6,
 }
 
 impl PlantStatus {
@@ -316,6 +325,7 @@ impl PlantStatus {
             3 => Some(Self::BadTorque),
             4 => Some(Self::Internal),
             5 => Some(Self::BadSpec),
+            6 => Some(Self::GravityUnsupported),
             _ => None,
         }
     }
@@ -378,8 +388,11 @@ mod tests {
         assert_eq!(std::mem::size_of::<Hello>(), 24 + NAME_LEN);
         assert_eq!(
             std::mem::size_of::<EpisodeSpec>(),
-            8 * 3 + 4 * 4 + 8 * MAX_DOF + 2 * 8 * MAX_LANE_DOF
+            8 * 3 + 8 * 3 + 4 * 4 + 8 * MAX_DOF + 2 * 8 * MAX_LANE_DOF
         );
+        // The gravity sits right after dt, where a C or ctypes mirror puts it.
+        assert_eq!(std::mem::offset_of!(EpisodeSpec, gravity), 24);
+        assert_eq!(std::mem::offset_of!(EpisodeSpec, command), 48);
         assert_eq!(
             std::mem::size_of::<StateBatch>(),
             8 * 3 + 4 * 4 + 2 * 8 * MAX_LANE_DOF
@@ -407,7 +420,10 @@ mod tests {
     }
 
     /// The version lives in [`PROTOCOL_VERSION`] and, because the derive takes only a
-    /// literal, in each `#[type_name]`: this keeps every one of them in step with it.
+    /// literal, in each `#[type_name]`: this keeps every one of them in step with it. The
+    /// processes of a run come from one build, so one version for all types is enough;
+    /// version 2 added `EpisodeSpec::gravity`, `ReferenceHeader::kinematics` and the
+    /// per-joint values of `EpisodeResult`.
     #[test]
     fn every_type_name_carries_the_protocol_version() {
         let all = [

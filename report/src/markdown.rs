@@ -148,12 +148,20 @@ fn evaluations_text(result: &RunResult) -> String {
 /// The "episode" row: its length, step and plant.
 fn episode_text(s: &StudyConfig) -> String {
     format!(
-        "{} s at dt = {} s ({} steps), plant engine {}, {} substep(s) per step",
+        "{} s at dt = {} s ({} steps), plant engine {}, {} substep(s) per step{}",
         s.duration,
         s.dt,
         s.steps(),
         s.plant_engine,
-        s.substeps
+        s.substeps,
+        // Said only when there is one, so that a study without reads as before.
+        match s.gravity() {
+            g if g == [0.0; 3] => String::new(),
+            g => format!(
+                ", gravity [{}] m/s² in the base frame",
+                g.map(cosim_model::show).join(", ")
+            ),
+        }
     )
 }
 
