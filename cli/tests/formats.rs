@@ -47,11 +47,34 @@ fn newer_result_in(dir: &Path) -> PathBuf {
     path
 }
 
+/// `got`'s measures that `want` (a file of the previous release) has are equal.
+fn assert_same_measures(got: &serde_json::Value, want: &serde_json::Value) {
+    let want = want.as_object().unwrap();
+    assert_eq!(want.len(), 4, "the previous release measured four");
+    for (name, value) in want {
+        assert_eq!(&got[name], value, "{name}");
+    }
+}
+
+/// A point or evaluation record of this build against the previous release's: the same
+/// fields, the same measures where the old one has them, and feasible (it had no
+/// constraints).
+fn assert_same_point(got: &serde_json::Value, want: &serde_json::Value) {
+    for (key, value) in want.as_object().unwrap() {
+        if key == "objectives" {
+            assert_same_measures(&got[key], value);
+        } else {
+            assert_eq!(&got[key], value, "{key}");
+        }
+    }
+    assert_eq!(got["violation"], 0.0);
+}
+
 fn refused_as_newer(out: &Output, what: &str) {
     assert!(!out.status.success(), "{what}: a newer format was accepted");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("has format 99") && err.contains("reads formats 1 to 2"),
+        err.contains("has format 99") && err.contains("reads formats 1 to 3"),
         "{what}: {err}"
     );
 }
@@ -91,7 +114,8 @@ fn eval_takes_the_previous_release_s_result_as_params_file() {
     let out = common::cosim_ok(&["eval", "--params-file", s(&path)]);
     let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let v = json(&path);
-    assert_eq!(got["objectives"], v["best"]["objectives"]);
+    // The previous release measured four of the measures: the same four, bit for bit.
+    assert_same_measures(&got["objectives"], &v["best"]["objectives"]);
     assert_eq!(got["params"], v["best"]["params"]);
     assert_eq!(got["minimised"], serde_json::json!(["itae", "effort"]));
     let newer = tempfile::tempdir().unwrap();
@@ -130,10 +154,18 @@ fn resume_continues_the_previous_release_s_checkpoint_to_its_result() {
         json(&run.join("result.json")),
         json(&data("result-v1.json")),
     );
-    for key in ["best", "front", "evaluations", "mechanisms"] {
-        assert_eq!(got[key], want[key], "{key}");
+    // Every record of the old file, with what it measured, bit for bit; this build adds
+    // the later measures (null in the records the checkpoint held) and the violations.
+    assert_same_point(&got["best"], &want["best"]);
+    for key in ["front", "evaluations"] {
+        let (g, w) = (got[key].as_array().unwrap(), want[key].as_array().unwrap());
+        assert_eq!(g.len(), w.len(), "{key}");
+        for (g, w) in g.iter().zip(w) {
+            assert_same_point(g, w);
+        }
     }
-    assert_eq!(got["format"], 2);
+    assert_eq!(got["mechanisms"], want["mechanisms"]);
+    assert_eq!(got["format"], 3);
     assert_eq!(
         got["config"]["study"]["objectives"],
         serde_json::json!(["itae", "effort"])
@@ -168,7 +200,7 @@ fn what_this_build_writes_says_its_format() {
         "-q",
     ]);
     let v = json(&out.join("result.json"));
-    assert_eq!(v["format"], 2);
+    assert_eq!(v["format"], 3);
     assert_eq!(
         v["config"]["study"]["objectives"],
         serde_json::json!(["itae", "effort"])

@@ -158,8 +158,10 @@ pub fn replay(config: &RunConfig, params: &[f64]) -> anyhow::Result<(Trace, Obje
 pub fn replay_point(config: &RunConfig, label: &str, point: &Best) -> anyhow::Result<Trace> {
     let (trace, objectives) =
         replay(config, &point.params).with_context(|| format!("replaying point {label}"))?;
+    // A point of an earlier release lacks the later measures (NaN): those are not compared.
     let differ: Vec<String> = Objective::ALL
         .iter()
+        .filter(|&&o| point.objectives.has(o))
         .filter(|&&o| objectives[o].to_bits() != point.objectives[o].to_bits())
         .map(|&o| {
             format!(

@@ -8,8 +8,11 @@ use cosim_tests::*;
 use std::path::Path;
 use std::time::Duration;
 
-/// A two-objective fuzzy-PID study of the single joint, small: 16 particles x 4 iterations.
+/// A two-objective fuzzy-PID study of the single joint, small: 16 particles x 4 iterations
+/// (on the single-joint preset, which sets no constraints: the config files add them).
 const STUDY: &[&str] = &[
+    "--preset",
+    "single-joint",
     "--arm",
     "single-joint",
     "--controller",
