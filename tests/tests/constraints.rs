@@ -114,7 +114,7 @@ fn a_constrained_front_is_feasible_identical_over_transports_and_its_points_stay
         .map(|e| e["violation"].as_f64().unwrap())
         .collect();
     assert!(
-        violations.iter().any(|&v| v > 0.0) && violations.iter().any(|&v| v == 0.0),
+        violations.iter().any(|&v| v > 0.0) && violations.contains(&0.0),
         "the limit {limit} mm must split the evaluations to test anything"
     );
     for e in evals {

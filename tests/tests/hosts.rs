@@ -197,7 +197,7 @@ fn local_reference(dir: &Path) -> (serde_json::Value, serde_json::Value, serde_j
         .filter_map(|e| e["violation"].as_f64())
         .collect();
     assert!(
-        violations.iter().any(|&v| v > 0.0) && violations.iter().any(|&v| v == 0.0),
+        violations.iter().any(|&v| v > 0.0) && violations.contains(&0.0),
         "the constraint of data/constrained.toml must split the evaluations: {violations:?}"
     );
     reference
