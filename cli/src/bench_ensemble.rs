@@ -35,7 +35,7 @@ pub struct BenchEnsembleArgs {
         help = format!("Built-in arm: {}", BuiltinArm::joined(" or "))
     )]
     pub arm: BuiltinArm,
-    /// Reference trajectory (paper-6dof: cartesian or ramp).
+    /// Reference trajectory (quintic: each joint's move derived from its range).
     #[arg(long, value_enum, default_value = "quintic")]
     pub reference: cosim_optimizer::coordinator::ReferenceKind,
     /// Worker counts to measure.

@@ -6,7 +6,7 @@ use super::tables::{self, num};
 use super::traces::{Trace, JOINT_COLUMNS, TOOL_COLUMNS};
 use cosim_controller::objectives::Objective;
 use cosim_optimizer::coordinator::{
-    ControllerChoice, EnsembleConfig, ReferenceKind, RunResult, StudyConfig,
+    quintic_amplitudes, ControllerChoice, EnsembleConfig, ReferenceKind, RunResult, StudyConfig,
 };
 use cosim_swarm::problem::EvalStatus;
 use std::fmt::Write as _;
@@ -72,6 +72,16 @@ fn mechanisms(result: &RunResult) -> String {
 /// The "reference" row of what was run.
 fn reference_text(s: &StudyConfig) -> String {
     match s.reference.kind {
+        ReferenceKind::Quintic if s.reference.amplitude.is_empty() => {
+            let derived = s
+                .arm_model()
+                .map(|arm| format!("{:?}", quintic_amplitudes(&s.reference, &arm)))
+                .unwrap_or_else(|_| "?".into());
+            format!(
+                "quintic (minimum-jerk) move per joint by {derived} rad (derived from the joint ranges) over {} s, then hold",
+                s.reference.move_time
+            )
+        }
         ReferenceKind::Quintic => format!(
             "quintic (minimum-jerk) move per joint by {:?} rad over {} s, then hold",
             s.reference.amplitude, s.reference.move_time

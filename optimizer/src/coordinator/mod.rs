@@ -35,7 +35,7 @@ pub use config::{
 };
 pub use ensemble::{result_timeout, Ensemble, EnsembleSetup, EnsembleWatch, Job, JobOutcome};
 pub use error::CoordinatorError;
-pub use reference::build_reference;
+pub use reference::{build_reference, quintic_amplitudes};
 pub use run::{
     connect_hosts, result_json, run_study, run_study_in, run_study_in_with, write_result, Best,
     RunInfo, RunResult, Start,

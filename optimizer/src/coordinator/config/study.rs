@@ -59,8 +59,8 @@ cosim_model::named_enum! {
     pub enum ReferenceKind: "reference" {
         /// Minimum-jerk move per joint.
         ///
-        /// Per joint, a minimum-jerk move from rest at 0 by `amplitude` over `move_time`,
-        /// then hold.
+        /// Per joint, a minimum-jerk move from rest at 0 by `amplitude` (default: derived
+        /// from the joint's range) over `move_time`, then hold.
         Quintic = "quintic",
         /// The tool on the built-in Cartesian circle (6-joint arms).
         ///
@@ -81,7 +81,9 @@ pub struct ReferenceConfig {
     pub kind: ReferenceKind,
     /// Tool speed of the Cartesian and ramp references (mm/s). Default 180 (§3.1).
     pub speed_mm_s: f64,
-    /// Move per joint (rad); one value applies to every joint. Default [1.0].
+    /// Move per joint (rad); one value applies to every joint. Default empty: derived per
+    /// joint from the arm, 1 rad within 0.9 of the joint's range from the start
+    /// ([`quintic_amplitudes`](crate::coordinator::quintic_amplitudes)).
     pub amplitude: Vec<f64>,
     /// Duration of the move (s). Default 1.0.
     pub move_time: f64,
@@ -100,7 +102,7 @@ impl Default for ReferenceConfig {
         Self {
             kind: ReferenceKind::Quintic,
             speed_mm_s: 180.0,
-            amplitude: vec![1.0],
+            amplitude: Vec::new(),
             move_time: 1.0,
             home_deg: None,
             radius_mm: None,

@@ -22,20 +22,20 @@ pub(super) fn bad(field: &str, reason: impl Into<String>) -> RunConfigError {
     }
 }
 
-/// The reference's per-joint lists against the arm: `amplitude` holds one value (every
-/// joint) or one per joint, and a quintic move by it stays within each joint's range (it
-/// starts at 0); `home_deg` holds one angle per joint.
+/// The reference's per-joint lists against the arm: `amplitude` holds none (derived from
+/// the arm), one value (every joint) or one per joint, and a quintic move by it stays
+/// within each joint's range (it starts at 0); `home_deg` holds one angle per joint.
 fn check_reference_against_arm(
     s: &StudyConfig,
     arm: &cosim_model::model::ArmModel,
 ) -> Result<(), RunConfigError> {
     let dof = arm.dof();
     let r = &s.reference;
-    if r.amplitude.len() != 1 && r.amplitude.len() != dof {
+    if r.amplitude.len() > 1 && r.amplitude.len() != dof {
         return Err(bad(
             "study.reference.amplitude",
             format!(
-                "has {} values and the arm {dof} joint{}: give one value (for every joint) or {dof}",
+                "has {} values and the arm {dof} joint{}: give one value (for every joint) or {dof}, or none (derived from the arm)",
                 r.amplitude.len(),
                 if dof == 1 { "" } else { "s" }
             ),
@@ -72,19 +72,19 @@ fn check_reference_against_arm(
     if r.kind != ReferenceKind::Quintic {
         return Ok(());
     }
-    for (j, joint) in arm.joints.iter().enumerate() {
-        let a = r
-            .amplitude
-            .get(j)
-            .or(r.amplitude.last())
-            .copied()
-            .unwrap_or(0.0);
+    let amplitudes = crate::coordinator::reference::quintic_amplitudes(r, arm);
+    for (j, (joint, &a)) in arm.joints.iter().zip(&amplitudes).enumerate() {
         let [lo, hi] = joint.range;
         if a < lo || a > hi {
+            let given = if r.amplitude.is_empty() {
+                "(derived from the arm: none is given) "
+            } else {
+                ""
+            };
             return Err(bad(
                 &format!("study.reference.amplitude[{j}]"),
                 format!(
-                    "a move by {} rad from 0 leaves joint `{}`'s range [{lo:.4}, {hi:.4}] rad ([{:.1}, {:.1}] deg): give a move within it (one value per joint if the joints differ)",
+                    "a move by {} rad {given}from 0 leaves joint `{}`'s range [{lo:.4}, {hi:.4}] rad ([{:.1}, {:.1}] deg): give a move within it (one value per joint if the joints differ)",
                     cosim_model::show(a),
                     joint.name,
                     lo.to_degrees(),
@@ -131,13 +131,13 @@ impl StudyConfig {
         Ok(())
     }
 
-    /// `reference.*` on its own: finite amplitudes, speed, move time, radius, home pose.
+    /// `reference.*` on its own: finite amplitudes (or none), speed, move time, radius, home pose.
     fn check_reference(&self) -> Result<(), RunConfigError> {
         let r = &self.reference;
-        if r.amplitude.is_empty() || !r.amplitude.iter().all(|a| a.is_finite()) {
+        if !r.amplitude.iter().all(|a| a.is_finite()) {
             return Err(bad(
                 "study.reference.amplitude",
-                "needs one or more finite values (rad)",
+                "needs finite values (rad), or none (derived from the arm)",
             ));
         }
         if !(r.speed_mm_s > 0.0 && r.speed_mm_s < 10_000.0) {
