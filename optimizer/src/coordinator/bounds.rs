@@ -112,7 +112,7 @@ fn three_digits(x: f64) -> f64 {
 
 /// The derived bounds of `arm` at control period `dt` (the module docs' rule), each
 /// upper bound rounded to three significant digits.
-pub fn derived_bounds(arm: &ArmModel, dt: f64) -> StudyBounds {
+pub(crate) fn derived_bounds(arm: &ArmModel, dt: f64) -> StudyBounds {
     let inertia = joint_inertias(arm);
     let gains: Vec<[[f64; 2]; 3]> = arm
         .joints

@@ -37,7 +37,7 @@ use std::path::{Path, PathBuf};
 /// Format of `checkpoint/run.json` and `checkpoint/state.json` this build writes; it
 /// reads formats 1 to this one ([`super::format::CHECKPOINT`]): format 1, of the release
 /// before, differs only in spelling the objectives `"itae-effort"`, which still reads.
-pub const RUN_CHECKPOINT_FORMAT: u32 = super::format::CHECKPOINT.current;
+pub(crate) const RUN_CHECKPOINT_FORMAT: u32 = super::format::CHECKPOINT.current;
 
 const LOCK: &str = ".cosim-run.lock";
 const CHECKPOINT: &str = "checkpoint";
@@ -48,7 +48,7 @@ const RESULT: &str = "result.json";
 /// `checkpoint/run.json`: what the run is, fixed at its start.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunRecord {
-    /// [`RUN_CHECKPOINT_FORMAT`].
+    /// The checkpoint's format ([`super::format::CHECKPOINT`]).
     pub format: u32,
     /// The cosim version that started the run (a resume must be the same version).
     pub version: String,
@@ -60,8 +60,8 @@ pub struct RunRecord {
 
 /// `checkpoint/state.json`: the swarm after its last complete iteration.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct StateRecord {
-    /// [`RUN_CHECKPOINT_FORMAT`].
+pub(crate) struct StateRecord {
+    /// The checkpoint's format ([`super::format::CHECKPOINT`]).
     pub format: u32,
     /// Wall-clock seconds the run has spent so far, over all its sessions.
     pub seconds: f64,
@@ -71,7 +71,7 @@ pub struct StateRecord {
 
 /// What a resumed run starts from.
 #[derive(Clone, Debug)]
-pub struct Resumed {
+pub(crate) struct Resumed {
     /// The swarm after its last complete iteration (`None`: killed before the initial
     /// population was evaluated; the run starts again).
     pub state: Option<StateRecord>,
@@ -111,7 +111,7 @@ fn other(message: String) -> CoordinatorError {
 /// Writes `bytes` to `path` atomically: a temporary file in the same directory, fsynced,
 /// renamed over `path`, and the directory fsynced. A kill at any moment leaves either the
 /// old file or the new one (and perhaps a stray temporary file, overwritten next time).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CoordinatorError> {
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CoordinatorError> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = PathBuf::from(tmp);
@@ -337,7 +337,7 @@ impl Journal {
     }
 
     /// Writes the records of one batch, the first of which is the run's `first`-th.
-    pub fn write_batch(
+    pub(crate) fn write_batch(
         &self,
         first: usize,
         records: &[EvaluationRecord],
@@ -360,7 +360,7 @@ impl Journal {
     }
 
     /// Reads the state and the records it counts.
-    pub fn load(&self) -> Result<Resumed, CoordinatorError> {
+    pub(crate) fn load(&self) -> Result<Resumed, CoordinatorError> {
         let path = self.dir.join(STATE);
         if !path.is_file() {
             return Ok(Resumed {

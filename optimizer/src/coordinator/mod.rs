@@ -8,8 +8,8 @@
 //!   same in a [`RunDir`], checkpointed after every iteration and resumable
 //!   ([`checkpoint`]).
 //! - [`remote`]: `cosim host` agents on other machines serving the same queue over Zenoh.
-//! - [`test_hooks`]: the environment variables the end-to-end tests set to make shipped
-//!   code fail on purpose (every one, read in one place; for tests only).
+//! - `test_hooks` (crate-private): the environment variables the end-to-end tests set to
+//!   make shipped code fail on purpose (every one, read in one place; for tests only).
 
 pub mod bounds;
 pub mod checkpoint;
@@ -24,14 +24,14 @@ mod reference;
 pub mod remote;
 mod run;
 mod study;
-pub mod test_hooks;
+pub(crate) mod test_hooks;
 
-pub use bounds::{derived_bounds, BoundsConfig, StudyBounds};
+pub use bounds::{BoundsConfig, StudyBounds};
 pub use checkpoint::{OpenMode, RunDir};
 pub use config::{
     ControllerChoice, EnsembleConfig, FuzzyStudyConfig, ObjectiveList, ReferenceConfig,
     ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport, MAX_ITERATIONS,
-    MAX_POPULATION, MAX_RESTARTS, MAX_TIMEOUT_MS,
+    MAX_POPULATION, MAX_TIMEOUT_MS,
 };
 pub use ensemble::{result_timeout, Ensemble, EnsembleSetup, EnsembleWatch, Job, JobOutcome};
 pub use error::CoordinatorError;

@@ -16,7 +16,7 @@ use super::config::{RunConfig, RunConfigError};
 pub const DEFAULT_PRESET: &str = "quick";
 
 /// Every preset: name, one-line description, TOML text.
-pub const PRESETS: [(&str, &str, &str); 3] = [
+pub(crate) const PRESETS: [(&str, &str, &str); 3] = [
     (
         "quick",
         "the paper's study, small: 6-DOF arm, fuzzy PID, ITAE + effort, DP-DZIA-PSO, population 40, 30 iterations",
@@ -34,13 +34,8 @@ pub const PRESETS: [(&str, &str, &str); 3] = [
     ),
 ];
 
-/// The names of the presets, joined by `sep`.
-pub fn preset_names(sep: &str) -> String {
-    PRESETS.map(|p| p.0).join(sep)
-}
-
 /// The TOML text of preset `name`, or an error listing the presets.
-pub fn preset_text(name: &str) -> Result<&'static str, RunConfigError> {
+pub(crate) fn preset_text(name: &str) -> Result<&'static str, RunConfigError> {
     PRESETS
         .iter()
         .find(|p| p.0 == name)
@@ -117,7 +112,7 @@ pub fn layered_config(
 }
 
 impl RunConfig {
-    /// The config of the preset `name` (`quick`, `paper`, `single-joint`: [`PRESETS`]),
+    /// The config of the preset `name` (`quick`, `paper` or `single-joint`),
     /// validated: what `cosim run --preset NAME` runs before any flag.
     pub fn preset(name: &str) -> Result<RunConfig, RunConfigError> {
         let config = layered_config(Some(name), None)?;

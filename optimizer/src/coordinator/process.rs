@@ -11,11 +11,11 @@ use std::time::{Duration, Instant};
 /// Environment variable holding `study.substeps` for a `--plant-cmd` plant (the built-in
 /// plant gets `--substeps`): physics steps per control period, which the episode spec does
 /// not carry.
-pub const ENV_SUBSTEPS: &str = "COSIM_SUBSTEPS";
+pub(crate) const ENV_SUBSTEPS: &str = "COSIM_SUBSTEPS";
 
 /// How to start one kind of worker process.
 #[derive(Clone, Debug)]
-pub enum Launch {
+pub(crate) enum Launch {
     /// This executable with these arguments (`cosim plant ...`, `cosim controller`).
     SelfExe(Vec<String>),
     /// A user command line, run by `sh -c "CMD"` in a process group of its own: shell
@@ -54,7 +54,7 @@ impl Launch {
 }
 
 /// A started process with the tail of its stderr.
-pub struct Proc {
+pub(crate) struct Proc {
     /// "plant" or "controller".
     pub role: &'static str,
     /// What was started.
@@ -153,7 +153,7 @@ impl Proc {
     }
 
     /// The process's stderr so far (its last 8-16 KiB), trimmed.
-    pub fn stderr_tail(&self) -> String {
+    pub(crate) fn stderr_tail(&self) -> String {
         self.stderr
             .lock()
             .map(|s| s.trim().to_owned())

@@ -19,21 +19,21 @@ fn quintic(a: f64, tm: f64, t: f64) -> (f64, f64) {
 
 /// Where a quintic move starts, every joint (rad): the plant starts at the reference's
 /// first sample.
-pub const QUINTIC_START: f64 = 0.0;
+pub(crate) const QUINTIC_START: f64 = 0.0;
 
 /// A joint's quintic move (rad) when `study.reference.amplitude` gives none, before it is
 /// fitted into the joint's range.
-pub const DEFAULT_AMPLITUDE: f64 = 1.0;
+pub(crate) const DEFAULT_AMPLITUDE: f64 = 1.0;
 
 /// The share of a joint's range, on either side of [`QUINTIC_START`], that a derived move
 /// may cover.
-pub const DERIVED_SHARE: f64 = 0.9;
+pub(crate) const DERIVED_SHARE: f64 = 0.9;
 
 /// The quintic move of each joint of `arm` (rad): `reference.amplitude`'s, one value for
 /// every joint or one per joint, or, when it is empty (the default), derived per joint:
-/// [`DEFAULT_AMPLITUDE`] clamped into [`DERIVED_SHARE`] of the joint's range on either side
-/// of the start [`QUINTIC_START`]. A joint of range ±π keeps 1 rad exactly; joint 2 of the
-/// paper's arm (-160..45 deg) moves by 0.9 x 45 deg.
+/// 1 rad clamped into 0.9 of the joint's range on either side of the start (0, where the
+/// plant starts). A joint of range ±π keeps 1 rad exactly; joint 2 of the paper's arm
+/// (-160..45 deg) moves by 0.9 x 45 deg.
 pub fn quintic_amplitudes(reference: &ReferenceConfig, arm: &ArmModel) -> Vec<f64> {
     let given = &reference.amplitude;
     arm.joints

@@ -25,19 +25,20 @@
 use std::sync::OnceLock;
 
 /// `COSIM_KILL_AT=POINT:N`: SIGKILL the coordinator the `N`-th time it reaches `POINT`.
-pub const KILL_AT: &str = "COSIM_KILL_AT";
+pub(crate) const KILL_AT: &str = "COSIM_KILL_AT";
 
 /// `COSIM_TEST_CONTROLLER_CMD=CMD`: the shell command (`sh -c`) that starts every worker's
 /// controller instead of `cosim controller`.
-pub const CONTROLLER_CMD: &str = "COSIM_TEST_CONTROLLER_CMD";
+pub(crate) const CONTROLLER_CMD: &str = "COSIM_TEST_CONTROLLER_CMD";
 
 /// `COSIM_TEST_HOST_FAULT=FAULT`: the fault a `cosim host` agent puts into its first batch
 /// reply.
-pub const HOST_FAULT: &str = "COSIM_TEST_HOST_FAULT";
+#[cfg(feature = "hosts")]
+pub(crate) const HOST_FAULT: &str = "COSIM_TEST_HOST_FAULT";
 
 /// `COSIM_TEST_HOST_VERSION=VERSION`: the program version this process claims in the host
 /// protocol.
-pub const HOST_VERSION: &str = "COSIM_TEST_HOST_VERSION";
+pub(crate) const HOST_VERSION: &str = "COSIM_TEST_HOST_VERSION";
 
 /// The one place a hook's variable is read: its value, `None` when it is unset, empty or
 /// not Unicode.

@@ -19,7 +19,6 @@ use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering}
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
-use std::time::Duration;
 
 /// What the ensemble needs to start its workers.
 #[derive(Clone, Debug)]
@@ -29,7 +28,7 @@ pub struct EnsembleSetup {
     /// The arm every plant must simulate.
     pub arm: ArmModel,
     /// How `cosim plant` is told the arm: `--arm NAME` (built-in) or `--model-json JSON`.
-    pub plant_arm: Vec<String>,
+    pub(crate) plant_arm: Vec<String>,
     /// The plant's engine and options (built-in plants; a `--plant-cmd` plant is told
     /// the substeps in its environment): `StudyConfig::plant_spec`.
     pub plant: PlantSpec,
@@ -230,14 +229,15 @@ impl Ensemble {
     }
 
     /// Waits until `n` remote hosts have said hello, or `timeout` passes.
-    pub fn await_hosts(&self, n: usize, timeout: Duration) {
+    #[cfg(feature = "hosts")]
+    pub(crate) fn await_hosts(&self, n: usize, timeout: std::time::Duration) {
         if let Some(pool) = &self.hosts {
             pool.await_hosts(n, timeout);
         }
     }
 
     /// What the remote hosts did so far (`None` without hosts).
-    pub fn hosts_view(&self) -> Option<HostsView> {
+    pub(crate) fn hosts_view(&self) -> Option<HostsView> {
         self.hosts.as_ref().map(HostPool::view)
     }
 

@@ -5,14 +5,9 @@ use super::HostsView;
 use std::time::Duration;
 
 /// No hosts can be attached in this build (see [`super::HOSTS_FEATURE_MISSING`]).
-pub enum HostPool {}
+pub(crate) enum HostPool {}
 
 impl HostPool {
-    /// Never called: there is no pool.
-    pub fn await_hosts(&self, _n: usize, _timeout: Duration) {
-        match *self {}
-    }
-
     /// Never called: there is no pool.
     pub fn serving(&self) -> usize {
         match *self {}
@@ -29,7 +24,7 @@ impl HostPool {
     }
 
     /// Never called: there is no pool.
-    pub fn describe_hosts(&self) -> String {
+    pub(crate) fn describe_hosts(&self) -> String {
         match *self {}
     }
 

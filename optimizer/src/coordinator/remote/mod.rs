@@ -4,12 +4,12 @@
 //! cross hosts:
 //! - [`agent::serve`]: `cosim host`, a long-running agent on each machine that runs
 //!   batches on its own local ensemble;
-//! - [`HostPool`]: the coordinator's side, one slot thread per episode a host runs at
+//! - `HostPool`: the coordinator's side, one slot thread per episode a host runs at
 //!   once, taking jobs from the same queue as the local workers;
-//! - [`wire`]: the messages, their limits and the checks of every reply;
+//! - `wire`: the messages, their limits and the checks of every reply;
 //! - [`HostsReport`]: who served a run, for the progress line and `result.json`.
 //!
-//! Without the crate's `hosts` feature only the messages ([`wire`]) and the report
+//! Without the crate's `hosts` feature only the messages (`wire`) and the report
 //! types are built; asking for hosts is then an error that says how to rebuild
 //! ([`HOSTS_FEATURE_MISSING`]).
 //!
@@ -25,12 +25,14 @@ mod pool;
 mod report;
 #[cfg(feature = "hosts")]
 pub mod session;
-pub mod wire;
+// Built without the `hosts` feature too, for its tests; nothing uses it then.
+#[cfg_attr(not(feature = "hosts"), allow(dead_code))]
+pub(crate) mod wire;
 
 #[cfg(not(feature = "hosts"))]
-pub use disabled::HostPool;
+pub(crate) use disabled::HostPool;
 #[cfg(feature = "hosts")]
-pub use pool::{HostPool, RemoteStudy};
+pub(crate) use pool::{HostPool, RemoteStudy};
 pub use report::{HostRecord, HostsReport, HostsView};
 
 /// What a build without the `hosts` feature says when asked for other machines.

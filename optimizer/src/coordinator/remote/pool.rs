@@ -23,13 +23,13 @@ use zenoh::Wait;
 
 /// The study a pool serves, and its limits.
 #[derive(Clone, Debug)]
-pub struct RemoteStudy {
+pub(crate) struct RemoteStudy {
     /// What an agent needs to run the study's episodes.
     pub setup: StudySetup,
     /// This run's name in batch requests (replies must echo it).
     pub run: String,
     /// Longest wait for one episode's reply.
-    pub batch_timeout: Duration,
+    pub(crate) batch_timeout: Duration,
     /// Longest wait for a host while nothing serves, for a hello and for a study to load.
     pub host_timeout: Duration,
 }
@@ -55,7 +55,7 @@ struct Shared {
 }
 
 /// Remote hosts serving an ensemble's queue; see the module docs.
-pub struct HostPool {
+pub(crate) struct HostPool {
     shared: Arc<Shared>,
     manager: Option<JoinHandle<()>>,
 }
@@ -127,7 +127,7 @@ impl HostPool {
 
     /// Waits until `n` hosts have said hello, or `timeout` passes (the run then starts
     /// with the hosts there are; more may join).
-    pub fn await_hosts(&self, n: usize, timeout: Duration) {
+    pub(crate) fn await_hosts(&self, n: usize, timeout: Duration) {
         let started = Instant::now();
         while started.elapsed() < timeout && self.shared.hosts.lock().map_or(0, |h| h.len()) < n {
             std::thread::sleep(Duration::from_millis(20));
@@ -150,7 +150,7 @@ impl HostPool {
     }
 
     /// The hosts seen so far, in words.
-    pub fn describe_hosts(&self) -> String {
+    pub(crate) fn describe_hosts(&self) -> String {
         let Ok(hosts) = self.shared.hosts.lock() else {
             return String::new();
         };

@@ -26,17 +26,6 @@ pub struct HostRecord {
     pub host_seconds: f64,
 }
 
-impl HostRecord {
-    /// Mean seconds per episode of round trip beyond the host's own time.
-    pub fn overhead_per_episode(&self) -> f64 {
-        if self.episodes == 0 {
-            0.0
-        } else {
-            (self.round_trip_seconds - self.host_seconds) / self.episodes as f64
-        }
-    }
-}
-
 /// Who served a run.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct HostsReport {

@@ -8,20 +8,20 @@ use std::path::Path;
 use zenoh::Wait;
 
 /// The liveliness token of host `name`.
-pub fn host_token(name: &str) -> String {
+pub(crate) fn host_token(name: &str) -> String {
     format!("cosim/host/{name}")
 }
 
 /// Every host's liveliness token.
-pub const HOST_TOKENS: &str = "cosim/host/*";
+pub(crate) const HOST_TOKENS: &str = "cosim/host/*";
 
 /// The queryable of host `name`: every request goes there.
-pub fn host_queryable(name: &str) -> String {
+pub(crate) fn host_queryable(name: &str) -> String {
     format!("cosim/host/{name}/run")
 }
 
 /// The host name in a liveliness token's key (`cosim/host/NAME`).
-pub fn host_of_token(key: &str) -> Option<&str> {
+pub(crate) fn host_of_token(key: &str) -> Option<&str> {
     key.strip_prefix("cosim/host/")
         .filter(|n| check_host_name(n).is_ok())
 }
@@ -45,7 +45,7 @@ pub fn check_host_name(name: &str) -> Result<(), String> {
 
 /// What a session is built from.
 #[derive(Clone, Debug, Default)]
-pub struct SessionSpec<'a> {
+pub(crate) struct SessionSpec<'a> {
     /// A Zenoh config file (JSON5), read first.
     pub file: Option<&'a Path>,
     /// Endpoints to listen on (added to the file's).
@@ -55,7 +55,7 @@ pub struct SessionSpec<'a> {
 }
 
 /// Opens a Zenoh peer session as `spec` says.
-pub fn open(spec: &SessionSpec<'_>) -> Result<zenoh::Session, String> {
+pub(crate) fn open(spec: &SessionSpec<'_>) -> Result<zenoh::Session, String> {
     let mut config = match spec.file {
         Some(path) => zenoh::Config::from_file(path)
             .map_err(|e| format!("Zenoh config file {}: {e}", path.display()))?,

@@ -16,30 +16,30 @@ use cosim_model::model::ArmModel;
 use serde::{Deserialize, Serialize};
 
 /// Version of the coordinator-agent protocol; both sides must speak the same one.
-pub const HOST_PROTOCOL: u32 = 1;
+pub(crate) const HOST_PROTOCOL: u32 = 1;
 
 /// The program version both sides must run (results are identical only between equal
 /// versions); a test may have a process claim another ([`test_hooks::HOST_VERSION`]).
-pub fn program_version() -> String {
+pub(crate) fn program_version() -> String {
     test_hooks::host_version()
         .unwrap_or(env!("CARGO_PKG_VERSION"))
         .to_string()
 }
 
 /// Largest request an agent reads: 256 lanes of thousands of parameters as JSON.
-pub const MAX_REQUEST_BYTES: usize = 64 << 20;
+pub(crate) const MAX_REQUEST_BYTES: usize = 64 << 20;
 /// Largest reply a coordinator reads.
-pub const MAX_REPLY_BYTES: usize = 4 << 20;
+pub(crate) const MAX_REPLY_BYTES: usize = 4 << 20;
 /// Longest failure reason a reply may carry per lane.
-pub const MAX_REASON_BYTES: usize = 4096;
+pub(crate) const MAX_REASON_BYTES: usize = 4096;
 /// Longest free text (a refusal) a reply may carry.
-pub const MAX_MESSAGE_BYTES: usize = 16 << 10;
+pub(crate) const MAX_MESSAGE_BYTES: usize = 16 << 10;
 
 /// Everything that decides an episode's outcome, which an agent needs to run one: the
 /// study (arm, reference, controller, engine, substeps, steps) and the versions.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct StudySetup {
+pub(crate) struct StudySetup {
     /// The study table of the run's config.
     pub study: StudyConfig,
     /// The arm as the coordinator read it (a model file's content, never its path).
@@ -64,7 +64,7 @@ impl StudySetup {
 /// Coordinator to agent.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum Request {
+pub(crate) enum Request {
     /// Who are you, and how many episodes can you run at once?
     Hello {
         /// [`HOST_PROTOCOL`] of the sender.
@@ -90,7 +90,7 @@ pub enum Request {
 /// One episode of `lanes` particles.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct BatchRequest {
+pub(crate) struct BatchRequest {
     /// [`HOST_PROTOCOL`] of the sender.
     pub protocol: u32,
     /// [`program_version`] of the sender.
@@ -116,7 +116,7 @@ pub struct BatchRequest {
 /// Agent to coordinator.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum Reply {
+pub(crate) enum Reply {
     /// The answer to [`Request::Hello`].
     Hello {
         /// [`HOST_PROTOCOL`] of the agent.
@@ -159,7 +159,7 @@ pub enum Reply {
 /// An episode's result, as the agent's ensemble gave it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct DoneReply {
+pub(crate) struct DoneReply {
     /// The request's `run`.
     pub run: String,
     /// The request's `episode`.
@@ -196,7 +196,7 @@ struct Head {
 
 /// Why a message could not be read.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-pub enum WireError {
+pub(crate) enum WireError {
     /// Larger than its kind may be.
     #[error("a message of {len} bytes, more than the {limit} a {what} may have")]
     TooLarge {
@@ -254,13 +254,13 @@ fn decode<T: serde::de::DeserializeOwned>(
 }
 
 /// Reads a request (agent side).
-pub fn decode_request(bytes: &[u8]) -> Result<Request, WireError> {
+pub(crate) fn decode_request(bytes: &[u8]) -> Result<Request, WireError> {
     decode(bytes, MAX_REQUEST_BYTES, "request")
 }
 
 /// Reads a reply (coordinator side). Refusals are read whatever their version, so that
 /// an agent of another version can say so.
-pub fn decode_reply(bytes: &[u8]) -> Result<Reply, WireError> {
+pub(crate) fn decode_reply(bytes: &[u8]) -> Result<Reply, WireError> {
     if bytes.len() > MAX_REPLY_BYTES {
         return Err(WireError::TooLarge {
             len: bytes.len(),
@@ -282,7 +282,7 @@ pub fn encode<T: Serialize>(message: &T) -> Vec<u8> {
 }
 
 /// The batch request of `job` under study `digest` in run `run`.
-pub fn batch_request(job: &Job, digest: &str, run: &str) -> Request {
+pub(crate) fn batch_request(job: &Job, digest: &str, run: &str) -> Request {
     let h = &job.params.header;
     Request::Batch(BatchRequest {
         protocol: HOST_PROTOCOL,
@@ -299,7 +299,7 @@ pub fn batch_request(job: &Job, digest: &str, run: &str) -> Request {
 }
 
 /// A [`DoneReply`] of `outcome`, for the request `req`.
-pub fn done_reply(req: &BatchRequest, outcome: &JobOutcome, seconds: f64) -> DoneReply {
+pub(crate) fn done_reply(req: &BatchRequest, outcome: &JobOutcome, seconds: f64) -> DoneReply {
     let r = &outcome.result;
     let lanes = (r.lanes as usize).min(MAX_LANES);
     let n = (r.n_objectives as usize).min(MAX_OBJECTIVES);
@@ -320,7 +320,7 @@ pub fn done_reply(req: &BatchRequest, outcome: &JobOutcome, seconds: f64) -> Don
 
 /// Checks a [`DoneReply`] against the job it answers (run, episode, lane and objective
 /// counts, statuses, finiteness, reason lengths) and turns it into the job's outcome.
-pub fn check_done(
+pub(crate) fn check_done(
     done: &DoneReply,
     job: &Job,
     run: &str,
