@@ -207,7 +207,7 @@ impl<'e> ArmStudy<'e> {
 
     /// Writes the records of every batch to `journal` as the batch completes, before the
     /// swarm's state that counts them (see [`super::checkpoint`]).
-    pub fn with_journal(mut self, journal: Journal) -> Self {
+    pub(crate) fn with_journal(mut self, journal: Journal) -> Self {
         self.journal = Some(journal);
         self
     }
@@ -228,7 +228,7 @@ impl<'e> ArmStudy<'e> {
     /// [`EvalStatus::Failed`]: its episode kept failing its worker; objectives hold
     /// [`PENALTY`]).
     #[allow(clippy::type_complexity)]
-    pub fn evaluate_points_why(
+    pub(crate) fn evaluate_points_why(
         &mut self,
         points: &[Vec<f64>],
     ) -> Result<Vec<(Objectives, EvalStatus, Option<String>)>, CoordinatorError> {
@@ -325,7 +325,7 @@ impl<'e> ArmStudy<'e> {
 /// lanes each: the fewest rounds of one episode per worker that hold the batch, the
 /// points spread evenly over their episodes (so every worker has the same load in every
 /// round, give or take one lane).
-pub fn balanced_lanes(points: usize, workers: usize, max_lanes: usize) -> usize {
+pub(crate) fn balanced_lanes(points: usize, workers: usize, max_lanes: usize) -> usize {
     let (workers, max_lanes) = (workers.max(1), max_lanes.max(1));
     let rounds = points.div_ceil(workers * max_lanes).max(1);
     points.div_ceil(rounds * workers).clamp(1, max_lanes)

@@ -9,16 +9,16 @@ pub const MAX_ITERATIONS: usize = 1_000_000;
 
 /// The most evaluations a study may plan (every one is kept in memory and in
 /// `result.json`).
-pub const MAX_EVALUATIONS: u64 = 100_000_000;
+pub(crate) const MAX_EVALUATIONS: u64 = 100_000_000;
 
 /// The largest upper bound of a gain or scale factor a config may give.
-pub const MAX_GAIN: f64 = 1e9;
+pub(crate) const MAX_GAIN: f64 = 1e9;
 
 /// The largest upper bound of a membership domain a config may give.
-pub const MAX_DOMAIN: f64 = 1e3;
+pub(crate) const MAX_DOMAIN: f64 = 1e3;
 
 /// The longest timeout a config may give (ms): a day.
 pub const MAX_TIMEOUT_MS: u64 = 86_400_000;
 
 /// The most restarts of a worker a config may allow.
-pub const MAX_RESTARTS: u32 = 100;
+pub(crate) const MAX_RESTARTS: u32 = 100;

@@ -100,7 +100,10 @@ impl StudyConfig {
     /// Checks every study field against `arm`, the study's arm as it was read (on a
     /// `cosim host` agent, the arm the coordinator sent: the model file is not read): the
     /// episode, the reference (alone, then against the arm), the bounds.
-    pub fn validate_for(&self, arm: &cosim_model::model::ArmModel) -> Result<(), RunConfigError> {
+    pub(crate) fn validate_for(
+        &self,
+        arm: &cosim_model::model::ArmModel,
+    ) -> Result<(), RunConfigError> {
         self.check_episode()?;
         self.check_reference()?;
         check_reference_against_arm(self, arm)?;
