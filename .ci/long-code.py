@@ -8,9 +8,6 @@ Test code: files under a tests/ dir, files named tests.rs, and items after #[cfg
 (the module or fn it annotates is skipped)."""
 import os, re, sys
 
-ROOT = sys.argv[1] if len(sys.argv) > 1 else '.'
-LIMIT = int(sys.argv[2]) if len(sys.argv) > 2 else 100
-FILE_LIMIT = int(sys.argv[3]) if len(sys.argv) > 3 else 600
 
 def blank(src):
     """Replace comments, strings and char literals by spaces (keep newlines)."""
@@ -72,44 +69,52 @@ def is_test_path(path):
     parts = path.split(os.sep)
     return 'tests' in parts[:-1] or parts[-1] == 'tests.rs' or 'target' in parts or 'target-rel' in parts
 
-fns = []; big_files = []
-for dirpath, dirnames, filenames in os.walk(ROOT):
-    dirnames[:] = [d for d in dirnames if d not in ('target', 'target-rel', '.git')]
-    for f in filenames:
-        if not f.endswith('.rs'): continue
-        path = os.path.relpath(os.path.join(dirpath, f), ROOT)
-        if is_test_path(path): continue
-        src = open(os.path.join(dirpath, f), encoding='utf-8').read()
-        text = blank(src)
-        spans = test_spans(text)
-        in_test = lambda pos: any(a <= pos <= b for a, b in spans)
-        # non-test line count of the file
-        lines = src.count('\n')
-        test_lines = sum(text.count('\n', a, b + 1) for a, b in spans)
-        if lines - test_lines > FILE_LIMIT:
-            big_files.append((lines - test_lines, lines, path))
-        for m in re.finditer(r'\bfn\s+([A-Za-z_][A-Za-z0-9_]*)', text):
-            if in_test(m.start()): continue
-            k = m.end(); depth = 0
-            # find the body's '{' (skip generics/params; stop at ';' = declaration)
-            while k < len(text):
-                ch = text[k]
-                if ch in '(<[': depth += 1
-                elif ch in ')>]': depth -= 1
-                elif ch == ';' and depth <= 0: k = -1; break
-                elif ch == '{' and depth <= 0: break
-                k += 1
-            if k < 0 or k >= len(text): continue
-            end = match_brace(text, k)
-            start_line = text.count('\n', 0, m.start()) + 1
-            end_line = text.count('\n', 0, end) + 1
-            length = end_line - start_line + 1
-            if length > LIMIT:
-                fns.append((length, path, start_line, m.group(1)))
+def main():
+    ROOT = sys.argv[1] if len(sys.argv) > 1 else '.'
+    LIMIT = int(sys.argv[2]) if len(sys.argv) > 2 else 100
+    FILE_LIMIT = int(sys.argv[3]) if len(sys.argv) > 3 else 600
+    fns = []; big_files = []
+    for dirpath, dirnames, filenames in os.walk(ROOT):
+        dirnames[:] = [d for d in dirnames if d not in ('target', 'target-rel', '.git')]
+        for f in filenames:
+            if not f.endswith('.rs'): continue
+            path = os.path.relpath(os.path.join(dirpath, f), ROOT)
+            if is_test_path(path): continue
+            src = open(os.path.join(dirpath, f), encoding='utf-8').read()
+            text = blank(src)
+            spans = test_spans(text)
+            in_test = lambda pos: any(a <= pos <= b for a, b in spans)
+            # non-test line count of the file
+            lines = src.count('\n')
+            test_lines = sum(text.count('\n', a, b + 1) for a, b in spans)
+            if lines - test_lines > FILE_LIMIT:
+                big_files.append((lines - test_lines, lines, path))
+            for m in re.finditer(r'\bfn\s+([A-Za-z_][A-Za-z0-9_]*)', text):
+                if in_test(m.start()): continue
+                k = m.end(); depth = 0
+                # find the body's '{' (skip generics/params; stop at ';' = declaration)
+                while k < len(text):
+                    ch = text[k]
+                    if ch in '(<[': depth += 1
+                    elif ch in ')>]': depth -= 1
+                    elif ch == ';' and depth <= 0: k = -1; break
+                    elif ch == '{' and depth <= 0: break
+                    k += 1
+                if k < 0 or k >= len(text): continue
+                end = match_brace(text, k)
+                start_line = text.count('\n', 0, m.start()) + 1
+                end_line = text.count('\n', 0, end) + 1
+                length = end_line - start_line + 1
+                if length > LIMIT:
+                    fns.append((length, path, start_line, m.group(1)))
 
-print(f'fns over {LIMIT} lines outside tests:')
-for length, path, line, name in sorted(fns, reverse=True):
-    print(f'  {length:4d}  {path}:{line}  {name}')
-print(f'files over {FILE_LIMIT} non-test lines (non-test / total):')
-for nt, total, path in sorted(big_files, reverse=True):
-    print(f'  {nt:4d} / {total:4d}  {path}')
+    print(f'fns over {LIMIT} lines outside tests:')
+    for length, path, line, name in sorted(fns, reverse=True):
+        print(f'  {length:4d}  {path}:{line}  {name}')
+    print(f'files over {FILE_LIMIT} non-test lines (non-test / total):')
+    for nt, total, path in sorted(big_files, reverse=True):
+        print(f'  {nt:4d} / {total:4d}  {path}')
+
+
+if __name__ == '__main__':
+    main()
