@@ -8,8 +8,8 @@
 //!   same in a [`RunDir`], checkpointed after every iteration and resumable
 //!   ([`checkpoint`]).
 //! - [`remote`]: `cosim host` agents on other machines serving the same queue over Zenoh.
-//! - [`test_hooks`]: the environment variables the end-to-end tests set to make shipped
-//!   code fail on purpose (every one, read in one place; for tests only).
+//! - `test_hooks` (crate-private): the environment variables the end-to-end tests set to
+//!   make shipped code fail on purpose (every one, read in one place; for tests only).
 
 pub mod bounds;
 pub mod checkpoint;
@@ -24,18 +24,22 @@ mod reference;
 pub mod remote;
 mod run;
 mod study;
-pub mod test_hooks;
+pub(crate) mod test_hooks;
 
-pub use bounds::{derived_bounds, BoundsConfig, StudyBounds};
+#[cfg(test)]
+#[allow(clippy::unwrap_used)] // a test that cannot unwrap has failed, with its message
+mod gravity_tests;
+
+pub use bounds::{BoundsConfig, StudyBounds};
 pub use checkpoint::{OpenMode, RunDir};
 pub use config::{
     Constraints, ControllerChoice, EnsembleConfig, FuzzyStudyConfig, JointLimits, ObjectiveList,
     Reading, ReferenceConfig, ReferenceKind, RunConfig, RunConfigError, StudyConfig, Transport,
-    MAX_ITERATIONS, MAX_POPULATION, MAX_RESTARTS, MAX_TIMEOUT_MS,
+    MAX_ITERATIONS, MAX_POPULATION, MAX_TIMEOUT_MS,
 };
 pub use ensemble::{result_timeout, Ensemble, EnsembleSetup, EnsembleWatch, Job, JobOutcome};
 pub use error::CoordinatorError;
-pub use reference::build_reference;
+pub use reference::{build_reference, quintic_amplitudes};
 pub use run::{
     connect_hosts, result_json, run_study, run_study_in, run_study_in_with, write_result, Best,
     RunInfo, RunResult, Start,

@@ -1,11 +1,10 @@
-//! `study.gravity`: its defaults (none for the presets and built-in arms, Earth's for a
+//! Tests of `study.gravity`: its defaults (none for the presets and built-in arms, Earth's for a
 //! model file), its checks, and that every episode's spec carries it.
-#![allow(clippy::unwrap_used)] // a test that cannot unwrap has failed, with its message
 
+use crate::coordinator::preset::PRESETS;
+use crate::coordinator::{build_reference, episode_spec, RunConfig};
 use cosim_model::dynamics::EARTH_GRAVITY;
 use cosim_model::model::ArmModel;
-use cosim_optimizer::coordinator::preset::PRESETS;
-use cosim_optimizer::coordinator::{build_reference, episode_spec, RunConfig};
 
 #[test]
 fn the_presets_and_built_in_arms_have_no_gravity_and_do_not_print_the_key() {
@@ -74,7 +73,7 @@ fn every_episode_spec_carries_the_studys_gravity() {
 
 #[test]
 fn the_gravity_travels_to_remote_hosts_in_the_study() {
-    use cosim_optimizer::coordinator::remote::wire::{
+    use crate::coordinator::remote::wire::{
         decode_request, encode, program_version, Request, StudySetup, HOST_PROTOCOL,
     };
     let mut c = RunConfig::preset("single-joint").unwrap();
