@@ -221,3 +221,49 @@ pub const SINGLE_JOINT_PID: &[&str] = &[
     "--algorithm",
     "pso",
 ];
+
+/// Runs `args` over shared memory on `w` workers x `b` lanes (run id `NAME-W-B`, output in
+/// `dir/shm-W-B`) and checks that its evaluations, best and front equal `reference`, and
+/// that it leaves no shared memory and no process behind.
+pub fn shm_run_matches(
+    dir: &std::path::Path,
+    name: &str,
+    w: usize,
+    b: usize,
+    args: &[&str],
+    reference: &(serde_json::Value, serde_json::Value, serde_json::Value),
+) {
+    let id = run_id(&format!("{name}-{w}-{b}"));
+    let out = dir.join(format!("shm-{w}-{b}"));
+    let (ws, bs, outs) = (
+        w.to_string(),
+        b.to_string(),
+        out.to_string_lossy().into_owned(),
+    );
+    let mut all = vec![
+        "run",
+        "--transport",
+        "shm",
+        "--workers",
+        &ws,
+        "--lanes",
+        &bs,
+        "--run-id",
+        &id,
+        "--out",
+        &outs,
+    ];
+    all.extend_from_slice(args);
+    let done = run_with_deadline(cosim(dir, &all), Duration::from_secs(180));
+    assert!(
+        done.output.status.success(),
+        "W={w} B={b}:\n{}",
+        done.stderr()
+    );
+    let got = deterministic_part(&out);
+    assert_eq!(got.0, reference.0, "evaluations differ at W={w} B={b}");
+    assert_eq!(got.1, reference.1, "best differs at W={w} B={b}");
+    assert_eq!(got.2, reference.2, "front differs at W={w} B={b}");
+    assert_no_leftovers(&id);
+    assert_no_processes(&id);
+}

@@ -141,32 +141,10 @@ fn a_constrained_front_is_feasible_identical_over_transports_and_its_points_stay
     assert!(report.contains("## Constraints"), "{report}");
     assert!(report.contains("meets every constraint"), "{report}");
 
+    let config_s = config.to_string_lossy().into_owned();
+    let args = [&["--config", config_s.as_str()], STUDY].concat();
     for (w, b) in [(1, 16), (2, 3)] {
-        let id = run_id(&format!("constrained-{w}-{b}"));
-        let out = base.path().join(format!("shm-{w}-{b}"));
-        let (ws, bs) = (w.to_string(), b.to_string());
-        let shm = [
-            "--transport",
-            "shm",
-            "--workers",
-            &ws,
-            "--lanes",
-            &bs,
-            "--run-id",
-            &id,
-        ];
-        run(
-            base.path(),
-            &out,
-            Some(&config),
-            &[&shm[..], STUDY].concat(),
-        );
-        let got = deterministic_part(&out);
-        assert_eq!(got.0, reference.0, "evaluations differ at W={w} B={b}");
-        assert_eq!(got.1, reference.1, "best differs at W={w} B={b}");
-        assert_eq!(got.2, reference.2, "front differs at W={w} B={b}");
-        assert_no_leftovers(&id);
-        assert_no_processes(&id);
+        shm_run_matches(base.path(), "constrained", w, b, &args, &reference);
     }
 }
 
