@@ -1,5 +1,5 @@
 //! `cosim compare`: the three swarms on the same study, seeds and budget (see
-//! [`cosim_report::compare`]); writes `DIR/compare.md`, `DIR/compare.json` and two figures.
+//! [`cosim_report::compare`]); writes `DIR/compare.md`, `DIR/compare.json` and three figures.
 
 use super::study_args::StudyArgs;
 use anyhow::Context;

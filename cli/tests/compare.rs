@@ -35,14 +35,37 @@ fn compare_resumes_with_identical_results() {
             "every run spends the same budget: {r}"
         );
         let hv = r["hypervolume"].as_f64().expect("hypervolume");
-        assert!(hv > 0.0 && hv <= 1.21, "{hv}");
+        assert!(hv >= 0.0 && hv.is_finite(), "{hv}");
+        if r["feasible"] == false {
+            assert_eq!(hv, 0.0, "a run without a feasible point scores 0: {r}");
+        }
     }
     assert_eq!(v["tests"].as_array().map(Vec::len), Some(3));
+    for t in v["tests"].as_array().expect("tests") {
+        let a12 = t["a12"].as_f64().expect("a12");
+        assert!((0.0..=1.0).contains(&a12), "{t}");
+    }
+    // The normalisation is the study's: ITAE from 0, effort from the reference's
+    // inverse-dynamics effort, the nadir the baseline controller's objectives.
+    let n = &v["normalisation"];
+    assert_eq!(v["ideal"][0], 0.0);
+    assert_eq!(v["ideal"][1], n["inverse_dynamics_effort"]);
+    assert!(n["baseline"]["error"].is_null(), "{n}");
+    assert_eq!(v["nadir"], n["baseline"]["objectives"], "{n}");
+    assert!(v["pso"].as_str().expect("pso").starts_with("canonical"));
+    for a in v["algorithms"].as_array().expect("algorithms") {
+        assert_eq!(
+            a["median_run"]["points"].as_array().map(Vec::len),
+            Some(3),
+            "{a}"
+        );
+    }
     let verdict = String::from_utf8_lossy(&first.stdout).into_owned();
     assert!(verdict.contains("The paper's claim"), "{verdict}");
     for f in [
         "compare.md",
         "compare_fronts.png",
+        "compare_median_fronts.png",
         "compare_hypervolume.png",
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
@@ -63,6 +86,26 @@ fn compare_resumes_with_identical_results() {
     common::cosim_ok(&args);
     let resumed = std::fs::read_to_string(out.join("compare.json")).expect("compare.json");
     assert_eq!(strip(&json), strip(&resumed));
+    // One more seed: every earlier run keeps its hypervolume (the scale is the study's).
+    let mut more = args.to_vec();
+    more[more.iter().position(|a| *a == "1..2").expect("seeds")] = "1..3";
+    common::cosim_ok(&more);
+    let bigger: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("compare.json")).expect("compare.json"),
+    )
+    .expect("parses");
+    let before = strip(&json);
+    for r in before["runs"].as_array().expect("runs") {
+        let same = bigger["runs"]
+            .as_array()
+            .expect("runs")
+            .iter()
+            .find(|s| s["algorithm"] == r["algorithm"] && s["seed"] == r["seed"])
+            .expect("the run is still there");
+        assert_eq!(same["hypervolume"], r["hypervolume"], "{r}");
+    }
+    assert_eq!(bigger["ideal"], before["ideal"]);
+    assert_eq!(bigger["nadir"], before["nadir"]);
 }
 
 #[test]

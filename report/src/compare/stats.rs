@@ -1,4 +1,6 @@
-//! The statistics of a comparison: medians and the Mann-Whitney U rank test.
+//! The statistics of a comparison: medians and quartiles, the Mann-Whitney U rank test
+//! (exact for up to a million splits of the pooled ranks: 10 vs 10 is 184 756) and the
+//! Vargha-Delaney effect size A12.
 
 /// The median of `v` (NaN if empty): the middle value, or the mean of the two middle ones.
 pub fn median(v: &[f64]) -> f64 {
@@ -8,6 +10,89 @@ pub fn median(v: &[f64]) -> f64 {
         0 => f64::NAN,
         n if n % 2 == 1 => s[n / 2],
         n => 0.5 * (s[n / 2 - 1] + s[n / 2]),
+    }
+}
+
+/// The `q`-quantile of `v` (0 <= q <= 1; NaN if empty), interpolated linearly between
+/// order statistics (Hyndman and Fan's type 7, the default of R and numpy): position
+/// `q (n - 1)` in the sorted values.
+pub fn quantile(v: &[f64], q: f64) -> f64 {
+    let mut s: Vec<f64> = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    if s.is_empty() {
+        return f64::NAN;
+    }
+    let h = q.clamp(0.0, 1.0) * (s.len() - 1) as f64;
+    let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
+    s[lo] + (h - lo as f64) * (s[hi] - s[lo])
+}
+
+/// The interquartile range of `v`: its 0.75- less its 0.25-[`quantile`].
+pub fn iqr(v: &[f64]) -> f64 {
+    quantile(v, 0.75) - quantile(v, 0.25)
+}
+
+/// The Vargha-Delaney effect size `A12` of `a` over `b`: the probability that a value
+/// drawn from `a` is greater than one drawn from `b`, ties counting one half,
+/// `(#{x > y} + #{x = y} / 2) / (|a| |b|)` (NaN if either is empty). 0.5: no effect.
+pub fn a12(a: &[f64], b: &[f64]) -> f64 {
+    if a.is_empty() || b.is_empty() {
+        return f64::NAN;
+    }
+    let mut wins = 0.0;
+    for x in a {
+        for y in b {
+            if x > y {
+                wins += 1.0;
+            } else if x == y {
+                wins += 0.5;
+            }
+        }
+    }
+    wins / (a.len() * b.len()) as f64
+}
+
+/// The conventional reading of an `A12` (Vargha and Delaney 2000), symmetric around 0.5:
+/// `|A12 - 0.5|` below 0.06 negligible, below 0.14 small, below 0.21 medium, else large
+/// (that is, A12 < 0.56 / 0.64 / 0.71 above one half, and their mirror images below).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Magnitude {
+    /// `|A12 - 0.5| < 0.06`.
+    Negligible,
+    /// `< 0.14`.
+    Small,
+    /// `< 0.21`.
+    Medium,
+    /// Otherwise.
+    Large,
+}
+
+impl Magnitude {
+    /// The reading of `a12`.
+    pub fn of(a12: f64) -> Self {
+        // Rounded to 1e-9 so that 0.56, 0.64, 0.71 and their mirrors land on the upper
+        // class whichever side of the float they fall.
+        let d = ((a12 - 0.5).abs() * 1e9).round() / 1e9;
+        if d < 0.06 {
+            Magnitude::Negligible
+        } else if d < 0.14 {
+            Magnitude::Small
+        } else if d < 0.21 {
+            Magnitude::Medium
+        } else {
+            Magnitude::Large
+        }
+    }
+
+    /// Its name, as reports print it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Magnitude::Negligible => "negligible",
+            Magnitude::Small => "small",
+            Magnitude::Medium => "medium",
+            Magnitude::Large => "large",
+        }
     }
 }
 
@@ -177,5 +262,72 @@ mod tests {
         let t = mann_whitney(&a, &b);
         assert!(!t.exact && t.p < 0.01, "{t:?}");
         assert!((normal_cdf(1.959_964) - 0.975).abs() < 1e-6);
+    }
+
+    #[test]
+    fn mann_whitney_is_exact_at_ten_against_ten() {
+        // 10 vs 10 fully separated: 2 of the C(20, 10) = 184 756 splits are as extreme.
+        let a: Vec<f64> = (10..20).map(f64::from).collect();
+        let b: Vec<f64> = (0..10).map(f64::from).collect();
+        let t = mann_whitney(&a, &b);
+        assert!(t.exact);
+        assert_eq!(t.u, 100.0);
+        assert!((t.p - 2.0 / 184_756.0).abs() < 1e-15, "{t:?}");
+        // 4 vs 4: a = {2, 4, 5, 6}, b = {0, 1, 3, 7}; U counts the pairs a > b: 2 > 0, 1;
+        // 4, 5, 6 > 0, 1, 3: 2 + 9 = 11. U
+        // has mean 8; splits with |U - 8| >= 3, i.e. U in {0..5} or {11..16}: the counts of
+        // U = 0, 1, 2, 3, 4, 5 for 4 vs 4 are 1, 1, 2, 3, 5, 5 = 17 per tail, 34 of 70.
+        let t = mann_whitney(&[2.0, 4.0, 5.0, 6.0], &[0.0, 1.0, 3.0, 7.0]);
+        assert_eq!(t.u, 11.0);
+        assert!(t.exact);
+        assert!((t.p - 34.0 / 70.0).abs() < 1e-12, "{t:?}");
+    }
+
+    #[test]
+    fn quartiles_by_hand() {
+        // [1, 2, 3, 4]: positions 0.75 and 2.25.
+        assert!((quantile(&[4.0, 1.0, 3.0, 2.0], 0.25) - 1.75).abs() < 1e-12);
+        assert!((quantile(&[4.0, 1.0, 3.0, 2.0], 0.75) - 3.25).abs() < 1e-12);
+        assert!((iqr(&[4.0, 1.0, 3.0, 2.0]) - 1.5).abs() < 1e-12);
+        assert_eq!(quantile(&[7.0], 0.25), 7.0);
+        assert_eq!(quantile(&[1.0, 5.0], 0.0), 1.0);
+        assert_eq!(quantile(&[1.0, 5.0], 1.0), 5.0);
+        // Five values: quartiles at positions 1 and 3 exactly.
+        assert_eq!(iqr(&[10.0, 20.0, 30.0, 40.0, 50.0]), 20.0);
+        assert!(quantile(&[], 0.5).is_nan());
+    }
+
+    #[test]
+    fn a12_by_hand() {
+        // Separated: every pair a > b.
+        assert_eq!(a12(&[3.0, 4.0], &[1.0, 2.0]), 1.0);
+        assert_eq!(a12(&[1.0, 2.0], &[3.0, 4.0]), 0.0);
+        // Identical: every comparison a tie or mirrored: 0.5.
+        assert_eq!(a12(&[1.0, 2.0, 3.0], &[1.0, 2.0, 3.0]), 0.5);
+        // a = {1, 3, 5}, b = {2, 4, 6}: wins 3 > 2, 5 > 2, 5 > 4 = 3 of 9.
+        assert!((a12(&[1.0, 3.0, 5.0], &[2.0, 4.0, 6.0]) - 3.0 / 9.0).abs() < 1e-12);
+        // One tie: a = {2, 3}, b = {2, 1}: 2 vs 2 tie (1/2), 2 > 1, 3 > 2, 3 > 1: 3.5 / 4.
+        assert_eq!(a12(&[2.0, 3.0], &[2.0, 1.0]), 0.875);
+        // A12 is U / (n1 n2).
+        let (a, b) = ([0.3, 0.9, 0.1, 0.5], [0.2, 0.9, 0.4]);
+        assert!((a12(&a, &b) - mann_whitney(&a, &b).u / 12.0).abs() < 1e-12);
+        assert!(a12(&[], &[1.0]).is_nan());
+    }
+
+    #[test]
+    fn a12_readings_are_symmetric() {
+        for (v, m) in [
+            (0.5, Magnitude::Negligible),
+            (0.55, Magnitude::Negligible),
+            (0.56, Magnitude::Small),
+            (0.63, Magnitude::Small),
+            (0.64, Magnitude::Medium),
+            (0.70, Magnitude::Medium),
+            (0.71, Magnitude::Large),
+            (1.0, Magnitude::Large),
+        ] {
+            assert_eq!(Magnitude::of(v), m, "{v}");
+            assert_eq!(Magnitude::of(1.0 - v), m, "1 - {v}");
+        }
     }
 }
