@@ -529,10 +529,12 @@ pub fn pair_reading(a: Algorithm, b: Algorithm, a12: f64, p: f64) -> String {
         );
     }
     format!(
-        "{} beats {} in {:.0} % of the pairs of runs (A12 = {a12:.2}, {} effect), {}",
+        "{} beats {} in {:.0} % of the pairs of runs (A12 of {} over {} = {a12:.2}, {} effect), {}",
         hi.name(),
         lo.name(),
         share * 100.0,
+        a.name(),
+        b.name(),
         m.name(),
         if p < ALPHA {
             format!("significant (p = {p:.3} < {ALPHA})")
@@ -725,7 +727,7 @@ mod tests {
         assert!(
             dz_pso
                 .reading
-                .starts_with("DZIA-PSO beats PSO in 100 % of the pairs"),
+                .starts_with("dzia-pso beats pso in 100 % of the pairs"),
             "{}",
             dz_pso.reading
         );
