@@ -51,7 +51,19 @@ fn compare_resumes_with_identical_results() {
     assert_eq!(v["ideal"][0], 0.0);
     assert_eq!(v["ideal"][1], n["inverse_dynamics_effort"]);
     assert!(n["baseline"]["error"].is_null(), "{n}");
-    assert_eq!(v["nadir"], n["baseline"]["objectives"], "{n}");
+    for k in 0..2 {
+        let source = n["nadir_source"][k].as_str().expect("source");
+        if source == "the baseline controller" {
+            assert_eq!(v["nadir"][k], n["baseline"]["objectives"][k], "{n}");
+        } else {
+            // The documented fallback: twice the ideal, or 1 for an ideal of 0.
+            assert!(source.contains("fallback"), "{n}");
+            let ideal = v["ideal"][k].as_f64().expect("ideal");
+            let want = if ideal != 0.0 { 2.0 * ideal } else { 1.0 };
+            assert_eq!(v["nadir"][k].as_f64(), Some(want), "{n}");
+        }
+        assert!(v["nadir"][k].as_f64() > v["ideal"][k].as_f64(), "{n}");
+    }
     assert!(v["pso"].as_str().expect("pso").starts_with("canonical"));
     for a in v["algorithms"].as_array().expect("algorithms") {
         assert_eq!(
@@ -88,7 +100,8 @@ fn compare_resumes_with_identical_results() {
     assert_eq!(strip(&json), strip(&resumed));
     // One more seed: every earlier run keeps its hypervolume (the scale is the study's).
     let mut more = args.to_vec();
-    more[more.iter().position(|a| *a == "1..2").expect("seeds")] = "1..3";
+    let at = more.iter().position(|a| *a == "1..2").expect("seeds");
+    more[at] = "1..3";
     common::cosim_ok(&more);
     let bigger: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(out.join("compare.json")).expect("compare.json"),

@@ -19,8 +19,9 @@
 //!   middle of its bounds; for the plain PID, the middle of its gain bounds). It is a
 //!   deliberately ordinary controller, what one gets without tuning; a tuned front should
 //!   lie inside the box it spans. Fallback, per objective, when the baseline fails, is
-//!   not finite or is not above the ideal there: `ideal + max(|ideal|, 1)` (one unit of
-//!   the objective, or the ideal's own size). An infeasible baseline is still used (it is
+//!   not finite or is not above the ideal there: twice the ideal (`2 E_id` for effort), or 1
+//!   for an ideal of 0. A short episode's baseline can spend less than `E_id` (it lags
+//!   behind a reference that has barely started), which is when this applies. An infeasible baseline is still used (it is
 //!   a scale, not a bar) and is flagged.
 
 use crate::replay::replay;
@@ -165,9 +166,13 @@ pub fn normalisation(config: &RunConfig, objectives: [Objective; 2]) -> Normalis
             (b, "the baseline controller".into())
         } else {
             (
-                ideal[k] + ideal[k].abs().max(1.0),
+                if ideal[k] != 0.0 {
+                    ideal[k] + ideal[k].abs()
+                } else {
+                    ideal[k] + 1.0
+                },
                 format!(
-                    "ideal + max(|ideal|, 1) (fallback: the baseline's value {} is {})",
+                    "twice the ideal, or 1 for an ideal of 0 (fallback: the baseline's value {} is {})",
                     crate::tables::num(b),
                     if b.is_finite() {
                         "not above the ideal"
