@@ -81,8 +81,8 @@ pub fn inverse_dynamics_effort(config: &RunConfig) -> anyhow::Result<f64> {
     for k in 0..n {
         let (lo, hi) = (k.saturating_sub(1), (k + 1).min(n));
         let span = (hi - lo) as f64 * dt;
-        for j in 0..dof {
-            qdd[j] = (reference.qd(hi)[j] - reference.qd(lo)[j]) / span;
+        for ((a, h), l) in qdd.iter_mut().zip(reference.qd(hi)).zip(reference.qd(lo)) {
+            *a = (h - l) / span;
         }
         id.torques(reference.q(k), reference.qd(k), &qdd, &mut tau)?;
         effort += tau.iter().map(|t| t.abs()).sum::<f64>() * dt;
