@@ -112,13 +112,14 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
             eprintln!("  {line}");
         }
     })?;
-    compare::write_figures(&args.out, &c, &results)?;
     let json = args.out.join("compare.json");
     std::fs::write(&json, serde_json::to_string_pretty(&c)? + "\n")
         .with_context(|| format!("writing {}", json.display()))?;
     let md = args.out.join("compare.md");
     std::fs::write(&md, compare::markdown(&c))
         .with_context(|| format!("writing {}", md.display()))?;
+    // The figures last: compare.json and compare.md are written whatever they meet.
+    compare::write_figures(&args.out, &c, &results)?;
     println!("{}", c.verdict);
     println!("wrote {} and {}", md.display(), json.display());
     Ok(())

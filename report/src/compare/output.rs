@@ -85,12 +85,15 @@ pub fn write_figures(dir: &Path, c: &Comparison, results: &[RunResult]) -> anyho
         sets: fronts,
     };
     let st = style(1100, 750);
-    let path = dir.join(FRONTS);
-    save(&path, st.size, |root| {
-        let (top, chart) = root.split_vertically(LEGEND);
-        legend_strip(&top, &entries, true)?;
-        draw_scatter(&chart, &plot, &st)
-    })?;
+    // No run found a feasible point: there is no front to draw (compare.md says so).
+    if plot.sets.iter().any(|f| !f.points.is_empty()) {
+        let path = dir.join(FRONTS);
+        save(&path, st.size, |root| {
+            let (top, chart) = root.split_vertically(LEGEND);
+            legend_strip(&top, &entries, true)?;
+            draw_scatter(&chart, &plot, &st)
+        })?;
+    }
     // The median runs' feasible fronts, normalised, with the reference point's box.
     let mut medians: Vec<Series> = Vec::new();
     for a in &c.algorithms {
