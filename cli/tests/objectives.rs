@@ -141,19 +141,18 @@ fn a_study_of_itae_and_torque_norm_is_run_reported_and_compared_in_those_two() {
     let c: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(cmp.join("compare.json")).unwrap()).unwrap();
     assert_eq!(c["objectives"], serde_json::json!(["itae", "torque_norm"]));
-    // The normalisation spans the union of the fronts in those two objectives.
-    let runs: Vec<RunResult> = ["pso-seed1", "pso-seed2", "dzia-pso-seed1", "dzia-pso-seed2"]
-        .iter()
-        .map(|d| result(&cmp.join(d)))
-        .collect();
-    let all: Vec<ObjectiveValues> = runs
-        .iter()
-        .flat_map(|r| r.front.iter().map(|b| b.objectives))
-        .collect();
-    let min = |o: Objective| all.iter().map(|v| v[o]).fold(f64::INFINITY, f64::min);
-    let max = |o: Objective| all.iter().map(|v| v[o]).fold(f64::NEG_INFINITY, f64::max);
-    assert_eq!(c["ideal"], serde_json::json!([min(itae), min(torque)]));
-    assert_eq!(c["nadir"], serde_json::json!([max(itae), max(torque)]));
+    // The normalisation is fixed by the study, in those two objectives: ideal 0 for both
+    // (only effort has another, the effort the reference needs), nadir the baseline
+    // controller's values there (or the documented fallback of 1 where it is not above 0).
+    assert_eq!(c["ideal"], serde_json::json!([0.0, 0.0]));
+    let baseline = &c["normalisation"]["baseline"]["objectives"];
+    for k in 0..2 {
+        let nadir = c["nadir"][k].as_f64().unwrap();
+        assert!(
+            nadir == 1.0 || Some(nadir) == baseline[k].as_f64(),
+            "nadir {k}: {nadir}, baseline {baseline}"
+        );
+    }
     let md = std::fs::read_to_string(cmp.join("compare.md")).unwrap();
     assert!(md.contains("objectives ITAE and torque norm"), "{md}");
 }
