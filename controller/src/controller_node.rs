@@ -280,7 +280,9 @@ mod tests {
     use crate::objectives::{Objective, PENALTY};
     use cosim_bus::{zeroed_box, Command, ControllerNode};
 
-    fn setup(lanes: usize) -> (TrackingController, Box<EpisodeResult>) {
+    /// A PID episode of the single joint, 10 steps of 1 ms, the reference held at 1 rad
+    /// and carrying `kinematics`: its spec, parameter header and reference.
+    fn episode(lanes: usize, kinematics: Vec<f64>) -> (Box<EpisodeSpec>, ParamsHeader, Reference) {
         let mut spec = zeroed_box::<EpisodeSpec>();
         spec.episode = 1;
         spec.reference = 3;
@@ -296,7 +298,7 @@ mod tests {
             steps: 10,
             dof: 1,
             data: [1.0, 0.0].repeat(11),
-            kinematics: Vec::new(),
+            kinematics,
         };
         let header = ParamsHeader {
             episode: 1,
@@ -305,6 +307,11 @@ mod tests {
             controller: ControllerKind::Pid as u32,
             layout: 0,
         };
+        (spec, header, reference)
+    }
+
+    fn setup(lanes: usize) -> (TrackingController, Box<EpisodeResult>) {
+        let (spec, header, reference) = episode(lanes, Vec::new());
         let values: Vec<f64> = [10.0, 0.0, 1.0].repeat(lanes);
         let mut c = TrackingController::new();
         c.begin(&spec, &header, &values, &reference).unwrap();
@@ -318,26 +325,7 @@ mod tests {
         // 2 r sin(0.05) away at every sample, the final one included.
         let arm = cosim_model::model::ArmModel::single_joint();
         let chain = Chain::new(&arm).unwrap();
-        let mut spec = zeroed_box::<EpisodeSpec>();
-        (spec.episode, spec.reference, spec.dt) = (1, 3, 1e-3);
-        spec.command = Command::Run as u32;
-        (spec.lanes, spec.dof, spec.steps) = (2, 1, 10);
-        spec.torque_limit[0] = 5.0;
-        let reference = Reference {
-            tag: 3,
-            dt: 1e-3,
-            steps: 10,
-            dof: 1,
-            data: [1.0, 0.0].repeat(11),
-            kinematics: chain.to_wire(),
-        };
-        let header = ParamsHeader {
-            episode: 1,
-            lanes: 2,
-            n_params: 3,
-            controller: ControllerKind::Pid as u32,
-            layout: 0,
-        };
+        let (mut spec, header, reference) = episode(2, chain.to_wire());
         let mut c = TrackingController::new();
         c.begin(&spec, &header, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.0], &reference)
             .unwrap();

@@ -598,21 +598,7 @@ fn the_rigid_body_plant_is_identical_in_process_and_over_shm_and_differs_from_ra
 
 #[test]
 fn pid_six_dof_arm_is_identical_in_process_and_over_shm() {
-    let common = [
-        "--preset",
-        "single-joint",
-        "--arm",
-        "paper-6dof",
-        "--reference",
-        "ramp",
-        "--duration",
-        "0.5",
-        "--population",
-        "6",
-        "--iterations",
-        "1",
-    ];
-    let (_, best) = identical_across_transports("pid-6", &common, &["--lanes", "4"]);
+    let (_, best) = identical_across_transports("pid-6", PID_SIX_DOF, &["--lanes", "4"]);
     assert_eq!(best["params"].as_array().map(|p| p.len()), Some(18));
 }
 
