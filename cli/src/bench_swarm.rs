@@ -230,6 +230,8 @@ fn run_one(
     let (evals, _) = spec(p);
     let mut cfg = base.clone();
     cfg.algorithm = algorithm;
+    // Plain PSO is the canonical algorithm, as in `cosim compare`.
+    let mut cfg = cfg.canonical();
     cfg.iterations = None;
     cfg.max_evals = Some(args.evals.unwrap_or(evals));
     if let Some(n) = args.population {
@@ -336,6 +338,25 @@ fn cell(
     })
 }
 
+/// The algorithm with the best median on `r`, in words (`None` for fewer than two).
+fn best_of(r: &Row) -> Option<String> {
+    if r.cells.len() < 2 {
+        return None;
+    }
+    let hv = r.metric == "hypervolume";
+    let key = |c: &&Cell| if hv { -c.median } else { c.median };
+    let best = r.cells.iter().min_by(|a, b| key(a).total_cmp(&key(b)))?;
+    Some(format!(
+        "{} ({})",
+        best.algorithm,
+        if hv {
+            "highest hypervolume"
+        } else {
+            "lowest best value"
+        }
+    ))
+}
+
 /// Prints the rows as a table, the IGD under each two-objective row.
 fn print_table(rows: &[Row], algorithms: &[Algorithm], seeds: u64) {
     println!("swarm benchmark: medians over {seeds} seeds (30 variables)");
@@ -370,4 +391,10 @@ fn print_table(rows: &[Row], algorithms: &[Algorithm], seeds: u64) {
         }
     }
     println!("ordering = DP-DZIA-PSO >= DZIA-PSO > PSO (the paper's claim); NO means it did not hold here.");
+    println!("PSO runs canonically (Table 5 alone, the paper's readings, as in `cosim compare`); DZIA-PSO and DP-DZIA-PSO under the configured readings.");
+    for r in rows {
+        if let Some(best) = best_of(r) {
+            println!("  {}: best median {best}", r.problem);
+        }
+    }
 }

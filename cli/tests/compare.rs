@@ -46,14 +46,18 @@ fn compare_resumes_with_identical_results() {
         assert!((0.0..=1.0).contains(&a12), "{t}");
     }
     // The normalisation is the study's: ITAE from 0, effort from the reference's
-    // inverse-dynamics effort, the nadir the baseline controller's objectives.
+    // inverse-dynamics effort; the ITAE nadir the reference followed as late as the tool
+    // limit allows, the effort nadir the baseline controller's.
     let n = &v["normalisation"];
     assert_eq!(v["ideal"][0], 0.0);
     assert_eq!(v["ideal"][1], n["inverse_dynamics_effort"]);
     assert!(n["baseline"]["error"].is_null(), "{n}");
     for k in 0..2 {
         let source = n["nadir_source"][k].as_str().expect("source");
-        if source == "the baseline controller" {
+        if source.starts_with("the reference followed") {
+            assert_eq!(k, 0, "only ITAE: {n}");
+            assert_eq!(v["nadir"][k], n["lag"]["itae"], "{n}");
+        } else if source == "the baseline controller" {
             assert_eq!(v["nadir"][k], n["baseline"]["objectives"][k], "{n}");
         } else {
             // The documented fallback: twice the ideal, or 1 for an ideal of 0.
@@ -81,6 +85,20 @@ fn compare_resumes_with_identical_results() {
         "compare_hypervolume.png",
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
+    }
+    // Every run keeps its front as a table beside its result.json: one row per point.
+    for r in v["runs"].as_array().expect("runs") {
+        let dir = format!(
+            "{}-seed{}",
+            r["algorithm"].as_str().expect("algorithm"),
+            r["seed"]
+        );
+        let csv = std::fs::read_to_string(out.join(&dir).join("front.csv")).expect("front.csv");
+        assert_eq!(
+            csv.lines().count(),
+            1 + r["front_points"].as_u64().expect("front_points") as usize,
+            "{dir}"
+        );
     }
     // Run again: nothing is re-run, and the numbers are the same.
     common::cosim_ok(&args);

@@ -1,9 +1,9 @@
 //! `cosim compare`: PSO, DZIA-PSO and DP-DZIA-PSO on the same study, the same seeds and
 //! the same budget in evaluations, judged by the hypervolume of their feasible fronts.
 //!
-//! Every run is a `cosim run` of its own, kept as `DIR/ALGORITHM-seedS/result.json`; a
-//! run whose file is there with the same config is read, not run again, so a killed
-//! comparison resumes where it stopped with identical results. The hypervolume of each
+//! Every run is a `cosim run` of its own, kept as `DIR/ALGORITHM-seedS/result.json` with its
+//! `front.csv`; a run whose file is there with the same config is read, not run again, so
+//! a killed comparison resumes where it stopped with identical results. The hypervolume of each
 //! run is that of its final front's feasible points (a run without one scores 0 and is
 //! flagged), in the study's two objectives (`StudyConfig::objectives`: ITAE and effort
 //! for the paper's study), normalised by an ideal and a nadir point fixed by the study
@@ -25,7 +25,7 @@ use cosim_controller::objectives::Objective;
 use cosim_optimizer::coordinator::{run_study, write_result, RunConfig, RunResult};
 use cosim_swarm::metrics::{hypervolume_2d, insert_nondominated};
 use cosim_swarm::problem::EvalStatus;
-use cosim_swarm::{Algorithm, Mechanisms, Readings};
+use cosim_swarm::{Algorithm, Mechanisms};
 use scale::Normalisation;
 use serde::{Deserialize, Serialize};
 use stats::{a12, iqr, mann_whitney, median, quantile, Magnitude, RankTest};
@@ -171,9 +171,7 @@ pub struct Comparison {
 /// floor or leader-spread limit, no personal-best swap), whatever `--readings` chose for
 /// the other two. Other algorithms are returned as they are.
 pub fn canonical(mut config: RunConfig) -> RunConfig {
-    if config.swarm.algorithm == Algorithm::Pso {
-        config.swarm.readings = Readings::Paper;
-    }
+    config.swarm = config.swarm.canonical();
     config
 }
 
@@ -206,13 +204,22 @@ fn one_run(config: &RunConfig, dir: &Path) -> anyhow::Result<(RunResult, bool)> 
         }
         if let Ok(r) = RunResult::from_json(&text) {
             if serde_json::to_value(&r.config)? == serde_json::to_value(config)? {
+                write_front_csv(&r, dir)?;
                 return Ok((r, false));
             }
         }
     }
     let r = run_study(config, |_| {})?;
     write_result(&r, dir)?;
+    write_front_csv(&r, dir)?;
     Ok((r, true))
+}
+
+/// Writes the run's `front.csv` beside its `result.json` (the table `cosim run` writes):
+/// small enough to keep with a comparison, and enough to recompute its hypervolumes.
+fn write_front_csv(r: &RunResult, dir: &Path) -> anyhow::Result<()> {
+    let dof = cosim_optimizer::coordinator::study_arm(&r.config)?.dof();
+    crate::files::write_front(r, &crate::points::select(r), dof, &dir.join("front.csv"))
 }
 
 /// The two objectives a comparison of runs of `config` judges fronts in: the study's, or
@@ -619,6 +626,7 @@ pub fn verdict(algs: &[AlgorithmSummary], tests: &[PairTest]) -> String {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use cosim_swarm::Readings;
 
     fn summary(seed: u64, hypervolume: f64) -> RunSummary {
         RunSummary {

@@ -130,8 +130,8 @@ pub fn write_figures(dir: &Path, c: &Comparison, results: &[RunResult]) -> anyho
         caption:
             "Feasible fronts of each algorithm's median run, normalised (box: the reference point)"
                 .into(),
-        x_desc: format!("{} (0: ideal, 1: baseline)", x.label()),
-        y_desc: format!("{} (0: ideal, 1: baseline)", y.label()),
+        x_desc: format!("{} (0: ideal, 1: nadir)", x.label()),
+        y_desc: format!("{} (0: ideal, 1: nadir)", y.label()),
         x_range: Some(unit(0)),
         y_range: Some(unit(1)),
         sets: medians.into_iter().chain(boxed).collect(),
@@ -147,7 +147,7 @@ pub fn write_figures(dir: &Path, c: &Comparison, results: &[RunResult]) -> anyho
             "Hypervolume of the feasible evaluations against evaluations, every algorithm and seed"
                 .into(),
         x_desc: "evaluations".into(),
-        y_desc: "hypervolume (normalised by the study's ideal and baseline)".into(),
+        y_desc: "hypervolume (normalised by the study's ideal and nadir)".into(),
         series: curves,
         x_range: None,
         y_range: None,
@@ -208,10 +208,19 @@ pub fn markdown(c: &Comparison) -> String {
         num(c.nadir[1]),
         n.nadir_source[1],
     );
+    if let Some(l) = &n.lag {
+        let _ = writeln!(
+            s,
+            "The ITAE nadir is the reference followed late: the path traced exactly, {} control steps ({} ms) behind, the most that keeps the tool within the tool-deviation limit (it reaches {} mm). Trailing is how a feasible controller saves torque, and a pure delay is the laziest way to meet the limit, so the feasible front lies inside the box on ITAE.\n",
+            l.steps,
+            num(l.seconds * 1e3),
+            num(l.max_tool_deviation_mm),
+        );
+    }
     let bl = &n.baseline;
     let _ = writeln!(
         s,
-        "The baseline is {}: {} {}, {} {}, max tool deviation {} mm, {}.{} A point beyond the nadir in one objective adds nothing; one below the ideal (less effort than the reference's inverse dynamics, possible only by lagging) adds more than the box.\n",
+        "The baseline is {}: {} {}, {} {}, max tool deviation {} mm, {}.{} A point beyond the nadir in one objective adds nothing; one below the ideal (less effort than the reference's inverse dynamics, possible only by lagging within the limits) adds more than the box. The ideal and the nadir map each objective affinely, so they scale every run's hypervolume alike; how the runs rank depends on the reference point alone.\n",
         bl.description,
         ox.label(),
         num(bl.objectives[0]),

@@ -13,20 +13,36 @@
 //!   perfectly spends about `E_id`; ITAE and the other measures are 0 at best. Fallback
 //!   (written into `compare.json` and `compare.md`): 0 when `E_id` cannot be computed (the
 //!   arm has no inertials, say);
-//! - **nadir**: the objectives of the study's baseline controller, evaluated once
-//!   in-process ([`crate::replay::replay`]): the controller at the centre of the study's
-//!   decision space (for the fuzzy PID, every scale, weight, vertex and base gain at the
-//!   middle of its bounds; for the plain PID, the middle of its gain bounds). It is a
-//!   deliberately ordinary controller, what one gets without tuning; a tuned front should
-//!   lie inside the box it spans. Fallback, per objective, when the baseline fails, is
-//!   not finite or is not above the ideal there: twice the ideal (`2 E_id` for effort), or 1
-//!   for an ideal of 0. A short episode's baseline can spend less than `E_id` (it lags
-//!   behind a reference that has barely started), which is when this applies. An infeasible baseline is still used (it is
-//!   a scale, not a bar) and is flagged.
+//! - **nadir**, ITAE: the ITAE of the reference followed late ([`lagging_reference`]): a
+//!   controller that traces the reference path exactly but `m` control steps behind,
+//!   `m` the most the study's `max_tool_deviation_mm` allows. Lagging is how a feasible
+//!   controller saves torque, and a pure delay is the laziest way to meet the limit: on
+//!   the quick and paper presets (2 mm, a tool speed of about 0.18 m/s) it is 11 ms and
+//!   an ITAE of about 0.83, above every feasible front point measured (0.375 at most), so
+//!   the whole feasible front counts. (The centre-of-bounds baseline's ITAE, the nadir
+//!   until then, was 0.0655 on the quick study, and cut off every front point past it.)
+//!   Without a tool-deviation limit, or when one step of delay already breaks it, the
+//!   baseline's ITAE;
+//! - **nadir**, the other objective (effort): the objectives of the study's baseline
+//!   controller, evaluated once in-process ([`crate::replay::replay`]): the controller at
+//!   the centre of the study's decision space (for the fuzzy PID, every scale, weight,
+//!   vertex and base gain at the middle of its bounds; for the plain PID, the middle of
+//!   its gain bounds), what one gets without tuning. An infeasible baseline is still used
+//!   (it is a scale, not a bar) and is flagged;
+//! - fallback, per objective, when that value fails, is not finite or is not above the
+//!   ideal: twice the ideal (`2 E_id` for effort), or 1 for an ideal of 0. A short
+//!   episode's baseline can spend less than `E_id` (it lags behind a reference that has
+//!   barely started), which is when this applies.
+//!
+//! Only the reference point decides how runs rank: the ideal and the nadir map each
+//! objective affinely, which scales every run's hypervolume by the same factor. A front
+//! point below the ideal (less effort than `E_id`, possible by lagging within the limits)
+//! adds more than the box, one beyond the reference point adds nothing.
 
 use crate::replay::replay;
 use cosim_controller::objectives::Objective;
 use cosim_model::dynamics::{InverseDynamics, RneaOptions};
+use cosim_model::kinematics::Chain;
 use cosim_optimizer::coordinator::{build_reference, study_arm, study_bounds, RunConfig};
 use serde::{Deserialize, Serialize};
 
@@ -63,6 +79,8 @@ pub struct Normalisation {
     pub inverse_dynamics_effort: Option<f64>,
     /// The baseline controller.
     pub baseline: Baseline,
+    /// The reference followed late, whose ITAE is the nadir's (with a tool-deviation limit).
+    pub lag: Option<Lag>,
 }
 
 /// `E_id`: `sum_k sum_j |tau_kj| dt` over the study's control steps `k = 0..N-1`, `tau`
@@ -94,21 +112,29 @@ pub fn inverse_dynamics_effort(config: &RunConfig) -> anyhow::Result<f64> {
     Ok(effort)
 }
 
-/// The study's baseline controller (the centre of its decision space), evaluated once.
-pub fn baseline(config: &RunConfig, objectives: [Objective; 2]) -> Baseline {
-    let params: Vec<f64> = study_arm(config)
+/// Controllers in the study's diagonal family (see the module docs).
+pub const FAMILY: usize = 41;
+
+/// The controller `lo + lambda (hi - lo)` of the study's bounds (empty when the study's
+/// arm or bounds cannot be built; the replay then says why).
+fn on_diagonal(config: &RunConfig, lambda: f64) -> Vec<f64> {
+    study_arm(config)
         .map(|arm| {
             study_bounds(config, &arm)
                 .iter()
-                .map(|b| 0.5 * (b.lo + b.hi))
+                .map(|b| b.lo + lambda * (b.hi - b.lo))
                 .collect()
         })
-        .unwrap_or_default();
-    let description = format!(
-        "the {} controller at the centre of the study's bounds ({} parameters, each the middle of its range)",
-        config.study.controller.name(),
-        params.len()
-    );
+        .unwrap_or_default()
+}
+
+/// `params` evaluated once in-process, as a [`Baseline`] described by `description`.
+fn evaluate(
+    config: &RunConfig,
+    params: Vec<f64>,
+    objectives: [Objective; 2],
+    description: String,
+) -> Baseline {
     match replay(config, &params) {
         Ok((trace, values)) => {
             // Per-joint largest |error| over the episode, for the joint-error limits.
@@ -138,6 +164,92 @@ pub fn baseline(config: &RunConfig, objectives: [Objective; 2]) -> Baseline {
     }
 }
 
+/// The study's baseline controller (the centre of its decision space), evaluated once.
+pub fn baseline(config: &RunConfig, objectives: [Objective; 2]) -> Baseline {
+    let params = on_diagonal(config, 0.5);
+    let description = format!(
+        "the {} controller at the centre of the study's bounds ({} parameters, each the middle of its range)",
+        config.study.controller.name(),
+        params.len()
+    );
+    evaluate(config, params, objectives, description)
+}
+
+/// The reference followed late: the latest whole number of control steps `m` by which a
+/// controller may trail the reference path exactly, `q(k) = q_ref(k - m)`, and keep the
+/// tool within the study's `max_tool_deviation_mm`, with that trailing motion's ITAE.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Lag {
+    /// Control steps of delay.
+    pub steps: usize,
+    /// The same in seconds.
+    pub seconds: f64,
+    /// The largest tool deviation of the delayed path (mm), within the limit.
+    pub max_tool_deviation_mm: f64,
+    /// ITAE of the delayed path against the reference (rad s^2).
+    pub itae: f64,
+}
+
+/// The most control steps [`lagging_reference`] tries.
+const MAX_LAG_STEPS: usize = 100_000;
+
+/// The tool deviation (m) and ITAE of the reference delayed by `m` control steps.
+fn delayed(chain: &Chain, reference: &cosim_bus::Reference, m: usize) -> (f64, f64) {
+    let (mut dev, mut itae) = (0.0f64, 0.0);
+    for k in 0..reference.steps {
+        let (now, late) = (reference.q(k), reference.q(k.saturating_sub(m)));
+        dev = dev.max((chain.fk_frame(late).pos - chain.fk_frame(now).pos).norm());
+        let t = k as f64 * reference.dt;
+        itae += t
+            * reference.dt
+            * late
+                .iter()
+                .zip(now)
+                .map(|(a, b)| (a - b).abs())
+                .sum::<f64>();
+    }
+    (dev, itae)
+}
+
+/// The study's [`Lag`]: `None` without a tool-deviation limit, or when even one step of
+/// delay leaves it (or the arm or reference cannot be built). Bisection over `m`: the
+/// delayed path's deviation grows with `m` on a smooth reference.
+pub fn lagging_reference(config: &RunConfig) -> Option<Lag> {
+    let limit_mm = config.study.constraints.max_tool_deviation_mm?;
+    let arm = study_arm(config).ok()?;
+    let chain = Chain::new(&arm).ok()?;
+    let reference = build_reference(&config.study, &arm, 1).ok()?;
+    let within = |m: usize| delayed(&chain, &reference, m).0 * 1e3 <= limit_mm;
+    if !within(1) {
+        return None;
+    }
+    let (mut lo, mut hi) = (1usize, 2usize);
+    while hi < MAX_LAG_STEPS.min(reference.steps) && within(hi) {
+        (lo, hi) = (hi, hi * 2);
+    }
+    let hi = hi.min(reference.steps);
+    if within(hi) {
+        lo = hi;
+    } else {
+        let mut top = hi;
+        while top - lo > 1 {
+            let mid = lo + (top - lo) / 2;
+            if within(mid) {
+                lo = mid;
+            } else {
+                top = mid;
+            }
+        }
+    }
+    let (dev, itae) = delayed(&chain, &reference, lo);
+    Some(Lag {
+        steps: lo,
+        seconds: lo as f64 * reference.dt,
+        max_tool_deviation_mm: dev * 1e3,
+        itae,
+    })
+}
+
 /// The normalisation of a comparison of runs of `config` in `objectives` (see the module
 /// docs).
 pub fn normalisation(config: &RunConfig, objectives: [Objective; 2]) -> Normalisation {
@@ -158,11 +270,24 @@ pub fn normalisation(config: &RunConfig, objectives: [Objective; 2]) -> Normalis
             _ => (0.0, "0, the least the measure can be".into()),
         };
     }
+    let lag = lagging_reference(config);
     let mut nadir = [0.0; 2];
     let mut nadir_source = [String::new(), String::new()];
     for k in 0..2 {
         let b = base.objectives[k];
-        (nadir[k], nadir_source[k]) = if b.is_finite() && b > ideal[k] {
+        let late = lag
+            .as_ref()
+            .filter(|l| objectives[k] == Objective::Itae && l.itae > ideal[k]);
+        (nadir[k], nadir_source[k]) = if let Some(l) = late {
+            (
+                l.itae,
+                format!(
+                    "the reference followed {} ms late, the most the tool-deviation limit allows ({} mm)",
+                    crate::tables::num(l.seconds * 1e3),
+                    crate::tables::num(l.max_tool_deviation_mm)
+                ),
+            )
+        } else if b.is_finite() && b > ideal[k] {
             (b, "the baseline controller".into())
         } else {
             (
@@ -190,6 +315,7 @@ pub fn normalisation(config: &RunConfig, objectives: [Objective; 2]) -> Normalis
         nadir_source,
         inverse_dynamics_effort: e_id.ok(),
         baseline: base,
+        lag,
     }
 }
 
@@ -211,10 +337,31 @@ mod tests {
         for k in 0..2 {
             assert!(n.nadir[k] > n.ideal[k], "{n:?}");
         }
+        // The ITAE nadir is the reference followed as late as the 2 mm limit allows.
+        let lag = n.lag.clone().unwrap();
+        assert_eq!(n.nadir[0], lag.itae);
+        assert!(
+            lag.steps >= 1 && lag.max_tool_deviation_mm <= 2.0,
+            "{lag:?}"
+        );
+        // Effort: the baseline's, or twice E_id where the short episode's baseline spends less.
+        let b = n.baseline.objectives[1];
+        assert_eq!(n.nadir[1], if b > e_id { b } else { 2.0 * e_id });
         // Deterministic: the study alone fixes it.
         let again = normalisation(&c, pair);
         assert_eq!(again.ideal, n.ideal);
         assert_eq!(again.nadir, n.nadir);
+        // One step more breaks the limit.
+        let arm = study_arm(&c).unwrap();
+        let chain = Chain::new(&arm).unwrap();
+        let r = build_reference(&c.study, &arm, 1).unwrap();
+        assert!(delayed(&chain, &r, lag.steps + 1).0 * 1e3 > 2.0);
+        // Without a tool-deviation limit, the baseline's ITAE.
+        let mut free = c.clone();
+        free.study.constraints.max_tool_deviation_mm = None;
+        let n2 = normalisation(&free, pair);
+        assert!(n2.lag.is_none());
+        assert_eq!(n2.nadir[0], n2.baseline.objectives[0]);
         // The reference's inverse-dynamics effort scales with the episode.
         c.study.duration = 0.4;
         assert!(inverse_dynamics_effort(&c).unwrap() > e_id);

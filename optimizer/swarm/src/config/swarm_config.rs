@@ -167,6 +167,19 @@ impl SwarmConfig {
         }
     }
 
+    /// Itself, except that plain PSO runs canonically: under the paper's readings, so Table
+    /// 5 alone (inertia, c1, c2, its speed limit, turbulence) and none of the extra
+    /// strategies the tuned readings give every swarm (archive-guided mutation, speed floor,
+    /// leader-spread limit, personal-best swap). Comparisons of the three swarms
+    /// (`cosim compare`, `cosim bench swarm`) run PSO this way: the paper's baseline is the
+    /// canonical algorithm, not a tuned multi-objective PSO.
+    pub fn canonical(mut self) -> SwarmConfig {
+        if self.algorithm == Algorithm::Pso {
+            self.readings = Readings::Paper;
+        }
+        self
+    }
+
     /// The default configuration with another algorithm.
     pub fn for_algorithm(algorithm: Algorithm) -> Self {
         Self {
