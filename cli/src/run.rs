@@ -76,9 +76,13 @@ pub fn describe(config: &RunConfig, preset: &str) -> String {
     } else {
         String::new()
     };
+    // A model file replaces the built-in arm: name the file, not the preset's arm.
+    let arm = match &s.model {
+        Some(path) => format!("model {}", path.display()),
+        None => format!("arm {}", s.arm.name()),
+    };
     format!(
-        "cosim run: preset {preset}: arm {}, controller {}, objectives {}, algorithm {}\n  population {}, {} iterations, episodes of {} s at dt {} s ({} steps), {} workers x {} lanes ({transport}){hosts}\n  {count}",
-        s.arm.name(),
+        "cosim run: preset {preset}: {arm}, controller {}, objectives {}, algorithm {}\n  population {}, {} iterations, episodes of {} s at dt {} s ({} steps), {} workers x {} lanes ({transport}){hosts}\n  {count}",
         s.controller.name(),
         s.objectives.joined(","),
         config.swarm.algorithm.name(),

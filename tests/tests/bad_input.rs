@@ -267,6 +267,16 @@ fn table() -> Vec<Case> {
             "study.gravity: must be three finite numbers (m/s², the base frame's x, y, z), got [0, NaN, -9.81]"
         ),
         config_file!(
+            "config gravity a single number",
+            "[study]\ngravity = -9.81\n",
+            "study.gravity: needs three numbers (m/s², the base frame's x, y, z), got the single number -9.81: for gravity along the base's z write gravity = [0, 0, -9.81]"
+        ),
+        config_file!(
+            "config gravity a string",
+            "[study]\ngravity = \"down\"\n",
+            "study.gravity: needs three numbers (m/s², the base frame's x, y, z), such as [0, 0, -9.81]"
+        ),
+        config_file!(
             "config gravity of two numbers",
             "[study]\ngravity = [0.0, -9.81]\n",
             "study.gravity: needs three numbers (m/s², the base frame's x, y, z), got 2"

@@ -401,7 +401,7 @@ pub(super) fn status_words(r: &EpisodeResult) -> String {
                 Some(cosim_bus::PlantStatus::BadTorque) => "a torque sample was malformed".into(),
                 Some(cosim_bus::PlantStatus::BadSpec) => "the episode was malformed".into(),
                 Some(cosim_bus::PlantStatus::Internal) => "it failed internally".into(),
-                Some(cosim_bus::PlantStatus::GravityUnsupported) => "it cannot apply the study's gravity (study.gravity, --gravity); give it a plant that models gravity, or set study.gravity = [0, 0, 0] if the arm should have none".into(),
+                Some(cosim_bus::PlantStatus::GravityUnsupported) => "it cannot apply the study's gravity (study.gravity, --gravity): give it a plant that models gravity (a resumed run may change --plant-cmd), or, if the arm should have none, start a new run with study.gravity = [0, 0, 0] (a resumed run keeps its study)".into(),
                 _ => format!("plant status {}", r.detail),
             };
             format!("the plant refused episode {episode} at step {step}: {why}")

@@ -112,17 +112,30 @@ impl Default for ReferenceConfig {
 }
 
 /// `study.gravity` as read: exactly three numbers (serde's own arrays would drop a fourth
-/// silently).
+/// silently); a single number is refused with the vector it likely meant.
 fn three_numbers<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 3]>, D::Error> {
-    let Some(v) = Option::<Vec<f64>>::deserialize(d)? else {
-        return Ok(None);
-    };
-    <[f64; 3]>::try_from(v.as_slice()).map(Some).map_err(|_| {
-        serde::de::Error::custom(format!(
-            "study.gravity: needs three numbers (m/s², the base frame's x, y, z), got {}",
-            v.len()
-        ))
-    })
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Raw {
+        List(Vec<f64>),
+        Number(f64),
+        Other(serde::de::IgnoredAny),
+    }
+    let what = "three numbers (m/s², the base frame's x, y, z)";
+    match Option::<Raw>::deserialize(d)? {
+        None => Ok(None),
+        Some(Raw::List(v)) => <[f64; 3]>::try_from(v.as_slice()).map(Some).map_err(|_| {
+            serde::de::Error::custom(format!("study.gravity: needs {what}, got {}", v.len()))
+        }),
+        Some(Raw::Number(g)) => Err(serde::de::Error::custom(format!(
+            "study.gravity: needs {what}, got the single number {}: for gravity along the base's z write gravity = [0, 0, {}]",
+            cosim_model::show(g),
+            cosim_model::show(g)
+        ))),
+        Some(Raw::Other(_)) => Err(serde::de::Error::custom(format!(
+            "study.gravity: needs {what}, such as [0, 0, -9.81]"
+        ))),
+    }
 }
 
 /// The simulated closed loop.
