@@ -7,7 +7,8 @@
 //! evaluations): best value; Rastrigin's target is a DP-DZIA-PSO median below 15. Runs
 //! use `SwarmConfig::default()` (Table 5 plus the documented multi-objective readings,
 //! see `cosim_swarm::SwarmConfig`), or the `--config` TOML file, with the budget as the only
-//! limit. Seeds run in
+//! limit; plain PSO always runs canonically (`SwarmConfig::canonical`), as in `cosim
+//! compare`, and the table ends with the best median per problem. Seeds run in
 //! parallel on std threads; the results do not depend on the thread count.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
