@@ -4,6 +4,29 @@
 
 mod common;
 
+/// The hypervolume of a run's `front.csv` as `docs/comparing.md` defines it: its feasible
+/// points (violation 0) in ITAE and effort, mapped by compare.json's `ideal` (to 0) and
+/// `nadir` (to 1), against the reference point (1.1, 1.1).
+fn hypervolume_from_csv(csv: &str, compare: &serde_json::Value) -> f64 {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let (itae, effort, violation) = (col("itae"), col("effort"), col("violation"));
+    let scale = |key: &str, k: usize| compare[key][k].as_f64().expect(key);
+    let points: Vec<[f64; 2]> = lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|f| f[violation].parse::<f64>() == Ok(0.0))
+        .map(|f| {
+            let at = |k: usize, c: usize| {
+                let value: f64 = f[c].parse().expect("a number");
+                (value - scale("ideal", k)) / (scale("nadir", k) - scale("ideal", k))
+            };
+            [at(0, itae), at(1, effort)]
+        })
+        .collect();
+    cosim_swarm::metrics::hypervolume_2d(&points, [1.1, 1.1])
+}
+
 #[test]
 fn compare_resumes_with_identical_results() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -97,6 +120,12 @@ fn compare_resumes_with_identical_results() {
         assert_eq!(
             csv.lines().count(),
             1 + r["front_points"].as_u64().expect("front_points") as usize,
+            "{dir}"
+        );
+        // ... from which, with compare.json's scale, anyone recomputes the run's value.
+        assert_eq!(
+            hypervolume_from_csv(&csv, &v),
+            r["hypervolume"].as_f64().expect("hypervolume"),
             "{dir}"
         );
     }
