@@ -1,0 +1,17 @@
+//! cosim-fmu: cosim's reduced-coordinate rigid-body arm ([`cosim_plant::RigidArm`], one
+//! lane) as an FMI 3.0 co-simulation FMU.
+//!
+//! The crate is two things:
+//! - the FMU's binary (the `cdylib`, `libcosim_fmu.so`, which `cosim export fmu` copies to
+//!   `binaries/x86_64-linux/cosim_arm.so`): the FMI 3.0 C API in [`api`]. One binary serves
+//!   every arm: it reads the arm from the FMU's `resources/arm.json` at instantiation and
+//!   checks the instantiation token against it;
+//! - what an FMU of an arm declares ([`layout`]): its variables and value references and
+//!   the `modelDescription.xml` text, which `cosim export fmu` writes.
+//!
+//! [`instance`] is one instance's state machine in safe Rust; [`fmi3`] the C types. See
+//! `docs/fmi.md` for what is supported.
+pub mod api;
+pub mod fmi3;
+pub mod instance;
+pub mod layout;
