@@ -27,6 +27,7 @@ pub mod bench_swarm;
 pub mod compare;
 pub mod config;
 pub mod eval;
+pub mod export;
 pub mod host;
 pub mod optimize;
 pub mod report;
@@ -64,6 +65,10 @@ pub enum Command {
     Controller(controller::ControllerArgs),
     /// Evaluate given controller parameters once and print the objectives.
     Eval(eval::EvalArgs),
+    /// Export to other tools: `export fmu` writes the arm's plant as an FMI 3.0
+    /// co-simulation FMU.
+    #[command(subcommand)]
+    Export(export::ExportCommand),
     /// Serve episodes to coordinators on other machines (`cosim run --connect`) over
     /// Zenoh, on this machine's own workers.
     Host(host::HostArgs),
@@ -149,6 +154,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Config(args) => config::run(args),
         Command::Controller(args) => worker::run_controller(args),
         Command::Eval(args) => eval::run(args),
+        Command::Export(cmd) => export::run(cmd),
         Command::Host(args) => host::run(args),
         Command::Plant(args) => worker::run_plant(args),
         Command::Report(args) => report::run(args),
