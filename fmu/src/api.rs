@@ -127,8 +127,8 @@ unsafe fn with_instance(
     let Some(inst) = (unsafe { instance_mut(instance) }) else {
         return Fmi3Status::Error;
     };
-    let (log, environment, name) = (inst.log, inst.environment, inst.name.clone());
-    match catch_unwind(AssertUnwindSafe(|| body(&mut *inst))) {
+    let result = catch_unwind(AssertUnwindSafe(|| body(&mut *inst)));
+    match result {
         Ok(Ok(())) => Fmi3Status::Ok,
         Ok(Err(e)) => {
             inst.error(&e.0);
@@ -136,10 +136,11 @@ unsafe fn with_instance(
         }
         Err(payload) => {
             let message = format!(
-                "{name}: internal error (a panic: {}); free the instance and report this as a bug of cosim's FMU",
+                "{}: internal error (a panic: {}); free the instance and report this as a bug of cosim's FMU",
+                inst.name,
                 panic_text(&*payload)
             );
-            log_to(log, environment, Fmi3Status::Fatal, &message);
+            log_to(inst.log, inst.environment, Fmi3Status::Fatal, &message);
             Fmi3Status::Fatal
         }
     }

@@ -163,7 +163,8 @@ impl Arm {
         Ok(())
     }
 
-    /// `fmi3SetFloat64`: all of `values` or, if any is refused, none.
+    /// `fmi3SetFloat64`: all of `values` or, if any is refused, none (every value is
+    /// checked before any is written).
     pub fn set_f64(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError> {
         self.not_failed("fmi3SetFloat64")?;
         if vrs.len() != values.len() {
@@ -173,57 +174,69 @@ impl Arm {
                 values.len()
             ));
         }
-        let mut next = self.set.clone();
         for (&vr, &v) in vrs.iter().zip(values) {
-            let var = self.var(vr)?;
-            let name = var.name();
-            let (slot, fixed) = match var {
-                Var::Time | Var::Q(_) | Var::Qd(_) => {
-                    return err(format!(
-                        "{name} (value reference {vr}) cannot be set: it is {}",
-                        if var == Var::Time {
-                            "the independent variable"
-                        } else {
-                            "an output"
-                        }
-                    ))
-                }
-                Var::Substeps => return err("`substeps` is a UInt32: set it with fmi3SetUInt32"),
-                Var::Tau(i) => (&mut next.tau[i], false),
-                Var::Gravity(k) => (&mut next.gravity[k], false),
-                Var::Damping(i) => (&mut next.damping[i], true),
-                Var::Q0(i) => (&mut next.q0[i], true),
-                Var::Qd0(i) => (&mut next.qd0[i], true),
-            };
-            if !v.is_finite() {
-                return err(format!("{name} = {v}: give a finite number"));
-            }
-            if matches!(var, Var::Damping(_)) && v < 0.0 {
-                return err(format!("{name} = {v}: damping must be >= 0"));
-            }
-            if fixed && !matches!(self.mode, Mode::Instantiated | Mode::Initialization) {
-                return err(format!(
-                    "{name} is a fixed parameter: set it before fmi3ExitInitializationMode (or reset the instance)"
-                ));
-            }
-            if self.mode == Mode::Terminated {
-                return err(format!(
-                    "{name} cannot be set after fmi3Terminate: reset the instance"
-                ));
-            }
-            *slot = v;
+            self.check_f64(vr, v)?;
         }
-        if let Some(plant) = &mut self.plant {
-            if next.gravity != self.set.gravity {
-                plant.set_gravity(next.gravity).map_err(|s| {
-                    FmuError(format!(
-                        "the plant refused gravity {:?}: {s:?}",
-                        next.gravity
-                    ))
+        let mut gravity = self.set.gravity;
+        for (&vr, &v) in vrs.iter().zip(values) {
+            match self.var(vr)? {
+                Var::Tau(i) => self.set.tau[i] = v,
+                Var::Gravity(k) => gravity[k] = v,
+                Var::Damping(i) => self.set.damping[i] = v,
+                Var::Q0(i) => self.set.q0[i] = v,
+                Var::Qd0(i) => self.set.qd0[i] = v,
+                // Refused by check_f64.
+                Var::Time | Var::Q(_) | Var::Qd(_) | Var::Substeps => {}
+            }
+        }
+        if gravity != self.set.gravity {
+            if let Some(plant) = &mut self.plant {
+                plant.set_gravity(gravity).map_err(|s| {
+                    FmuError(format!("the plant refused gravity {gravity:?}: {s:?}"))
                 })?;
             }
+            self.set.gravity = gravity;
         }
-        self.set = next;
+        Ok(())
+    }
+
+    /// Whether `fmi3SetFloat64` may set `vr` to `v` now.
+    fn check_f64(&self, vr: u32, v: f64) -> Result<(), FmuError> {
+        let var = self.var(vr)?;
+        let fixed = match var {
+            Var::Time | Var::Q(_) | Var::Qd(_) => {
+                return err(format!(
+                    "{} (value reference {vr}) cannot be set: it is {}",
+                    var.name(),
+                    if var == Var::Time {
+                        "the independent variable"
+                    } else {
+                        "an output"
+                    }
+                ))
+            }
+            Var::Substeps => return err("`substeps` is a UInt32: set it with fmi3SetUInt32"),
+            Var::Tau(_) | Var::Gravity(_) => false,
+            Var::Damping(_) | Var::Q0(_) | Var::Qd0(_) => true,
+        };
+        if !v.is_finite() {
+            return err(format!("{} = {v}: give a finite number", var.name()));
+        }
+        if matches!(var, Var::Damping(_)) && v < 0.0 {
+            return err(format!("{} = {v}: damping must be >= 0", var.name()));
+        }
+        if fixed && !matches!(self.mode, Mode::Instantiated | Mode::Initialization) {
+            return err(format!(
+                "{} is a fixed parameter: set it before fmi3ExitInitializationMode (or reset the instance)",
+                var.name()
+            ));
+        }
+        if self.mode == Mode::Terminated {
+            return err(format!(
+                "{} cannot be set after fmi3Terminate: reset the instance",
+                var.name()
+            ));
+        }
         Ok(())
     }
 

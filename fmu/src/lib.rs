@@ -9,9 +9,13 @@
 //! - what an FMU of an arm declares ([`layout`]): its variables and value references and
 //!   the `modelDescription.xml` text, which `cosim export fmu` writes.
 //!
-//! [`instance`] is one instance's state machine in safe Rust; [`fmi3`] the C types. See
-//! `docs/fmi.md` for what is supported.
+//! [`instance`] is one instance's state machine in safe Rust; [`fmi3`] the C types. With
+//! the feature `import`, `import::FmuPlant` runs an FMI 3.0 co-simulation FMU as a
+//! [`cosim_plant::Plant`] (the start of `--plant-fmu`). See `docs/fmi.md` for what is
+//! supported.
 pub mod api;
 pub mod fmi3;
+#[cfg(feature = "import")]
+pub mod import;
 pub mod instance;
 pub mod layout;
