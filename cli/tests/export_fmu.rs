@@ -203,6 +203,44 @@ fn export_errors_say_what_to_do() {
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
 
+#[test]
+fn bench_plant_runs_the_exported_fmu_as_a_plant_to_the_rigid_plants_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = export(dir.path(), "paper", &["--arm", "paper-6dof"]);
+    let fmu = fmu.to_str().unwrap();
+    let done = cosim(&[
+        "bench",
+        "plant",
+        "--plant-fmu",
+        fmu,
+        "--json",
+        "--lanes",
+        "3,1",
+        "--rounds",
+        "1",
+        "--lane-steps",
+        "90",
+    ]);
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let out: serde_json::Value = serde_json::from_slice(&done.stdout).unwrap();
+    let runs = out["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    for run in runs {
+        assert_eq!(run["max_q_difference"].as_f64(), Some(0.0), "{run}");
+        assert!(run["fmu_us_per_step"].as_f64().unwrap() > 0.0);
+    }
+    // The single-joint arm's FMU is not a plant of the paper's arm.
+    let one = export(dir.path(), "one", &["--arm", "single-joint"]);
+    let done = cosim(&["bench", "plant", "--plant-fmu", one.to_str().unwrap()]);
+    assert!(!done.status.success());
+    let e = String::from_utf8_lossy(&done.stderr);
+    assert!(e.contains("has no variable `tau[2]`"), "{e}");
+}
+
 /// The Python with FMPy, or `None` when skipped on purpose.
 fn python() -> Option<String> {
     if std::env::var_os("COSIM_SKIP_FMPY").is_some_and(|v| v == "1") {

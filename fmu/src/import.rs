@@ -322,6 +322,9 @@ pub struct FmuPlant {
     /// Joint angles and rates, lane-major (NaN for a failed lane).
     q: Vec<f64>,
     qd: Vec<f64>,
+    /// The directory [`FmuPlant::open`] extracted the FMU into (last: removed after the
+    /// instances are freed and the library unloaded).
+    _extracted: Option<Extracted>,
 }
 
 impl std::fmt::Debug for FmuPlant {
@@ -333,7 +336,56 @@ impl std::fmt::Debug for FmuPlant {
     }
 }
 
+/// An FMU extracted into a directory of its own under the system's temporary directory,
+/// removed on drop.
+#[derive(Debug)]
+struct Extracted(PathBuf);
+
+impl Drop for Extracted {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Extracts the FMU (a zip) at `fmu` into a new temporary directory (zip entries that
+/// would leave it are refused by the zip crate).
+fn extract(fmu: &Path) -> Result<Extracted, ImportError> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let file = std::fs::File::open(fmu)
+        .map_err(|e| ImportError(format!("cannot open the FMU {}: {e}", fmu.display())))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| {
+        ImportError(format!(
+            "{} is not an FMU: an FMU is a zip file ({e})",
+            fmu.display()
+        ))
+    })?;
+    let dir = std::env::temp_dir().join(format!(
+        "cosim-fmu-{}-{}",
+        std::process::id(),
+        NEXT.fetch_add(1, Ordering::Relaxed)
+    ));
+    let extracted = Extracted(dir);
+    zip.extract(&extracted.0).map_err(|e| {
+        ImportError(format!(
+            "cannot extract the FMU {} into {}: {e}",
+            fmu.display(),
+            extracted.0.display()
+        ))
+    })?;
+    Ok(extracted)
+}
+
 impl FmuPlant {
+    /// The FMU file `fmu` (a zip), extracted into a temporary directory that is removed
+    /// when the plant is dropped, as a plant of `dof` joints (see [`FmuPlant::open_dir`]).
+    pub fn open(fmu: &Path, dof: usize) -> Result<Self, ImportError> {
+        let extracted = extract(fmu)?;
+        let mut plant = Self::open_dir(&extracted.0, dof)?;
+        plant._extracted = Some(extracted);
+        Ok(plant)
+    }
+
     /// The FMU extracted at `dir`, as a plant of `dof` joints.
     pub fn open_dir(dir: &Path, dof: usize) -> Result<Self, ImportError> {
         if dof == 0 || dof > cosim_model::MAX_JOINTS {
@@ -402,6 +454,7 @@ impl FmuPlant {
             gravity: [0.0; 3],
             q: Vec::new(),
             qd: Vec::new(),
+            _extracted: None,
         })
     }
 

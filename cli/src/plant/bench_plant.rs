@@ -45,6 +45,11 @@ pub struct BenchPlantArgs {
     /// Measure with the model's joint limits off.
     #[arg(long)]
     pub no_limits: bool,
+    /// Measure an FMI 3.0 co-simulation FMU of the arm (one instance per lane; as
+    /// `cosim export fmu` writes) against the built-in rigid plant, instead of the plant
+    /// against bare rapier.
+    #[arg(long, value_name = "FILE.fmu")]
+    pub plant_fmu: Option<std::path::PathBuf>,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -171,6 +176,120 @@ fn measure(
     })
 }
 
+/// The FMU's figures at one lane count: its plant against the rigid plant, interleaved.
+#[derive(Debug, Clone, serde::Serialize)]
+struct FmuFigures {
+    lanes: usize,
+    fmu_us_per_step: f64,
+    rigid_us_per_step: f64,
+    ratio: f64,
+    /// The largest difference of joint angle between the two at the end of a round (rad):
+    /// 0 for cosim's own FMU of the same arm (the same code runs).
+    max_q_difference: f64,
+}
+
+fn measure_fmu(
+    model: &cosim_model::model::ArmModel,
+    fmu: &mut cosim_fmu::import::FmuPlant,
+    lanes: usize,
+    args: &BenchPlantArgs,
+) -> anyhow::Result<FmuFigures> {
+    let dof = model.dof();
+    let mut rigid = EnginePlant::new(PlantEngine::Rigid, model.clone(), EngineOptions::default())?;
+    for p in [fmu as &mut dyn Plant, &mut rigid] {
+        p.set_lanes(lanes)
+            .map_err(|s| anyhow::anyhow!("{lanes} lanes refused: {s:?}"))?;
+    }
+    let mid: Vec<f64> = model
+        .joints
+        .iter()
+        .map(|j| 0.5 * (j.range[0] + j.range[1]))
+        .collect();
+    let qd0: Vec<f64> = vec![0.2; dof];
+    let torques = pattern(model, lanes);
+    let steps = (args.lane_steps / lanes).max(10);
+    let n = lanes * dof;
+    let (mut q, mut qd, mut q2, mut qd2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut fmu_us, mut rigid_us, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    let mut max_q_difference: f64 = 0.0;
+    let time = |arm: &mut dyn Plant, q: &mut [f64], qd: &mut [f64]| {
+        for l in 0..lanes {
+            arm.reset_lane(l, &mid, &qd0);
+        }
+        let t = Instant::now();
+        for k in 0..steps {
+            let row = k % PATTERN;
+            arm.step(&torques[row * n..(row + 1) * n], args.dt);
+            arm.read_state(q, qd);
+        }
+        t.elapsed().as_secs_f64() * 1e6 / (steps * lanes) as f64
+    };
+    for round in 0..=args.rounds.max(1) {
+        let a = time(fmu, &mut q, &mut qd);
+        let b = time(&mut rigid, &mut q2, &mut qd2);
+        if !q.iter().all(|v| v.is_finite()) {
+            anyhow::bail!(
+                "the FMU's plant failed or diverged during the benchmark ({lanes} lanes): a lane read NaN"
+            );
+        }
+        for (x, y) in q.iter().zip(&q2) {
+            max_q_difference = max_q_difference.max((x - y).abs());
+        }
+        if round > 0 {
+            fmu_us.push(a);
+            rigid_us.push(b);
+            ratios.push(a / b);
+        }
+    }
+    Ok(FmuFigures {
+        lanes,
+        fmu_us_per_step: median(&mut fmu_us),
+        rigid_us_per_step: median(&mut rigid_us),
+        ratio: median(&mut ratios),
+        max_q_difference,
+    })
+}
+
+/// `cosim bench plant --plant-fmu FILE`.
+fn run_fmu(args: &BenchPlantArgs, path: &std::path::Path) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        args.substeps == 1 && !args.no_limits && args.plant_engine == PlantEngine::Rigid,
+        "--plant-fmu is measured against the rigid plant at one substep with joint limits: leave out --substeps, --no-limits and --plant-engine"
+    );
+    let model = args.model.load()?;
+    let mut fmu = cosim_fmu::import::FmuPlant::open(path, model.dof())
+        .with_context(|| format!("--plant-fmu {}", path.display()))?;
+    let mut all = Vec::new();
+    for &lanes in &args.lanes {
+        all.push(measure_fmu(&model, &mut fmu, lanes, args).with_context(|| args.model.label())?);
+    }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({ "model": model.name, "dof": model.dof(), "plant_fmu": path, "runs": all })
+        );
+        return Ok(());
+    }
+    println!(
+        "model {} ({} DOF), FMU {} (one instance per lane) against the rigid plant, {} rounds (medians), us per lane-step",
+        model.name,
+        model.dof(),
+        path.display(),
+        args.rounds
+    );
+    println!(
+        "{:>6} {:>10} {:>10} {:>7} {:>12}",
+        "lanes", "fmu", "rigid", "ratio", "max |dq|"
+    );
+    for f in &all {
+        println!(
+            "{:>6} {:>10.3} {:>10.3} {:>7.2} {:>12.3e}",
+            f.lanes, f.fmu_us_per_step, f.rigid_us_per_step, f.ratio, f.max_q_difference
+        );
+    }
+    Ok(())
+}
+
 /// Runs the benchmark.
 pub fn run(args: BenchPlantArgs) -> anyhow::Result<()> {
     if args.lanes.is_empty()
@@ -186,6 +305,9 @@ pub fn run(args: BenchPlantArgs) -> anyhow::Result<()> {
     }
     if !(args.dt > 0.0 && args.dt.is_finite()) || args.rounds == 0 || args.lane_steps == 0 {
         anyhow::bail!("--dt, --rounds and --lane-steps must be positive");
+    }
+    if let Some(path) = &args.plant_fmu {
+        return run_fmu(&args, path);
     }
     let model = args.model.load()?;
     anyhow::ensure!(args.substeps >= 1, "--substeps must be at least 1");
