@@ -79,6 +79,17 @@ fn median(v: &mut [f64]) -> f64 {
 /// Period (steps) of the benchmark's torque pattern.
 const PATTERN: usize = 256;
 
+/// The state every lane starts from: each joint at the middle of its range, moving at
+/// 0.2 rad/s.
+fn start_state(model: &cosim_model::model::ArmModel) -> (Vec<f64>, Vec<f64>) {
+    let mid = model
+        .joints
+        .iter()
+        .map(|j| 0.5 * (j.range[0] + j.range[1]))
+        .collect();
+    (mid, vec![0.2; model.dof()])
+}
+
 /// A precomputed torque pattern, `PATTERN` rows of `lanes * dof` (so that no controller
 /// work is timed): smooth, different per lane and joint, a tenth of each torque limit.
 fn pattern(model: &cosim_model::model::ArmModel, lanes: usize) -> Vec<f64> {
@@ -118,12 +129,7 @@ fn measure(
         .map_err(|s| anyhow::anyhow!("{lanes} lanes refused: {s:?}"))?;
     bare.set_lanes(lanes)
         .map_err(|s| anyhow::anyhow!("{lanes} lanes refused: {s:?}"))?;
-    let mid: Vec<f64> = model
-        .joints
-        .iter()
-        .map(|j| 0.5 * (j.range[0] + j.range[1]))
-        .collect();
-    let qd0: Vec<f64> = vec![0.2; dof];
+    let (mid, qd0) = start_state(model);
     let torques = pattern(model, lanes);
     let reset = |arm: &mut dyn Plant| {
         for l in 0..lanes {
@@ -200,12 +206,7 @@ fn measure_fmu(
         p.set_lanes(lanes)
             .map_err(|s| anyhow::anyhow!("{lanes} lanes refused: {s:?}"))?;
     }
-    let mid: Vec<f64> = model
-        .joints
-        .iter()
-        .map(|j| 0.5 * (j.range[0] + j.range[1]))
-        .collect();
-    let qd0: Vec<f64> = vec![0.2; dof];
+    let (mid, qd0) = start_state(model);
     let torques = pattern(model, lanes);
     let steps = (args.lane_steps / lanes).max(10);
     let n = lanes * dof;
