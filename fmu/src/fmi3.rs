@@ -73,3 +73,74 @@ pub type Fmi3ClockUpdateCallback =
     Option<unsafe extern "C" fn(instance_environment: Fmi3InstanceEnvironment)>;
 /// `fmi3LockPreemptionCallback` and `fmi3UnlockPreemptionCallback`.
 pub type Fmi3PreemptionCallback = Option<unsafe extern "C" fn()>;
+
+/// The types of the FMI 3.0 functions an importer looks up by name (`fmi3InstantiateCoSimulation`,
+/// `fmi3FreeInstance`, `fmi3EnterInitializationMode`, the argument-less calls, `fmi3DoStep`,
+/// `fmi3GetFloat64`, `fmi3SetFloat64`, `fmi3SetUInt32`, the FMU-state calls, `fmi3GetVersion`).
+pub mod fns {
+    use super::*;
+
+    /// `fmi3InstantiateCoSimulation`.
+    pub type Instantiate = unsafe extern "C" fn(
+        Fmi3String,
+        Fmi3String,
+        Fmi3String,
+        Fmi3Boolean,
+        Fmi3Boolean,
+        Fmi3Boolean,
+        Fmi3Boolean,
+        *const Fmi3ValueReference,
+        usize,
+        Fmi3InstanceEnvironment,
+        Fmi3LogMessageCallback,
+        Fmi3IntermediateUpdateCallback,
+    ) -> Fmi3Instance;
+    /// `fmi3FreeInstance`.
+    pub type Free = unsafe extern "C" fn(Fmi3Instance);
+    /// `fmi3EnterInitializationMode`.
+    pub type EnterInit =
+        unsafe extern "C" fn(Fmi3Instance, Fmi3Boolean, f64, f64, Fmi3Boolean, f64) -> Fmi3Status;
+    /// A call with the instance alone (`fmi3ExitInitializationMode`, `fmi3Terminate`, `fmi3Reset`).
+    pub type Plain = unsafe extern "C" fn(Fmi3Instance) -> Fmi3Status;
+    /// `fmi3DoStep`.
+    pub type DoStep = unsafe extern "C" fn(
+        Fmi3Instance,
+        f64,
+        f64,
+        Fmi3Boolean,
+        *mut Fmi3Boolean,
+        *mut Fmi3Boolean,
+        *mut Fmi3Boolean,
+        *mut f64,
+    ) -> Fmi3Status;
+    /// `fmi3GetFloat64`.
+    pub type GetF64 = unsafe extern "C" fn(
+        Fmi3Instance,
+        *const Fmi3ValueReference,
+        usize,
+        *mut f64,
+        usize,
+    ) -> Fmi3Status;
+    /// `fmi3SetFloat64`.
+    pub type SetF64 = unsafe extern "C" fn(
+        Fmi3Instance,
+        *const Fmi3ValueReference,
+        usize,
+        *const f64,
+        usize,
+    ) -> Fmi3Status;
+    /// `fmi3SetUInt32`.
+    pub type SetU32 = unsafe extern "C" fn(
+        Fmi3Instance,
+        *const Fmi3ValueReference,
+        usize,
+        *const u32,
+        usize,
+    ) -> Fmi3Status;
+    /// `fmi3GetFMUState`.
+    pub type GetState = unsafe extern "C" fn(Fmi3Instance, *mut Fmi3FmuState) -> Fmi3Status;
+    /// `fmi3SetFMUState`.
+    pub type SetState = unsafe extern "C" fn(Fmi3Instance, Fmi3FmuState) -> Fmi3Status;
+    /// `fmi3GetVersion`.
+    pub type Version = unsafe extern "C" fn() -> *const c_char;
+}

@@ -245,48 +245,7 @@ pub fn map_default(d: &Description, dof: usize) -> Result<Mapping, ImportError> 
     })
 }
 
-type Instantiate = unsafe extern "C" fn(
-    Fmi3String,
-    Fmi3String,
-    Fmi3String,
-    Fmi3Boolean,
-    Fmi3Boolean,
-    Fmi3Boolean,
-    Fmi3Boolean,
-    *const Fmi3ValueReference,
-    usize,
-    Fmi3InstanceEnvironment,
-    Fmi3LogMessageCallback,
-    Fmi3IntermediateUpdateCallback,
-) -> Fmi3Instance;
-type Free = unsafe extern "C" fn(Fmi3Instance);
-type EnterInit =
-    unsafe extern "C" fn(Fmi3Instance, Fmi3Boolean, f64, f64, Fmi3Boolean, f64) -> Fmi3Status;
-type Plain = unsafe extern "C" fn(Fmi3Instance) -> Fmi3Status;
-type DoStep = unsafe extern "C" fn(
-    Fmi3Instance,
-    f64,
-    f64,
-    Fmi3Boolean,
-    *mut Fmi3Boolean,
-    *mut Fmi3Boolean,
-    *mut Fmi3Boolean,
-    *mut f64,
-) -> Fmi3Status;
-type GetF64 = unsafe extern "C" fn(
-    Fmi3Instance,
-    *const Fmi3ValueReference,
-    usize,
-    *mut f64,
-    usize,
-) -> Fmi3Status;
-type SetF64 = unsafe extern "C" fn(
-    Fmi3Instance,
-    *const Fmi3ValueReference,
-    usize,
-    *const f64,
-    usize,
-) -> Fmi3Status;
+use crate::fmi3::fns::*;
 
 /// The FMI 3.0 functions the plant calls.
 struct Api {

@@ -5,62 +5,11 @@
 #![allow(dead_code, clippy::unwrap_used, missing_docs)]
 
 use cosim_fmu::fmi3::*;
-use std::ffi::{c_char, c_void, CStr, CString};
+use std::ffi::{c_void, CStr, CString};
 use std::path::Path;
 use std::sync::Mutex;
 
-type Instantiate = unsafe extern "C" fn(
-    Fmi3String,
-    Fmi3String,
-    Fmi3String,
-    Fmi3Boolean,
-    Fmi3Boolean,
-    Fmi3Boolean,
-    Fmi3Boolean,
-    *const Fmi3ValueReference,
-    usize,
-    Fmi3InstanceEnvironment,
-    Fmi3LogMessageCallback,
-    Fmi3IntermediateUpdateCallback,
-) -> Fmi3Instance;
-type Free = unsafe extern "C" fn(Fmi3Instance);
-type EnterInit =
-    unsafe extern "C" fn(Fmi3Instance, Fmi3Boolean, f64, f64, Fmi3Boolean, f64) -> Fmi3Status;
-type Plain = unsafe extern "C" fn(Fmi3Instance) -> Fmi3Status;
-type DoStep = unsafe extern "C" fn(
-    Fmi3Instance,
-    f64,
-    f64,
-    Fmi3Boolean,
-    *mut Fmi3Boolean,
-    *mut Fmi3Boolean,
-    *mut Fmi3Boolean,
-    *mut f64,
-) -> Fmi3Status;
-type GetF64 = unsafe extern "C" fn(
-    Fmi3Instance,
-    *const Fmi3ValueReference,
-    usize,
-    *mut f64,
-    usize,
-) -> Fmi3Status;
-type SetF64 = unsafe extern "C" fn(
-    Fmi3Instance,
-    *const Fmi3ValueReference,
-    usize,
-    *const f64,
-    usize,
-) -> Fmi3Status;
-type SetU32 = unsafe extern "C" fn(
-    Fmi3Instance,
-    *const Fmi3ValueReference,
-    usize,
-    *const u32,
-    usize,
-) -> Fmi3Status;
-type GetState = unsafe extern "C" fn(Fmi3Instance, *mut Fmi3FmuState) -> Fmi3Status;
-type SetState = unsafe extern "C" fn(Fmi3Instance, Fmi3FmuState) -> Fmi3Status;
-type Version = unsafe extern "C" fn() -> *const c_char;
+use cosim_fmu::fmi3::fns::*;
 
 /// The loaded library and the functions the tests call.
 pub struct Fmu {
