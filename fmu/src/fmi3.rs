@@ -141,6 +141,8 @@ pub mod fns {
     pub type GetState = unsafe extern "C" fn(Fmi3Instance, *mut Fmi3FmuState) -> Fmi3Status;
     /// `fmi3SetFMUState`.
     pub type SetState = unsafe extern "C" fn(Fmi3Instance, Fmi3FmuState) -> Fmi3Status;
+    /// `fmi3FreeFMUState`.
+    pub type FreeState = unsafe extern "C" fn(Fmi3Instance, *mut Fmi3FmuState) -> Fmi3Status;
     /// `fmi3GetVersion`.
     pub type Version = unsafe extern "C" fn() -> *const c_char;
 }

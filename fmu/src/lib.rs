@@ -11,11 +11,13 @@
 //!
 //! [`instance`] is one instance's state machine in safe Rust; [`fmi3`] the C types. With
 //! the feature `import`, `import::FmuPlant` runs an FMI 3.0 co-simulation FMU as a
-//! [`cosim_plant::Plant`] (the start of `--plant-fmu`). See `docs/fmi.md` for what is
-//! supported.
+//! [`cosim_plant::Plant`], and `plant::PlantSource` is a study's plant, a built-in engine or
+//! an FMU (`--plant-fmu`, `[study.fmu]`). See `docs/fmi.md` for what is supported.
 pub mod api;
 pub mod fmi3;
 #[cfg(feature = "import")]
 pub mod import;
 pub mod instance;
 pub mod layout;
+#[cfg(feature = "import")]
+pub mod plant;

@@ -1,0 +1,712 @@
+//! An FMI 3.0 co-simulation FMU as a [`Plant`] (the cargo feature `import`): one instance
+//! per lane, torques in, joint angles and rates out, by the study's mapping table
+//! ([`FmuMap`]; by default the names of cosim's own FMU: `tau[i]`, `q[i]`, `qd[i]`, and
+//! `q0[i]`, `qd0[i]` for the initial state; `gravity[1..3]` if present). What
+//! `--plant-fmu` and `[study.fmu]` run in every worker's plant.
+//!
+//! [`FmuPlant::open`] extracts the FMU and [`FmuPlant::open_dir`] reads it: its
+//! `modelDescription.xml` is checked before anything is loaded (FMI 3.0, co-simulation,
+//! every mapped variable present with the right type, causality and variability, as many
+//! joints as the arm: [`map`]), then the binary `binaries/x86_64-linux/<modelIdentifier>.so`
+//! is loaded. [`inspect`] does the checks alone, so that a run refuses a wrong FMU before
+//! it starts a process.
+//!
+//! A lane's first episode initialises its instance (`fmi3Reset`, the initial state as
+//! parameters, initialisation mode). Where the FMU can get and set its state
+//! (`canGetAndSetFMUState`), the state right after initialisation is saved, and a later
+//! episode from the same initial state and gravity restores it (`fmi3SetFMUState`)
+//! instead: exact, and cheaper than initialising. [`FmuPlant::reset_method`] says which is
+//! used. A control period is `substeps` calls of `fmi3DoStep`. A lane whose FMU refuses a
+//! call reads NaN until it is reset, as a bad lane of the built-in plants does (the
+//! episode counts it as diverged), and the plant logs why (the call, the lane, the time
+//! and what the FMU's logger said).
+
+mod description;
+mod map;
+
+pub use description::{parse_description, Description, Variable};
+pub use map::{map, FmuMap, Mapping, Names};
+
+use crate::fmi3::*;
+use cosim_bus::PlantStatus;
+use cosim_plant::Plant;
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::path::{Path, PathBuf};
+
+/// Why an FMU cannot be a plant: what is wrong, naming the file or variable.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImportError(pub String);
+
+impl std::fmt::Display for ImportError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ImportError {}
+
+fn fail<T>(message: impl Into<String>) -> Result<T, ImportError> {
+    Err(ImportError(message.into()))
+}
+
+use crate::fmi3::fns::*;
+
+/// The FMI 3.0 functions the plant calls.
+struct Api {
+    instantiate: Instantiate,
+    free: Free,
+    enter_init: EnterInit,
+    exit_init: Plain,
+    reset: Plain,
+    do_step: DoStep,
+    get_f64: GetF64,
+    set_f64: SetF64,
+    /// `fmi3GetFMUState`, `fmi3SetFMUState`, `fmi3FreeFMUState`: looked up when the FMU
+    /// says it can get and set its state.
+    state: Option<(GetState, SetState, FreeState)>,
+    // Last: the functions above point into it.
+    _lib: libloading::Library,
+}
+
+/// A lane's state right after initialisation, and what it was initialised from (the bits
+/// of `q0`, `qd0` and gravity).
+struct Saved {
+    key: Vec<u64>,
+    state: Fmi3FmuState,
+}
+
+/// One lane: an instance, its time, and its saved initial state.
+struct Lane {
+    ptr: Fmi3Instance,
+    time: f64,
+    failed: bool,
+    saved: Option<Saved>,
+}
+
+/// How a lane is put back at its initial state between episodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ResetMethod {
+    /// `fmi3SetFMUState` to the state saved after the lane's first initialisation from
+    /// the same initial state (`canGetAndSetFMUState="true"`).
+    RestoreState,
+    /// `fmi3Reset`, the initial state as parameters, initialisation mode, every episode.
+    Reinitialise,
+}
+
+impl ResetMethod {
+    /// In words, for logs.
+    pub fn describe(self) -> &'static str {
+        match self {
+            ResetMethod::RestoreState => "reset by restoring its saved state (fmi3SetFMUState)",
+            ResetMethod::Reinitialise => "reset by re-initialisation (fmi3Reset)",
+        }
+    }
+}
+
+/// At most this many lane failures are logged by one plant (the rest are counted).
+const LOGGED_FAILURES: u32 = 20;
+
+/// An FMI 3.0 co-simulation FMU as a plant; see the module docs.
+pub struct FmuPlant {
+    name: String,
+    dof: usize,
+    substeps: u32,
+    description: Description,
+    mapping: Mapping,
+    resources: CString,
+    api: Api,
+    lanes: Vec<Lane>,
+    gravity: [f64; 3],
+    /// Joint angles and rates, lane-major (NaN for a failed lane).
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    /// Lane failures seen (the first [`LOGGED_FAILURES`] are logged).
+    failures: u32,
+    /// Why the last lane failed, in words.
+    last_failure: Option<String>,
+    /// The directory [`FmuPlant::open`] extracted the FMU into (last: removed after the
+    /// instances are freed and the library unloaded).
+    _extracted: Option<Extracted>,
+}
+
+impl std::fmt::Debug for FmuPlant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FmuPlant")
+            .field("name", &self.name)
+            .field("lanes", &self.lanes.len())
+            .finish()
+    }
+}
+
+/// An FMU extracted into a directory of its own under the system's temporary directory,
+/// removed on drop.
+#[derive(Debug)]
+struct Extracted(PathBuf);
+
+impl Drop for Extracted {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Extracts the FMU (a zip) at `fmu` into a new temporary directory (zip entries that
+/// would leave it are refused by the zip crate).
+fn extract(fmu: &Path) -> Result<Extracted, ImportError> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let file = std::fs::File::open(fmu)
+        .map_err(|e| ImportError(format!("cannot open the FMU {}: {e}", fmu.display())))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| {
+        ImportError(format!(
+            "{} is not an FMU: an FMU is a zip file ({e})",
+            fmu.display()
+        ))
+    })?;
+    let dir = std::env::temp_dir().join(format!(
+        "cosim-fmu-{}-{}",
+        std::process::id(),
+        NEXT.fetch_add(1, Ordering::Relaxed)
+    ));
+    let extracted = Extracted(dir);
+    zip.extract(&extracted.0).map_err(|e| {
+        ImportError(format!(
+            "cannot extract the FMU {} into {}: {e}",
+            fmu.display(),
+            extracted.0.display()
+        ))
+    })?;
+    Ok(extracted)
+}
+
+/// What [`inspect`] found: the FMU's model name and how its lanes will be reset.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Inspection {
+    /// `modelName`.
+    pub model_name: String,
+    /// How lanes are reset between episodes.
+    pub reset: ResetMethod,
+    /// Whether the FMU takes gravity (mapped gravity parameters).
+    pub gravity: bool,
+}
+
+/// Checks the FMU file `fmu` as a plant of `dof` joints mapped by `table`, without loading
+/// its binary: a zip with a model description that [`map`] accepts and a binary for this
+/// platform. What a run does before it starts any process.
+pub fn inspect(fmu: &Path, dof: usize, table: &FmuMap) -> Result<Inspection, ImportError> {
+    let extracted = extract(fmu)?;
+    let (description, mapping, _) = read_dir(&extracted.0, dof, table)?;
+    Ok(Inspection {
+        model_name: description.model_name.clone(),
+        reset: reset_method(&description),
+        gravity: mapping.gravity.is_some(),
+    })
+}
+
+fn reset_method(d: &Description) -> ResetMethod {
+    if d.can_get_and_set_state {
+        ResetMethod::RestoreState
+    } else {
+        ResetMethod::Reinitialise
+    }
+}
+
+/// The description, mapping and binary path of the FMU extracted at `dir`, checked.
+fn read_dir(
+    dir: &Path,
+    dof: usize,
+    table: &FmuMap,
+) -> Result<(Description, Mapping, PathBuf), ImportError> {
+    if dof == 0 || dof > cosim_model::MAX_JOINTS {
+        return fail(format!(
+            "a plant of {dof} joints: give 1 to {}",
+            cosim_model::MAX_JOINTS
+        ));
+    }
+    let md = dir.join("modelDescription.xml");
+    let xml = std::fs::read_to_string(&md).map_err(|e| {
+        ImportError(format!(
+            "cannot read {}: {e}: an FMU holds its modelDescription.xml at the top",
+            md.display()
+        ))
+    })?;
+    let description = parse_description(&xml)?;
+    let mapping = map(&description, dof, table)?;
+    let id = description.cs_model_identifier.clone().unwrap_or_default();
+    if id.is_empty() || id.contains(['/', '\\']) || id.starts_with('.') {
+        return fail(format!(
+            "the FMU `{}` has modelIdentifier {id:?}: it must name its binary (a file name, no path)",
+            description.model_name
+        ));
+    }
+    let binary: PathBuf = dir.join("binaries/x86_64-linux").join(format!("{id}.so"));
+    if !binary.is_file() {
+        return fail(format!(
+            "the FMU `{}` has no binary for this platform: {} is missing (an FMU for x86_64 Linux is needed)",
+            description.model_name,
+            binary.display()
+        ));
+    }
+    Ok((description, mapping, binary))
+}
+
+thread_local! {
+    /// The last message the FMU's logger gave on this thread, with its instance's lane.
+    static LAST_MESSAGE: std::cell::RefCell<Option<(usize, String)>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+/// The FMU's logger (`fmi3LogMessageCallback`): keeps the last message, with the lane its
+/// instance serves (the instance environment is the lane's number).
+unsafe extern "C" fn log_message(
+    environment: Fmi3InstanceEnvironment,
+    status: Fmi3Status,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    let text = |p: *const c_char| {
+        if p.is_null() {
+            String::new()
+        } else {
+            // SAFETY: FMI strings are NUL-terminated and live for the call.
+            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        }
+    };
+    let line = format!("{status:?} [{}] {}", text(category), text(message));
+    let lane = environment as usize;
+    LAST_MESSAGE.with(|m| *m.borrow_mut() = Some((lane, line)));
+}
+
+impl FmuPlant {
+    /// The FMU file `fmu` (a zip), extracted into a temporary directory that is removed
+    /// when the plant is dropped, as a plant of `dof` joints mapped by `table`, stepping
+    /// `substeps` times per control period (see [`FmuPlant::open_dir`]).
+    pub fn open(
+        fmu: &Path,
+        dof: usize,
+        table: &FmuMap,
+        substeps: u32,
+    ) -> Result<Self, ImportError> {
+        let extracted = extract(fmu)?;
+        let mut plant = Self::open_dir(&extracted.0, dof, table, substeps)?;
+        plant._extracted = Some(extracted);
+        Ok(plant)
+    }
+
+    /// The FMU extracted at `dir`, as a plant of `dof` joints mapped by `table`, stepping
+    /// `substeps` (at least 1) times per control period.
+    pub fn open_dir(
+        dir: &Path,
+        dof: usize,
+        table: &FmuMap,
+        substeps: u32,
+    ) -> Result<Self, ImportError> {
+        if substeps == 0 || substeps > cosim_bus::MAX_SUBSTEPS {
+            return fail(format!(
+                "{substeps} FMU steps per control period: give 1 to {}",
+                cosim_bus::MAX_SUBSTEPS
+            ));
+        }
+        let (description, mapping, binary) = read_dir(dir, dof, table)?;
+        // SAFETY: loading runs the library's initialisers: the FMU's binary is trusted as
+        // the plant it claims to be (as every FMI importer trusts it).
+        let lib = unsafe { libloading::Library::new(&binary) }
+            .map_err(|e| ImportError(format!("cannot load {}: {e}", binary.display())))?;
+        macro_rules! f {
+            ($name:literal) => {
+                // SAFETY: the symbol is the FMI 3.0 function of that name and type.
+                *unsafe { lib.get(concat!($name, "\0").as_bytes()) }.map_err(|e| {
+                    ImportError(format!(
+                        "{} does not export {}: {e}",
+                        binary.display(),
+                        $name
+                    ))
+                })?
+            };
+        }
+        let state = if description.can_get_and_set_state {
+            Some((
+                f!("fmi3GetFMUState"),
+                f!("fmi3SetFMUState"),
+                f!("fmi3FreeFMUState"),
+            ))
+        } else {
+            None
+        };
+        let api = Api {
+            instantiate: f!("fmi3InstantiateCoSimulation"),
+            free: f!("fmi3FreeInstance"),
+            enter_init: f!("fmi3EnterInitializationMode"),
+            exit_init: f!("fmi3ExitInitializationMode"),
+            reset: f!("fmi3Reset"),
+            do_step: f!("fmi3DoStep"),
+            get_f64: f!("fmi3GetFloat64"),
+            set_f64: f!("fmi3SetFloat64"),
+            state,
+            _lib: lib,
+        };
+        let mut resources = dir.join("resources").display().to_string();
+        resources.push('/');
+        let resources = CString::new(resources)
+            .map_err(|_| ImportError(format!("{}: a path with a NUL byte", dir.display())))?;
+        Ok(Self {
+            name: format!(
+                "{} (FMU, {})",
+                description.model_name,
+                reset_method(&description).describe()
+            ),
+            dof,
+            substeps,
+            description,
+            mapping,
+            resources,
+            api,
+            lanes: Vec::new(),
+            gravity: [0.0; 3],
+            q: Vec::new(),
+            qd: Vec::new(),
+            failures: 0,
+            last_failure: None,
+            _extracted: None,
+        })
+    }
+
+    /// How this plant's lanes are reset between episodes.
+    pub fn reset_method(&self) -> ResetMethod {
+        if self.api.state.is_some() {
+            ResetMethod::RestoreState
+        } else {
+            ResetMethod::Reinitialise
+        }
+    }
+
+    /// A new instance for lane `lane`, or why not.
+    fn instantiate(&self, lane: usize) -> Result<Fmi3Instance, ImportError> {
+        let name = CString::new(format!("lane{lane}")).unwrap_or_default();
+        let token = CString::new(self.description.token.clone()).unwrap_or_default();
+        // SAFETY: FMI 3.0 arguments: NUL-terminated strings that outlive the call; the
+        // environment is the lane's number, which the logger only reads as a number.
+        let ptr = unsafe {
+            (self.api.instantiate)(
+                name.as_ptr(),
+                token.as_ptr(),
+                self.resources.as_ptr(),
+                false,
+                false,
+                false,
+                false,
+                std::ptr::null(),
+                0,
+                lane as *mut c_void,
+                Some(log_message),
+                None,
+            )
+        };
+        if ptr.is_null() {
+            return fail(format!(
+                "the FMU `{}` refused to instantiate (fmi3InstantiateCoSimulation returned null){}",
+                self.description.model_name,
+                last_message(lane)
+            ));
+        }
+        Ok(ptr)
+    }
+
+    fn set(&self, ptr: Fmi3Instance, vrs: &[u32], values: &[f64]) -> Result<(), &'static str> {
+        // SAFETY: a live instance; slices of their lengths.
+        let s = unsafe {
+            (self.api.set_f64)(ptr, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len())
+        };
+        ok(s, "fmi3SetFloat64")
+    }
+
+    fn get(&self, ptr: Fmi3Instance, vrs: &[u32], values: &mut [f64]) -> Result<(), &'static str> {
+        // SAFETY: a live instance; slices of their lengths.
+        let s = unsafe {
+            (self.api.get_f64)(
+                ptr,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+                values.len(),
+            )
+        };
+        ok(s, "fmi3GetFloat64")
+    }
+
+    /// Marks lane `l` failed at `call` and logs why (the first [`LOGGED_FAILURES`]).
+    fn lane_failed(&mut self, l: usize, call: &str) {
+        self.lanes[l].failed = true;
+        self.failures += 1;
+        let why = format!(
+            "FMU `{}`, lane {l}: {call} failed at t = {} s; the lane counts as diverged until its next episode{}",
+            self.description.model_name,
+            self.lanes[l].time,
+            last_message(l),
+        );
+        if self.failures <= LOGGED_FAILURES {
+            let more = if self.failures == LOGGED_FAILURES {
+                " (further lane failures of this plant are not logged)"
+            } else {
+                ""
+            };
+            tracing::warn!("{why}{more}");
+        }
+        self.last_failure = Some(why);
+    }
+
+    /// Why the last lane that failed did, in words (the call, the lane, the time and
+    /// what the FMU's logger said), and how many lanes failed so far.
+    pub fn last_failure(&self) -> Option<(&str, u32)> {
+        self.last_failure.as_deref().map(|w| (w, self.failures))
+    }
+
+    /// Reads lane `l`'s state into `q`, `qd` (NaN if it failed or cannot be read).
+    fn read_lane(&mut self, l: usize) {
+        let r = l * self.dof..(l + 1) * self.dof;
+        let ptr = self.lanes[l].ptr;
+        let mut q = [0.0; cosim_model::MAX_JOINTS];
+        let mut qd = [0.0; cosim_model::MAX_JOINTS];
+        let (q, qd) = (&mut q[..self.dof], &mut qd[..self.dof]);
+        let read = if self.lanes[l].failed {
+            Ok(())
+        } else {
+            self.get(ptr, &self.mapping.q, q)
+                .and_then(|()| self.get(ptr, &self.mapping.qd, qd))
+        };
+        if let Err(call) = read {
+            self.lane_failed(l, call);
+        }
+        if self.lanes[l].failed {
+            self.q[r.clone()].fill(f64::NAN);
+            self.qd[r].fill(f64::NAN);
+        } else {
+            self.q[r.clone()].copy_from_slice(q);
+            self.qd[r].copy_from_slice(qd);
+        }
+    }
+
+    /// Frees lane `lane`'s saved state and instance.
+    fn free_lane(&self, lane: Lane) {
+        if let (Some(saved), Some((_, _, free_state))) = (lane.saved, self.api.state) {
+            let mut state = saved.state;
+            // SAFETY: a live instance and a state it made, freed once.
+            unsafe { free_state(lane.ptr, &mut state) };
+        }
+        // SAFETY: a live instance, freed once.
+        unsafe { (self.api.free)(lane.ptr) };
+    }
+
+    fn free_lanes(&mut self) {
+        let lanes = std::mem::take(&mut self.lanes);
+        for lane in lanes {
+            self.free_lane(lane);
+        }
+    }
+
+    /// Initialises lane `lane`'s instance at `q0`, `qd0` and the episode's gravity, and
+    /// saves the state if the FMU can: the call that failed, if one did.
+    fn initialise(
+        &mut self,
+        lane: usize,
+        q0: &[f64],
+        qd0: &[f64],
+        key: Vec<u64>,
+    ) -> Result<(), &'static str> {
+        let ptr = self.lanes[lane].ptr;
+        let m = &self.mapping;
+        // SAFETY: a live instance.
+        ok(unsafe { (self.api.reset)(ptr) }, "fmi3Reset")?;
+        self.set(ptr, &m.q0, q0)?;
+        self.set(ptr, &m.qd0, qd0)?;
+        if let Some(g) = m.gravity {
+            self.set(ptr, &g, &self.gravity)?;
+        }
+        // SAFETY: a live instance.
+        ok(
+            unsafe { (self.api.enter_init)(ptr, false, 0.0, 0.0, false, 0.0) },
+            "fmi3EnterInitializationMode",
+        )?;
+        // SAFETY: a live instance.
+        ok(
+            unsafe { (self.api.exit_init)(ptr) },
+            "fmi3ExitInitializationMode",
+        )?;
+        if let Some((get_state, _, free_state)) = self.api.state {
+            if let Some(old) = self.lanes[lane].saved.take() {
+                let mut state = old.state;
+                // SAFETY: a live instance and a state it made, freed once.
+                unsafe { free_state(ptr, &mut state) };
+            }
+            let mut state: Fmi3FmuState = std::ptr::null_mut();
+            // SAFETY: a live instance; a null state asks for a new one.
+            ok(unsafe { get_state(ptr, &mut state) }, "fmi3GetFMUState")?;
+            if !state.is_null() {
+                self.lanes[lane].saved = Some(Saved { key, state });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `Ok` for `fmi3OK` (and `fmi3Warning`: the call did what was asked), else the call's name.
+fn ok(status: Fmi3Status, call: &'static str) -> Result<(), &'static str> {
+    match status {
+        Fmi3Status::Ok | Fmi3Status::Warning => Ok(()),
+        _ => Err(call),
+    }
+}
+
+/// `; the FMU said: ...` with the last message its logger gave for `lane`, if any.
+fn last_message(lane: usize) -> String {
+    LAST_MESSAGE.with(|m| match m.borrow_mut().take() {
+        Some((l, text)) if l == lane => format!("; the FMU said: {text}"),
+        _ => String::new(),
+    })
+}
+
+impl Drop for FmuPlant {
+    fn drop(&mut self) {
+        self.free_lanes();
+    }
+}
+
+impl Plant for FmuPlant {
+    fn dof(&self) -> usize {
+        self.dof
+    }
+
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    fn set_lanes(&mut self, lanes: usize) -> Result<(), PlantStatus> {
+        if cosim_bus::check_lane_count(lanes).is_err() {
+            return Err(PlantStatus::BadLanes);
+        }
+        while self.lanes.len() > lanes {
+            if let Some(lane) = self.lanes.pop() {
+                self.free_lane(lane);
+            }
+        }
+        while self.lanes.len() < lanes {
+            let ptr = self.instantiate(self.lanes.len()).map_err(|e| {
+                tracing::error!("{e}");
+                PlantStatus::Internal
+            })?;
+            self.lanes.push(Lane {
+                ptr,
+                time: 0.0,
+                failed: true,
+                saved: None,
+            });
+        }
+        self.q = vec![f64::NAN; lanes * self.dof];
+        self.qd = vec![f64::NAN; lanes * self.dof];
+        Ok(())
+    }
+
+    fn set_gravity(&mut self, gravity: [f64; 3]) -> Result<(), PlantStatus> {
+        if !gravity.iter().all(|g| g.is_finite()) {
+            return Err(PlantStatus::BadSpec);
+        }
+        if self.mapping.gravity.is_none() && gravity != [0.0; 3] {
+            return Err(PlantStatus::GravityUnsupported);
+        }
+        self.gravity = gravity;
+        Ok(())
+    }
+
+    /// Puts lane `lane` at `q0`, `qd0` under the episode's gravity: its saved state if it
+    /// was initialised from the same, else a new initialisation.
+    fn reset_lane(&mut self, lane: usize, q0: &[f64], qd0: &[f64]) {
+        if lane >= self.lanes.len() || q0.len() < self.dof || qd0.len() < self.dof {
+            return;
+        }
+        let (q0, qd0) = (&q0[..self.dof], &qd0[..self.dof]);
+        let key: Vec<u64> = q0
+            .iter()
+            .chain(qd0)
+            .chain(&self.gravity)
+            .map(|v| v.to_bits())
+            .collect();
+        self.lanes[lane].time = 0.0;
+        let ptr = self.lanes[lane].ptr;
+        let restored = match (&self.lanes[lane].saved, self.api.state) {
+            (Some(saved), Some((_, set_state, _))) if saved.key == key => {
+                // SAFETY: a live instance and a state it made.
+                ok(unsafe { set_state(ptr, saved.state) }, "fmi3SetFMUState").is_ok()
+            }
+            _ => false,
+        };
+        let result = if restored {
+            Ok(())
+        } else {
+            self.initialise(lane, q0, qd0, key)
+        };
+        self.lanes[lane].failed = false;
+        if let Err(call) = result {
+            self.lane_failed(lane, call);
+        }
+        self.read_lane(lane);
+    }
+
+    /// Holds each lane's torques over `dt`: `substeps` calls of `fmi3DoStep`.
+    fn step(&mut self, tau: &[f64], dt: f64) {
+        let dof = self.dof;
+        let h = dt / f64::from(self.substeps);
+        // Restoring a saved state goes back in time: promise it only when none is used.
+        let no_set_prior = self.api.state.is_none();
+        for l in 0..self.lanes.len() {
+            if self.lanes[l].failed {
+                continue;
+            }
+            let ptr = self.lanes[l].ptr;
+            let result = match tau.get(l * dof..(l + 1) * dof) {
+                Some(torques) if torques.iter().all(|v| v.is_finite()) => {
+                    let mut result = self.set(ptr, &self.mapping.tau, torques);
+                    for _ in 0..self.substeps {
+                        if result.is_err() {
+                            break;
+                        }
+                        let t = self.lanes[l].time;
+                        let (mut event, mut terminate, mut early, mut last) =
+                            (false, false, false, t);
+                        // SAFETY: a live instance and four writable out-values.
+                        let status = unsafe {
+                            (self.api.do_step)(
+                                ptr,
+                                t,
+                                h,
+                                no_set_prior,
+                                &mut event,
+                                &mut terminate,
+                                &mut early,
+                                &mut last,
+                            )
+                        };
+                        result = ok(status, "fmi3DoStep").and(if terminate || early {
+                            Err("fmi3DoStep (it asked to terminate or returned early)")
+                        } else {
+                            Ok(())
+                        });
+                        if result.is_ok() {
+                            self.lanes[l].time = t + h;
+                        }
+                    }
+                    result
+                }
+                _ => Err("the torques (non-finite, never sent to the FMU)"),
+            };
+            if let Err(call) = result {
+                self.lane_failed(l, call);
+            }
+            self.read_lane(l);
+        }
+    }
+
+    fn read_state(&self, q: &mut [f64], qd: &mut [f64]) {
+        let n = self.lanes.len() * self.dof;
+        q[..n].copy_from_slice(&self.q[..n]);
+        qd[..n].copy_from_slice(&self.qd[..n]);
+    }
+}
