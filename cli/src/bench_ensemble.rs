@@ -219,7 +219,11 @@ pub(crate) fn split_costs(
     let dof = arm.dof();
     let steps = config.study.steps();
     let (setup, reference) = ensemble_setup(config, &arm)?;
-    let mut plant = config.study.plant_spec().build(arm.clone())?;
+    let mut plant = config
+        .study
+        .plant_source()
+        .build(arm.clone())
+        .map_err(anyhow::Error::msg)?;
     let mut controller = TrackingController::new();
     // The same controller without the arm's kinematics: no tool measures.
     let mut bare = TrackingController::new();

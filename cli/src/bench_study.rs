@@ -41,6 +41,10 @@ pub struct BenchStudyArgs {
     /// The plant's physics engine (default: the preset's, rigid).
     #[arg(long, value_enum)]
     pub plant_engine: Option<cosim_plant::PlantEngine>,
+    /// An FMU as the plant (as `cosim run --plant-fmu`): the study's episode with one FMU
+    /// instance per lane.
+    #[arg(long, value_name = "FILE", conflicts_with = "plant_engine")]
+    pub plant_fmu: Option<std::path::PathBuf>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -129,8 +133,8 @@ pub fn run(args: BenchStudyArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The study measured: `--preset` with `--workers`, `--lanes`, `--duration` and
-/// `--plant-engine`.
+/// The study measured: `--preset` with `--workers`, `--lanes`, `--duration`,
+/// `--plant-engine` and `--plant-fmu`.
 fn bench_config(args: &BenchStudyArgs) -> anyhow::Result<RunConfig> {
     StudyArgs {
         preset: Some(args.preset.clone()),
@@ -138,6 +142,7 @@ fn bench_config(args: &BenchStudyArgs) -> anyhow::Result<RunConfig> {
         lanes: args.lanes,
         duration: args.duration,
         plant_engine: args.plant_engine,
+        plant_fmu: args.plant_fmu.clone(),
         ..StudyArgs::default()
     }
     .to_config()
@@ -226,7 +231,10 @@ fn summarise(
     let minutes = |evals: u64| evals as f64 / paper_evals_per_s / 60.0;
     Ok(Report {
         preset: args.preset.clone(),
-        plant_engine: config.study.plant_engine.to_string(),
+        plant_engine: match &config.study.fmu {
+            Some(_) => config.study.plant_label(),
+            None => config.study.plant_engine.to_string(),
+        },
         arm: arm.to_string(),
         controller: serde_json::to_value(config.study.controller)?
             .as_str()

@@ -39,6 +39,10 @@ pub struct StressArgs {
     /// Episode length (s): short, so that thousands fit in minutes.
     #[arg(long, default_value_t = 0.25)]
     pub duration: f64,
+    /// An FMU of the quick preset's arm (paper-6dof) as the plant, one instance per lane
+    /// (as `cosim run --plant-fmu`): the kills then land in plant processes that run it.
+    #[arg(long, value_name = "FILE")]
+    pub plant_fmu: Option<std::path::PathBuf>,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -97,6 +101,12 @@ fn stress_config(args: &StressArgs, run_id: &str) -> anyhow::Result<RunConfig> {
     c.ensemble.lanes = args.lanes as usize;
     c.ensemble.transport = Transport::Shm;
     c.ensemble.run_id = Some(run_id.to_owned());
+    if let Some(file) = &args.plant_fmu {
+        c.study.fmu = Some(cosim_fmu::plant::FmuSource {
+            file: std::fs::canonicalize(file).unwrap_or_else(|_| file.clone()),
+            map: Default::default(),
+        });
+    }
     c.validate()?;
     Ok(c)
 }

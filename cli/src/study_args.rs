@@ -115,6 +115,11 @@ pub struct StudyArgs {
     /// slower, and first order: its objectives carry integration error).
     #[arg(long, value_enum)]
     pub plant_engine: Option<cosim_plant::PlantEngine>,
+    /// An FMU as the plant (`study.fmu.file`): FMI 3.0, co-simulation, one instance per
+    /// lane, mapped by `[study.fmu.map]` (default: cosim's own FMU's names). The arm
+    /// (--arm, --model) still gives the tool path and the report, and its DOF.
+    #[arg(long, value_name = "FILE", conflicts_with = "plant_engine")]
+    pub plant_fmu: Option<std::path::PathBuf>,
     /// Episode length in seconds.
     #[arg(long, value_parser = crate::args::positive, allow_negative_numbers = true, allow_negative_numbers = true)]
     pub duration: Option<f64>,
@@ -203,6 +208,7 @@ impl StudyArgs {
             ("--reference", self.reference.is_some()),
             ("--duration", self.duration.is_some()),
             ("--plant-engine", self.plant_engine.is_some()),
+            ("--plant-fmu", self.plant_fmu.is_some()),
             ("--gravity", self.gravity.is_some()),
         ];
         given.iter().filter(|g| g.1).map(|g| g.0).collect()
@@ -307,6 +313,13 @@ impl StudyArgs {
         }
         if let Some(e) = self.plant_engine {
             c.study.plant_engine = e;
+            c.study.fmu = None;
+        }
+        if let Some(file) = &self.plant_fmu {
+            // Absolute, as --model's: result.json names the file from any directory.
+            let file = std::fs::canonicalize(file).unwrap_or_else(|_| file.clone());
+            let map = c.study.fmu.take().map(|f| f.map).unwrap_or_default();
+            c.study.fmu = Some(cosim_fmu::plant::FmuSource { file, map });
         }
         if let Some(g) = self.gravity {
             c.study.gravity = Some(g);

@@ -54,6 +54,14 @@ impl PlantSource {
         }
     }
 
+    /// Steps per control period (the engine's, or `fmi3DoStep` calls).
+    pub fn substeps(&self) -> u32 {
+        match self {
+            PlantSource::Engine(spec) => spec.options.substeps,
+            PlantSource::Fmu { substeps, .. } => *substeps,
+        }
+    }
+
     /// The flags of a plant process (`cosim plant`) that give this source: the engine's
     /// ([`PlantSpec::args`]), or `--plant-fmu FILE --fmu-map JSON --substeps N`.
     pub fn args(&self) -> Vec<String> {

@@ -44,6 +44,17 @@ pub fn replayable(result: &RunResult) -> bool {
     result.config.ensemble.plant_cmd.is_none()
 }
 
+/// Whether one of `points` is an evaluation that diverged or failed (its objectives are
+/// the penalty): it has no trajectory to trace, so the report has no traces.
+fn any_diverged(points: &[Chosen]) -> bool {
+    points.iter().any(|c| {
+        c.point
+            .objectives
+            .0
+            .contains(&cosim_controller::objectives::PENALTY)
+    })
+}
+
 /// Writes the whole report of `result` into `dir` (beside its `result.json`); returns the
 /// path of `report.md`.
 pub fn write_run_report(result: &RunResult, dir: &Path) -> anyhow::Result<PathBuf> {
@@ -52,7 +63,7 @@ pub fn write_run_report(result: &RunResult, dir: &Path) -> anyhow::Result<PathBu
     let points = select(result);
     files::write_front(result, &points, dof, &dir.join("front.csv"))?;
     files::write_evaluations(result, dof, &dir.join("evaluations.csv"))?;
-    let traces = if replayable(result) {
+    let traces = if replayable(result) && !any_diverged(&points) {
         let mut done: Vec<(Chosen, Trace)> = Vec::new();
         for c in &points {
             let trace = match done.iter().find(|(d, _)| d.point.params == c.point.params) {
@@ -93,7 +104,7 @@ pub fn rebuild_with(dir: &Path, b: PointB) -> anyhow::Result<PathBuf> {
         .with_context(|| format!("{}: its config", path.display()))?;
     let dof = study_arm(&result.config)?.dof();
     let points = select_with(&result, b);
-    let traces = if replayable(&result) {
+    let traces = if replayable(&result) && !any_diverged(&points) {
         let mut v = Vec::new();
         for c in &points {
             let file = dir.join(trace_file(c));

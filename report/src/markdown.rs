@@ -158,11 +158,15 @@ fn evaluations_text(result: &RunResult) -> String {
 /// The "episode" row: its length, step and plant.
 fn episode_text(s: &StudyConfig) -> String {
     format!(
-        "{} s at dt = {} s ({} steps), plant engine {}, {} substep(s) per step{}",
+        "{} s at dt = {} s ({} steps), {}, {} substep(s) per step{}",
         s.duration,
         s.dt,
         s.steps(),
-        s.plant_engine,
+        // An engine's study reads as it always did.
+        match &s.fmu {
+            Some(_) => format!("plant {}", s.plant_label()),
+            None => format!("plant engine {}", s.plant_engine),
+        },
         s.substeps,
         // Said only when there is one, so that a study without reads as before.
         match s.gravity() {
@@ -287,10 +291,15 @@ fn points_section(result: &RunResult, points: &[Chosen; 3], replayed: bool) -> S
         let _ = writeln!(
             s,
             "\nEach point was replayed in-process with the study's own plant ({}), controller code, reference and episode, recording every control step; the replay's objectives equal the study's bit for bit (checked when the report is written).",
-            result.config.study.plant_engine
+            match &result.config.study.fmu {
+                Some(_) => result.config.study.plant_label(),
+                None => result.config.study.plant_engine.to_string(),
+            }
         );
-    } else {
+    } else if result.config.ensemble.plant_cmd.is_some() {
         s += "\nThe study ran an external plant (`--plant-cmd`), which the report cannot replay in-process: there are no traces and no Figs. 10-12, and the tables come from `result.json` alone.\n";
+    } else {
+        s += "\nA point above is an evaluation that diverged or failed (its objectives are the penalty, 1e12): it has no trajectory, so there are no traces and no Figs. 10-12, and the tables come from `result.json` alone. Every evaluation of the study may have diverged: look at `evaluations.csv`'s `status`.\n";
     }
     s
 }

@@ -93,8 +93,9 @@ pub fn replay(config: &RunConfig, params: &[f64]) -> anyhow::Result<(Trace, Obje
     let chain = Chain::new(&arm).context("the study's arm")?;
     let plant = config
         .study
-        .plant_spec()
+        .plant_source()
         .build(arm.clone())
+        .map_err(anyhow::Error::msg)
         .context("building the plant")?;
     let spec = episode_spec(config, &arm, &reference, 1, 1);
     let (controller, layout) = controller_code(config);
@@ -174,9 +175,9 @@ pub fn replay_point(config: &RunConfig, label: &str, point: &Best) -> anyhow::Re
         .collect();
     if !differ.is_empty() {
         bail!(
-            "point {label}: the replay does not reproduce the study's objectives: {}. The replay runs the built-in {} plant in-process, as the config says; was result.json written by another version of cosim, or edited? (A result.json from before the engines has no `plant_engine` in its study; it ran rapier, and `\"plant_engine\": \"rapier\"` must be added to its study.)",
+            "point {label}: the replay does not reproduce the study's objectives: {}. The replay runs {} in-process, as the config says; was result.json written by another version of cosim, or edited? (A result.json from before the engines has no `plant_engine` in its study; it ran rapier, and `\"plant_engine\": \"rapier\"` must be added to its study.)",
             differ.join("; "),
-            config.study.plant_engine
+            config.study.plant_label()
         );
     }
     Ok(trace)

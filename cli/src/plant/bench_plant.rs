@@ -258,7 +258,7 @@ fn run_fmu(args: &BenchPlantArgs, path: &std::path::Path) -> anyhow::Result<()> 
         "--plant-fmu is measured against the rigid plant at one substep with joint limits: leave out --substeps, --no-limits and --plant-engine"
     );
     let model = args.model.load()?;
-    let mut fmu = cosim_fmu::import::FmuPlant::open(path, model.dof())
+    let mut fmu = cosim_fmu::import::FmuPlant::open(path, model.dof(), &Default::default(), 1)
         .with_context(|| format!("--plant-fmu {}", path.display()))?;
     let mut all = Vec::new();
     for &lanes in &args.lanes {

@@ -2,6 +2,7 @@
 
 use anyhow::Context;
 use clap::Args;
+use cosim_fmu::plant::{FmuSource, PlantSource};
 use cosim_model::model::BuiltinArm;
 use cosim_plant::{serve, EngineOptions, PlantEngine, PlantSpec};
 
@@ -25,7 +26,14 @@ pub struct PlantArgs {
     /// (rapier3d's multibody, the reference).
     #[arg(long, value_enum, default_value_t = PlantEngine::default())]
     pub plant_engine: PlantEngine,
-    /// Physics steps (rapier) or RK4 steps (rigid) per control period.
+    /// An FMU (FMI 3.0, co-simulation) as the plant instead of an engine: one instance per
+    /// lane; the arm (--arm, --model-json) gives its DOF.
+    #[arg(long, value_name = "FILE", conflicts_with = "plant_engine")]
+    pub plant_fmu: Option<std::path::PathBuf>,
+    /// The FMU's mapping table as JSON (what `cosim run` sends; `[study.fmu.map]`).
+    #[arg(long, value_name = "JSON", requires = "plant_fmu")]
+    pub fmu_map: Option<String>,
+    /// Physics steps (rapier), RK4 steps (rigid) or FMU steps per control period.
     #[arg(long, default_value_t = 1, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(1..=cosim_bus::MAX_SUBSTEPS as u64))]
     pub substeps: u32,
     /// Do not enforce joint ranges.
@@ -51,6 +59,26 @@ impl PlantArgs {
             },
         }
     }
+
+    /// The plant these flags give: the FMU's, or the engine's (the inverse of
+    /// [`PlantSource::args`]).
+    pub fn source(&self) -> anyhow::Result<PlantSource> {
+        Ok(match &self.plant_fmu {
+            None => PlantSource::Engine(self.spec()),
+            Some(file) => PlantSource::Fmu {
+                source: FmuSource {
+                    file: file.clone(),
+                    map: match &self.fmu_map {
+                        None => Default::default(),
+                        Some(json) => serde_json::from_str(json).context(
+                            "--fmu-map is not a mapping table (the JSON `cosim run` sends)",
+                        )?,
+                    },
+                },
+                substeps: self.substeps,
+            },
+        })
+    }
 }
 
 /// Serves the arm the arguments name until shut down.
@@ -62,10 +90,15 @@ pub fn run(args: &PlantArgs) -> anyhow::Result<()> {
         Some(text) => serde_json::from_str::<cosim_model::model::ArmModel>(text)
             .context("--model-json is not an arm model (the JSON `cosim run` sends)")?,
     };
-    let plant = args
-        .spec()
+    let source = args.source()?;
+    let what = match &args.plant_fmu {
+        Some(file) => format!("the FMU {}", file.display()),
+        None => format!("the {} plant", args.plant_engine),
+    };
+    let plant = source
         .build(model)
-        .with_context(|| format!("building the {} plant", args.plant_engine))?;
+        .map_err(anyhow::Error::msg)
+        .with_context(|| format!("building {what}"))?;
     serve(plant, &opts).context("serving the plant")?;
     Ok(())
 }

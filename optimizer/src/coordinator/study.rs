@@ -166,7 +166,7 @@ pub fn ensemble_setup(
                 serde_json::to_string(arm).map_err(|e| CoordinatorError::Other(e.to_string()))?,
             ],
         },
-        plant: config.study.plant_spec(),
+        plant: config.study.plant_source(),
         reference: reference.clone(),
         max_param_values: config.ensemble.lanes * n_params,
     };

@@ -174,6 +174,13 @@ pub struct StudyConfig {
     /// the default) or `rapier` (rapier3d's multibody, semi-implicit Euler; the reference
     /// the rigid plant is checked against). Default rigid.
     pub plant_engine: cosim_plant::PlantEngine,
+    /// An FMU as the plant instead of a built-in engine (`[study.fmu]`: `file`, and the
+    /// mapping table `[study.fmu.map]`; `--plant-fmu FILE`): FMI 3.0 co-simulation, one
+    /// instance per lane, `substeps` calls of `fmi3DoStep` per control period. The arm's
+    /// kinematics (the tool path, the report) still come from `arm` or `model`, whose DOF
+    /// the FMU must have. Default: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fmu: Option<cosim_fmu::plant::FmuSource>,
     /// Gravitational acceleration in the arm's base frame (m/s², three finite numbers;
     /// `[0, 0, -9.81]` is Earth's with the base's z up); read [`StudyConfig::gravity`].
     /// Absent (the default): none for a built-in arm, Earth's for a model file
@@ -211,6 +218,7 @@ impl Default for StudyConfig {
             duration: 2.0,
             substeps: 1,
             plant_engine: cosim_plant::PlantEngine::Rigid,
+            fmu: None,
             gravity: None,
             reference: ReferenceConfig::default(),
             bounds: BoundsConfig::default(),
@@ -253,10 +261,9 @@ impl StudyConfig {
         }
     }
 
-    /// What builds the study's plant (with its arm): the engine, `substeps` per control
-    /// period, joint limits on. The one definition of a study's plant: in-process workers,
-    /// plant processes (its [`cosim_plant::PlantSpec::args`]), the report's replay and the
-    /// benchmarks all build it from this.
+    /// The built-in engine's plant (with its arm): the engine, `substeps` per control
+    /// period, joint limits on. What [`StudyConfig::plant_source`] builds when the study
+    /// has no FMU.
     pub fn plant_spec(&self) -> cosim_plant::PlantSpec {
         cosim_plant::PlantSpec {
             engine: self.plant_engine,
@@ -264,6 +271,30 @@ impl StudyConfig {
                 substeps: self.substeps,
                 joint_limits: true,
             },
+        }
+    }
+
+    /// What builds the study's plant (with its arm): the FMU if the study names one, else
+    /// the built-in engine ([`StudyConfig::plant_spec`]). The one definition of a study's
+    /// plant: in-process workers, plant processes (its
+    /// [`cosim_fmu::plant::PlantSource::args`]), the report's replay and the benchmarks
+    /// all build it from this.
+    pub fn plant_source(&self) -> cosim_fmu::plant::PlantSource {
+        match &self.fmu {
+            Some(source) => cosim_fmu::plant::PlantSource::Fmu {
+                source: source.clone(),
+                substeps: self.substeps,
+            },
+            None => cosim_fmu::plant::PlantSource::Engine(self.plant_spec()),
+        }
+    }
+
+    /// The study's plant in words, for reports and messages: `the FMU FILE` or `the
+    /// built-in rigid plant`.
+    pub fn plant_label(&self) -> String {
+        match &self.fmu {
+            Some(fmu) => format!("the FMU {}", fmu.file.display()),
+            None => format!("the built-in {} plant", self.plant_engine),
         }
     }
 

@@ -334,7 +334,23 @@ impl RunConfig {
             ));
         }
         let arm = s.arm_model().map_err(|e| bad("study.model", e))?;
-        s.validate_for(&arm)
+        s.validate_for(&arm)?;
+        if let Some(fmu) = &s.fmu {
+            let found = cosim_fmu::import::inspect(&fmu.file, arm.dof(), &fmu.map)
+                .map_err(|e| bad("study.fmu", e.0))?;
+            let gravity = s.gravity();
+            if !found.gravity && gravity != [0.0; 3] {
+                return Err(bad(
+                    "study.fmu",
+                    format!(
+                        "the FMU `{}` has no gravity parameters (gravity[1..3]) and the study has gravity [{}]: map the FMU's in study.fmu.map.gravity, or set study.gravity = [0, 0, 0] if the FMU models its own",
+                        found.model_name,
+                        gravity.map(cosim_model::show).join(", ")
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// The ensemble: workers (1 to [`MAX_WORKERS`], or 0 with hosts), host endpoints and
@@ -395,6 +411,20 @@ impl RunConfig {
         }
         if matches!(&e.plant_cmd, Some(c) if c.trim().is_empty()) {
             return Err(bad("ensemble.plant_cmd", "is empty"));
+        }
+        if self.study.fmu.is_some() {
+            if e.plant_cmd.is_some() {
+                return Err(bad(
+                    "ensemble.plant_cmd",
+                    "and study.fmu both give the plant: keep one (--plant-cmd or --plant-fmu)",
+                ));
+            }
+            if e.has_hosts() {
+                return Err(bad(
+                    "study.fmu",
+                    "an FMU plant runs on this machine's workers only: hosts (--connect, --hosts) are not sent the FMU; run it without hosts",
+                ));
+            }
         }
         Ok(())
     }

@@ -82,7 +82,7 @@ impl Bringup<'_> {
         let id = WorkerId(self.w);
         let step_timeout = Duration::from_millis(cfg.step_timeout_ms);
         for (launch, role) in [(&self.plant, "plant"), (&self.controller, "controller")] {
-            let substeps = [(ENV_SUBSTEPS, self.setup.plant.options.substeps.to_string())];
+            let substeps = [(ENV_SUBSTEPS, self.setup.plant.substeps().to_string())];
             let p = Proc::start(
                 launch,
                 role,

@@ -13,8 +13,8 @@ use super::queue::{JobQueue, Queued};
 use super::worker::{self, Channels, Readiness, Shared};
 use cosim_bus::shm;
 use cosim_bus::{Reference, RunNamespace};
+use cosim_fmu::plant::PlantSource;
 use cosim_model::model::ArmModel;
-use cosim_plant::PlantSpec;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Mutex};
@@ -29,9 +29,9 @@ pub struct EnsembleSetup {
     pub arm: ArmModel,
     /// How `cosim plant` is told the arm: `--arm NAME` (built-in) or `--model-json JSON`.
     pub(crate) plant_arm: Vec<String>,
-    /// The plant's engine and options (built-in plants; a `--plant-cmd` plant is told
-    /// the substeps in its environment): `StudyConfig::plant_spec`.
-    pub plant: PlantSpec,
+    /// The plant's engine and options, or its FMU (a `--plant-cmd` plant is told the
+    /// substeps in its environment): `StudyConfig::plant_source`.
+    pub plant: PlantSource,
     /// The reference trajectory.
     pub reference: Reference,
     /// Largest `lanes * n_params` of one episode.

@@ -34,6 +34,7 @@ mod tests {
     use super::super::super::config::EnsembleConfig;
     use super::*;
     use cosim_bus::Reference;
+    use cosim_fmu::plant::PlantSource;
     use cosim_model::model::ArmModel;
     use cosim_plant::PlantSpec;
 
@@ -46,10 +47,10 @@ mod tests {
             },
             arm: ArmModel::single_joint(),
             plant_arm: Vec::new(),
-            plant: PlantSpec {
+            plant: PlantSource::Engine(PlantSpec {
                 engine: cosim_plant::PlantEngine::Rapier,
                 ..PlantSpec::default()
-            },
+            }),
             reference: Reference {
                 tag: 1,
                 dt: 1e-3,

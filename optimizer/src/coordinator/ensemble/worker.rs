@@ -150,7 +150,7 @@ fn inproc_worker(w: u32, setup: &EnsembleSetup, ready: Sender<Readiness>, jobs: 
     let plant = match setup.plant.build(setup.arm.clone()) {
         Ok(p) => p,
         Err(e) => {
-            let _ = ready.send((w, Err(e.to_string())));
+            let _ = ready.send((w, Err(e)));
             return;
         }
     };
