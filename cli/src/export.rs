@@ -11,6 +11,10 @@
 //!
 //! The instantiation token is a hash of `arm.json`: the binary refuses an FMU whose
 //! description and resources are not from one export.
+//!
+//! With `--controller DIR/result.json [--point A|B|C|best]` it writes the tuned controller
+//! of that point instead ([`cosim_fmu::controller`]): `resources/controller.json` and
+//! `binaries/x86_64-linux/cosim_controller.so` (the same binary).
 
 use crate::plant::kinematics::DEFAULT_ARM;
 use anyhow::{bail, Context};
@@ -30,9 +34,33 @@ pub enum ExportCommand {
     Fmu(ExportFmuArgs),
 }
 
+/// Which point of a run `--controller` exports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum PointChoice {
+    /// The report's point A: least first objective on the front (best tracking).
+    #[value(name = "A", alias = "a")]
+    A,
+    /// The report's point B: the front's middle.
+    #[value(name = "B", alias = "b")]
+    B,
+    /// The report's point C: least second objective on the front.
+    #[value(name = "C", alias = "c")]
+    C,
+    /// The run's reported best (the knee of a two-objective front).
+    #[value(name = "best")]
+    Best,
+}
+
 /// Arguments of `cosim export fmu`.
 #[derive(Debug, clap::Args)]
 pub struct ExportFmuArgs {
+    /// A tuned controller instead of the arm: a run's result.json (or its directory). The
+    /// FMU takes reference and measured joint angles and rates and gives the torques.
+    #[arg(long, value_name = "RESULT", conflicts_with_all = ["arm", "model", "gravity", "step_size"])]
+    pub controller: Option<PathBuf>,
+    /// With --controller: which point of the run.
+    #[arg(long, value_enum, default_value = "A", requires = "controller")]
+    pub point: PointChoice,
     /// Built-in arm (default paper-6dof).
     #[arg(
         long,
@@ -57,9 +85,10 @@ pub struct ExportFmuArgs {
     /// The default experiment's communication step (s): the control period.
     #[arg(long, default_value_t = 1e-3, value_parser = crate::args::positive)]
     pub step_size: f64,
-    /// The default experiment's stop time (s).
-    #[arg(long, default_value_t = 1.0, value_parser = crate::args::positive)]
-    pub stop_time: f64,
+    /// The default experiment's stop time (s); default 1 (a controller's: its study's
+    /// episode length).
+    #[arg(long, value_parser = crate::args::positive)]
+    pub stop_time: Option<f64>,
     /// The FMU's binary (the cdylib of the cosim-fmu crate); default: libcosim_fmu.so
     /// beside this executable.
     #[arg(long, value_name = "FILE")]
@@ -123,6 +152,9 @@ pub fn find_binary(given: Option<&Path>) -> anyhow::Result<PathBuf> {
 
 /// Runs `cosim export fmu`.
 pub fn export_fmu(args: &ExportFmuArgs) -> anyhow::Result<()> {
+    if let Some(path) = &args.controller {
+        return export_controller(args, path);
+    }
     let arm = arm_of(args)?;
     arm.validate()
         .context("the arm cannot be simulated, so it cannot be an FMU")?;
@@ -140,10 +172,16 @@ pub fn export_fmu(args: &ExportFmuArgs) -> anyhow::Result<()> {
     let token = instantiation_token(&json);
     let options = DescriptionOptions {
         step_size: args.step_size,
-        stop_time: args.stop_time,
+        stop_time: args.stop_time.unwrap_or(1.0),
     };
     let xml = model_description(&resource, &token, &options);
-    write_fmu(&args.out, &xml, &json, &so)?;
+    write_fmu(
+        &args.out,
+        &xml,
+        (ARM_RESOURCE, &json),
+        MODEL_IDENTIFIER,
+        &so,
+    )?;
     println!(
         "wrote {}: FMI 3.0 co-simulation FMU of {} ({} joints; binary {})",
         args.out.display(),
@@ -154,9 +192,98 @@ pub fn export_fmu(args: &ExportFmuArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Writes the zip to a temporary file beside `out`, then renames it into place, so that a
-/// failed export leaves no partial FMU.
-fn write_fmu(out: &Path, xml: &str, json: &str, so: &[u8]) -> anyhow::Result<()> {
+/// `cosim export fmu --controller RESULT`: the controller of the chosen point of the run.
+fn export_controller(args: &ExportFmuArgs, path: &Path) -> anyhow::Result<()> {
+    use cosim_fmu::controller::{
+        controller_description, ControllerResource, CONTROLLER_IDENTIFIER, CONTROLLER_RESOURCE,
+    };
+    let file = if path.is_dir() {
+        path.join("result.json")
+    } else {
+        path.to_path_buf()
+    };
+    let text = std::fs::read_to_string(&file).with_context(|| {
+        format!(
+            "--controller {}: cannot read it (give a run's result.json or its directory)",
+            file.display()
+        )
+    })?;
+    let result = cosim_optimizer::coordinator::RunResult::from_json(&text)
+        .with_context(|| format!("--controller {}", file.display()))?;
+    let config = &result.config;
+    let arm = cosim_optimizer::coordinator::study_arm(config)
+        .with_context(|| format!("--controller {}: the study's arm", file.display()))?;
+    let (point, label) = match args.point {
+        PointChoice::Best => (result.best.clone(), "best".to_string()),
+        choice => {
+            let index = match choice {
+                PointChoice::A => 0,
+                PointChoice::B => 1,
+                _ => 2,
+            };
+            let chosen = cosim_report::points::select(&result)[index].clone();
+            (
+                chosen.point,
+                format!("{} ({})", chosen.role.letter(), chosen.meaning),
+            )
+        }
+    };
+    let (_, layout_flags) = cosim_optimizer::coordinator::controller_code(config);
+    let resource = ControllerResource {
+        description: format!(
+            "the {} of point {label} of the cosim run {}, tuned for the arm {} at dt = {} s",
+            config.study.controller,
+            file.display(),
+            arm.name,
+            config.study.dt
+        ),
+        controller: config.study.controller.to_string(),
+        layout_flags,
+        params: point.params.clone(),
+        dt: config.study.dt,
+        torque_limit: arm.joints.iter().map(|j| j.torque_limit).collect(),
+        joints: arm.joints.iter().map(|j| j.name.clone()).collect(),
+    };
+    resource.law().map_err(|e| {
+        anyhow::anyhow!(
+            "--controller {}: point {label} does not decode as a controller: {e}",
+            file.display()
+        )
+    })?;
+    let binary = find_binary(args.binary.as_deref())?;
+    let so = std::fs::read(&binary).with_context(|| format!("reading {}", binary.display()))?;
+    let json = resource.to_json();
+    let token = instantiation_token(&json);
+    let stop_time = args.stop_time.unwrap_or(config.study.duration);
+    let xml = controller_description(&resource, &token, stop_time);
+    write_fmu(
+        &args.out,
+        &xml,
+        (CONTROLLER_RESOURCE, &json),
+        CONTROLLER_IDENTIFIER,
+        &so,
+    )?;
+    println!(
+        "wrote {}: FMI 3.0 co-simulation FMU of the {} of point {label} ({} joints, sampled every {} s; binary {})",
+        args.out.display(),
+        config.study.controller,
+        arm.dof(),
+        config.study.dt,
+        binary.display()
+    );
+    Ok(())
+}
+
+/// Writes the zip (the description, the resource file `(name, text)` and the binary as
+/// `<identifier>.so`) to a temporary file beside `out`, then renames it into place, so that
+/// a failed export leaves no partial FMU.
+fn write_fmu(
+    out: &Path,
+    xml: &str,
+    resource: (&str, &str),
+    identifier: &str,
+    so: &[u8],
+) -> anyhow::Result<()> {
     let dir = match out.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -180,15 +307,12 @@ fn write_fmu(out: &Path, xml: &str, json: &str, so: &[u8]) -> anyhow::Result<()>
         zip.start_file("modelDescription.xml", deflated)?;
         zip.write_all(xml.as_bytes())?;
         zip.add_directory("resources/", deflated)?;
-        zip.start_file(format!("resources/{ARM_RESOURCE}"), deflated)?;
-        zip.write_all(json.as_bytes())?;
+        zip.start_file(format!("resources/{}", resource.0), deflated)?;
+        zip.write_all(resource.1.as_bytes())?;
         zip.add_directory("binaries/", deflated)?;
         zip.add_directory(format!("binaries/{PLATFORM}/"), deflated)?;
         let executable = deflated.unix_permissions(0o755);
-        zip.start_file(
-            format!("binaries/{PLATFORM}/{MODEL_IDENTIFIER}.so"),
-            executable,
-        )?;
+        zip.start_file(format!("binaries/{PLATFORM}/{identifier}.so"), executable)?;
         zip.write_all(so)?;
         zip.finish()?.sync_all()?;
         std::fs::rename(&tmp, out)?;

@@ -339,3 +339,214 @@ fn fmpy_validates_the_fmu_and_simulates_the_rigid_plants_trajectory() {
         );
     }
 }
+
+/// A tiny study of the paper's arm under `controller` (0.2 s, 4 particles, one iteration,
+/// in-process) in `dir/run`, whose report writes the traces of points A, B and C.
+fn tuned(dir: &Path, controller: &str) -> PathBuf {
+    let run = dir.join("run");
+    let done = cosim(&[
+        "run",
+        "--arm",
+        "paper-6dof",
+        "--controller",
+        controller,
+        "--duration",
+        "0.2",
+        "--population",
+        "4",
+        "--iterations",
+        "1",
+        "--transport",
+        "inproc",
+        "--quiet",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(
+        done.status.success(),
+        "cosim run failed: {}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    run
+}
+
+#[test]
+fn the_tuned_controller_as_an_fmu_gives_cosims_torques_bit_for_bit() {
+    use cosim_fmu::controller::{VR_QD_IN, VR_QD_REF, VR_Q_IN, VR_Q_REF, VR_TAU_OUT};
+    for controller in ["fuzzy-pid", "pid"] {
+        let dir = tempfile::tempdir().unwrap();
+        let run = tuned(dir.path(), controller);
+        let result = cosim_optimizer::coordinator::RunResult::from_json(
+            &std::fs::read_to_string(run.join("result.json")).unwrap(),
+        )
+        .unwrap();
+        let config = &result.config;
+        let arm = cosim_optimizer::coordinator::study_arm(config).unwrap();
+        let dof = arm.dof();
+        let reference =
+            cosim_optimizer::coordinator::build_reference(&config.study, &arm, 1).unwrap();
+        let dt = config.study.dt;
+        for point in ["A", "B", "C"] {
+            let case = format!("{controller}, point {point}");
+            let fmu = dir.path().join(format!("{point}.fmu"));
+            let done = cosim(&[
+                "export",
+                "fmu",
+                "--controller",
+                run.to_str().unwrap(),
+                "--point",
+                point,
+                "--out",
+                fmu.to_str().unwrap(),
+            ]);
+            assert!(
+                done.status.success(),
+                "{case}: {}",
+                String::from_utf8_lossy(&done.stderr)
+            );
+            let root = dir.path().join(format!("{point}-extracted"));
+            extract(&fmu, &root);
+            let json = std::fs::read_to_string(root.join("resources/controller.json")).unwrap();
+            let lib = Fmu::load(&root.join("binaries/x86_64-linux/cosim_controller.so"));
+            let inst =
+                Instance::new(&lib, &instantiation_token(&json), &root.join("resources")).unwrap();
+            assert_eq!(inst.initialise(0.0), Fmi3Status::Ok, "{case}");
+            // The replayed episode of the point, as the report wrote it: the controller's
+            // inputs and the torques it gave, every control step.
+            let trace = cosim_report::traces::Trace::read_csv(
+                &run.join(format!("traces_{point}.csv")),
+                dof,
+            )
+            .unwrap();
+            assert_eq!(trace.steps(), config.study.steps(), "{case}");
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            for k in 0..trace.steps() {
+                let at = k * dof..(k + 1) * dof;
+                assert_eq!(
+                    bits(&trace.q_ref[at.clone()]),
+                    bits(reference.q(k)),
+                    "{case}"
+                );
+                for (base, values) in [
+                    (VR_Q_REF, reference.q(k)),
+                    (VR_QD_REF, reference.qd(k)),
+                    (VR_Q_IN, &trace.q[at.clone()]),
+                    (VR_QD_IN, &trace.qd[at.clone()]),
+                ] {
+                    assert_eq!(inst.set(&vrs(base, dof), values), Fmi3Status::Ok, "{case}");
+                }
+                let tau = inst.get(&vrs(VR_TAU_OUT, dof)).unwrap();
+                assert_eq!(bits(&tau), bits(&trace.tau[at]), "{case}, step {k}");
+                assert_eq!(inst.step(k as f64 * dt, dt), Fmi3Status::Ok, "{case}");
+            }
+            // A step other than the tuned period is refused, saying why.
+            assert_ne!(
+                inst.step(trace.steps() as f64 * dt, 2.0 * dt),
+                Fmi3Status::Ok
+            );
+            assert!(
+                inst.messages()
+                    .iter()
+                    .any(|m| m.contains("steps only at that period")),
+                "{:?}",
+                inst.messages()
+            );
+        }
+    }
+    // What is not a run is refused, naming it.
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("nothing");
+    let out = dir.path().join("c.fmu");
+    let done = cosim(&[
+        "export",
+        "fmu",
+        "--controller",
+        missing.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!done.status.success());
+    let e = String::from_utf8_lossy(&done.stderr);
+    assert!(
+        e.contains("cannot read it (give a run's result.json or its directory)"),
+        "{e}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn fmpy_validates_the_controller_fmu_and_simulates_it() {
+    use cosim_fmu::controller::{VR_QD_IN, VR_QD_REF, VR_Q_IN, VR_Q_REF, VR_TAU_OUT};
+    let Some(python) = python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let run = tuned(dir.path(), "fuzzy-pid");
+    let fmu = dir.path().join("controller.fmu");
+    let done = cosim(&[
+        "export",
+        "fmu",
+        "--controller",
+        run.join("result.json").to_str().unwrap(),
+        "--point",
+        "best",
+        "--out",
+        fmu.to_str().unwrap(),
+    ]);
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let q_ref = [0.05, -0.04, 0.03, -0.02, 0.01, 0.02];
+    let stop = 0.05;
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fmpy/controller.py");
+    let done = Command::new(&python)
+        .arg(&script)
+        .arg(&fmu)
+        .arg(stop.to_string())
+        .arg(serde_json::to_string(&q_ref).unwrap())
+        .output()
+        .unwrap();
+    assert!(
+        done.status.success(),
+        "FMPy on the controller FMU failed: {}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let rows: Vec<serde_json::Value> = String::from_utf8(done.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(rows.len(), 51, "FMPy's output points");
+    // The same FMU driven here on the same constant inputs gives FMPy's torques.
+    let root = dir.path().join("extracted");
+    extract(&fmu, &root);
+    let json = std::fs::read_to_string(root.join("resources/controller.json")).unwrap();
+    let lib = Fmu::load(&root.join("binaries/x86_64-linux/cosim_controller.so"));
+    let inst = Instance::new(&lib, &instantiation_token(&json), &root.join("resources")).unwrap();
+    assert_eq!(inst.initialise(0.0), Fmi3Status::Ok);
+    let dof = q_ref.len();
+    assert_eq!(inst.set(&vrs(VR_Q_REF, dof), &q_ref), Fmi3Status::Ok);
+    for base in [VR_QD_REF, VR_Q_IN, VR_QD_IN] {
+        assert_eq!(inst.set(&vrs(base, dof), &[0.0; 6]), Fmi3Status::Ok);
+    }
+    for (k, row) in rows.iter().enumerate() {
+        let tau = inst.get(&vrs(VR_TAU_OUT, dof)).unwrap();
+        let fmpy: Vec<f64> = row["tau"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert_eq!(
+            tau.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            fmpy.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            "row {k}"
+        );
+        assert_eq!(inst.step(k as f64 * 1e-3, 1e-3), Fmi3Status::Ok);
+    }
+    assert!(
+        rows[1]["tau"][0].as_f64().unwrap() > 0.0,
+        "a positive error pushes: {}",
+        rows[1]
+    );
+}

@@ -76,22 +76,7 @@ impl TrackingController {
         if n_params != 3 * self.dof {
             return Err(WorkerStatus::BadParams);
         }
-        let mut gains = Vec::with_capacity(values.len() / 3);
-        for v in values.chunks_exact(3) {
-            let g = PidGains {
-                kp: v[0],
-                ki: v[1],
-                kd: v[2],
-            };
-            if !(g.kp.is_finite() && g.ki.is_finite() && g.kd.is_finite())
-                || g.kp < 0.0
-                || g.ki < 0.0
-                || g.kd < 0.0
-            {
-                return Err(WorkerStatus::BadParams);
-            }
-            gains.push(g);
-        }
+        let gains = crate::law::decode_pid_gains(values).ok_or(WorkerStatus::BadParams)?;
         self.law = Law::Pid(gains);
         Ok(())
     }

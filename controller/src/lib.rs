@@ -5,9 +5,12 @@
 //! - [`objectives`]: the one definition of the objectives ([`objectives::Objective`]: ITAE,
 //!   effort and the two norms), accumulated per lane.
 //! - [`TrackingController`]: the controller half of a worker (a law per joint per lane).
+//! - [`law::LaneLaw`]: one lane's law decoded from a particle's parameters, as the
+//!   controller FMU runs it.
 //! - [`serve`]: runs it as a worker's controller process.
 mod controller_node;
 pub mod kind;
+pub mod law;
 pub mod objectives;
 mod serve;
 

@@ -11,11 +11,10 @@
 //! of accept an empty list and refuse any value reference.
 
 use crate::fmi3::*;
-use crate::instance::{Arm, FmuError};
-use crate::layout::{instantiation_token, Resource, ARM_RESOURCE};
+use crate::instance::FmuError;
+use crate::model::Model;
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::Path;
 
 /// Marks a live [`Instance`] (a best-effort check of the pointers the importer passes).
 const INSTANCE_MAGIC: u64 = 0x636f_7369_6d46_4d55; // "cosimFMU"
@@ -28,13 +27,13 @@ struct Instance {
     name: String,
     environment: Fmi3InstanceEnvironment,
     log: Fmi3LogMessageCallback,
-    arm: Arm,
+    model: Model,
 }
 
 /// What `fmi3FMUState` points to: a copy of an instance's whole state.
 struct Snapshot {
     magic: u64,
-    arm: Arm,
+    model: Model,
 }
 
 /// Sends `message` to the importer's logger, if it gave one.
@@ -167,36 +166,6 @@ unsafe fn text<'a>(s: Fmi3String) -> Option<&'a str> {
     unsafe { CStr::from_ptr(s) }.to_str().ok()
 }
 
-/// The arm of the FMU whose resources are at `resource_path`, checked against `token`.
-fn load_arm(resource_path: Option<&str>, token: Option<&str>) -> Result<Resource, String> {
-    let dir = resource_path.ok_or(
-        "no resource path (null or not UTF-8): this FMU reads its arm from resources/arm.json; pass the path of the extracted FMU's resources/ directory",
-    )?;
-    let file = Path::new(dir).join(ARM_RESOURCE);
-    let json = std::fs::read_to_string(&file).map_err(|e| {
-        format!(
-            "cannot read the arm from {}: {e}; the FMU's resources/{ARM_RESOURCE} is missing (export the FMU again with `cosim export fmu`)",
-            file.display()
-        )
-    })?;
-    let expected = instantiation_token(&json);
-    match token {
-        Some(t) if t == expected => {}
-        given => {
-            return Err(format!(
-                "instantiation token {given:?} does not match this binary and {} (expected {expected:?}): the FMU's binary, resources and modelDescription.xml are not from one `cosim export fmu`",
-                file.display()
-            ))
-        }
-    }
-    serde_json::from_str(&json).map_err(|e| {
-        format!(
-            "{} is not the arm of a cosim FMU: {e}; export the FMU again with `cosim export fmu`",
-            file.display()
-        )
-    })
-}
-
 // ---------------------------------------------------------------------------------------
 // Inquire version and set debug logging
 // ---------------------------------------------------------------------------------------
@@ -276,7 +245,8 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     std::ptr::null_mut()
 }
 
-/// `fmi3InstantiateCoSimulation`: reads the arm from `resourcePath/arm.json`, checks the
+/// `fmi3InstantiateCoSimulation`: reads the model (`resourcePath/arm.json`, or
+/// `controller.json` for a controller FMU: [`Model::load`]), checks the
 /// instantiation token against it, and returns the instance, or null with the reason
 /// logged.
 ///
@@ -307,20 +277,19 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
                 text(resource_path),
             )
         };
-        let name = name.unwrap_or("cosim_arm").to_string();
+        let name = name.unwrap_or("cosim").to_string();
         if event_mode_used {
             return Err(format!(
                 "{name}: event mode was asked for, but this FMU has none (hasEventMode=\"false\"): instantiate it with eventModeUsed = false"
             ));
         }
-        let resource = load_arm(resources, token).map_err(|e| format!("{name}: {e}"))?;
-        let arm = Arm::new(resource.arm, resource.gravity).map_err(|e| format!("{name}: {e}"))?;
+        let model = Model::load(resources, token).map_err(|e| format!("{name}: {e}"))?;
         Ok(Box::new(Instance {
             magic: INSTANCE_MAGIC,
             name,
             environment: instance_environment,
             log: log_message,
-            arm,
+            model,
         }))
     }));
     match made {
@@ -385,7 +354,7 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
     _stop_time: f64,
 ) -> Fmi3Status {
     // SAFETY: per FMI 3.0.
-    unsafe { with_instance(instance, |i| i.arm.enter_initialization(start_time)) }
+    unsafe { with_instance(instance, |i| i.model.enter_initialization(start_time)) }
 }
 
 /// `fmi3ExitInitializationMode`: builds the plant from the parameters.
@@ -395,7 +364,7 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
 #[no_mangle]
 pub unsafe extern "C" fn fmi3ExitInitializationMode(instance: Fmi3Instance) -> Fmi3Status {
     // SAFETY: per FMI 3.0.
-    unsafe { with_instance(instance, |i| i.arm.exit_initialization()) }
+    unsafe { with_instance(instance, |i| i.model.exit_initialization()) }
 }
 
 /// `fmi3EnterEventMode`: refused (no event mode).
@@ -415,7 +384,7 @@ pub unsafe extern "C" fn fmi3EnterEventMode(instance: Fmi3Instance) -> Fmi3Statu
 #[no_mangle]
 pub unsafe extern "C" fn fmi3Terminate(instance: Fmi3Instance) -> Fmi3Status {
     // SAFETY: per FMI 3.0.
-    unsafe { with_instance(instance, |i| i.arm.terminate()) }
+    unsafe { with_instance(instance, |i| i.model.terminate()) }
 }
 
 /// `fmi3Reset`: back to the state after instantiation, with the start values.
@@ -427,7 +396,7 @@ pub unsafe extern "C" fn fmi3Reset(instance: Fmi3Instance) -> Fmi3Status {
     // SAFETY: per FMI 3.0.
     unsafe {
         with_instance(instance, |i| {
-            i.arm.reset();
+            i.model.reset();
             Ok(())
         })
     }
@@ -454,7 +423,7 @@ pub unsafe extern "C" fn fmi3GetFloat64(
         with_instance(instance, |i| {
             let vrs = slice(value_references, n_value_references, "valueReferences")?;
             let out = slice_mut(values, n_values, "values")?;
-            i.arm.get_f64(vrs, out)
+            i.model.get_f64(vrs, out)
         })
     }
 }
@@ -476,7 +445,7 @@ pub unsafe extern "C" fn fmi3SetFloat64(
         with_instance(instance, |i| {
             let vrs = slice(value_references, n_value_references, "valueReferences")?;
             let v = slice(values, n_values, "values")?;
-            i.arm.set_f64(vrs, v)
+            i.model.set_f64(vrs, v)
         })
     }
 }
@@ -498,7 +467,7 @@ pub unsafe extern "C" fn fmi3GetUInt32(
         with_instance(instance, |i| {
             let vrs = slice(value_references, n_value_references, "valueReferences")?;
             let out = slice_mut(values, n_values, "values")?;
-            i.arm.get_u32(vrs, out)
+            i.model.get_u32(vrs, out)
         })
     }
 }
@@ -520,7 +489,7 @@ pub unsafe extern "C" fn fmi3SetUInt32(
         with_instance(instance, |i| {
             let vrs = slice(value_references, n_value_references, "valueReferences")?;
             let v = slice(values, n_values, "values")?;
-            i.arm.set_u32(vrs, v)
+            i.model.set_u32(vrs, v)
         })
     }
 }
@@ -763,7 +732,7 @@ pub unsafe extern "C" fn fmi3GetFMUState(
                 .ok_or_else(|| FmuError("fmi3GetFMUState: FMUState is a null pointer".into()))?;
             match slot.cast::<Snapshot>().as_mut() {
                 Some(existing) if existing.magic == SNAPSHOT_MAGIC => {
-                    existing.arm = i.arm.clone();
+                    existing.model = i.model.clone();
                 }
                 Some(_) => {
                     return Err(FmuError(
@@ -773,7 +742,7 @@ pub unsafe extern "C" fn fmi3GetFMUState(
                 None => {
                     let snapshot = Box::new(Snapshot {
                         magic: SNAPSHOT_MAGIC,
-                        arm: i.arm.clone(),
+                        model: i.model.clone(),
                     });
                     *slot = Box::into_raw(snapshot).cast();
                 }
@@ -797,12 +766,12 @@ pub unsafe extern "C" fn fmi3SetFMUState(
     unsafe {
         with_instance(instance, |i| match fmu_state.cast::<Snapshot>().as_ref() {
             Some(s) if s.magic == SNAPSHOT_MAGIC => {
-                if s.arm.dof() != i.arm.dof() {
+                if !s.model.same_kind(&i.model) {
                     return Err(FmuError(
-                        "fmi3SetFMUState: the state is of another arm's FMU".into(),
+                        "fmi3SetFMUState: the state is of another FMU (another arm, or a controller)".into(),
                     ));
                 }
-                i.arm = s.arm.clone();
+                i.model = s.model.clone();
                 Ok(())
             }
             Some(_) => Err(FmuError(
@@ -1204,12 +1173,12 @@ pub unsafe extern "C" fn fmi3EnterStepMode(instance: Fmi3Instance) -> Fmi3Status
     // SAFETY: per FMI 3.0.
     unsafe {
         with_instance(instance, |i| {
-            if i.arm.mode() == crate::instance::Mode::Step {
+            if i.model.mode() == crate::instance::Mode::Step {
                 Ok(())
             } else {
                 Err(FmuError(format!(
                     "fmi3EnterStepMode in state {:?}: this FMU has no event mode; it is in step mode after fmi3ExitInitializationMode",
-                    i.arm.mode()
+                    i.model.mode()
                 )))
             }
         })
@@ -1238,7 +1207,8 @@ pub unsafe extern "C" fn fmi3GetOutputDerivatives(
     }
 }
 
-/// `fmi3DoStep`: holds the torques over the step and advances the arm; never returns early
+/// `fmi3DoStep`: the arm holds the torques over the step and advances (a controller commits
+/// its sample); never returns early
 /// and never asks for event handling or termination.
 ///
 /// # Safety
@@ -1259,7 +1229,7 @@ pub unsafe extern "C" fn fmi3DoStep(
     unsafe {
         with_instance(instance, |i| {
             let result = i
-                .arm
+                .model
                 .do_step(current_communication_point, communication_step_size);
             for flag in [event_handling_needed, terminate_simulation, early_return] {
                 if let Some(f) = flag.as_mut() {
@@ -1267,7 +1237,7 @@ pub unsafe extern "C" fn fmi3DoStep(
                 }
             }
             if let Some(t) = last_successful_time.as_mut() {
-                *t = i.arm.time();
+                *t = i.model.time();
             }
             result
         })

@@ -194,7 +194,7 @@ impl Default for DescriptionOptions {
 }
 
 /// XML-escapes `text` for an attribute value.
-fn escape(text: &str) -> String {
+pub(crate) fn escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
         match c {
@@ -212,7 +212,7 @@ fn escape(text: &str) -> String {
 
 /// A number as the description writes it: Rust's shortest form that reads back to the
 /// same bits (`xs:double` accepts it).
-fn num(v: f64) -> String {
+pub(crate) fn num(v: f64) -> String {
     format!("{v:?}")
 }
 

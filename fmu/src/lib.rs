@@ -9,15 +9,20 @@
 //! - what an FMU of an arm declares ([`layout`]): its variables and value references and
 //!   the `modelDescription.xml` text, which `cosim export fmu` writes.
 //!
-//! [`instance`] is one instance's state machine in safe Rust; [`fmi3`] the C types. With
+//! The same binary is a tuned controller's FMU ([`controller`]) when its resources hold
+//! `controller.json` instead of `arm.json` ([`model::Model`]).
+//!
+//! [`instance`] is one arm instance's state machine in safe Rust; [`fmi3`] the C types. With
 //! the feature `import`, `import::FmuPlant` runs an FMI 3.0 co-simulation FMU as a
 //! [`cosim_plant::Plant`], and `plant::PlantSource` is a study's plant, a built-in engine or
 //! an FMU (`--plant-fmu`, `[study.fmu]`). See `docs/fmi.md` for what is supported.
 pub mod api;
+pub mod controller;
 pub mod fmi3;
 #[cfg(feature = "import")]
 pub mod import;
 pub mod instance;
 pub mod layout;
+pub mod model;
 #[cfg(feature = "import")]
 pub mod plant;
