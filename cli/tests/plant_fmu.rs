@@ -331,3 +331,51 @@ fn an_instance_that_fails_mid_episode_is_a_diverged_lane_on_every_transport() {
         "extracted FMUs left behind"
     );
 }
+
+#[test]
+fn killed_fmu_plants_are_restarted_and_leave_no_extracted_fmu_behind() {
+    // `cosim stress` with the FMU as the plant: plant and controller processes killed with
+    // SIGKILL mid-run are restarted, every episode comes back with the fault-free
+    // in-process numbers, and a killed plant's extracted FMU (which it cannot remove
+    // itself) is removed by the plant that replaces it.
+    let dir = tempfile::tempdir().unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let fmu = export(dir.path(), "paper", "paper-6dof");
+    let out = ok(
+        cosim(
+            &[
+                "stress",
+                "--plant-fmu",
+                fmu.to_str().unwrap(),
+                "--workers",
+                "2",
+                "--lanes",
+                "4",
+                "--episodes",
+                "30",
+                "--kills",
+                "4",
+                "--json",
+            ],
+            tmp.path(),
+        ),
+        "cosim stress --plant-fmu",
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for (key, want) in [
+        ("completed", 30),
+        ("lost", 0),
+        ("duplicated", 0),
+        ("differing", 0),
+        ("kills", 4),
+        ("leftover_shm", 0),
+        ("leftover_processes", 0),
+    ] {
+        assert_eq!(report[key], want, "{key}: {report}");
+    }
+    assert_eq!(
+        leftovers(tmp.path()),
+        Vec::<String>::new(),
+        "extracted FMUs left behind"
+    );
+}

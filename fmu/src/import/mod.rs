@@ -149,11 +149,37 @@ impl Drop for Extracted {
     }
 }
 
+/// The prefix of an extracted FMU's directory: `cosim-fmu-<pid>-<n>`.
+const EXTRACTED_PREFIX: &str = "cosim-fmu-";
+
+/// Removes the extracted FMUs under `tmp` of processes that no longer run: a plant process
+/// killed (SIGKILL, a crash) cannot remove its own, and its replacement, extracting again,
+/// removes it. A directory whose process id is alive (or reused) is left alone.
+fn remove_orphans(tmp: &Path) {
+    let Ok(entries) = std::fs::read_dir(tmp) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix(EXTRACTED_PREFIX)) else {
+            continue;
+        };
+        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        if pid != std::process::id() && !Path::new("/proc").join(pid.to_string()).exists() {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
+}
+
 /// Extracts the FMU (a zip) at `fmu` into a new temporary directory (zip entries that
-/// would leave it are refused by the zip crate).
+/// would leave it are refused by the zip crate), first removing the extractions of dead
+/// processes ([`remove_orphans`]).
 fn extract(fmu: &Path) -> Result<Extracted, ImportError> {
     use std::sync::atomic::{AtomicU64, Ordering};
     static NEXT: AtomicU64 = AtomicU64::new(0);
+    remove_orphans(&std::env::temp_dir());
     let file = std::fs::File::open(fmu)
         .map_err(|e| ImportError(format!("cannot open the FMU {}: {e}", fmu.display())))?;
     let mut zip = zip::ZipArchive::new(file).map_err(|e| {
@@ -163,7 +189,7 @@ fn extract(fmu: &Path) -> Result<Extracted, ImportError> {
         ))
     })?;
     let dir = std::env::temp_dir().join(format!(
-        "cosim-fmu-{}-{}",
+        "{EXTRACTED_PREFIX}{}-{}",
         std::process::id(),
         NEXT.fetch_add(1, Ordering::Relaxed)
     ));
