@@ -89,6 +89,10 @@ pub struct ExportFmuArgs {
     /// episode length).
     #[arg(long, value_parser = crate::args::positive)]
     pub stop_time: Option<f64>,
+    /// The FMI version of the FMU: 3 (the default) or 2 (for tools that read only FMI
+    /// 2.0; the same binary serves both). A controller is exported as FMI 3.0 only.
+    #[arg(long, default_value_t = 3, value_parser = clap::builder::RangedU64ValueParser::<u8>::new().range(2..=3))]
+    pub fmi_version: u8,
     /// The FMU's binary (the cdylib of the cosim-fmu crate); default: libcosim_fmu.so
     /// beside this executable.
     #[arg(long, value_name = "FILE")]
@@ -153,6 +157,9 @@ pub fn find_binary(given: Option<&Path>) -> anyhow::Result<PathBuf> {
 /// Runs `cosim export fmu`.
 pub fn export_fmu(args: &ExportFmuArgs) -> anyhow::Result<()> {
     if let Some(path) = &args.controller {
+        if args.fmi_version != 3 {
+            bail!("--fmi-version {}: a controller is exported as FMI 3.0 only so far; leave out --fmi-version", args.fmi_version);
+        }
         return export_controller(args, path);
     }
     let arm = arm_of(args)?;
@@ -174,17 +181,28 @@ pub fn export_fmu(args: &ExportFmuArgs) -> anyhow::Result<()> {
         step_size: args.step_size,
         stop_time: args.stop_time.unwrap_or(1.0),
     };
-    let xml = model_description(&resource, &token, &options);
+    let xml = if args.fmi_version == 2 {
+        cosim_fmu::layout::model_description_2(&resource, &token, &options)
+    } else {
+        model_description(&resource, &token, &options)
+    };
+    // FMI 2.0 names the platform directory `linux64`, FMI 3.0 `x86_64-linux`.
+    let platform = if args.fmi_version == 2 {
+        cosim_fmu::layout::PLATFORM_2
+    } else {
+        PLATFORM
+    };
     write_fmu(
         &args.out,
         &xml,
         (ARM_RESOURCE, &json),
-        MODEL_IDENTIFIER,
+        (platform, MODEL_IDENTIFIER),
         &so,
     )?;
     println!(
-        "wrote {}: FMI 3.0 co-simulation FMU of {} ({} joints; binary {})",
+        "wrote {}: FMI {}.0 co-simulation FMU of {} ({} joints; binary {})",
         args.out.display(),
+        args.fmi_version,
         resource.arm.name,
         resource.arm.dof(),
         binary.display()
@@ -260,7 +278,7 @@ fn export_controller(args: &ExportFmuArgs, path: &Path) -> anyhow::Result<()> {
         &args.out,
         &xml,
         (CONTROLLER_RESOURCE, &json),
-        CONTROLLER_IDENTIFIER,
+        (PLATFORM, CONTROLLER_IDENTIFIER),
         &so,
     )?;
     println!(
@@ -275,13 +293,13 @@ fn export_controller(args: &ExportFmuArgs, path: &Path) -> anyhow::Result<()> {
 }
 
 /// Writes the zip (the description, the resource file `(name, text)` and the binary as
-/// `<identifier>.so`) to a temporary file beside `out`, then renames it into place, so that
-/// a failed export leaves no partial FMU.
+/// `binaries/<platform>/<identifier>.so`) to a temporary file beside `out`, then renames
+/// it into place, so that a failed export leaves no partial FMU.
 fn write_fmu(
     out: &Path,
     xml: &str,
     resource: (&str, &str),
-    identifier: &str,
+    (platform, identifier): (&str, &str),
     so: &[u8],
 ) -> anyhow::Result<()> {
     let dir = match out.parent() {
@@ -310,9 +328,9 @@ fn write_fmu(
         zip.start_file(format!("resources/{}", resource.0), deflated)?;
         zip.write_all(resource.1.as_bytes())?;
         zip.add_directory("binaries/", deflated)?;
-        zip.add_directory(format!("binaries/{PLATFORM}/"), deflated)?;
+        zip.add_directory(format!("binaries/{platform}/"), deflated)?;
         let executable = deflated.unix_permissions(0o755);
-        zip.start_file(format!("binaries/{PLATFORM}/{identifier}.so"), executable)?;
+        zip.start_file(format!("binaries/{platform}/{identifier}.so"), executable)?;
         zip.write_all(so)?;
         zip.finish()?.sync_all()?;
         std::fs::rename(&tmp, out)?;

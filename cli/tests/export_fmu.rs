@@ -263,12 +263,20 @@ fn fmpy_validates_the_fmu_and_simulates_the_rigid_plants_trajectory() {
     let Some(python) = python() else { return };
     let dir = tempfile::tempdir().unwrap();
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fmpy/simulate.py");
-    for (arm, gravity) in [
-        ("paper-6dof", [0.0, 0.0, -9.81]),
-        ("single-joint", [0.0; 3]),
+    // Both FMI versions of each arm: the same binary behind FMI 3.0's and FMI 2.0's
+    // functions gives the same trajectory.
+    for (arm, gravity, version) in [
+        ("paper-6dof", [0.0, 0.0, -9.81], "3"),
+        ("single-joint", [0.0; 3], "3"),
+        ("paper-6dof", [0.0, 0.0, -9.81], "2"),
+        ("single-joint", [0.0; 3], "2"),
     ] {
         let g = gravity.map(|v| v.to_string()).join(",");
-        let fmu = export(dir.path(), arm, &["--arm", arm, "--gravity", &g]);
+        let fmu = export(
+            dir.path(),
+            &format!("{arm}-fmi{version}"),
+            &["--arm", arm, "--gravity", &g, "--fmi-version", version],
+        );
         let model = arm
             .parse::<cosim_model::model::BuiltinArm>()
             .unwrap()
@@ -288,7 +296,7 @@ fn fmpy_validates_the_fmu_and_simulates_the_rigid_plants_trajectory() {
             .unwrap();
         assert!(
             done.status.success(),
-            "FMPy on the {arm} FMU failed: {}",
+            "FMPy on the {arm} FMU (FMI {version}) failed: {}",
             String::from_utf8_lossy(&done.stderr)
         );
         let rows: Vec<serde_json::Value> = String::from_utf8(done.stdout)

@@ -1,6 +1,6 @@
-//! `--plant-fmu`: cosim's arm exported as an FMU and loaded back as the study's plant gives
-//! the built-in rigid plant's evaluations bit for bit, over shared memory with two workers
-//! and in-process, with and without gravity; a wrong FMU is refused before anything
+//! `--plant-fmu`: cosim's arm exported as an FMU (FMI 3.0 and 2.0) and loaded back as the
+//! study's plant gives the built-in rigid plant's evaluations bit for bit, over shared
+//! memory with two workers and in-process, with and without gravity; a wrong FMU is refused before anything
 //! starts, naming what is wrong; an instance that fails mid-episode is a diverged lane,
 //! the same on every transport; and no extracted FMU is left behind.
 #![allow(clippy::unwrap_used)] // a test that cannot unwrap has failed, with its message
@@ -28,23 +28,26 @@ fn ok(out: Output, what: &str) -> Output {
     out
 }
 
-/// The arm `arm` exported to `dir/NAME.fmu`.
+/// The arm `arm` exported to `dir/NAME.fmu` (FMI 3.0).
 fn export(dir: &Path, name: &str, arm: &str) -> PathBuf {
+    export_version(dir, name, arm, "3")
+}
+
+/// The arm `arm` exported to `dir/NAME.fmu` as FMI `version` (2 or 3).
+fn export_version(dir: &Path, name: &str, arm: &str, version: &str) -> PathBuf {
     let fmu = dir.join(format!("{name}.fmu"));
-    ok(
-        cosim(
-            &[
-                "export",
-                "fmu",
-                "--arm",
-                arm,
-                "--out",
-                fmu.to_str().unwrap(),
-            ],
-            dir,
-        ),
-        "cosim export fmu",
-    );
+    let out = fmu.to_str().unwrap();
+    let args = [
+        "export",
+        "fmu",
+        "--arm",
+        arm,
+        "--fmi-version",
+        version,
+        "--out",
+        out,
+    ];
+    ok(cosim(&args, dir), "cosim export fmu");
     fmu
 }
 
@@ -115,6 +118,8 @@ fn the_exported_arm_as_the_plant_gives_the_rigid_plants_evaluations_bit_for_bit(
     let tmp = tempfile::tempdir().unwrap();
     let fmu = export(dir.path(), "paper", "paper-6dof");
     let fmu = fmu.to_str().unwrap();
+    let fmu2 = export_version(dir.path(), "paper-fmi2", "paper-6dof", "2");
+    let fmu2 = fmu2.to_str().unwrap();
     for gravity in ["0,0,0", "0,0,-9.81"] {
         let run = |name: &str, extra: &[&str]| {
             let mut flags = vec!["--gravity", gravity];
@@ -132,6 +137,15 @@ fn the_exported_arm_as_the_plant_gives_the_rigid_plants_evaluations_bit_for_bit(
             &["--plant-fmu", fmu, "--transport", "shm", "--workers", "2"],
         );
         let inproc = run("fmu-inproc", &["--plant-fmu", fmu, "--transport", "inproc"]);
+        // The same arm as an FMI 2.0 FMU: the same binary behind FMI 2.0's functions.
+        let fmi2 = run(
+            "fmu2-shm",
+            &["--plant-fmu", fmu2, "--transport", "shm", "--workers", "2"],
+        );
+        assert_eq!(
+            fmi2["evaluations"], rigid["evaluations"],
+            "gravity {gravity}: FMI 2.0"
+        );
         let evaluations = |v: &serde_json::Value| v["evaluations"].clone();
         assert!(evaluations(&rigid).as_array().is_some_and(|e| e.len() >= 4));
         assert_eq!(
@@ -199,9 +213,9 @@ fn a_wrong_fmu_is_refused_before_anything_starts() {
         "bad-xml",
         &description("</ModelStructure>", "</Modelstructure>"),
     );
-    let fmi2 = edited(
-        "fmi2",
-        &description(r#"fmiVersion="3.0""#, r#"fmiVersion="2.0""#),
+    let fmi1 = edited(
+        "fmi1",
+        &description(r#"fmiVersion="3.0""#, r#"fmiVersion="1.0""#),
     );
     let not_zip = dir.path().join("not-a-zip.fmu");
     std::fs::write(&not_zip, "this is not an FMU").unwrap();
@@ -234,8 +248,8 @@ fn a_wrong_fmu_is_refused_before_anything_starts() {
         ),
         (vec!["--plant-fmu".into(), p(&bad_xml)], "not well-formed XML"),
         (
-            vec!["--plant-fmu".into(), p(&fmi2)],
-            "is FMI 2.0: only FMI 3.0 co-simulation FMUs can be plants so far",
+            vec!["--plant-fmu".into(), p(&fmi1)],
+            "is FMI 1.0: only FMI 2.0 and 3.0 co-simulation FMUs can be plants",
         ),
         (
             vec!["--plant-fmu".into(), p(&not_zip)],
@@ -325,6 +339,24 @@ fn an_instance_that_fails_mid_episode_is_a_diverged_lane_on_every_transport() {
     );
     assert_eq!(shm["evaluations"], rigid["evaluations"]);
     assert_eq!(inproc["evaluations"], rigid["evaluations"]);
+    // An FMI 2.0 FMU's printf-like logger reaches the plant's log the same way.
+    let fmu2 = export_version(dir.path(), "paper-fmi2", "paper-6dof", "2");
+    let (fmi2, said) = run(
+        "fmi2",
+        &[
+            "--plant-fmu",
+            fmu2.to_str().unwrap(),
+            "--transport",
+            "inproc",
+        ],
+    );
+    assert!(
+        said.contains("lane 0: fmi2DoStep failed at t = 0 s")
+            && said.contains("the FMU said: Error [logStatusError] lane0: fmi3DoStep")
+            && said.contains("became non-finite"),
+        "{said}"
+    );
+    assert_eq!(fmi2["evaluations"], rigid["evaluations"]);
     assert_eq!(
         leftovers(tmp.path()),
         Vec::<String>::new(),

@@ -25,8 +25,10 @@ use std::fmt::Write as _;
 pub const MODEL_IDENTIFIER: &str = "cosim_arm";
 /// The arm's file among the FMU's resources (`resources/arm.json`).
 pub const ARM_RESOURCE: &str = "arm.json";
-/// The binary's platform directory in the FMU (`binaries/x86_64-linux/`).
+/// The binary's platform directory in an FMI 3.0 FMU (`binaries/x86_64-linux/`).
 pub const PLATFORM: &str = "x86_64-linux";
+/// The binary's platform directory in an FMI 2.0 FMU (`binaries/linux64/`).
+pub const PLATFORM_2: &str = "linux64";
 /// The version of this crate: part of the instantiation token, so that a binary of another
 /// cosim version refuses the FMU's resources rather than reading them differently.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
@@ -314,6 +316,139 @@ pub fn model_description(resource: &Resource, token: &str, options: &Description
         let _ = writeln!(x, r#"    <InitialUnknown valueReference="{}"/>"#, v.vr());
     }
     x.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
+    x
+}
+
+/// The FMI 2.0 `modelDescription.xml` of the FMU of `resource` (the same variables and
+/// value references as [`model_description`]'s, `substeps` an Integer; no `time`
+/// variable, which FMI 2.0 does not need), whose `resources/arm.json` hashes to `token`
+/// (the `guid`). The same binary serves it through its FMI 2.0 functions
+/// ([`crate::api2`]).
+pub fn model_description_2(
+    resource: &Resource,
+    token: &str,
+    options: &DescriptionOptions,
+) -> String {
+    let model = &resource.arm;
+    let dof = model.dof();
+    let name = escape(&model.name);
+    let joints: Vec<String> = model.joints.iter().map(|j| escape(&j.name)).collect();
+    let mut x = String::new();
+    let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        x,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{name}" guid="{token}" description="cosim's rigid-body plant of the arm {name} ({dof} revolute joints): joint torques in, joint angles and rates out (RK4, viscous damping, armature, torque limits and joint limits of the model)" generationTool="cosim {VERSION}" variableNamingConvention="structured" numberOfEventIndicators="0">"#
+    );
+    let _ = writeln!(
+        x,
+        r#"  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="false" providesDirectionalDerivative="false"/>"#
+    );
+    x.push_str(
+        r#"  <UnitDefinitions>
+    <Unit name="rad"><BaseUnit rad="1"/></Unit>
+    <Unit name="rad/s"><BaseUnit s="-1" rad="1"/></Unit>
+    <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="N.m.s/rad"><BaseUnit kg="1" m="2" s="-1" rad="-1"/></Unit>
+    <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logStatusError" description="Errors: a call the FMU refuses (a wrong value reference, a non-finite torque, a call in the wrong state) or a step it cannot take, with what to do."/>
+  </LogCategories>
+"#,
+    );
+    let _ = writeln!(
+        x,
+        r#"  <DefaultExperiment startTime="0.0" stopTime="{}" stepSize="{}"/>"#,
+        num(options.stop_time),
+        num(options.step_size)
+    );
+    x.push_str("  <ModelVariables>\n");
+    let axes = ["x", "y", "z"];
+    let vars: Vec<Var> = Var::all(dof)
+        .into_iter()
+        .filter(|v| *v != Var::Time)
+        .collect();
+    let mut outputs = Vec::new();
+    for (index, var) in vars.iter().enumerate() {
+        let (vr, n) = (var.vr(), var.name());
+        let sv = |attrs: String, description: String, element: String| {
+            format!(
+                r#"<ScalarVariable name="{n}" valueReference="{vr}" {attrs} description="{description}">{element}</ScalarVariable>"#
+            )
+        };
+        let line = match *var {
+            Var::Time => continue,
+            Var::Tau(i) => sv(
+                r#"causality="input" variability="continuous""#.into(),
+                format!(
+                    "torque of joint {} ({}), held over a communication step, clamped to +-{} N.m",
+                    i + 1,
+                    joints[i],
+                    num(model.joints[i].torque_limit)
+                ),
+                r#"<Real unit="N.m" start="0.0"/>"#.into(),
+            ),
+            Var::Q(i) | Var::Qd(i) => {
+                outputs.push(index + 1);
+                let (what, unit) = if matches!(var, Var::Q(_)) {
+                    ("angle", "rad")
+                } else {
+                    ("rate", "rad/s")
+                };
+                sv(
+                    r#"causality="output" variability="continuous" initial="calculated""#.into(),
+                    format!("{what} of joint {} ({})", i + 1, joints[i]),
+                    format!(r#"<Real unit="{unit}"/>"#),
+                )
+            }
+            Var::Damping(i) => sv(
+                r#"causality="parameter" variability="fixed" initial="exact""#.into(),
+                format!("viscous damping of joint {} ({})", i + 1, joints[i]),
+                format!(
+                    r#"<Real unit="N.m.s/rad" min="0.0" start="{}"/>"#,
+                    num(model.joints[i].damping)
+                ),
+            ),
+            Var::Q0(i) | Var::Qd0(i) => {
+                let (what, unit) = if matches!(var, Var::Q0(_)) {
+                    ("angle", "rad")
+                } else {
+                    ("rate", "rad/s")
+                };
+                sv(
+                    r#"causality="parameter" variability="fixed" initial="exact""#.into(),
+                    format!("initial {what} of joint {} ({})", i + 1, joints[i]),
+                    format!(r#"<Real unit="{unit}" start="0.0"/>"#),
+                )
+            }
+            Var::Gravity(k) => sv(
+                r#"causality="parameter" variability="tunable" initial="exact""#.into(),
+                format!(
+                    "gravitational acceleration along the base's {} axis",
+                    axes[k]
+                ),
+                format!(
+                    r#"<Real unit="m/s2" start="{}"/>"#,
+                    num(resource.gravity[k])
+                ),
+            ),
+            Var::Substeps => sv(
+                r#"causality="parameter" variability="fixed" initial="exact""#.into(),
+                "RK4 steps per communication step".into(),
+                format!(r#"<Integer min="1" max="{MAX_SUBSTEPS}" start="1"/>"#),
+            ),
+        };
+        let _ = writeln!(x, "    {line}");
+    }
+    x.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
+    for i in &outputs {
+        let _ = writeln!(x, r#"      <Unknown index="{i}"/>"#);
+    }
+    x.push_str("    </Outputs>\n    <InitialUnknowns>\n");
+    for i in &outputs {
+        let _ = writeln!(x, r#"      <Unknown index="{i}"/>"#);
+    }
+    x.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
     x
 }
 

@@ -10,14 +10,17 @@
 //!   the `modelDescription.xml` text, which `cosim export fmu` writes.
 //!
 //! The same binary is a tuned controller's FMU ([`controller`]) when its resources hold
-//! `controller.json` instead of `arm.json` ([`model::Model`]).
+//! `controller.json` instead of `arm.json` ([`model::Model`]), and an FMI 2.0 FMU through
+//! its FMI 2.0 functions ([`api2`], [`fmi2`]; `layout::model_description_2`).
 //!
 //! [`instance`] is one arm instance's state machine in safe Rust; [`fmi3`] the C types. With
 //! the feature `import`, `import::FmuPlant` runs an FMI 3.0 co-simulation FMU as a
 //! [`cosim_plant::Plant`], and `plant::PlantSource` is a study's plant, a built-in engine or
 //! an FMU (`--plant-fmu`, `[study.fmu]`). See `docs/fmi.md` for what is supported.
 pub mod api;
+pub mod api2;
 pub mod controller;
+pub mod fmi2;
 pub mod fmi3;
 #[cfg(feature = "import")]
 pub mod import;

@@ -298,9 +298,9 @@ fn malformed_fmus_are_refused_naming_what_is_wrong() {
             "has no variable `q[2]` (a joint angle",
         ),
         (
-            Box::new(|d| md(d, r#"fmiVersion="3.0""#, r#"fmiVersion="2.0""#)),
+            Box::new(|d| md(d, r#"fmiVersion="3.0""#, r#"fmiVersion="1.0""#)),
             6,
-            "is FMI 2.0",
+            "is FMI 1.0: only FMI 2.0 and 3.0 co-simulation FMUs can be plants",
         ),
         (
             Box::new(|d| md(d, "<CoSimulation ", "<ModelExchange ")),

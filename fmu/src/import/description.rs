@@ -49,6 +49,9 @@ pub fn parse_description(xml: &str) -> Result<Description, ImportError> {
         variables: HashMap::new(),
     };
     let mut depth_path: Vec<Vec<u8>> = Vec::new();
+    // FMI 2.0: the ScalarVariable being read (its type is its child element) and whether
+    // it gave a variability.
+    let mut scalar: Option<(String, bool)> = None;
     loop {
         let event = reader.read_event().map_err(|e| {
             ImportError(format!(
@@ -87,12 +90,32 @@ pub fn parse_description(xml: &str) -> Result<Description, ImportError> {
             (0, b"fmiModelDescription") => {
                 d.fmi_version = get("fmiVersion").unwrap_or_default();
                 d.model_name = get("modelName").unwrap_or_default();
-                d.token = get("instantiationToken").unwrap_or_default();
+                // FMI 3.0's instantiationToken is FMI 2.0's guid.
+                d.token = get("instantiationToken")
+                    .or_else(|| get("guid"))
+                    .unwrap_or_default();
             }
             (1, b"CoSimulation") => {
                 d.cs_model_identifier = get("modelIdentifier");
-                d.can_get_and_set_state =
-                    get("canGetAndSetFMUState").is_some_and(|v| v.trim() == "true");
+                // FMI 3.0 spells it FMUState, FMI 2.0 FMUstate.
+                d.can_get_and_set_state = get("canGetAndSetFMUState")
+                    .or_else(|| get("canGetAndSetFMUstate"))
+                    .is_some_and(|v| v.trim() == "true");
+            }
+            (3, child) if depth_path[2] == b"ScalarVariable" => {
+                // FMI 2.0: the type element of the ScalarVariable just read.
+                if let Some((name, given)) = scalar.take() {
+                    if let Some(v) = d.variables.get_mut(&name) {
+                        v.kind = match child {
+                            b"Real" => "Float64".into(),
+                            b"Integer" => "Int32".into(),
+                            other => String::from_utf8_lossy(other).into_owned(),
+                        };
+                        if !given && v.kind != "Float64" {
+                            v.variability = "discrete".into();
+                        }
+                    }
+                }
             }
             (2, _) if depth_path[1] == b"ModelVariables" => {
                 let kind = String::from_utf8_lossy(&tag).into_owned();
@@ -115,6 +138,9 @@ pub fn parse_description(xml: &str) -> Result<Description, ImportError> {
                         "discrete".into()
                     }
                 });
+                if tag == b"ScalarVariable" {
+                    scalar = Some((name.clone(), get("variability").is_some()));
+                }
                 let variable = Variable {
                     kind,
                     vr,

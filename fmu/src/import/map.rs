@@ -107,13 +107,13 @@ pub struct Mapping {
 }
 
 /// Checks the description for a plant of `dof` joints mapped by `table`, and maps it: FMI
-/// 3.0, co-simulation, every mapped variable present, a Float64 of the right causality
+/// 2.0 or 3.0, co-simulation, every mapped variable present, a Float64 of the right causality
 /// (torques continuous inputs), no variable mapped twice, and, for a pattern of torques, no
 /// input past the arm's last joint. Errors name the variable and what it must be.
 pub fn map(d: &Description, dof: usize, table: &FmuMap) -> Result<Mapping, ImportError> {
-    if d.fmi_version != "3.0" {
+    if d.fmi_version != "3.0" && d.fmi_version != "2.0" {
         return fail(format!(
-            "the FMU `{}` is FMI {}: only FMI 3.0 co-simulation FMUs can be plants so far",
+            "the FMU `{}` is FMI {}: only FMI 2.0 and 3.0 co-simulation FMUs can be plants",
             d.model_name, d.fmi_version
         ));
     }
@@ -144,7 +144,7 @@ pub fn map(d: &Description, dof: usize, table: &FmuMap) -> Result<Mapping, Impor
         };
         if v.kind != "Float64" {
             return fail(format!(
-                "`{name}` of the FMU `{}` is a {}: it must be a Float64 ({what})",
+                "`{name}` of the FMU `{}` is a {}: it must be a Float64 (FMI 2.0: a Real) ({what})",
                 d.model_name, v.kind
             ));
         }

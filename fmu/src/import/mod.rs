@@ -21,6 +21,7 @@
 //! episode counts it as diverged), and the plant logs why (the call, the lane, the time
 //! and what the FMU's logger said).
 
+mod calls;
 mod description;
 mod map;
 
@@ -30,7 +31,7 @@ pub use map::{map, FmuMap, Mapping, Names};
 use crate::fmi3::*;
 use cosim_bus::PlantStatus;
 use cosim_plant::Plant;
-use std::ffi::{c_char, c_void, CStr, CString};
+use std::ffi::{c_char, CStr};
 use std::path::{Path, PathBuf};
 
 /// Why an FMU cannot be a plant: what is wrong, naming the file or variable.
@@ -49,21 +50,9 @@ fn fail<T>(message: impl Into<String>) -> Result<T, ImportError> {
     Err(ImportError(message.into()))
 }
 
-use crate::fmi3::fns::*;
-
-/// The FMI 3.0 functions the plant calls.
+/// The FMU's functions, and the library they point into.
 struct Api {
-    instantiate: Instantiate,
-    free: Free,
-    enter_init: EnterInit,
-    exit_init: Plain,
-    reset: Plain,
-    do_step: DoStep,
-    get_f64: GetF64,
-    set_f64: SetF64,
-    /// `fmi3GetFMUState`, `fmi3SetFMUState`, `fmi3FreeFMUState`: looked up when the FMU
-    /// says it can get and set its state.
-    state: Option<(GetState, SetState, FreeState)>,
+    calls: calls::Calls,
     // Last: the functions above point into it.
     _lib: libloading::Library,
 }
@@ -72,15 +61,17 @@ struct Api {
 /// of `q0`, `qd0` and gravity).
 struct Saved {
     key: Vec<u64>,
-    state: Fmi3FmuState,
+    state: calls::State,
 }
 
-/// One lane: an instance, its time, and its saved initial state.
+/// One lane: an instance, its time, its saved initial state, and what its instance's
+/// callbacks point to.
 struct Lane {
-    ptr: Fmi3Instance,
+    ptr: calls::Ptr,
     time: f64,
     failed: bool,
     saved: Option<Saved>,
+    _env: calls::LaneEnv,
 }
 
 /// How a lane is put back at its initial state between episodes.
@@ -113,7 +104,7 @@ pub struct FmuPlant {
     substeps: u32,
     description: Description,
     mapping: Mapping,
-    resources: CString,
+    resources: PathBuf,
     api: Api,
     lanes: Vec<Lane>,
     gravity: [f64; 3],
@@ -264,7 +255,13 @@ fn read_dir(
             description.model_name
         ));
     }
-    let binary: PathBuf = dir.join("binaries/x86_64-linux").join(format!("{id}.so"));
+    // FMI 2.0 names the platform `linux64`, FMI 3.0 `x86_64-linux`.
+    let platform = if description.fmi_version == "2.0" {
+        "linux64"
+    } else {
+        "x86_64-linux"
+    };
+    let binary: PathBuf = dir.join("binaries").join(platform).join(format!("{id}.so"));
     if !binary.is_file() {
         return fail(format!(
             "the FMU `{}` has no binary for this platform: {} is missing (an FMU for x86_64 Linux is needed)",
@@ -298,8 +295,7 @@ unsafe extern "C" fn log_message(
         }
     };
     let line = format!("{status:?} [{}] {}", text(category), text(message));
-    let lane = environment as usize;
-    LAST_MESSAGE.with(|m| *m.borrow_mut() = Some((lane, line)));
+    last_message_store(environment as usize, line);
 }
 
 impl FmuPlant {
@@ -337,43 +333,14 @@ impl FmuPlant {
         // the plant it claims to be (as every FMI importer trusts it).
         let lib = unsafe { libloading::Library::new(&binary) }
             .map_err(|e| ImportError(format!("cannot load {}: {e}", binary.display())))?;
-        macro_rules! f {
-            ($name:literal) => {
-                // SAFETY: the symbol is the FMI 3.0 function of that name and type.
-                *unsafe { lib.get(concat!($name, "\0").as_bytes()) }.map_err(|e| {
-                    ImportError(format!(
-                        "{} does not export {}: {e}",
-                        binary.display(),
-                        $name
-                    ))
-                })?
-            };
-        }
-        let state = if description.can_get_and_set_state {
-            Some((
-                f!("fmi3GetFMUState"),
-                f!("fmi3SetFMUState"),
-                f!("fmi3FreeFMUState"),
-            ))
-        } else {
-            None
-        };
-        let api = Api {
-            instantiate: f!("fmi3InstantiateCoSimulation"),
-            free: f!("fmi3FreeInstance"),
-            enter_init: f!("fmi3EnterInitializationMode"),
-            exit_init: f!("fmi3ExitInitializationMode"),
-            reset: f!("fmi3Reset"),
-            do_step: f!("fmi3DoStep"),
-            get_f64: f!("fmi3GetFloat64"),
-            set_f64: f!("fmi3SetFloat64"),
-            state,
-            _lib: lib,
-        };
-        let mut resources = dir.join("resources").display().to_string();
-        resources.push('/');
-        let resources = CString::new(resources)
-            .map_err(|_| ImportError(format!("{}: a path with a NUL byte", dir.display())))?;
+        let calls = calls::Calls::load(
+            &lib,
+            &binary,
+            &description.fmi_version,
+            description.can_get_and_set_state,
+        )?;
+        let api = Api { calls, _lib: lib };
+        let resources = dir.join("resources");
         Ok(Self {
             name: format!(
                 "{} (FMU, {})",
@@ -398,65 +365,36 @@ impl FmuPlant {
 
     /// How this plant's lanes are reset between episodes.
     pub fn reset_method(&self) -> ResetMethod {
-        if self.api.state.is_some() {
+        if self.api.calls.has_state() {
             ResetMethod::RestoreState
         } else {
             ResetMethod::Reinitialise
         }
     }
 
-    /// A new instance for lane `lane`, or why not.
-    fn instantiate(&self, lane: usize) -> Result<Fmi3Instance, ImportError> {
-        let name = CString::new(format!("lane{lane}")).unwrap_or_default();
-        let token = CString::new(self.description.token.clone()).unwrap_or_default();
-        // SAFETY: FMI 3.0 arguments: NUL-terminated strings that outlive the call; the
-        // environment is the lane's number, which the logger only reads as a number.
-        let ptr = unsafe {
-            (self.api.instantiate)(
-                name.as_ptr(),
-                token.as_ptr(),
-                self.resources.as_ptr(),
-                false,
-                false,
-                false,
-                false,
-                std::ptr::null(),
-                0,
-                lane as *mut c_void,
-                Some(log_message),
-                None,
-            )
-        };
+    /// A new instance for lane `lane` and what its callbacks point to, or why not.
+    fn instantiate(&self, lane: usize) -> Result<(calls::Ptr, calls::LaneEnv), ImportError> {
+        let (ptr, env) = self
+            .api
+            .calls
+            .instantiate(lane, &self.description.token, &self.resources);
         if ptr.is_null() {
             return fail(format!(
-                "the FMU `{}` refused to instantiate (fmi3InstantiateCoSimulation returned null){}",
+                "the FMU `{}` refused to instantiate (FMI {}'s instantiate returned null){}",
                 self.description.model_name,
+                self.description.fmi_version,
                 last_message(lane)
             ));
         }
-        Ok(ptr)
+        Ok((ptr, env))
     }
 
-    fn set(&self, ptr: Fmi3Instance, vrs: &[u32], values: &[f64]) -> Result<(), &'static str> {
-        // SAFETY: a live instance; slices of their lengths.
-        let s = unsafe {
-            (self.api.set_f64)(ptr, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len())
-        };
-        ok(s, "fmi3SetFloat64")
+    fn set(&self, ptr: calls::Ptr, vrs: &[u32], values: &[f64]) -> calls::Call {
+        self.api.calls.set(ptr, vrs, values)
     }
 
-    fn get(&self, ptr: Fmi3Instance, vrs: &[u32], values: &mut [f64]) -> Result<(), &'static str> {
-        // SAFETY: a live instance; slices of their lengths.
-        let s = unsafe {
-            (self.api.get_f64)(
-                ptr,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-                values.len(),
-            )
-        };
-        ok(s, "fmi3GetFloat64")
+    fn get(&self, ptr: calls::Ptr, vrs: &[u32], values: &mut [f64]) -> calls::Call {
+        self.api.calls.get(ptr, vrs, values)
     }
 
     /// Marks lane `l` failed at `call` and logs why (the first [`LOGGED_FAILURES`]).
@@ -513,13 +451,12 @@ impl FmuPlant {
 
     /// Frees lane `lane`'s saved state and instance.
     fn free_lane(&self, lane: Lane) {
-        if let (Some(saved), Some((_, _, free_state))) = (lane.saved, self.api.state) {
-            let mut state = saved.state;
-            // SAFETY: a live instance and a state it made, freed once.
-            unsafe { free_state(lane.ptr, &mut state) };
+        if let Some(saved) = lane.saved {
+            // SAFETY: a state the lane's live instance made, freed once.
+            unsafe { self.api.calls.free_state(lane.ptr, saved.state) };
         }
         // SAFETY: a live instance, freed once.
-        unsafe { (self.api.free)(lane.ptr) };
+        unsafe { self.api.calls.free(lane.ptr) };
     }
 
     fn free_lanes(&mut self) {
@@ -540,32 +477,19 @@ impl FmuPlant {
     ) -> Result<(), &'static str> {
         let ptr = self.lanes[lane].ptr;
         let m = &self.mapping;
-        // SAFETY: a live instance.
-        ok(unsafe { (self.api.reset)(ptr) }, "fmi3Reset")?;
+        self.api.calls.reset(ptr)?;
         self.set(ptr, &m.q0, q0)?;
         self.set(ptr, &m.qd0, qd0)?;
         if let Some(g) = m.gravity {
             self.set(ptr, &g, &self.gravity)?;
         }
-        // SAFETY: a live instance.
-        ok(
-            unsafe { (self.api.enter_init)(ptr, false, 0.0, 0.0, false, 0.0) },
-            "fmi3EnterInitializationMode",
-        )?;
-        // SAFETY: a live instance.
-        ok(
-            unsafe { (self.api.exit_init)(ptr) },
-            "fmi3ExitInitializationMode",
-        )?;
-        if let Some((get_state, _, free_state)) = self.api.state {
+        self.api.calls.initialise(ptr)?;
+        if self.api.calls.has_state() {
             if let Some(old) = self.lanes[lane].saved.take() {
-                let mut state = old.state;
-                // SAFETY: a live instance and a state it made, freed once.
-                unsafe { free_state(ptr, &mut state) };
+                // SAFETY: a state this live instance made, freed once.
+                unsafe { self.api.calls.free_state(ptr, old.state) };
             }
-            let mut state: Fmi3FmuState = std::ptr::null_mut();
-            // SAFETY: a live instance; a null state asks for a new one.
-            ok(unsafe { get_state(ptr, &mut state) }, "fmi3GetFMUState")?;
+            let state = self.api.calls.get_state(ptr)?;
             if !state.is_null() {
                 self.lanes[lane].saved = Some(Saved { key, state });
             }
@@ -574,12 +498,9 @@ impl FmuPlant {
     }
 }
 
-/// `Ok` for `fmi3OK` (and `fmi3Warning`: the call did what was asked), else the call's name.
-fn ok(status: Fmi3Status, call: &'static str) -> Result<(), &'static str> {
-    match status {
-        Fmi3Status::Ok | Fmi3Status::Warning => Ok(()),
-        _ => Err(call),
-    }
+/// Keeps `text` as the last message of the FMU's logger, for `lane`.
+fn last_message_store(lane: usize, text: String) {
+    LAST_MESSAGE.with(|m| *m.borrow_mut() = Some((lane, text)));
 }
 
 /// `; the FMU said: ...` with the last message its logger gave for `lane`, if any.
@@ -615,7 +536,7 @@ impl Plant for FmuPlant {
             }
         }
         while self.lanes.len() < lanes {
-            let ptr = self.instantiate(self.lanes.len()).map_err(|e| {
+            let (ptr, env) = self.instantiate(self.lanes.len()).map_err(|e| {
                 tracing::error!("{e}");
                 PlantStatus::Internal
             })?;
@@ -624,6 +545,7 @@ impl Plant for FmuPlant {
                 time: 0.0,
                 failed: true,
                 saved: None,
+                _env: env,
             });
         }
         self.q = vec![f64::NAN; lanes * self.dof];
@@ -657,11 +579,8 @@ impl Plant for FmuPlant {
             .collect();
         self.lanes[lane].time = 0.0;
         let ptr = self.lanes[lane].ptr;
-        let restored = match (&self.lanes[lane].saved, self.api.state) {
-            (Some(saved), Some((_, set_state, _))) if saved.key == key => {
-                // SAFETY: a live instance and a state it made.
-                ok(unsafe { set_state(ptr, saved.state) }, "fmi3SetFMUState").is_ok()
-            }
+        let restored = match &self.lanes[lane].saved {
+            Some(saved) if saved.key == key => self.api.calls.set_state(ptr, saved.state).is_ok(),
             _ => false,
         };
         let result = if restored {
@@ -681,7 +600,7 @@ impl Plant for FmuPlant {
         let dof = self.dof;
         let h = dt / f64::from(self.substeps);
         // Restoring a saved state goes back in time: promise it only when none is used.
-        let no_set_prior = self.api.state.is_none();
+        let no_set_prior = !self.api.calls.has_state();
         for l in 0..self.lanes.len() {
             if self.lanes[l].failed {
                 continue;
@@ -695,26 +614,7 @@ impl Plant for FmuPlant {
                             break;
                         }
                         let t = self.lanes[l].time;
-                        let (mut event, mut terminate, mut early, mut last) =
-                            (false, false, false, t);
-                        // SAFETY: a live instance and four writable out-values.
-                        let status = unsafe {
-                            (self.api.do_step)(
-                                ptr,
-                                t,
-                                h,
-                                no_set_prior,
-                                &mut event,
-                                &mut terminate,
-                                &mut early,
-                                &mut last,
-                            )
-                        };
-                        result = ok(status, "fmi3DoStep").and(if terminate || early {
-                            Err("fmi3DoStep (it asked to terminate or returned early)")
-                        } else {
-                            Ok(())
-                        });
+                        result = self.api.calls.do_step(ptr, t, h, no_set_prior);
                         if result.is_ok() {
                             self.lanes[l].time = t + h;
                         }
