@@ -352,7 +352,7 @@ fn an_instance_that_fails_mid_episode_is_a_diverged_lane_on_every_transport() {
     );
     assert!(
         said.contains("lane 0: fmi2DoStep failed at t = 0 s")
-            && said.contains("the FMU said: Error [logStatusError] lane0: fmi3DoStep")
+            && said.contains("the FMU said: Error [logStatusError] lane0: fmi2DoStep")
             && said.contains("became non-finite"),
         "{said}"
     );

@@ -92,7 +92,7 @@ unsafe fn with2(
     match catch_unwind(AssertUnwindSafe(|| body(&mut *inst))) {
         Ok(Ok(())) => Fmi2Status::Ok,
         Ok(Err(e)) => {
-            let message = format!("{}: {}", inst.name, e.0);
+            let message = format!("{}: {}", inst.name, in_fmi2_words(&e.0));
             log2(
                 inst.logger,
                 inst.environment,
@@ -117,6 +117,19 @@ unsafe fn with2(
             Fmi2Status::Fatal
         }
     }
+}
+
+/// A message of the models (which speak FMI 3.0's names) in FMI 2.0's names.
+fn in_fmi2_words(message: &str) -> String {
+    [
+        ("fmi3GetFloat64", "fmi2GetReal"),
+        ("fmi3SetFloat64", "fmi2SetReal"),
+        ("fmi3GetUInt32", "fmi2GetInteger"),
+        ("fmi3SetUInt32", "fmi2SetInteger"),
+        ("fmi3", "fmi2"),
+    ]
+    .iter()
+    .fold(message.to_string(), |m, (from, to)| m.replace(from, to))
 }
 
 /// `fmi2Error` with `message` logged.
@@ -758,6 +771,14 @@ status_query!(fmi2GetStringStatus, Fmi2String);
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_models_messages_are_told_in_fmi2_words() {
+        assert_eq!(
+            in_fmi2_words("fmi3DoStep in state X: call fmi3ExitInitializationMode; fmi3GetFloat64"),
+            "fmi2DoStep in state X: call fmi2ExitInitializationMode; fmi2GetReal"
+        );
+    }
 
     #[test]
     fn file_uris_name_their_directories() {
