@@ -340,3 +340,33 @@ fn malformed_fmus_are_refused_naming_what_is_wrong() {
     let mut fmu = FmuPlant::open_dir(dir.path(), 6, &FmuMap::default(), 1).unwrap();
     assert!(fmu.set_lanes(1).is_err());
 }
+
+#[test]
+fn oversized_fmus_are_refused_before_they_are_extracted_or_read() {
+    use std::io::Write;
+    // More files than an FMU needs: refused from the zip's directory, nothing extracted.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("many.fmu");
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
+    for i in 0..=cosim_fmu::import::MAX_FMU_ENTRIES {
+        zip.start_file(format!("f{i}"), zip::write::SimpleFileOptions::default())
+            .unwrap();
+    }
+    zip.finish().unwrap();
+    let e = FmuPlant::open(&path, 6, &FmuMap::default(), 1)
+        .unwrap_err()
+        .0;
+    assert!(e.contains("more than an FMU needs"), "{e}");
+    // A model description larger than any FMU's: refused before it is read.
+    let big = tempfile::tempdir().unwrap();
+    let mut md = std::fs::File::create(big.path().join("modelDescription.xml")).unwrap();
+    let block = vec![b' '; 1 << 20];
+    for _ in 0..=(cosim_fmu::import::MAX_DESCRIPTION_BYTES >> 20) {
+        md.write_all(&block).unwrap();
+    }
+    drop(md);
+    let e = FmuPlant::open_dir(big.path(), 6, &FmuMap::default(), 1)
+        .unwrap_err()
+        .0;
+    assert!(e.contains("more than a model description may be"), "{e}");
+}

@@ -140,6 +140,14 @@ impl Drop for Extracted {
     }
 }
 
+/// Most files an FMU's zip may hold.
+pub const MAX_FMU_ENTRIES: usize = 100_000;
+/// Most bytes an FMU may extract to (4 GiB): checked against the zip's directory before
+/// anything is written, so that a zip bomb is refused instead of filling the disk.
+pub const MAX_FMU_BYTES: u64 = 4 << 30;
+/// Most bytes of a `modelDescription.xml` (64 MiB), checked before it is read.
+pub const MAX_DESCRIPTION_BYTES: u64 = 64 << 20;
+
 /// The prefix of an extracted FMU's directory: `cosim-fmu-<pid>-<n>`.
 const EXTRACTED_PREFIX: &str = "cosim-fmu-";
 
@@ -179,6 +187,27 @@ fn extract(fmu: &Path) -> Result<Extracted, ImportError> {
             fmu.display()
         ))
     })?;
+    if zip.len() > MAX_FMU_ENTRIES {
+        return fail(format!(
+            "{} holds {} files: more than an FMU needs (at most {MAX_FMU_ENTRIES}); it is refused",
+            fmu.display(),
+            zip.len()
+        ));
+    }
+    let mut total: u64 = 0;
+    for i in 0..zip.len() {
+        let size = zip
+            .by_index_raw(i)
+            .map(|f| f.size())
+            .map_err(|e| ImportError(format!("{} is not a readable zip: {e}", fmu.display())))?;
+        total = total.saturating_add(size);
+    }
+    if total > MAX_FMU_BYTES {
+        return fail(format!(
+            "{} would extract to {total} bytes, more than an FMU may (at most {MAX_FMU_BYTES}); it is refused before anything is written",
+            fmu.display()
+        ));
+    }
     let dir = std::env::temp_dir().join(format!(
         "{EXTRACTED_PREFIX}{}-{}",
         std::process::id(),
@@ -240,6 +269,15 @@ fn read_dir(
         ));
     }
     let md = dir.join("modelDescription.xml");
+    if let Ok(meta) = std::fs::metadata(&md) {
+        if meta.len() > MAX_DESCRIPTION_BYTES {
+            return fail(format!(
+                "{} is {} bytes: more than a model description may be (at most {MAX_DESCRIPTION_BYTES}); it is not read",
+                md.display(),
+                meta.len()
+            ));
+        }
+    }
     let xml = std::fs::read_to_string(&md).map_err(|e| {
         ImportError(format!(
             "cannot read {}: {e}: an FMU holds its modelDescription.xml at the top",
