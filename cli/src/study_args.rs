@@ -143,6 +143,24 @@ impl StudyArgs {
     pub fn to_config(&self) -> anyhow::Result<RunConfig> {
         let file = match &self.config {
             Some(path) => {
+                // A config is kilobytes: a special file or a huge one is refused unread.
+                const MAX_CONFIG_BYTES: u64 = 16 << 20;
+                let meta = std::fs::metadata(path)
+                    .with_context(|| format!("could not read config file {}", path.display()))?;
+                if !meta.is_file() || meta.len() > MAX_CONFIG_BYTES {
+                    anyhow::bail!(
+                        "config file {}: {}: give a TOML config file (`cosim config` prints one)",
+                        path.display(),
+                        if meta.is_file() {
+                            format!(
+                                "{} bytes, more than a config may have ({MAX_CONFIG_BYTES})",
+                                meta.len()
+                            )
+                        } else {
+                            "not a regular file".to_string()
+                        }
+                    );
+                }
                 let text = std::fs::read_to_string(path)
                     .with_context(|| format!("could not read config file {}", path.display()))?;
                 if toml::from_str::<toml::Table>(&text).is_ok_and(|t| t.is_empty()) {

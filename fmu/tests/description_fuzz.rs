@@ -10,6 +10,9 @@ use cosim_fmu::layout::{
     instantiation_token, model_description, model_description_2, DescriptionOptions, Resource,
 };
 use cosim_model::model::ArmModel;
+#[path = "fuzz/mod.rs"]
+mod fuzz;
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
@@ -49,40 +52,6 @@ const SPLICES: [&str; 12] = [
     "<CoSimulation modelIdentifier=\"../../etc/x\"/>",
     "\u{0}\u{FEFF}\u{1F600}",
 ];
-
-fn mutate(rng: &mut ChaCha8Rng, text: &str) -> Vec<u8> {
-    let mut b = text.as_bytes().to_vec();
-    for _ in 0..rng.random_range(1..=8) {
-        if b.is_empty() {
-            break;
-        }
-        let at = rng.random_range(0..b.len());
-        match rng.random_range(0..6) {
-            0 => b[at] = rng.random(),
-            1 => {
-                let end = (at + rng.random_range(1..200)).min(b.len());
-                b.drain(at..end);
-            }
-            2 => b.truncate(at),
-            3 => {
-                let end = (at + rng.random_range(1..400)).min(b.len());
-                let copy = b[at..end].to_vec();
-                let to = rng.random_range(0..=b.len());
-                b.splice(to..to, copy);
-            }
-            4 => {
-                let s = SPLICES[rng.random_range(0..SPLICES.len())].as_bytes();
-                b.splice(at..at, s.iter().copied());
-            }
-            _ => {
-                let n = rng.random_range(1..64);
-                let junk: Vec<u8> = (0..n).map(|_| rng.random()).collect();
-                b.splice(at..at, junk);
-            }
-        }
-    }
-    b
-}
 
 /// Reads `bytes` as a description and maps it for a random DOF and table: an answer, in
 /// time, without a panic.
@@ -125,7 +94,7 @@ fn mutated_descriptions_get_an_answer_never_a_panic() {
     let mut rng = ChaCha8Rng::seed_from_u64(23);
     for (i, xml) in corpus.iter().enumerate() {
         for case in 0..CASES {
-            let bytes = mutate(&mut rng, xml);
+            let bytes = fuzz::mutate(&mut rng, xml, &SPLICES);
             read(&mut rng, &format!("corpus {i}, case {case}"), &bytes);
         }
     }

@@ -420,13 +420,40 @@ pub fn to_toml_string(model: &ArmModel) -> String {
     format!("{header}{body}")
 }
 
-/// Reads a TOML model file.
-pub fn load_toml(path: &Path) -> Result<ArmModel, ModelFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ModelFileError::Io {
+/// Most bytes a model file may have (16 MiB: a URDF of a robot is kilobytes; its meshes
+/// are other files), checked before it is read.
+pub const MAX_MODEL_FILE_BYTES: u64 = 16 << 20;
+
+/// The text of the model file `path`: a regular file of at most
+/// [`MAX_MODEL_FILE_BYTES`], checked before anything is read (`/dev/zero` or a huge file
+/// is refused, not read without end).
+pub fn read_model_text(path: &Path) -> Result<String, ModelFileError> {
+    let io = |source| ModelFileError::Io {
         path: path.into(),
         source,
-    })?;
-    from_toml_str(&text, path)
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file: give a model file (TOML, or URDF ending in .urdf)",
+        )));
+    }
+    if meta.len() > MAX_MODEL_FILE_BYTES {
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!(
+                "{} bytes, more than a model file may have ({MAX_MODEL_FILE_BYTES}): is it a model file?",
+                meta.len()
+            ),
+        )));
+    }
+    std::fs::read_to_string(path).map_err(io)
+}
+
+/// Reads a TOML model file.
+pub fn load_toml(path: &Path) -> Result<ArmModel, ModelFileError> {
+    from_toml_str(&read_model_text(path)?, path)
 }
 
 /// Writes `model` as TOML.
@@ -453,10 +480,7 @@ pub fn load_model_with(
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
     if is_urdf {
-        let text = std::fs::read_to_string(path).map_err(|source| ModelFileError::Io {
-            path: path.into(),
-            source,
-        })?;
+        let text = read_model_text(path)?;
         crate::urdf::from_urdf_str(&text, urdf).map_err(|source| ModelFileError::Urdf {
             path: path.into(),
             source,

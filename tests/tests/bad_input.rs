@@ -576,6 +576,18 @@ fn table() -> Vec<Case> {
             &[],
             "none.toml: No such file or directory",
         ),
+        case(
+            "model file is a device",
+            &["fk", "--model", "/dev/zero"],
+            &[],
+            "/dev/zero: not a regular file: give a model file",
+        ),
+        case(
+            "config file is a device",
+            &["config", "--config", "/dev/zero"],
+            &[],
+            "config file /dev/zero: not a regular file",
+        ),
         // The TOML model cases are built at run time (see `model_cases`).
         // -- FIS files --
         fis_file!(
