@@ -10,10 +10,11 @@
 //! they are and return `fmi3Error`; getters and setters of types the FMU has no variable
 //! of accept an empty list and refuse any value reference.
 
+use crate::ffi::{panic_text, slice, slice_mut, text};
 use crate::fmi3::*;
 use crate::instance::FmuError;
 use crate::model::Model;
-use std::ffi::{c_char, CStr, CString};
+use std::ffi::{c_char, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Marks a live [`Instance`] (a best-effort check of the pointers the importer passes).
@@ -74,45 +75,6 @@ unsafe fn instance_mut<'a>(instance: Fmi3Instance) -> Option<&'a mut Instance> {
     (inst.magic == INSTANCE_MAGIC).then_some(inst)
 }
 
-/// A slice of `n` values at `ptr`; empty for `n == 0` (then `ptr` may be null).
-///
-/// # Safety
-/// A non-null `ptr` points to `n` valid values.
-unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], FmuError> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    if ptr.is_null() {
-        return Err(FmuError(format!("{what} is a null pointer for {n} values")));
-    }
-    // SAFETY: per the caller.
-    Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
-}
-
-/// As [`slice`], writable.
-///
-/// # Safety
-/// A non-null `ptr` points to `n` valid values that nothing else reads or writes meanwhile.
-unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a mut [T], FmuError> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    if ptr.is_null() {
-        return Err(FmuError(format!("{what} is a null pointer for {n} values")));
-    }
-    // SAFETY: per the caller.
-    Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
-}
-
-/// The text of a panic's payload.
-fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "a panic".into())
-}
-
 /// Runs `body` on the instance behind `instance`: `fmi3OK`, or the error logged and
 /// `fmi3Error`; a null or foreign instance is `fmi3Error`, a panic `fmi3Fatal`.
 ///
@@ -152,18 +114,6 @@ unsafe fn with_instance(
 unsafe fn refuse(instance: Fmi3Instance, message: &str) -> Fmi3Status {
     // SAFETY: per the caller.
     unsafe { with_instance(instance, |_| Err(FmuError(message.into()))) }
-}
-
-/// A string argument, `None` if null or not UTF-8.
-///
-/// # Safety
-/// A non-null `s` is a NUL-terminated string.
-unsafe fn text<'a>(s: Fmi3String) -> Option<&'a str> {
-    if s.is_null() {
-        return None;
-    }
-    // SAFETY: per the caller.
-    unsafe { CStr::from_ptr(s) }.to_str().ok()
 }
 
 // ---------------------------------------------------------------------------------------

@@ -12,6 +12,7 @@
 
 #![allow(clippy::missing_safety_doc)] // each function's contract is FMI 2.0's
 
+use crate::ffi::{panic_text, slice, slice_mut, text};
 use crate::fmi2::*;
 use crate::instance::FmuError;
 use crate::model::Model;
@@ -102,10 +103,11 @@ unsafe fn with2(
             );
             Fmi2Status::Error
         }
-        Err(_) => {
+        Err(payload) => {
             let message = format!(
-                "{}: internal error (a panic); free the instance and report this as a bug of cosim's FMU",
-                inst.name
+                "{}: internal error (a panic: {}); free the instance and report this as a bug of cosim's FMU",
+                inst.name,
+                panic_text(&*payload)
             );
             log2(
                 inst.logger,
@@ -139,46 +141,6 @@ fn in_fmi2_words(message: &str) -> String {
 unsafe fn refuse(c: Fmi2Component, message: &str) -> Fmi2Status {
     // SAFETY: per the caller.
     unsafe { with2(c, |_| Err(FmuError(message.into()))) }
-}
-
-/// `n` values at `ptr` (empty for `n == 0`, when `ptr` may be null).
-///
-/// # Safety
-/// A non-null `ptr` points to `n` valid values.
-unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], FmuError> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    if ptr.is_null() {
-        return Err(FmuError(format!("{what} is a null pointer for {n} values")));
-    }
-    // SAFETY: per the caller.
-    Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
-}
-
-/// As [`slice`], writable.
-///
-/// # Safety
-/// A non-null `ptr` points to `n` valid values nothing else uses meanwhile.
-unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a mut [T], FmuError> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    if ptr.is_null() {
-        return Err(FmuError(format!("{what} is a null pointer for {n} values")));
-    }
-    // SAFETY: per the caller.
-    Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
-}
-
-/// # Safety
-/// A non-null `s` is a NUL-terminated string.
-unsafe fn text<'a>(s: Fmi2String) -> Option<&'a str> {
-    if s.is_null() {
-        return None;
-    }
-    // SAFETY: per the caller.
-    unsafe { CStr::from_ptr(s) }.to_str().ok()
 }
 
 /// The directory a `file:` URI names (`file:///a/b%20c` is `/a/b c`); `None` for another

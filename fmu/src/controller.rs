@@ -449,28 +449,12 @@ impl Controller {
 
     /// `fmi3EnterInitializationMode` at `start_time`.
     pub fn enter_initialization(&mut self, start_time: f64) -> Result<(), FmuError> {
-        if self.mode != Mode::Instantiated {
-            return err(format!(
-                "fmi3EnterInitializationMode in state {:?}: it is allowed only after instantiation or fmi3Reset",
-                self.mode
-            ));
-        }
-        if !start_time.is_finite() {
-            return err(format!("start time {start_time}: give a finite time"));
-        }
-        self.time = start_time;
-        self.mode = Mode::Initialization;
-        Ok(())
+        self.mode.enter_initialization(&mut self.time, start_time)
     }
 
     /// `fmi3ExitInitializationMode`.
     pub fn exit_initialization(&mut self) -> Result<(), FmuError> {
-        if self.mode != Mode::Initialization {
-            return err(format!(
-                "fmi3ExitInitializationMode in state {:?}: call fmi3EnterInitializationMode first",
-                self.mode
-            ));
-        }
+        self.mode.check_exit_initialization()?;
         self.mode = Mode::Step;
         Ok(())
     }
@@ -509,14 +493,7 @@ impl Controller {
 
     /// `fmi3Terminate`.
     pub fn terminate(&mut self) -> Result<(), FmuError> {
-        if !matches!(self.mode, Mode::Step | Mode::Failed) {
-            return err(format!(
-                "fmi3Terminate in state {:?}: it is allowed in step mode (or after a failed step)",
-                self.mode
-            ));
-        }
-        self.mode = Mode::Terminated;
-        Ok(())
+        self.mode.terminate()
     }
 
     /// `fmi3Reset`: as just instantiated.

@@ -35,6 +35,49 @@ pub enum Mode {
     Failed,
 }
 
+impl Mode {
+    /// `fmi3EnterInitializationMode` at `start_time`: allowed after instantiation or reset;
+    /// the mode becomes initialisation and `time` the start time.
+    pub(crate) fn enter_initialization(
+        &mut self,
+        time: &mut f64,
+        start_time: f64,
+    ) -> Result<(), FmuError> {
+        if *self != Mode::Instantiated {
+            return err(format!(
+                "fmi3EnterInitializationMode in state {self:?}: it is allowed only after instantiation or fmi3Reset"
+            ));
+        }
+        if !start_time.is_finite() {
+            return err(format!("start time {start_time}: give a finite time"));
+        }
+        *time = start_time;
+        *self = Mode::Initialization;
+        Ok(())
+    }
+
+    /// Whether `fmi3ExitInitializationMode` is allowed (in initialisation mode).
+    pub(crate) fn check_exit_initialization(self) -> Result<(), FmuError> {
+        if self != Mode::Initialization {
+            return err(format!(
+                "fmi3ExitInitializationMode in state {self:?}: call fmi3EnterInitializationMode first"
+            ));
+        }
+        Ok(())
+    }
+
+    /// `fmi3Terminate`: allowed in step mode (or after a failed step).
+    pub(crate) fn terminate(&mut self) -> Result<(), FmuError> {
+        if !matches!(self, Mode::Step | Mode::Failed) {
+            return err(format!(
+                "fmi3Terminate in state {self:?}: it is allowed in step mode (or after a failed step)"
+            ));
+        }
+        *self = Mode::Terminated;
+        Ok(())
+    }
+}
+
 /// The values the importer may set (parameters, inputs).
 #[derive(Clone, Debug, PartialEq)]
 struct Settable {
@@ -302,29 +345,13 @@ impl Arm {
 
     /// `fmi3EnterInitializationMode` at `start_time`.
     pub fn enter_initialization(&mut self, start_time: f64) -> Result<(), FmuError> {
-        if self.mode != Mode::Instantiated {
-            return err(format!(
-                "fmi3EnterInitializationMode in state {:?}: it is allowed only after instantiation or fmi3Reset",
-                self.mode
-            ));
-        }
-        if !start_time.is_finite() {
-            return err(format!("start time {start_time}: give a finite time"));
-        }
-        self.time = start_time;
-        self.mode = Mode::Initialization;
-        Ok(())
+        self.mode.enter_initialization(&mut self.time, start_time)
     }
 
     /// `fmi3ExitInitializationMode`: builds the plant from the parameters and puts it at
     /// `q0`, `qd0`.
     pub fn exit_initialization(&mut self) -> Result<(), FmuError> {
-        if self.mode != Mode::Initialization {
-            return err(format!(
-                "fmi3ExitInitializationMode in state {:?}: call fmi3EnterInitializationMode first",
-                self.mode
-            ));
-        }
+        self.mode.check_exit_initialization()?;
         let mut model = self.model.clone();
         for (joint, &d) in model.joints.iter_mut().zip(&self.set.damping) {
             joint.damping = d;
@@ -381,14 +408,7 @@ impl Arm {
 
     /// `fmi3Terminate`.
     pub fn terminate(&mut self) -> Result<(), FmuError> {
-        if !matches!(self.mode, Mode::Step | Mode::Failed) {
-            return err(format!(
-                "fmi3Terminate in state {:?}: it is allowed in step mode (or after a failed step)",
-                self.mode
-            ));
-        }
-        self.mode = Mode::Terminated;
-        Ok(())
+        self.mode.terminate()
     }
 
     /// `fmi3Reset`: back to the start values, as just instantiated.

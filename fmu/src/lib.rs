@@ -20,6 +20,7 @@
 pub mod api;
 pub mod api2;
 pub mod controller;
+mod ffi;
 pub mod fmi2;
 pub mod fmi3;
 #[cfg(feature = "import")]
