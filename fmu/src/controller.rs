@@ -206,18 +206,10 @@ pub fn controller_description(
         r#"  <CoSimulation modelIdentifier="{CONTROLLER_IDENTIFIER}" canHandleVariableCommunicationStepSize="false" fixedInternalStepSize="{}" canGetAndSetFMUState="true" canSerializeFMUState="false" canBeInstantiatedOnlyOncePerProcess="false" hasEventMode="false" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false"/>"#,
         num(resource.dt)
     );
-    x.push_str(
-        r#"  <UnitDefinitions>
-    <Unit name="s"><BaseUnit s="1"/></Unit>
-    <Unit name="rad"><BaseUnit rad="1"/></Unit>
-    <Unit name="rad/s"><BaseUnit s="-1" rad="1"/></Unit>
-    <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
-  </UnitDefinitions>
-  <LogCategories>
-    <Category name="logStatusError" description="Errors: a call the FMU refuses (a wrong value reference, a non-finite input, a step other than the tuned period, a call in the wrong state), with what to do."/>
-  </LogCategories>
-"#,
-    );
+    x.push_str(&crate::layout::units_and_log(
+        &["s", "rad", "rad/s", "N.m"],
+        "Errors: a call the FMU refuses (a wrong value reference, a non-finite input, a step other than the tuned period, a call in the wrong state), with what to do.",
+    ));
     let _ = writeln!(
         x,
         r#"  <DefaultExperiment startTime="0.0" stopTime="{}" stepSize="{}"/>"#,

@@ -218,6 +218,37 @@ pub(crate) fn num(v: f64) -> String {
     format!("{v:?}")
 }
 
+/// What the arm's FMU logs as `logStatusError`.
+const ARM_ERRORS: &str = "Errors: a call the FMU refuses (a wrong value reference, a non-finite torque, a call in the wrong state) or a step it cannot take, with what to do.";
+
+/// The `UnitDefinitions` of `units` (each known to this function: s, rad, rad/s, N.m,
+/// N.m.s/rad, m/s2) and the `LogCategories` of the one category `logStatusError`, described
+/// by `errors`: what every description of the binary's FMUs (FMI 3.0 and 2.0 alike)
+/// declares.
+pub(crate) fn units_and_log(units: &[&str], errors: &str) -> String {
+    let mut x = String::from("  <UnitDefinitions>\n");
+    for &unit in units {
+        let base = match unit {
+            "s" => r#"s="1""#,
+            "rad" => r#"rad="1""#,
+            "rad/s" => r#"s="-1" rad="1""#,
+            "N.m" => r#"kg="1" m="2" s="-2""#,
+            "N.m.s/rad" => r#"kg="1" m="2" s="-1" rad="-1""#,
+            "m/s2" => r#"m="1" s="-2""#,
+            _ => continue,
+        };
+        let _ = writeln!(x, r#"    <Unit name="{unit}"><BaseUnit {base}/></Unit>"#);
+    }
+    x.push_str("  </UnitDefinitions>\n  <LogCategories>\n");
+    let _ = writeln!(
+        x,
+        r#"    <Category name="logStatusError" description="{}"/>"#,
+        escape(errors)
+    );
+    x.push_str("  </LogCategories>\n");
+    x
+}
+
 /// The `modelDescription.xml` of the FMU of `resource`, whose `resources/arm.json` hashes
 /// to `token` (see [`instantiation_token`]).
 pub fn model_description(resource: &Resource, token: &str, options: &DescriptionOptions) -> String {
@@ -236,20 +267,10 @@ pub fn model_description(resource: &Resource, token: &str, options: &Description
         x,
         r#"  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUState="true" canSerializeFMUState="false" canBeInstantiatedOnlyOncePerProcess="false" hasEventMode="false" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false"/>"#
     );
-    x.push_str(
-        r#"  <UnitDefinitions>
-    <Unit name="s"><BaseUnit s="1"/></Unit>
-    <Unit name="rad"><BaseUnit rad="1"/></Unit>
-    <Unit name="rad/s"><BaseUnit s="-1" rad="1"/></Unit>
-    <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
-    <Unit name="N.m.s/rad"><BaseUnit kg="1" m="2" s="-1" rad="-1"/></Unit>
-    <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
-  </UnitDefinitions>
-  <LogCategories>
-    <Category name="logStatusError" description="Errors: a call the FMU refuses (a wrong value reference, a non-finite torque, a call in the wrong state) or a step it cannot take, with what to do."/>
-  </LogCategories>
-"#,
-    );
+    x.push_str(&units_and_log(
+        &["s", "rad", "rad/s", "N.m", "N.m.s/rad", "m/s2"],
+        ARM_ERRORS,
+    ));
     let _ = writeln!(
         x,
         r#"  <DefaultExperiment startTime="0.0" stopTime="{}" stepSize="{}"/>"#,
@@ -343,19 +364,10 @@ pub fn model_description_2(
         x,
         r#"  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="false" providesDirectionalDerivative="false"/>"#
     );
-    x.push_str(
-        r#"  <UnitDefinitions>
-    <Unit name="rad"><BaseUnit rad="1"/></Unit>
-    <Unit name="rad/s"><BaseUnit s="-1" rad="1"/></Unit>
-    <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
-    <Unit name="N.m.s/rad"><BaseUnit kg="1" m="2" s="-1" rad="-1"/></Unit>
-    <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
-  </UnitDefinitions>
-  <LogCategories>
-    <Category name="logStatusError" description="Errors: a call the FMU refuses (a wrong value reference, a non-finite torque, a call in the wrong state) or a step it cannot take, with what to do."/>
-  </LogCategories>
-"#,
-    );
+    x.push_str(&units_and_log(
+        &["rad", "rad/s", "N.m", "N.m.s/rad", "m/s2"],
+        ARM_ERRORS,
+    ));
     let _ = writeln!(
         x,
         r#"  <DefaultExperiment startTime="0.0" stopTime="{}" stepSize="{}"/>"#,
