@@ -62,3 +62,15 @@ pub(crate) unsafe fn text<'a>(s: *const c_char) -> Option<&'a str> {
     // SAFETY: per the caller.
     unsafe { CStr::from_ptr(s) }.to_str().ok()
 }
+
+/// A C string an FMU or its importer passed, lossily as UTF-8; empty for null.
+///
+/// # Safety
+/// A non-null `s` is a NUL-terminated string that lives for the call.
+pub(crate) unsafe fn text_lossy(s: *const c_char) -> String {
+    if s.is_null() {
+        return String::new();
+    }
+    // SAFETY: per the caller.
+    unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned()
+}

@@ -5,7 +5,7 @@
 use super::{last_message_store, ImportError};
 use crate::fmi2::{self, Fmi2CallbackFunctions, Fmi2Status, FMI2_CO_SIMULATION, FMI2_FALSE};
 use crate::fmi3::{fns as fns3, Fmi3Status};
-use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use std::ffi::{c_char, c_int, c_void, CString};
 use std::path::Path;
 
 /// An instance's pointer (FMI 2.0's `fmi2Component` and FMI 3.0's `fmi3Instance` alike).
@@ -46,14 +46,8 @@ unsafe extern "C" fn take_message(
     category: *const c_char,
     message: *const c_char,
 ) {
-    let text = |p: *const c_char| {
-        if p.is_null() {
-            String::new()
-        } else {
-            // SAFETY: logger2.c passes NUL-terminated strings that live for the call.
-            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
-        }
-    };
+    // SAFETY: logger2.c passes NUL-terminated strings that live for the call.
+    let text = |p: *const c_char| unsafe { crate::ffi::text_lossy(p) };
     let status = match status {
         0 => "OK",
         1 => "Warning",

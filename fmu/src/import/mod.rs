@@ -31,7 +31,7 @@ pub use map::{map, FmuMap, Mapping, Names};
 use crate::fmi3::*;
 use cosim_bus::PlantStatus;
 use cosim_plant::Plant;
-use std::ffi::{c_char, CStr};
+use std::ffi::c_char;
 use std::path::{Path, PathBuf};
 
 /// Why an FMU cannot be a plant: what is wrong, naming the file or variable.
@@ -324,14 +324,8 @@ unsafe extern "C" fn log_message(
     category: *const c_char,
     message: *const c_char,
 ) {
-    let text = |p: *const c_char| {
-        if p.is_null() {
-            String::new()
-        } else {
-            // SAFETY: FMI strings are NUL-terminated and live for the call.
-            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
-        }
-    };
+    // SAFETY: FMI strings are NUL-terminated and live for the call.
+    let text = |p: *const c_char| unsafe { crate::ffi::text_lossy(p) };
     let line = format!("{status:?} [{}] {}", text(category), text(message));
     last_message_store(environment as usize, line);
 }
