@@ -258,6 +258,26 @@ fn python() -> Option<String> {
     }
 }
 
+/// Runs the FMPy script `script` with `args` and returns the JSON object of each line it
+/// prints, failing with FMPy's stderr (naming `what`) if it did not succeed.
+fn fmpy_rows(python: &str, script: &Path, args: &[String], what: &str) -> Vec<serde_json::Value> {
+    let done = Command::new(python)
+        .arg(script)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        done.status.success(),
+        "FMPy on {what} failed: {}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    String::from_utf8(done.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
 #[test]
 fn fmpy_validates_the_fmu_and_simulates_the_rigid_plants_trajectory() {
     let Some(python) = python() else { return };
@@ -285,25 +305,18 @@ fn fmpy_validates_the_fmu_and_simulates_the_rigid_plants_trajectory() {
         let tau: Vec<f64> = model.joints.iter().map(|j| 0.05 * j.torque_limit).collect();
         let q0: Vec<f64> = (0..dof).map(|j| 0.05 * (j as f64 + 1.0)).collect();
         let (stop, dt): (f64, f64) = (0.5, 1e-3);
-        let done = Command::new(&python)
-            .arg(&script)
-            .arg(&fmu)
-            .arg(stop.to_string())
-            .arg(dt.to_string())
-            .arg(serde_json::to_string(&tau).unwrap())
-            .arg(serde_json::to_string(&q0).unwrap())
-            .output()
-            .unwrap();
-        assert!(
-            done.status.success(),
-            "FMPy on the {arm} FMU (FMI {version}) failed: {}",
-            String::from_utf8_lossy(&done.stderr)
+        let rows = fmpy_rows(
+            &python,
+            &script,
+            &[
+                fmu.display().to_string(),
+                stop.to_string(),
+                dt.to_string(),
+                serde_json::to_string(&tau).unwrap(),
+                serde_json::to_string(&q0).unwrap(),
+            ],
+            &format!("the {arm} FMU (FMI {version})"),
         );
-        let rows: Vec<serde_json::Value> = String::from_utf8(done.stdout)
-            .unwrap()
-            .lines()
-            .map(|l| serde_json::from_str(l).unwrap())
-            .collect();
         let steps = (stop / dt).round() as usize;
         assert_eq!(rows.len(), steps + 1, "FMPy's output points");
 
@@ -507,23 +520,16 @@ fn fmpy_validates_the_controller_fmu_and_simulates_it() {
     let q_ref = [0.05, -0.04, 0.03, -0.02, 0.01, 0.02];
     let stop = 0.05;
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fmpy/controller.py");
-    let done = Command::new(&python)
-        .arg(&script)
-        .arg(&fmu)
-        .arg(stop.to_string())
-        .arg(serde_json::to_string(&q_ref).unwrap())
-        .output()
-        .unwrap();
-    assert!(
-        done.status.success(),
-        "FMPy on the controller FMU failed: {}",
-        String::from_utf8_lossy(&done.stderr)
+    let rows = fmpy_rows(
+        &python,
+        &script,
+        &[
+            fmu.display().to_string(),
+            stop.to_string(),
+            serde_json::to_string(&q_ref).unwrap(),
+        ],
+        "the controller FMU",
     );
-    let rows: Vec<serde_json::Value> = String::from_utf8(done.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
     assert_eq!(rows.len(), 51, "FMPy's output points");
     // The same FMU driven here on the same constant inputs gives FMPy's torques.
     let root = dir.path().join("extracted");
