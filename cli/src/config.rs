@@ -6,8 +6,9 @@ use clap::Args;
 /// `cosim config` arguments: the same flags as `cosim run`; prints the config they give.
 #[derive(Debug, Clone, Args)]
 pub struct ConfigArgs {
+    /// The study: preset, config file, flags.
     #[command(flatten)]
-    study: StudyArgs,
+    pub study: StudyArgs,
 }
 
 /// Prints the effective config as TOML (and on stderr, for a model file's study without

@@ -15,8 +15,9 @@ use std::path::PathBuf;
 /// `cosim eval` arguments.
 #[derive(Debug, Clone, Args)]
 pub struct EvalArgs {
+    /// The study: preset, config file, flags.
     #[command(flatten)]
-    study: StudyArgs,
+    pub study: StudyArgs,
     /// Parameters, comma-separated (PID: kp,ki,kd per joint; fuzzy PID: its layout, see
     /// `cosim fuzzy export`).
     #[arg(
@@ -25,12 +26,12 @@ pub struct EvalArgs {
         allow_hyphen_values = true,
         conflicts_with = "params_file"
     )]
-    params: Option<Vec<f64>>,
+    pub params: Option<Vec<f64>>,
     /// JSON file with `{"params": [...]}`, or a result.json: its `best` is evaluated
     /// under its own study (its `config`; flags override it, `--preset` and `--config`
     /// do not apply).
     #[arg(long, value_name = "FILE")]
-    params_file: Option<PathBuf>,
+    pub params_file: Option<PathBuf>,
 }
 
 /// The parameters in the file, and the run config if it is a result.json.
@@ -79,6 +80,14 @@ fn params_from_file(path: &PathBuf) -> anyhow::Result<(Vec<f64>, Option<RunConfi
 
 /// Evaluates the parameters and prints one JSON object.
 pub fn run(args: EvalArgs) -> anyhow::Result<()> {
+    let out = evaluate(args)?;
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(())
+}
+
+/// Evaluates the parameters: the JSON object `cosim eval` prints (every measure of the
+/// episode, the minimised objectives, the violation, feasibility and status).
+pub fn evaluate(args: EvalArgs) -> anyhow::Result<serde_json::Value> {
     let (params, config) = match (&args.params, &args.params_file) {
         (Some(p), _) => (p.clone(), args.study.to_config()?),
         (None, Some(path)) => match params_from_file(path)? {
@@ -157,6 +166,5 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         "feasible": outcome.violation <= 0.0,
         "status": outcome.status,
     });
-    println!("{}", serde_json::to_string_pretty(&out)?);
-    Ok(())
+    Ok(out)
 }

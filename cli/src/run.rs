@@ -16,25 +16,26 @@ use std::time::{Duration, Instant};
 /// `cosim run` arguments.
 #[derive(Debug, Clone, Args)]
 pub struct RunArgs {
+    /// The study: preset, config file, flags.
     #[command(flatten)]
-    study: StudyArgs,
+    pub study: StudyArgs,
     /// Directory for result.json, the report and, while the run lasts, its checkpoint.
     /// A directory that holds another run's result or checkpoint is refused.
     #[arg(long, default_value = "out", value_name = "DIR")]
-    out: PathBuf,
+    pub out: PathBuf,
     /// Replace what `--out` holds (another run's result or an unfinished run's
     /// checkpoint).
     #[arg(long, conflicts_with = "resume")]
-    force: bool,
+    pub force: bool,
     /// Continue the run whose `--out` directory is DIR from its checkpoint (written after
     /// every iteration), with the study, swarm and seed it started with; ensemble flags
     /// (--workers, --lanes, --transport, ...) may differ. The result is the one the run
     /// would have given uninterrupted.
     #[arg(long, value_name = "DIR", conflicts_with = "out")]
-    resume: Option<PathBuf>,
+    pub resume: Option<PathBuf>,
     /// No progress bar, no progress lines, no summary on stderr.
     #[arg(long, short = 'q')]
-    quiet: bool,
+    pub quiet: bool,
 }
 
 /// The number of evaluations of a run: exact for a fixed population, an upper bound

@@ -22,6 +22,11 @@ pub struct StudyArgs {
     /// flags override both (print the effective config with `cosim config`).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    /// A config given as text instead of a file, layered where `--config`'s file is: its
+    /// name (for messages) and its TOML. Not a flag: how a program that embeds cosim (the
+    /// Python package) hands over a config it holds.
+    #[arg(skip)]
+    pub config_text: Option<(String, String)>,
     /// Number of workers (plant + controller pairs); 0 with --connect or --hosts: only
     /// remote hosts run episodes.
     #[arg(long, short = 'w', value_name = "W", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=cosim_bus::MAX_WORKERS as u64))]
@@ -138,48 +143,56 @@ fn objectives_help() -> String {
     )
 }
 
+/// The text of the config file `path` (`--config`), refused unread if it is not a regular
+/// file or is larger than a config may be, and refused if it sets nothing.
+pub fn read_config_file(path: &std::path::Path) -> anyhow::Result<String> {
+    // A config is kilobytes: a special file or a huge one is refused unread.
+    const MAX_CONFIG_BYTES: u64 = 16 << 20;
+    let meta = std::fs::metadata(path)
+        .with_context(|| format!("could not read config file {}", path.display()))?;
+    if !meta.is_file() || meta.len() > MAX_CONFIG_BYTES {
+        anyhow::bail!(
+            "config file {}: {}: give a TOML config file (`cosim config` prints one)",
+            path.display(),
+            if meta.is_file() {
+                format!(
+                    "{} bytes, more than a config may have ({MAX_CONFIG_BYTES})",
+                    meta.len()
+                )
+            } else {
+                "not a regular file".to_string()
+            }
+        );
+    }
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("could not read config file {}", path.display()))?;
+    if toml::from_str::<toml::Table>(&text).is_ok_and(|t| t.is_empty()) {
+        anyhow::bail!(
+            "config file {} sets nothing (it is empty or only comments): give the keys to change (`cosim config` prints them all), or leave out --config",
+            path.display()
+        );
+    }
+    Ok(text)
+}
+
 impl StudyArgs {
     /// The effective, validated config.
     pub fn to_config(&self) -> anyhow::Result<RunConfig> {
-        let file = match &self.config {
-            Some(path) => {
-                // A config is kilobytes: a special file or a huge one is refused unread.
-                const MAX_CONFIG_BYTES: u64 = 16 << 20;
-                let meta = std::fs::metadata(path)
-                    .with_context(|| format!("could not read config file {}", path.display()))?;
-                if !meta.is_file() || meta.len() > MAX_CONFIG_BYTES {
-                    anyhow::bail!(
-                        "config file {}: {}: give a TOML config file (`cosim config` prints one)",
-                        path.display(),
-                        if meta.is_file() {
-                            format!(
-                                "{} bytes, more than a config may have ({MAX_CONFIG_BYTES})",
-                                meta.len()
-                            )
-                        } else {
-                            "not a regular file".to_string()
-                        }
-                    );
-                }
-                let text = std::fs::read_to_string(path)
-                    .with_context(|| format!("could not read config file {}", path.display()))?;
-                if toml::from_str::<toml::Table>(&text).is_ok_and(|t| t.is_empty()) {
-                    anyhow::bail!(
-                        "config file {} sets nothing (it is empty or only comments): give the keys to change (`cosim config` prints them all), or leave out --config",
-                        path.display()
-                    );
-                }
-                Some((path.display().to_string(), text))
+        let file = match (&self.config, &self.config_text) {
+            (Some(_), Some(_)) => {
+                anyhow::bail!("give a config file or a config text, not both")
             }
-            None => None,
+            (None, Some((name, text))) => Some((name.clone(), text.clone())),
+            (Some(path), None) => Some((path.display().to_string(), read_config_file(path)?)),
+            (None, None) => None,
         };
         let c = cosim_optimizer::coordinator::preset::layered_config(
             self.preset.as_deref(),
             file.as_ref().map(|(p, t)| (p.as_str(), t.as_str())),
         );
-        let c = match (&self.config, c) {
-            (Some(path), Err(e)) if e.field.contains(&path.display().to_string()) => {
-                anyhow::bail!("config file {}: {}", path.display(), e.reason)
+        let c = match (&file, c) {
+            (Some((name, _)), Err(e)) if e.field.contains(name.as_str()) => {
+                anyhow::bail!("config file {name}: {}", e.reason)
             }
             (_, c) => c?,
         };
@@ -187,12 +200,9 @@ impl StudyArgs {
             .preset
             .as_deref()
             .unwrap_or(cosim_optimizer::coordinator::preset::DEFAULT_PRESET);
-        match &self.config {
-            Some(path) => self.apply(c).with_context(|| {
-                format!(
-                    "in config {} (layered on preset {preset}, flags on top)",
-                    path.display()
-                )
+        match &file {
+            Some((name, _)) => self.apply(c).with_context(|| {
+                format!("in config {name} (layered on preset {preset}, flags on top)")
             }),
             None => self.apply(c),
         }
@@ -203,6 +213,7 @@ impl StudyArgs {
         let bare = StudyArgs {
             preset: self.preset.clone(),
             config: self.config.clone(),
+            config_text: self.config_text.clone(),
             ..StudyArgs::default()
         };
         format!("{self:?}") != format!("{bare:?}")
@@ -213,7 +224,10 @@ impl StudyArgs {
     pub fn study_flags(&self) -> Vec<&'static str> {
         let given = [
             ("--preset", self.preset.is_some()),
-            ("--config", self.config.is_some()),
+            (
+                "--config",
+                self.config.is_some() || self.config_text.is_some(),
+            ),
             ("--seed", self.seed.is_some()),
             ("--algorithm", self.algorithm.is_some()),
             ("--readings", self.readings.is_some()),

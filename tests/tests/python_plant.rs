@@ -1,10 +1,12 @@
-//! End-to-end tests of `examples/python_plant`: the Python plant (iceoryx2's Python package,
-//! numpy, ctypes wire types) serves a real study under `cosim run --plant-cmd`, matches the
-//! built-in rapier plant's single-joint arm, and stops cleanly on SIGTERM.
+//! End-to-end tests of `examples/python_plant`: the Python plant (ten lines of numpy served
+//! by the `cosim` package's `cosim.plant.serve`) serves a real study under `cosim run
+//! --plant-cmd`, matches the built-in rapier plant's single-joint arm, and stops cleanly on
+//! SIGTERM.
 //!
-//! They need a Python with `iceoryx2==0.10.0` and numpy, named by `COSIM_PYTHON` (`.ci/run`
-//! creates that virtual environment and sets it). Without it they fail and say how to make
-//! one; `COSIM_SKIP_PYTHON_PLANT=1` skips them on purpose (printing that they were skipped).
+//! They need a Python with the `cosim` package (`pip install ./python`) and numpy, named
+//! by `COSIM_PYTHON` (`.ci/run` creates that virtual environment and sets it). Without it
+//! they fail and say how to make one; `COSIM_SKIP_PYTHON_PLANT=1` skips them on purpose
+//! (printing that they were skipped).
 #![allow(clippy::unwrap_used)] // a test that cannot unwrap has failed, with its message
 
 use cosim_tests::*;
@@ -20,9 +22,9 @@ fn python() -> Option<String> {
     match std::env::var("COSIM_PYTHON") {
         Ok(p) if !p.trim().is_empty() => Some(p),
         _ => panic!(
-            "COSIM_PYTHON is not set: the Python plant's tests need a Python with iceoryx2 and numpy. \
-             Create one with\n  python3 -m venv .venv && .venv/bin/pip install iceoryx2==0.10.0 numpy\n\
-             and run the tests with COSIM_PYTHON=$PWD/.venv/bin/python (as .ci/run does), \
+            "COSIM_PYTHON is not set: the Python plant's tests need a Python with the cosim package and numpy. \
+             Create one with\n  python3 -m venv target/python-venv && target/python-venv/bin/pip install ./python\n\
+             and run the tests with COSIM_PYTHON=$PWD/target/python-venv/bin/python (as .ci/run does), \
              or set COSIM_SKIP_PYTHON_PLANT=1 to skip them"
         ),
     }

@@ -65,12 +65,21 @@ pub(crate) fn node(
     } else {
         SignalHandlingMode::Disabled
     };
-    NodeBuilder::new()
+    let node = NodeBuilder::new()
         .name(&node_name)
         .config(&ns.iox_config())
         .signal_handling_mode(mode)
         .create::<ipc::Service>()
-        .map_err(|e| ExchangeError::iox(format!("create node {name}"), e))
+        .map_err(|e| ExchangeError::iox(format!("create node {name}"), e))?;
+    if handle_signals {
+        // iceoryx2 installs its SIGINT/SIGTERM handler at the first check for a
+        // termination request, not when the node is created: check once now, so that a
+        // signal before the first wait stops the process cleanly (its services removed)
+        // instead of killing it by the signal's default action. (A Python plant takes
+        // longer from here to its first wait than the Rust ones.)
+        let _ = node.wait(std::time::Duration::ZERO);
+    }
+    Ok(node)
 }
 
 fn service_name(name: &str) -> Result<ServiceName, ExchangeError> {

@@ -2,11 +2,38 @@
 
 use cosim_bus::shm::ENV_COORDINATOR_PID;
 use cosim_bus::{RunNamespace, WorkerId, ENV_RUN, ENV_WORKER};
+use std::ffi::OsString;
 use std::io::Read;
 use std::os::unix::process::CommandExt;
 use std::process::{Child, Command, Stdio};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
+
+/// The program (and its leading arguments) that [`Launch::SelfExe`] runs instead of this
+/// executable: set by a host that embeds the coordinator (the Python package, whose
+/// executable is the Python interpreter).
+static WORKER_PROGRAM: OnceLock<Vec<OsString>> = OnceLock::new();
+
+/// Makes every worker process this process starts (`plant ...`, `controller`) run as
+/// `program[0] program[1..] plant ...` instead of `<this executable> plant ...`: what a
+/// program that embeds the coordinator but is not the `cosim` executable calls once, before
+/// its first run (the Python package gives `python -m cosim._worker`). The program must
+/// take the `cosim plant` and `cosim controller` command lines. The first call wins; an
+/// empty `program` is refused.
+pub fn set_worker_program(program: Vec<OsString>) -> Result<(), String> {
+    if program.is_empty() {
+        return Err("the worker program is empty: give the program and its arguments".into());
+    }
+    let wanted = program.clone();
+    let set = WORKER_PROGRAM.get_or_init(|| program);
+    if *set == wanted {
+        Ok(())
+    } else {
+        Err(format!(
+            "the worker program is already set to {set:?}; it can be set once per process"
+        ))
+    }
+}
 
 /// Environment variable holding `study.substeps` for a `--plant-cmd` plant (the built-in
 /// plant gets `--substeps`): physics steps per control period, which the episode spec does
@@ -29,7 +56,14 @@ impl Launch {
     fn command(&self) -> std::io::Result<Command> {
         match self {
             Launch::SelfExe(args) => {
-                let mut c = Command::new(std::env::current_exe()?);
+                let mut c = match WORKER_PROGRAM.get() {
+                    Some(program) => {
+                        let mut c = Command::new(&program[0]);
+                        c.args(&program[1..]);
+                        c
+                    }
+                    None => Command::new(std::env::current_exe()?),
+                };
                 c.args(args);
                 Ok(c)
             }
@@ -47,7 +81,16 @@ impl Launch {
     /// How the command is shown in messages.
     pub fn describe(&self) -> String {
         match self {
-            Launch::SelfExe(args) => format!("cosim {}", args.join(" ")),
+            Launch::SelfExe(args) => match WORKER_PROGRAM.get() {
+                Some(program) => {
+                    let program: Vec<String> = program
+                        .iter()
+                        .map(|p| p.to_string_lossy().into_owned())
+                        .collect();
+                    format!("{} {}", program.join(" "), args.join(" "))
+                }
+                None => format!("cosim {}", args.join(" ")),
+            },
             Launch::Shell(line) => line.clone(),
         }
     }
