@@ -71,6 +71,24 @@ class MinimizeResult:
         return np.array([h[key] for h in self.history])
 
 
+def _adapter(f: Callable, m: int) -> Callable[[bytes, int, int], bytes]:
+    """What the native swarm calls per batch: the points' bytes as an ``(n, d)`` array for
+    ``f``, and ``f``'s ``(n, m)`` answer as bytes."""
+
+    def call(points: bytes, n: int, d: int) -> bytes:
+        y = np.asarray(f(np.frombuffer(points, dtype=np.float64).reshape(n, d)), dtype=np.float64)
+        if y.shape != (n, m):
+            if m == 1 and y.shape == (n,):
+                return y.tobytes()
+            raise ValueError(
+                f"f returned an array of shape {y.shape} for a batch of {n} points; "
+                f"it must return shape ({n}, {m})"
+            )
+        return y.tobytes()
+
+    return call
+
+
 def minimize(
     f: Callable[[np.ndarray], np.ndarray],
     bounds: Sequence[Tuple[float, float]],
@@ -102,19 +120,7 @@ def minimize(
     except (TypeError, ValueError):
         raise ValueError("bounds must be a sequence of (lo, hi) pairs of numbers") from None
     m = int(objectives)
-
-    def call(points: bytes, n: int, d: int) -> bytes:
-        x = np.frombuffer(points, dtype=np.float64).reshape(n, d)
-        y = np.asarray(f(x), dtype=np.float64)
-        if m == 1 and y.shape == (n,):
-            y = y.reshape(n, 1)
-        if y.shape != (n, m):
-            raise ValueError(
-                f"f returned an array of shape {y.shape} for a batch of {n} points; "
-                f"it must return shape ({n}, {m})"
-            )
-        return np.ascontiguousarray(y).tobytes()
-
+    call = _adapter(f, m)
     out = _native.minimize(
         call,
         bounds,

@@ -1,16 +1,16 @@
 //! `cosim._native`: the native half of the `cosim` Python package (the Python half is
 //! `python/cosim/`). It holds no study logic of its own:
 //!
-//! - [`command`] runs a `cosim` subcommand (`run`, `eval`, `compare`, `config`, `report`)
+//! - `command` runs a `cosim` subcommand (`run`, `eval`, `compare`, `config`, `report`)
 //!   in this process through `cosim_cli`, so a study from Python takes the same layering,
 //!   validation, messages, worker processes and files as the command line. The work runs
 //!   on a thread of its own with the GIL released; the calling thread waits in short
 //!   slices and checks Python's signals, so Ctrl-C stops the run as the command line's
 //!   handler does (checkpoint kept) and then raises `KeyboardInterrupt`.
-//! - [`worker`] is the entry of the worker processes a study from Python starts
-//!   (`python -m cosim._worker plant ...`, see [`set_worker_program`]).
-//! - [`minimize`] runs a `cosim_swarm` swarm on a Python function of a batch.
-//! - [`serve_plant`] serves a plant written in Python over the plant contract
+//! - `worker` is the entry of the worker processes a study from Python starts
+//!   (`python -m cosim._worker plant ...`, see `set_worker_program`).
+//! - `minimize` runs a `cosim_swarm` swarm on a Python function of a batch.
+//! - `serve_plant` serves a plant written in Python over the plant contract
 //!   (`cosim_bus::shm::serve_plant`), calling back into Python once per control period.
 
 use clap::Parser;
@@ -509,5 +509,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(limits, m)?)?;
     m.add_function(wrap_pyfunction!(swarm::minimize, m)?)?;
     m.add_function(wrap_pyfunction!(swarm::hypervolume, m)?)?;
+    m.add_function(wrap_pyfunction!(swarm::run_test_problem, m)?)?;
+    m.add_function(wrap_pyfunction!(swarm::time_batches, m)?)?;
     Ok(())
 }

@@ -29,43 +29,76 @@ impl Problem for PyProblem<'_> {
     }
 
     fn evaluate(&mut self, batch: &Batch<'_>) -> Result<Vec<Evaluation>, ProblemError> {
-        let (n, d, m) = (batch.points.len(), self.bounds.len(), self.objectives);
-        let py = self.call.py();
-        let points = f64_bytes(py, batch.points.iter().flatten().copied());
-        let scored = self
-            .call
-            .call1((points, n, d))
-            .and_then(|r| r.cast_into::<PyBytes>().map_err(PyErr::from))
-            .and_then(|b| {
-                let raw = b.as_bytes();
-                if raw.len() != n * m * 8 {
-                    return Err(PyValueError::new_err(format!(
-                        "f returned {} values for a batch of {n} points; it must return an array of shape ({n}, {m}): one row per point, one column per objective",
-                        raw.len() / 8
-                    )));
-                }
-                let values: Vec<f64> = raw
-                    .chunks_exact(8)
-                    .map(|c| f64::from_ne_bytes(c.try_into().unwrap_or([0; 8])))
-                    .collect();
-                if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-                    return Err(PyValueError::new_err(format!(
-                        "f returned {} for point {} (objective {}); objectives must be finite: give points you cannot score a large finite penalty",
-                        values[i],
-                        i / m,
-                        i % m
-                    )));
-                }
-                Ok(values
-                    .chunks_exact(m)
-                    .map(|row| Evaluation::ok(row.to_vec()))
-                    .collect())
-            });
-        scored.map_err(|e| {
+        call_batch(&self.call, batch.points, self.bounds.len(), self.objectives).map_err(|e| {
             self.error = Some(e);
             ProblemError::Failed("the Python function failed".into())
         })
     }
+}
+
+/// Scores `points` (each `d` long) with the Python adapter `call` and checks its
+/// `(n, m)` answer: every value finite.
+fn call_batch(
+    call: &Bound<'_, PyAny>,
+    points: &[Vec<f64>],
+    d: usize,
+    m: usize,
+) -> PyResult<Vec<Evaluation>> {
+    let n = points.len();
+    // One copy of each point's values into the bytes Python reads.
+    let bytes = PyBytes::new_with(call.py(), n * d * 8, |buf| {
+        for (chunk, p) in buf.chunks_exact_mut(d * 8).zip(points) {
+            chunk.copy_from_slice(bytemuck::cast_slice(p));
+        }
+        Ok(())
+    })?;
+    let answer = call
+        .call1((bytes, n, d))?
+        .cast_into::<PyBytes>()
+        .map_err(PyErr::from)?;
+    let raw = answer.as_bytes();
+    if raw.len() != n * m * 8 {
+        return Err(PyValueError::new_err(format!(
+            "f returned {} values for a batch of {n} points; it must return an array of shape ({n}, {m}): one row per point, one column per objective",
+            raw.len() / 8
+        )));
+    }
+    let mut values = vec![0.0f64; n * m];
+    bytemuck::cast_slice_mut::<f64, u8>(&mut values).copy_from_slice(raw);
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "f returned {} for point {} (objective {}); objectives must be finite: give points you cannot score a large finite penalty",
+            values[i],
+            i / m,
+            i % m
+        )));
+    }
+    Ok(values
+        .chunks_exact(m)
+        .map(|row| Evaluation::ok(row.to_vec()))
+        .collect())
+}
+
+/// The benchmark of the per-batch overhead: `reps` calls of the adapter `call` on a batch
+/// of `n` points of `d` values, each answer read and checked as a run does. Returns the
+/// wall time of all of them (seconds); the bench subtracts `f`'s own time, which it
+/// measures inside `f`.
+#[pyfunction]
+pub fn time_batches(
+    call: Bound<'_, PyAny>,
+    n: usize,
+    d: usize,
+    m: usize,
+    reps: usize,
+) -> PyResult<f64> {
+    let points: Vec<Vec<f64>> = (0..n)
+        .map(|i| (0..d).map(|j| ((i * d + j) % 97) as f64 / 97.0).collect())
+        .collect();
+    let started = std::time::Instant::now();
+    for _ in 0..reps {
+        std::hint::black_box(call_batch(&call, &points, d, m)?);
+    }
+    Ok(started.elapsed().as_secs_f64())
 }
 
 /// Runs `algorithm` from `seed` on `call` (see [`PyProblem`]) within `bounds`
@@ -240,4 +273,50 @@ pub fn hypervolume(
             ))
         }
     })
+}
+
+/// The baseline of `examples/python/bench_swarm.py`: the same swarm on the Rust test
+/// problem `name` (`zdt1`, ...), no Python in the loop. Returns the wall time of the run
+/// (seconds), its batches, and its front's objectives (native float64 bytes, sorted by
+/// the first).
+#[pyfunction]
+#[pyo3(signature = (name, algorithm, seed, evals, population=None, dim=None))]
+pub fn run_test_problem<'py>(
+    py: Python<'py>,
+    name: &str,
+    algorithm: &str,
+    seed: u64,
+    evals: usize,
+    population: Option<usize>,
+    dim: Option<usize>,
+) -> PyResult<(f64, usize, Bound<'py, PyBytes>)> {
+    let algorithm: Algorithm = algorithm
+        .parse()
+        .map_err(|e: String| PyValueError::new_err(e))?;
+    let mut problem = cosim_swarm::problems::by_name(name, dim)
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let mut config = SwarmConfig {
+        algorithm,
+        max_evals: Some(evals),
+        iterations: None,
+        ..SwarmConfig::default()
+    };
+    if let Some(p) = population {
+        config.population = p;
+    }
+    config
+        .validate()
+        .map_err(|e| PyValueError::new_err(format!("the swarm's settings: {e}")))?;
+    let started = std::time::Instant::now();
+    let outcome = Executor::new(config, seed)
+        .run(problem.as_mut())
+        .map_err(|e| CosimError::new_err(e.to_string()))?;
+    let seconds = started.elapsed().as_secs_f64();
+    let mut front = outcome.front;
+    front.sort_by(|a, b| a.objectives[0].total_cmp(&b.objectives[0]));
+    Ok((
+        seconds,
+        outcome.history.len(),
+        f64_bytes(py, front.iter().flat_map(|s| s.objectives.iter().copied())),
+    ))
 }

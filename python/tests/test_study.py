@@ -223,3 +223,20 @@ def test_ctrl_c_stops_cleanly_keeps_the_checkpoint_and_the_run_resumes(tmp_path)
     a = json.loads((out / "result.json").read_text())
     b = json.loads((whole / "result.json").read_text())
     assert a["evaluations"] == b["evaluations"] and a["front"] == b["front"]
+
+
+def test_compare_writes_the_command_lines_comparison(tmp_path):
+    config = cosim.config(preset="quick", **SMALL)
+    got = cosim.compare(config, seeds=[1, 2], evals=12, algorithms=["pso", "dp-dzia-pso"],
+                        out=tmp_path / "py", progress=False)
+    assert got["seeds"] == [1, 2] and got["evals"] == 12
+    assert [a for a in got["algorithms"]] and "verdict" in got
+    assert (tmp_path / "py" / "compare.md").is_file()
+    config.save(tmp_path / "study.toml")
+    cli("compare", "--preset", "quick", "--config", tmp_path / "study.toml", "--seeds", "1,2", "--evals", 12,
+        "--algorithms", "pso,dp-dzia-pso", "--out", tmp_path / "cli", "--quiet")
+    theirs = json.loads((tmp_path / "cli" / "compare.json").read_text())
+    # Every run's figures but its wall-clock seconds.
+    for run in got["runs"] + theirs["runs"]:
+        run.pop("seconds")
+    assert got["runs"] == theirs["runs"] and got["verdict"] == theirs["verdict"]
