@@ -13,9 +13,10 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def cosim_exe() -> Path:
-    """The `cosim` executable (`COSIM_EXE`, else the repository's debug build, which
-    `.ci/run` builds)."""
-    exe = Path(os.environ.get("COSIM_EXE", REPO / "target" / "debug" / "cosim"))
+    """The `cosim` executable (`COSIM_EXE`, else the debug build in cargo's target
+    directory, which `.ci/run` builds)."""
+    target = Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target"))
+    exe = Path(os.environ.get("COSIM_EXE", target / "debug" / "cosim"))
     if not exe.is_file():
         pytest.fail(f"{exe}: no cosim executable; build it with `cargo build --bin cosim` or set COSIM_EXE")
     return exe
