@@ -35,9 +35,14 @@ pub struct EvalArgs {
 }
 
 /// The parameters in the file, and the run config if it is a result.json.
-fn params_from_file(path: &PathBuf) -> anyhow::Result<(Vec<f64>, Option<RunConfig>)> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+fn params_from_file(path: &std::path::Path) -> anyhow::Result<(Vec<f64>, Option<RunConfig>)> {
+    let text = cosim_model::files::read_text(
+        path,
+        cosim_model::files::MAX_RESULT_BYTES,
+        "a parameter file",
+        "give a JSON file with {\"params\": [...]} or a run's result.json",
+    )
+    .with_context(|| format!("reading {}", path.display()))?;
     let v: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))?;
     if v.get("config").is_some() {

@@ -220,7 +220,13 @@ fn export_controller(args: &ExportFmuArgs, path: &Path) -> anyhow::Result<()> {
     } else {
         path.to_path_buf()
     };
-    let text = std::fs::read_to_string(&file).with_context(|| {
+    let text = cosim_model::files::read_text(
+        &file,
+        cosim_model::files::MAX_RESULT_BYTES,
+        "a result.json",
+        "give a run's result.json or its directory",
+    )
+    .with_context(|| {
         format!(
             "--controller {}: cannot read it (give a run's result.json or its directory)",
             file.display()

@@ -254,8 +254,13 @@ fn write_outputs(dir: &Path, run: &ProblemRun) -> anyhow::Result<()> {
 pub fn swarm_config(path: Option<&Path>) -> anyhow::Result<SwarmConfig> {
     Ok(match path {
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read swarm config {}", p.display()))?;
+            let text = cosim_model::files::read_text(
+                p,
+                cosim_model::files::MAX_TEXT_BYTES,
+                "a swarm config",
+                "give a TOML file of swarm settings",
+            )
+            .with_context(|| format!("cannot read swarm config {}", p.display()))?;
             toml::from_str::<SwarmConfig>(&text)
                 .with_context(|| format!("{} is not a valid SwarmConfig", p.display()))?
         }

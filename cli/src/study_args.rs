@@ -146,26 +146,21 @@ fn objectives_help() -> String {
 /// The text of the config file `path` (`--config`), refused unread if it is not a regular
 /// file or is larger than a config may be, and refused if it sets nothing.
 pub fn read_config_file(path: &std::path::Path) -> anyhow::Result<String> {
-    // A config is kilobytes: a special file or a huge one is refused unread.
-    const MAX_CONFIG_BYTES: u64 = 16 << 20;
-    let meta = std::fs::metadata(path)
-        .with_context(|| format!("could not read config file {}", path.display()))?;
-    if !meta.is_file() || meta.len() > MAX_CONFIG_BYTES {
-        anyhow::bail!(
-            "config file {}: {}: give a TOML config file (`cosim config` prints one)",
-            path.display(),
-            if meta.is_file() {
-                format!(
-                    "{} bytes, more than a config may have ({MAX_CONFIG_BYTES})",
-                    meta.len()
-                )
-            } else {
-                "not a regular file".to_string()
-            }
-        );
-    }
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("could not read config file {}", path.display()))?;
+    let text = cosim_model::files::read_text(
+        path,
+        cosim_model::files::MAX_TEXT_BYTES,
+        "a config",
+        "give a TOML config file (`cosim config` prints one)",
+    )
+    .map_err(|e| match e.kind() {
+        // Refused unread (a special file, or too large): the reason, after the file's name.
+        std::io::ErrorKind::InvalidInput => {
+            anyhow::anyhow!("config file {}: {e}", path.display())
+        }
+        _ => {
+            anyhow::Error::new(e).context(format!("could not read config file {}", path.display()))
+        }
+    })?;
     if toml::from_str::<toml::Table>(&text).is_ok_and(|t| t.is_empty()) {
         anyhow::bail!(
             "config file {} sets nothing (it is empty or only comments): give the keys to change (`cosim config` prints them all), or leave out --config",

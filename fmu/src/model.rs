@@ -39,7 +39,13 @@ impl Model {
         } else {
             (Path::new(dir).join(ARM_RESOURCE), "arm")
         };
-        let json = std::fs::read_to_string(&file).map_err(|e| {
+        let json = cosim_model::files::read_text(
+            &file,
+            cosim_model::files::MAX_TEXT_BYTES,
+            "an FMU's resource",
+            "export the FMU again with `cosim export fmu`",
+        )
+        .map_err(|e| {
             format!(
                 "cannot read the {what} from {}: {e}; the FMU's resources/{ARM_RESOURCE} (or {CONTROLLER_RESOURCE}) is missing (export the FMU again with `cosim export fmu`)",
                 file.display()

@@ -18,6 +18,7 @@ use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
 
 /// Cases per seed corpus (each description, and random bytes).
+/// Inputs per target in the short pass (`COSIM_FUZZ_CASES` sets a long run's).
 const CASES: usize = 5000;
 /// The longest one input may take (a debug build on a loaded 2-core machine).
 const BOUND: Duration = Duration::from_millis(500);
@@ -93,7 +94,7 @@ fn mutated_descriptions_get_an_answer_never_a_panic() {
     }
     let mut rng = ChaCha8Rng::seed_from_u64(23);
     for (i, xml) in corpus.iter().enumerate() {
-        for case in 0..CASES {
+        for case in 0..fuzz::cases(CASES) {
             let bytes = fuzz::mutate(&mut rng, xml, &SPLICES);
             read(&mut rng, &format!("corpus {i}, case {case}"), &bytes);
         }
@@ -103,7 +104,7 @@ fn mutated_descriptions_get_an_answer_never_a_panic() {
 #[test]
 fn random_bytes_get_an_answer_never_a_panic() {
     let mut rng = ChaCha8Rng::seed_from_u64(17);
-    for case in 0..CASES {
+    for case in 0..fuzz::cases(CASES) {
         let n = rng.random_range(0..4096);
         let bytes: Vec<u8> = (0..n).map(|_| rng.random()).collect();
         read(&mut rng, &format!("random case {case}"), &bytes);

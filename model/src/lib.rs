@@ -12,6 +12,7 @@
 //! - [`trajectory`]: the reference trajectories; [`torque_sizing`]: feed-forward torques
 //!   along a reference and motor sizing.
 pub mod dynamics;
+pub mod files;
 
 /// The linear algebra the model's types are made of ([`kinematics::Frame`]'s fields).
 pub use nalgebra;

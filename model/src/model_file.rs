@@ -422,33 +422,22 @@ pub fn to_toml_string(model: &ArmModel) -> String {
 
 /// Most bytes a model file may have (16 MiB: a URDF of a robot is kilobytes; its meshes
 /// are other files), checked before it is read.
-pub const MAX_MODEL_FILE_BYTES: u64 = 16 << 20;
+pub const MAX_MODEL_FILE_BYTES: u64 = crate::files::MAX_TEXT_BYTES;
 
 /// The text of the model file `path`: a regular file of at most
 /// [`MAX_MODEL_FILE_BYTES`], checked before anything is read (`/dev/zero` or a huge file
 /// is refused, not read without end).
 pub fn read_model_text(path: &Path) -> Result<String, ModelFileError> {
-    let io = |source| ModelFileError::Io {
+    crate::files::read_text(
+        path,
+        MAX_MODEL_FILE_BYTES,
+        "a model file",
+        "give a model file (TOML, or URDF ending in .urdf)",
+    )
+    .map_err(|source| ModelFileError::Io {
         path: path.into(),
         source,
-    };
-    let meta = std::fs::metadata(path).map_err(io)?;
-    if !meta.is_file() {
-        return Err(io(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "not a regular file: give a model file (TOML, or URDF ending in .urdf)",
-        )));
-    }
-    if meta.len() > MAX_MODEL_FILE_BYTES {
-        return Err(io(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            format!(
-                "{} bytes, more than a model file may have ({MAX_MODEL_FILE_BYTES}): is it a model file?",
-                meta.len()
-            ),
-        )));
-    }
-    std::fs::read_to_string(path).map_err(io)
+    })
 }
 
 /// Reads a TOML model file.

@@ -15,6 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+/// Inputs per target in the short pass (`COSIM_FUZZ_CASES` sets a long run's).
 const CASES: usize = 3000;
 const BOUND: Duration = Duration::from_millis(500);
 
@@ -87,7 +88,7 @@ fn mutated_model_files_get_an_answer_never_a_panic() {
     for arm in &arms {
         let toml = to_toml_string(arm);
         assert!(from_toml_str(&toml, Path::new("arm.toml")).is_ok());
-        for case in 0..CASES {
+        for case in 0..fuzz::cases(CASES) {
             let text =
                 String::from_utf8_lossy(&fuzz::mutate(&mut rng, &toml, &TOML_SPLICES)).into_owned();
             read_toml(&format!("{} toml, case {case}", arm.name), &text);
@@ -99,7 +100,7 @@ fn mutated_model_files_get_an_answer_never_a_panic() {
         .chain([industrial])
         .collect();
     for (i, urdf) in urdfs.iter().enumerate() {
-        for case in 0..CASES {
+        for case in 0..fuzz::cases(CASES) {
             let text =
                 String::from_utf8_lossy(&fuzz::mutate(&mut rng, urdf, &URDF_SPLICES)).into_owned();
             read_urdf(&format!("urdf {i}, case {case}"), &text);
@@ -110,7 +111,7 @@ fn mutated_model_files_get_an_answer_never_a_panic() {
 #[test]
 fn random_bytes_as_model_files_get_an_answer_never_a_panic() {
     let mut rng = ChaCha8Rng::seed_from_u64(11);
-    for case in 0..CASES {
+    for case in 0..fuzz::cases(CASES) {
         let n = rng.random_range(0..2048);
         let bytes: Vec<u8> = (0..n).map(|_| rng.random()).collect();
         let text = String::from_utf8_lossy(&bytes).into_owned();

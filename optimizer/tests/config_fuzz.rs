@@ -13,6 +13,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
 
+/// Inputs per target in the short pass (`COSIM_FUZZ_CASES` sets a long run's).
 const CASES: usize = 2000;
 const BOUND: Duration = Duration::from_millis(500);
 
@@ -50,7 +51,7 @@ fn mutated_configs_get_an_answer_never_a_panic() {
     for preset in ["quick", "paper"] {
         let text = layered_config(Some(preset), None).unwrap().to_toml();
         assert!(RunConfig::from_toml(&text).is_ok(), "{preset}");
-        for case in 0..CASES {
+        for case in 0..fuzz::cases(CASES) {
             let bytes = fuzz::mutate(&mut rng, &text, &SPLICES);
             read(
                 &format!("{preset}, case {case}"),
@@ -63,7 +64,7 @@ fn mutated_configs_get_an_answer_never_a_panic() {
 #[test]
 fn random_bytes_as_configs_get_an_answer_never_a_panic() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
-    for case in 0..CASES {
+    for case in 0..fuzz::cases(CASES) {
         let n = rng.random_range(0..2048);
         let bytes: Vec<u8> = (0..n).map(|_| rng.random()).collect();
         read(&format!("random {case}"), &String::from_utf8_lossy(&bytes));

@@ -90,7 +90,13 @@ pub fn rebuild(dir: &Path) -> anyhow::Result<PathBuf> {
 /// to another point (B of the other choice), is replayed and its file rewritten.
 pub fn rebuild_with(dir: &Path, b: PointB) -> anyhow::Result<PathBuf> {
     let path = dir.join("result.json");
-    let text = std::fs::read_to_string(&path).with_context(|| {
+    let text = cosim_model::files::read_text(
+        &path,
+        cosim_model::files::MAX_RESULT_BYTES,
+        "a result.json",
+        "give the output directory of a `cosim run`",
+    )
+    .with_context(|| {
         format!(
             "could not read {}: is {} the output directory of a `cosim run`?",
             path.display(),

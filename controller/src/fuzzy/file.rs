@@ -471,7 +471,13 @@ pub fn to_toml(fis: &Fis) -> String {
 
 /// Reads a FIS file.
 pub fn load_fis(path: &Path) -> Result<Fis, FisFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| FisFileError::Io {
+    let text = cosim_model::files::read_text(
+        path,
+        cosim_model::files::MAX_TEXT_BYTES,
+        "a FIS file",
+        "give a FIS file (`cosim fuzzy export` writes one)",
+    )
+    .map_err(|source| FisFileError::Io {
         path: path.to_path_buf(),
         source,
     })?;

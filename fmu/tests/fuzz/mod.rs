@@ -41,3 +41,13 @@ pub fn mutate(rng: &mut ChaCha8Rng, text: &str, splices: &[&str]) -> Vec<u8> {
     }
     b
 }
+
+/// The inputs per fuzz target: `COSIM_FUZZ_CASES` when set (a long run: `COSIM_FUZZ_CASES=1000000
+/// cargo test --release fuzz`), else `default` (the short pass CI runs).
+pub fn cases(default: usize) -> usize {
+    std::env::var("COSIM_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .filter(|&n| n > 0)
+        .unwrap_or(default)
+}

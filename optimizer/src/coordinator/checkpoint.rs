@@ -136,8 +136,14 @@ fn to_json<T: Serialize>(value: &T) -> Result<Vec<u8>, CoordinatorError> {
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, CoordinatorError> {
-    let bytes = std::fs::read(path).map_err(|e| io(path, e))?;
-    serde_json::from_slice(&bytes).map_err(|e| {
+    let text = cosim_model::files::read_text(
+        path,
+        cosim_model::files::MAX_RESULT_BYTES,
+        "a checkpoint file",
+        "give the directory of a run cosim checkpointed",
+    )
+    .map_err(|e| io(path, e))?;
+    serde_json::from_str(&text).map_err(|e| {
         other(format!(
             "{} is not a cosim checkpoint file ({e}); it may have been edited or written by another program",
             path.display()

@@ -27,6 +27,10 @@ mod study;
 pub(crate) mod test_hooks;
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod decode_fuzz;
+
+#[cfg(test)]
 #[allow(clippy::unwrap_used)] // a test that cannot unwrap has failed, with its message
 mod gravity_tests;
 

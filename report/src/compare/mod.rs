@@ -194,7 +194,12 @@ pub fn run_dir(dir: &Path, algorithm: Algorithm, seed: u64) -> PathBuf {
 /// Runs (or reads back) one run; `fresh` says which.
 fn one_run(config: &RunConfig, dir: &Path) -> anyhow::Result<(RunResult, bool)> {
     let path = dir.join("result.json");
-    if let Ok(text) = std::fs::read_to_string(&path) {
+    if let Ok(text) = cosim_model::files::read_text(
+        &path,
+        cosim_model::files::MAX_RESULT_BYTES,
+        "a result.json",
+        "give the comparison its own output directory",
+    ) {
         // A file of a newer format is not ours to overwrite.
         if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) {
             cosim_optimizer::coordinator::format::RESULT
