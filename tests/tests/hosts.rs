@@ -578,3 +578,127 @@ fn a_run_over_mutual_tls_gives_the_local_result() {
     assert_no_processes(&a.id);
     assert_no_leftovers(&a.id);
 }
+
+/// A client that is not a coordinator: a Zenoh session of its own to the agent, sending
+/// whatever bytes it likes to the agent's queryable; each reply as JSON.
+struct Hostile {
+    session: zenoh::Session,
+    key: String,
+}
+
+impl Hostile {
+    fn connect(agent: &Agent) -> Self {
+        use zenoh::Wait;
+        let mut config = zenoh::Config::default();
+        config
+            .insert_json5("connect/endpoints", &format!("[\"{}\"]", agent.endpoint))
+            .expect("the agent's endpoint");
+        config
+            .insert_json5("listen/endpoints", "[]")
+            .expect("no listening");
+        config
+            .insert_json5("scouting/multicast/enabled", "false")
+            .expect("no multicast scouting");
+        let session = zenoh::open(config)
+            .wait()
+            .expect("a Zenoh session to the agent");
+        Self {
+            session,
+            key: format!("cosim/host/{}/run", agent.name),
+        }
+    }
+
+    /// Sends `payload`; the agent's reply, parsed (`None`: no reply within 60 s).
+    fn ask(&self, payload: Vec<u8>) -> Option<serde_json::Value> {
+        use zenoh::Wait;
+        let replies = self
+            .session
+            .get(&self.key)
+            .payload(payload)
+            .timeout(Duration::from_secs(60))
+            .wait()
+            .ok()?;
+        let reply = replies.recv_timeout(Duration::from_secs(61)).ok()??;
+        let bytes = reply.result().ok()?.payload().to_bytes().into_owned();
+        Some(serde_json::from_slice(&bytes).expect("the agent's reply is JSON"))
+    }
+}
+
+#[test]
+fn a_hostile_client_gets_refusals_in_words_and_the_agent_keeps_serving() {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let mut agent = Agent::start(dir.path(), "hostile", "h", &[], &[]);
+    agent.await_log("serving on", Duration::from_secs(120));
+    let client = Hostile::connect(&agent);
+    let version = env!("CARGO_PKG_VERSION");
+    // The agent's own hello, asked properly: it answers with its name.
+    let hello = format!(r#"{{"kind":"hello","protocol":1,"version":"{version}"}}"#);
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let answer = loop {
+        if let Some(a) = client.ask(hello.clone().into_bytes()) {
+            break a;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the agent never answered a hello"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    assert_eq!(answer["kind"], "hello", "{answer}");
+
+    let batch = |digest: &str| {
+        format!(
+            r#"{{"kind":"batch","protocol":1,"version":"{version}","digest":"{digest}","run":"r","episode":1,"lanes":4,"n_params":3,"controller":1,"layout":0,"values":[1,2,3,1,2,3,1,2,3,1,2,3]}}"#
+        )
+    };
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("truncated", hello.as_bytes()[..hello.len() / 2].to_vec(), "refused"),
+        ("random bytes", (0..200u32).map(|i| (i * 37 % 251) as u8).collect(), "refused"),
+        ("an unknown kind", br#"{"kind":"shell","cmd":"rm -rf /"}"#.to_vec(), "refused"),
+        (
+            "another version",
+            br#"{"kind":"hello","protocol":1,"version":"0.0.1-evil"}"#.to_vec(),
+            "refused",
+        ),
+        (
+            "another protocol",
+            format!(r#"{{"kind":"hello","protocol":99,"version":"{version}"}}"#).into_bytes(),
+            "refused",
+        ),
+        ("an unknown field", hello.replace('}', r#","extra":1}"#).into_bytes(), "refused"),
+        ("deep nesting", format!("{}{}", "[".repeat(100_000), "]".repeat(100_000)).into_bytes(), "refused"),
+        ("oversized", vec![b' '; (64 << 20) + 1], "refused"),
+        // Out of order: a batch before any study, and a batch of a study never loaded.
+        ("a batch before its study", batch("0123456789abcdef").into_bytes(), "unknown-study"),
+        (
+            "a study that is not one",
+            format!(r#"{{"kind":"study","protocol":1,"version":"{version}","digest":"x","setup":{{"study":{{}},"arm":{{}}}}}}"#)
+                .into_bytes(),
+            "refused",
+        ),
+    ];
+    for (what, payload, kind) in cases {
+        let reply = client
+            .ask(payload)
+            .unwrap_or_else(|| panic!("{what}: no reply; the agent's log:\n{}", agent.log()));
+        assert_eq!(reply["kind"], kind, "{what}: {reply}");
+        if kind == "refused" {
+            let message = reply["message"].as_str().unwrap_or_default();
+            assert!(
+                message.len() > 10,
+                "{what}: a refusal without a reason: {reply}"
+            );
+        }
+    }
+    // Still alive, and it still answers properly.
+    let again = client.ask(hello.into_bytes()).expect("a reply to the last hello");
+    assert_eq!(again["kind"], "hello", "{again}");
+    // Every refusal counted and logged with its reason.
+    agent.await_log("refused request 9 (", Duration::from_secs(10));
+    assert!(
+        agent.log().contains("refused request 1 ("),
+        "{}",
+        agent.log()
+    );
+    agent.stop();
+}

@@ -64,6 +64,8 @@ struct Agent {
     in_flight: AtomicUsize,
     /// The test fault still to apply ([`test_hooks::HOST_FAULT`]), once.
     fault: Mutex<Option<String>>,
+    /// Requests refused so far (each logged with its reason).
+    refused: AtomicU64,
 }
 
 /// Runs the agent until SIGINT or SIGTERM; `ready` is told once it serves.
@@ -105,6 +107,7 @@ pub fn serve(config: AgentConfig, ready: impl FnOnce(&str)) -> Result<(), String
         next_episode: AtomicU64::new(1),
         in_flight: AtomicUsize::new(0),
         fault: Mutex::new(test_hooks::host_fault().map(str::to_owned)),
+        refused: AtomicU64::new(0),
     });
     // Queries beyond this many at once are answered "busy".
     let cap = agent.config.ensemble.workers * 2 + 2;
@@ -162,6 +165,15 @@ impl Agent {
     /// reply.
     fn answer(&self, bytes: &[u8]) -> Option<Vec<u8>> {
         let mut reply = self.reply(bytes);
+        if let Reply::Refused { message, .. } = &reply {
+            // Counted and logged: a client that keeps sending bad requests shows here.
+            let n = self.refused.fetch_add(1, Ordering::SeqCst) + 1;
+            eprintln!(
+                "cosim host {}: refused request {n} ({} bytes): {message}",
+                self.config.name,
+                bytes.len()
+            );
+        }
         let fault = match &reply {
             Reply::Done(_) => self.fault.lock().ok().and_then(|mut f| f.take()),
             _ => None,
