@@ -691,7 +691,9 @@ fn a_hostile_client_gets_refusals_in_words_and_the_agent_keeps_serving() {
         }
     }
     // Still alive, and it still answers properly.
-    let again = client.ask(hello.into_bytes()).expect("a reply to the last hello");
+    let again = client
+        .ask(hello.into_bytes())
+        .expect("a reply to the last hello");
     assert_eq!(again["kind"], "hello", "{again}");
     // Every refusal counted and logged with its reason.
     agent.await_log("refused request 9 (", Duration::from_secs(10));

@@ -456,4 +456,86 @@ mod tests {
         assert_eq!(m.result.objectives[8], 5.0);
         assert!(merge(1, &[outcome(1, 4, 0.0, false), outcome(1, 2, 0.0, false)]).is_err());
     }
+
+    /// An agent that serves nothing yet (no session: `reply` is called directly).
+    fn idle_agent() -> Agent {
+        Agent {
+            config: AgentConfig {
+                name: "lab-pc".into(),
+                listen: Vec::new(),
+                zenoh_config: None,
+                ensemble: EnsembleConfig::default(),
+            },
+            current: Mutex::new(None),
+            loading: Mutex::new(()),
+            generation: AtomicU32::new(0),
+            next_episode: AtomicU64::new(1),
+            in_flight: AtomicUsize::new(0),
+            fault: Mutex::new(None),
+            refused: AtomicU64::new(0),
+        }
+    }
+
+    fn study_request(setup: StudySetup, digest: Option<String>) -> Vec<u8> {
+        encode(&Request::Study {
+            protocol: super::super::wire::HOST_PROTOCOL,
+            version: program_version(),
+            digest: digest.unwrap_or_else(|| setup.digest()),
+            setup: Box::new(setup),
+        })
+    }
+
+    #[test]
+    fn a_study_beyond_the_limits_is_refused_before_any_worker_starts() {
+        let agent = idle_agent();
+        let config = RunConfig::preset("single-joint").unwrap();
+        let arm = ArmModel::single_joint();
+        let mut huge = config.study.clone();
+        huge.duration = 1e6; // 10^9 steps of 1 ms
+        let mut many_joints = ArmModel::paper_6dof();
+        while many_joints.joints.len() <= cosim_model::MAX_JOINTS {
+            let j = many_joints.joints[0].clone();
+            many_joints.joints.push(j);
+        }
+        let cases = [
+            (
+                study_request(
+                    StudySetup {
+                        study: huge,
+                        arm: arm.clone(),
+                    },
+                    None,
+                ),
+                "10^7 steps",
+            ),
+            (
+                study_request(
+                    StudySetup {
+                        study: config.study.clone(),
+                        arm: many_joints,
+                    },
+                    None,
+                ),
+                "its arm",
+            ),
+            (
+                study_request(
+                    StudySetup {
+                        study: config.study.clone(),
+                        arm,
+                    },
+                    Some("0000000000000000".into()),
+                ),
+                "digest",
+            ),
+        ];
+        for (bytes, says) in cases {
+            match agent.reply(&bytes) {
+                Reply::Refused { message, .. } => assert!(message.contains(says), "{message}"),
+                other => panic!("not refused ({says}): {other:?}"),
+            }
+        }
+        // Nothing was loaded, so no worker was started.
+        assert!(agent.current.lock().unwrap().is_none());
+    }
 }
