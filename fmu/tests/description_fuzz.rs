@@ -17,8 +17,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
 
-/// Cases per seed corpus (each description, and random bytes).
-/// Inputs per target in the short pass (`COSIM_FUZZ_CASES` sets a long run's).
+/// Cases per seed corpus (each description, and random bytes) in the short pass
+/// (`COSIM_FUZZ_CASES` sets a long run's).
 const CASES: usize = 5000;
 /// The longest one input may take (a debug build on a loaded 2-core machine).
 const BOUND: Duration = Duration::from_millis(500);
