@@ -34,15 +34,20 @@ pub struct EvalArgs {
     pub params_file: Option<PathBuf>,
 }
 
-/// The parameters in the file, and the run config if it is a result.json.
-fn params_from_file(path: &std::path::Path) -> anyhow::Result<(Vec<f64>, Option<RunConfig>)> {
-    let text = cosim_model::files::read_text(
+/// The text of a parameter file (`{"params": [...]}`, or a run's result.json), read
+/// bounded: `eval --params-file` and `fuzzy export --params` take the same files.
+pub fn read_params_text(path: &std::path::Path) -> std::io::Result<String> {
+    cosim_model::files::read_text(
         path,
         cosim_model::files::MAX_RESULT_BYTES,
         "a parameter file",
         "give a JSON file with {\"params\": [...]} or a run's result.json",
     )
-    .with_context(|| format!("reading {}", path.display()))?;
+}
+
+/// The parameters in the file, and the run config if it is a result.json.
+fn params_from_file(path: &std::path::Path) -> anyhow::Result<(Vec<f64>, Option<RunConfig>)> {
+    let text = read_params_text(path).with_context(|| format!("reading {}", path.display()))?;
     let v: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))?;
     if v.get("config").is_some() {

@@ -189,13 +189,8 @@ fn surface(fis: &Fis, dir: &Path, points: usize) -> Result<()> {
 }
 
 fn export(params: &Path, front: Option<usize>, out: Option<&Path>) -> Result<()> {
-    let text = cosim_model::files::read_text(
-        params,
-        cosim_model::files::MAX_RESULT_BYTES,
-        "a parameter file",
-        "give a JSON file with {\"params\": [...]} or a run's result.json",
-    )
-    .with_context(|| format!("could not read {}", params.display()))?;
+    let text = crate::eval::read_params_text(params)
+        .with_context(|| format!("could not read {}", params.display()))?;
     let value: serde_json::Value = serde_json::from_str(&text)
         .with_context(|| format!("{}: not valid JSON", params.display()))?;
     let file = if is_run_result(&value) {

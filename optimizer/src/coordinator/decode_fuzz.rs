@@ -9,12 +9,12 @@
 mod fuzz;
 
 use super::checkpoint::{RunRecord, StateRecord};
+use super::remote::wire::tests::{done, job};
 use super::remote::wire::{
-    check_done, decode_reply, decode_request, encode, program_version, BatchRequest, DoneReply,
-    Reply, Request, StudySetup, HOST_PROTOCOL,
+    check_done, decode_reply, decode_request, encode, program_version, BatchRequest, Reply,
+    Request, StudySetup, HOST_PROTOCOL,
 };
 use super::{RunConfig, RunResult};
-use cosim_bus::{zeroed_box, Command, EpisodeSpec, LaneStatus, Params, ParamsHeader, WorkerStatus};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
@@ -60,29 +60,6 @@ fn fuzz_target(
         );
     }
     (ok, refused)
-}
-
-fn job(lanes: u32) -> super::ensemble::Job {
-    let mut spec: Box<EpisodeSpec> = zeroed_box();
-    spec.episode = 5;
-    spec.lanes = lanes;
-    spec.dof = 1;
-    spec.dt = 1e-3;
-    spec.steps = 10;
-    spec.command = Command::Run as u32;
-    super::ensemble::Job {
-        spec,
-        params: Params {
-            header: ParamsHeader {
-                episode: 5,
-                lanes,
-                n_params: 3,
-                controller: 1,
-                layout: 0,
-            },
-            values: vec![1.0; 3 * lanes as usize],
-        },
-    }
 }
 
 const JSON_SPLICES: &[&str] = &[
@@ -165,19 +142,6 @@ fn hosts_requests_decode_or_are_refused_in_words() {
 
 #[test]
 fn hosts_replies_decode_and_are_checked_against_their_job_or_are_refused() {
-    let done = |lanes: u32| DoneReply {
-        run: "r1".into(),
-        episode: 5,
-        lanes,
-        status: WorkerStatus::Ok as u32,
-        fail_step: 0,
-        detail: 0,
-        n_objectives: 4,
-        lane_status: vec![LaneStatus::Ok as u32; lanes as usize],
-        objectives: vec![0.5; 4 * lanes as usize],
-        failures: vec![None; lanes as usize],
-        seconds: 1.5,
-    };
     let valid = vec![
         encode(&Reply::Done(done(2))),
         encode(&Reply::Busy),

@@ -427,11 +427,12 @@ pub fn refused(message: impl Into<String>) -> Reply {
 
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use cosim_bus::{Command, EpisodeSpec, Params, ParamsHeader};
 
-    fn job(lanes: u32) -> Job {
+    /// A one-joint job of `lanes` lanes, episode 5 (the fuzz tests' too).
+    pub(crate) fn job(lanes: u32) -> Job {
         let mut spec: Box<EpisodeSpec> = zeroed_box();
         spec.episode = 5;
         spec.lanes = lanes;
@@ -454,7 +455,8 @@ mod tests {
         }
     }
 
-    fn done(lanes: u32) -> DoneReply {
+    /// A good reply to [`job`]`(lanes)` of run `r1`.
+    pub(crate) fn done(lanes: u32) -> DoneReply {
         DoneReply {
             run: "r1".into(),
             episode: 5,
