@@ -8,7 +8,7 @@
 mod fuzz;
 
 use cosim_controller::fuzzy::{default_fis, parse_fis, to_toml};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
 
@@ -84,8 +84,7 @@ fn mutated_fis_files_get_an_answer_never_a_panic() {
 fn random_bytes_get_an_answer_never_a_panic() {
     let mut rng = ChaCha8Rng::seed_from_u64(12);
     for case in 0..fuzz::cases(CASES) {
-        let n = rng.random_range(0..512);
-        let bytes: Vec<u8> = (0..n).map(|_| rng.random()).collect();
+        let bytes = fuzz::random_bytes(&mut rng, 512);
         answer(&format!("case {case}"), &bytes);
     }
 }

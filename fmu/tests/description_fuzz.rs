@@ -105,8 +105,7 @@ fn mutated_descriptions_get_an_answer_never_a_panic() {
 fn random_bytes_get_an_answer_never_a_panic() {
     let mut rng = ChaCha8Rng::seed_from_u64(17);
     for case in 0..fuzz::cases(CASES) {
-        let n = rng.random_range(0..4096);
-        let bytes: Vec<u8> = (0..n).map(|_| rng.random()).collect();
+        let bytes = fuzz::random_bytes(&mut rng, 4096);
         read(&mut rng, &format!("random case {case}"), &bytes);
     }
     // Deep nesting and a long flat list are linear, not quadratic.

@@ -10,7 +10,7 @@ mod fuzz;
 use cosim_model::model::ArmModel;
 use cosim_model::model_file::{from_toml_str, to_toml_string};
 use cosim_model::urdf::{from_urdf_str, to_urdf_string, UrdfImport};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -112,8 +112,7 @@ fn mutated_model_files_get_an_answer_never_a_panic() {
 fn random_bytes_as_model_files_get_an_answer_never_a_panic() {
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     for case in 0..fuzz::cases(CASES) {
-        let n = rng.random_range(0..2048);
-        let bytes: Vec<u8> = (0..n).map(|_| rng.random()).collect();
+        let bytes = fuzz::random_bytes(&mut rng, 2048);
         let text = String::from_utf8_lossy(&bytes).into_owned();
         read_toml(&format!("random toml {case}"), &text);
         read_urdf(&format!("random urdf {case}"), &text);

@@ -9,7 +9,7 @@ mod fuzz;
 
 use cosim_optimizer::coordinator::preset::layered_config;
 use cosim_optimizer::coordinator::RunConfig;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
 
@@ -65,8 +65,7 @@ fn mutated_configs_get_an_answer_never_a_panic() {
 fn random_bytes_as_configs_get_an_answer_never_a_panic() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     for case in 0..fuzz::cases(CASES) {
-        let n = rng.random_range(0..2048);
-        let bytes: Vec<u8> = (0..n).map(|_| rng.random()).collect();
+        let bytes = fuzz::random_bytes(&mut rng, 2048);
         read(&format!("random {case}"), &String::from_utf8_lossy(&bytes));
     }
 }

@@ -51,3 +51,9 @@ pub fn cases(default: usize) -> usize {
         .filter(|&n| n > 0)
         .unwrap_or(default)
 }
+
+/// Up to `max - 1` random bytes (the random-input half of every fuzz target).
+pub fn random_bytes(rng: &mut ChaCha8Rng, max: usize) -> Vec<u8> {
+    let n = rng.random_range(0..max);
+    (0..n).map(|_| rng.random()).collect()
+}

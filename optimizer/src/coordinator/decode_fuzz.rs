@@ -15,7 +15,7 @@ use super::remote::wire::{
     Request, StudySetup, HOST_PROTOCOL,
 };
 use super::{RunConfig, RunResult};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
 
@@ -38,8 +38,7 @@ fn fuzz_target(
     let (mut ok, mut refused) = (0, 0);
     for case in 0..fuzz::cases(CASES) {
         let input = if case % 10 == 9 {
-            let n = rng.random_range(0..512);
-            (0..n).map(|_| rng.random()).collect::<Vec<u8>>()
+            fuzz::random_bytes(&mut rng, 512)
         } else {
             let base = &valid[case % valid.len()];
             let text = String::from_utf8_lossy(base);
