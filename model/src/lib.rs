@@ -11,6 +11,8 @@
 //!   inverse kinematics. [`dynamics`]: RNEA inverse dynamics and the mass matrix.
 //! - [`trajectory`]: the reference trajectories; [`torque_sizing`]: feed-forward torques
 //!   along a reference and motor sizing.
+//! - [`variant`]: plant variants (payload, mass, friction, drive, sensor noise, delay) for
+//!   robust tuning.
 pub mod dynamics;
 pub mod files;
 
@@ -23,6 +25,7 @@ pub mod names;
 pub mod torque_sizing;
 pub mod trajectory;
 pub mod urdf;
+pub mod variant;
 
 /// Largest number of joints an arm may have. The wire protocol (`cosim_bus::MAX_DOF`)
 /// carries exactly this many per lane; the plant and controller crates check at compile
