@@ -31,6 +31,13 @@ pub trait PlantNode {
     fn write_state(&self, q: &mut [f64], qd: &mut [f64]);
     /// Holds `tau` (lane-major) over one control period and advances every lane.
     fn advance(&mut self, tau: &[f64]) -> Result<(), PlantStatus>;
+    /// Whether [`PlantNode::begin`] applies each lane's plant variant
+    /// ([`EpisodeSpec::variant`]). The default, false, has every episode with variants
+    /// refused with [`PlantStatus::VariantsUnsupported`] before `begin`: a plant never
+    /// runs the nominal arm for a variant it ignored.
+    fn takes_variants(&self) -> bool {
+        false
+    }
 }
 
 /// The controller half of a worker.
@@ -50,6 +57,37 @@ pub trait ControllerNode {
     /// Fills the per-lane part of `result` (`n_objectives`, `lane_status`, `objectives`)
     /// for the episode just finished.
     fn write_result(&self, result: &mut EpisodeResult);
+    /// Whether [`ControllerNode::begin`] applies the sensor part (noise, delay) of each
+    /// lane's variant ([`EpisodeSpec::variant`]). The default, false, has every episode
+    /// whose variants have noise or delay refused with
+    /// [`WorkerStatus::VariantsUnsupported`] before `begin`.
+    fn takes_variants(&self) -> bool {
+        false
+    }
+}
+
+/// Whether `plant` may begin `spec`: it takes variants, or the episode has none.
+pub fn plant_takes(spec: &EpisodeSpec, plant: &impl PlantNode) -> Result<(), PlantStatus> {
+    if spec.variants != 0 && !plant.takes_variants() {
+        return Err(PlantStatus::VariantsUnsupported);
+    }
+    Ok(())
+}
+
+/// Whether `controller` may begin `spec`: it takes variants, or no lane's variant has
+/// noise or delay.
+pub fn controller_takes(
+    spec: &EpisodeSpec,
+    controller: &impl ControllerNode,
+) -> Result<(), WorkerStatus> {
+    let lanes = (spec.lanes as usize).min(crate::MAX_LANES);
+    if spec.variants != 0
+        && !controller.takes_variants()
+        && spec.variant[..lanes].iter().any(|v| !v.ideal_sensing())
+    {
+        return Err(WorkerStatus::VariantsUnsupported);
+    }
+    Ok(())
 }
 
 /// A reference trajectory sampled at the control period.
@@ -177,6 +215,15 @@ pub fn check_spec(spec: &EpisodeSpec) -> Result<(), String> {
             "episode has a non-finite gravity {:?} (m/s²)",
             spec.gravity
         ));
+    }
+    match spec.variants {
+        0 => {}
+        1 => {
+            for v in &spec.variant[..lanes] {
+                v.check(spec.dof as usize)?;
+            }
+        }
+        other => return Err(format!("episode has an unknown variants flag {other}")),
     }
     Ok(())
 }

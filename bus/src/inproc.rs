@@ -63,7 +63,9 @@ impl<P: PlantNode, C: ControllerNode> Exchange for InprocWorker<P, C> {
         let Some(reference) = self.reference.as_ref().filter(|r| r.tag == spec.reference) else {
             return Ok(failed_result(spec, WorkerStatus::NoReference, 0, 0));
         };
-        if let Err(status) = self.plant.begin(spec) {
+        if let Err(status) =
+            crate::plant_takes(spec, &self.plant).and_then(|()| self.plant.begin(spec))
+        {
             return Ok(failed_result(
                 spec,
                 WorkerStatus::PlantRefused,
@@ -71,10 +73,10 @@ impl<P: PlantNode, C: ControllerNode> Exchange for InprocWorker<P, C> {
                 status as u32,
             ));
         }
-        if let Err(status) = self
-            .controller
-            .begin(spec, &params.header, &params.values, reference)
-        {
+        if let Err(status) = crate::controller_takes(spec, &self.controller).and_then(|()| {
+            self.controller
+                .begin(spec, &params.header, &params.values, reference)
+        }) {
             return Ok(failed_result(spec, status, 0, 0));
         }
         let n = spec.lanes as usize * dof;

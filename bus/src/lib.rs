@@ -22,8 +22,8 @@ mod wire;
 
 pub use error::ExchangeError;
 pub use exchange::{
-    check_spec, failed_result, validate_request, validate_result, zeroed_box, ControllerNode,
-    Exchange, Params, PlantNode, Reference,
+    check_spec, controller_takes, failed_result, plant_takes, validate_request, validate_result,
+    zeroed_box, ControllerNode, Exchange, Params, PlantNode, Reference,
 };
 pub use names::{Channel, RunIdError, RunNamespace, WorkerId, ENV_RUN, ENV_WORKER};
 pub use wire::*;

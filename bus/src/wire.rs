@@ -18,7 +18,7 @@ use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the wire protocol; part of every type name.
-pub const PROTOCOL_VERSION: u32 = 2;
+pub const PROTOCOL_VERSION: u32 = 3;
 /// Largest number of lanes one worker's sample carries.
 pub const MAX_LANES: usize = 256;
 /// Most workers (plant and controller pairs) one coordinator or `cosim host` starts: what
@@ -79,7 +79,7 @@ impl Role {
 /// Announcement a worker process sends to the coordinator once all its ports exist.
 #[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v2.Hello")]
+#[type_name("cosim.v3.Hello")]
 pub struct Hello {
     /// [`PROTOCOL_VERSION`] of the sender.
     pub protocol: u32,
@@ -135,7 +135,7 @@ pub enum Command {
 /// Coordinator -> plant and controller: one episode of `lanes` lanes.
 #[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v2.EpisodeSpec")]
+#[type_name("cosim.v3.EpisodeSpec")]
 pub struct EpisodeSpec {
     /// Episode id, unique within a run, > 0.
     pub episode: u64,
@@ -162,12 +162,118 @@ pub struct EpisodeSpec {
     pub q0: [f64; MAX_LANE_DOF],
     /// Initial joint velocities, lane-major (rad/s).
     pub qd0: [f64; MAX_LANE_DOF],
+    /// 1: every lane runs its own plant variant, [`EpisodeSpec::variant`]; 0: every lane
+    /// the nominal plant (`variant` unused). A plant or controller that cannot apply
+    /// variants refuses an episode with 1 ([`PlantStatus::VariantsUnsupported`],
+    /// [`WorkerStatus::VariantsUnsupported`]): it never runs the nominal plant instead.
+    pub variants: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
+    /// Each lane's variant (the first `lanes`), when [`EpisodeSpec::variants`] is 1.
+    pub variant: [LaneVariant; MAX_LANES],
+}
+
+/// One lane's plant variant ([`EpisodeSpec::variant`]): the plant applies the arm's part
+/// (payload, scales of link masses, damping, armature and torque limits), the controller
+/// the sensors' (noise, delay). All zero is not the nominal plant (the scales would be 0):
+/// a nominal lane has every scale 1.
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend, Pod, Zeroable)]
+#[repr(C)]
+#[type_name("cosim.v3.LaneVariant")]
+pub struct LaneVariant {
+    /// Payload at the tool (kg), >= 0.
+    pub payload_mass: f64,
+    /// The payload's centre relative to the tool point, in the last link's axes (m).
+    pub payload_com: [f64; 3],
+    /// Standard deviation of the noise on measured joint angles (rad), >= 0.
+    pub noise_q: f64,
+    /// Standard deviation of the noise on measured joint rates (rad/s), >= 0.
+    pub noise_qd: f64,
+    /// Seed of the lane's noise.
+    pub noise_seed: u64,
+    /// Control periods between a measurement and the torque computed from it, up to
+    /// [`MAX_DELAY`].
+    pub delay: u32,
+    /// The variant's index in the study's table (for logs and the hosts' wire).
+    pub index: u32,
+    /// Scale of each link's mass and inertia (the first `dof`), > 0.
+    pub mass_scale: [f64; MAX_DOF],
+    /// Scale of each joint's viscous damping, > 0.
+    pub damping_scale: [f64; MAX_DOF],
+    /// Scale of each joint's armature, > 0.
+    pub armature_scale: [f64; MAX_DOF],
+    /// Scale of each joint's torque limit (the plant's drive), > 0.
+    pub torque_scale: [f64; MAX_DOF],
+}
+
+/// Most control periods of loop delay a [`LaneVariant`] may ask for.
+pub const MAX_DELAY: u32 = 16;
+
+impl LaneVariant {
+    /// The nominal plant: every scale 1, no payload, no noise, no delay.
+    pub fn nominal() -> Self {
+        Self {
+            mass_scale: [1.0; MAX_DOF],
+            damping_scale: [1.0; MAX_DOF],
+            armature_scale: [1.0; MAX_DOF],
+            torque_scale: [1.0; MAX_DOF],
+            ..Zeroable::zeroed()
+        }
+    }
+
+    /// Checks the fields the first `dof` joints use: finite, scales in (0, 100], a payload
+    /// in [0, 10^4] kg within 10 m of the tool, noise in [0, 10], a delay up to
+    /// [`MAX_DELAY`].
+    pub fn check(&self, dof: usize) -> Result<(), String> {
+        let dof = dof.min(MAX_DOF);
+        let scales = [
+            ("mass", &self.mass_scale),
+            ("damping", &self.damping_scale),
+            ("armature", &self.armature_scale),
+            ("torque-limit", &self.torque_scale),
+        ];
+        for (what, s) in scales {
+            if let Some(v) = s[..dof].iter().find(|v| !(**v > 0.0 && **v <= 100.0)) {
+                return Err(format!(
+                    "variant {}: {what} scale {v} is not in (0, 100]",
+                    self.index
+                ));
+            }
+        }
+        let payload = (0.0..=1e4).contains(&self.payload_mass)
+            && self.payload_com.iter().all(|c| c.abs() <= 10.0);
+        if !payload {
+            return Err(format!(
+                "variant {}: payload {} kg at {:?} m is out of range",
+                self.index, self.payload_mass, self.payload_com
+            ));
+        }
+        let noise = (0.0..=10.0).contains(&self.noise_q) && (0.0..=10.0).contains(&self.noise_qd);
+        if !noise {
+            return Err(format!(
+                "variant {}: noise {} rad, {} rad/s is out of range",
+                self.index, self.noise_q, self.noise_qd
+            ));
+        }
+        if self.delay > MAX_DELAY {
+            return Err(format!(
+                "variant {}: a delay of {} periods is more than {MAX_DELAY}",
+                self.index, self.delay
+            ));
+        }
+        Ok(())
+    }
+
+    /// Whether the sensors are ideal (no noise, no delay).
+    pub fn ideal_sensing(&self) -> bool {
+        self.noise_q == 0.0 && self.noise_qd == 0.0 && self.delay == 0
+    }
 }
 
 /// Plant -> controller: the state of every lane after `step` control steps.
 #[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v2.StateBatch")]
+#[type_name("cosim.v3.StateBatch")]
 pub struct StateBatch {
     /// Episode this state belongs to.
     pub episode: u64,
@@ -192,7 +298,7 @@ pub struct StateBatch {
 /// Controller -> plant: the torques to hold over `[t_step, t_step+1)`.
 #[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v2.TorqueBatch")]
+#[type_name("cosim.v3.TorqueBatch")]
 pub struct TorqueBatch {
     /// Episode this command belongs to.
     pub episode: u64,
@@ -210,7 +316,7 @@ pub struct TorqueBatch {
 /// `lanes * n_params` values, lane-major.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v2.ParamsHeader")]
+#[type_name("cosim.v3.ParamsHeader")]
 pub struct ParamsHeader {
     /// Episode the parameters are for.
     pub episode: u64,
@@ -231,7 +337,7 @@ pub struct ParamsHeader {
 /// tool measures).
 #[derive(Clone, Copy, Debug, Default, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v2.ReferenceHeader")]
+#[type_name("cosim.v3.ReferenceHeader")]
 pub struct ReferenceHeader {
     /// Tag that episodes name in [`EpisodeSpec::reference`].
     pub tag: u64,
@@ -250,7 +356,7 @@ pub struct ReferenceHeader {
 /// Controller -> coordinator: the outcome of one episode.
 #[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v2.EpisodeResult")]
+#[type_name("cosim.v3.EpisodeResult")]
 pub struct EpisodeResult {
     /// Episode this result belongs to.
     pub episode: u64,
@@ -313,6 +419,9 @@ pub enum PlantStatus {
     /// The episode asks for a gravity ([`EpisodeSpec::gravity`], not zero) that the plant
     /// cannot apply.
     GravityUnsupported = 6,
+    /// The episode gives its lanes plant variants ([`EpisodeSpec::variants`]) that the
+    /// plant cannot apply.
+    VariantsUnsupported = 7,
 }
 
 impl PlantStatus {
@@ -326,6 +435,7 @@ impl PlantStatus {
             4 => Some(Self::Internal),
             5 => Some(Self::BadSpec),
             6 => Some(Self::GravityUnsupported),
+            7 => Some(Self::VariantsUnsupported),
             _ => None,
         }
     }
@@ -358,6 +468,9 @@ pub enum WorkerStatus {
     /// The plant sent no state in time and no iceoryx2 node of the plant's name exists:
     /// its process died and was cleaned up, or it runs under another node name.
     PlantAbsent = 9,
+    /// The episode gives its lanes variants ([`EpisodeSpec::variants`]) whose sensor part
+    /// (noise, delay) the controller cannot apply.
+    VariantsUnsupported = 10,
 }
 
 impl WorkerStatus {
@@ -374,6 +487,7 @@ impl WorkerStatus {
             7 => Some(Self::DofMismatch),
             8 => Some(Self::BadSpec),
             9 => Some(Self::PlantAbsent),
+            10 => Some(Self::VariantsUnsupported),
             _ => None,
         }
     }
@@ -388,7 +502,17 @@ mod tests {
         assert_eq!(std::mem::size_of::<Hello>(), 24 + NAME_LEN);
         assert_eq!(
             std::mem::size_of::<EpisodeSpec>(),
-            8 * 3 + 8 * 3 + 4 * 4 + 8 * MAX_DOF + 2 * 8 * MAX_LANE_DOF
+            8 * 3
+                + 8 * 3
+                + 4 * 4
+                + 8 * MAX_DOF
+                + 2 * 8 * MAX_LANE_DOF
+                + 4 * 2
+                + MAX_LANES * std::mem::size_of::<LaneVariant>()
+        );
+        assert_eq!(
+            std::mem::size_of::<LaneVariant>(),
+            8 * 7 + 4 * 2 + 4 * 8 * MAX_DOF
         );
         // The gravity sits right after dt, where a C or ctypes mirror puts it.
         assert_eq!(std::mem::offset_of!(EpisodeSpec, gravity), 24);
@@ -423,7 +547,8 @@ mod tests {
     /// literal, in each `#[type_name]`: this keeps every one of them in step with it. The
     /// processes of a run come from one build, so one version for all types is enough;
     /// version 2 added `EpisodeSpec::gravity`, `ReferenceHeader::kinematics` and the
-    /// per-joint values of `EpisodeResult`.
+    /// per-joint values of `EpisodeResult`; version 3 the lanes' plant variants
+    /// (`EpisodeSpec::variants`, `LaneVariant`).
     #[test]
     fn every_type_name_carries_the_protocol_version() {
         let all = [
@@ -434,6 +559,7 @@ mod tests {
             names::<ParamsHeader>(),
             names::<ReferenceHeader>(),
             names::<EpisodeResult>(),
+            names::<LaneVariant>(),
         ];
         for (wire, expected) in all {
             assert_eq!(wire, expected);

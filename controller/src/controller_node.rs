@@ -5,6 +5,7 @@ use crate::fuzzy_pid::FuzzyPid;
 use crate::kind::{layout_from_flags, ControllerKind};
 use crate::objectives::{tool_deviation, Accumulator, COUNT};
 use crate::pid::{pid_step, PidGains, PidState};
+use crate::sensor::Sensor;
 use cosim_bus::{
     ControllerNode, EpisodeResult, EpisodeSpec, LaneStatus, ParamsHeader, Reference, WorkerStatus,
     MAX_DOF,
@@ -64,6 +65,9 @@ pub struct TrackingController {
     reference: Option<Reference>,
     tool: Option<ToolPath>,
     steps: usize,
+    /// Each lane's imperfect sensors (noise, delay) of its plant variant; `None`: the law
+    /// reads the true state.
+    sensors: Vec<Option<Sensor>>,
 }
 
 impl TrackingController {
@@ -140,7 +144,19 @@ impl ControllerNode for TrackingController {
         self.states.resize(n, PidState::default());
         self.acc.clear();
         self.acc.resize(self.lanes, Accumulator::default());
+        self.sensors.clear();
+        if spec.variants != 0 {
+            self.sensors.extend(
+                spec.variant[..self.lanes]
+                    .iter()
+                    .map(|v| Sensor::of(v, self.dof)),
+            );
+        }
         Ok(())
+    }
+
+    fn takes_variants(&self) -> bool {
+        true
     }
 
     fn step(&mut self, k: usize, q: &[f64], qd: &[f64], tau: &mut [f64]) {
@@ -166,14 +182,23 @@ impl ControllerNode for TrackingController {
                 tau[lane].fill(0.0);
                 continue;
             }
+            // What the law measures: the true state, or the lane's sensors' reading of it.
+            let (mut qm, mut qdm) = ([0.0f64; MAX_DOF], [0.0f64; MAX_DOF]);
+            let (q_seen, qd_seen) = match self.sensors.get_mut(l).and_then(Option::as_mut) {
+                Some(sensor) => {
+                    sensor.measure(k, &q[lane.clone()], &qd[lane.clone()], &mut qm, &mut qdm);
+                    (&qm[..dof], &qdm[..dof])
+                }
+                None => (&q[lane.clone()], &qd[lane.clone()]),
+            };
             if let Law::Fuzzy(lanes) = &self.law {
                 // All joints of the lane at once: their inferences share the lane's FIS
                 // and run as vectors of joints (bit-identical to one joint at a time).
                 let mut e = [0.0f64; MAX_DOF];
                 let mut ec = [0.0f64; MAX_DOF];
                 for j in 0..dof {
-                    e[j] = q_ref[j] - q[l * dof + j];
-                    ec[j] = qd_ref[j] - qd[l * dof + j];
+                    e[j] = q_ref[j] - q_seen[j];
+                    ec[j] = qd_ref[j] - qd_seen[j];
                 }
                 lanes[l].step_all(
                     &e[..dof],
@@ -184,15 +209,17 @@ impl ControllerNode for TrackingController {
                     &mut tau[lane.clone()],
                 );
                 for j in 0..dof {
+                    // The measures are of the true error, whatever the law saw.
+                    let e = q_ref[j] - q[l * dof + j];
                     let u = tau[l * dof + j];
-                    acc.add(t, self.dt, e[j], u);
-                    acc.add_joint(j, e[j], u, self.torque_limit[j]);
+                    acc.add(t, self.dt, e, u);
+                    acc.add_joint(j, e, u, self.torque_limit[j]);
                 }
             } else {
                 for j in 0..dof {
                     let i = l * dof + j;
-                    let e = q_ref[j] - q[i];
-                    let ec = qd_ref[j] - qd[i];
+                    let e = q_ref[j] - q_seen[j];
+                    let ec = qd_ref[j] - qd_seen[j];
                     let u_max = self.torque_limit[j];
                     let u = match &self.law {
                         Law::Pid(gains) => {
@@ -201,6 +228,7 @@ impl ControllerNode for TrackingController {
                         Law::Fuzzy(_) | Law::None => 0.0,
                     };
                     tau[i] = u;
+                    let e = q_ref[j] - q[i];
                     acc.add(t, self.dt, e, u);
                     acc.add_joint(j, e, u, u_max);
                 }

@@ -12,6 +12,7 @@ mod controller_node;
 pub mod kind;
 pub mod law;
 pub mod objectives;
+mod sensor;
 mod serve;
 
 pub use controller_node::TrackingController;

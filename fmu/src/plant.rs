@@ -112,6 +112,15 @@ impl Plant for AnyPlant {
     fn set_gravity(&mut self, gravity: [f64; 3]) -> Result<(), PlantStatus> {
         each!(self, p => p.set_gravity(gravity))
     }
+    fn takes_variants(&self) -> bool {
+        each!(self, p => p.takes_variants())
+    }
+    fn set_variants(
+        &mut self,
+        variants: Option<&[cosim_bus::LaneVariant]>,
+    ) -> Result<(), PlantStatus> {
+        each!(self, p => p.set_variants(variants))
+    }
     fn reset_lane(&mut self, lane: usize, q0: &[f64], qd0: &[f64]) {
         each!(self, p => p.reset_lane(lane, q0, qd0))
     }

@@ -8,6 +8,8 @@
 //! - [`drive`]: a plant lane driven along a reference by feed-forward torques (the plant
 //!   half of `cosim torques`).
 //! - [`serve`]: runs any [`Plant`] as a worker's plant process.
+//! - [`variant`]: a lane's plant variant (robust tuning) between the model's form and the
+//!   wire's.
 //!
 //! Arm models, kinematics, dynamics and trajectories are [`cosim_model`]'s.
 pub mod drive;
@@ -16,6 +18,7 @@ mod plant;
 mod rapier_arm;
 mod rigid;
 mod serve;
+pub mod variant;
 
 pub use engine::{EngineOptions, EnginePlant, PlantEngine, PlantSpec, UnknownEngine};
 pub use plant::{Plant, PlantAdapter};

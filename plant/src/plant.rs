@@ -29,6 +29,27 @@ pub trait Plant {
             Err(PlantStatus::GravityUnsupported)
         }
     }
+    /// Whether [`Plant::set_variants`] applies lanes' plant variants. Default false.
+    fn takes_variants(&self) -> bool {
+        false
+    }
+    /// Gives every lane its own plant variant from now on (`Some`, one per lane, after
+    /// [`Plant::set_lanes`]: lane `l` simulates the plant's arm with `variants[l]` applied,
+    /// [`cosim_model::variant::Variant::apply`]), or the nominal arm again (`None`). Set
+    /// before each episode's lanes are reset; only the arm's part of a variant is the
+    /// plant's (noise and delay are the controller's).
+    ///
+    /// The default accepts only `None` and refuses variants with
+    /// [`PlantStatus::VariantsUnsupported`]; the built-in engines override it.
+    fn set_variants(
+        &mut self,
+        variants: Option<&[cosim_bus::LaneVariant]>,
+    ) -> Result<(), PlantStatus> {
+        match variants {
+            None => Ok(()),
+            Some(_) => Err(PlantStatus::VariantsUnsupported),
+        }
+    }
     /// Puts lane `lane` at joint positions `q0` and velocities `qd0` (each `dof` long),
     /// exactly: the lane's history is forgotten.
     fn reset_lane(&mut self, lane: usize, q0: &[f64], qd0: &[f64]);
@@ -87,12 +108,18 @@ impl<P: Plant> PlantNode for PlantAdapter<P> {
         }
         self.plant.set_gravity(spec.gravity)?;
         self.plant.set_lanes(lanes)?;
+        self.plant
+            .set_variants((spec.variants != 0).then(|| &spec.variant[..lanes]))?;
         for l in 0..lanes {
             let r = l * dof..(l + 1) * dof;
             self.plant.reset_lane(l, &spec.q0[r.clone()], &spec.qd0[r]);
         }
         self.dt = spec.dt;
         Ok(())
+    }
+
+    fn takes_variants(&self) -> bool {
+        self.plant.takes_variants()
     }
 
     fn write_state(&self, q: &mut [f64], qd: &mut [f64]) {

@@ -19,9 +19,18 @@
 //! because it solves the joint limits. `cosim bench plant` measures the plant against a
 //! bare pipeline step ([`RapierArm::step_bare`]) of the same world. Reset restores a snapshot of the world at rest (taken at build)
 //! and sets each lane's joint coordinates and velocities: exact and cheap.
+//!
+//! Plant variants ([`Plant::set_variants`]): lane `l`'s multibody is built from the model
+//! with `l`'s variant applied ([`Variant::apply`](cosim_model::variant::Variant::apply):
+//! its links' mass properties, its joints' damping and armature), and its torques are
+//! clamped to that arm's limits. Setting other variants (or none again) rebuilds the
+//! world with every lane at rest, as a new lane count does: each lane's multibody is then
+//! built exactly as a plant of its arm alone builds its one, and lanes are solved
+//! independently, so a lane gets that plant's bits (a test holds this).
 
 use crate::plant::Plant;
-use cosim_bus::{check_lane_count, PlantStatus};
+use crate::variant::from_wire;
+use cosim_bus::{check_lane_count, LaneVariant, PlantStatus};
 use cosim_model::model::ArmModel;
 use rapier3d_f64::prelude::*;
 
@@ -88,9 +97,20 @@ struct LaneHandles {
     links: Vec<usize>,
 }
 
+/// Each lane's own arm while plant variants are set.
+#[derive(Clone, Debug)]
+struct LaneArms {
+    /// The variants set, as the wire gave them (the same again rebuilds nothing).
+    wire: Vec<LaneVariant>,
+    /// Lane `l`'s arm: the model with `wire[l]` applied.
+    arms: Vec<ArmModel>,
+}
+
 /// A rapier3d plant of an [`ArmModel`]; see the module docs.
 pub struct RapierArm {
     model: ArmModel,
+    /// Each lane's arm while plant variants are set; `None`: every lane is the model.
+    lane_arms: Option<LaneArms>,
     options: RapierOptions,
     pristine: World,
     world: World,
@@ -101,7 +121,7 @@ pub struct RapierArm {
     params: IntegrationParameters,
     /// Lanes that received a non-finite torque: their state reads NaN until reset.
     poisoned: Vec<bool>,
-    /// Torque limit of each joint (N m).
+    /// Torque limit of each lane's joints, lane-major (N m): its arm's.
     torque_limits: Vec<f64>,
     /// Scratch for `reset_lane`: displacements and velocities per generalized coordinate.
     scratch: (Vec<f64>, Vec<f64>),
@@ -166,9 +186,9 @@ impl RapierArm {
         };
         let mut pipeline = PhysicsPipeline::new();
         pipeline.counters.disable();
-        let torque_limits = model.joints.iter().map(|j| j.torque_limit).collect();
         let mut arm = Self {
             model,
+            lane_arms: None,
             options,
             pristine: empty.clone(),
             world: empty,
@@ -178,7 +198,7 @@ impl RapierArm {
             ccd: CCDSolver::new(),
             params,
             poisoned: Vec::new(),
-            torque_limits,
+            torque_limits: Vec::new(),
             scratch: (Vec::new(), Vec::new()),
         };
         arm.build(1);
@@ -215,16 +235,26 @@ impl RapierArm {
         );
     }
 
-    /// Builds a fresh world of `lanes` arms at rest and snapshots it.
+    /// Lane `l`'s arm: its variant's while variants are set, else the model.
+    fn lane_arm(&self, l: usize) -> &ArmModel {
+        match &self.lane_arms {
+            Some(lane_arms) => &lane_arms.arms[l],
+            None => &self.model,
+        }
+    }
+
+    /// Builds a fresh world of `lanes` arms at rest (each lane's [`RapierArm::lane_arm`];
+    /// while variants are set, `lanes` is their count) and snapshots it.
     fn build(&mut self, lanes: usize) {
         let mut w = World::new();
         let mut lane_joints = Vec::with_capacity(lanes);
-        for _ in 0..lanes {
+        for l in 0..lanes {
+            let arm = self.lane_arm(l);
             let base = w.bodies.insert(RigidBodyBuilder::fixed().build());
             let mut bodies = vec![base];
             let mut joints = Vec::new();
             let mut pose = Pose::IDENTITY;
-            for joint in &self.model.joints {
+            for joint in &arm.joints {
                 let to_child = placement_pose(&joint.placement);
                 pose *= to_child;
                 let li = &joint.link;
@@ -267,9 +297,12 @@ impl RapierArm {
         }
         // Damping and armature are per generalized coordinate, indexed by assembly id.
         let mut handles = Vec::with_capacity(lanes);
-        for (bodies, joints) in lane_joints {
+        let mut torque_limits = Vec::with_capacity(lanes * self.model.dof());
+        for (l, (bodies, joints)) in lane_joints.into_iter().enumerate() {
+            let arm = self.lane_arm(l);
+            torque_limits.extend(arm.joints.iter().map(|j| j.torque_limit));
             let mut links = Vec::with_capacity(joints.len());
-            for (i, joint) in self.model.joints.iter().enumerate() {
+            for (i, joint) in arm.joints.iter().enumerate() {
                 if let Some((mb, link_id)) = w.multibody_joints.get_mut(joints[i]) {
                     let dof_id = mb.link(link_id).map(|l| l.assembly_id()).unwrap_or(0);
                     mb.damping_mut()[dof_id] = joint.damping;
@@ -295,6 +328,7 @@ impl RapierArm {
         self.pristine = w.clone();
         self.world = w;
         self.lanes = handles;
+        self.torque_limits = torque_limits;
         self.poisoned = vec![false; lanes];
     }
 }
@@ -308,11 +342,14 @@ impl Plant for RapierArm {
         self.model.name.clone()
     }
 
+    /// A new lane count makes every lane nominal again (the variants no longer fit) and
+    /// rebuilds the world; the same count keeps the lanes' variants.
     fn set_lanes(&mut self, lanes: usize) -> Result<(), PlantStatus> {
         if check_lane_count(lanes).is_err() {
             return Err(PlantStatus::BadLanes);
         }
         if lanes != self.lanes.len() {
+            self.lane_arms = None;
             self.build(lanes);
         } else {
             self.world = self.pristine.clone();
@@ -328,6 +365,47 @@ impl Plant for RapierArm {
             return Err(PlantStatus::BadSpec);
         }
         self.options.gravity = gravity;
+        Ok(())
+    }
+
+    fn takes_variants(&self) -> bool {
+        true
+    }
+
+    /// Lane `l`'s multibody and torque limits become those of the model with
+    /// `variants[l]` applied (see the module docs); `None`: every lane the model again.
+    /// Other variants than the last call's (in their arm's part, bit for bit) rebuild the
+    /// world, every lane at rest at `q = 0`; the same ones change nothing. Refused with
+    /// [`PlantStatus::BadSpec`], nothing changed, if there is not one variant per lane, a
+    /// variant is out of range ([`LaneVariant::check`]) or its arm is not a valid model.
+    fn set_variants(&mut self, variants: Option<&[LaneVariant]>) -> Result<(), PlantStatus> {
+        let Some(variants) = variants else {
+            if self.lane_arms.take().is_some() {
+                self.build(self.lanes.len());
+            }
+            return Ok(());
+        };
+        let dof = self.model.dof();
+        if variants.len() != self.lanes.len() {
+            return Err(PlantStatus::BadSpec);
+        }
+        if let Some(lane_arms) = &self.lane_arms {
+            if crate::variant::same_arms(&lane_arms.wire, variants, dof) {
+                return Ok(());
+            }
+        }
+        let mut arms = Vec::with_capacity(variants.len());
+        for v in variants {
+            v.check(dof).map_err(|_| PlantStatus::BadSpec)?;
+            let arm = from_wire(v, dof).apply(&self.model);
+            arm.validate().map_err(|_| PlantStatus::BadSpec)?;
+            arms.push(arm);
+        }
+        self.lane_arms = Some(LaneArms {
+            wire: variants.to_vec(),
+            arms,
+        });
+        self.build(variants.len());
         Ok(())
     }
 
@@ -379,7 +457,7 @@ impl Plant for RapierArm {
                     let Some(body) = self.world.bodies.get_mut(h.bodies[i + 1]) else {
                         continue;
                     };
-                    let limit = self.torque_limits[i];
+                    let limit = self.torque_limits[l * dof + i];
                     let t = if poisoned {
                         0.0
                     } else {

@@ -296,7 +296,9 @@ fn run_episode<C: ControllerNode>(
     {
         return Outcome::Failed(WorkerStatus::BadParams, 0, 0);
     }
-    if let Err(status) = controller.begin(spec, header, values, reference) {
+    if let Err(status) = crate::controller_takes(spec, controller)
+        .and_then(|()| controller.begin(spec, header, values, reference))
+    {
         return Outcome::Failed(status, 0, 0);
     }
     let n = lanes * dof;

@@ -116,6 +116,7 @@ fn admit_episode<P: PlantNode>(
         );
         return Err(PlantStatus::BadSpec);
     }
+    crate::plant_takes(spec, plant)?;
     plant.begin(spec)
 }
 

@@ -28,7 +28,12 @@ pub(super) enum Grouping {
 /// The kernel, buffers and RK4 step of groups of `G` lanes.
 #[derive(Clone, Debug)]
 pub(super) struct Grouped<const G: usize> {
+    /// The model's kernel, every group's while the lanes are nominal.
     pub(super) kernel: Kernel<Lanes<G>>,
+    /// While lanes have their own arms (plant variants): group `g`'s kernel (lanes
+    /// `g·G..(g+1)·G`, a short last group padded with its first lane's arm), one per group;
+    /// empty while every lane is nominal.
+    pub(super) lanes: Vec<Kernel<Lanes<G>>>,
     pub(super) work: Work<Lanes<G>>,
     pub(super) stages: Stages<Lanes<G>>,
     pub(super) rk4: Rk4Fn<Lanes<G>>,
@@ -42,10 +47,51 @@ impl<const G: usize> Grouped<G> {
         let dof = if unrolled { model.dof() } else { 0 };
         Box::new(Self {
             kernel: Kernel::new(model, gravity),
+            lanes: Vec::new(),
             work: Work::default(),
             stages: Stages::default(),
             rk4: rk4_for(dof, avx),
         })
+    }
+
+    /// Groups of lanes with their own arms, lane `l`'s kernel `lanes[l]` (see
+    /// [`Grouped::lanes`]); none (every lane nominal) if `lanes` is empty.
+    fn set_lane_kernels(&mut self, lanes: &[Kernel]) {
+        self.lanes = lanes
+            .chunks(G)
+            .map(|group| {
+                Kernel::from_parts(std::array::from_fn(|p| group.get(p).unwrap_or(&group[0])))
+            })
+            .collect();
+    }
+
+    /// Sets the gravity of every kernel (see [`Kernel::set_gravity`]).
+    fn set_gravity(&mut self, gravity: [f64; 3]) {
+        self.kernel.set_gravity(gravity);
+        for kernel in &mut self.lanes {
+            kernel.set_gravity(gravity);
+        }
+    }
+}
+
+impl Grouping {
+    /// The groups' kernels from the lanes' own (lane `l`'s `lanes[l]`), or the model's
+    /// alone again if `lanes` is empty. Nothing to do one lane at a time.
+    pub(super) fn set_lane_kernels(&mut self, lanes: &[Kernel]) {
+        match self {
+            Grouping::Single => {}
+            Grouping::Pairs(g) => g.set_lane_kernels(lanes),
+            Grouping::Quads(g) => g.set_lane_kernels(lanes),
+        }
+    }
+
+    /// Sets the gravity of every group kernel.
+    pub(super) fn set_gravity(&mut self, gravity: [f64; 3]) {
+        match self {
+            Grouping::Single => {}
+            Grouping::Pairs(g) => g.set_gravity(gravity),
+            Grouping::Quads(g) => g.set_gravity(gravity),
+        }
     }
 }
 
@@ -143,5 +189,8 @@ impl super::RigidArm {
             4 => Grouping::Quads(Grouped::new(&self.model, g, avx, unrolled)),
             _ => panic!("no groups of {group}"),
         };
+        if let Some(arms) = &self.lane_arms {
+            self.grouping.set_lane_kernels(&arms.kernels);
+        }
     }
 }

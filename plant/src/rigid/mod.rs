@@ -65,6 +65,25 @@
 //! for each joint count up to 8 (unrolled loops). The small-angle sines and cosines of
 //! the stages are a branch-free series on every lane, so they too run on vectors.
 //!
+//! **Plant variants** ([`Plant::set_variants`](crate::Plant::set_variants)): each lane
+//! may simulate its own arm, the model with the lane's variant applied
+//! ([`Variant::apply`](cosim_model::variant::Variant::apply): link masses, centres and
+//! inertias, damping, armature and torque limits; the kinematics are the model's). Each
+//! lane then has its own one-lane kernel (the lone last lane, a group redone lane by lane,
+//! the joint-limit pass, [`RigidArm::lane_accelerations`]) and its own torque limits, and
+//! each group a kernel whose part `p` holds exactly the numbers of lane `first + p`'s (a
+//! short last group padded with its first lane's): the same operations on the same
+//! numbers, so a lane given a variant gets the bits of a plant built from that variant's
+//! arm, alone or grouped with any other lanes and variants, in either instruction set (a
+//! test holds this). A group's step costs what it costs nominal, only the numbers it reads
+//! differ: measured on the paper's arm under gravity at 64 lanes, each its own variant,
+//! in one process (`rigid_bench_variants_against_nominal`, joint limits off so that every
+//! lane-step does the same work), 0.407 against 0.405 us per lane-step in fours with AVX,
+//! 1.424 against 1.417 one lane at a time (on another machine than the numbers above).
+//! Variants are kept until the next call or a change of the lane count (then every lane
+//! is nominal again); without them the lanes share the model's kernels, as they did
+//! before variants existed.
+//!
 //! **Bad input**: a lane given a non-finite torque is flagged, as with rapier: it stops
 //! moving and reads NaN until it is reset. A lane whose state becomes non-finite (or whose
 //! mass matrix cannot be factored) is flagged the same way.
@@ -83,6 +102,7 @@ mod sine;
 #[cfg(test)]
 mod tests;
 
+use cosim_bus::LaneVariant;
 use cosim_model::model::{ArmModel, ModelError};
 use dispatch::{cpu_has_avx, rk4_for, Grouped, Grouping, Rk4Fn};
 use kernel::{Kernel, Work};
@@ -112,18 +132,34 @@ impl Default for RigidOptions {
     }
 }
 
+/// Each lane's own arm while plant variants are set (see the module docs).
+#[derive(Clone, Debug)]
+struct LaneArms {
+    /// The variants set, as the wire gave them (the same again rebuilds nothing).
+    wire: Vec<LaneVariant>,
+    /// Lane `l`'s one-lane kernel.
+    kernels: Vec<Kernel>,
+    /// Lane `l`'s torque limits at `l·dof..(l+1)·dof` (N m).
+    torque_limits: Vec<f64>,
+}
+
 /// A reduced-coordinate rigid-body plant of an [`ArmModel`]; see the module docs.
 #[derive(Clone)]
 pub struct RigidArm {
     model: ArmModel,
     options: RigidOptions,
+    /// The model's one-lane kernel, every lane's while the lanes are nominal.
     kernel: Kernel,
+    /// Each lane's arm while plant variants are set; `None`: every lane is the model.
+    lane_arms: Option<LaneArms>,
     /// Joint positions and rates, lane-major.
     q: Vec<f64>,
     qd: Vec<f64>,
     /// Lanes flagged by a non-finite torque or state: they read NaN until reset.
     poisoned: Vec<bool>,
+    /// The model's torque limits, every lane's while the lanes are nominal (N m).
     torque_limits: Vec<f64>,
+    /// Each joint's range (rad), every lane's.
     ranges: Vec<[f64; 2]>,
     /// Each joint's angle offset (see the kernel).
     offsets: Vec<f64>,
@@ -141,6 +177,7 @@ impl std::fmt::Debug for RigidArm {
         f.debug_struct("RigidArm")
             .field("model", &self.model.name)
             .field("lanes", &self.poisoned.len())
+            .field("variants", &self.lane_arms.is_some())
             .field("options", &self.options)
             .finish()
     }
@@ -174,6 +211,7 @@ impl RigidArm {
             model,
             options,
             kernel,
+            lane_arms: None,
             q: vec![0.0; dof],
             qd: vec![0.0; dof],
             poisoned: vec![false],
@@ -197,23 +235,56 @@ impl RigidArm {
 
     /// Joint accelerations of the model at `(q, qd)` under the torques `tau` (not clamped),
     /// each `dof` long: the forward dynamics every RK4 stage evaluates. `None` if a length
-    /// is wrong or the mass matrix cannot be factored (a non-finite state).
+    /// is wrong or the mass matrix cannot be factored (a non-finite state). The model's,
+    /// whatever the lanes' variants ([`RigidArm::lane_accelerations`] gives a lane's).
     pub fn accelerations(&mut self, q: &[f64], qd: &[f64], tau: &[f64]) -> Option<Vec<f64>> {
-        let n = self.kernel.dof();
+        let kernel = &self.kernel;
+        Self::accelerations_of(kernel, &self.offsets, &mut self.work, q, qd, tau)
+    }
+
+    /// [`RigidArm::accelerations`] of lane `lane`'s arm: its variant's while plant variants
+    /// are set, else the model's. `None` also if there is no such lane.
+    pub fn lane_accelerations(
+        &mut self,
+        lane: usize,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+    ) -> Option<Vec<f64>> {
+        if lane >= self.poisoned.len() {
+            return None;
+        }
+        let kernel = match &self.lane_arms {
+            Some(arms) => &arms.kernels[lane],
+            None => &self.kernel,
+        };
+        Self::accelerations_of(kernel, &self.offsets, &mut self.work, q, qd, tau)
+    }
+
+    /// The accelerations of `kernel`'s arm (see [`RigidArm::accelerations`]).
+    fn accelerations_of(
+        kernel: &Kernel,
+        offsets: &[f64],
+        work: &mut Work,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+    ) -> Option<Vec<f64>> {
+        let n = kernel.dof();
         if q.len() != n || qd.len() != n || tau.len() != n {
             return None;
         }
         let sc: Vec<[f64; 2]> = q
             .iter()
-            .zip(&self.offsets)
+            .zip(offsets)
             .map(|(q, o)| {
                 let (s, c) = (q + o).sin_cos();
                 [s, c]
             })
             .collect();
         let mut qdd = vec![0.0; n];
-        self.kernel
-            .accelerations::<0>(&sc, qd, tau, &mut qdd, &mut self.work)
+        kernel
+            .accelerations::<0>(&sc, qd, tau, &mut qdd, work)
             .then_some(qdd)
     }
 }

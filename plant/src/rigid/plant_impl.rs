@@ -1,13 +1,16 @@
-//! [`Plant`] for [`RigidArm`]: lanes set, reset, stepped and read. A step flags the lanes
-//! given bad torques, then advances the others one at a time or in groups (as the
-//! [`Grouping`] says), each over its substeps of RK4 and joint limits.
+//! [`Plant`] for [`RigidArm`]: lanes set, given their variants, reset, stepped and read.
+//! A step flags the lanes given bad torques, then advances the others one at a time or in
+//! groups (as the [`Grouping`] says), each over its substeps of RK4 and joint limits, each
+//! lane with its own arm's kernel and torque limits while variants are set.
 
 use super::dispatch::{Grouped, Grouping};
-use super::kernel::{Lanes, Real};
+use super::kernel::{Kernel, Lanes, Real};
 use super::limits::enforce_limits;
-use super::RigidArm;
+use super::{LaneArms, RigidArm};
 use crate::plant::Plant;
-use cosim_bus::{check_lane_count, PlantStatus};
+use crate::variant::from_wire;
+use crate::variant::same_arms;
+use cosim_bus::{check_lane_count, LaneVariant, PlantStatus};
 use cosim_model::kinematics::MAX_JOINTS;
 
 impl Plant for RigidArm {
@@ -19,9 +22,14 @@ impl Plant for RigidArm {
         self.model.name.clone()
     }
 
+    /// A new lane count makes every lane nominal again (the variants no longer fit); the
+    /// same count keeps the lanes' variants.
     fn set_lanes(&mut self, lanes: usize) -> Result<(), PlantStatus> {
         if check_lane_count(lanes).is_err() {
             return Err(PlantStatus::BadLanes);
+        }
+        if lanes != self.poisoned.len() && self.lane_arms.take().is_some() {
+            self.grouping.set_lane_kernels(&[]);
         }
         let dof = self.dof();
         self.q.clear();
@@ -44,11 +52,57 @@ impl Plant for RigidArm {
         }
         self.options.gravity = gravity;
         self.kernel.set_gravity(gravity);
-        match &mut self.grouping {
-            Grouping::Single => {}
-            Grouping::Pairs(g) => g.kernel.set_gravity(gravity),
-            Grouping::Quads(g) => g.kernel.set_gravity(gravity),
+        if let Some(arms) = &mut self.lane_arms {
+            for kernel in &mut arms.kernels {
+                kernel.set_gravity(gravity);
+            }
         }
+        self.grouping.set_gravity(gravity);
+        Ok(())
+    }
+
+    fn takes_variants(&self) -> bool {
+        true
+    }
+
+    /// Lane `l`'s kernels (its own and its part of its group's) and torque limits become
+    /// those of the model with `variants[l]` applied (see the module docs), under the
+    /// plant's gravity; `None`: every lane the model again. The same variants as the last
+    /// call's (bit for bit, in their arm's part) rebuild nothing; the lanes' states are
+    /// kept. Refused with [`PlantStatus::BadSpec`], nothing changed, if there is not one
+    /// variant per lane, a variant is out of range ([`LaneVariant::check`]) or its arm is
+    /// not a valid model.
+    fn set_variants(&mut self, variants: Option<&[LaneVariant]>) -> Result<(), PlantStatus> {
+        let Some(variants) = variants else {
+            if self.lane_arms.take().is_some() {
+                self.grouping.set_lane_kernels(&[]);
+            }
+            return Ok(());
+        };
+        let dof = self.dof();
+        if variants.len() != self.poisoned.len() {
+            return Err(PlantStatus::BadSpec);
+        }
+        if let Some(arms) = &self.lane_arms {
+            if same_arms(&arms.wire, variants, dof) {
+                return Ok(());
+            }
+        }
+        let mut kernels = Vec::with_capacity(variants.len());
+        let mut torque_limits = Vec::with_capacity(variants.len() * dof);
+        for v in variants {
+            v.check(dof).map_err(|_| PlantStatus::BadSpec)?;
+            let arm = from_wire(v, dof).apply(&self.model);
+            arm.validate().map_err(|_| PlantStatus::BadSpec)?;
+            kernels.push(Kernel::new(&arm, self.options.gravity));
+            torque_limits.extend(arm.joints.iter().map(|j| j.torque_limit));
+        }
+        self.grouping.set_lane_kernels(&kernels);
+        self.lane_arms = Some(LaneArms {
+            wire: variants.to_vec(),
+            kernels,
+            torque_limits,
+        });
         Ok(())
     }
 
@@ -105,14 +159,27 @@ impl Plant for RigidArm {
 }
 
 impl RigidArm {
-    /// The held torques of lane `l`, clamped to the joints' limits, into `out`.
+    /// Lane `l`'s one-lane kernel: its own while variants are set, else the model's.
+    fn lane_kernel<'a>(
+        lane_arms: &'a Option<LaneArms>,
+        nominal: &'a Kernel,
+        l: usize,
+    ) -> &'a Kernel {
+        // A free function of the fields, so that callers keep `self.work` mutable.
+        match lane_arms {
+            Some(arms) => &arms.kernels[l],
+            None => nominal,
+        }
+    }
+
+    /// The held torques of lane `l`, clamped to its joints' limits, into `out`.
     fn clamped_torques(&self, l: usize, tau: &[f64], out: &mut [f64]) {
         let dof = self.dof();
-        for ((o, &v), &limit) in out
-            .iter_mut()
-            .zip(&tau[l * dof..(l + 1) * dof])
-            .zip(&self.torque_limits)
-        {
+        let limits = match &self.lane_arms {
+            Some(arms) => &arms.torque_limits[l * dof..(l + 1) * dof],
+            None => &self.torque_limits[..],
+        };
+        for ((o, &v), &limit) in out.iter_mut().zip(&tau[l * dof..(l + 1) * dof]).zip(limits) {
             *o = v.clamp(-limit, limit);
         }
     }
@@ -126,10 +193,11 @@ impl RigidArm {
         self.clamped_torques(l, tau, &mut clamped[..dof]);
         let r = l * dof..(l + 1) * dof;
         let (q, qd) = (&mut self.q[r.clone()], &mut self.qd[r]);
+        let kernel = Self::lane_kernel(&self.lane_arms, &self.kernel, l);
         let mut ok = true;
         for _ in 0..substeps {
             ok &= (self.rk4)(
-                &self.kernel,
+                kernel,
                 &mut self.work,
                 &mut self.stages,
                 &self.offsets,
@@ -139,7 +207,7 @@ impl RigidArm {
                 h,
             );
             if self.options.joint_limits {
-                ok &= enforce_limits(&self.kernel, &mut self.work, &self.ranges, q, qd);
+                ok &= enforce_limits(kernel, &mut self.work, &self.ranges, q, qd);
             }
         }
         if !(ok && q.iter().chain(qd.iter()).all(|v| v.is_finite())) {
@@ -177,10 +245,10 @@ impl RigidArm {
         }
     }
 
-    /// Advances the lanes of `group` together over `dt`; only the first `real` are
-    /// written (the rest are padding), and a flagged lane is computed from rest on zero
-    /// torques but not written. False, and nothing written, if the dynamics failed in any
-    /// lane.
+    /// Advances the lanes of `group` together over `dt`, each with its own arm; only the
+    /// first `real` are written (the rest are padding), and a flagged lane is computed
+    /// from rest on zero torques but not written. False, and nothing written, if the
+    /// dynamics failed in any lane.
     fn step_group<const G: usize>(
         &mut self,
         grouped: &mut Grouped<G>,
@@ -207,10 +275,15 @@ impl RigidArm {
                 t[i].0[side] = clamped[i];
             }
         }
+        // The group's kernel: lanes group[0]..group[0] + G are group group[0] / G.
+        let kernel = match self.lane_arms {
+            Some(_) => &grouped.lanes[group[0] / G],
+            None => &grouped.kernel,
+        };
         let mut ok = true;
         for _ in 0..substeps {
             ok &= (grouped.rk4)(
-                &grouped.kernel,
+                kernel,
                 &mut grouped.work,
                 &mut grouped.stages,
                 &self.offsets,
@@ -220,7 +293,7 @@ impl RigidArm {
                 h,
             );
             if self.options.joint_limits && ok {
-                for side in 0..real {
+                for (side, &l) in group[..real].iter().enumerate() {
                     let (mut ql, mut vl) = ([0.0; MAX_JOINTS], [0.0; MAX_JOINTS]);
                     for i in 0..dof {
                         ql[i] = q[i].0[side];
@@ -228,7 +301,7 @@ impl RigidArm {
                     }
                     let (before_q, before_v) = (ql, vl);
                     ok &= enforce_limits(
-                        &self.kernel,
+                        Self::lane_kernel(&self.lane_arms, &self.kernel, l),
                         &mut self.work,
                         &self.ranges,
                         &mut ql[..dof],

@@ -819,3 +819,5 @@ fn rapier_gravity_set_on_a_plant_gives_the_bits_of_a_plant_built_with_it() {
     )
     .is_err());
 }
+
+mod variants;

@@ -98,6 +98,42 @@ impl<T: Real> Default for Work<T> {
     }
 }
 
+impl<const G: usize> Kernel<Lanes<G>> {
+    /// The kernel of `G` arms of the same kinematics (joint placements and offsets), lane
+    /// `p` `parts[p]`'s: each link's mass, centre of mass, inertias, armature and damping
+    /// gathered part by part, the shared placements and the gravity from `parts[0]`. Lane
+    /// `p` computes what `parts[p]` does alone, bit for bit: a part holds the same `f64`
+    /// that [`Kernel::new`] of that arm would splat.
+    pub(crate) fn from_parts(parts: [&Kernel<f64>; G]) -> Self {
+        let first = parts[0];
+        let links = first
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, shared)| {
+                let of: [&Link<f64>; G] = std::array::from_fn(|p| &parts[p].links[i]);
+                let each = |f: &dyn Fn(&Link<f64>) -> f64| Lanes(of.map(f));
+                Link {
+                    fixed: shared.fixed.splat(),
+                    offset: shared.offset,
+                    pos: shared.pos.map(k),
+                    mass: each(&|l| l.mass),
+                    com: Vector3::from_fn(|r, _| each(&|l| l.com[r])),
+                    inertia_com: Matrix3::from_fn(|r, c| each(&|l| l.inertia_com[(r, c)])),
+                    first_const: Vector3::from_fn(|r, _| each(&|l| l.first_const[r])),
+                    inertia_const: Matrix3::from_fn(|r, c| each(&|l| l.inertia_const[(r, c)])),
+                    armature: each(&|l| l.armature),
+                    damping: each(&|l| l.damping),
+                }
+            })
+            .collect();
+        Self {
+            links,
+            gravity: first.gravity.map(k),
+        }
+    }
+}
+
 impl<T: Real> Kernel<T> {
     /// The kernel of `model` (its inertials must be valid: the caller validated them).
     pub(crate) fn new(model: &ArmModel, gravity: [f64; 3]) -> Self {

@@ -75,6 +75,19 @@ impl<T: Real> Fixed<T> {
     }
 }
 
+impl Fixed<f64> {
+    /// The same rotation as a kernel number type's (each entry in every lane): what
+    /// [`Fixed::new`] gives that type.
+    pub(super) fn splat<U: Real>(&self) -> Fixed<U> {
+        match self {
+            Fixed::Identity => Fixed::Identity,
+            Fixed::RxPlus90 => Fixed::RxPlus90,
+            Fixed::RxMinus90 => Fixed::RxMinus90,
+            Fixed::General(m) => Fixed::General(m.map(k)),
+        }
+    }
+}
+
 /// `Rz(θ) v` from `[sin θ, cos θ]`.
 #[inline(always)]
 pub(super) fn rz<T: Real>(sc: [T; 2], v: &Vector3<T>) -> Vector3<T> {
