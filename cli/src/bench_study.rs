@@ -45,9 +45,107 @@ pub struct BenchStudyArgs {
     /// instance per lane.
     #[arg(long, value_name = "FILE", conflicts_with = "plant_engine")]
     pub plant_fmu: Option<std::path::PathBuf>,
+    /// Plant variants per particle to measure instead (comma-separated, e.g. `1,4,16`):
+    /// the episode with `docs/robust/robust.toml`'s perturbations on K variants, each a
+    /// lane of the same batch, against the nominal episode in the same process. Prints
+    /// evals/s and the cost per lane-step for each K, which stays flat in K.
+    #[arg(long, value_name = "K,K,...", value_delimiter = ',', value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=cosim_model::variant::MAX_VARIANTS as u64))]
+    pub variants: Vec<usize>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The perturbations `cosim bench study --variants` measures: the robust comparison's of
+/// `docs/robust/` (payload, masses, friction, noise, one period of delay).
+pub const BENCH_ROBUST: &str = include_str!("../../docs/robust/robust.toml");
+
+/// One row of `--variants`: the nominal episode (`variants` 0) or K variants.
+#[derive(Debug, Serialize)]
+struct VariantRow {
+    variants: usize,
+    /// Particles (evaluations) per second through the ensemble.
+    evals_per_s: f64,
+    /// Lane-steps per second through the ensemble (particles x variants x steps / s).
+    lane_steps_per_s: f64,
+    /// Core time per lane-step through the ensemble (us).
+    us_per_lane_step: f64,
+    /// `us_per_lane_step` over the K = first row's (the nominal episode's).
+    ratio_to_nominal: f64,
+    /// Whether in-process and the ensemble gave bit-identical results.
+    identical: bool,
+}
+
+/// `--variants`: times the nominal episode, then each K, through both transports.
+fn variants_scan(args: &BenchStudyArgs, config: &RunConfig) -> anyhow::Result<()> {
+    let arm = study_arm(config)?;
+    let particles = args.particles.unwrap_or(config.swarm.population);
+    let points = random_points(config, &arm, particles);
+    let table: toml::Table = toml::from_str(BENCH_ROBUST).context("the bench's perturbations")?;
+    let robust: cosim_model::variant::Robust = table
+        .get("study")
+        .and_then(|s| s.get("robust"))
+        .cloned()
+        .context("the bench's [study.robust]")?
+        .try_into()
+        .context("the bench's [study.robust]")?;
+    let workers = config.ensemble.workers as f64;
+    let steps = config.study.steps();
+    let mut rows: Vec<VariantRow> = Vec::new();
+    for k in std::iter::once(0).chain(args.variants.iter().copied()) {
+        let mut c = config.clone();
+        if k > 0 {
+            c.study.robust = cosim_model::variant::Robust {
+                variants: k,
+                ..robust.clone()
+            };
+        }
+        if !args.json {
+            eprintln!(
+                "measuring {particles} particles x {} variants ...",
+                k.max(1)
+            );
+        }
+        let (_, ts, identical) =
+            time_pair(&c, &points, args.rounds).with_context(|| format!("timing {k} variants"))?;
+        let lane_steps = (particles * k.max(1) * steps) as f64;
+        let us = ts * workers / lane_steps * 1e6;
+        rows.push(VariantRow {
+            variants: k,
+            evals_per_s: particles as f64 / ts,
+            lane_steps_per_s: lane_steps / ts,
+            us_per_lane_step: us,
+            ratio_to_nominal: us / rows.first().map_or(us, |r| r.us_per_lane_step),
+            identical,
+        });
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&rows)?);
+        return Ok(());
+    }
+    println!(
+        "variants benchmark: preset {} episode, {particles} particles, {} workers x {} lanes, {steps} steps, best of {} rounds",
+        args.preset, config.ensemble.workers, config.ensemble.lanes, args.rounds
+    );
+    println!(
+        "  variants  evals/s   lane-steps/s   us/lane-step (core)   vs nominal   bit-identical"
+    );
+    for r in &rows {
+        println!(
+            "  {:>8}  {:>7.2}   {:>12.0}   {:>19.3}   {:>10.3}   {}",
+            if r.variants == 0 {
+                "nominal".to_string()
+            } else {
+                r.variants.to_string()
+            },
+            r.evals_per_s,
+            r.lane_steps_per_s,
+            r.us_per_lane_step,
+            r.ratio_to_nominal,
+            r.identical
+        );
+    }
+    Ok(())
 }
 
 #[derive(Debug, Serialize)]
@@ -105,6 +203,9 @@ struct Report {
 pub fn run(args: BenchStudyArgs) -> anyhow::Result<()> {
     interrupt::install_handler();
     let config = bench_config(&args)?;
+    if !args.variants.is_empty() {
+        return variants_scan(&args, &config);
+    }
     let arm = study_arm(&config)?;
     let (workers, lanes) = (config.ensemble.workers, config.ensemble.lanes);
     let particles = args.particles.unwrap_or(config.swarm.population);

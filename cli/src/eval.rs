@@ -32,6 +32,44 @@ pub struct EvalArgs {
     /// do not apply).
     #[arg(long, value_name = "FILE")]
     pub params_file: Option<PathBuf>,
+    /// Evaluate on plant variants drawn from this seed instead of the study's
+    /// (`study.robust.seed`): a held-out set the controller was not tuned on. Prints each
+    /// measure's min, median and max over them and the share of feasible variants.
+    #[arg(long, value_name = "S")]
+    pub variants_seed: Option<u64>,
+    /// Number of variants to evaluate on (default: the study's `study.robust.variants`, or
+    /// 100 with --variants-seed when the study has none).
+    #[arg(long, value_name = "N", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=cosim_model::variant::MAX_VARIANTS as u64))]
+    pub variants: Option<usize>,
+    /// Take the perturbations (`[study.robust]`) from this config file or result.json
+    /// instead of the study's: how a controller tuned on the nominal plant is scored on
+    /// the variants of a robust study.
+    #[arg(long, value_name = "FILE")]
+    pub variants_of: Option<PathBuf>,
+}
+
+/// The `[study.robust]` of a config file (TOML) or a result.json.
+fn robust_of(path: &std::path::Path) -> anyhow::Result<cosim_model::variant::Robust> {
+    let text = read_params_text(path).with_context(|| format!("reading {}", path.display()))?;
+    let study = if path.extension().is_some_and(|e| e == "json") {
+        let v: serde_json::Value = serde_json::from_str(&text)
+            .with_context(|| format!("{} is not JSON", path.display()))?;
+        v.get("config").and_then(|c| c.get("study")).cloned()
+    } else {
+        let v: toml::Value =
+            toml::from_str(&text).with_context(|| format!("{} is not TOML", path.display()))?;
+        v.get("study")
+            .map(serde_json::to_value)
+            .transpose()
+            .with_context(|| path.display().to_string())?
+    };
+    let robust = study
+        .and_then(|s| s.get("robust").cloned())
+        .with_context(|| format!("{} has no [study.robust] table", path.display()))?;
+    let robust: cosim_model::variant::Robust = serde_json::from_value(robust)
+        .with_context(|| format!("{}: its [study.robust]", path.display()))?;
+    robust.validate().map_err(anyhow::Error::msg)?;
+    Ok(robust)
 }
 
 /// The text of a parameter file (`{"params": [...]}`, or a run's result.json), read
@@ -115,6 +153,26 @@ pub fn evaluate(args: EvalArgs) -> anyhow::Result<serde_json::Value> {
     };
     let mut config = config;
     config.ensemble.workers = 1;
+    if let Some(path) = &args.variants_of {
+        let study = &config.study.robust;
+        config.study.robust = cosim_model::variant::Robust {
+            variants: study.variants,
+            seed: study.seed,
+            aggregate: study.aggregate,
+            ..robust_of(path)?
+        };
+    }
+    let on_variants =
+        args.variants_seed.is_some() || args.variants.is_some() || args.variants_of.is_some();
+    if on_variants {
+        let seed = args.variants_seed.unwrap_or(config.study.robust.seed);
+        config = cosim_optimizer::coordinator::robust::held_out(
+            &config,
+            seed,
+            args.variants.unwrap_or(0),
+        );
+        config.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    }
     if let Some(note) = config.study.gravity_note() {
         eprintln!("note: {note}");
     }
@@ -162,10 +220,18 @@ pub fn evaluate(args: EvalArgs) -> anyhow::Result<serde_json::Value> {
         )?;
     }
     let mut study = ArmStudy::new(&config, arm, reference, &mut ensemble);
-    let results = study.evaluate_points_why(std::slice::from_ref(&params))?;
+    let per_variant = study
+        .evaluate_on_variants(std::slice::from_ref(&params))?
+        .into_iter()
+        .next()
+        .context("no result")?;
     drop(study);
     ensemble.close();
-    let outcome = results.into_iter().next().context("no result")?;
+    let outcome = if config.study.robust.is_on() {
+        cosim_optimizer::coordinator::robust::aggregate(&config, &per_variant)
+    } else {
+        per_variant.first().cloned().context("no result")?
+    };
     // Every measure of the episode, which of them the study minimises (in the swarm's
     // order), and how far it is from the study's constraints (0: it meets them).
     let out = serde_json::json!({
@@ -176,5 +242,23 @@ pub fn evaluate(args: EvalArgs) -> anyhow::Result<serde_json::Value> {
         "feasible": outcome.violation <= 0.0,
         "status": outcome.status,
     });
+    let mut out = out;
+    if config.study.robust.is_on() {
+        let r = &config.study.robust;
+        out["aggregate"] = serde_json::json!(r.aggregate.to_string());
+        out["variants"] = serde_json::to_value(
+            cosim_optimizer::coordinator::robust::VariantSummary::of(r.seed, &per_variant),
+        )?;
+        out["per_variant"] = per_variant
+            .iter()
+            .map(|p| {
+                serde_json::json!({
+                    "objectives": p.objectives,
+                    "violation": p.violation,
+                    "status": p.status,
+                })
+            })
+            .collect();
+    }
     Ok(out)
 }

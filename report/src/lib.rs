@@ -11,6 +11,8 @@
 //!   the study's objectives) and saved as `traces_A.csv` etc. ([`traces`]);
 //! - the analogues of the paper's Tables 10, 6 and 7-9 ([`tables`]) and of Figs. 9-12 plus
 //!   a convergence curve ([`figures`], PNG);
+//! - with plant variants (`[study.robust]`), A, B and C over the variants tuned on and a
+//!   held-out set ([`robust`]);
 //! - `report.md` ([`markdown`]), which ties them together.
 //!
 //! [`write_run_report`] does all of it after a run; [`rebuild`] redraws the figures and
@@ -24,6 +26,7 @@ pub mod files;
 pub mod markdown;
 pub mod points;
 pub mod replay;
+pub mod robust;
 pub mod tables;
 pub mod traces;
 
@@ -114,7 +117,9 @@ pub fn rebuild_with(dir: &Path, b: PointB) -> anyhow::Result<PathBuf> {
         let mut v = Vec::new();
         for c in &points {
             let file = dir.join(trace_file(c));
-            let kept = if file.exists() {
+            // With plant variants a trace is the nominal plant's, which the point's
+            // (aggregated) objectives do not check: the point is replayed.
+            let kept = if file.exists() && !result.config.study.robust.is_on() {
                 Some(Trace::read_csv(&file, dof)?).filter(|t| trace_matches(t, &result, c))
             } else {
                 None
@@ -158,7 +163,8 @@ fn render(
     points: &[Chosen; 3],
     traces: Option<&[(Chosen, Trace)]>,
 ) -> anyhow::Result<PathBuf> {
-    if let Some(traces) = traces {
+    let robust = result.config.study.robust.is_on();
+    if let Some(traces) = traces.filter(|_| !robust) {
         for (c, t) in traces {
             if !trace_matches(t, result, c) {
                 let again = t.objectives(result.config.study.dt);
@@ -197,7 +203,18 @@ fn render(
         )?;
     }
     figures::convergence(&dir.join(figures::CONVERGENCE), result)?;
-    let md = markdown::render(result, dof, points, traces)?;
+    let mut md = markdown::render(result, dof, points, traces)?;
+    if robust && traces.is_some() {
+        let assessed = robust::assess(&result.config, points)?;
+        robust::figure(
+            &dir.join(robust::FIGURE),
+            &assessed,
+            result.config.study.constraints.max_tool_deviation_mm,
+        )?;
+        let section = robust::section(&result.config, &assessed);
+        let at = md.find("\n## What the swarm did").unwrap_or(md.len());
+        md.insert_str(at, &section);
+    }
     let path = dir.join("report.md");
     std::fs::write(&path, md).with_context(|| format!("could not write {}", path.display()))?;
     Ok(path)

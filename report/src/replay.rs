@@ -12,16 +12,18 @@ use super::traces::Trace;
 use anyhow::{bail, Context};
 use cosim_bus::inproc::InprocWorker;
 use cosim_bus::{
-    ControllerNode, EpisodeResult, EpisodeSpec, Exchange, LaneStatus, Params, ParamsHeader,
-    Reference, WorkerStatus,
+    ControllerNode, EpisodeResult, EpisodeSpec, Exchange, LaneStatus, LaneVariant, Params,
+    ParamsHeader, Reference, WorkerStatus,
 };
 use cosim_controller::objectives::{Objective, ObjectiveValues};
 use cosim_controller::TrackingController;
 use cosim_model::kinematics::{Chain, Frame};
 use cosim_optimizer::coordinator::{
-    build_reference, controller_code, episode_spec, study_arm, Best, RunConfig,
+    build_reference, controller_code, episode_spec, set_lane_variants, study_arm, Best,
+    PointOutcome, RunConfig,
 };
 use cosim_plant::PlantAdapter;
+use cosim_swarm::problem::EvalStatus;
 
 /// Tag of the replay's reference (any tag: the replay's worker holds only this one).
 const REPLAY_TAG: u64 = 1;
@@ -81,11 +83,28 @@ impl<C: ControllerNode> ControllerNode for Recorder<'_, C> {
     fn write_result(&self, result: &mut EpisodeResult) {
         self.inner.write_result(result);
     }
+
+    fn takes_variants(&self) -> bool {
+        self.inner.takes_variants()
+    }
 }
 
 /// Runs `params` through the study `config`'s episode in-process and returns the trace
-/// and the objectives the controller reported.
+/// and the objectives the controller reported: the nominal plant's episode, whether or not
+/// the study has plant variants.
 pub fn replay(config: &RunConfig, params: &[f64]) -> anyhow::Result<(Trace, ObjectiveValues)> {
+    let (trace, outcome) = replay_on(config, params, None)?;
+    Ok((trace, outcome.objectives))
+}
+
+/// [`replay`] on the plant variant `variant` (`None`: the nominal plant), with the
+/// episode's outcome as the study scores it (its violation of the study's constraints,
+/// and whether it diverged).
+pub fn replay_on(
+    config: &RunConfig,
+    params: &[f64],
+    variant: Option<LaneVariant>,
+) -> anyhow::Result<(Trace, PointOutcome)> {
     let arm = study_arm(config)?;
     let dof = arm.dof();
     let reference = build_reference(&config.study, &arm, REPLAY_TAG)
@@ -97,7 +116,10 @@ pub fn replay(config: &RunConfig, params: &[f64]) -> anyhow::Result<(Trace, Obje
         .build(arm.clone())
         .map_err(anyhow::Error::msg)
         .context("building the plant")?;
-    let spec = episode_spec(config, &arm, &reference, 1, 1);
+    let mut spec = episode_spec(config, &arm, &reference, 1, 1);
+    if let Some(v) = variant {
+        set_lane_variants(&mut spec, &[v]);
+    }
     let (controller, layout) = controller_code(config);
     let header = ParamsHeader {
         episode: spec.episode,
@@ -131,6 +153,18 @@ pub fn replay(config: &RunConfig, params: &[f64]) -> anyhow::Result<(Trace, Obje
         );
     }
     let objectives = ObjectiveValues::from_result(&result, 0).context("no lane in the replay")?;
+    let joints = ObjectiveValues::joint_maxima(&result, 0).context("no lane in the replay")?;
+    let diverged = LaneStatus::from_wire(result.lane_status[0]) != Some(LaneStatus::Ok);
+    let outcome = PointOutcome {
+        objectives,
+        status: if diverged {
+            EvalStatus::Diverged
+        } else {
+            EvalStatus::Ok
+        },
+        reason: None,
+        violation: config.study.constraints.violation(&objectives, joints),
+    };
     let mut trace = Trace::new(dof);
     let steps = tape.q.len() / dof;
     let mm = |f: &Frame| [f.pos.x * 1000.0, f.pos.y * 1000.0, f.pos.z * 1000.0];
@@ -148,17 +182,44 @@ pub fn replay(config: &RunConfig, params: &[f64]) -> anyhow::Result<(Trace, Obje
     trace.qd = tape.qd;
     trace.e = tape.e;
     trace.tau = tape.tau;
-    if LaneStatus::from_wire(result.lane_status[0]) != Some(LaneStatus::Ok) {
+    if diverged && variant.is_none() {
         tracing::warn!("the replayed controller diverged");
     }
-    Ok((trace, objectives))
+    Ok((trace, outcome))
+}
+
+/// Replays `params` on each of `variants` and gives each episode's trace and outcome, in
+/// order.
+pub fn replay_variants(
+    config: &RunConfig,
+    params: &[f64],
+    variants: &[LaneVariant],
+) -> anyhow::Result<Vec<(Trace, PointOutcome)>> {
+    variants
+        .iter()
+        .map(|v| {
+            replay_on(config, params, Some(*v))
+                .with_context(|| format!("replaying on plant variant {}", v.index))
+        })
+        .collect()
 }
 
 /// Replays `point` of the run `config` and checks that its objectives equal the recorded
 /// ones bit for bit.
+///
+/// With plant variants, the recorded objectives are the aggregate over them: the point is
+/// replayed on every variant of the study and their aggregate is compared; the trace is the
+/// nominal plant's.
 pub fn replay_point(config: &RunConfig, label: &str, point: &Best) -> anyhow::Result<Trace> {
-    let (trace, objectives) =
+    let (trace, mut objectives) =
         replay(config, &point.params).with_context(|| format!("replaying point {label}"))?;
+    if config.study.robust.is_on() {
+        let arm = study_arm(config)?;
+        let on = replay_variants(config, &point.params, &config.study.lane_variants(&arm))
+            .with_context(|| format!("replaying point {label}"))?;
+        let outcomes: Vec<PointOutcome> = on.into_iter().map(|(_, o)| o).collect();
+        objectives = cosim_optimizer::coordinator::robust::aggregate(config, &outcomes).objectives;
+    }
     // A point of an earlier release lacks the later measures (NaN): those are not compared.
     let differ: Vec<String> = Objective::ALL
         .iter()

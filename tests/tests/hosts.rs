@@ -704,3 +704,48 @@ fn a_hostile_client_gets_refusals_in_words_and_the_agent_keeps_serving() {
     );
     agent.stop();
 }
+
+#[test]
+fn a_robust_run_over_a_host_and_a_local_worker_gives_the_local_result() {
+    // Each lane's variant crosses to the host as its index in the study's table, which
+    // the agent draws from the study as the coordinator does: the same bits.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let study: &[&str] = &[
+        "--config",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/data/robust.toml"),
+        "--preset",
+        "single-joint",
+        "--duration",
+        "0.3",
+        "--population",
+        "8",
+        "--iterations",
+        "2",
+    ];
+    let run = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name).to_string_lossy().to_string();
+        let mut args = vec!["run", "--quiet", "--host-timeout", "120000", "--out", &out];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(study);
+        run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(240))
+    };
+    let local = run("local", &["--transport", "inproc", "--workers", "1"]);
+    assert!(local.output.status.success(), "{}", local.stderr());
+    let mut a = Agent::start(dir.path(), "robust-host", "a", &[], &[]);
+    let done = run("remote", &["--workers", "1", "--connect", &a.endpoint]);
+    assert_served(&done, "remote", &[&a]);
+    assert_eq!(
+        deterministic_part(&dir.path().join("remote")),
+        deterministic_part(&dir.path().join("local"))
+    );
+    let report = hosts_report(&dir.path().join("remote"));
+    assert!(
+        host_record(&report, &a.name)["particles"]
+            .as_u64()
+            .is_some_and(|p| p > 0),
+        "the host ran nothing: {report}"
+    );
+    a.stop();
+    assert_no_processes(&a.id);
+    assert_no_leftovers(&a.id);
+}

@@ -119,6 +119,7 @@ fn hosts_requests_decode_or_are_refused_in_words() {
             controller: 1,
             layout: 0,
             values: vec![0.5; 12],
+            variants: vec![0, 1, 2, 0],
         })),
     ];
     let (ok, refused) = fuzz_target(1, &valid, JSON_SPLICES, |b| {

@@ -8,6 +8,7 @@
 //!   same in a [`RunDir`], checkpointed after every iteration and resumable
 //!   ([`checkpoint`]).
 //! - [`remote`]: `cosim host` agents on other machines serving the same queue over Zenoh.
+//! - [`robust`]: a controller's figures over plant variants, and held-out variant sets.
 //! - `test_hooks` (crate-private): the environment variables the end-to-end tests set to
 //!   make shipped code fail on purpose (every one, read in one place; for tests only).
 
@@ -22,6 +23,7 @@ pub mod preset;
 pub mod process;
 mod reference;
 pub mod remote;
+pub mod robust;
 mod run;
 mod study;
 pub(crate) mod test_hooks;
@@ -49,6 +51,6 @@ pub use run::{
     RunInfo, RunResult, Start,
 };
 pub use study::{
-    controller_code, ensemble_setup, episode_spec, fuzzy_layout, study_arm, study_bounds, ArmStudy,
-    EvaluationRecord, Objectives, PointOutcome,
+    controller_code, ensemble_setup, episode_spec, fuzzy_layout, set_lane_variants, study_arm,
+    study_bounds, ArmStudy, EvaluationRecord, Objectives, PointOutcome,
 };

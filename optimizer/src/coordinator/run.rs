@@ -88,6 +88,10 @@ pub struct RunResult {
     /// factors, archive mutation).
     #[serde(default)]
     pub mechanisms: Mechanisms,
+    /// The plant variants every evaluation was scored on (`study.robust`; drawn from its
+    /// seed, so the config alone reproduces them); empty for a nominal study.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub variants: Vec<cosim_model::variant::Variant>,
     /// Timing and termination.
     pub run: RunInfo,
 }
@@ -375,6 +379,9 @@ fn run_result(
         front,
         evaluations: records,
         mechanisms: Mechanisms::of(&outcome.history),
+        variants: study_arm(config)
+            .map(|arm| config.study.variants(&arm))
+            .unwrap_or_default(),
         run: RunInfo {
             seconds,
             evals_per_second: n as f64 / seconds.max(1e-9),

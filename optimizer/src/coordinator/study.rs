@@ -7,7 +7,8 @@ use super::ensemble::{Ensemble, EnsembleSetup, Job};
 use super::error::CoordinatorError;
 use super::reference::build_reference;
 use cosim_bus::{
-    zeroed_box, Command, EpisodeResult, LaneStatus, Params, ParamsHeader, Reference, WorkerStatus,
+    zeroed_box, Command, EpisodeResult, EpisodeSpec, LaneStatus, LaneVariant, Params, ParamsHeader,
+    Reference, WorkerStatus,
 };
 use cosim_controller::objectives::{ObjectiveValues, COUNT, PENALTY};
 use cosim_controller::ControllerKind;
@@ -65,6 +66,9 @@ pub struct ArmStudy<'e> {
     reference: Reference,
     bounds: Vec<Bound>,
     ensemble: &'e mut Ensemble,
+    /// The plant variants every point is scored on, in the wire's form (empty: the
+    /// nominal plant only; see [`cosim_model::variant`]).
+    variants: Vec<LaneVariant>,
     next_episode: u64,
     /// Every evaluation so far, in order.
     pub records: Vec<EvaluationRecord>,
@@ -203,6 +207,18 @@ pub fn episode_spec(
     spec
 }
 
+/// Gives the lanes of `spec` their plant variants, one per lane (`variants.len()` equal to
+/// its lanes); none (empty) leaves every lane the nominal plant.
+pub fn set_lane_variants(spec: &mut EpisodeSpec, variants: &[LaneVariant]) {
+    if variants.is_empty() {
+        return;
+    }
+    spec.variants = 1;
+    for (slot, v) in spec.variant.iter_mut().zip(variants) {
+        *slot = *v;
+    }
+}
+
 impl<'e> ArmStudy<'e> {
     /// A study of `config` tracking `reference`, evaluated on `ensemble`.
     pub fn new(
@@ -213,6 +229,7 @@ impl<'e> ArmStudy<'e> {
     ) -> Self {
         let bounds = study_bounds(config, &arm);
         Self {
+            variants: config.study.lane_variants(&arm),
             config: config.clone(),
             arm,
             reference,
@@ -245,8 +262,39 @@ impl<'e> ArmStudy<'e> {
 
     /// [`Self::evaluate_points`], with each point's constraint violation and the reason
     /// of each point that failed (status [`EvalStatus::Failed`]: its episode kept failing
-    /// its worker; objectives hold [`PENALTY`]).
+    /// its worker; objectives hold [`PENALTY`]). With plant variants, each point's
+    /// outcome is aggregated over them (see [`ArmStudy::evaluate_on_variants`]).
     pub fn evaluate_points_why(
+        &mut self,
+        points: &[Vec<f64>],
+    ) -> Result<Vec<PointOutcome>, CoordinatorError> {
+        let lanes = self.evaluate_lanes(points)?;
+        Ok(match self.variants.len() {
+            0 => lanes,
+            k => lanes
+                .chunks(k)
+                .map(|l| super::robust::aggregate(&self.config, l))
+                .collect(),
+        })
+    }
+
+    /// Each point's outcome on each of the study's plant variants, in the variants'
+    /// order (one, the nominal plant's, without variants): what
+    /// [`ArmStudy::evaluate_points_why`] aggregates.
+    pub fn evaluate_on_variants(
+        &mut self,
+        points: &[Vec<f64>],
+    ) -> Result<Vec<Vec<PointOutcome>>, CoordinatorError> {
+        let k = self.variants.len().max(1);
+        Ok(self
+            .evaluate_lanes(points)?
+            .chunks(k)
+            .map(<[PointOutcome]>::to_vec)
+            .collect())
+    }
+
+    /// Every lane's outcome: each point on each variant, point-major.
+    fn evaluate_lanes(
         &mut self,
         points: &[Vec<f64>],
     ) -> Result<Vec<PointOutcome>, CoordinatorError> {
@@ -255,31 +303,40 @@ impl<'e> ArmStudy<'e> {
         // episodes of 50 (two rounds, every worker busy in both), not 64, 64, 64 and 8
         // (one worker idle most of the second round). The workers are those serving now,
         // local and remote. The results do not depend on how a batch is split.
-        let lanes = balanced_lanes(
-            points.len(),
-            self.ensemble.capacity(),
-            self.config.ensemble.lanes,
-        );
+        //
+        // With plant variants, every point is K lanes, one per variant (point-major: lane
+        // g is point g / K on variant g % K), spread like points.
+        let k = self.variants.len().max(1);
+        let total = points.len() * k;
+        let lanes = balanced_lanes(total, self.ensemble.capacity(), self.config.ensemble.lanes);
         let n_params = self.bounds.len();
         let mut jobs = Vec::new();
-        for chunk in points.chunks(lanes) {
-            let spec = episode_spec(
+        for first in (0..total).step_by(lanes) {
+            let n = lanes.min(total - first);
+            let mut spec = episode_spec(
                 &self.config,
                 &self.arm,
                 &self.reference,
                 self.next_episode,
-                chunk.len(),
+                n,
             );
+            if !self.variants.is_empty() {
+                let of_lanes: Vec<LaneVariant> =
+                    (first..first + n).map(|g| self.variants[g % k]).collect();
+                set_lane_variants(&mut spec, &of_lanes);
+            }
             self.next_episode += 1;
             let (controller, layout) = controller_code(&self.config);
             let header = ParamsHeader {
                 episode: spec.episode,
-                lanes: chunk.len() as u32,
+                lanes: n as u32,
                 n_params: n_params as u32,
                 controller,
                 layout,
             };
-            let values = chunk.iter().flat_map(|p| p.iter().copied()).collect();
+            let values = (first..first + n)
+                .flat_map(|g| points[g / k].iter().copied())
+                .collect();
             jobs.push(Job {
                 spec,
                 params: Params { header, values },
@@ -401,6 +458,7 @@ pub(super) fn status_words(r: &EpisodeResult) -> String {
                 Some(cosim_bus::PlantStatus::BadTorque) => "a torque sample was malformed".into(),
                 Some(cosim_bus::PlantStatus::BadSpec) => "the episode was malformed".into(),
                 Some(cosim_bus::PlantStatus::Internal) => "it failed internally".into(),
+                Some(cosim_bus::PlantStatus::VariantsUnsupported) => "it cannot apply the study's plant variants (study.robust: payload, link masses, damping, armature, torque limits): give it a plant that takes variants (the built-in rigid and rapier plants do), or start a new run with study.robust.variants = 0".into(),
                 Some(cosim_bus::PlantStatus::GravityUnsupported) => "it cannot apply the study's gravity (study.gravity, --gravity): give it a plant that models gravity (a resumed run may change --plant-cmd), or, if the arm should have none, start a new run with study.gravity = [0, 0, 0] (a resumed run keeps its study)".into(),
                 _ => format!("plant status {}", r.detail),
             };
@@ -414,6 +472,9 @@ pub(super) fn status_words(r: &EpisodeResult) -> String {
         }
         Some(WorkerStatus::BadSpec) => format!(
             "the controller refused episode {episode} as malformed; are the coordinator and the controller the same cosim version?"
+        ),
+        Some(WorkerStatus::VariantsUnsupported) => format!(
+            "the controller refused episode {episode}: it cannot apply the sensor noise and delay of the study's plant variants (study.robust.noise_q, noise_qd, delay); use cosim's own controller, or leave those out"
         ),
         Some(WorkerStatus::Ok) => format!(
             "the result carries {} objectives, expected {COUNT}",

@@ -86,6 +86,28 @@ mod tests {
     }
 
     #[test]
+    fn robust_tuning_is_checked_and_refused_on_an_fmu_plant() {
+        let text = "[study.robust]\nvariants = 4\npayload_mass = [0, 2]\n";
+        let mut c = RunConfig::from_toml(text).unwrap();
+        assert!(c.study.robust.is_on());
+        assert_eq!(RunConfig::from_toml(&c.to_toml()).unwrap(), c);
+        c.study.fmu = Some(cosim_fmu::plant::FmuSource {
+            file: "arm.fmu".into(),
+            map: Default::default(),
+        });
+        let err = c.validate().unwrap_err();
+        assert_eq!(err.field, "study.robust");
+        assert!(err.reason.contains("cannot apply plant variants"), "{err}");
+        let err = RunConfig::from_toml("[study.robust]\ndamping_scale = [1.2, 0.8]\n").unwrap_err();
+        assert_eq!(err.field, "study.robust.damping_scale");
+        assert!(err.reason.contains("upside down"), "{err}");
+        let err = RunConfig::from_toml("[study.robust]\naggregate = \"median\"\n").unwrap_err();
+        assert!(err.reason.contains("cvar:ALPHA"), "{err}");
+        // Off, it is not written: nominal studies' files are as before.
+        assert!(!RunConfig::default().to_toml().contains("robust"));
+    }
+
+    #[test]
     fn bad_values_name_their_field() {
         let err = RunConfig::from_toml("[ensemble]\nlanes = 0\n").unwrap_err();
         assert_eq!(err.field, "ensemble.lanes");

@@ -202,6 +202,18 @@ pub struct StudyConfig {
     pub bounds: BoundsConfig,
     /// The fuzzy PID's free groups (controller = fuzzy-pid).
     pub fuzzy: FuzzyStudyConfig,
+    /// Robust tuning (`[study.robust]`): each particle scored on `variants` perturbed
+    /// plants (payload, masses, friction, drives, sensor noise, delay), its objectives
+    /// aggregated over them (see [`cosim_model::variant::Robust`]). Default: off, the
+    /// nominal plant only.
+    #[serde(skip_serializing_if = "robust_is_off")]
+    pub robust: cosim_model::variant::Robust,
+}
+
+/// Whether `[study.robust]` is the default (off): result files of nominal studies do not
+/// carry it.
+fn robust_is_off(r: &cosim_model::variant::Robust) -> bool {
+    *r == cosim_model::variant::Robust::default()
 }
 
 impl Default for StudyConfig {
@@ -223,6 +235,7 @@ impl Default for StudyConfig {
             reference: ReferenceConfig::default(),
             bounds: BoundsConfig::default(),
             fuzzy: FuzzyStudyConfig::default(),
+            robust: cosim_model::variant::Robust::default(),
         }
     }
 }
@@ -296,6 +309,26 @@ impl StudyConfig {
             Some(fmu) => format!("the FMU {}", fmu.file.display()),
             None => format!("the built-in {} plant", self.plant_engine),
         }
+    }
+
+    /// The plant variants every particle is scored on (`study.robust`, drawn from its
+    /// seed): none when robust tuning is off. The one place a study's variants are drawn:
+    /// the coordinator, a remote host and the report's replay draw the same ones.
+    pub fn variants(
+        &self,
+        arm: &cosim_model::model::ArmModel,
+    ) -> Vec<cosim_model::variant::Variant> {
+        self.robust.draw(self.robust.seed, arm.dof())
+    }
+
+    /// [`StudyConfig::variants`] in the wire's form, each with its index: what every lane
+    /// of a variant carries in its episode.
+    pub fn lane_variants(&self, arm: &cosim_model::model::ArmModel) -> Vec<cosim_bus::LaneVariant> {
+        self.variants(arm)
+            .iter()
+            .enumerate()
+            .map(|(i, v)| cosim_plant::variant::to_wire(v, i as u32))
+            .collect()
     }
 
     /// The gravity the study's plants simulate (base frame, m/s²): `gravity` if given,

@@ -110,7 +110,30 @@ impl StudyConfig {
         self.constraints
             .check(arm.dof())
             .map_err(|(field, reason)| bad(&field, reason))?;
+        self.check_robust()?;
         self.check_bounds(arm)
+    }
+
+    /// `[study.robust]`: its fields, and a plant that can apply variants.
+    fn check_robust(&self) -> Result<(), RunConfigError> {
+        let r = &self.robust;
+        r.validate().map_err(|e| {
+            let (field, reason) = e.split_once(": ").unwrap_or(("study.robust", &e));
+            bad(field, reason.to_string())
+        })?;
+        if r.is_on() {
+            if let Some(fmu) = &self.fmu {
+                return Err(bad(
+                    "study.robust",
+                    format!(
+                        "the FMU plant {} cannot apply plant variants (payload, masses, damping, armature, torque limits): \
+                         tune robustly on the built-in rigid or rapier plant, or set study.robust.variants = 0",
+                        fmu.file.display()
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// `dt`, `duration`, `substeps` and `gravity`.

@@ -12,7 +12,7 @@ use super::super::config::{EnsembleConfig, RunConfig};
 use super::super::ensemble::{Ensemble, Job, JobOutcome};
 use super::super::interrupt::interrupted;
 use super::super::study::{
-    balanced_lanes, controller_code, ensemble_setup, episode_spec, study_bounds,
+    balanced_lanes, controller_code, ensemble_setup, episode_spec, set_lane_variants, study_bounds,
 };
 use super::super::test_hooks;
 use super::session::{self, host_queryable, host_token, SessionSpec};
@@ -49,6 +49,8 @@ struct Loaded {
     reference: Reference,
     n_params: usize,
     code: (u32, u32),
+    /// The study's plant variants (the coordinator draws the same from the same study).
+    variants: Vec<cosim_bus::LaneVariant>,
     ensemble: Ensemble,
 }
 
@@ -295,6 +297,7 @@ impl Agent {
         let n_params = study_bounds(&config, &arm).len();
         let code = controller_code(&config);
         let loaded = Loaded {
+            variants: config.study.lane_variants(&arm),
             digest: digest.to_string(),
             config,
             arm,
@@ -333,14 +336,29 @@ impl Agent {
                 l.n_params
             ));
         }
+        // Each lane's variant: its index in the study's table, or none without variants.
+        if b.variants.len() != if l.variants.is_empty() { 0 } else { lanes }
+            || b.variants.iter().any(|&i| i as usize >= l.variants.len())
+        {
+            return Err(format!(
+                "the batch names {} plant variants for {lanes} lanes, of a study with {}: \
+                 one index below that per lane, or none without variants",
+                b.variants.len(),
+                l.variants.len()
+            ));
+        }
         let started = std::time::Instant::now();
         let e = &self.config.ensemble;
         let per = balanced_lanes(lanes, e.workers, e.lanes);
         let mut jobs = Vec::new();
-        for chunk in b.values.chunks(per * l.n_params) {
+        for (c, chunk) in b.values.chunks(per * l.n_params).enumerate() {
             let n = chunk.len() / l.n_params;
             let episode = self.next_episode.fetch_add(1, Ordering::SeqCst);
-            let spec = episode_spec(&l.config, &l.arm, &l.reference, episode, n);
+            let mut spec = episode_spec(&l.config, &l.arm, &l.reference, episode, n);
+            if let Some(indices) = b.variants.get(c * per..c * per + n) {
+                let of_lanes: Vec<_> = indices.iter().map(|&i| l.variants[i as usize]).collect();
+                set_lane_variants(&mut spec, &of_lanes);
+            }
             jobs.push(Job {
                 spec,
                 params: Params {

@@ -111,6 +111,10 @@ pub(crate) struct BatchRequest {
     pub layout: u32,
     /// `lanes * n_params` values, particle-major.
     pub values: Vec<f64>,
+    /// Each lane's plant variant: its index in the study's table (`study.robust`, which
+    /// the agent draws from the study as the coordinator does); empty without variants.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub variants: Vec<u32>,
 }
 
 /// Agent to coordinator.
@@ -295,6 +299,12 @@ pub(crate) fn batch_request(job: &Job, digest: &str, run: &str) -> Request {
         controller: h.controller,
         layout: h.layout,
         values: job.params.values.clone(),
+        variants: if job.spec.variants != 0 {
+            let lanes = (job.spec.lanes as usize).min(MAX_LANES);
+            job.spec.variant[..lanes].iter().map(|v| v.index).collect()
+        } else {
+            Vec::new()
+        },
     })
 }
 
