@@ -1,7 +1,7 @@
 //! Wire types: the `#[repr(C)]` plain-data payloads that travel through shared memory.
 //!
 //! Every type carries an explicit iceoryx2 type name with the protocol version in it
-//! (`cosim.v2.StateBatch`), so a process built against another protocol version cannot
+//! (`cosim.v3.StateBatch`), so a process built against another protocol version cannot
 //! open the service: iceoryx2 refuses with `IncompatibleTypes`, which cosim turns into a
 //! clear error.
 //!

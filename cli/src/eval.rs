@@ -46,6 +46,14 @@ pub struct EvalArgs {
     /// the variants of a robust study.
     #[arg(long, value_name = "FILE")]
     pub variants_of: Option<PathBuf>,
+    /// Evaluate on the nominal plant alone, even if the study scores on variants: what a
+    /// robustly tuned controller costs on the arm it was designed for.
+    #[arg(long, conflicts_with_all = ["variants_seed", "variants", "variants_of"])]
+    pub nominal: bool,
+    /// On variants: also draw the tool deviation on every variant into this PNG (the
+    /// episodes replayed in-process).
+    #[arg(long, value_name = "FILE.png")]
+    pub plot: Option<PathBuf>,
 }
 
 /// The `[study.robust]` of a config file (TOML) or a result.json.
@@ -153,6 +161,9 @@ pub fn evaluate(args: EvalArgs) -> anyhow::Result<serde_json::Value> {
     };
     let mut config = config;
     config.ensemble.workers = 1;
+    if args.nominal {
+        config.study.robust = cosim_model::variant::Robust::default();
+    }
     if let Some(path) = &args.variants_of {
         let study = &config.study.robust;
         config.study.robust = cosim_model::variant::Robust {
@@ -249,6 +260,21 @@ pub fn evaluate(args: EvalArgs) -> anyhow::Result<serde_json::Value> {
         out["variants"] = serde_json::to_value(
             cosim_optimizer::coordinator::robust::VariantSummary::of(r.seed, &per_variant),
         )?;
+        if let Some(path) = &args.plot {
+            let arm = study_arm(&config)?;
+            let (_, devs) = cosim_report::robust::on_variants(
+                &config,
+                &params,
+                &config.study.lane_variants(&arm),
+            )?;
+            let title = format!("Tool deviation, variants of seed {}", r.seed);
+            cosim_report::robust::variants_figure(
+                path,
+                &title,
+                &devs,
+                config.study.constraints.max_tool_deviation_mm,
+            )?;
+        }
         out["per_variant"] = per_variant
             .iter()
             .map(|p| {

@@ -80,14 +80,33 @@ def run(
 def eval(  # noqa: A001 (the command line's name)
     params: Union[Sequence[float], Any],
     config: Union[Config, dict, Result, None] = None,
+    variants_seed: Optional[int] = None,
+    variants: Optional[int] = None,
+    variants_of: Union[str, Path, None] = None,
+    nominal: bool = False,
 ) -> dict:
     """Evaluates one controller once (``cosim eval``): ``params`` under ``config`` (a
     :func:`cosim.config`, a dict or a :class:`Result`, whose study is used). Returns every
     measure of the episode (``objectives``), the ``minimised`` ones, ``violation``,
-    ``feasible`` and ``status``."""
+    ``feasible`` and ``status``.
+
+    On plant variants (a robust study's, or a held-out set: ``variants_seed``,
+    ``variants``, ``variants_of`` a config file or result.json whose ``[study.robust]``
+    perturbations to draw from) it adds ``variants`` (each measure's min, median and max,
+    ``feasible_share``) and ``per_variant``; ``nominal=True`` scores on the nominal plant
+    alone."""
     values = [float(p) for p in getattr(params, "tolist", lambda: params)()]
     if not values:
         raise ValueError("params is empty: give the controller's parameters")
+    extra = []
+    if variants_seed is not None:
+        extra += ["--variants-seed", str(int(variants_seed))]
+    if variants is not None:
+        extra += ["--variants", str(int(variants))]
+    if variants_of is not None:
+        extra += ["--variants-of", str(variants_of)]
+    if nominal:
+        extra += ["--nominal"]
     if isinstance(config, Result):
         # Under the run's own study, exactly: its result.json with these parameters as
         # its best, as `cosim eval --params-file` reads a result.
@@ -97,9 +116,9 @@ def eval(  # noqa: A001 (the command line's name)
         with tempfile.TemporaryDirectory(prefix="cosim-eval-") as tmp:
             path = Path(tmp) / "result.json"
             path.write_text(json.dumps(data))
-            return json.loads(_native.command(["eval", "--params-file", str(path)]))
+            return json.loads(_native.command(["eval", "--params-file", str(path)] + extra))
     c = _as_config(config)
-    argv = ["eval"] + _study_argv(c) + ["--params", ",".join(repr(v) for v in values)]
+    argv = ["eval"] + _study_argv(c) + ["--params", ",".join(repr(v) for v in values)] + extra
     return json.loads(_native.command(argv, (_NAME, c.toml)))
 
 

@@ -173,6 +173,19 @@ def test_eval_gives_the_runs_own_measures_of_its_best():
         cosim.eval([1.0, 2.0], r)
 
 
+def test_eval_scores_a_controller_on_held_out_plant_variants():
+    r = cosim.load(COMMITTED)
+    perturbations = REPO / "docs" / "robust" / "robust.toml"
+    e = cosim.eval(r.best["params"], r, variants_seed=3, variants=4, variants_of=perturbations)
+    assert len(e["per_variant"]) == 4
+    assert e["variants"]["seed"] == 3 and e["variants"]["count"] == 4
+    worst = max(v["objectives"]["itae"] for v in e["per_variant"])
+    assert e["objectives"]["itae"] == worst  # the perturbations' aggregate is "worst"
+    assert e["variants"]["measures"]["itae"]["max"] == worst
+    # On the nominal plant: the run's own measures.
+    assert cosim.eval(r.best["params"], r, nominal=True)["objectives"] == r.best["objectives"]
+
+
 INTERRUPTED = """
 import sys, cosim
 config = cosim.config(preset="quick", seed=7, study={"duration": 0.3},

@@ -11,7 +11,7 @@ use cosim_controller::objectives::Objective;
 use cosim_figures::plotters::prelude::*;
 use cosim_figures::{draw_line_chart, LineChart, Series};
 use cosim_optimizer::coordinator::robust::{held_out, VariantSummary, DEFAULT_HELD_OUT};
-use cosim_optimizer::coordinator::{study_arm, RunConfig};
+use cosim_optimizer::coordinator::{study_arm, PointOutcome, RunConfig};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -59,21 +59,9 @@ pub fn assess(config: &RunConfig, points: &[Chosen; 3]) -> anyhow::Result<Vec<Po
             out.push(again);
             continue;
         }
-        let run = |cfg: &RunConfig, variants| -> anyhow::Result<_> {
-            let on = replay_variants(cfg, &c.point.params, variants)
-                .with_context(|| format!("point {}", c.role.letter()))?;
-            let dev = on
-                .iter()
-                .map(|(t, _)| {
-                    t.t.iter()
-                        .zip(&t.dev)
-                        .step_by(STRIDE)
-                        .map(|(&t, &d)| (t, d))
-                        .collect()
-                })
-                .collect();
-            let outcomes: Vec<_> = on.into_iter().map(|(_, o)| o).collect();
-            Ok((outcomes, dev))
+        let run = |cfg: &RunConfig, variants| {
+            on_variants(cfg, &c.point.params, variants)
+                .with_context(|| format!("point {}", c.role.letter()))
         };
         let (study, study_dev) = run(config, &trained)?;
         let (held, held_dev) = run(&other, &unseen)?;
@@ -86,6 +74,78 @@ pub fn assess(config: &RunConfig, points: &[Chosen; 3]) -> anyhow::Result<Vec<Po
         });
     }
     Ok(out)
+}
+
+/// Replays `params` on each of `variants` of the study `config`: each episode's outcome,
+/// and its tool deviation (mm) over time, every `STRIDE`th sample.
+pub fn on_variants(
+    config: &RunConfig,
+    params: &[f64],
+    variants: &[cosim_bus::LaneVariant],
+) -> anyhow::Result<(Vec<PointOutcome>, Vec<Vec<(f64, f64)>>)> {
+    let on = replay_variants(config, params, variants)?;
+    let dev = on
+        .iter()
+        .map(|(t, _)| {
+            t.t.iter()
+                .zip(&t.dev)
+                .step_by(STRIDE)
+                .map(|(&t, &d)| (t, d))
+                .collect()
+        })
+        .collect();
+    Ok((on.into_iter().map(|(_, o)| o).collect(), dev))
+}
+
+/// One panel: the tool deviation on every variant of `devs`, in `colour`, with the
+/// study's limit if it sets one.
+fn panel(
+    area: &cosim_figures::output::BitmapArea<'_>,
+    caption: String,
+    devs: &[Vec<(f64, f64)>],
+    colour: RGBColor,
+    limit: Option<f64>,
+    style: &cosim_figures::Style,
+) -> Result<(), cosim_figures::FigureError> {
+    let end = devs
+        .iter()
+        .filter_map(|d| d.last().map(|x| x.0))
+        .fold(0.0, f64::max);
+    let mut series: Vec<Series> = devs
+        .iter()
+        .map(|d| Series::new("", d.clone()).colour(colour).width(1))
+        .collect();
+    if let Some(l) = limit {
+        series.push(
+            Series::new("", vec![(0.0, l), (end, l)])
+                .colour(RGBColor(240, 150, 60))
+                .width(2),
+        );
+    }
+    let chart = LineChart {
+        caption,
+        x_desc: "t (s)".into(),
+        y_desc: "deviation (mm)".into(),
+        series,
+        ..LineChart::default()
+    };
+    draw_line_chart(area, &chart, style)
+}
+
+/// A figure of one controller's tool deviation on every one of `devs`' variants (what
+/// `cosim eval --plot` draws), titled `title`.
+pub fn variants_figure(
+    path: &Path,
+    title: &str,
+    devs: &[Vec<(f64, f64)>],
+    limit: Option<f64>,
+) -> anyhow::Result<()> {
+    let size = (900, 600);
+    let style = style(size.0, size.1);
+    save(path, size, |root| {
+        let caption = format!("{title} ({} variants)", devs.len());
+        panel(root, caption, devs, RGBColor(31, 119, 180), limit, &style)
+    })
 }
 
 /// The measures the report tabulates over variants: the study's objectives, then the tool
@@ -186,38 +246,14 @@ pub fn figure(path: &Path, points: &[PointRobustness], limit: Option<f64>) -> an
         for (row, held) in [false, true].into_iter().enumerate() {
             for (col, p) in points.iter().enumerate() {
                 let devs = if held { &p.held_dev } else { &p.study_dev };
-                let end = devs
-                    .iter()
-                    .filter_map(|d| d.last().map(|x| x.0))
-                    .fold(0.0, f64::max);
-                let mut series: Vec<Series> = devs
-                    .iter()
-                    .map(|d| {
-                        Series::new("", d.clone())
-                            .colour(colour(p.chosen.role))
-                            .width(1)
-                    })
-                    .collect();
-                if let Some(l) = limit {
-                    series.push(
-                        Series::new("", vec![(0.0, l), (end, l)])
-                            .colour(RGBColor(240, 150, 60))
-                            .width(2),
-                    );
-                }
-                let chart = LineChart {
-                    caption: format!(
-                        "{}: {} {} variants",
-                        p.chosen.role.letter(),
-                        devs.len(),
-                        if held { "held-out" } else { "tuned-on" }
-                    ),
-                    x_desc: "t (s)".into(),
-                    y_desc: "deviation (mm)".into(),
-                    series,
-                    ..LineChart::default()
-                };
-                draw_line_chart(&areas[row * cols + col], &chart, &style)?;
+                let caption = format!(
+                    "{}: {} {} variants",
+                    p.chosen.role.letter(),
+                    devs.len(),
+                    if held { "held-out" } else { "tuned-on" }
+                );
+                let area = &areas[row * cols + col];
+                panel(area, caption, devs, colour(p.chosen.role), limit, &style)?;
             }
         }
         Ok(())

@@ -141,3 +141,47 @@ fn a_plant_that_takes_no_variants_refuses_a_robust_study_in_words() {
     assert_no_processes(&id);
     assert_no_leftovers(&id);
 }
+
+#[test]
+fn the_committed_comparison_of_nominal_and_robust_tuning_reproduces() {
+    // docs/robust/: both runs' best controllers on the nominal plant and on the 100
+    // held-out variants, as README.md tabulates them, recomputed bit for bit.
+    let dir = tempdir();
+    let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/robust");
+    let perturbations = docs.join("robust.toml");
+    let perturbations = perturbations.to_str().unwrap();
+    for run in ["nominal", "robust"] {
+        let best = docs.join(run).join("best.json");
+        let best = best.to_str().unwrap();
+        for (file, extra) in [
+            ("eval-nominal.json", vec![]),
+            (
+                "eval-held-out.json",
+                vec![
+                    "--variants-of",
+                    perturbations,
+                    "--variants-seed",
+                    "1001",
+                    "--variants",
+                    "100",
+                ],
+            ),
+        ] {
+            let mut args = vec!["eval", "--params-file", best];
+            args.extend_from_slice(&extra);
+            let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(600));
+            assert!(done.output.status.success(), "{}", done.stderr());
+            let again: serde_json::Value = serde_json::from_str(&done.stdout()).expect("json");
+            let committed = json(&docs.join(run).join(file));
+            assert_eq!(again, committed, "docs/robust/{run}/{file}");
+        }
+    }
+    // What README.md says: the robust controller is feasible on 96 of the 100, the
+    // nominal one on none.
+    let share = |run: &str| {
+        json(&docs.join(run).join("eval-held-out.json"))["variants"]["feasible_share"]
+            .as_f64()
+            .unwrap()
+    };
+    assert_eq!((share("nominal"), share("robust")), (0.0, 0.96));
+}
