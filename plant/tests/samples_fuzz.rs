@@ -13,8 +13,8 @@
 mod fuzz;
 
 use cosim_bus::{
-    check_spec, validate_result, zeroed_box, Command, EpisodeResult, EpisodeSpec, PlantNode,
-    WorkerStatus, MAX_LANE_DOF,
+    check_spec, validate_result, zeroed_box, Command, EpisodeResult, EpisodeSpec, LaneVariant,
+    PlantNode, WorkerStatus, MAX_DOF, MAX_LANES, MAX_LANE_DOF,
 };
 use cosim_model::model::ArmModel;
 use cosim_plant::{EngineOptions, EnginePlant, PlantAdapter, PlantEngine};
@@ -67,7 +67,29 @@ fn random_spec(rng: &mut ChaCha8Rng, case: usize) -> Box<EpisodeSpec> {
         return spec;
     }
     for _ in 0..rng.random_range(1..=4) {
-        match rng.random_range(0..8) {
+        match rng.random_range(0..11) {
+            8 => spec.variants = extreme_u32(rng).min(2),
+            9 => {
+                // A lane's plant variant: a scale, the payload, the noise or the delay.
+                spec.variants = 1;
+                let v = &mut spec.variant[rng.random_range(0..MAX_LANES)];
+                match rng.random_range(0..5) {
+                    0 => v.mass_scale[rng.random_range(0..MAX_DOF)] = extreme_f64(rng),
+                    1 => v.torque_scale[rng.random_range(0..MAX_DOF)] = extreme_f64(rng),
+                    2 => v.payload_mass = extreme_f64(rng),
+                    3 => v.noise_qd = extreme_f64(rng),
+                    _ => v.delay = extreme_u32(rng),
+                }
+            }
+            10 => {
+                // Every lane nominal but one with a valid, perturbed arm.
+                spec.variants = 1;
+                spec.variant = [LaneVariant::nominal(); MAX_LANES];
+                let v = &mut spec.variant[rng.random_range(0..4)];
+                v.payload_mass = rng.random_range(0.0..5.0);
+                v.mass_scale[0] = rng.random_range(0.5..2.0);
+                v.damping_scale[0] = rng.random_range(0.5..2.0);
+            }
             0 => spec.lanes = extreme_u32(rng),
             1 => spec.dof = extreme_u32(rng),
             2 => spec.steps = extreme_u32(rng),

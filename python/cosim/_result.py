@@ -76,7 +76,9 @@ class Result:
     - ``points``: the report's points ``A``, ``B`` and ``C`` (rows of ``front``), and
       ``traces(point)`` point A, B or C replayed step by step;
     - ``feasible``, ``mechanisms``, ``run`` (seconds, evaluations per second, termination,
-      version, hosts), ``dir``.
+      version, hosts), ``dir``;
+    - ``variants``: a robust study's plant variants (dicts: payload, scales, noise, delay),
+      on which every evaluation was scored; empty for a nominal study.
     """
 
     def __init__(self, directory: Union[str, Path]):
@@ -97,6 +99,7 @@ class Result:
         self.config: dict = data["config"]
         self.feasible: bool = data.get("feasible", True)
         self.mechanisms: dict = data.get("mechanisms", {})
+        self.variants: List[dict] = data.get("variants", [])
         self.run: dict = data.get("run", {})
         measures = list(data["best"]["objectives"].keys())
         self.measures: List[str] = measures

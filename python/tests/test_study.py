@@ -176,6 +176,7 @@ def test_eval_gives_the_runs_own_measures_of_its_best():
 def test_eval_scores_a_controller_on_held_out_plant_variants():
     r = cosim.load(COMMITTED)
     perturbations = REPO / "docs" / "robust" / "robust.toml"
+    assert r.variants == []  # a nominal study
     e = cosim.eval(r.best["params"], r, variants_seed=3, variants=4, variants_of=perturbations)
     assert len(e["per_variant"]) == 4
     assert e["variants"]["seed"] == 3 and e["variants"]["count"] == 4
@@ -188,7 +189,7 @@ def test_eval_scores_a_controller_on_held_out_plant_variants():
 
 INTERRUPTED = """
 import sys, cosim
-config = cosim.config(preset="quick", seed=7, study={"duration": 0.3},
+config = cosim.config(preset="quick", seed=7, study={"duration": 1.5},
                       swarm={"population": 6, "iterations": 40,
                              "dynamic": {"min_population": 3, "max_population": 12}},
                       ensemble={"workers": 1, "lanes": 2, "run_id": sys.argv[2]})
@@ -228,7 +229,7 @@ def test_ctrl_c_stops_cleanly_keeps_the_checkpoint_and_the_run_resumes(tmp_path)
     # The same as the run uninterrupted.
     whole = tmp_path / "whole"
     config = cosim.config(
-        preset="quick", seed=7, study={"duration": 0.3},
+        preset="quick", seed=7, study={"duration": 1.5},
         swarm={"population": 6, "iterations": 40, "dynamic": {"min_population": 3, "max_population": 12}},
         ensemble={"workers": 1, "lanes": 2},
     )
