@@ -46,6 +46,11 @@ pub struct HostArgs {
     /// Run id naming this agent's shared-memory services and files (default: generated).
     #[arg(long, value_name = "ID")]
     run_id: Option<String>,
+    /// Refuse to start unless peers must authenticate: mutual TLS on every endpoint, or
+    /// user and password, in the --zenoh-config. Without it, an agent listening beyond
+    /// loopback with neither prints a warning.
+    #[arg(long)]
+    require_auth: bool,
 }
 
 /// In a build without the `hosts` feature: says how to rebuild.
@@ -94,6 +99,17 @@ pub fn run(args: HostArgs) -> anyhow::Result<()> {
     };
     cosim_optimizer::coordinator::remote::session::check_host_name(&name)
         .map_err(|e| anyhow::anyhow!("--name: {e}"))?;
+    {
+        use cosim_optimizer::coordinator::remote::session::{auth_of, check_agent_auth};
+        let (auth, mut listen) =
+            auth_of(args.zenoh_config.as_deref()).map_err(anyhow::Error::msg)?;
+        listen.extend(args.listen.iter().cloned());
+        if let Some(warning) =
+            check_agent_auth(auth, &listen, args.require_auth).map_err(anyhow::Error::msg)?
+        {
+            eprintln!("cosim host {name}: {warning}");
+        }
+    }
     interrupt::install_handler();
     let config = AgentConfig {
         name,
