@@ -38,9 +38,9 @@ pub const MAX_VARIANTS: usize = 1024;
 pub const MAX_PAYLOAD: f64 = 1e4;
 
 /// How far one quantity may stray: uniformly within a range, or one of a list of values,
-/// each equally likely. In a config file a range is `[lo, hi]` and a list
-/// `{ values = [a, b, c] }`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// each equally likely. In a config file a range is `[lo, hi]`, a list
+/// `{ values = [a, b, c] }`, and one number the list of that value.
+#[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum Spread {
     /// Uniform in `[lo, hi]` (`lo <= hi`; equal ends: that value).
@@ -50,6 +50,62 @@ pub enum Spread {
         /// The values (at least one).
         values: Vec<f64>,
     },
+}
+
+impl<'de> Deserialize<'de> for Spread {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit;
+        const WANT: &str = "a range [lo, hi], a list { values = [a, b, ...] }, or one number";
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = Spread;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(WANT)
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Spread, E> {
+                Ok(Spread::List { values: vec![v] })
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Spread, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Spread, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<Spread, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = seq.next_element::<f64>()? {
+                    v.push(x);
+                }
+                match v[..] {
+                    [lo, hi] => Ok(Spread::Range([lo, hi])),
+                    _ => Err(serde::de::Error::custom(format!(
+                        "a range has two numbers, [lo, hi], not {}; for a list of values write {{ values = [...] }}",
+                        v.len()
+                    ))),
+                }
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<Spread, A::Error> {
+                let mut values = None;
+                while let Some(key) = map.next_key::<String>()? {
+                    if key != "values" {
+                        return Err(serde::de::Error::custom(format!(
+                            "unknown key `{key}`: a list is {{ values = [a, b, ...] }}"
+                        )));
+                    }
+                    values = Some(map.next_value::<Vec<f64>>()?);
+                }
+                values
+                    .map(|values| Spread::List { values })
+                    .ok_or_else(|| serde::de::Error::custom("a list is { values = [a, b, ...] }"))
+            }
+        }
+        d.deserialize_any(Visit)
+    }
 }
 
 impl Spread {
@@ -612,6 +668,20 @@ mod tests {
             },
             "at most",
         );
+        for (text, what) in [
+            (
+                "payload_mass = \"heavy\"",
+                "a range [lo, hi], a list { values = [a, b, ...] }, or one number",
+            ),
+            ("payload_mass = [1, 2, 3]", "a range has two numbers"),
+            ("payload_mass = { value = [1] }", "unknown key `value`"),
+        ] {
+            let e = toml::from_str::<Robust>(text).unwrap_err().to_string();
+            assert!(e.contains(what), "{text}: {e}");
+        }
+        let one: Robust = toml::from_str("noise_q = 1e-5\ndelay = 1").unwrap();
+        assert_eq!(one.noise_q, Some(Spread::List { values: vec![1e-5] }));
+        assert_eq!(one.delay, Some(Spread::List { values: vec![1.0] }));
         let toml_text = "variants = 4\naggregate = \"cvar:0.25\"\npayload_mass = [0, 2]\ndelay = { values = [0, 1] }\n";
         let r: Robust = toml::from_str(toml_text).unwrap();
         assert_eq!(r.aggregate, Aggregate::Cvar(0.25));
