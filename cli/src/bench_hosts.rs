@@ -3,6 +3,9 @@
 //! processes, each with one worker pinned to its own core, over Zenoh): evals/s of each,
 //! the ratio of the agents to the local ensemble on the same cores, and the overhead of
 //! one batch's round trip beyond the agent's own time.
+//!
+//! `cosim bench hosts --simulate`: one coordinator serving a hundred simulated agents of
+//! sixteen slots (`bench_hosts_sim`).
 
 use super::bench_ensemble::random_points;
 use super::study_args::StudyArgs;
@@ -39,6 +42,14 @@ pub struct BenchHostsArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Simulated agents instead: one process of `--hosts` agents of `--slots` slots
+    /// answering in the real protocol over Zenoh on loopback, with no plant; measures the
+    /// coordinator's CPU, dead-host detection and the makespan against the ideal.
+    #[arg(long)]
+    pub simulate: bool,
+    /// The simulation's settings (with --simulate).
+    #[command(flatten)]
+    pub sim: super::bench_hosts_sim::SimArgs,
 }
 
 #[derive(Debug, Serialize)]
@@ -142,7 +153,7 @@ fn time_local(
     Ok((t, out))
 }
 
-fn free_port() -> anyhow::Result<u16> {
+pub(crate) fn free_port() -> anyhow::Result<u16> {
     Ok(std::net::TcpListener::bind("127.0.0.1:0")?
         .local_addr()?
         .port())
@@ -157,6 +168,9 @@ fn load_average() -> f64 {
 
 /// Runs the benchmark and prints the figures (or JSON).
 pub fn run(args: BenchHostsArgs) -> anyhow::Result<()> {
+    if args.simulate || args.sim.serve_simulated.is_some() {
+        return super::bench_hosts_sim::run(&args);
+    }
     interrupt::install_handler();
     let load_at_start = load_average();
     let config = bench_config(&args)?;
@@ -213,7 +227,7 @@ pub fn run(args: BenchHostsArgs) -> anyhow::Result<()> {
 }
 
 /// The study measured: `--preset` with `--lanes` and `--duration`.
-fn bench_config(args: &BenchHostsArgs) -> anyhow::Result<RunConfig> {
+pub(crate) fn bench_config(args: &BenchHostsArgs) -> anyhow::Result<RunConfig> {
     let mut config = StudyArgs {
         preset: Some(args.preset.clone()),
         lanes: Some(args.lanes),

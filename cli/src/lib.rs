@@ -22,6 +22,7 @@ pub mod plant;
 pub mod bench_convergence;
 pub mod bench_ensemble;
 pub mod bench_hosts;
+pub mod bench_hosts_sim;
 pub mod bench_study;
 pub mod bench_swarm;
 pub mod compare;

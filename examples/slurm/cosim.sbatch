@@ -37,10 +37,10 @@ done
 
 # One agent per node, named after it, listening on its own address only. The agents stop
 # when the job ends (scancel, or the coordinator's exit below).
-export -f address
 srun --ntasks-per-node=1 --kill-on-bad-exit=1 bash -c '
   node=$(hostname -s)
-  exec "$0" host --listen "tls/$(address "$node"):$1" --name "$node" --zenoh-config "$2/host-$node.json5" --require-auth
+  addr=$(getent hosts "$node" | awk "{ a = \$1; if (a ~ /:/) a = \"[\" a \"]\"; print a; exit }")
+  exec "$0" host --listen "tls/$addr:$1" --name "$node" --zenoh-config "$2/host-$node.json5" --require-auth
 ' "$COSIM" "$PORT" "$HERE" &
 agents=$!
 trap 'kill "$agents" 2>/dev/null || true' EXIT

@@ -33,10 +33,10 @@ pub struct PointRobustness {
     pub study: VariantSummary,
     /// On the held-out variants.
     pub held_out: VariantSummary,
-    /// Tool deviation (mm) over time on each study variant, every `STRIDE`th sample.
-    study_dev: Vec<Vec<(f64, f64)>>,
+    /// Tool deviation on each study variant.
+    study_dev: Vec<Deviation>,
     /// The same on each held-out variant.
-    held_dev: Vec<Vec<(f64, f64)>>,
+    held_dev: Vec<Deviation>,
 }
 
 /// Every `STRIDE`th sample of a deviation is drawn (a 10 s episode at 1 kHz: 1 000 of
@@ -76,13 +76,16 @@ pub fn assess(config: &RunConfig, points: &[Chosen; 3]) -> anyhow::Result<Vec<Po
     Ok(out)
 }
 
+/// A tool deviation over time: `(t, mm)`, every `STRIDE`th sample of an episode.
+pub type Deviation = Vec<(f64, f64)>;
+
 /// Replays `params` on each of `variants` of the study `config`: each episode's outcome,
-/// and its tool deviation (mm) over time, every `STRIDE`th sample.
+/// and its tool deviation.
 pub fn on_variants(
     config: &RunConfig,
     params: &[f64],
     variants: &[cosim_bus::LaneVariant],
-) -> anyhow::Result<(Vec<PointOutcome>, Vec<Vec<(f64, f64)>>)> {
+) -> anyhow::Result<(Vec<PointOutcome>, Vec<Deviation>)> {
     let on = replay_variants(config, params, variants)?;
     let dev = on
         .iter()
@@ -102,7 +105,7 @@ pub fn on_variants(
 fn panel(
     area: &cosim_figures::output::BitmapArea<'_>,
     caption: String,
-    devs: &[Vec<(f64, f64)>],
+    devs: &[Deviation],
     colour: RGBColor,
     limit: Option<f64>,
     style: &cosim_figures::Style,
@@ -137,7 +140,7 @@ fn panel(
 pub fn variants_figure(
     path: &Path,
     title: &str,
-    devs: &[Vec<(f64, f64)>],
+    devs: &[Deviation],
     limit: Option<f64>,
 ) -> anyhow::Result<()> {
     let size = (900, 600);

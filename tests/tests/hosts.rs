@@ -749,3 +749,162 @@ fn a_robust_run_over_a_host_and_a_local_worker_gives_the_local_result() {
     assert_no_processes(&a.id);
     assert_no_leftovers(&a.id);
 }
+
+#[test]
+fn twenty_simulated_hosts_two_of_which_die_serve_every_episode_exactly_once() {
+    // `cosim bench hosts --simulate`: the real coordinator, one simulator process of 20
+    // agents x 4 slots over Zenoh on loopback; 2 die holding 4 episodes each. Asserted:
+    // counts and bits, never a time.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let args = [
+        "bench",
+        "hosts",
+        "--simulate",
+        "--json",
+        "--hosts",
+        "20",
+        "--slots",
+        "4",
+        "--episode-ms",
+        "60",
+        "--deaths",
+        "2",
+        "--slow",
+        "0.2",
+        "--seed",
+        "5",
+    ];
+    let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{}", done.stderr());
+    let r: serde_json::Value =
+        serde_json::from_slice(&done.output.stdout).expect("one JSON object");
+    assert_eq!(r["episodes"], 240, "{r}");
+    assert_eq!(r["exactly_once"], true, "{r}");
+    assert_eq!(r["identical"], true, "{r}");
+    assert_eq!(
+        (r["lost"].as_u64(), r["duplicated"].as_u64()),
+        (Some(0), Some(0))
+    );
+    let deaths = r["deaths"].as_array().expect("deaths");
+    assert_eq!(deaths.len(), 2, "{r}");
+    assert!(deaths.iter().all(|d| d["noticed_ms"].is_number()), "{r}");
+    // Each dead host held the episode that killed it and up to 3 more.
+    assert!(
+        r["requeued"].as_u64().is_some_and(|n| (2..=8).contains(&n)),
+        "{r}"
+    );
+}
+
+/// The TCP ports process `pid` listens on, with their addresses (`/proc/PID/fd` sockets
+/// matched with the LISTEN rows of `/proc/net/tcp` and `tcp6`).
+fn listening(pid: u32) -> Vec<String> {
+    let inodes: Vec<String> = std::fs::read_dir(format!("/proc/{pid}/fd"))
+        .map(|d| {
+            d.filter_map(|e| std::fs::read_link(e.ok()?.path()).ok())
+                .filter_map(|l| {
+                    let l = l.to_string_lossy().into_owned();
+                    l.strip_prefix("socket:[")?.strip_suffix(']').map(str::to_owned)
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut out = Vec::new();
+    for table in ["/proc/net/tcp", "/proc/net/tcp6"] {
+        let text = std::fs::read_to_string(table).unwrap_or_default();
+        for row in text.lines().skip(1) {
+            let f: Vec<&str> = row.split_whitespace().collect();
+            // local address, state 0A (LISTEN), inode
+            if f.len() > 9 && f[3] == "0A" && inodes.iter().any(|i| i == f[9]) {
+                out.push(f[1].to_string());
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn an_agent_listens_only_where_it_is_told_and_refuses_to_start_unauthenticated_on_demand() {
+    // Zenoh's default would add a listener on every interface at a random port; the agent
+    // listens on its --listen endpoints alone (127.0.0.1 is 0100007F in /proc/net/tcp).
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut a = Agent::start(dir.path(), "listen-only", "a", &[], &[]);
+    a.await_log("serving on", Duration::from_secs(60));
+    let port = a.endpoint.rsplit(':').next().unwrap().parse::<u16>().unwrap();
+    let sockets = listening(a.pid() as u32);
+    assert_eq!(sockets, vec![format!("0100007F:{port:04X}")], "{sockets:?}");
+    a.stop();
+    // --require-auth without mutual TLS or user and password: refused before listening.
+    let done = run_with_deadline(
+        cosim(dir.path(), &["host", "--require-auth", "--name", "unauthenticated"]),
+        Duration::from_secs(30),
+    );
+    assert!(!done.output.status.success());
+    assert!(
+        done.stderr()
+            .contains("--require-auth: its Zenoh config enables neither mutual TLS nor user and password"),
+        "{}",
+        done.stderr()
+    );
+}
+
+#[test]
+fn the_slurm_script_starts_an_agent_per_node_and_a_coordinator_that_gives_the_local_result() {
+    // examples/slurm/cosim.sbatch under stand-ins for Slurm's commands (one node,
+    // `localhost`, at 127.0.0.1): its agent, started by `srun` with --require-auth over
+    // mutual TLS, and its coordinator, connected by the config it writes, run the study.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let reference = local_reference(dir.path());
+    make_certs(dir.path());
+    for ext in ["pem", "key"] {
+        std::fs::copy(
+            dir.path().join(format!("host.{ext}")),
+            dir.path().join(format!("localhost.{ext}")),
+        )
+        .expect("node certificate");
+    }
+    let stubs = dir.path().join("stubs");
+    std::fs::create_dir_all(&stubs).expect("stubs");
+    for (name, body) in [
+        ("scontrol", "echo localhost"),
+        ("hostname", "echo localhost"),
+        ("getent", "echo \"127.0.0.1 $2\""),
+        // srun: drop its options, run the task here, once.
+        ("srun", "while [ \"${1#--}\" != \"$1\" ]; do shift; done\nexec \"$@\""),
+    ] {
+        let path = stubs.join(name);
+        std::fs::write(&path, format!("#!/bin/sh\n{body}\n")).expect("stub");
+        std::process::Command::new("chmod")
+            .args(["+x", path.to_str().unwrap()])
+            .status()
+            .expect("chmod");
+    }
+    let port = free_port().to_string();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/slurm/cosim.sbatch");
+    let path = format!(
+        "{}:{}",
+        stubs.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let mut cmd = Command::new("bash");
+    cmd.current_dir(dir.path())
+        .arg(script)
+        .arg("--quiet")
+        .args(SMALL)
+        .env("PATH", path)
+        .env("SLURM_JOB_NODELIST", "localhost")
+        .env("SLURM_JOB_ID", "1")
+        .env("COSIM", bin("cosim"))
+        .env("COSIM_PORT", &port)
+        .env("COSIM_OUT", dir.path().join("slurm"))
+        .env("IOX2_LOG_LEVEL", "Error");
+    let done = run_with_deadline(cmd, Duration::from_secs(240));
+    assert!(done.output.status.success(), "{}\n{}", done.stdout(), done.stderr());
+    assert_eq!(deterministic_part(&dir.path().join("slurm")), reference);
+    // The agent went with the job.
+    let endpoint = format!("tls/127.0.0.1:{port}");
+    let start = Instant::now();
+    while !cosim_tests::processes_mentioning(&endpoint).is_empty() {
+        assert!(start.elapsed() < Duration::from_secs(30), "the agent outlived the job");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}

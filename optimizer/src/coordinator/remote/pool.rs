@@ -14,12 +14,49 @@ use super::wire::{
     batch_request, check_done, decode_reply, encode, program_version, Reply, Request, StudySetup,
     WireError, HOST_PROTOCOL,
 };
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::mpsc::{channel, RecvTimeoutError, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use zenoh::sample::SampleKind;
 use zenoh::Wait;
+
+/// What wakes a slot waiting for its host's reply. A slot sleeps until one comes, rather
+/// than polling (1 600 slots polling every 100 ms were 16 000 wake-ups a second, most
+/// of the coordinator's CPU: `cosim bench hosts --simulate`).
+enum Wake {
+    /// The reply.
+    Reply(zenoh::query::Reply),
+    /// The query is over (Zenoh dropped its callback): no reply is coming.
+    Final,
+    /// The host may have left, or the pool may be closing: look.
+    Look,
+}
+
+/// Sends [`Wake::Final`] when Zenoh drops the query's callback.
+struct OnFinal(Sender<Wake>);
+
+impl Drop for OnFinal {
+    fn drop(&mut self) {
+        let _ = self.0.send(Wake::Final);
+    }
+}
+
+/// Slots waiting for a reply, by wait id: the host asked and how to wake the slot.
+type Waiters = Mutex<HashMap<u64, (String, Sender<Wake>)>>;
+
+/// Takes a wait out of [`Waiters`] when it ends.
+struct Waiting<'a>(&'a Waiters, u64);
+
+impl Drop for Waiting<'_> {
+    fn drop(&mut self) {
+        if let Ok(mut w) = self.0.lock() {
+            w.remove(&self.1);
+        }
+    }
+}
 
 /// The study a pool serves, and its limits.
 #[derive(Clone, Debug)]
@@ -52,6 +89,9 @@ struct Shared {
     hosts: Mutex<Vec<Arc<Host>>>,
     threads: Mutex<Vec<JoinHandle<()>>>,
     view: HostsView,
+    /// Slots waiting for a reply: woken when their host leaves or the pool closes.
+    waiters: Waiters,
+    next_wait: AtomicU64,
 }
 
 /// Remote hosts serving an ensemble's queue; see the module docs.
@@ -96,6 +136,8 @@ impl HostPool {
             hosts: Mutex::new(Vec::new()),
             threads: Mutex::new(Vec::new()),
             view,
+            waiters: Mutex::new(HashMap::new()),
+            next_wait: AtomicU64::new(0),
         });
         let s = Arc::clone(&shared);
         let manager = std::thread::Builder::new()
@@ -175,6 +217,7 @@ impl HostPool {
     /// first (slots wait on it).
     pub fn close(&mut self) {
         self.shared.closing.store(true, Ordering::SeqCst);
+        self.shared.wake(None);
         if let Some(m) = self.manager.take() {
             let _ = m.join();
         }
@@ -255,7 +298,19 @@ impl Shared {
             if host.alive.swap(false, Ordering::SeqCst) {
                 self.serving.fetch_sub(host.slots, Ordering::SeqCst);
                 self.view.host_left(name);
+                self.wake(Some(name));
                 eprintln!("warning: host {name} left (its liveliness token is gone); its episodes go back into the queue");
+            }
+        }
+    }
+
+    /// Wakes the slots waiting for a reply of host `name` (of every host: `None`).
+    fn wake(&self, name: Option<&str>) {
+        if let Ok(w) = self.waiters.lock() {
+            for (host, tx) in w.values() {
+                if name.is_none_or(|n| n == host) {
+                    let _ = tx.send(Wake::Look);
+                }
             }
         }
     }
@@ -393,11 +448,20 @@ impl Shared {
     /// given up when the host's token goes, or after `timeout`.
     fn ask(&self, host: &Host, payload: Vec<u8>, timeout: Duration) -> Result<Reply, SlotError> {
         let retry = SlotError::Retry;
-        let replies = self
-            .session
+        let (tx, replies) = channel::<Wake>();
+        let id = self.next_wait.fetch_add(1, Ordering::Relaxed);
+        if let Ok(mut w) = self.waiters.lock() {
+            w.insert(id, (host.name.clone(), tx.clone()));
+        }
+        let _waiting = Waiting(&self.waiters, id);
+        let on_final = OnFinal(tx);
+        self.session
             .get(host_queryable(&host.name))
             .payload(payload)
             .timeout(timeout)
+            .callback(move |reply| {
+                let _ = on_final.0.send(Wake::Reply(reply));
+            })
             .wait()
             .map_err(|e| retry(format!("the query could not be sent: {e}")))?;
         let started = Instant::now();
@@ -408,8 +472,10 @@ impl Shared {
             if self.closing.load(Ordering::SeqCst) {
                 return Err(retry("the run is closing".into()));
             }
-            match replies.recv_timeout(Duration::from_millis(100)) {
-                Ok(Some(reply)) => {
+            let left = (timeout + Duration::from_secs(1)).saturating_sub(started.elapsed());
+            match replies.recv_timeout(left) {
+                Ok(Wake::Look) => {}
+                Ok(Wake::Reply(reply)) => {
                     let sample = reply
                         .result()
                         .map_err(|_| retry("it answered with an error".into()))?;
@@ -422,12 +488,10 @@ impl Shared {
                         Err(e) => Err(retry(format!("it sent {e}"))),
                     };
                 }
-                Ok(None) => {
-                    if started.elapsed() > timeout + Duration::from_secs(1) {
-                        return Err(retry(format!("no reply within {} s", timeout.as_secs())));
-                    }
+                Err(RecvTimeoutError::Timeout) => {
+                    return Err(retry(format!("no reply within {} s", timeout.as_secs())));
                 }
-                Err(_) => {
+                Ok(Wake::Final) | Err(RecvTimeoutError::Disconnected) => {
                     return Err(retry(if started.elapsed() >= timeout {
                         format!("no reply within {} s", timeout.as_secs())
                     } else {

@@ -55,18 +55,69 @@ impl HostsReport {
     }
 }
 
+/// What happened to a host, and when (kept only by a view made
+/// [`HostsView::with_events`], for `cosim bench hosts --simulate`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct HostEvent {
+    /// The host.
+    pub host: String,
+    /// What happened.
+    pub kind: HostEventKind,
+    /// When the coordinator saw it.
+    pub at: std::time::SystemTime,
+}
+
+/// What a [`HostEvent`] is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HostEventKind {
+    /// Its liveliness token went away.
+    Left,
+    /// An episode sent to it went back into the queue.
+    Requeued,
+}
+
 /// A live, shared [`HostsReport`].
 #[derive(Clone, Debug, Default)]
-pub struct HostsView(Arc<Mutex<HostsReport>>);
+pub struct HostsView {
+    report: Arc<Mutex<HostsReport>>,
+    /// When hosts left and episodes went back, if asked for.
+    events: Option<Arc<Mutex<Vec<HostEvent>>>>,
+}
 
 impl HostsView {
+    /// A view that also keeps when hosts left and episodes went back ([`Self::events`]).
+    pub fn with_events() -> Self {
+        Self {
+            report: Arc::default(),
+            events: Some(Arc::default()),
+        }
+    }
+
+    /// The events so far (none unless made [`Self::with_events`]).
+    pub fn events(&self) -> Vec<HostEvent> {
+        self.events
+            .as_ref()
+            .and_then(|e| e.lock().ok().map(|e| e.clone()))
+            .unwrap_or_default()
+    }
+
+    fn event(&self, host: &str, kind: HostEventKind) {
+        if let Some(Ok(mut e)) = self.events.as_ref().map(|e| e.lock()) {
+            e.push(HostEvent {
+                host: host.to_string(),
+                kind,
+                at: std::time::SystemTime::now(),
+            });
+        }
+    }
+
     /// A copy of the report now.
     pub fn snapshot(&self) -> HostsReport {
-        self.0.lock().map(|r| r.clone()).unwrap_or_default()
+        self.report.lock().map(|r| r.clone()).unwrap_or_default()
     }
 
     fn with(&self, f: impl FnOnce(&mut HostsReport)) {
-        if let Ok(mut r) = self.0.lock() {
+        if let Ok(mut r) = self.report.lock() {
             f(&mut r);
         }
     }
@@ -103,6 +154,7 @@ impl HostsView {
     }
 
     pub(crate) fn requeued(&self, name: &str) {
+        self.event(name, HostEventKind::Requeued);
         self.with(|r| {
             let i = Self::host(r, name);
             r.hosts[i].requeued += 1;
@@ -120,6 +172,7 @@ impl HostsView {
 
     #[cfg_attr(not(feature = "hosts"), allow(dead_code))]
     pub(crate) fn host_left(&self, name: &str) {
+        self.event(name, HostEventKind::Left);
         self.with(|r| {
             let i = Self::host(r, name);
             r.hosts[i].left += 1;
