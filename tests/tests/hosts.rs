@@ -803,7 +803,9 @@ fn listening(pid: u32) -> Vec<String> {
             d.filter_map(|e| std::fs::read_link(e.ok()?.path()).ok())
                 .filter_map(|l| {
                     let l = l.to_string_lossy().into_owned();
-                    l.strip_prefix("socket:[")?.strip_suffix(']').map(str::to_owned)
+                    l.strip_prefix("socket:[")?
+                        .strip_suffix(']')
+                        .map(str::to_owned)
                 })
                 .collect()
         })
@@ -829,19 +831,29 @@ fn an_agent_listens_only_where_it_is_told_and_refuses_to_start_unauthenticated_o
     let dir = tempfile::tempdir().expect("tempdir");
     let mut a = Agent::start(dir.path(), "listen-only", "a", &[], &[]);
     a.await_log("serving on", Duration::from_secs(60));
-    let port = a.endpoint.rsplit(':').next().unwrap().parse::<u16>().unwrap();
+    let port = a
+        .endpoint
+        .rsplit(':')
+        .next()
+        .unwrap()
+        .parse::<u16>()
+        .unwrap();
     let sockets = listening(a.pid() as u32);
     assert_eq!(sockets, vec![format!("0100007F:{port:04X}")], "{sockets:?}");
     a.stop();
     // --require-auth without mutual TLS or user and password: refused before listening.
     let done = run_with_deadline(
-        cosim(dir.path(), &["host", "--require-auth", "--name", "unauthenticated"]),
+        cosim(
+            dir.path(),
+            &["host", "--require-auth", "--name", "unauthenticated"],
+        ),
         Duration::from_secs(30),
     );
     assert!(!done.output.status.success());
     assert!(
-        done.stderr()
-            .contains("--require-auth: its Zenoh config enables neither mutual TLS nor user and password"),
+        done.stderr().contains(
+            "--require-auth: its Zenoh config enables neither mutual TLS nor user and password"
+        ),
         "{}",
         done.stderr()
     );
@@ -869,7 +881,10 @@ fn the_slurm_script_starts_an_agent_per_node_and_a_coordinator_that_gives_the_lo
         ("hostname", "echo localhost"),
         ("getent", "echo \"127.0.0.1 $2\""),
         // srun: drop its options, run the task here, once.
-        ("srun", "while [ \"${1#--}\" != \"$1\" ]; do shift; done\nexec \"$@\""),
+        (
+            "srun",
+            "while [ \"${1#--}\" != \"$1\" ]; do shift; done\nexec \"$@\"",
+        ),
     ] {
         let path = stubs.join(name);
         std::fs::write(&path, format!("#!/bin/sh\n{body}\n")).expect("stub");
@@ -879,7 +894,10 @@ fn the_slurm_script_starts_an_agent_per_node_and_a_coordinator_that_gives_the_lo
             .expect("chmod");
     }
     let port = free_port().to_string();
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/slurm/cosim.sbatch");
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/slurm/cosim.sbatch"
+    );
     let path = format!(
         "{}:{}",
         stubs.display(),
@@ -898,13 +916,21 @@ fn the_slurm_script_starts_an_agent_per_node_and_a_coordinator_that_gives_the_lo
         .env("COSIM_OUT", dir.path().join("slurm"))
         .env("IOX2_LOG_LEVEL", "Error");
     let done = run_with_deadline(cmd, Duration::from_secs(240));
-    assert!(done.output.status.success(), "{}\n{}", done.stdout(), done.stderr());
+    assert!(
+        done.output.status.success(),
+        "{}\n{}",
+        done.stdout(),
+        done.stderr()
+    );
     assert_eq!(deterministic_part(&dir.path().join("slurm")), reference);
     // The agent went with the job.
     let endpoint = format!("tls/127.0.0.1:{port}");
     let start = Instant::now();
     while !cosim_tests::processes_mentioning(&endpoint).is_empty() {
-        assert!(start.elapsed() < Duration::from_secs(30), "the agent outlived the job");
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "the agent outlived the job"
+        );
         std::thread::sleep(Duration::from_millis(100));
     }
 }
