@@ -12,7 +12,7 @@
 //!
 //! Replies wait in one timer thread's heap, so a hundred hosts of sixteen slots cost the
 //! simulator two threads. [`drive`] is the coordinator's side: the real
-//! [`super::HostPool`] over an ensemble with no local worker, a warm-up batch (which loads
+//! `HostPool` over an ensemble with no local worker, a warm-up batch (which loads
 //! the study on every host), then the timed batch, with the coordinator's CPU time.
 //!
 //! Warm-up episodes are told apart by their ids ([`WARMUP_EPISODES`] and up): they are
