@@ -172,6 +172,14 @@ fn remove_orphans(tmp: &Path) {
     }
 }
 
+/// Removes the extracted FMUs of processes that no longer run, under the system's
+/// temporary directory ([`remove_orphans`]): what a coordinator does once its workers
+/// have stopped, so that a plant killed last, with no replacement to remove its
+/// extraction, leaves none behind.
+pub fn remove_dead_extractions() {
+    remove_orphans(&std::env::temp_dir());
+}
+
 /// Extracts the FMU (a zip) at `fmu` into a new temporary directory (zip entries that
 /// would leave it are refused by the zip crate), first removing the extractions of dead
 /// processes ([`remove_orphans`]).

@@ -265,6 +265,9 @@ impl Ensemble {
         if let Some(ns) = self.namespace.take() {
             shm::cleanup_run(&ns);
         }
+        // The workers have stopped: an FMU plant killed last left its extraction, which
+        // only its replacement would have removed.
+        cosim_fmu::import::remove_dead_extractions();
     }
 }
 
