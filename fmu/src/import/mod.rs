@@ -173,8 +173,8 @@ fn remove_orphans(tmp: &Path) {
 }
 
 /// Removes the extracted FMUs of processes that no longer run, under the system's
-/// temporary directory ([`remove_orphans`]): what a coordinator does once its workers
-/// have stopped, so that a plant killed last, with no replacement to remove its
+/// temporary directory, as every extraction first does: what a coordinator does once its
+/// workers have stopped, so that a plant killed last, with no replacement to remove its
 /// extraction, leaves none behind.
 pub fn remove_dead_extractions() {
     remove_orphans(&std::env::temp_dir());
