@@ -212,6 +212,9 @@ def test_ctrl_c_stops_cleanly_keeps_the_checkpoint_and_the_run_resumes(tmp_path)
         stderr=subprocess.PIPE,
         text=True,
         env=dict(os.environ, IOX2_LOG_LEVEL="Error"),
+        # A test run in the background (`cmd &` in a script) inherits SIGINT ignored, and
+        # Python then installs no handler for it: give the child the default back.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.time() + 120
     while not (out / "checkpoint.json").exists() and not list(out.glob("checkpoint*")):
