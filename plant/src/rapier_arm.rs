@@ -29,7 +29,6 @@
 //! independently, so a lane gets that plant's bits (a test holds this).
 
 use crate::plant::Plant;
-use crate::variant::from_wire;
 use cosim_bus::{check_lane_count, LaneVariant, PlantStatus};
 use cosim_model::model::ArmModel;
 use rapier3d_f64::prelude::*;
@@ -394,13 +393,7 @@ impl Plant for RapierArm {
                 return Ok(());
             }
         }
-        let mut arms = Vec::with_capacity(variants.len());
-        for v in variants {
-            v.check(dof).map_err(|_| PlantStatus::BadSpec)?;
-            let arm = from_wire(v, dof).apply(&self.model);
-            arm.validate().map_err(|_| PlantStatus::BadSpec)?;
-            arms.push(arm);
-        }
+        let arms = crate::variant::lane_arms(&self.model, variants)?;
         self.lane_arms = Some(LaneArms {
             wire: variants.to_vec(),
             arms,

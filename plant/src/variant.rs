@@ -28,6 +28,26 @@ pub fn to_wire(variant: &Variant, index: u32) -> LaneVariant {
     w
 }
 
+/// The arm of each of `variants` (`model` with it applied): the arms a plant's lanes
+/// simulate. Refused with [`BadSpec`](cosim_bus::PlantStatus::BadSpec) if a variant is
+/// out of range ([`LaneVariant::check`]) or its arm is not a valid model.
+pub fn lane_arms(
+    model: &cosim_model::model::ArmModel,
+    variants: &[LaneVariant],
+) -> Result<Vec<cosim_model::model::ArmModel>, cosim_bus::PlantStatus> {
+    let dof = model.dof();
+    variants
+        .iter()
+        .map(|v| {
+            v.check(dof).map_err(|_| cosim_bus::PlantStatus::BadSpec)?;
+            let arm = from_wire(v, dof).apply(model);
+            arm.validate()
+                .map_err(|_| cosim_bus::PlantStatus::BadSpec)?;
+            Ok(arm)
+        })
+        .collect()
+}
+
 /// The model form of the wire's `lane` for an arm of `dof` joints (at most [`MAX_DOF`]).
 pub fn from_wire(lane: &LaneVariant, dof: usize) -> Variant {
     let dof = dof.min(MAX_DOF);

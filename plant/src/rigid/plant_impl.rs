@@ -8,7 +8,6 @@ use super::kernel::{Kernel, Lanes, Real};
 use super::limits::enforce_limits;
 use super::{LaneArms, RigidArm};
 use crate::plant::Plant;
-use crate::variant::from_wire;
 use crate::variant::same_arms;
 use cosim_bus::{check_lane_count, LaneVariant, PlantStatus};
 use cosim_model::kinematics::MAX_JOINTS;
@@ -88,15 +87,15 @@ impl Plant for RigidArm {
                 return Ok(());
             }
         }
-        let mut kernels = Vec::with_capacity(variants.len());
-        let mut torque_limits = Vec::with_capacity(variants.len() * dof);
-        for v in variants {
-            v.check(dof).map_err(|_| PlantStatus::BadSpec)?;
-            let arm = from_wire(v, dof).apply(&self.model);
-            arm.validate().map_err(|_| PlantStatus::BadSpec)?;
-            kernels.push(Kernel::new(&arm, self.options.gravity));
-            torque_limits.extend(arm.joints.iter().map(|j| j.torque_limit));
-        }
+        let arms = crate::variant::lane_arms(&self.model, variants)?;
+        let kernels: Vec<Kernel> = arms
+            .iter()
+            .map(|arm| Kernel::new(arm, self.options.gravity))
+            .collect();
+        let torque_limits = arms
+            .iter()
+            .flat_map(|arm| arm.joints.iter().map(|j| j.torque_limit))
+            .collect();
         self.grouping.set_lane_kernels(&kernels);
         self.lane_arms = Some(LaneArms {
             wire: variants.to_vec(),
