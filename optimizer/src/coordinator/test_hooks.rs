@@ -36,6 +36,12 @@ pub(crate) const CONTROLLER_CMD: &str = "COSIM_TEST_CONTROLLER_CMD";
 #[cfg(feature = "hosts")]
 pub(crate) const HOST_FAULT: &str = "COSIM_TEST_HOST_FAULT";
 
+/// `COSIM_TEST_HOST_REPLAY=1`: a coordinator sends every batch request it got a reply to
+/// once more, byte for byte and at once, and fails the run unless the second reply is the
+/// first's (an agent answers a replay from the replies it keeps).
+#[cfg(feature = "hosts")]
+pub(crate) const HOST_REPLAY: &str = "COSIM_TEST_HOST_REPLAY";
+
 /// `COSIM_TEST_HOST_VERSION=VERSION`: the program version this process claims in the host
 /// protocol.
 pub(crate) const HOST_VERSION: &str = "COSIM_TEST_HOST_VERSION";
@@ -84,6 +90,13 @@ pub(crate) fn controller_cmd() -> Option<&'static str> {
 pub(crate) fn host_fault() -> Option<&'static str> {
     static CELL: OnceLock<Option<String>> = OnceLock::new();
     once(&CELL, HOST_FAULT)
+}
+
+/// Whether [`HOST_REPLAY`] asks this coordinator to replay its batch requests.
+#[cfg(feature = "hosts")]
+pub(crate) fn host_replay() -> bool {
+    static CELL: OnceLock<Option<String>> = OnceLock::new();
+    once(&CELL, HOST_REPLAY).is_some()
 }
 
 /// The program version [`HOST_VERSION`] has this process claim, if any.

@@ -22,9 +22,10 @@ use super::wire::{
 };
 use cosim_bus::{zeroed_box, EpisodeResult, Params, ParamsHeader, Reference, WorkerStatus};
 use cosim_model::model::ArmModel;
+use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU32, AtomicU64, AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 use zenoh::Wait;
 
@@ -68,6 +69,85 @@ struct Agent {
     fault: Mutex<Option<String>>,
     /// Requests refused so far (each logged with its reason).
     refused: AtomicU64,
+    /// Batches answered lately and batches running, by their request's bytes.
+    recent: Mutex<Recent>,
+    /// Told when a running batch of [`Self::recent`] ends.
+    ended: Condvar,
+    /// Batch requests answered again from [`Self::recent`] (replays, retries).
+    replays: AtomicU64,
+}
+
+/// Batch replies the agent keeps at most ([`Recent`]).
+const KEPT_REPLIES: usize = 64;
+/// Bytes of requests and replies the agent keeps at most ([`Recent`]).
+const KEPT_BYTES: usize = 64 << 20;
+
+/// The batches an agent answered lately and those it is running, each by its request's
+/// bytes. A request sent again, byte for byte (a replay, or a coordinator's retry of a
+/// batch whose reply it did not get), gets the first one's reply: it is not run twice,
+/// and while the first runs, the second waits for its reply. Bounded by
+/// [`KEPT_REPLIES`] and [`KEPT_BYTES`], oldest answered first out.
+#[derive(Default)]
+struct Recent {
+    entries: VecDeque<Kept>,
+    bytes: usize,
+}
+
+/// A batch request and its reply (`None` while it runs).
+struct Kept {
+    request: Arc<[u8]>,
+    reply: Option<Arc<[u8]>>,
+}
+
+/// What [`Recent`] holds for a request.
+enum Held {
+    /// Its reply, from an earlier answer.
+    Reply(Arc<[u8]>),
+    /// Nothing: the caller now runs it (it is marked running).
+    Claimed,
+}
+
+impl Recent {
+    fn find(&self, request: &[u8]) -> Option<usize> {
+        self.entries.iter().position(|k| *k.request == *request)
+    }
+
+    /// Marks `request` running.
+    fn claim(&mut self, request: &[u8]) {
+        self.bytes += request.len();
+        self.entries.push_back(Kept {
+            request: request.into(),
+            reply: None,
+        });
+    }
+
+    /// Ends the run of `request`: keeps its reply, or forgets it (`None`: it was refused,
+    /// or no reply was sent).
+    fn end(&mut self, request: &[u8], reply: Option<&[u8]>) {
+        let Some(i) = self.find(request) else {
+            return;
+        };
+        match reply {
+            Some(r) => {
+                self.bytes += r.len();
+                self.entries[i].reply = Some(r.into());
+            }
+            None => {
+                if let Some(k) = self.entries.remove(i) {
+                    self.bytes -= k.request.len();
+                }
+            }
+        }
+        // The oldest answered go first; running batches stay (bounded by the query cap).
+        while self.entries.len() > KEPT_REPLIES || self.bytes > KEPT_BYTES {
+            let Some(i) = self.entries.iter().position(|k| k.reply.is_some()) else {
+                break;
+            };
+            if let Some(k) = self.entries.remove(i) {
+                self.bytes -= k.request.len() + k.reply.map_or(0, |r| r.len());
+            }
+        }
+    }
 }
 
 /// Runs the agent until SIGINT or SIGTERM; `ready` is told once it serves.
@@ -110,6 +190,9 @@ pub fn serve(config: AgentConfig, ready: impl FnOnce(&str)) -> Result<(), String
         in_flight: AtomicUsize::new(0),
         fault: Mutex::new(test_hooks::host_fault().map(str::to_owned)),
         refused: AtomicU64::new(0),
+        recent: Mutex::new(Recent::default()),
+        ended: Condvar::new(),
+        replays: AtomicU64::new(0),
     });
     // Queries beyond this many at once are answered "busy".
     let cap = agent.config.ensemble.workers * 2 + 2;
@@ -164,9 +247,73 @@ pub fn serve(config: AgentConfig, ready: impl FnOnce(&str)) -> Result<(), String
 
 impl Agent {
     /// The reply to a request, as bytes (spoiled once by a test fault); `None` for no
-    /// reply.
+    /// reply. A batch request sent again gets its first answer ([`Recent`]).
     fn answer(&self, bytes: &[u8]) -> Option<Vec<u8>> {
-        let mut reply = self.reply(bytes);
+        let request = match self.decode(bytes) {
+            Ok(r) => r,
+            Err(message) => return self.send(bytes, refused(message), None),
+        };
+        let Request::Batch(batch) = &request else {
+            return self.send(bytes, self.reply(request), None);
+        };
+        let (run, episode) = (batch.run.clone(), batch.episode);
+        match self.held(bytes)? {
+            Held::Reply(reply) => {
+                let n = self.replays.fetch_add(1, Ordering::SeqCst) + 1;
+                eprintln!(
+                    "cosim host {}: episode {episode} of run {run:?} asked again, byte for byte: answered with its first reply, not run twice ({n} so far)",
+                    self.config.name
+                );
+                Some(reply.to_vec())
+            }
+            Held::Claimed => {
+                let mut kept = None;
+                let sent = self.send(bytes, self.reply(request), Some(&mut kept));
+                if let Ok(mut recent) = self.recent.lock() {
+                    recent.end(bytes, kept.as_deref());
+                }
+                self.ended.notify_all();
+                sent
+            }
+        }
+    }
+
+    /// The reply kept for `request`, waiting for it while the same request runs; or the
+    /// claim to run it. `None` once the agent is stopping.
+    fn held(&self, request: &[u8]) -> Option<Held> {
+        let mut recent = self.recent.lock().ok()?;
+        loop {
+            match recent
+                .find(request)
+                .map(|i| recent.entries[i].reply.clone())
+            {
+                Some(Some(reply)) => return Some(Held::Reply(reply)),
+                Some(None) => {
+                    if interrupted() {
+                        return None;
+                    }
+                    recent = self
+                        .ended
+                        .wait_timeout(recent, Duration::from_millis(200))
+                        .ok()?
+                        .0;
+                }
+                None => {
+                    recent.claim(request);
+                    return Some(Held::Claimed);
+                }
+            }
+        }
+    }
+
+    /// `reply` to the request `bytes` as bytes, refusals counted and logged, spoiled once
+    /// by a test fault; `kept` gets an episode's clean reply.
+    fn send(
+        &self,
+        bytes: &[u8],
+        mut reply: Reply,
+        kept: Option<&mut Option<Vec<u8>>>,
+    ) -> Option<Vec<u8>> {
         if let Reply::Refused { message, .. } = &reply {
             // Counted and logged: a client that keeps sending bad requests shows here.
             let n = self.refused.fetch_add(1, Ordering::SeqCst) + 1;
@@ -175,6 +322,9 @@ impl Agent {
                 self.config.name,
                 bytes.len()
             );
+        }
+        if let (Reply::Done(_), Some(kept)) = (&reply, kept) {
+            *kept = Some(encode(&reply));
         }
         let fault = match &reply {
             Reply::Done(_) => self.fault.lock().ok().and_then(|mut f| f.take()),
@@ -209,18 +359,20 @@ impl Agent {
         })
     }
 
-    fn reply(&self, bytes: &[u8]) -> Reply {
+    /// The request in `bytes`, or the refusal's words for why it is none.
+    fn decode(&self, bytes: &[u8]) -> Result<Request, String> {
+        match decode_request(bytes) {
+            Ok(r) => Ok(r),
+            Err(WireError::Version { protocol, version }) => Err(format!(
+                "it runs cosim {} (host protocol {HOST_PROTOCOL}), the coordinator cosim {version} (host protocol {protocol}): run the same cosim version on every machine",
+                program_version()
+            )),
+            Err(e) => Err(format!("it could not read the request: {e}")),
+        }
+    }
+
+    fn reply(&self, request: Request) -> Reply {
         let name = &self.config.name;
-        let request = match decode_request(bytes) {
-            Ok(r) => r,
-            Err(WireError::Version { protocol, version }) => {
-                return refused(format!(
-                    "it runs cosim {} (host protocol {HOST_PROTOCOL}), the coordinator cosim {version} (host protocol {protocol}): run the same cosim version on every machine",
-                    program_version()
-                ))
-            }
-            Err(e) => return refused(format!("it could not read the request: {e}")),
-        };
         match request {
             Request::Hello { .. } => Reply::Hello {
                 protocol: HOST_PROTOCOL,
@@ -431,6 +583,7 @@ fn merge(episode: u64, outcomes: &[JobOutcome]) -> Result<JobOutcome, String> {
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
+    use super::super::wire::decode_reply;
     use super::*;
     use cosim_bus::LaneStatus;
 
@@ -491,6 +644,9 @@ mod tests {
             in_flight: AtomicUsize::new(0),
             fault: Mutex::new(None),
             refused: AtomicU64::new(0),
+            recent: Mutex::new(Recent::default()),
+            ended: Condvar::new(),
+            replays: AtomicU64::new(0),
         }
     }
 
@@ -548,12 +704,140 @@ mod tests {
             ),
         ];
         for (bytes, says) in cases {
-            match agent.reply(&bytes) {
-                Reply::Refused { message, .. } => assert!(message.contains(says), "{message}"),
+            match agent.decode(&bytes).map(|r| agent.reply(r)) {
+                Ok(Reply::Refused { message, .. }) => assert!(message.contains(says), "{message}"),
                 other => panic!("not refused ({says}): {other:?}"),
             }
         }
         // Nothing was loaded, so no worker was started.
         assert!(agent.current.lock().unwrap().is_none());
+    }
+
+    /// A batch of `lanes` particles at the middle of the study's bounds, shifted by
+    /// `shift` of each range.
+    fn batch_bytes(config: &RunConfig, arm: &ArmModel, episode: u64, shift: f64) -> Vec<u8> {
+        let bounds = study_bounds(config, arm);
+        let (controller, layout) = controller_code(config);
+        let lanes = 2;
+        let values = (0..lanes)
+            .flat_map(|l| {
+                bounds
+                    .iter()
+                    .map(move |b| b.lo + (b.hi - b.lo) * (0.5 + shift * (l as f64 + 1.0) / 4.0))
+            })
+            .collect();
+        encode(&Request::Batch(BatchRequest {
+            protocol: HOST_PROTOCOL,
+            version: program_version(),
+            digest: StudySetup {
+                study: config.study.clone(),
+                arm: arm.clone(),
+            }
+            .digest(),
+            run: "r".into(),
+            episode,
+            lanes: lanes as u32,
+            n_params: bounds.len() as u32,
+            controller,
+            layout,
+            values,
+            variants: Vec::new(),
+        }))
+    }
+
+    #[test]
+    fn a_replayed_batch_gets_its_first_reply_without_running_twice_and_order_does_not_matter() {
+        let mut agent = idle_agent();
+        agent.config.ensemble.transport = super::super::super::config::Transport::Inproc;
+        agent.config.ensemble.workers = 1;
+        let mut config = RunConfig::preset("single-joint").unwrap();
+        config.study.duration = 0.05;
+        let arm = ArmModel::single_joint();
+        let setup = StudySetup {
+            study: config.study.clone(),
+            arm: arm.clone(),
+        };
+        let loaded = agent.answer(&study_request(setup, None)).unwrap();
+        assert!(matches!(decode_reply(&loaded), Ok(Reply::Loaded { .. })));
+        let done = |bytes: &[u8]| match decode_reply(bytes) {
+            Ok(Reply::Done(d)) => d,
+            other => panic!("not done: {other:?}"),
+        };
+        // Out of order: episode 7, then 3; then 7 again, byte for byte.
+        let (seven, three) = (
+            batch_bytes(&config, &arm, 7, 0.3),
+            batch_bytes(&config, &arm, 3, -0.2),
+        );
+        let first = agent.answer(&seven).unwrap();
+        let other = agent.answer(&three).unwrap();
+        let ran = agent.next_episode.load(Ordering::SeqCst);
+        let again = agent.answer(&seven).unwrap();
+        assert_eq!(again, first, "a replay gets the first reply's bytes");
+        assert_eq!(
+            agent.next_episode.load(Ordering::SeqCst),
+            ran,
+            "not run twice"
+        );
+        assert_eq!(agent.replays.load(Ordering::SeqCst), 1);
+        assert_eq!((done(&first).episode, done(&other).episode), (7, 3));
+        // The same particles in another order, on a fresh agent: the same objectives.
+        let mut fresh = idle_agent();
+        fresh.config.ensemble = agent.config.ensemble.clone();
+        let setup = StudySetup {
+            study: config.study.clone(),
+            arm: arm.clone(),
+        };
+        fresh.answer(&study_request(setup, None)).unwrap();
+        let other_fresh = fresh.answer(&three).unwrap();
+        let first_fresh = fresh.answer(&seven).unwrap();
+        assert_eq!(done(&other_fresh).objectives, done(&other).objectives);
+        assert_eq!(done(&first_fresh).objectives, done(&first).objectives);
+        // Sent twice at once: the second waits for the first's reply.
+        let twice = batch_bytes(&config, &arm, 9, 0.1);
+        let before = agent.next_episode.load(Ordering::SeqCst);
+        let replies: Vec<Vec<u8>> = std::thread::scope(|s| {
+            let a = s.spawn(|| agent.answer(&twice).unwrap());
+            let b = s.spawn(|| agent.answer(&twice).unwrap());
+            vec![a.join().unwrap(), b.join().unwrap()]
+        });
+        assert_eq!(replies[0], replies[1]);
+        assert_eq!(agent.next_episode.load(Ordering::SeqCst), before + 1);
+        assert_eq!(agent.replays.load(Ordering::SeqCst), 2);
+        // The same episode id with other particles is another request: it runs.
+        let changed = batch_bytes(&config, &arm, 9, 0.4);
+        let r = agent.answer(&changed).unwrap();
+        assert_ne!(done(&r).objectives, done(&replies[0]).objectives);
+        assert_eq!(agent.next_episode.load(Ordering::SeqCst), before + 2);
+    }
+
+    #[test]
+    fn the_kept_replies_stay_within_their_bounds() {
+        let mut recent = Recent::default();
+        for i in 0..(KEPT_REPLIES + 10) {
+            let request = vec![i as u8; 100 + i];
+            recent.claim(&request);
+            recent.end(&request, Some(&[1u8; 10]));
+        }
+        assert_eq!(recent.entries.len(), KEPT_REPLIES);
+        assert_eq!(
+            recent.bytes,
+            recent
+                .entries
+                .iter()
+                .map(|k| k.request.len() + k.reply.as_ref().map_or(0, |r| r.len()))
+                .sum::<usize>()
+        );
+        // The oldest went first.
+        assert_eq!(recent.entries[0].request[0], 10);
+        // A refused batch is forgotten; one running is never evicted.
+        recent.claim(b"running");
+        recent.claim(b"refused");
+        recent.end(b"refused", None);
+        assert!(recent.find(b"refused").is_none());
+        let big = vec![0u8; KEPT_BYTES];
+        recent.claim(&big);
+        recent.end(&big, Some(b"x"));
+        assert!(recent.bytes <= KEPT_BYTES, "{}", recent.bytes);
+        assert!(recent.find(b"running").is_some());
     }
 }

@@ -8,6 +8,7 @@
 
 use super::super::ensemble::{next_job, Job, JobOutcome, JobQueue, Queued, Served};
 use super::super::error::CoordinatorError;
+use super::super::test_hooks;
 use super::report::HostsView;
 use super::session::{self, host_of_token, host_queryable, SessionSpec, HOST_TOKENS};
 use super::wire::{
@@ -401,9 +402,19 @@ impl Shared {
         loop {
             match self.ask(host, request.clone(), self.study.batch_timeout)? {
                 Reply::Done(done) => {
+                    if test_hooks::host_replay() {
+                        let again = self.ask(host, request.clone(), self.study.batch_timeout)?;
+                        if again != Reply::Done(done.clone()) {
+                            return Err(SlotError::Refused(format!(
+                                "test hook {}: episode {} sent again got another reply",
+                                test_hooks::HOST_REPLAY,
+                                job.spec.episode
+                            )));
+                        }
+                    }
                     return check_done(&done, job, &self.study.run, &host.name)
                         .map(|o| (o, done.seconds))
-                        .map_err(|e| SlotError::Retry(e.to_string()))
+                        .map_err(|e| SlotError::Retry(e.to_string()));
                 }
                 Reply::UnknownStudy { .. } if !loaded => {
                     self.load(host)?;
