@@ -604,10 +604,23 @@ fn pid_six_dof_arm_is_identical_in_process_and_over_shm() {
 
 #[test]
 fn a_plant_that_crashes_is_restarted_and_its_particles_rerun_with_identical_results() {
+    plant_fault_once_gives_identical_results("crash-once", "restarting it");
+}
+
+#[test]
+fn a_plant_killed_while_it_starts_is_started_again_with_identical_results() {
+    // SIGKILL from outside before its first hello: the first start is tried again (a
+    // plant that exits with a status of its own still fails the run at once).
+    plant_fault_once_gives_identical_results("killed-at-start-once", "");
+}
+
+/// A run whose plant (`fault_plant --mode MODE`) fails once gives the in-process run's
+/// results; its stderr says `says`.
+fn plant_fault_once_gives_identical_results(mode: &str, says: &str) {
     let dir = tempdir();
     let marker = dir.path().join("crashed");
     let plant = format!(
-        "{} --mode crash-once --marker {}",
+        "{} --mode {mode} --marker {}",
         bin("fault_plant").display(),
         marker.display()
     );
@@ -633,7 +646,7 @@ fn a_plant_that_crashes_is_restarted_and_its_particles_rerun_with_identical_resu
     let done = run_with_deadline(cosim(base.path(), &args), Duration::from_secs(120));
     assert!(done.output.status.success(), "{}", done.stderr());
 
-    let id = run_id("crash-once");
+    let id = run_id(mode);
     let out = base.path().join("shm");
     let mut args = vec![
         "run",
@@ -655,7 +668,7 @@ fn a_plant_that_crashes_is_restarted_and_its_particles_rerun_with_identical_resu
         marker.exists(),
         "the plant never crashed: the test tested nothing"
     );
-    assert!(done.stderr().contains("restarting it"), "{}", done.stderr());
+    assert!(done.stderr().contains(says), "{}", done.stderr());
     assert_eq!(
         deterministic_part(&inproc),
         deterministic_part(&out),

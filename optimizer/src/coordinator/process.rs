@@ -226,6 +226,17 @@ impl Proc {
         }
     }
 
+    /// Whether the process has ended by a signal (killed from outside: SIGKILL, the
+    /// out-of-memory killer), rather than exited with a status of its own. A shell
+    /// command's shell reports its command killed by signal N as status 128 + N.
+    pub fn killed_by_signal(&mut self) -> bool {
+        use std::os::unix::process::ExitStatusExt;
+        let group = self.group;
+        matches!(self.child.try_wait(), Ok(Some(status))
+            if status.signal().is_some()
+                || (group && status.code().is_some_and(|c| (129..=128 + 64).contains(&c))))
+    }
+
     /// Waits up to `grace` for the process to exit, then sends SIGTERM, waits again, then
     /// SIGKILL; reaps it.
     pub fn stop(&mut self, grace: Duration) {

@@ -8,6 +8,10 @@
 //! - `--mode crash-once --marker FILE`: the built-in single-joint plant, except that the
 //!   first process to start an episode (the one that finds no FILE) creates FILE and
 //!   aborts mid-episode, as a crashing plant would; its successors run normally.
+//! - `--mode killed-at-start-once --marker FILE`: the built-in single-joint plant, except
+//!   that the first process to start (the one that finds no FILE) creates FILE and kills
+//!   itself with SIGKILL before it announces itself, as a plant killed from outside
+//!   while it comes up would be; its successors run normally.
 //! - `--mode renamed`: announces itself as a 1-DOF plant from an iceoryx2 node named
 //!   `not-a-cosim-plant` (not `cosim-plant-w<worker>`), then never answers an episode.
 //! - `--mode crash-on-torque`: the built-in single-joint plant, except that it aborts at
@@ -311,11 +315,24 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
-        "crash-once" | "crash-on-torque" => {
+        "crash-once" | "crash-on-torque" | "killed-at-start-once" => {
             let marker = std::env::args().skip_while(|a| a != "--marker").nth(1);
-            if mode == "crash-once" && marker.is_none() {
-                eprintln!("fault_plant: crash-once needs --marker FILE");
+            if mode != "crash-on-torque" && marker.is_none() {
+                eprintln!("fault_plant: {mode} needs --marker FILE");
                 return ExitCode::from(2);
+            }
+            if let Some(m) = marker.as_ref().filter(|_| mode == "killed-at-start-once") {
+                if std::fs::OpenOptions::new()
+                    .write(true)
+                    .create_new(true)
+                    .open(m)
+                    .is_ok()
+                {
+                    // SAFETY: kill(2) on this process; no memory is involved.
+                    unsafe {
+                        libc::kill(libc::getpid(), libc::SIGKILL);
+                    }
+                }
             }
             let inner = match builtin_single_joint() {
                 Ok(p) => p,
@@ -324,6 +341,15 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
+            if mode == "killed-at-start-once" {
+                return match cosim_plant::serve(inner, &opts) {
+                    Ok(()) => ExitCode::SUCCESS,
+                    Err(e) => {
+                        eprintln!("fault_plant: error: {e}");
+                        ExitCode::from(2)
+                    }
+                };
+            }
             let plant = CrashOnce {
                 inner,
                 marker: marker.filter(|_| mode == "crash-once").map(Into::into),
@@ -362,7 +388,7 @@ fn main() -> ExitCode {
             }
         }
         other => {
-            eprintln!("fault_plant: unknown --mode {other:?}; use old-protocol, mute, stall, renamed, crash-once, crash-on-torque or bad-state-once");
+            eprintln!("fault_plant: unknown --mode {other:?}; use old-protocol, mute, stall, renamed, crash-once, killed-at-start-once, crash-on-torque or bad-state-once");
             ExitCode::from(2)
         }
     }

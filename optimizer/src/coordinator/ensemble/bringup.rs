@@ -159,6 +159,14 @@ fn worker_core(w: usize, cores: &[usize]) -> Option<usize> {
     (!cores.is_empty()).then(|| cores[w % cores.len()])
 }
 
+/// Whether a process in `procs` was killed by a signal (a start that failed so is worth
+/// another try; one that exited with a status of its own would fail again).
+pub(super) fn any_killed(procs: &Mutex<Vec<Proc>>) -> bool {
+    procs
+        .lock()
+        .is_ok_and(|mut v| v.iter_mut().any(Proc::killed_by_signal))
+}
+
 /// Stops every process in `procs` (each given `grace` to exit) and forgets them.
 pub(super) fn stop_all(procs: &Mutex<Vec<Proc>>, grace: Duration) {
     if let Ok(mut v) = procs.lock() {

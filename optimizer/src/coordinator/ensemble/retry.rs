@@ -14,7 +14,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 /// How often a worker's processes are started afresh before its restart counts as failed.
-const RESTART_TRIES: u32 = 3;
+pub(super) const RESTART_TRIES: u32 = 3;
 
 /// Episodes of a retried job get ids in their own range, so a late result of the failed
 /// attempt can never be taken for the retry's.

@@ -4,10 +4,10 @@
 //! plant and a controller and runs jobs on them.
 
 use super::super::interrupt::interrupted;
-use super::bringup::{stop_all, watch_processes, Bringup, WorkerProcs};
+use super::bringup::{any_killed, stop_all, watch_processes, Bringup, WorkerProcs};
 use super::lifecycle::EnsembleSetup;
 use super::queue::{next_job, JobOutcome, JobQueue, Served};
-use super::retry::Runner;
+use super::retry::{Runner, RESTART_TRIES};
 use super::timeouts::result_timeout;
 use cosim_bus::inproc::InprocWorker;
 use cosim_bus::shm::ShmWorker;
@@ -73,7 +73,17 @@ fn shm_worker(
     };
     let bringup = Bringup::new(w, setup, ns);
     watch_processes(&mut worker, &procs);
-    if let Err(msg) = bringup.start(&mut worker, &procs) {
+    // A first start whose process was killed from outside (as a restart's may be) is
+    // tried again; one that failed on its own (a wrong plant command, say) fails now.
+    let mut started = bringup.start(&mut worker, &procs);
+    for _ in 1..RESTART_TRIES {
+        if started.is_ok() || interrupted() || !any_killed(&procs) {
+            break;
+        }
+        stop_all(&procs, Duration::ZERO);
+        started = bringup.start(&mut worker, &procs);
+    }
+    if let Err(msg) = started {
         let _ = ready.send((w, Err(msg)));
         let _ = worker.shutdown();
         stop_all(&procs, Duration::from_millis(500));
