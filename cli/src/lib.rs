@@ -33,6 +33,7 @@ pub mod host;
 pub mod optimize;
 pub mod report;
 pub mod run;
+pub mod soak;
 pub mod stress;
 pub mod study_args;
 pub mod worker;
@@ -82,6 +83,11 @@ pub enum Command {
     /// Kill plant and controller processes (SIGKILL) while episodes run; check that no
     /// episode is lost, duplicated or changed and that nothing is left behind.
     Stress(stress::StressArgs),
+    /// Run a small study again and again for a time (default 30 min) through a local
+    /// worker and a `cosim host` agent while killing plants, controllers, the agent and
+    /// the coordinator (resumed); check every result and that memory, descriptors and
+    /// shared memory stay flat (needs the `hosts` feature).
+    Soak(soak::SoakArgs),
     /// Forward kinematics: JSON lines {"q": [...]} in, {"q", "T" (mm)} out.
     Fk(kinematics::FkArgs),
     /// Inverse kinematics: JSON lines {"T" (mm), "seed"} in, {"q", "ok", ...} out.
@@ -161,6 +167,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Report(args) => report::run(args),
         Command::Run(args) => run::run(args),
         Command::Stress(args) => stress::run(args),
+        Command::Soak(args) => soak::run(args),
         Command::Fk(args) => kinematics::run_fk(args),
         Command::Ik(args) => kinematics::run_ik(args),
         Command::Trajectory(args) => kinematics::run_trajectory(args),

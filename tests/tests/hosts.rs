@@ -250,15 +250,16 @@ fn host_record<'a>(report: &'a serde_json::Value, name: &str) -> &'a serde_json:
 }
 
 #[test]
-fn a_run_over_two_hosts_gives_the_local_result() {
+fn a_run_over_two_hosts_gives_the_local_result_and_a_replayed_request_its_first_reply() {
     let dir = tempfile::tempdir().expect("tempdir");
     let reference = local_reference(dir.path());
     let mut a = Agent::start(dir.path(), "two-hosts", "a", &[], &[]);
     let mut b = Agent::start(dir.path(), "two-hosts", "b", &[], &[]);
-    let done = run_with_deadline(
-        remote_run(dir.path(), "remote", &[&a.endpoint, &b.endpoint], &[]),
-        Duration::from_secs(240),
-    );
+    // The coordinator sends every batch twice, byte for byte (a replay), and fails
+    // unless both replies are the same bytes' reading.
+    let mut cmd = remote_run(dir.path(), "remote", &[&a.endpoint, &b.endpoint], &[]);
+    cmd.env("COSIM_TEST_HOST_REPLAY", "1");
+    let done = run_with_deadline(cmd, Duration::from_secs(240));
     assert_served(&done, "remote", &[&a, &b]);
     assert_eq!(deterministic_part(&dir.path().join("remote")), reference);
     let report = hosts_report(&dir.path().join("remote"));
@@ -274,6 +275,24 @@ fn a_run_over_two_hosts_gives_the_local_result() {
         done.stdout().contains("episodes: local 0 episodes"),
         "{}",
         done.stdout()
+    );
+    // Each replay was answered from the agent's kept replies, not run again.
+    let batches: u64 = report["hosts"]
+        .as_array()
+        .expect("hosts")
+        .iter()
+        .map(|h| h["episodes"].as_u64().unwrap_or(0))
+        .sum();
+    let replays: usize = [&a, &b]
+        .iter()
+        .map(|x| x.log().matches("asked again, byte for byte").count())
+        .sum();
+    assert_eq!(
+        replays as u64,
+        batches,
+        "{report}\n{}\n{}",
+        a.log(),
+        b.log()
     );
     a.stop();
     b.stop();
@@ -933,4 +952,41 @@ fn the_slurm_script_starts_an_agent_per_node_and_a_coordinator_that_gives_the_lo
         );
         std::thread::sleep(Duration::from_millis(100));
     }
+}
+
+#[test]
+fn a_short_soak_with_kills_of_every_process_loses_nothing_and_leaves_nothing() {
+    // `cosim soak`: the same study again and again through a local worker and an agent
+    // while plants, controllers, the agent and the coordinator are killed; each run's
+    // result must be the fault-free run's. Asserted: counts, never a time.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let runs = dir.path().join("soak");
+    let runs_s = runs.to_string_lossy().to_string();
+    let args = [
+        "soak",
+        "--duration",
+        "25s",
+        "--kill-every",
+        "0.7",
+        "--seed",
+        "2",
+        "--dir",
+        &runs_s,
+        "--json",
+    ];
+    let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(240));
+    let r: serde_json::Value = serde_json::from_slice(&done.output.stdout)
+        .unwrap_or_else(|_| panic!("one JSON object; stderr:\n{}", done.stderr()));
+    assert!(done.output.status.success(), "{r}\n{}", done.stderr());
+    let n = |k: &str| r[k].as_u64().unwrap_or(u64::MAX);
+    assert!(n("runs") > 0, "{r}");
+    assert_eq!(n("identical"), n("runs"), "{r}");
+    assert_eq!((n("differing"), n("failed")), (0, 0), "{r}");
+    assert_eq!((n("leftover_shm"), n("leftover_processes")), (0, 0), "{r}");
+    let kills = &r["kills"];
+    let total: u64 = ["local_workers", "agent_workers", "agents", "coordinators"]
+        .iter()
+        .map(|k| kills[k].as_u64().unwrap_or(0))
+        .sum();
+    assert!(total >= 10, "too few kills for the test to test much: {r}");
 }
