@@ -424,6 +424,14 @@ impl Agent {
             }
         }
         let StudySetup { study, arm } = setup;
+        // A path from the network is never opened: an FMU is a file of machine code (a
+        // coordinator refuses to send one; anything else that does is refused here).
+        if let Some(fmu) = &study.fmu {
+            return Err(format!(
+                "it names an FMU plant ({}): an agent never opens a file a coordinator names; run FMU studies on the FMU's machine without hosts, or give the agent its own plant with --plant-cmd",
+                fmu.file.display()
+            ));
+        }
         arm.validate().map_err(|e| format!("its arm: {e}"))?;
         study.validate_for(&arm).map_err(|e| e.to_string())?;
         let mut ensemble = self.config.ensemble.clone();
@@ -671,7 +679,22 @@ mod tests {
             let j = many_joints.joints[0].clone();
             many_joints.joints.push(j);
         }
+        let mut with_fmu = config.study.clone();
+        with_fmu.fmu = Some(cosim_fmu::plant::FmuSource {
+            file: "/etc/passwd".into(),
+            map: Default::default(),
+        });
         let cases = [
+            (
+                study_request(
+                    StudySetup {
+                        study: with_fmu,
+                        arm: arm.clone(),
+                    },
+                    None,
+                ),
+                "never opens a file",
+            ),
             (
                 study_request(
                     StudySetup {
