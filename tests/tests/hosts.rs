@@ -990,3 +990,135 @@ fn a_short_soak_with_kills_of_every_process_loses_nothing_and_leaves_nothing() {
         .sum();
     assert!(total >= 10, "too few kills for the test to test much: {r}");
 }
+
+/// The words after `after` in `message`, up to the next `until`.
+fn between<'a>(message: &'a str, after: &str, until: char) -> &'a str {
+    message
+        .split_once(after)
+        .map_or("", |(_, rest)| rest.split(until).next().unwrap_or(""))
+}
+
+#[test]
+fn a_hostile_client_with_real_studies_gets_huge_ones_refused_and_replays_answered_not_rerun() {
+    // The client learns what it needs from the agent's refusals (the digest, the
+    // parameter count and codes), as an attacker could: none of it is a secret.
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let cfg = dir.path().join("cfg");
+    let cfg_s = cfg.to_string_lossy().to_string();
+    let args = [
+        "run",
+        "--quiet",
+        "--transport",
+        "inproc",
+        "--workers",
+        "1",
+        "--preset",
+        "single-joint",
+        "--duration",
+        "0.05",
+        "--population",
+        "4",
+        "--iterations",
+        "1",
+        "--out",
+        &cfg_s,
+    ];
+    let done = run_with_deadline(cosim(dir.path(), &args), Duration::from_secs(120));
+    assert!(done.output.status.success(), "{}", done.stderr());
+    let result: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(cfg.join("result.json")).expect("result"))
+            .expect("json");
+    let study = result["config"]["study"].clone();
+    assert!(study.is_object(), "{result}");
+    let arm = serde_json::to_value(cosim_model::model::ArmModel::single_joint()).expect("arm");
+
+    let mut agent = Agent::start(dir.path(), "hostile-studies", "h", &[], &[]);
+    agent.await_log("serving on", Duration::from_secs(120));
+    let client = Hostile::connect(&agent);
+    let version = env!("CARGO_PKG_VERSION");
+    let ask = |v: serde_json::Value| -> serde_json::Value {
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            if let Some(a) = client.ask(v.to_string().into_bytes()) {
+                return a;
+            }
+            assert!(Instant::now() < deadline, "no reply; log:\n{}", agent.log());
+            std::thread::sleep(Duration::from_millis(200));
+        }
+    };
+    // A study sent with a wrong digest is refused, and the refusal names the right one.
+    let load = |study: &serde_json::Value| -> serde_json::Value {
+        let msg = |digest: &str| {
+            serde_json::json!({"kind": "study", "protocol": 1, "version": version,
+                "digest": digest, "setup": {"study": study, "arm": arm}})
+        };
+        let first = ask(msg("0"));
+        let message = first["message"].as_str().unwrap_or_default().to_string();
+        let digest = between(&message, "its digest is ", ',');
+        assert_eq!(digest.len(), 16, "{first}");
+        ask(msg(digest))
+    };
+    // 10^9 steps: refused before a worker starts.
+    let mut huge = study.clone();
+    huge["duration"] = serde_json::json!(1e6);
+    let refused = load(&huge);
+    assert_eq!(refused["kind"], "refused", "{refused}");
+    assert!(
+        refused["message"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("10^7 steps"),
+        "{refused}"
+    );
+    assert_no_processes(&agent.id);
+    // The real study loads.
+    let loaded = load(&study);
+    assert_eq!(loaded["kind"], "loaded", "{loaded}");
+    let digest = loaded["digest"].as_str().expect("digest").to_string();
+    let batch = |episode: u64, lanes: u64, n: u64, codes: (u64, u64), value: f64| {
+        serde_json::json!({"kind": "batch", "protocol": 1, "version": version,
+            "digest": digest, "run": "hostile", "episode": episode, "lanes": lanes,
+            "n_params": n, "controller": codes.0, "layout": codes.1,
+            "values": vec![value; (lanes * n) as usize]})
+    };
+    // Its parameter count and codes, from the refusal of a wrong guess.
+    let guess = ask(batch(1, 1, 1, (9, 9), 1.0));
+    let message = guess["message"].as_str().unwrap_or_default().to_string();
+    let tail = between(&message, "the study ", '\0');
+    let (n, codes) = tail.split_once(" of ").expect("n of a/b");
+    let n: u64 = n.parse().expect("a count");
+    let (a, b) = codes.trim().split_once('/').expect("codes");
+    let codes = (a.parse().expect("code"), b.trim().parse().expect("code"));
+    // Oversized claims are refused before anything is allocated or run.
+    for (what, v) in [
+        ("10^6 lanes", batch(2, 1_000_000, n, codes, 1.0)),
+        ("fewer values than claimed", {
+            let mut v = batch(2, 2, n, codes, 1.0);
+            v["values"] = serde_json::json!([1.0]);
+            v
+        }),
+    ] {
+        let r = ask(v);
+        assert_eq!(r["kind"], "refused", "{what}: {r}");
+    }
+    // Out of order (7, then 3), then 7 replayed byte for byte: the same reply, not rerun.
+    let seven = batch(7, 2, n, codes, 2.0);
+    let three = batch(3, 2, n, codes, 3.0);
+    let r7 = ask(seven.clone());
+    let r3 = ask(three);
+    assert_eq!(
+        (r7["kind"].as_str(), r3["kind"].as_str()),
+        (Some("done"), Some("done")),
+        "{r7}\n{r3}"
+    );
+    assert_eq!(
+        (r7["episode"].as_u64(), r3["episode"].as_u64()),
+        (Some(7), Some(3))
+    );
+    let again = ask(seven);
+    assert_eq!(again, r7, "a replay must get the first reply");
+    agent.await_log("asked again, byte for byte", Duration::from_secs(10));
+    agent.stop();
+    assert_no_processes(&agent.id);
+    assert_no_leftovers(&agent.id);
+}
