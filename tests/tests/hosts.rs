@@ -714,8 +714,20 @@ fn a_hostile_client_gets_refusals_in_words_and_the_agent_keeps_serving() {
         .ask(hello.into_bytes())
         .expect("a reply to the last hello");
     assert_eq!(again["kind"], "hello", "{again}");
-    // Every refusal counted and logged with its reason.
+    // Every refusal counted and logged with its reason, and the peers connected (the
+    // client among them, by its Zenoh id).
     agent.await_log("refused request 9 (", Duration::from_secs(10));
+    let zid = {
+        use zenoh::Wait;
+        client.session.info().zid().wait().to_string()
+    };
+    assert!(
+        agent
+            .log()
+            .contains(&format!("from one of the peers connected: {zid}")),
+        "{zid}: {}",
+        agent.log()
+    );
     assert!(
         agent.log().contains("refused request 1 ("),
         "{}",

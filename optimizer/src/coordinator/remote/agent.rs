@@ -75,6 +75,9 @@ struct Agent {
     ended: Condvar,
     /// Batch requests answered again from [`Self::recent`] (replays, retries).
     replays: AtomicU64,
+    /// The agent's session, to name the peers connected when a request is refused
+    /// (`None` in unit tests).
+    session: Option<zenoh::Session>,
 }
 
 /// Batch replies the agent keeps at most ([`Recent`]).
@@ -193,6 +196,7 @@ pub fn serve(config: AgentConfig, ready: impl FnOnce(&str)) -> Result<(), String
         recent: Mutex::new(Recent::default()),
         ended: Condvar::new(),
         replays: AtomicU64::new(0),
+        session: Some(session.clone()),
     });
     // Queries beyond this many at once are answered "busy".
     let cap = agent.config.ensemble.workers * 2 + 2;
@@ -318,9 +322,10 @@ impl Agent {
             // Counted and logged: a client that keeps sending bad requests shows here.
             let n = self.refused.fetch_add(1, Ordering::SeqCst) + 1;
             eprintln!(
-                "cosim host {}: refused request {n} ({} bytes): {message}",
+                "cosim host {}: refused request {n} ({} bytes, from one of the peers connected: {}): {message}",
                 self.config.name,
-                bytes.len()
+                bytes.len(),
+                self.peers()
             );
         }
         if let (Reply::Done(_), Some(kept)) = (&reply, kept) {
@@ -357,6 +362,27 @@ impl Agent {
             }
             _ => encode(&reply),
         })
+    }
+
+    /// The Zenoh ids of the peers connected now, in words. (Zenoh tells a queryable who
+    /// sent a query only through its unstable API, and then as the sender claims; the
+    /// peers connected are known to the session, each over its own, authenticated when
+    /// the agent requires it, connection.)
+    fn peers(&self) -> String {
+        let Some(session) = &self.session else {
+            return "none".into();
+        };
+        let peers: Vec<String> = session
+            .info()
+            .peers_zid()
+            .wait()
+            .map(|z| z.to_string())
+            .collect();
+        if peers.is_empty() {
+            "none".into()
+        } else {
+            peers.join(", ")
+        }
     }
 
     /// The request in `bytes`, or the refusal's words for why it is none.
@@ -655,6 +681,7 @@ mod tests {
             recent: Mutex::new(Recent::default()),
             ended: Condvar::new(),
             replays: AtomicU64::new(0),
+            session: None,
         }
     }
 
