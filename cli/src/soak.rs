@@ -484,12 +484,18 @@ pub fn soak(args: &SoakArgs) -> anyhow::Result<SoakReport> {
         };
         if finished == Some(true) {
             report.runs += 1;
-            match result_of(&out) {
-                Ok(r) if r == reference => report.identical += 1,
-                _ => report.differing += 1,
+            let same = matches!(result_of(&out), Ok(r) if r == reference);
+            if same {
+                report.identical += 1;
+            } else {
+                report.differing += 1;
             }
-            if args.dir.is_none() {
+            // A clean run's files go (a long soak would pile them up), unless kept.
+            if args.dir.is_none() && same {
                 let _ = std::fs::remove_dir_all(&out);
+                for a in 1..=attempt {
+                    let _ = std::fs::remove_file(dir.join(format!("run-{round}-{a}.log")));
+                }
             }
         }
         let me = std::process::id();
