@@ -2,7 +2,7 @@
 //! inference ([`OutputPlan::centroid_ordered`]).
 
 use super::general::general;
-use super::shapes::{cut_pair, pair, single};
+use super::shapes::{cut_pair_lanes, pair, single_lanes};
 use super::{AlphaLanes, Kind, OutputPlan, ALPHA_LEN};
 use crate::fuzzy::fis::MAX_TERMS;
 
@@ -84,16 +84,11 @@ impl OutputPlan {
                     }
                 }
                 Kind::Single { slot, v0, s } => {
-                    let a = &alpha[slot as usize];
-                    for j in 0..W {
-                        (at[j], mt[j]) = single(a[j], v0, s);
-                    }
+                    (at, mt) = single_lanes(&alpha[slot as usize], v0, s);
                 }
                 Kind::CutPair { down, up, t0, t1 } => {
                     let (a, b) = (&alpha[down as usize], &alpha[up as usize]);
-                    for j in 0..W {
-                        (at[j], mt[j]) = cut_pair(a[j], b[j], t0, t1);
-                    }
+                    (at, mt) = cut_pair_lanes(a, b, t0, t1);
                 }
                 Kind::General { start, end } => {
                     let pieces = &self.pieces[start as usize..end as usize];

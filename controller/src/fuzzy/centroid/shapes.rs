@@ -109,3 +109,130 @@ pub(super) fn single(a: f64, v0: f64, s: f64) -> (f64, f64) {
         (area, area - m)
     }
 }
+
+/// [`pair_prefix`] without branches: every side of each of its shapes is computed, with
+/// the same expressions, and the one [`pair_prefix`] takes is selected. Bit-identical to
+/// it (a select does not round), and a loop over lanes of it vectorises (the branches of
+/// [`pair_prefix`] depend on each lane's levels, so in a loop over lanes they
+/// mispredicted).
+#[inline(always)]
+pub(super) fn pair_prefix_select(a: f64, b: f64, tau: f64) -> (f64, f64) {
+    let k = 1.0 - a;
+    let f_in = tau <= k;
+    let fa = select(f_in, a * tau, a * k + (tau - k) - 0.5 * (tau * tau - k * k));
+    let fm = select(
+        f_in,
+        0.5 * a * tau * tau,
+        0.5 * a * k * k + 0.5 * (tau * tau - k * k) - (tau * tau * tau - k * k * k) / 3.0,
+    );
+    let g_in = tau <= b;
+    let ga = select(g_in, 0.5 * tau * tau, 0.5 * b * b + b * (tau - b));
+    let gm = select(
+        g_in,
+        tau * tau * tau / 3.0,
+        b * b * b / 3.0 + 0.5 * b * (tau * tau - b * b),
+    );
+    // `a.min(b).min(0.5)` of levels in [0, 1] (never NaN), as plain compares.
+    let c = if a < b { a } else { b };
+    let c = if c < 0.5 { c } else { 0.5 };
+    let e = 1.0 - c;
+    let (t_rise, t_flat) = (tau <= c, tau <= e);
+    let ta = select(
+        t_rise,
+        0.5 * tau * tau,
+        select(
+            t_flat,
+            0.5 * c * c + c * (tau - c),
+            0.5 * c * c + c * (e - c) + (tau - e) - 0.5 * (tau * tau - e * e),
+        ),
+    );
+    let tm = select(
+        t_rise,
+        tau * tau * tau / 3.0,
+        select(
+            t_flat,
+            c * c * c / 3.0 + 0.5 * c * (tau * tau - c * c),
+            c * c * c / 3.0 + 0.5 * c * (e * e - c * c) + 0.5 * (tau * tau - e * e)
+                - (tau * tau * tau - e * e * e) / 3.0,
+        ),
+    );
+    (fa + ga - ta, fm + gm - tm)
+}
+
+/// `if take { x } else { y }` on computed values (both sides evaluated): a blend.
+#[inline(always)]
+fn select(take: bool, x: f64, y: f64) -> f64 {
+    if take {
+        x
+    } else {
+        y
+    }
+}
+
+/// [`cut_pair`] of `W` lanes of levels on one interval, each lane bit-identical to
+/// [`cut_pair`] (the prefixes by [`pair_prefix_select`]; `t0` is the interval's, so its
+/// test is taken once for all lanes).
+#[inline(always)]
+pub(super) fn cut_pair_lanes<const W: usize>(
+    a: &[f64; W],
+    b: &[f64; W],
+    t0: f64,
+    t1: f64,
+) -> ([f64; W], [f64; W]) {
+    let (mut area, mut moment) = ([0.0f64; W], [0.0f64; W]);
+    let d = t1 - t0;
+    if t0 == 0.0 {
+        for j in 0..W {
+            let (p1, q1) = pair_prefix_select(a[j], b[j], t1);
+            let (p0, q0) = (0.0, 0.0);
+            area[j] = (p1 - p0) / d;
+            moment[j] = ((q1 - q0) - t0 * (p1 - p0)) / (d * d);
+        }
+    } else {
+        for j in 0..W {
+            let (p1, q1) = pair_prefix_select(a[j], b[j], t1);
+            let (p0, q0) = pair_prefix_select(a[j], b[j], t0);
+            area[j] = (p1 - p0) / d;
+            moment[j] = ((q1 - q0) - t0 * (p1 - p0)) / (d * d);
+        }
+    }
+    (area, moment)
+}
+
+/// [`single`] of `W` lanes of levels on one line, each lane bit-identical to [`single`]
+/// (the line's tests, on `s`, taken once for all lanes).
+#[inline(always)]
+pub(super) fn single_lanes<const W: usize>(a: &[f64; W], v0: f64, s: f64) -> ([f64; W], [f64; W]) {
+    let (mut area, mut moment) = ([0.0f64; W], [0.0f64; W]);
+    if s == 0.0 {
+        for j in 0..W {
+            let h = if a[j] < v0 { a[j] } else { v0 };
+            (area[j], moment[j]) = (h, 0.5 * h);
+        }
+        return (area, moment);
+    }
+    let (u0, slope) = if s > 0.0 { (v0, s) } else { (v0 + s, -s) };
+    for j in 0..W {
+        let a = a[j];
+        let t = clamp01((a - u0) / slope);
+        area[j] = u0 * t + 0.5 * slope * t * t + a * (1.0 - t);
+        moment[j] = t * t * (0.5 * u0 + slope * t / 3.0) + 0.5 * a * (1.0 - t * t);
+    }
+    if !(s > 0.0) {
+        for j in 0..W {
+            moment[j] = area[j] - moment[j];
+        }
+    }
+    (area, moment)
+}
+
+/// `x.clamp(0.0, 1.0)` for a non-NaN `x`, as two plain compares (the same value).
+#[inline(always)]
+fn clamp01(x: f64) -> f64 {
+    let x = if x < 0.0 { 0.0 } else { x };
+    if x > 1.0 {
+        1.0
+    } else {
+        x
+    }
+}

@@ -174,3 +174,87 @@ fn pair_closed_form_matches_general_envelope() {
         }
     }
 }
+
+/// The lane forms of the closed forms (branch-free, tests hoisted) against the scalar
+/// ones, bit for bit, on levels and covers that hit every branch and its edges.
+#[test]
+fn lane_closed_forms_are_the_scalar_ones_bit_for_bit() {
+    use super::shapes::{cut_pair_lanes, pair_prefix_select, single_lanes};
+    let levels = [
+        0.0,
+        1e-300,
+        1e-20,
+        0.1,
+        0.25,
+        0.3,
+        0.3333,
+        0.5,
+        0.5 - 1e-16,
+        0.6,
+        0.7,
+        0.75,
+        0.9,
+        0.99,
+        1.0,
+    ];
+    let taus = [
+        0.0, 0.02, 0.1, 0.25, 0.3, 0.4, 0.5, 0.55, 0.7, 0.75, 0.9, 1.0,
+    ];
+    let bits = |(x, y): (f64, f64)| (x.to_bits(), y.to_bits());
+    for &a in &levels {
+        for &b in &levels {
+            for &tau in taus.iter().chain(&levels) {
+                assert_eq!(
+                    bits(pair_prefix_select(a, b, tau)),
+                    bits(pair_prefix(a, b, tau)),
+                    "a={a} b={b} tau={tau}"
+                );
+            }
+        }
+    }
+    let covers = [
+        (0.0, 0.3),
+        (0.2, 1.0),
+        (0.4, 0.7),
+        (0.0, 1.0),
+        (0.9, 1.0),
+        (0.3, 0.75),
+    ];
+    let lines = [
+        (0.0, 1.0),
+        (1.0, -1.0),
+        (0.3, 0.7),
+        (1.0, -0.45),
+        (0.2, 0.1),
+        (0.6, 0.0),
+        (0.55, -0.55),
+    ];
+    for (i, &a) in levels.iter().enumerate() {
+        let lane_a: [f64; 4] = std::array::from_fn(|l| levels[(i + 3 * l) % levels.len()]);
+        let lane_b: [f64; 4] = std::array::from_fn(|l| levels[(i * 5 + l + 1) % levels.len()]);
+        assert_eq!(lane_a[0], a);
+        for &(t0, t1) in &covers {
+            let (ca, cm) = cut_pair_lanes(&lane_a, &lane_b, t0, t1);
+            for l in 0..4 {
+                assert_eq!(
+                    bits((ca[l], cm[l])),
+                    bits(cut_pair(lane_a[l], lane_b[l], t0, t1)),
+                    "a={} b={} [{t0}, {t1}]",
+                    lane_a[l],
+                    lane_b[l]
+                );
+            }
+        }
+        for &(v0, s) in &lines {
+            let (sa, sm) = single_lanes(&lane_a, v0, s);
+            for l in 0..4 {
+                assert_eq!(
+                    bits((sa[l], sm[l])),
+                    bits(single(lane_a[l], v0, s)),
+                    "a={} v0={v0} s={s}",
+                    lane_a[l]
+                );
+            }
+        }
+    }
+}
