@@ -96,8 +96,12 @@ pub enum FuzzyPidError {
 }
 
 /// Joints whose inferences [`FuzzyPid::gains_all`] computes together (one vector of
-/// lanes per stage; 6-DOF arms take one group of 4 and one of 2).
-pub const JOINT_LANES: usize = 4;
+/// lanes per stage): a 6-DOF arm's joints all at once. The rest of a larger arm goes in
+/// groups of 4, then 2, then 1. Six lanes in one pass measured about 9 % faster per
+/// 6-DOF step than a pass of 4 and one of 2 (whose per-pass work does not shrink with
+/// its lanes: 330 ns for 2 lanes against 410 for 4), and as fast as 8 lanes of which 2
+/// are padding.
+pub const JOINT_LANES: usize = 6;
 
 /// Joints [`FuzzyPid::step_all`] schedules per batch (its gains live on the stack).
 const MAX_BATCH_JOINTS: usize = 16;
@@ -202,7 +206,7 @@ impl FuzzyPid {
 
     /// [`gains`](Self::gains) of every joint: `gains[j] = self.gains(j, e[j], ec[j])`,
     /// bit for bit, with the joints' inferences computed together
-    /// ([`CompiledFis::infer_lanes`], in groups of [`JOINT_LANES`], then 2, then 1).
+    /// ([`CompiledFis::infer_lanes`], in groups of [`JOINT_LANES`], then 4, 2 and 1).
     ///
     /// # Panics
     /// If a slice length differs from `dof()`.
@@ -252,7 +256,11 @@ impl FuzzyPid {
             self.gains_lanes::<JOINT_LANES>(first, k, e, ec, gains);
             k += JOINT_LANES;
         }
-        while n - k >= 2 {
+        if n - k >= 4 {
+            self.gains_lanes::<4>(first, k, e, ec, gains);
+            k += 4;
+        }
+        if n - k >= 2 {
             self.gains_lanes::<2>(first, k, e, ec, gains);
             k += 2;
         }
@@ -407,7 +415,7 @@ mod tests {
     }
 
     /// All joints at once (groups of lanes) are bit-identical to one joint at a time,
-    /// for every joint count up to 16 (groups of 4, 2 and a single).
+    /// for every joint count up to 16 (groups of 6, 4, 2 and a single).
     #[test]
     fn all_joints_at_once_match_one_joint_at_a_time() {
         let mut design = crate::fuzzy::SevenTermFis::default();
