@@ -1,8 +1,9 @@
 //! `cosim bench study`: the study's own episode (by default the `paper` preset's: the
 //! 6-DOF arm under the fuzzy PID along the Cartesian reference, 10 s at 1 kHz), the same
 //! particles in-process and over the ensemble on the same cores; evals/s of each, their
-//! ratio, the cost per lane-step split into plant, controller and exchange, and the wall
-//! time `cosim run --preset paper` would take on this machine.
+//! ratio, the cost per lane-step split into plant, controller, constraint check (the
+//! tool-path check) and exchange, and the wall time `cosim run --preset paper` would take
+//! on this machine.
 //!
 //! The timing machinery is `cosim bench ensemble`'s ([`super::bench_ensemble`]).
 
@@ -178,6 +179,9 @@ struct Report {
     /// `controller_us` (us): the same controller without kinematics, on the same states,
     /// timed in the same run.
     tool_check_us: f64,
+    /// `controller_us` without the tool-path check (us): the control law and the other
+    /// measures.
+    controller_without_check_us: f64,
     /// Ensemble minus in-process, per lane-step (us).
     exchange_us: f64,
     /// Evaluations of `--preset paper`: population x (1 + iterations).
@@ -359,6 +363,7 @@ fn summarise(
         plant_us: m.plant_us,
         controller_us: m.controller_us,
         tool_check_us: m.tool_check_us,
+        controller_without_check_us: m.controller_us - m.tool_check_us,
         exchange_us: shm_us - inproc_us,
         paper_preset_evaluations: paper.nominal,
         paper_preset_evaluations_max: paper.max,
@@ -385,13 +390,19 @@ fn print_report(r: &Report) {
         r.ratio, r.identical
     );
     println!(
-        "  per lane-step (us of core time): in-process {:.3}, ensemble {:.3}; plant {:.3}, controller {:.3}, exchange {:.3}",
-        r.inproc_us_per_lane_step, r.shm_us_per_lane_step, r.plant_us, r.controller_us, r.exchange_us
+        "  per lane-step (us of core time): in-process {:.3}, ensemble {:.3}; plant {:.3}, controller {:.3}, constraint check {:.3}, exchange {:.3}",
+        r.inproc_us_per_lane_step,
+        r.shm_us_per_lane_step,
+        r.plant_us,
+        r.controller_without_check_us,
+        r.tool_check_us,
+        r.exchange_us
     );
     println!(
-        "  the tool-path check (one forward kinematics per lane-step, within the controller): {:.3} us, {:.1} % of a lane-step in-process",
-        r.tool_check_us,
-        100.0 * r.tool_check_us / r.inproc_us_per_lane_step.max(1e-12)
+        "  the constraint check (the tool's deviation from the reference path, one forward kinematics per lane-step): {:.1} % of a lane-step in-process; controller / plant = {:.2} (target <= 1), {:.2} with the check",
+        100.0 * r.tool_check_us / r.inproc_us_per_lane_step.max(1e-12),
+        r.controller_without_check_us / r.plant_us.max(1e-12),
+        r.controller_us / r.plant_us.max(1e-12)
     );
     println!(
         "  one 10 s episode (10 000 steps) through the ensemble: {:.1} ms per core (MuJoCo's C rollout with a fixed-gain PID: about 50)",
