@@ -167,6 +167,10 @@ impl ControllerNode for TrackingController {
         let (q_ref, qd_ref) = (r.q(k), r.qd(k));
         let t = k as f64 * self.dt;
         let dof = self.dof;
+        // The lanes whose tool point this step measures, taken four at a time after the
+        // loop (`Chain::tool_points`, bit-identical to one at a time).
+        let mut tool_lanes = [0u16; cosim_bus::MAX_LANES];
+        let mut n_tool = 0;
         for l in 0..self.lanes {
             let acc = &mut self.acc[l];
             let lane = l * dof..(l + 1) * dof;
@@ -233,10 +237,31 @@ impl ControllerNode for TrackingController {
                     acc.add_joint(j, e, u, u_max);
                 }
             }
-            if let Some(tool) = &self.tool {
-                acc.add_tool(tool_deviation(&tool.chain, &q[lane], &tool.points[k]));
+            if self.tool.is_some() {
+                tool_lanes[n_tool] = l as u16;
+                n_tool += 1;
             }
             acc.end_step(self.dt);
+        }
+        if let Some(tool) = &self.tool {
+            let reference = &tool.points[k];
+            let lane_q = |l: u16| &q[l as usize * dof..(l as usize + 1) * dof];
+            let mut groups = tool_lanes[..n_tool].chunks_exact(4);
+            for g in &mut groups {
+                let points = tool.chain.tool_points([
+                    lane_q(g[0]),
+                    lane_q(g[1]),
+                    lane_q(g[2]),
+                    lane_q(g[3]),
+                ]);
+                for (&l, p) in g.iter().zip(&points) {
+                    // `tool_deviation` of the same point.
+                    self.acc[l as usize].add_tool((p - reference).norm());
+                }
+            }
+            for &l in groups.remainder() {
+                self.acc[l as usize].add_tool(tool_deviation(&tool.chain, lane_q(l), reference));
+            }
         }
     }
 
@@ -335,18 +360,19 @@ mod tests {
     fn the_tool_measures_are_the_chord_between_the_tool_points() {
         // The single joint (tool 0.3 m out along the link) held at 1 rad by the
         // reference; lane 0 sits on it, lane 1 0.1 rad short: its tool is the chord
-        // 2 r sin(0.05) away at every sample, the final one included.
+        // 2 r sin(0.05) away at every sample, the final one included. Lanes 2-5 repeat
+        // them (the first four lanes are measured together, the fifth alone).
         let arm = cosim_model::model::ArmModel::single_joint();
         let chain = Chain::new(&arm).unwrap();
-        let (mut spec, header, reference) = episode(2, chain.to_wire());
+        let (mut spec, header, reference) = episode(6, chain.to_wire());
         let mut c = TrackingController::new();
-        c.begin(&spec, &header, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.0], &reference)
-            .unwrap();
-        let mut tau = [0.0; 2];
+        c.begin(&spec, &header, &[0.0; 18], &reference).unwrap();
+        let mut tau = [0.0; 6];
+        let q = [1.0, 0.9, 1.0, 0.9, 1.0, 0.9];
         for k in 0..10 {
-            c.step(k, &[1.0, 0.9], &[0.0, 0.0], &mut tau);
+            c.step(k, &q, &[0.0; 6], &mut tau);
         }
-        c.finish(&[1.0, 0.9], &[0.0, 0.0]);
+        c.finish(&q, &[0.0; 6]);
         let mut result = zeroed_box::<EpisodeResult>();
         c.write_result(&mut result);
         let lane = |l| crate::objectives::ObjectiveValues::from_result(&result, l).unwrap();
@@ -354,6 +380,9 @@ mod tests {
         let chord = 2.0 * 300.0 * 0.05f64.sin();
         for o in [Objective::MaxToolDeviation, Objective::RmsToolDeviation] {
             assert!((lane(1)[o] - chord).abs() < 1e-9, "{o}: {}", lane(1)[o]);
+            for l in 2..6 {
+                assert_eq!(lane(l)[o].to_bits(), lane(l % 2)[o].to_bits(), "lane {l}");
+            }
         }
         assert!((lane(1)[Objective::MaxJointError] - 0.1).abs() < 1e-12);
         // A chain of two joints for a reference of one is refused.

@@ -182,6 +182,59 @@ impl Chain {
         f.compose(&self.tool)
     }
 
+    /// The tool point (the position of [`fk_frame`](Self::fk_frame)) at `L` lanes of
+    /// joint angles at once, `q[l]` lane `l`'s: bit-identical to `fk_frame(q[l]).pos`.
+    ///
+    /// Each lane goes through the operations of [`fk_frame`](Self::fk_frame) in the same
+    /// order (the same `sin_cos`, each vector component's products and sums as nalgebra
+    /// forms them), laid out lane-minor so that the arithmetic runs on vectors of lanes;
+    /// only the tool's rotation, which the point does not need, is not formed. A chain
+    /// with an origin-frame joint takes [`fk_frame`](Self::fk_frame) per lane.
+    pub fn tool_points<const L: usize>(&self, q: [&[f64]; L]) -> [Vector3<f64>; L] {
+        if self.links.iter().any(|l| matches!(l, Link::Origin(_))) {
+            return q.map(|q| self.fk_frame(q).pos);
+        }
+        // rot[c][r][l]: column c, row r of lane l's rotation; pos[r][l].
+        let mut rot = [[[0.0f64; L]; 3]; 3];
+        for (c, col) in rot.iter_mut().enumerate() {
+            col[c] = [1.0; L];
+        }
+        let mut pos = [[0.0f64; L]; 3];
+        for (i, l) in self.links.iter().enumerate() {
+            let Link::Dh(l) = l else {
+                continue; // never: origin-frame chains returned above
+            };
+            let (mut s, mut c) = ([0.0f64; L], [0.0f64; L]);
+            for k in 0..L {
+                (s[k], c[k]) = (q[k].get(i).copied().unwrap_or(0.0) + l.offset).sin_cos();
+            }
+            let [x, y, z] = rot;
+            let mut next = [[[0.0f64; L]; 3]; 3];
+            for r in 0..3 {
+                for k in 0..L {
+                    // `dh_step`, component `r` of lane `k`.
+                    let w = y[r][k] * l.ca + z[r][k] * l.sa;
+                    let z2 = z[r][k] * l.ca - y[r][k] * l.sa;
+                    next[0][r][k] = x[r][k] * c[k] + w * s[k];
+                    next[1][r][k] = w * c[k] - x[r][k] * s[k];
+                    next[2][r][k] = z2;
+                    pos[r][k] = pos[r][k] + x[r][k] * l.a + z2 * l.d;
+                }
+            }
+            rot = next;
+        }
+        // `f.compose(&tool).pos`: `f.pos + f.rot * tool.pos`, the product summed column
+        // by column as nalgebra's matrix-vector product does.
+        let t = self.tool.pos;
+        std::array::from_fn(|k| {
+            let p: [f64; 3] = std::array::from_fn(|r| {
+                let m = (rot[0][r][k] * t.x + rot[1][r][k] * t.y) + rot[2][r][k] * t.z;
+                pos[r][k] + m
+            });
+            Vector3::new(p[0], p[1], p[2])
+        })
+    }
+
     /// Tool frame in the base frame at `q`, as an isometry.
     pub fn fk(&self, q: &[f64]) -> Isometry3<f64> {
         self.fk_frame(q).to_isometry()

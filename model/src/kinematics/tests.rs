@@ -580,3 +580,29 @@ fn the_chain_survives_its_wire_form_bit_for_bit() {
         assert!(e.contains(why), "{why}: {e}");
     }
 }
+
+/// The tool point of several lanes at once is `fk_frame`'s, bit for bit, on the paper's
+/// arm and the single joint, at random angles (small and large).
+#[test]
+fn tool_points_of_lanes_are_fk_frame_bit_for_bit() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let arms = [ArmModel::paper_6dof(), ArmModel::single_joint()];
+    for arm in &arms {
+        let chain = Chain::new(arm).unwrap();
+        let n = chain.dof();
+        for _ in 0..500 {
+            let qs: [Vec<f64>; 4] = std::array::from_fn(|l| {
+                (0..n)
+                    .map(|_| rng.random_range(-4.0..4.0) * (1.0 + 10.0 * l as f64))
+                    .collect()
+            });
+            let got = chain.tool_points([&qs[0][..], &qs[1], &qs[2], &qs[3]]);
+            for (l, q) in qs.iter().enumerate() {
+                let want = chain.fk_frame(q).pos;
+                for r in 0..3 {
+                    assert_eq!(got[l][r].to_bits(), want[r].to_bits(), "lane {l} q={q:?}");
+                }
+            }
+        }
+    }
+}

@@ -218,10 +218,11 @@ pub(super) fn single_lanes<const W: usize>(a: &[f64; W], v0: f64, s: f64) -> ([f
         area[j] = u0 * t + 0.5 * slope * t * t + a * (1.0 - t);
         moment[j] = t * t * (0.5 * u0 + slope * t / 3.0) + 0.5 * a * (1.0 - t * t);
     }
-    if !(s > 0.0) {
-        for j in 0..W {
-            moment[j] = area[j] - moment[j];
-        }
+    if s > 0.0 {
+        return (area, moment);
+    }
+    for j in 0..W {
+        moment[j] = area[j] - moment[j];
     }
     (area, moment)
 }
