@@ -6,7 +6,7 @@
 use cosim_bus::inproc::InprocWorker;
 use cosim_bus::shm::{self, ServeOptions, ShmWorker, WaitPolicy};
 use cosim_bus::*;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// A unit-inertia integrator per joint, joint `j` pulled by the episode's gravity's
 /// component `j % 3`: qdd = tau + g.
@@ -289,4 +289,84 @@ fn stale_cleanup_removes_files_of_runs_without_a_live_node_and_nothing_else() {
     std::fs::remove_file(&fresh).unwrap();
     shm::cleanup_run(&live_ns);
     assert!(!live.exists());
+}
+
+/// Set in the child that holds a run for the test below: the run id to hold.
+const HOLD_RUN: &str = "COSIM_TEST_HOLD_RUN";
+
+/// A run id held only by a worker whose coordinator died (a coordinator or `cosim host`
+/// agent killed and started again with the same run id while its workers were in an
+/// episode) is waited for and then claimed; one held by a worker of a live coordinator is
+/// refused at once.
+#[test]
+fn a_run_held_by_a_dead_coordinators_worker_is_claimed_once_it_exits() {
+    if let Ok(run) = std::env::var(HOLD_RUN) {
+        // The holder: a node in the run, for a second.
+        let ns = RunNamespace::new(&run).unwrap();
+        let node = iceoryx2::prelude::NodeBuilder::new()
+            .config(&ns.iox_config())
+            .create::<iceoryx2::prelude::ipc::Service>()
+            .unwrap();
+        println!("holding");
+        std::thread::sleep(Duration::from_secs(1));
+        drop(node);
+        return;
+    }
+    use std::io::BufRead;
+    let hold = |ns: &RunNamespace, coordinator: u32| {
+        let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+            .args([
+                "--exact",
+                "a_run_held_by_a_dead_coordinators_worker_is_claimed_once_it_exits",
+                "--nocapture",
+            ])
+            .env(HOLD_RUN, ns.run_id())
+            .env(shm::ENV_COORDINATOR_PID, coordinator.to_string())
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut out = std::io::BufReader::new(child.stdout.take().unwrap()).lines();
+        for line in out.by_ref() {
+            if line.unwrap().contains("holding") {
+                break;
+            }
+        }
+        // The rest of its output is read, so that it can write it.
+        std::thread::spawn(move || out.for_each(drop));
+        child
+    };
+    let pid = std::process::id();
+    // A coordinator that is gone: a process that has exited.
+    let mut gone = std::process::Command::new("true").spawn().unwrap();
+    let dead = gone.id();
+    gone.wait().unwrap();
+
+    let ns = RunNamespace::new(&format!("lockstep-orphan-{pid}")).unwrap();
+    let mut holder = hold(&ns, dead);
+    let t = Instant::now();
+    shm::claim_run(&ns).unwrap();
+    let waited = t.elapsed();
+    assert!(
+        waited >= Duration::from_millis(300),
+        "claimed after {waited:?}, while the orphan still held the run"
+    );
+    assert!(holder.wait().unwrap().success());
+    shm::cleanup_run(&ns);
+
+    // A worker whose coordinator (this process) lives: refused without waiting.
+    let ns = RunNamespace::new(&format!("lockstep-held-{pid}")).unwrap();
+    let mut holder = hold(&ns, pid);
+    let t = Instant::now();
+    let refused = shm::claim_run(&ns).unwrap_err();
+    assert!(
+        t.elapsed() < Duration::from_millis(500),
+        "{:?}",
+        t.elapsed()
+    );
+    assert!(
+        refused.to_string().contains("in use by a live run"),
+        "{refused}"
+    );
+    assert!(holder.wait().unwrap().success());
+    shm::cleanup_run(&ns);
 }

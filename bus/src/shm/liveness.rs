@@ -95,6 +95,9 @@ fn remove_files(ns: &RunNamespace, files: Vec<PathBuf>) -> usize {
 /// What `Node::list` finds in a run: its live nodes (described), and how many are dead.
 struct Census {
     alive: Vec<String>,
+    /// Whether every live node is a worker whose coordinator died (see
+    /// [`coordinator_gone`]): such a worker ends its episode and then exits.
+    orphans_only: bool,
     dead: usize,
 }
 
@@ -104,30 +107,60 @@ fn census(ns: &RunNamespace) -> Census {
     let config = ns.iox_config();
     let mut c = Census {
         alive: Vec::new(),
+        orphans_only: true,
         dead: 0,
     };
     let listed = Node::<ipc::Service>::list(&config, |node| {
         match &node {
             NodeState::Alive(view) => c.alive.push(match view.details() {
-                Some(d) => format!(
-                    "process {} ({}, node {})",
-                    d.process_id().value(),
-                    d.executable(),
-                    d.name()
-                ),
-                None => "a process".into(),
+                Some(d) => {
+                    let pid = d.process_id().value() as u32;
+                    c.orphans_only &= coordinator_gone(pid);
+                    format!("process {pid} ({}, node {})", d.executable(), d.name())
+                }
+                None => {
+                    c.orphans_only = false;
+                    "a process".into()
+                }
             }),
             NodeState::Dead(_) => c.dead += 1,
-            NodeState::Inaccessible(_) => c.alive.push("a process of another user".into()),
-            NodeState::Undefined(_) => c.alive.push("a node in an undefined state".into()),
+            NodeState::Inaccessible(_) => {
+                c.orphans_only = false;
+                c.alive.push("a process of another user".into())
+            }
+            NodeState::Undefined(_) => {
+                c.orphans_only = false;
+                c.alive.push("a node in an undefined state".into())
+            }
         }
         CallbackProgression::Continue
     });
     if listed.is_err() {
+        c.orphans_only = false;
         c.alive.push("nodes that cannot be listed".into());
     }
     c
 }
+
+/// Whether process `pid` is a worker whose coordinator has died: its environment names
+/// the coordinator ([`ENV_COORDINATOR_PID`](super::ENV_COORDINATOR_PID)) and that
+/// process is gone. Such a worker finishes the episode it is in (the lock-step needs no
+/// coordinator) and exits at its next idle check.
+fn coordinator_gone(pid: u32) -> bool {
+    let Ok(environ) = std::fs::read(format!("/proc/{pid}/environ")) else {
+        return false;
+    };
+    let key = format!("{}=", super::ENV_COORDINATOR_PID);
+    environ
+        .split(|&b| b == 0)
+        .find_map(|var| var.strip_prefix(key.as_bytes()))
+        .and_then(|v| std::str::from_utf8(v).ok()?.parse::<u32>().ok())
+        .is_some_and(|coordinator| !Path::new(&format!("/proc/{coordinator}")).exists())
+}
+
+/// How long [`claim_run`] waits for the workers of a dead coordinator to end their
+/// episode and exit (an episode of the paper's study on rapier takes seconds).
+const ORPHAN_WAIT: std::time::Duration = std::time::Duration::from_secs(60);
 
 /// Removes the resources of the run's dead nodes (iceoryx2's own dead-node cleanup: the
 /// node's records, and its share of every service, removing a service whose last node it
@@ -201,14 +234,38 @@ fn reclaim(ns: &RunNamespace) -> Result<usize, Census> {
 /// first (see [`cleanup_stale_runs`] for how). Returns how many dead nodes and files it
 /// removed. The services are then created exclusively, so a run that starts at the same
 /// moment with the same id is refused there.
+///
+/// A run held only by workers of a dead coordinator (a `cosim host` agent or a
+/// coordinator killed and started again with the same run id while its workers were in
+/// an episode) is waited for, up to a minute: those workers end their episode and exit.
 pub fn claim_run(ns: &RunNamespace) -> Result<usize, ExchangeError> {
-    reclaim(ns).map_err(|census| ExchangeError::RunInUse {
-        run: ns.run_id().to_owned(),
-        holder: match census.alive.first() {
-            Some(who) => format!(" ({who})"),
-            None => " (its nodes are being cleaned up)".into(),
-        },
-    })
+    let start = std::time::Instant::now();
+    let mut said = false;
+    loop {
+        match reclaim(ns) {
+            Ok(removed) => return Ok(removed),
+            Err(census) if census.orphans_only && start.elapsed() < ORPHAN_WAIT => {
+                if !said {
+                    tracing::info!(
+                        run = ns.run_id(),
+                        holder = census.alive.first().map(String::as_str).unwrap_or(""),
+                        "the run id is held by workers of a coordinator that died: waiting for them to end their episode and exit"
+                    );
+                    said = true;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+            Err(census) => {
+                return Err(ExchangeError::RunInUse {
+                    run: ns.run_id().to_owned(),
+                    holder: match census.alive.first() {
+                        Some(who) => format!(" ({who})"),
+                        None => " (its nodes are being cleaned up)".into(),
+                    },
+                })
+            }
+        }
+    }
 }
 
 /// Makes the run's iceoryx2 node counter (`..._node..._global_mgmt`, which iceoryx2 0.10
