@@ -290,9 +290,16 @@ impl RunDir {
         Ok(path)
     }
 
-    /// Removes the checkpoint (once the result is written).
+    /// Removes the checkpoint (once the result is written). `run.json`, which marks a
+    /// checkpoint, goes first: a process killed half-way through leaves a finished run
+    /// (result.json, no checkpoint to resume), never a checkpoint short of its records.
     pub fn remove_checkpoint(&self) -> Result<(), CoordinatorError> {
         let dir = self.checkpoint_dir();
+        let marker = dir.join(RUN);
+        match std::fs::remove_file(&marker) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io(&marker, e)),
+            _ => {}
+        }
         match std::fs::remove_dir_all(&dir) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(io(&dir, e)),
             _ => Ok(()),
