@@ -267,7 +267,7 @@ fn fds(pid: u32) -> u64 {
 }
 
 /// Files whose name carries one of `prefixes` under `dir`, recursively.
-fn files_with(dir: &Path, prefixes: &[String]) -> u64 {
+pub(crate) fn files_with(dir: &Path, prefixes: &[String]) -> u64 {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return 0;
     };

@@ -4,6 +4,7 @@
 //! the run left behind is counted by listing `/dev/shm`, iceoryx2's directory and `/proc`
 //! directly (not through the cleanup code).
 
+use crate::soak::files_with;
 use anyhow::Context;
 use clap::Args;
 use cosim_bus::{EpisodeResult, Params, ParamsHeader, RunNamespace};
@@ -207,23 +208,6 @@ fn killer(
         std::thread::sleep(poll);
     }
     (made, worst)
-}
-
-/// Files whose name carries `prefix` under `dir`, recursively.
-fn files_with(dir: &std::path::Path, prefix: &str) -> u64 {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return 0;
-    };
-    let mut n = 0;
-    for e in entries.flatten() {
-        let path = e.path();
-        if e.file_type().map(|t| t.is_dir()).unwrap_or(false) {
-            n += files_with(&path, prefix);
-        } else if e.file_name().to_string_lossy().contains(prefix) {
-            n += 1;
-        }
-    }
-    n
 }
 
 /// Processes whose environment names run `id` (`COSIM_RUN=<id>`), other than this one.
@@ -430,8 +414,9 @@ fn leftovers(run_id: &str) -> anyhow::Result<(u64, u64)> {
         std::thread::sleep(Duration::from_millis(20));
         leftover_processes = processes_of(run_id);
     }
-    let leftover_shm = files_with(std::path::Path::new("/dev/shm"), &prefix)
-        + files_with(&run_ns.root_dir(), &prefix);
+    let prefixes = [prefix];
+    let leftover_shm = files_with(std::path::Path::new("/dev/shm"), &prefixes)
+        + files_with(&run_ns.root_dir(), &prefixes);
     Ok((leftover_shm, leftover_processes))
 }
 
