@@ -31,18 +31,21 @@ fn chain_form_matches_pair_intervals() {
     }
 }
 
+/// Single lines `(v0, s)` of the closed-form tests: rising, falling, flat, partial.
+const LINES: [(f64, f64); 7] = [
+    (0.0, 1.0),
+    (1.0, -1.0),
+    (0.3, 0.7),
+    (1.0, -0.45),
+    (0.2, 0.1),
+    (0.6, 0.0),
+    (0.55, -0.55),
+];
+
 /// The single-line closed form against the general envelope, rising, falling, flat.
 #[test]
 fn single_closed_form_matches_general_envelope() {
-    let lines = [
-        (0.0, 1.0),
-        (1.0, -1.0),
-        (0.3, 0.7),
-        (1.0, -0.45),
-        (0.2, 0.1),
-        (0.6, 0.0),
-        (0.55, -0.55),
-    ];
+    let lines = LINES;
     let levels = [0.0, 1e-20, 0.1, 0.25, 0.3, 0.5, 0.6, 0.75, 1.0, 0.3333];
     for &(v0, s) in &lines {
         let pieces = [Piece { term: 0, v0, s }];
@@ -220,15 +223,7 @@ fn lane_closed_forms_are_the_scalar_ones_bit_for_bit() {
         (0.9, 1.0),
         (0.3, 0.75),
     ];
-    let lines = [
-        (0.0, 1.0),
-        (1.0, -1.0),
-        (0.3, 0.7),
-        (1.0, -0.45),
-        (0.2, 0.1),
-        (0.6, 0.0),
-        (0.55, -0.55),
-    ];
+    let lines = LINES;
     for (i, &a) in levels.iter().enumerate() {
         let lane_a: [f64; 4] = std::array::from_fn(|l| levels[(i + 3 * l) % levels.len()]);
         let lane_b: [f64; 4] = std::array::from_fn(|l| levels[(i * 5 + l + 1) % levels.len()]);
