@@ -101,6 +101,14 @@ pub enum FuzzyPidError {
 /// 6-DOF step than a pass of 4 and one of 2 (whose per-pass work does not shrink with
 /// its lanes: 330 ns for 2 lanes against 410 for 4), and as fast as 8 lanes of which 2
 /// are padding.
+///
+/// The lanes are one particle's joints, not one joint of several particles: a study tunes
+/// each particle's rule consequents, so across particles a cell's output term differs
+/// from lane to lane and the max-aggregation has no shared cell list to walk. Measured
+/// by `cargo run --release -p cosim-controller --example lane_layouts`: even its floor
+/// (masked, AVX2 intrinsics) is 4 times the aggregation of the joints layout, about 65 ns
+/// more per joint-inference, and the memberships gain nothing (one joint's eight term
+/// slots already fill two AVX2 vectors).
 pub const JOINT_LANES: usize = 6;
 
 /// Joints [`FuzzyPid::step_all`] schedules per batch (its gains live on the stack).
