@@ -106,9 +106,9 @@ pub enum FuzzyPidError {
 /// each particle's rule consequents, so across particles a cell's output term differs
 /// from lane to lane and the max-aggregation has no shared cell list to walk. Measured
 /// by `cargo run --release -p cosim-controller --example lane_layouts`: even its floor
-/// (masked, AVX2 intrinsics) is 4 times the aggregation of the joints layout, about 65 ns
-/// more per joint-inference, and the memberships gain nothing (one joint's eight term
-/// slots already fill two AVX2 vectors).
+/// (masked, AVX2 intrinsics) is 2.4-5 times the aggregation of the joints layout, 50-90 ns
+/// more per joint-inference of about 155, and the memberships gain nothing (one joint's
+/// eight term slots already fill two AVX2 vectors).
 pub const JOINT_LANES: usize = 6;
 
 /// Joints [`FuzzyPid::step_all`] schedules per batch (its gains live on the stack).
