@@ -268,32 +268,44 @@ fn fds(pid: u32) -> u64 {
 
 /// Files whose name carries one of `prefixes` under `dir`, recursively.
 pub(crate) fn files_with(dir: &Path, prefixes: &[String]) -> u64 {
+    let mut paths = Vec::new();
+    paths_with(dir, prefixes, &mut paths);
+    paths.len() as u64
+}
+
+/// The files under `dir` whose names contain one of `prefixes`, into `out`.
+fn paths_with(dir: &Path, prefixes: &[String], out: &mut Vec<PathBuf>) {
     let Ok(entries) = std::fs::read_dir(dir) else {
-        return 0;
+        return;
     };
-    let mut n = 0;
     for e in entries.flatten() {
         let path = e.path();
         if e.file_type().map(|t| t.is_dir()).unwrap_or(false) {
-            n += files_with(&path, prefixes);
+            paths_with(&path, prefixes, out);
         } else {
             let name = e.file_name().to_string_lossy().into_owned();
             if prefixes.iter().any(|p| name.contains(p.as_str())) {
-                n += 1;
+                out.push(path);
             }
         }
     }
-    n
 }
 
 /// The files of the runs whose ids start with `prefix` (every run of the soak) in
 /// /dev/shm and iceoryx2's directory.
 fn shm_files(prefix: &str) -> u64 {
+    shm_file_names(prefix).len() as u64
+}
+
+/// The paths of [`shm_files`]'s files.
+fn shm_file_names(prefix: &str) -> Vec<PathBuf> {
     let needle = [format!("cosim_{prefix}-")];
-    let root = cosim_bus::RunNamespace::new(&format!("{prefix}-a"))
-        .map(|ns| ns.root_dir())
-        .ok();
-    files_with(Path::new("/dev/shm"), &needle) + root.map_or(0, |r| files_with(&r, &needle))
+    let mut out = Vec::new();
+    paths_with(Path::new("/dev/shm"), &needle, &mut out);
+    if let Ok(ns) = cosim_bus::RunNamespace::new(&format!("{prefix}-a")) {
+        paths_with(&ns.root_dir(), &needle, &mut out);
+    }
+    out
 }
 
 /// The deterministic part of a run's `result.json`: evaluations, best and front.
@@ -529,9 +541,28 @@ pub fn soak(args: &SoakArgs) -> anyhow::Result<SoakReport> {
     while !processes(&prefix).is_empty() && Instant::now() < deadline {
         std::thread::sleep(Duration::from_millis(50));
     }
-    cosim_bus::shm::cleanup_stale_runs();
+    // A file a killed process left half-made is taken for an orphan only once it is a
+    // couple of seconds old (the cleanup spares younger ones, which may be a run being
+    // born): retry the cleanup for a little longer than that.
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        cosim_bus::shm::cleanup_stale_runs();
+        if shm_files(&prefix) == 0 || Instant::now() >= deadline {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(250));
+    }
     report.leftover_processes = processes(&prefix).len() as u64;
     report.leftover_shm = shm_files(&prefix);
+    if report.leftover_shm > 0 {
+        let names: Vec<String> = shm_file_names(&prefix)
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
+        report
+            .errors
+            .push(format!("left in shared memory: {}", names.join(", ")));
+    }
     report.seconds = started.elapsed().as_secs_f64();
     if args.dir.is_none() && report.differing == 0 && report.failed == 0 {
         let _ = std::fs::remove_dir_all(&dir);
