@@ -29,6 +29,16 @@ pub trait PlantNode {
     fn begin(&mut self, spec: &EpisodeSpec) -> Result<(), PlantStatus>;
     /// Writes the state of every lane, lane-major (`lanes * dof` each).
     fn write_state(&self, q: &mut [f64], qd: &mut [f64]);
+    /// Writes `sin` then `cos` of every lane's joint angles plus their D-H offsets, as
+    /// [`StateBatch::sin_cos`](crate::StateBatch::sin_cos) lays them out (`2 * lanes *
+    /// dof`), bit for bit what `f64::sin_cos` gives for the state just written, and
+    /// returns true; or returns false (the default) when the plant does not have them at
+    /// hand, and the controller computes what it needs itself. Either way the episode's
+    /// results are the same, bit for bit.
+    fn write_joint_sin_cos(&self, sin_cos: &mut [f64]) -> bool {
+        let _ = sin_cos;
+        false
+    }
     /// Holds `tau` (lane-major) over one control period and advances every lane.
     fn advance(&mut self, tau: &[f64]) -> Result<(), PlantStatus>;
     /// Whether [`PlantNode::begin`] applies each lane's plant variant
@@ -52,6 +62,21 @@ pub trait ControllerNode {
     ) -> Result<(), WorkerStatus>;
     /// Observes `y_k` (`q`, `qd`, lane-major) and writes `u_k` into `tau`.
     fn step(&mut self, k: usize, q: &[f64], qd: &[f64], tau: &mut [f64]);
+    /// [`ControllerNode::step`] given also the plant's sines and cosines of the joint
+    /// angles (see [`PlantNode::write_joint_sin_cos`]), if it sent them. What the
+    /// transports call; the default ignores them. A controller that uses them must give
+    /// the same bits as without them.
+    fn step_with_sin_cos(
+        &mut self,
+        k: usize,
+        q: &[f64],
+        qd: &[f64],
+        sin_cos: Option<&[f64]>,
+        tau: &mut [f64],
+    ) {
+        let _ = sin_cos;
+        self.step(k, q, qd, tau);
+    }
     /// Observes the final state `y_steps`.
     fn finish(&mut self, q: &[f64], qd: &[f64]);
     /// Fills the per-lane part of `result` (`n_objectives`, `lane_status`, `objectives`)

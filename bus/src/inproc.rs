@@ -16,6 +16,7 @@ pub struct InprocWorker<P, C> {
     reference: Option<Reference>,
     q: Vec<f64>,
     qd: Vec<f64>,
+    sin_cos: Vec<f64>,
     tau: Vec<f64>,
 }
 
@@ -28,6 +29,7 @@ impl<P: PlantNode, C: ControllerNode> InprocWorker<P, C> {
             reference: None,
             q: Vec::new(),
             qd: Vec::new(),
+            sin_cos: Vec::new(),
             tau: Vec::new(),
         }
     }
@@ -82,10 +84,16 @@ impl<P: PlantNode, C: ControllerNode> Exchange for InprocWorker<P, C> {
         let n = spec.lanes as usize * dof;
         self.q.resize(n, 0.0);
         self.qd.resize(n, 0.0);
+        self.sin_cos.resize(2 * n, 0.0);
         self.tau.resize(n, 0.0);
         for k in 0..spec.steps as usize {
             self.plant.write_state(&mut self.q, &mut self.qd);
-            self.controller.step(k, &self.q, &self.qd, &mut self.tau);
+            let sin_cos = self
+                .plant
+                .write_joint_sin_cos(&mut self.sin_cos)
+                .then_some(&self.sin_cos[..]);
+            self.controller
+                .step_with_sin_cos(k, &self.q, &self.qd, sin_cos, &mut self.tau);
             if let Err(status) = self.plant.advance(&self.tau) {
                 return Ok(failed_result(
                     spec,

@@ -1,7 +1,7 @@
 //! Wire types: the `#[repr(C)]` plain-data payloads that travel through shared memory.
 //!
 //! Every type carries an explicit iceoryx2 type name with the protocol version in it
-//! (`cosim.v3.StateBatch`), so a process built against another protocol version cannot
+//! (`cosim.v4.StateBatch`), so a process built against another protocol version cannot
 //! open the service: iceoryx2 refuses with `IncompatibleTypes`, which cosim turns into a
 //! clear error.
 //!
@@ -18,7 +18,7 @@ use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the wire protocol; part of every type name.
-pub const PROTOCOL_VERSION: u32 = 3;
+pub const PROTOCOL_VERSION: u32 = 4;
 /// Largest number of lanes one worker's sample carries.
 pub const MAX_LANES: usize = 256;
 /// Most workers (plant and controller pairs) one coordinator or `cosim host` starts: what
@@ -79,7 +79,7 @@ impl Role {
 /// Announcement a worker process sends to the coordinator once all its ports exist.
 #[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v3.Hello")]
+#[type_name("cosim.v4.Hello")]
 pub struct Hello {
     /// [`PROTOCOL_VERSION`] of the sender.
     pub protocol: u32,
@@ -135,7 +135,7 @@ pub enum Command {
 /// Coordinator -> plant and controller: one episode of `lanes` lanes.
 #[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v3.EpisodeSpec")]
+#[type_name("cosim.v4.EpisodeSpec")]
 pub struct EpisodeSpec {
     /// Episode id, unique within a run, > 0.
     pub episode: u64,
@@ -179,7 +179,7 @@ pub struct EpisodeSpec {
 /// a nominal lane has every scale 1.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v3.LaneVariant")]
+#[type_name("cosim.v4.LaneVariant")]
 pub struct LaneVariant {
     /// Payload at the tool (kg), >= 0.
     pub payload_mass: f64,
@@ -273,7 +273,7 @@ impl LaneVariant {
 /// Plant -> controller: the state of every lane after `step` control steps.
 #[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v3.StateBatch")]
+#[type_name("cosim.v4.StateBatch")]
 pub struct StateBatch {
     /// Episode this state belongs to.
     pub episode: u64,
@@ -287,18 +287,25 @@ pub struct StateBatch {
     pub dof: u32,
     /// [`PlantStatus`] as `u32`; not `Ok` ends the episode.
     pub status: u32,
-    /// Reserved, 0.
-    pub reserved: u32,
+    /// 1 if [`StateBatch::sin_cos`] holds the sines and cosines of every lane's joint
+    /// angles, 0 if not (a plant that does not have them at hand leaves it 0).
+    pub joint_sin_cos: u32,
     /// Joint positions, lane-major (rad).
     pub q: [f64; MAX_LANE_DOF],
     /// Joint velocities, lane-major (rad/s).
     pub qd: [f64; MAX_LANE_DOF],
+    /// While [`StateBatch::joint_sin_cos`] is 1: `sin` then `cos` of each joint's
+    /// `q + theta_offset` (its D-H row's offset, 0 for an origin placement), as
+    /// `f64::sin_cos` gives them, lane-major pairs (lane `l`, joint `j` at
+    /// `2 (l * dof + j)`). The rigid-body plant computes them for its next step anyway; the
+    /// controller's tool-path check then needs no trigonometry of its own.
+    pub sin_cos: [f64; 2 * MAX_LANE_DOF],
 }
 
 /// Controller -> plant: the torques to hold over `[t_step, t_step+1)`.
 #[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v3.TorqueBatch")]
+#[type_name("cosim.v4.TorqueBatch")]
 pub struct TorqueBatch {
     /// Episode this command belongs to.
     pub episode: u64,
@@ -316,7 +323,7 @@ pub struct TorqueBatch {
 /// `lanes * n_params` values, lane-major.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v3.ParamsHeader")]
+#[type_name("cosim.v4.ParamsHeader")]
 pub struct ParamsHeader {
     /// Episode the parameters are for.
     pub episode: u64,
@@ -337,7 +344,7 @@ pub struct ParamsHeader {
 /// tool measures).
 #[derive(Clone, Copy, Debug, Default, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v3.ReferenceHeader")]
+#[type_name("cosim.v4.ReferenceHeader")]
 pub struct ReferenceHeader {
     /// Tag that episodes name in [`EpisodeSpec::reference`].
     pub tag: u64,
@@ -356,7 +363,7 @@ pub struct ReferenceHeader {
 /// Controller -> coordinator: the outcome of one episode.
 #[derive(Clone, Copy, Debug, ZeroCopySend, Pod, Zeroable)]
 #[repr(C)]
-#[type_name("cosim.v3.EpisodeResult")]
+#[type_name("cosim.v4.EpisodeResult")]
 pub struct EpisodeResult {
     /// Episode this result belongs to.
     pub episode: u64,
@@ -519,7 +526,7 @@ mod tests {
         assert_eq!(std::mem::offset_of!(EpisodeSpec, command), 48);
         assert_eq!(
             std::mem::size_of::<StateBatch>(),
-            8 * 3 + 4 * 4 + 2 * 8 * MAX_LANE_DOF
+            8 * 3 + 4 * 4 + 4 * 8 * MAX_LANE_DOF
         );
         assert_eq!(
             std::mem::size_of::<TorqueBatch>(),
@@ -548,7 +555,8 @@ mod tests {
     /// processes of a run come from one build, so one version for all types is enough;
     /// version 2 added `EpisodeSpec::gravity`, `ReferenceHeader::kinematics` and the
     /// per-joint values of `EpisodeResult`; version 3 the lanes' plant variants
-    /// (`EpisodeSpec::variants`, `LaneVariant`).
+    /// (`EpisodeSpec::variants`, `LaneVariant`); version 4 the joints' sines and cosines
+    /// in `StateBatch` (`joint_sin_cos`, `sin_cos`).
     #[test]
     fn every_type_name_carries_the_protocol_version() {
         let all = [

@@ -246,6 +246,7 @@ pub(crate) fn split_costs(
     };
     let n = lanes * dof;
     let (mut q, mut qd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut sin_cos = vec![0.0; 2 * n];
     let mut tau_bare = vec![0.0; n];
     let (mut best_plant, mut best_controller) = (f64::INFINITY, f64::INFINITY);
     let mut best_bare = f64::INFINITY;
@@ -266,10 +267,12 @@ pub(crate) fn split_costs(
         let mut bare_s = 0.0;
         for k in 0..steps {
             plant.read_state(&mut q, &mut qd);
+            // As the transports hand them over: with the plant's sines where it has them.
+            let sc = plant.joint_sin_cos(&mut sin_cos).then_some(&sin_cos[..]);
             let t0 = Instant::now();
-            controller.step(k, &q, &qd, &mut tau);
+            controller.step_with_sin_cos(k, &q, &qd, sc, &mut tau);
             let t1 = Instant::now();
-            bare.step(k, &q, &qd, &mut tau_bare);
+            bare.step_with_sin_cos(k, &q, &qd, sc, &mut tau_bare);
             let t2 = Instant::now();
             plant.step(&tau, config.study.dt);
             let t3 = Instant::now();

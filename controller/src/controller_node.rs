@@ -160,6 +160,20 @@ impl ControllerNode for TrackingController {
     }
 
     fn step(&mut self, k: usize, q: &[f64], qd: &[f64], tau: &mut [f64]) {
+        self.step_with_sin_cos(k, q, qd, None, tau);
+    }
+
+    /// The plant's sines and cosines, where it sent them, stand in for the tool-path
+    /// check's own `sin_cos` (the same bits): a lane group's are used if every one is
+    /// finite and within `[-1, 1]`, else the check computes its own from `q`.
+    fn step_with_sin_cos(
+        &mut self,
+        k: usize,
+        q: &[f64],
+        qd: &[f64],
+        sin_cos: Option<&[f64]>,
+        tau: &mut [f64],
+    ) {
         let Some(r) = self.reference.as_ref() else {
             tau.fill(0.0);
             return;
@@ -246,21 +260,36 @@ impl ControllerNode for TrackingController {
         if let Some(tool) = &self.tool {
             let reference = &tool.points[k];
             let lane_q = |l: u16| &q[l as usize * dof..(l as usize + 1) * dof];
+            // The plant's sines of lane `l`, if it sent them and they are sines.
+            let sin_cos = sin_cos.filter(|sc| sc.len() >= 2 * self.lanes * dof);
+            let lane_sc = |l: u16| {
+                let sc = sin_cos?.get(2 * l as usize * dof..2 * (l as usize + 1) * dof)?;
+                sc.iter().all(|v| (-1.0..=1.0).contains(v)).then_some(sc)
+            };
             let mut groups = tool_lanes[..n_tool].chunks_exact(4);
             for g in &mut groups {
-                let points = tool.chain.tool_points([
-                    lane_q(g[0]),
-                    lane_q(g[1]),
-                    lane_q(g[2]),
-                    lane_q(g[3]),
-                ]);
+                let given = match (lane_sc(g[0]), lane_sc(g[1]), lane_sc(g[2]), lane_sc(g[3])) {
+                    (Some(a), Some(b), Some(c), Some(d)) => {
+                        tool.chain.tool_points_from_sin_cos([a, b, c, d])
+                    }
+                    _ => None,
+                };
+                let points = given.unwrap_or_else(|| {
+                    tool.chain
+                        .tool_points([lane_q(g[0]), lane_q(g[1]), lane_q(g[2]), lane_q(g[3])])
+                });
                 for (&l, p) in g.iter().zip(&points) {
                     // `tool_deviation` of the same point.
                     self.acc[l as usize].add_tool((p - reference).norm());
                 }
             }
             for &l in groups.remainder() {
-                self.acc[l as usize].add_tool(tool_deviation(&tool.chain, lane_q(l), reference));
+                let given = lane_sc(l).and_then(|sc| tool.chain.tool_points_from_sin_cos([sc]));
+                let deviation = match given {
+                    Some([p]) => (p - reference).norm(),
+                    None => tool_deviation(&tool.chain, lane_q(l), reference),
+                };
+                self.acc[l as usize].add_tool(deviation);
             }
         }
     }
@@ -397,6 +426,57 @@ mod tests {
             c.begin(&spec, &header, &[0.0; 6], &bad),
             Err(WorkerStatus::NoReference)
         );
+    }
+
+    #[test]
+    fn the_plants_sines_give_the_tool_measures_of_its_own() {
+        // Six lanes of the single joint (four measured together, two alone) moving
+        // through different angles. Given the plant's `sin_cos(q + offset)`, the check
+        // takes them instead of its own: the same bits. Given sines that are not sines
+        // (out of range, NaN, too few), it computes its own: the same bits again. Given
+        // valid sines of other angles, it uses them (the measures change): the path is
+        // taken, not skipped.
+        let arm = cosim_model::model::ArmModel::single_joint();
+        let chain = Chain::new(&arm).unwrap();
+        let (spec, header, reference) = episode(6, chain.to_wire());
+        let run = |sines: &dyn Fn(&[f64]) -> Option<Vec<f64>>| {
+            let mut c = TrackingController::new();
+            c.begin(&spec, &header, &[0.0; 18], &reference).unwrap();
+            let mut tau = [0.0; 6];
+            let mut q = [0.0; 6];
+            for k in 0..10 {
+                for (l, q) in q.iter_mut().enumerate() {
+                    *q = 1.0 - 0.03 * (k * l) as f64;
+                }
+                let sc = sines(&q);
+                c.step_with_sin_cos(k, &q, &[0.0; 6], sc.as_deref(), &mut tau);
+            }
+            c.finish(&q, &[0.0; 6]);
+            let mut result = zeroed_box::<EpisodeResult>();
+            c.write_result(&mut result);
+            let n = 6 * result.n_objectives as usize;
+            let bits: Vec<u64> = result.objectives[..n].iter().map(|v| v.to_bits()).collect();
+            (bits, result.lane_status[..6].to_vec())
+        };
+        let of = |q: &[f64], shift: f64| -> Vec<f64> {
+            q.iter()
+                .flat_map(|&q| {
+                    let (s, c) = (q + shift).sin_cos();
+                    [s, c]
+                })
+                .collect()
+        };
+        let own = run(&|_| None);
+        assert_eq!(run(&|q| Some(of(q, 0.0))), own, "the plant's sines");
+        let broken = |q: &[f64]| {
+            let mut sc = of(q, 0.0);
+            sc[2] = 1.5; // lane 1, of the group of four
+            sc[9] = f64::NAN; // lane 4, measured alone
+            Some(sc)
+        };
+        assert_eq!(run(&broken), own, "sines that are not sines");
+        assert_eq!(run(&|q| Some(of(q, 0.0)[..10].to_vec())), own, "too few");
+        assert_ne!(run(&|q| Some(of(q, 0.1))), own, "sines of other angles");
     }
 
     #[test]

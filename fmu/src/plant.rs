@@ -130,4 +130,7 @@ impl Plant for AnyPlant {
     fn read_state(&self, q: &mut [f64], qd: &mut [f64]) {
         each!(self, p => p.read_state(q, qd))
     }
+    fn joint_sin_cos(&self, sin_cos: &mut [f64]) -> bool {
+        each!(self, p => p.joint_sin_cos(sin_cos))
+    }
 }

@@ -178,6 +178,9 @@ impl Plant for EnginePlant {
     fn read_state(&self, q: &mut [f64], qd: &mut [f64]) {
         both!(self, p => p.read_state(q, qd))
     }
+    fn joint_sin_cos(&self, sin_cos: &mut [f64]) -> bool {
+        both!(self, p => p.joint_sin_cos(sin_cos))
+    }
 }
 
 #[cfg(test)]

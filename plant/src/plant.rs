@@ -57,6 +57,14 @@ pub trait Plant {
     fn step(&mut self, tau: &[f64], dt: f64);
     /// Writes joint positions and velocities of every lane, lane-major.
     fn read_state(&self, q: &mut [f64], qd: &mut [f64]);
+    /// Writes `sin` then `cos` of every lane's `q_j + theta_offset_j` (lane-major pairs,
+    /// `2 * lanes * dof`, bit for bit `f64::sin_cos` of the state [`Plant::read_state`]
+    /// writes) and returns true, if the plant has them at hand; the default returns false
+    /// (see [`PlantNode::write_joint_sin_cos`]).
+    fn joint_sin_cos(&self, sin_cos: &mut [f64]) -> bool {
+        let _ = sin_cos;
+        false
+    }
 }
 
 /// Runs any [`Plant`] as the plant half of a worker.
@@ -124,6 +132,10 @@ impl<P: Plant> PlantNode for PlantAdapter<P> {
 
     fn write_state(&self, q: &mut [f64], qd: &mut [f64]) {
         self.plant.read_state(q, qd);
+    }
+
+    fn write_joint_sin_cos(&self, sin_cos: &mut [f64]) -> bool {
+        self.plant.joint_sin_cos(sin_cos)
     }
 
     fn advance(&mut self, tau: &[f64]) -> Result<(), PlantStatus> {

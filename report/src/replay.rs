@@ -63,7 +63,18 @@ impl<C: ControllerNode> ControllerNode for Recorder<'_, C> {
     }
 
     fn step(&mut self, k: usize, q: &[f64], qd: &[f64], tau: &mut [f64]) {
-        self.inner.step(k, q, qd, tau);
+        self.step_with_sin_cos(k, q, qd, None, tau);
+    }
+
+    fn step_with_sin_cos(
+        &mut self,
+        k: usize,
+        q: &[f64],
+        qd: &[f64],
+        sin_cos: Option<&[f64]>,
+        tau: &mut [f64],
+    ) {
+        self.inner.step_with_sin_cos(k, q, qd, sin_cos, tau);
         let (dof, t) = (self.dof, &mut *self.tape);
         let Some(r) = self.reference.as_ref() else {
             return;

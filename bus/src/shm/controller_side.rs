@@ -348,7 +348,15 @@ fn run_episode<C: ControllerNode>(
                 t.step = k;
                 t.lanes = spec.lanes;
                 t.dof = spec.dof;
-                controller.step(k as usize, &s.q[..n], &s.qd[..n], &mut t.tau[..n]);
+                // Anything but 1 is no sines: the controller computes its own.
+                let sin_cos = (s.joint_sin_cos == 1).then(|| &s.sin_cos[..2 * n]);
+                controller.step_with_sin_cos(
+                    k as usize,
+                    &s.q[..n],
+                    &s.qd[..n],
+                    sin_cos,
+                    &mut t.tau[..n],
+                );
             });
             drop(state);
             if sent.is_err() || ports::notify(wake_plant, "torque").is_err() {

@@ -45,7 +45,7 @@ pub fn serve_plant<P: PlantNode>(plant: &mut P, opts: &ServeOptions) -> Result<(
         };
         let spec: &EpisodeSpec = spec.payload();
         if let Err(status) = admit_episode(plant, spec, dof, w) {
-            publish_state(&p.states, spec, 0, dof, status, |_, _| {})?;
+            publish_state(&p.states, spec, 0, dof, status, |_, _, _| false)?;
             ports::notify(&p.wake_controller, "state")?;
             continue;
         }
@@ -143,8 +143,9 @@ fn run_episode<P: PlantNode>(
     let (ns, w) = (&opts.namespace, opts.worker);
     let lanes = spec.lanes as usize;
     let n = lanes * dof;
-    publish_state(&p.states, spec, 0, dof, PlantStatus::Ok, |q, qd| {
-        plant.write_state(q, qd)
+    publish_state(&p.states, spec, 0, dof, PlantStatus::Ok, |q, qd, sc| {
+        plant.write_state(q, qd);
+        plant.write_joint_sin_cos(sc)
     })?;
     ports::notify(&p.wake_controller, "state")?;
     for k in 0..spec.steps as u64 {
@@ -183,7 +184,7 @@ fn run_episode<P: PlantNode>(
                 k + 1,
                 dof,
                 PlantStatus::BadTorque,
-                |_, _| {},
+                |_, _, _| false,
             )?;
             ports::notify(&p.wake_controller, "state")?;
             break;
@@ -191,12 +192,13 @@ fn run_episode<P: PlantNode>(
         let advanced = plant.advance(&t.tau[..n]);
         drop(torque);
         if let Err(status) = advanced {
-            publish_state(&p.states, spec, k + 1, dof, status, |_, _| {})?;
+            publish_state(&p.states, spec, k + 1, dof, status, |_, _, _| false)?;
             ports::notify(&p.wake_controller, "state")?;
             break;
         }
-        publish_state(&p.states, spec, k + 1, dof, PlantStatus::Ok, |q, qd| {
-            plant.write_state(q, qd)
+        publish_state(&p.states, spec, k + 1, dof, PlantStatus::Ok, |q, qd, sc| {
+            plant.write_state(q, qd);
+            plant.write_joint_sin_cos(sc)
         })?;
         ports::notify(&p.wake_controller, "state")?;
     }
@@ -273,7 +275,7 @@ fn publish_state(
     step: u64,
     dof: usize,
     status: PlantStatus,
-    write: impl FnOnce(&mut [f64], &mut [f64]),
+    write: impl FnOnce(&mut [f64], &mut [f64], &mut [f64]) -> bool,
 ) -> Result<(), ExchangeError> {
     let n = if status == PlantStatus::Ok {
         spec.lanes as usize * dof
@@ -287,7 +289,7 @@ fn publish_state(
         s.lanes = spec.lanes;
         s.dof = dof as u32;
         s.status = status as u32;
-        s.reserved = 0;
-        write(&mut s.q[..n], &mut s.qd[..n]);
+        let with_sin_cos = write(&mut s.q[..n], &mut s.qd[..n], &mut s.sin_cos[..2 * n]);
+        s.joint_sin_cos = u32::from(with_sin_cos && n > 0);
     })
 }

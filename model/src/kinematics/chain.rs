@@ -191,9 +191,40 @@ impl Chain {
     /// only the tool's rotation, which the point does not need, is not formed. A chain
     /// with an origin-frame joint takes [`fk_frame`](Self::fk_frame) per lane.
     pub fn tool_points<const L: usize>(&self, q: [&[f64]; L]) -> [Vector3<f64>; L] {
-        if self.links.iter().any(|l| matches!(l, Link::Origin(_))) {
+        if self.has_origin_links() {
             return q.map(|q| self.fk_frame(q).pos);
         }
+        self.dh_tool_points(|i, k, offset| (q[k].get(i).copied().unwrap_or(0.0) + offset).sin_cos())
+    }
+
+    /// [`tool_points`](Self::tool_points) from each lane's `sin` and `cos` of every
+    /// joint's `q + offset` instead of its angles (pairs, `2 * dof` per lane, as a plant
+    /// sends them in `cosim_bus::StateBatch::sin_cos`): bit-identical to `tool_points` at
+    /// the angles they are `f64::sin_cos` of, without the trigonometry. `None` for a chain
+    /// with an origin-frame joint (its frames need the angles) or a lane given fewer than
+    /// `2 * dof` values.
+    pub fn tool_points_from_sin_cos<const L: usize>(
+        &self,
+        sin_cos: [&[f64]; L],
+    ) -> Option<[Vector3<f64>; L]> {
+        if self.has_origin_links() || sin_cos.iter().any(|sc| sc.len() < 2 * self.links.len()) {
+            return None;
+        }
+        Some(self.dh_tool_points(|i, k, _| (sin_cos[k][2 * i], sin_cos[k][2 * i + 1])))
+    }
+
+    /// Whether a joint is placed by an origin frame rather than a D-H row.
+    fn has_origin_links(&self) -> bool {
+        self.links.iter().any(|l| matches!(l, Link::Origin(_)))
+    }
+
+    /// The tool points of `L` lanes of an all-D-H chain, lane-minor, `trig(i, k, offset)`
+    /// giving `(sin, cos)` of lane `k`'s joint `i` at `q + offset`.
+    #[inline(always)]
+    fn dh_tool_points<const L: usize>(
+        &self,
+        trig: impl Fn(usize, usize, f64) -> (f64, f64),
+    ) -> [Vector3<f64>; L] {
         // rot[c][r][l]: column c, row r of lane l's rotation; pos[r][l].
         let mut rot = [[[0.0f64; L]; 3]; 3];
         for (c, col) in rot.iter_mut().enumerate() {
@@ -206,7 +237,7 @@ impl Chain {
             };
             let (mut s, mut c) = ([0.0f64; L], [0.0f64; L]);
             for k in 0..L {
-                (s[k], c[k]) = (q[k].get(i).copied().unwrap_or(0.0) + l.offset).sin_cos();
+                (s[k], c[k]) = trig(i, k, l.offset);
             }
             let [x, y, z] = rot;
             let mut next = [[[0.0f64; L]; 3]; 3];

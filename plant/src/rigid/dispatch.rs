@@ -124,8 +124,9 @@ unsafe fn rk4_avx_unchecked<T: Real, const N: usize>(
     qd: &mut [T],
     tau: &[T],
     h: f64,
+    start_given: bool,
 ) -> bool {
-    rk4::<T, N>(kernel, w, st, offsets, q, qd, tau, h)
+    rk4::<T, N>(kernel, w, st, offsets, q, qd, tau, h, start_given)
 }
 
 /// [`rk4_avx_unchecked`] behind the signature of [`rk4`]. Only [`rk4_for`] hands it out,
@@ -141,14 +142,24 @@ fn rk4_avx<T: Real, const N: usize>(
     qd: &mut [T],
     tau: &[T],
     h: f64,
+    start_given: bool,
 ) -> bool {
     // SAFETY: `rk4_for` returns this function only if `cpu_has_avx()`.
-    unsafe { rk4_avx_unchecked::<T, N>(kernel, w, st, offsets, q, qd, tau, h) }
+    unsafe { rk4_avx_unchecked::<T, N>(kernel, w, st, offsets, q, qd, tau, h, start_given) }
 }
 
 /// The signature of [`rk4`].
-pub(super) type Rk4Fn<T> =
-    fn(&Kernel<T>, &mut Work<T>, &mut Stages<T>, &[f64], &mut [T], &mut [T], &[T], f64) -> bool;
+pub(super) type Rk4Fn<T> = fn(
+    &Kernel<T>,
+    &mut Work<T>,
+    &mut Stages<T>,
+    &[f64],
+    &mut [T],
+    &mut [T],
+    &[T],
+    f64,
+    bool,
+) -> bool;
 
 /// [`rk4`] for `dof` joints: compiled for that number up to 8 (loops unrolled, no bounds
 /// checks), for any number beyond and for `dof = 0`; with AVX if `avx` and the CPU has it.

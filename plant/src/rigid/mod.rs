@@ -163,6 +163,14 @@ pub struct RigidArm {
     ranges: Vec<[f64; 2]>,
     /// Each joint's angle offset (see the kernel).
     offsets: Vec<f64>,
+    /// `[sin, cos]` of each lane's `q + offset`, lane-major, kept for every lane not
+    /// poisoned: computed once where a lane's state is set (reset, the end of its step),
+    /// then the start of its next RK4 step and
+    /// [`Plant::joint_sin_cos`](crate::Plant::joint_sin_cos) read them.
+    sin_cos: Vec<[f64; 2]>,
+    /// `[sin, cos]` of `0 + offset` per joint: what a poisoned lane, run from rest in a
+    /// group, starts from.
+    rest_sin_cos: Vec<[f64; 2]>,
     work: Box<Work>,
     stages: Box<Stages<f64>>,
     /// [`runge_kutta::rk4`] compiled for the model's number of joints (unrolled), or for
@@ -199,7 +207,14 @@ impl RigidArm {
         }
         let kernel = Kernel::new(&model, options.gravity);
         let dof = model.dof();
-        let offsets = kernel.offsets().collect();
+        let offsets: Vec<f64> = kernel.offsets().collect();
+        let rest_sin_cos: Vec<[f64; 2]> = offsets
+            .iter()
+            .map(|&o| {
+                let (s, c) = (0.0 + o).sin_cos();
+                [s, c]
+            })
+            .collect();
         let grouping = if cpu_has_avx() {
             Grouping::Quads(Grouped::new(&model, options.gravity, true, true))
         } else {
@@ -216,6 +231,8 @@ impl RigidArm {
             qd: vec![0.0; dof],
             poisoned: vec![false],
             offsets,
+            sin_cos: rest_sin_cos.clone(),
+            rest_sin_cos,
             work: Box::default(),
             stages: Box::default(),
             rk4: rk4_for(dof, false),

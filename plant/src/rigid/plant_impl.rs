@@ -37,6 +37,10 @@ impl Plant for RigidArm {
         self.qd.resize(lanes * dof, 0.0);
         self.poisoned.clear();
         self.poisoned.resize(lanes, false);
+        self.sin_cos.clear();
+        for _ in 0..lanes {
+            self.sin_cos.extend_from_slice(&self.rest_sin_cos);
+        }
         Ok(())
     }
 
@@ -114,6 +118,7 @@ impl Plant for RigidArm {
         self.q[r.clone()].copy_from_slice(&q0[..dof]);
         self.qd[r].copy_from_slice(&qd0[..dof]);
         self.poisoned[lane] = false;
+        self.refresh_sin_cos(lane);
     }
 
     fn step(&mut self, tau: &[f64], dt: f64) {
@@ -155,9 +160,43 @@ impl Plant for RigidArm {
             }
         }
     }
+
+    /// The kept `[sin, cos]` of each lane's `q + offset` (NaN for a poisoned lane, as its
+    /// state reads); false, and nothing written, if `sin_cos` is too short for them.
+    fn joint_sin_cos(&self, sin_cos: &mut [f64]) -> bool {
+        let dof = self.dof();
+        let Some(sin_cos) = sin_cos.get_mut(..2 * self.poisoned.len() * dof) else {
+            return false;
+        };
+        for (l, &poisoned) in self.poisoned.iter().enumerate() {
+            let out = &mut sin_cos[2 * l * dof..2 * (l + 1) * dof];
+            if poisoned {
+                out.fill(f64::NAN);
+            } else {
+                for (o, sc) in out.chunks_exact_mut(2).zip(&self.sin_cos[l * dof..]) {
+                    o.copy_from_slice(sc);
+                }
+            }
+        }
+        true
+    }
 }
 
 impl RigidArm {
+    /// Recomputes lane `l`'s kept `[sin, cos]` of `q + offset` from its state: the same
+    /// `sin_cos` the start of its next RK4 step used to compute.
+    fn refresh_sin_cos(&mut self, l: usize) {
+        let dof = self.dof();
+        let (q, sc) = (
+            &self.q[l * dof..(l + 1) * dof],
+            &mut self.sin_cos[l * dof..(l + 1) * dof],
+        );
+        for ((sc, &q), &o) in sc.iter_mut().zip(q).zip(&self.offsets) {
+            let (s, c) = (q + o).sin_cos();
+            *sc = [s, c];
+        }
+    }
+
     /// Lane `l`'s one-lane kernel: its own while variants are set, else the model's.
     fn lane_kernel<'a>(
         lane_arms: &'a Option<LaneArms>,
@@ -193,8 +232,11 @@ impl RigidArm {
         let r = l * dof..(l + 1) * dof;
         let (q, qd) = (&mut self.q[r.clone()], &mut self.qd[r]);
         let kernel = Self::lane_kernel(&self.lane_arms, &self.kernel, l);
+        for (i, &[s, c]) in self.sin_cos[l * dof..(l + 1) * dof].iter().enumerate() {
+            self.stages.set_start_sin_cos(i, [s, c]);
+        }
         let mut ok = true;
-        for _ in 0..substeps {
+        for sub in 0..substeps {
             ok &= (self.rk4)(
                 kernel,
                 &mut self.work,
@@ -204,12 +246,15 @@ impl RigidArm {
                 qd,
                 &clamped[..dof],
                 h,
+                sub == 0,
             );
             if self.options.joint_limits {
                 ok &= enforce_limits(kernel, &mut self.work, &self.ranges, q, qd);
             }
         }
-        if !(ok && q.iter().chain(qd.iter()).all(|v| v.is_finite())) {
+        if ok && q.iter().chain(qd.iter()).all(|v| v.is_finite()) {
+            self.refresh_sin_cos(l);
+        } else {
             self.poisoned[l] = true;
         }
     }
@@ -262,9 +307,13 @@ impl RigidArm {
         let zero = Lanes::<G>::splat(0.0);
         let (mut q, mut qd, mut t) = ([zero; MAX_JOINTS], [zero; MAX_JOINTS], [zero; MAX_JOINTS]);
         let mut clamped = [0.0; MAX_JOINTS];
+        let mut sc0 = [[zero; 2]; MAX_JOINTS];
         for (side, &l) in group.iter().enumerate() {
             // A flagged lane's state may be non-finite: it runs from rest instead.
             if self.poisoned[l] {
+                for (sc, &[s, c]) in sc0.iter_mut().zip(&self.rest_sin_cos) {
+                    (sc[0].0[side], sc[1].0[side]) = (s, c);
+                }
                 continue;
             }
             self.clamped_torques(l, tau, &mut clamped[..dof]);
@@ -272,7 +321,12 @@ impl RigidArm {
                 q[i].0[side] = self.q[l * dof + i];
                 qd[i].0[side] = self.qd[l * dof + i];
                 t[i].0[side] = clamped[i];
+                let [s, c] = self.sin_cos[l * dof + i];
+                (sc0[i][0].0[side], sc0[i][1].0[side]) = (s, c);
             }
+        }
+        for (i, &sc) in sc0[..dof].iter().enumerate() {
+            grouped.stages.set_start_sin_cos(i, sc);
         }
         // The group's kernel: lanes group[0]..group[0] + G are group group[0] / G.
         let kernel = match self.lane_arms {
@@ -280,7 +334,7 @@ impl RigidArm {
             None => &grouped.kernel,
         };
         let mut ok = true;
-        for _ in 0..substeps {
+        for sub in 0..substeps {
             ok &= (grouped.rk4)(
                 kernel,
                 &mut grouped.work,
@@ -290,6 +344,7 @@ impl RigidArm {
                 &mut qd[..dof],
                 &t[..dof],
                 h,
+                sub == 0,
             );
             if self.options.joint_limits && ok {
                 for (side, &l) in group[..real].iter().enumerate() {
@@ -329,7 +384,9 @@ impl RigidArm {
                 self.q[l * dof + i] = a;
                 self.qd[l * dof + i] = b;
             }
-            if !finite {
+            if finite {
+                self.refresh_sin_cos(l);
+            } else {
                 self.poisoned[l] = true;
             }
         }

@@ -29,10 +29,21 @@ impl<T: Real> Default for Stages<T> {
     }
 }
 
+impl<T: Real> Stages<T> {
+    /// Sets `[sin, cos]` of joint `i`'s `q + offset` at the next step's start, for an
+    /// [`rk4`] told that it is given: what it would compute, bit for bit.
+    #[inline(always)]
+    pub(super) fn set_start_sin_cos(&mut self, i: usize, sin_cos: [T; 2]) {
+        self.sc0[i] = sin_cos;
+    }
+}
+
 /// One RK4 step of `h` seconds of one lane (or a group of lanes) under the held torques
 /// `tau`; false if the dynamics failed in a lane (the state is then unspecified). One
 /// `sin_cos` per joint: the stages' angles differ from the start's by small steps, added
-/// by the angle-sum formulas.
+/// by the angle-sum formulas. With `start_given` the start's `sin_cos` are taken from
+/// `st` as [`Stages::set_start_sin_cos`] set them (the plant keeps them from the end of
+/// the lane's last step), else computed.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn rk4<T: Real, const N: usize>(
@@ -44,12 +55,15 @@ pub(super) fn rk4<T: Real, const N: usize>(
     qd: &mut [T],
     tau: &[T],
     h: f64,
+    start_given: bool,
 ) -> bool {
     let n = if N == 0 { q.len() } else { N };
     let (q, qd, tau, offsets) = (&mut q[..n], &mut qd[..n], &tau[..n], &offsets[..n]);
     let (half, full, two) = (T::splat(0.5 * h), T::splat(h), T::splat(2.0));
-    for i in 0..n {
-        st.sc0[i] = lanes_sin_cos(q[i] + T::splat(offsets[i]));
+    if !start_given {
+        for i in 0..n {
+            st.sc0[i] = lanes_sin_cos(q[i] + T::splat(offsets[i]));
+        }
     }
     let [a1, a2, a3, a4] = &mut st.acc;
     let [v2, v3, v4] = &mut st.vel;

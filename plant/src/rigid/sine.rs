@@ -1,6 +1,8 @@
-//! The sines and cosines of the RK4 stages: one `sin_cos` per joint at a step's start,
-//! and the stages' small angle steps by a series on every lane (branch-free, so that it
-//! vectorises; the rare wider steps redone by `sin_cos`), added by the angle-sum formulas.
+//! The sines and cosines of the RK4 stages: one `sin_cos` per joint for a step's start
+//! (computed at the end of the lane's previous step and kept, see `RigidArm::sin_cos`, or
+//! by [`lanes_sin_cos`] for a later substep), and the stages' small angle steps by a
+//! series on every lane (branch-free, so that it vectorises; the rare wider steps redone
+//! by `sin_cos`), added by the angle-sum formulas.
 
 use super::kernel::Real;
 

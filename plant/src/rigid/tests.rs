@@ -821,3 +821,100 @@ fn rapier_gravity_set_on_a_plant_gives_the_bits_of_a_plant_built_with_it() {
 }
 
 mod variants;
+
+/// The paper's arm with a theta offset on every D-H row (`-0.0` on one), so that the kept
+/// sines are of `q + offset`, not of `q`.
+fn offset_arm() -> ArmModel {
+    let mut model = ArmModel::paper_6dof();
+    for (i, j) in model.joints.iter_mut().enumerate() {
+        if let JointPlacement::Dh(r) = &mut j.placement {
+            r.theta_offset = if i == 2 { -0.0 } else { 0.3 * i as f64 - 0.7 };
+        }
+    }
+    model
+}
+
+#[test]
+fn rigid_kept_sin_cos_are_those_of_the_state_read() {
+    // The plant keeps each lane's `sin_cos(q + offset)` from the end of one step for the
+    // start of the next and for `joint_sin_cos`. Against two independent references:
+    // the values `f64::sin_cos` gives for the state read, and a plant whose lanes are
+    // reset to their own state before every step (a reset recomputes them), which moves
+    // bit for bit the same if the kept values are never stale. Every grouping, one and
+    // three substeps, D-H offsets and origin placements, joint limits hit, and a lane
+    // poisoned mid-run (NaN from then on).
+    let lanes = 5;
+    for model in [offset_arm(), skewed_arm()] {
+        let dof = model.dof();
+        let chain = cosim_model::kinematics::Chain::new(&model).unwrap();
+        for substeps in [1, 3] {
+            for group in [1, 2, 4] {
+                let options = RigidOptions {
+                    substeps,
+                    ..RigidOptions::default()
+                };
+                let new = || {
+                    let mut arm = RigidArm::new(model.clone(), options).unwrap();
+                    arm.set_grouping(group, true, true);
+                    arm.set_lanes(lanes).unwrap();
+                    for l in 0..lanes {
+                        let q0: Vec<f64> =
+                            (0..dof).map(|i| 0.2 * l as f64 - 0.1 * i as f64).collect();
+                        arm.reset_lane(l, &q0, &vec![0.8; dof]);
+                    }
+                    arm
+                };
+                let (mut kept, mut reset) = (new(), new());
+                let n = lanes * dof;
+                let (mut q, mut qd, mut sc) = (vec![0.0; n], vec![0.0; n], vec![0.0; 2 * n]);
+                let mut tau = vec![0.0; n];
+                for k in 0..300 {
+                    let t = k as f64 * 1e-3;
+                    for (i, u) in tau.iter_mut().enumerate() {
+                        *u = 40.0 * (t * (1.0 + i as f64)).sin() - 5.0;
+                    }
+                    if k == 120 {
+                        tau[3 * dof] = f64::NAN; // lane 3 is poisoned from here on
+                    }
+                    kept.step(&tau, 1e-3);
+                    reset.read_state(&mut q, &mut qd);
+                    for l in (0..lanes).filter(|&l| !(k > 120 && l == 3)) {
+                        let r = l * dof..(l + 1) * dof;
+                        reset.reset_lane(l, &q[r.clone()], &qd[r]);
+                    }
+                    reset.step(&tau, 1e-3);
+                    let (mut q2, mut qd2) = (vec![0.0; n], vec![0.0; n]);
+                    kept.read_state(&mut q2, &mut qd2);
+                    reset.read_state(&mut q, &mut qd);
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    let what = format!(
+                        "{} step {k}, groups of {group}, {substeps} substeps",
+                        model.name
+                    );
+                    assert_eq!(bits(&q2), bits(&q), "{what}");
+                    assert_eq!(bits(&qd2), bits(&qd), "{what}");
+                    assert!(kept.joint_sin_cos(&mut sc));
+                    for l in 0..lanes {
+                        let lane_sc = &sc[2 * l * dof..2 * (l + 1) * dof];
+                        if k >= 120 && l == 3 {
+                            assert!(lane_sc.iter().all(|v| v.is_nan()), "{what}");
+                            continue;
+                        }
+                        let lane_q = &q[l * dof..(l + 1) * dof];
+                        for i in 0..dof {
+                            let (s, c) = (lane_q[i] + kept.offsets[i]).sin_cos();
+                            assert_eq!(lane_sc[2 * i].to_bits(), s.to_bits(), "{what}");
+                            assert_eq!(lane_sc[2 * i + 1].to_bits(), c.to_bits(), "{what}");
+                        }
+                        // The controller's tool-path check from them: the tool point at q.
+                        if let Some([p]) = chain.tool_points_from_sin_cos([lane_sc]) {
+                            let [want] = chain.tool_points([lane_q]);
+                            assert_eq!(p.map(f64::to_bits), want.map(f64::to_bits), "{what}");
+                        }
+                    }
+                }
+                assert!(q.iter().all(|v| v.is_finite() || v.is_nan()));
+            }
+        }
+    }
+}

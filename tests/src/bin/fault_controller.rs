@@ -36,6 +36,16 @@ impl ControllerNode for Faulty {
     fn step(&mut self, k: usize, q: &[f64], qd: &[f64], tau: &mut [f64]) {
         self.inner.step(k, q, qd, tau)
     }
+    fn step_with_sin_cos(
+        &mut self,
+        k: usize,
+        q: &[f64],
+        qd: &[f64],
+        sin_cos: Option<&[f64]>,
+        tau: &mut [f64],
+    ) {
+        self.inner.step_with_sin_cos(k, q, qd, sin_cos, tau)
+    }
     fn finish(&mut self, q: &[f64], qd: &[f64]) {
         self.inner.finish(q, qd)
     }

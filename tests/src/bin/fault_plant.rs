@@ -41,9 +41,10 @@ struct OldStateBatch {
     lanes: u32,
     dof: u32,
     status: u32,
-    reserved: u32,
+    joint_sin_cos: u32,
     q: [f64; cosim_bus::MAX_LANE_DOF],
     qd: [f64; cosim_bus::MAX_LANE_DOF],
+    sin_cos: [f64; 2 * cosim_bus::MAX_LANE_DOF],
 }
 
 struct Stall;
