@@ -5,7 +5,8 @@
 //! table such as Table 2), inference is laid out as dense, fixed-size arrays:
 //!
 //! 1. the memberships `a[i]`, `b[j]` of the two clipped inputs (Gaussian inputs in a
-//!    branch-free, vectorisable loop: [`exp_neg_lanes`]);
+//!    branch-free, vectorisable loop: [`exp_neg_lanes`]; for several inferences at once,
+//!    term-major over all of them, see [`Grid::memberships_lanes`]);
 //! 2. the firing strength of every cell, `F[i][j] = w[i][j] * min(a[i], b[j])`, as one
 //!    `G x G` vector loop (cells without a rule have `w = 0`);
 //! 3. each output term's clip level, the max of `F` over the cells concluding it (a list
@@ -124,6 +125,35 @@ impl Uniform {
         }
         p
     }
+
+    /// [`eval`](Self::eval) of `W` lanes, term-major (`m[t][l]`), each lane with the
+    /// operations of [`eval`](Self::eval): bit-identical, and the `2 W` `exp`s are
+    /// independent work.
+    #[inline(always)]
+    fn eval_lanes<const W: usize>(&self, x: &[f64; W]) -> [[f64; W]; G] {
+        let mut arg = [[0.0f64; W]; 2];
+        for l in 0..W {
+            let x = x[l];
+            arg[0][l] = -self.k * x * x + 2.0 * self.k * self.c0 * x;
+            arg[1][l] = 2.0 * self.k * self.h * x;
+        }
+        let mut eb = [[0.0f64; W]; 2];
+        for (o, &a) in eb.as_flattened_mut().iter_mut().zip(arg.as_flattened()) {
+            *o = exp_neg_poly(a);
+        }
+        let [e, b] = eb;
+        let mut m = [[0.0f64; W]; G];
+        for l in 0..W {
+            let b = b[l];
+            let b2 = b * b;
+            let b4 = b2 * b2;
+            let p = [1.0, b, b2, b2 * b, b4, b4 * b, b4 * b2, b4 * (b2 * b)];
+            for t in 0..G {
+                m[t][l] = e[l] * p[t] * self.d[t];
+            }
+        }
+        m
+    }
 }
 
 impl GridInput {
@@ -161,27 +191,29 @@ impl GridInput {
     }
 }
 
-/// `out[t] = exp_neg(arg[t])` for `arg[t] <= 0`, bit-identical to [`exp_neg`]: the
-/// polynomial on all lanes with the argument clamped to the range where it is valid, or 0
-/// where [`exp_neg`] gives 0 (no branches, so the loop vectorises), then, only if there
-/// are any, the rare lanes between those ranges redone.
+/// `out[e] = exp_neg(arg[e])` for `arg[e] <= 0`, bit-identical to [`exp_neg`]: the
+/// polynomial on all elements with the argument clamped to the range where it is valid,
+/// or 0 where [`exp_neg`] gives 0 (no branches, so the loop vectorises), then, only if
+/// there are any, the rare elements between those ranges redone.
 #[inline(always)]
-fn exp_neg_lanes(arg: &[f64; G], out: &mut [f64; G]) {
+// The non-short-circuit `&` of two compares keeps the loop branch-free.
+#[allow(clippy::manual_range_contains)]
+fn exp_neg_lanes(arg: &[f64], out: &mut [f64]) {
     let mut tail = false;
-    for t in 0..G {
-        let x = if arg[t] > EXP_NEG_POLY_MIN {
-            arg[t]
+    for (o, &a) in out.iter_mut().zip(arg) {
+        let x = if a > EXP_NEG_POLY_MIN {
+            a
         } else {
             EXP_NEG_POLY_MIN
         };
         let p = exp_neg_poly(x);
-        out[t] = if arg[t] < EXP_NEG_ZERO_BELOW { 0.0 } else { p };
-        tail |= (arg[t] < EXP_NEG_POLY_MIN) & (arg[t] >= EXP_NEG_ZERO_BELOW);
+        *o = if a < EXP_NEG_ZERO_BELOW { 0.0 } else { p };
+        tail |= (a < EXP_NEG_POLY_MIN) & (a >= EXP_NEG_ZERO_BELOW);
     }
     if tail {
-        for t in 0..G {
-            if arg[t] < EXP_NEG_POLY_MIN {
-                out[t] = exp_neg(arg[t]);
+        for (o, &a) in out.iter_mut().zip(arg) {
+            if a < EXP_NEG_POLY_MIN {
+                *o = exp_neg(a);
             }
         }
     }
@@ -338,11 +370,77 @@ impl Grid {
         }
     }
 
+    /// The memberships of input `i` for `W` lanes of (unclipped, possibly NaN) values,
+    /// term-major: `m[t][l]` is term `t` of lane `l`, bit-identical to
+    /// [`GridInput::eval`] lane by lane for the input's own terms (a padding term's row,
+    /// which no cell reads, may be 0 instead).
+    ///
+    /// All-Gaussian inputs are computed term-major directly, every `(term, lane)` element
+    /// with the operations [`GridInput::eval`] applies to it, so the `exp` polynomials of
+    /// all `G x W` elements are independent work the CPU overlaps (one lane's eight terms
+    /// are only two vectors, whose polynomial is a chain of dependent steps).
+    #[inline(always)]
+    fn memberships_lanes<const W: usize>(&self, i: usize, x: &[f64; W]) -> [[f64; W]; G] {
+        let (lo, hi) = (self.lo[i], self.hi[i]);
+        let mut m = [[0.0f64; W]; G];
+        // Clipped as in `GridInput::eval` (a NaN lane's terms are zeroed at the end).
+        let mut xc = [0.0f64; W];
+        let mut nan = false;
+        for l in 0..W {
+            let v = x[l];
+            nan |= v.is_nan();
+            xc[l] = if v < lo {
+                lo
+            } else if v > hi {
+                hi
+            } else {
+                v
+            };
+        }
+        match &self.inputs[i] {
+            GridInput::Gauss { mean, k } => {
+                // Padding terms (past the input's own) are in no cell: their rows stay 0.
+                let n = if i == 0 { self.rows } else { self.cols }.min(G);
+                let mut arg = [[0.0f64; W]; G];
+                for t in 0..n {
+                    for l in 0..W {
+                        let z = xc[l] - mean[t];
+                        arg[t][l] = -k[t] * z * z;
+                    }
+                }
+                exp_neg_lanes(
+                    &arg.as_flattened()[..n * W],
+                    &mut m.as_flattened_mut()[..n * W],
+                );
+            }
+            GridInput::Uniform(u) => m = u.eval_lanes(&xc),
+            GridInput::Terms(_) => {
+                for l in 0..W {
+                    let ml = self.inputs[i].eval(x[l], lo, hi);
+                    for t in 0..G {
+                        m[t][l] = ml[t];
+                    }
+                }
+                return m;
+            }
+        }
+        if nan {
+            for l in 0..W {
+                if x[l].is_nan() {
+                    for row in m.iter_mut() {
+                        row[l] = 0.0; // a NaN input belongs to no term
+                    }
+                }
+            }
+        }
+        m
+    }
+
     /// [`infer`](Self::infer) for `W` independent input pairs at once (lane `l` is
     /// `(x[0][l], x[1][l])`); `outputs[o][l]` is output `o` of lane `l`.
     ///
     /// Bit-identical to `W` calls of [`infer`](Self::infer): every lane's memberships
-    /// are the same function calls, its firings the same `min` and product, its clip
+    /// are the same operations ([`memberships_lanes`](Self::memberships_lanes)), its firings the same `min` and product, its clip
     /// levels the max of the same firings (a max of non-negative, non-NaN numbers does not
     /// depend on the order it is taken in), its centroid
     /// [`OutputPlan::centroid_ordered_lanes`]. Only the layout differs: firings and
@@ -356,16 +454,8 @@ impl Grid {
         plans: &[OutputPlan],
         outputs: &mut [[f64; W]],
     ) {
-        let mut a = [[0.0f64; W]; G];
-        let mut b = [[0.0f64; W]; G];
-        for l in 0..W {
-            let ma = self.inputs[0].eval(x[0][l], self.lo[0], self.hi[0]);
-            let mb = self.inputs[1].eval(x[1][l], self.lo[1], self.hi[1]);
-            for t in 0..G {
-                a[t][l] = ma[t];
-                b[t][l] = mb[t];
-            }
-        }
+        let a = self.memberships_lanes(0, &x[0]);
+        let b = self.memberships_lanes(1, &x[1]);
         // Rows and columns past the inputs' terms are in no cell list: leave them 0.
         let mut f = [[0.0f64; W]; CELLS];
         for i in 0..self.rows.min(G) {
@@ -400,6 +490,53 @@ impl Grid {
 mod tests {
     use super::*;
     use crate::fuzzy::default_fis;
+    use crate::fuzzy::inference::exp_neg;
+
+    /// The slice `exp` is [`exp_neg`] element by element, bit for bit, in each of its
+    /// ranges (the polynomial, the tail below it that goes to libm, exactly 0), mixed
+    /// within one slice and alone.
+    #[test]
+    fn exp_neg_lanes_is_exp_neg_bit_for_bit() {
+        let values = [
+            -0.0, 0.0, -1e-300, -0.5, -3.0, -40.0, -707.9, -708.0, -708.1, -720.0, -745.9, -746.0,
+            -746.1, -1e6,
+        ];
+        let check = |arg: &[f64]| {
+            let mut out = vec![f64::NAN; arg.len()];
+            exp_neg_lanes(arg, &mut out);
+            for (a, o) in arg.iter().zip(&out) {
+                assert_eq!(o.to_bits(), exp_neg(*a).to_bits(), "exp_neg({a})");
+            }
+        };
+        check(&values);
+        for n in 1..values.len() {
+            for window in values.windows(n) {
+                check(window);
+            }
+        }
+    }
+
+    /// Several lanes of the two-`exp` Gaussians are each lane's [`Uniform::eval`], bit
+    /// for bit.
+    #[test]
+    fn uniform_lanes_are_single_evaluations_bit_for_bit() {
+        let fis = default_fis();
+        let v = &fis.inputs()[0];
+        let u = Uniform::new(v).expect("the default FIS's inputs are evenly spaced");
+        let xs: Vec<f64> = (0..=300)
+            .map(|i| v.min + (v.max - v.min) * i as f64 / 300.0)
+            .collect();
+        for chunk in xs.chunks_exact(6) {
+            let x: [f64; 6] = std::array::from_fn(|l| chunk[l]);
+            let m = u.eval_lanes(&x);
+            for (l, &xl) in x.iter().enumerate() {
+                let want = u.eval(xl);
+                for t in 0..G {
+                    assert_eq!(m[t][l].to_bits(), want[t].to_bits(), "x={xl} term {t}");
+                }
+            }
+        }
+    }
 
     /// The documented bound of the two-`exp` Gaussians, against libm term by term.
     #[test]
