@@ -376,9 +376,9 @@ impl Grid {
     /// which no cell reads, may be 0 instead).
     ///
     /// All-Gaussian inputs are computed term-major directly, every `(term, lane)` element
-    /// with the operations [`GridInput::eval`] applies to it, so the `exp` polynomials of
-    /// all `G x W` elements are independent work the CPU overlaps (one lane's eight terms
-    /// are only two vectors, whose polynomial is a chain of dependent steps).
+    /// of the input's own terms with the operations [`GridInput::eval`] applies to it, so
+    /// their `exp` polynomials are independent work the CPU overlaps (one lane's eight
+    /// terms are only two vectors, whose polynomial is a chain of dependent steps).
     #[inline(always)]
     fn memberships_lanes<const W: usize>(&self, i: usize, x: &[f64; W]) -> [[f64; W]; G] {
         let (lo, hi) = (self.lo[i], self.hi[i]);
@@ -440,9 +440,10 @@ impl Grid {
     /// `(x[0][l], x[1][l])`); `outputs[o][l]` is output `o` of lane `l`.
     ///
     /// Bit-identical to `W` calls of [`infer`](Self::infer): every lane's memberships
-    /// are the same operations ([`memberships_lanes`](Self::memberships_lanes)), its firings the same `min` and product, its clip
-    /// levels the max of the same firings (a max of non-negative, non-NaN numbers does not
-    /// depend on the order it is taken in), its centroid
+    /// are the same operations ([`memberships_lanes`](Self::memberships_lanes)), its
+    /// firings the same `min` and product, its clip levels the max of the same firings (a
+    /// max of non-negative, non-NaN numbers does not depend on the order it is taken in),
+    /// its centroid
     /// [`OutputPlan::centroid_ordered_lanes`]. Only the layout differs: firings and
     /// levels are stored lane-minor, so aggregation and centroid are loops over
     /// contiguous lanes instead of gathers of single cells. The clip levels are the max of
