@@ -156,6 +156,18 @@ impl Uniform {
     }
 }
 
+/// `x` clipped to `[lo, hi]` as plain compares (a NaN stays NaN).
+#[inline(always)]
+fn clip(x: f64, lo: f64, hi: f64) -> f64 {
+    if x < lo {
+        lo
+    } else if x > hi {
+        hi
+    } else {
+        x
+    }
+}
+
 impl GridInput {
     /// The memberships of (unclipped, possibly NaN) `x`, clipped to `[lo, hi]`.
     #[inline(always)]
@@ -164,13 +176,7 @@ impl GridInput {
         if x.is_nan() {
             return m; // a NaN input belongs to no term
         }
-        let x = if x < lo {
-            lo
-        } else if x > hi {
-            hi
-        } else {
-            x
-        };
+        let x = clip(x, lo, hi);
         match self {
             GridInput::Gauss { mean, k } => {
                 let mut arg = [0.0f64; G];
@@ -389,13 +395,7 @@ impl Grid {
         for l in 0..W {
             let v = x[l];
             nan |= v.is_nan();
-            xc[l] = if v < lo {
-                lo
-            } else if v > hi {
-                hi
-            } else {
-                v
-            };
+            xc[l] = clip(v, lo, hi);
         }
         match &self.inputs[i] {
             GridInput::Gauss { mean, k } => {
