@@ -23,6 +23,7 @@ use super::centroid::{AlphaLanes, OutputPlan, ALPHA_LEN};
 use super::fis::{Fis, MAX_TERMS};
 use super::inference::{exp_neg, exp_neg_poly, InTerm, EXP_NEG_POLY_MIN, EXP_NEG_ZERO_BELOW};
 use super::membership::MembershipFn;
+use std::mem::MaybeUninit;
 
 /// Most terms per input on the fast path.
 pub(crate) const G: usize = 8;
@@ -283,6 +284,9 @@ impl Grid {
             let (Some(i), Some(j)) = (r.antecedents[0], r.antecedents[1]) else {
                 return None;
             };
+            if i >= ins[0].terms.len() || j >= ins[1].terms.len() {
+                return None; // not a term of the input (a `Fis` never has one)
+            }
             let cell = i * G + j;
             if used[cell] {
                 return None; // two rules on one cell: leave it to the general path
@@ -399,10 +403,13 @@ impl Grid {
         }
         match &self.inputs[i] {
             GridInput::Gauss { mean, k } => {
-                // Padding terms (past the input's own) are in no cell: their rows stay 0.
+                // Padding terms (past the input's own) are in no cell: their membership
+                // rows stay 0. Their arguments are computed all the same (`k = 0`, finite,
+                // not exponentiated): a loop of fixed length measured faster than one over
+                // the input's own terms.
                 let n = if i == 0 { self.rows } else { self.cols }.min(G);
                 let mut arg = [[0.0f64; W]; G];
-                for t in 0..n {
+                for t in 0..G {
                     for l in 0..W {
                         let z = xc[l] - mean[t];
                         arg[t][l] = -k[t] * z * z;
@@ -457,16 +464,17 @@ impl Grid {
     ) {
         let a = self.memberships_lanes(0, &x[0]);
         let b = self.memberships_lanes(1, &x[1]);
-        // Rows and columns past the inputs' terms are in no cell list: leave them 0.
-        let mut f = [[0.0f64; W]; CELLS];
+        // The cells of the inputs' terms, written without zeroing the whole grid first
+        // (3 KB per six-joint call, measured 3-5 % of a six-joint step). Cells of rows and
+        // columns past the terms stay uninitialised: no lane lists them.
+        let mut f = [const { MaybeUninit::<[f64; W]>::uninit() }; CELLS];
         for i in 0..self.rows.min(G) {
             for j in 0..self.cols.min(G) {
                 let w = self.w[i * G + j];
-                let cell = &mut f[i * G + j];
-                for l in 0..W {
+                f[i * G + j].write(std::array::from_fn(|l| {
                     let m = if a[i][l] < b[j][l] { a[i][l] } else { b[j][l] };
-                    cell[l] = w * m;
-                }
+                    w * m
+                }));
             }
         }
         let max = |x: f64, y: f64| if x > y { x } else { y };
@@ -474,7 +482,13 @@ impl Grid {
             let mut alpha: AlphaLanes<W> = [[0.0f64; W]; ALPHA_LEN];
             let mut acc = [0.0f64; W];
             for ln in &self.lanes[self.lane_off[o]..self.lane_off[o + 1]] {
-                let c = ln.cells.map(|c| &f[c as usize & (CELLS - 1)]);
+                let c = ln.cells.map(|c| {
+                    let c = c as usize & (CELLS - 1);
+                    debug_assert!(c / G < self.rows && c % G < self.cols);
+                    // SAFETY: `Grid::new` lists only cells `(i, j)` with `i < rows` and
+                    // `j < cols` (it checks), and every such cell is written above.
+                    unsafe { f[c].assume_init_ref() }
+                });
                 for l in 0..W {
                     let m = max(max(c[0][l], c[1][l]), max(c[2][l], c[3][l]));
                     acc[l] = max(m, ln.keep * acc[l]);
