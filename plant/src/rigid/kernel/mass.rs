@@ -19,16 +19,20 @@ impl<T: Real> Kernel<T> {
         // h' = R h + m p, I' = R I Rᵀ + m S(p) + 2 (p·Rh) 1 − p (Rh)ᵀ − (Rh) pᵀ; the
         // `m p` and `m S(p)` terms are constants of the model (in `first_const`,
         // `inertia_const`).
+        // The tip's composite is its own link's constants, read from there rather than
+        // copied into `w` (a 288-byte `memcpy` call per pass with four lanes).
         let last = n - 1;
         w.comp_first[last] = links[last].first_const;
-        w.comp_inertia[last] = links[last].inertia_const;
         for i in (0..last).rev() {
             let (child, sc) = (&links[i + 1], w.sc[i + 1]);
             let p = child.pos;
             let rh = child.fixed.mul(&rz(sc, &w.comp_first[i + 1]));
-            let rot_inertia = child
-                .fixed
-                .sandwich(&rz_sandwich(sc, &w.comp_inertia[i + 1]));
+            let child_inertia = if i + 1 == last {
+                &child.inertia_const
+            } else {
+                &w.comp_inertia[i + 1]
+            };
+            let rot_inertia = child.fixed.sandwich(rz_sandwich(sc, child_inertia));
             let cross = p * rh.transpose();
             let two_p_rh = k::<T>(2.0) * p.dot(&rh);
             let mut inertia = links[i].inertia_const + rot_inertia - cross - cross.transpose();
@@ -43,7 +47,12 @@ impl<T: Real> Kernel<T> {
         for j in 0..n {
             let h = w.comp_first[j];
             let mut f = Vector3::new(-h.y, h.x, T::splat(0.0));
-            let mut m = w.comp_inertia[j].column(2).into_owned();
+            let inertia = if j == last {
+                &links[last].inertia_const
+            } else {
+                &w.comp_inertia[j]
+            };
+            let mut m = inertia.column(2).into_owned();
             w.mass[j * n + j] = m.z + links[j].armature;
             for i in (1..=j).rev() {
                 let link = &links[i];

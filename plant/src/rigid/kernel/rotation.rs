@@ -58,14 +58,15 @@ impl<T: Real> Fixed<T> {
         }
     }
 
-    /// `F A Fᵀ` for a symmetric `A`.
+    /// `F A Fᵀ` for a symmetric `A`. `A` by value, so that the identity hands it on
+    /// instead of copying it.
     #[inline(always)]
-    pub(super) fn sandwich(&self, a: &Matrix3<T>) -> Matrix3<T> {
+    pub(super) fn sandwich(&self, a: Matrix3<T>) -> Matrix3<T> {
         // Rx(±90°) swaps rows and columns 1 and 2, negating the row F negates.
         let (a00, a01, a02) = (a[(0, 0)], a[(0, 1)], a[(0, 2)]);
         let (a11, a12, a22) = (a[(1, 1)], a[(1, 2)], a[(2, 2)]);
         match self {
-            Fixed::Identity => *a,
+            Fixed::Identity => a,
             // F v = (x, −z, y): F A Fᵀ = [[a00, −a02, a01], [−a02, a22, −a12], [a01, −a12, a11]].
             Fixed::RxPlus90 => Matrix3::new(a00, -a02, a01, -a02, a22, -a12, a01, -a12, a11),
             // F v = (x, z, −y): F A Fᵀ = [[a00, a02, −a01], [a02, a22, −a12], [−a01, −a12, a11]].
