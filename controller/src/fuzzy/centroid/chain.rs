@@ -14,6 +14,8 @@ use crate::fuzzy::fis::MAX_TERMS;
 pub(super) struct Chain {
     /// Number of 4-lane chunks covering the terms (and so the intervals), <= 4.
     chunks: usize,
+    /// Number of terms (chain positions), `<= 4 * chunks`.
+    terms: usize,
     /// Lane `p` adds term `p`'s share and interval `p`'s tent (see [`Chain::area_moment`]);
     /// lanes past the terms (intervals past the last) have all-zero coefficients.
     /// Area: `a (ta1 + a ta2) - iw T`; moment: `a (tm1 + a (tm2 + a tm3)) - im T`.
@@ -33,6 +35,7 @@ impl Chain {
         let z = [0.0; MAX_TERMS];
         let mut ch = Chain {
             chunks: n.div_ceil(4),
+            terms: n.min(MAX_TERMS),
             ta1: z,
             ta2: z,
             tm1: z,
@@ -102,20 +105,21 @@ impl Chain {
         &self,
         alpha: &AlphaLanes<W>,
     ) -> ([f64; W], [f64; W]) {
+        // Position `k` adds to accumulator `k % 4`, in the order of `area_moment`; the
+        // padding positions past the terms, which add exactly +0 there, are skipped
+        // (the accumulators are never -0, so the sums are the same bits).
         let (mut area4, mut moment4) = ([[0.0f64; W]; 4], [[0.0f64; W]; 4]);
-        for c in 0..self.chunks.min(MAX_TERMS / 4) {
-            for l in 0..4 {
-                let k = 4 * c + l;
-                let (ta1, ta2, iw) = (self.ta1[k], self.ta2[k], self.iw[k]);
-                let (tm1, tm2, tm3, im) = (self.tm1[k], self.tm2[k], self.tm3[k], self.im[k]);
-                for j in 0..W {
-                    let (a, b) = (alpha[k][j], alpha[k + 1][j]);
-                    let m = if a < b { a } else { b };
-                    let m = if m < 0.5 { m } else { 0.5 };
-                    let tent = m - m * m;
-                    area4[l][j] += a * (ta1 + a * ta2) - iw * tent;
-                    moment4[l][j] += a * (tm1 + a * (tm2 + a * tm3)) - im * tent;
-                }
+        for k in 0..self.terms.min(MAX_TERMS) {
+            let l = k & 3;
+            let (ta1, ta2, iw) = (self.ta1[k], self.ta2[k], self.iw[k]);
+            let (tm1, tm2, tm3, im) = (self.tm1[k], self.tm2[k], self.tm3[k], self.im[k]);
+            for j in 0..W {
+                let (a, b) = (alpha[k][j], alpha[k + 1][j]);
+                let m = if a < b { a } else { b };
+                let m = if m < 0.5 { m } else { 0.5 };
+                let tent = m - m * m;
+                area4[l][j] += a * (ta1 + a * ta2) - iw * tent;
+                moment4[l][j] += a * (tm1 + a * (tm2 + a * tm3)) - im * tent;
             }
         }
         (
