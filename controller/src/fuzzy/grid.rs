@@ -465,7 +465,7 @@ impl Grid {
         let a = self.memberships_lanes(0, &x[0]);
         let b = self.memberships_lanes(1, &x[1]);
         // The cells of the inputs' terms, written without zeroing the whole grid first
-        // (3 KB per six-joint call, measured 3-5 % of a six-joint step). Cells of rows and
+        // (3 KB per six-joint call; about 9 % of a six-joint step in `bench fuzzy`). Cells of rows and
         // columns past the terms stay uninitialised: no lane lists them.
         let mut f = [const { MaybeUninit::<[f64; W]>::uninit() }; CELLS];
         for i in 0..self.rows.min(G) {

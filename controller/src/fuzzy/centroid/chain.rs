@@ -12,9 +12,7 @@ use crate::fuzzy::fis::MAX_TERMS;
 /// positions (the same closed form as `pair`, regrouped per term).
 #[derive(Clone, Debug)]
 pub(super) struct Chain {
-    /// Number of 4-lane chunks covering the terms (and so the intervals), <= 4.
-    chunks: usize,
-    /// Number of terms (chain positions), `<= 4 * chunks`.
+    /// Number of terms (chain positions), <= [`MAX_TERMS`].
     terms: usize,
     /// Lane `p` adds term `p`'s share and interval `p`'s tent (see [`Chain::area_moment`]);
     /// lanes past the terms (intervals past the last) have all-zero coefficients.
@@ -34,7 +32,6 @@ impl Chain {
     pub(super) fn new(intervals: &[Interval], n: usize) -> Chain {
         let z = [0.0; MAX_TERMS];
         let mut ch = Chain {
-            chunks: n.div_ceil(4),
             terms: n.min(MAX_TERMS),
             ta1: z,
             ta2: z,
@@ -79,7 +76,8 @@ impl Chain {
     #[inline(always)]
     pub(super) fn area_moment(&self, alpha: &[f64; ALPHA_LEN]) -> (f64, f64) {
         let (mut area4, mut moment4) = ([0.0f64; 4], [0.0f64; 4]);
-        for c in 0..self.chunks.min(MAX_TERMS / 4) {
+        // Whole 4-lane chunks covering the terms (and so the intervals).
+        for c in 0..self.terms.div_ceil(4).min(MAX_TERMS / 4) {
             for l in 0..4 {
                 let k = 4 * c + l;
                 let (a, b) = (alpha[k], alpha[k + 1]);
