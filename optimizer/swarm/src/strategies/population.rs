@@ -51,15 +51,33 @@ pub struct DynamicPopulation {
 }
 
 /// Eq. 24: the mean unit-box distance of each position to all the others.
+///
+/// Every pair's [`unit_distance`], summed into both ends in the order of the plain double
+/// loop (`i` ascending, then `j > i` ascending), so the result is that loop's bit for bit.
+/// The distances themselves are taken eight pairs at a time (row `i` against eight
+/// consecutive `j`, each lane summing its own squares in coordinate order): the same
+/// operations per pair, on vectors. It runs between iterations, while the workers wait
+/// (twice per iteration of DP-DZIA-PSO); at the paper preset's 200 particles of 221
+/// parameters it takes about 4 ms instead of 7-9.
 pub fn mean_distances(positions: &[&[f64]], bounds: &[Bound]) -> Vec<f64> {
     let n = positions.len();
     let mut d = vec![0.0; n];
     if n < 2 {
         return d;
     }
+    let mut row = vec![0.0; n];
+    let eight = EightAtOnce::new(positions, bounds);
     for i in 0..n {
+        match &eight {
+            Some(f) => f.row(i, &mut row),
+            None => {
+                for j in i + 1..n {
+                    row[j] = unit_distance(positions[i], positions[j], bounds);
+                }
+            }
+        }
         for j in i + 1..n {
-            let x = unit_distance(positions[i], positions[j], bounds);
+            let x = row[j];
             d[i] += x;
             d[j] += x;
         }
@@ -68,6 +86,68 @@ pub fn mean_distances(positions: &[&[f64]], bounds: &[Bound]) -> Vec<f64> {
         *v /= (n - 1) as f64;
     }
     d
+}
+
+/// The positions coordinate-major (`cols[k * n + j]` is coordinate `k` of position `j`)
+/// with each coordinate's width, for [`unit_distance`] eight pairs at a time. Only when
+/// every position has one length `dim` and there are at least `dim` bounds (then
+/// [`unit_distance`] zips exactly `dim` coordinates).
+struct EightAtOnce {
+    n: usize,
+    dim: usize,
+    cols: Vec<f64>,
+    widths: Vec<f64>,
+}
+
+impl EightAtOnce {
+    fn new(positions: &[&[f64]], bounds: &[Bound]) -> Option<Self> {
+        let (n, dim) = (positions.len(), positions.first()?.len());
+        if dim == 0 || bounds.len() < dim || positions.iter().any(|p| p.len() != dim) {
+            return None;
+        }
+        let mut cols = vec![0.0; n * dim];
+        for (j, p) in positions.iter().enumerate() {
+            for (k, &x) in p.iter().enumerate() {
+                cols[k * n + j] = x;
+            }
+        }
+        let widths = bounds[..dim].iter().map(Bound::width).collect();
+        Some(Self {
+            n,
+            dim,
+            cols,
+            widths,
+        })
+    }
+
+    /// `row[j] = unit_distance(p_i, p_j)` for every `j > i`.
+    fn row(&self, i: usize, row: &mut [f64]) {
+        let (n, dim) = (self.n, self.dim);
+        let mut j = i + 1;
+        while j + 8 <= n {
+            let mut s = [0.0f64; 8];
+            for k in 0..dim {
+                let col = &self.cols[k * n..(k + 1) * n];
+                let (x, w) = (col[i], self.widths[k]);
+                for (s, &y) in s.iter_mut().zip(&col[j..j + 8]) {
+                    let t = (x - y) / w;
+                    *s += t * t;
+                }
+            }
+            for (r, s) in row[j..j + 8].iter_mut().zip(s) {
+                *r = (s / dim as f64).sqrt();
+            }
+            j += 8;
+        }
+        for (j, r) in row.iter_mut().enumerate().skip(j) {
+            let mut s = 0.0f64;
+            for k in 0..dim {
+                let t = (self.cols[k * n + i] - self.cols[k * n + j]) / self.widths[k];
+                s += t * t;
+            }
+            *r = (s / dim as f64).sqrt();
+        }
+    }
 }
 
 impl DynamicPopulation {
@@ -130,6 +210,71 @@ mod tests {
 
     fn pts(v: &[[f64; 2]]) -> Vec<&[f64]> {
         v.iter().map(|p| p.as_slice()).collect()
+    }
+
+    /// The plain double loop over `unit_distance`, which `mean_distances` must equal bit
+    /// for bit.
+    fn mean_distances_plain(positions: &[&[f64]], bounds: &[Bound]) -> Vec<f64> {
+        let n = positions.len();
+        let mut d = vec![0.0; n];
+        if n < 2 {
+            return d;
+        }
+        for i in 0..n {
+            for j in i + 1..n {
+                let x = unit_distance(positions[i], positions[j], bounds);
+                d[i] += x;
+                d[j] += x;
+            }
+        }
+        for v in &mut d {
+            *v /= (n - 1) as f64;
+        }
+        d
+    }
+
+    #[test]
+    fn mean_distances_eight_at_once_are_the_plain_loop_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for (n, dim) in [
+            (2, 1),
+            (3, 5),
+            (4, 2),
+            (5, 7),
+            (9, 3),
+            (17, 221),
+            (64, 54),
+            (203, 221),
+        ] {
+            let bounds: Vec<Bound> = (0..dim)
+                .map(|k| Bound::new(-1.0 - k as f64 * 0.37, 0.5 + k as f64 * 1.3))
+                .collect();
+            let mut pos: Vec<Vec<f64>> = (0..n)
+                .map(|_| {
+                    bounds
+                        .iter()
+                        .map(|b| rng.random_range(b.lo..=b.hi))
+                        .collect()
+                })
+                .collect();
+            // Two coincident positions (a zero distance).
+            pos[1] = pos[0].clone();
+            let refs: Vec<&[f64]> = pos.iter().map(Vec::as_slice).collect();
+            let (got, want) = (
+                mean_distances(&refs, &bounds),
+                mean_distances_plain(&refs, &bounds),
+            );
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want), "n={n} dim={dim}");
+        }
+        // Positions of different lengths take the plain loop.
+        let bounds = vec![Bound::new(0.0, 2.0); 3];
+        let (a, b, c) = ([0.1, 0.2, 0.3], [1.0, 1.5], [0.4, 1.9, 0.0]);
+        let refs: Vec<&[f64]> = vec![&a, &b, &c, &a, &c];
+        assert_eq!(
+            mean_distances(&refs, &bounds),
+            mean_distances_plain(&refs, &bounds)
+        );
     }
 
     #[test]
