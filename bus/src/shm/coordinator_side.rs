@@ -16,6 +16,11 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 
+/// How often the coordinator's wait for an episode's result looks up the controller's
+/// node (see [`peer_state`]); a dead controller is found within this (its process, a
+/// child of the coordinator, is watched between every slice as well).
+const PEER_CHECK_EVERY: Duration = Duration::from_secs(1);
+
 /// Something the coordinator checks while it waits (child processes, Ctrl-C).
 pub type Watchdog = Box<dyn FnMut() -> Result<(), ExchangeError>>;
 
@@ -446,7 +451,11 @@ impl Exchange for ShmWorker {
         ports::notify(&self.wake_plant, "episode")?;
 
         let deadline = Instant::now() + self.result_timeout;
-        let started = Instant::now();
+        // The controller's node is looked up (`peer_state`, a listing of the run's nodes)
+        // once a second from the first second on, not after every blocking slice: a
+        // listing costs about half a millisecond, and at every 50 ms slice the lookups of
+        // two workers took about 3 % of a core beside the episodes.
+        let mut next_peer_check = Instant::now() + PEER_CHECK_EVERY;
         let controller = self.ns.node_name("controller", self.worker);
         let ns = self.ns.clone();
         let peer = self.peer("controller");
@@ -466,10 +475,12 @@ impl Exchange for ShmWorker {
                 if let Some(w) = watchdog {
                     w()?;
                 }
-                if started.elapsed() > Duration::from_secs(1)
-                    && peer_state(&ns, &controller) != PeerState::Alive
-                {
-                    return Err(ExchangeError::PeerDead { peer: peer.clone() });
+                let now = Instant::now();
+                if now >= next_peer_check {
+                    next_peer_check = now + PEER_CHECK_EVERY;
+                    if peer_state(&ns, &controller) != PeerState::Alive {
+                        return Err(ExchangeError::PeerDead { peer: peer.clone() });
+                    }
                 }
                 Ok(())
             },
