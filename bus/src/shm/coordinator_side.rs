@@ -17,8 +17,8 @@ use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 
 /// How often the coordinator's wait for an episode's result looks up the controller's
-/// node (see [`peer_state`]); a dead controller is found within this (its process, a
-/// child of the coordinator, is watched between every slice as well).
+/// node (see [`peer_state`]); a dead controller is found within this. (A controller
+/// process the coordinator started is also watched by the [`Watchdog`] after every slice.)
 const PEER_CHECK_EVERY: Duration = Duration::from_secs(1);
 
 /// Something the coordinator checks while it waits (child processes, Ctrl-C).
