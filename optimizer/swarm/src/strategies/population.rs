@@ -68,13 +68,10 @@ pub fn mean_distances(positions: &[&[f64]], bounds: &[Bound]) -> Vec<f64> {
     let mut row = vec![0.0; n];
     let eight = EightAtOnce::new(positions, bounds);
     for i in 0..n {
-        match &eight {
-            Some(f) => f.row(i, &mut row),
-            None => {
-                for j in i + 1..n {
-                    row[j] = unit_distance(positions[i], positions[j], bounds);
-                }
-            }
+        // Whole groups of eight where the layout allows, `unit_distance` itself for the rest.
+        let rest = eight.as_ref().map_or(i + 1, |f| f.row(i, &mut row));
+        for j in rest..n {
+            row[j] = unit_distance(positions[i], positions[j], bounds);
         }
         for j in i + 1..n {
             let x = row[j];
@@ -120,8 +117,9 @@ impl EightAtOnce {
         })
     }
 
-    /// `row[j] = unit_distance(p_i, p_j)` for every `j > i`.
-    fn row(&self, i: usize, row: &mut [f64]) {
+    /// `row[j] = unit_distance(p_i, p_j)` for `j > i` in whole groups of eight; returns
+    /// the first `j` left for the caller (fewer than eight remain from it).
+    fn row(&self, i: usize, row: &mut [f64]) -> usize {
         let (n, dim) = (self.n, self.dim);
         let mut j = i + 1;
         while j + 8 <= n {
@@ -139,14 +137,7 @@ impl EightAtOnce {
             }
             j += 8;
         }
-        for (j, r) in row.iter_mut().enumerate().skip(j) {
-            let mut s = 0.0f64;
-            for k in 0..dim {
-                let t = (self.cols[k * n + i] - self.cols[k * n + j]) / self.widths[k];
-                s += t * t;
-            }
-            *r = (s / dim as f64).sqrt();
-        }
+        j
     }
 }
 
